@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(capsule VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default, but only when the user chose nothing.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(CMAKE_PROJECT_NAME STREQUAL PROJECT_NAME)
+  set(capsule_top_level ON)
+else()
+  set(capsule_top_level OFF)
+endif()
+option(CAPSULE_BUILD_TESTS "Build the unit and integration tests" ${capsule_top_level})
+option(CAPSULE_BUILD_BENCH "Build the benchmarks in bench/" ${capsule_top_level})
+option(CAPSULE_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(CapsuleDependencies)
+include(CapsuleHelpers)
+
+if(CAPSULE_BUILD_TESTS)
+  enable_testing()
+endif()
+
+# Leaves first; each module lists the modules it uses (see README, "Architecture").
+add_subdirectory(robot)
+add_subdirectory(dynamics)
+add_subdirectory(control)
+add_subdirectory(maps)
+add_subdirectory(planner)
+add_subdirectory(ocp)
+add_subdirectory(sysid)
+add_subdirectory(firmware_bridge)
+add_subdirectory(apps)
+if(CAPSULE_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(CAPSULE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

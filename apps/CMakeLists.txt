@@ -1,0 +1,14 @@
+# The `capsule` executable: thin command wiring only; algorithms live in the modules.
+# Each cmd_*.cc registers its subcommands itself (command.h), so a new command is one
+# more line here.
+add_executable(capsule
+  capsule_main.cc
+  command.cc
+  cmd_robot.cc
+)
+target_link_libraries(capsule PRIVATE
+  capsule::robot
+  CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(capsule PRIVATE -Wall -Wextra)
+# build/capsule, so that the README's commands need no deeper path.
+set_target_properties(capsule PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,47 @@
+#include "command.h"
+
+#include <algorithm>
+#include <iostream>
+#include <utility>
+
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::apps {
+namespace {
+
+std::vector<std::pair<int, CommandAdder>>& Registry() {
+  static std::vector<std::pair<int, CommandAdder>> registry;
+  return registry;
+}
+
+}  // namespace
+
+void RobotOptions::AddTo(CLI::App* command) {
+  command->add_option("--robot", path, "Robot file (YAML); default: the shipped capsulebot.yaml")
+      ->check(CLI::ExistingFile);
+  command->add_option("--set", overrides,
+                      "Override a robot-file value, e.g. --set planning.air_power_w=20 (repeatable)");
+}
+
+robot::Robot RobotOptions::Load() const {
+  try {
+    return robot::LoadRobot(path, overrides);
+  } catch (const robot::RobotFileError& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+}
+
+void PrintJson(const nlohmann::json& summary) { std::cout << summary.dump(2) << std::endl; }
+
+CommandRegistration::CommandRegistration(int order, CommandAdder adder) {
+  Registry().emplace_back(order, adder);
+}
+
+void AddRegisteredCommands(CLI::App& app) {
+  auto& registry = Registry();
+  std::stable_sort(registry.begin(), registry.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& entry : registry) entry.second(app);
+}
+
+}  // namespace capsule::apps

@@ -1,0 +1,58 @@
+// Wiring shared by the `capsule` subcommands: errors with exit codes, the robot
+// options every command takes, JSON output, and self-registration of commands.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "capsule/robot/robot.h"
+
+namespace capsule::apps {
+
+// Exit codes of every subcommand (README, "Exit codes").
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailed = 1,      // the job ran and did not succeed (solver, link, tracking)
+  kExitBadInput = 2,    // a file, flag or value is wrong
+  kExitNoSolution = 3,  // the input is valid and no solution exists (no path)
+};
+
+// Thrown by a command to end with `code` and the one-line `what()`.
+class CommandError : public std::runtime_error {
+ public:
+  CommandError(ExitCode code, const std::string& what) : std::runtime_error(what), code_(code) {}
+  ExitCode code() const { return code_; }
+
+ private:
+  ExitCode code_;
+};
+
+// --robot FILE and --set section.key=value, shared by every command that reads a robot.
+struct RobotOptions {
+  std::string path;
+  std::vector<std::string> overrides;
+
+  void AddTo(CLI::App* command);
+  robot::Robot Load() const;  // throws CommandError(kExitBadInput) on a bad file
+};
+
+// Prints `summary` as one JSON object on stdout (the --json contract).
+void PrintJson(const nlohmann::json& summary);
+
+// Each command file registers a function that adds its subcommand(s) to the app.
+using CommandAdder = void (*)(CLI::App& app);
+struct CommandRegistration {
+  CommandRegistration(int order, CommandAdder adder);
+};
+void AddRegisteredCommands(CLI::App& app);
+
+}  // namespace capsule::apps
+
+// In a command file: CAPSULE_REGISTER_COMMAND(AddSimulateCommand, 20);
+// `order` sets the order of `capsule --help`.
+#define CAPSULE_REGISTER_COMMAND(adder, order) \
+  static const ::capsule::apps::CommandRegistration capsule_registration_##adder(order, adder)

@@ -1,0 +1,35 @@
+# capsule_add_module(NAME SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+# One library a module: target capsule_NAME, alias capsule::NAME, headers under
+# NAME/include/capsule/NAME/.
+function(capsule_add_module name)
+  cmake_parse_arguments(arg "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(capsule_${name} ${arg_SOURCES})
+  add_library(capsule::${name} ALIAS capsule_${name})
+  target_include_directories(capsule_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  target_link_libraries(capsule_${name} PUBLIC ${arg_PUBLIC_DEPS} PRIVATE ${arg_PRIVATE_DEPS})
+  target_compile_options(capsule_${name} PRIVATE -Wall -Wextra)
+  set_target_properties(capsule_${name} PROPERTIES OUTPUT_NAME capsule_${name})
+endfunction()
+
+# capsule_add_gtest(NAME SOURCES ... DEPS ... [LABELS ...])
+# One GoogleTest executable; every TEST in it becomes a CTest test.
+# CAPSULE_SOURCE_DIR and CAPSULE_SHARED_DATA reach the tests through the environment.
+function(capsule_add_gtest name)
+  cmake_parse_arguments(arg "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(NOT CAPSULE_BUILD_TESTS)
+    return()
+  endif()
+  if(NOT arg_TIMEOUT)
+    set(arg_TIMEOUT 600)
+  endif()
+  add_executable(${name} ${arg_SOURCES})
+  target_link_libraries(${name} PRIVATE ${arg_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  target_compile_definitions(${name} PRIVATE
+    CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CAPSULE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name}
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${arg_TIMEOUT} LABELS "${arg_LABELS}")
+endfunction()

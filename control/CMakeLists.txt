@@ -1,0 +1,1 @@
+# capsule::control (see README, "Architecture"). Sources are added as the module grows.

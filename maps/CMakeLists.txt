@@ -1,0 +1,1 @@
+# capsule::maps (see README, "Architecture"). Sources are added as the module grows.

@@ -1,0 +1,1 @@
+# capsule::ocp (see README, "Architecture"). Sources are added as the module grows.

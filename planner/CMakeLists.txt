@@ -1,0 +1,1 @@
+# capsule::planner (see README, "Architecture"). Sources are added as the module grows.

@@ -1,0 +1,145 @@
+# CapsuleBot: the default robot of capsule.
+#
+# Source of each value, after its '#':
+#   paper      the CapsuleBot paper (../shared/paper, RA-L 2024), section named;
+#   estimate   not in the paper: how it was estimated follows;
+#   tuned      chosen in capsule's simulator to meet the criteria in README, "Controllers";
+#   calibrated set so that the simulated paper operating points give the paper's table.
+# Units are in the key names; frames are those of README, "Frames and conventions".
+name: capsulebot
+
+body:
+  mass_kg: 1.8                  # paper II-B: "approximately 1.8 kg"
+  # estimate: summed over components: two wheel assemblies (0.13 kg each) at y = +-0.15 m,
+  # two servos (89 g, Table I) at y = +-0.09 m, the rest (1.36 kg, battery 0.48 kg
+  # included) as a 0.20 x 0.12 x 0.20 m box between the wheels.
+  inertia_kg_m2: [0.0142, 0.0107, 0.0142]
+
+geometry:
+  rotor_spacing_m: 0.30         # paper II-B: "distance between the two rotors is about 30 cm"
+  # estimate: the rotor hub sits on the wheel shaft (the tilt axis); the centre of mass is
+  # taken 3 cm above the shaft, so the wheel mode is a self-balancing inverted pendulum
+  # (paper III-B) and H = -0.03 m. To be identified (capsule fit).
+  rotor_height_m: -0.03
+  com_offset_x_m: 0.0           # estimate: the design is symmetric (paper II-B)
+  wheel_radius_m: 0.14          # paper II-B: wheel diameter about 28 cm
+  track_m: 0.30                 # estimate: each wheel is centred on its rotor (paper II-A), so track = D
+  size_m: [0.28, 0.48, 0.28]    # paper II-B: length = height = 28 cm, width about 48 cm
+
+wheels:
+  # estimate: wheel 37.3 g + motor 46.6 g + propeller 9 g (Table I) + slip ring, gear and
+  # bearing (about 37 g) turn with the shaft in wheel mode.
+  mass_kg: 0.13
+  inertia_kg_m2: 0.0006         # estimate: carbon plates' rim at r = 0.14 m dominate
+  yaw_inertia_kg_m2: 0.0003     # estimate: half the axial moment (thin disc)
+  rolling_resistance: 0.06      # estimate: hard carbon wheel edges on indoor floor
+  yaw_damping_n_m_s: 0.02       # estimate: tyre scrub of two narrow contact patches
+
+rotors:
+  # estimate: the paper's noise test ran the rotors at 45-50 % throttle "to simulate the
+  # actual aerial mode" (IV-B); hover thrust 8.83 N per rotor at u = 0.475 with the
+  # curve below gives F_max = 27 N (2.8 kgf), in line with a 1500 KV F90 on 6S with
+  # 7-inch three-blade propellers.
+  max_thrust_n: 27.0
+  min_thrust_n: 0.5             # estimate: idle spin of an armed ESC
+  thrust_curve_quadratic: 0.6   # estimate: typical PX4 THR_MDL_FAC for 5-7 inch propellers
+  thrust_voltage_exponent: 2.0  # estimate: thrust ~ rpm^2 ~ voltage^2 at fixed command
+  time_constant_s: 0.03         # estimate: spin-up of a 7-inch propeller on a 2806 motor
+  drag_torque_coeff_m: 0.015    # estimate: torque/thrust ratio of 7-inch propellers
+  diameter_m: 0.1778            # paper II-A: HQ 7x4x3, 7-inch propeller
+
+servos:
+  # paper II-A: Feetech STS3025BL, 1:1 gear to the shaft.
+  tilt_limit_deg: 40.0          # estimate: a control limit; the shaft itself turns freely
+  rate_limit_deg_s: 400.0       # estimate: STS3025 no-load speed (about 7 rad/s)
+  time_constant_s: 0.02         # estimate: STS3025 position loop
+  torque_limit_n_m: 2.9         # estimate: STS3025 stall torque, 30 kg cm at 12 V
+  speed_limit_rad_s: 7.0        # estimate: STS3025 no-load speed
+  velocity_gain_n_m_s: 1.0      # estimate: stiffness of the servo's speed loop
+
+power:
+  air_density_kg_m3: 1.225      # ISA sea level
+  # calibrated: with motor_esc_efficiency 0.80, the simulated 0.5 m/s flight draws the
+  # paper's 480.6 W (IV-A); the propeller spins inside its wheel, hence the low value.
+  figure_of_merit: 0.553
+  motor_esc_efficiency: 0.80    # estimate: a 45 A ESC and F90 motor at partial load
+  # calibrated: the rest of the paper's 5.2 W rolling at 0.5 m/s on a 1 m circle (IV-A).
+  avionics_w: 2.9
+  servo_idle_w: 0.6             # estimate: STS3025 electronics, powered in both modes
+  servo_torque_constant_n_m_per_a: 1.0  # estimate: 2.9 N m stall at about 2.9 A
+  servo_resistance_ohm: 4.0     # estimate: 12 V / 2.9 A stall
+  servo_gear_efficiency: 0.6    # estimate: small spur gearbox plus the 1:1 transfer gear
+
+battery:
+  full_voltage_v: 25.2          # paper Table I: 6S LiPo, 4.2 V a cell
+  empty_voltage_v: 21.0         # 3.5 V a cell
+  nominal_voltage_v: 22.8       # 3.8 V a cell; the thrust curve's reference
+  capacity_ah: 3.0              # paper Table I: 3000 mAh
+  internal_resistance_ohm: 0.025  # estimate: 75C 6S pack
+
+control:
+  aerial:
+    position_p_1_s2: [2.0, 2.0, 4.0]      # tuned
+    velocity_p_1_s: [3.0, 3.0, 4.0]       # tuned
+    velocity_i_1_s2: [0.5, 0.5, 2.0]      # tuned
+    max_tilt_deg: 30.0                    # tuned
+    max_accel_mps2: 4.0                   # tuned
+    attitude_p_1_s: [8.0, 8.0, 4.0]       # tuned, paper III-A attitude P loop
+    rate_p: [0.30, 0.22, 0.20]            # tuned, paper III-A rate PID
+    rate_i: [0.40, 0.30, 0.20]            # tuned
+    rate_d: [0.004, 0.003, 0.0]           # tuned
+    rate_integral_limit_n_m: [0.2, 0.2, 0.2]  # tuned
+    max_rate_rad_s: 6.0                   # tuned
+  terrestrial:
+    velocity_gain_rad_per_mps: 0.3        # tuned, paper III-B K_v^terr
+    velocity_i_rad_per_m: 0.1             # tuned
+    max_pitch_ref_deg: 20.0               # tuned
+    pitch_p: 40.0                         # tuned, K_p^terr
+    pitch_i: 0.0                          # tuned, K_i^terr
+    pitch_d: 3.0                          # tuned, K_d^terr
+    yaw_rate_gain: 2.0                    # tuned, K_gamma^terr
+  transition:
+    balance_p: 40.0                       # tuned, paper III-B K^bal
+    balance_i: 0.0
+    balance_d: 3.0
+    position_p: 1.5                       # tuned, K^pos
+    position_i: 0.0
+    position_d: 0.2
+    k_delta: 1.0                          # tuned, signal combiner
+    k_x: 1.0
+    done_tolerance_deg: 2.0               # issue criterion: rotors within 2 degrees of vertical
+    done_hold_s: 0.2
+  mode:
+    spinup_s: 1.0                         # planning.takeoff_spinup_s's default
+    takeoff_climb_mps: 0.5
+    landing_descent_mps: 0.4
+    max_touchdown_speed_mps: 1.0
+
+planning:
+  wheel_power_w: 5.2            # paper IV-A, Table "Power/Efficiency"
+  wheel_speed_mps: 0.5          # paper IV-A
+  wheel_climb_efficiency: 0.5   # estimate
+  air_power_w: 480.6            # paper IV-A, Table "Power/Efficiency"
+  air_speed_mps: 1.0            # estimate: a cruise speed for mapped indoor and near-ground flight
+  air_climb_efficiency: 0.5     # estimate
+  takeoff_align_s: 2.0          # estimate: the paper's transitional state (III-B)
+  takeoff_spinup_s: 1.0         # estimate
+  landing_s: 1.0                # estimate
+  time_weight_j_per_s: 0.0
+  air_noise_db_at_1m: 85.4      # paper IV-B
+  wheel_noise_db_at_1m: 53.1    # paper IV-B
+
+maps:
+  unknown_space: obstacle       # the robot neither flies nor rolls through unobserved space
+  max_slope_deg: 12.0           # paper IV-C climbed about 10 degrees
+  max_step_m: 0.03              # paper IV-C rolled over 2-3 cm blocks
+  clearance_margin_m: 0.05
+
+sim:
+  control_rate_hz: 400.0        # paper II-B: attitude estimate at 400 Hz
+  substeps: 1                   # RK4 steps per control period
+  gyro_noise_rad_s: 0.0         # off by default; ICM20608: about 0.002 rad/s at 400 Hz
+  accel_noise_mps2: 0.0         # off by default; ICM20608: about 0.014 m/s^2 at 400 Hz
+  gyro_bias_rad_s: 0.0
+  accel_bias_mps2: 0.0
+  sensor_delay_s: 0.0

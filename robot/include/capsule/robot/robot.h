@@ -1,0 +1,168 @@
+// The robot description: every number capsule knows about one CapsuleBot.
+//
+// One plain aggregate, read from a YAML robot file (robot_file.h) and passed by
+// const reference to every module. SI units throughout; a field whose unit is not
+// obvious carries it in its name. Frames (README, "Frames and conventions"):
+//   W  world/map frame, z up (x, y horizontal), origin of the map;
+//   B  body frame at the centre of mass: x forward, y left (along the wheel axle,
+//      towards rotor 1), z up (FLU). Rotor 1 is the left rotor (+y_B), rotor 2 the
+//      right one (-y_B). Tilt angle theta_i > 0 turns rotor i's thrust from +z_B
+//      towards +x_B (a positive rotation about +y_B).
+#pragma once
+
+#include <array>
+#include <string>
+
+namespace capsule::robot {
+
+struct Body {
+  double mass_kg = 0;                           // total mass, wheels included
+  std::array<double, 3> inertia_kg_m2{};        // diagonal of J_B about the COM
+};
+
+struct Geometry {
+  double rotor_spacing_m = 0;     // D: distance between the two rotor hubs (along y_B)
+  double rotor_height_m = 0;      // H: height of the rotor hubs (on the wheel axle) above the COM, z_B
+  double com_offset_x_m = 0;      // COM ahead of the axle along x_B
+  double wheel_radius_m = 0;
+  double track_m = 0;             // distance between the two wheels' contact points
+  std::array<double, 3> size_m{}; // body box: length (x), width (y), height (z)
+};
+
+struct Wheels {
+  double mass_kg = 0;              // one wheel assembly turning with the shaft
+  double inertia_kg_m2 = 0;        // one wheel assembly about the axle
+  double yaw_inertia_kg_m2 = 0;    // one wheel assembly about a vertical diameter
+  double rolling_resistance = 0;   // C_rr: rolling force = C_rr * normal force
+  double yaw_damping_n_m_s = 0;    // tyre scrub torque per yaw rate
+};
+
+struct Rotors {
+  double max_thrust_n = 0;          // one rotor at full command and nominal voltage
+  double min_thrust_n = 0;          // one rotor at idle (armed)
+  double thrust_curve_quadratic = 0;// k in F = F_max ((1-k) u + k u^2), u in [0,1]
+  double thrust_voltage_exponent = 0;// F scales with (V / V_nominal)^e; 0 ignores voltage
+  double time_constant_s = 0;       // first-order lag from commanded to actual thrust
+  double drag_torque_coeff_m = 0;   // c_q: reaction torque = c_q * F about the rotor axis
+  double diameter_m = 0;
+};
+
+struct Servos {
+  double tilt_limit_deg = 0;        // |theta_i| in the air
+  double rate_limit_deg_s = 0;      // |theta_i dot| in the air
+  double time_constant_s = 0;       // first-order lag of the tilt position loop
+  double torque_limit_n_m = 0;      // at the wheel shaft (1:1 gear)
+  double speed_limit_rad_s = 0;     // wheel speed relative to the body
+  double velocity_gain_n_m_s = 0;   // servo speed loop: torque per (rad/s) of speed error
+};
+
+struct Power {
+  double air_density_kg_m3 = 0;
+  double figure_of_merit = 0;       // rotor: ideal induced power / shaft power
+  double motor_esc_efficiency = 0;  // shaft power / electrical power
+  double avionics_w = 0;            // flight controller, receiver, ESC standby; both modes
+  double servo_idle_w = 0;          // one servo's electronics, powered in both modes
+  double servo_torque_constant_n_m_per_a = 0;  // at the shaft
+  double servo_resistance_ohm = 0;
+  double servo_gear_efficiency = 0;
+};
+
+struct Battery {
+  double full_voltage_v = 0;
+  double empty_voltage_v = 0;
+  double nominal_voltage_v = 0;     // thrust curve reference voltage
+  double capacity_ah = 0;
+  double internal_resistance_ohm = 0;
+};
+
+struct AerialControl {
+  std::array<double, 3> position_p_1_s2{};   // acceleration per metre of position error
+  std::array<double, 3> velocity_p_1_s{};    // acceleration per m/s of velocity error
+  std::array<double, 3> velocity_i_1_s2{};   // integral of velocity error
+  double max_tilt_deg = 0;                   // attitude the position loop may ask for
+  double max_accel_mps2 = 0;                 // horizontal acceleration the position loop may ask for
+  std::array<double, 3> attitude_p_1_s{};    // K_p^att, per axis
+  std::array<double, 3> rate_p{};            // K_p^rt  [N m s/rad], per axis
+  std::array<double, 3> rate_i{};            // K_i^rt  [N m/rad]
+  std::array<double, 3> rate_d{};            // K_d^rt  [N m s^2/rad]
+  std::array<double, 3> rate_integral_limit_n_m{};  // anti-windup clamp on the I term
+  double max_rate_rad_s = 0;                 // clamp on the attitude loop's output
+};
+
+struct TerrestrialControl {
+  double velocity_gain_rad_per_mps = 0;  // K_v^terr: pitch reference per m/s of error
+  double max_pitch_ref_deg = 0;
+  double pitch_p = 0;                    // K_p^terr: wheel rad/s per rad of pitch error
+  double pitch_i = 0;                    // K_i^terr
+  double pitch_d = 0;                    // K_d^terr
+  double yaw_rate_gain = 0;              // K_gamma^terr: wheel rad/s per rad/s of yaw-rate error
+  double velocity_i_rad_per_m = 0;       // integral of velocity error into the pitch reference
+};
+
+struct TransitionControl {
+  double balance_p = 0, balance_i = 0, balance_d = 0;    // K^bal, on pitch (rad)
+  double position_p = 0, position_i = 0, position_d = 0; // K^pos, on servo angle (rad)
+  double k_delta = 0, k_x = 0;                           // signal combiner weights
+  double done_tolerance_deg = 0;                         // rotors this close to vertical ...
+  double done_hold_s = 0;                                // ... for this long ends the transition
+};
+
+struct ModeControl {
+  double spinup_s = 0;            // rotor ramp from idle to hover thrust before lift-off
+  double takeoff_climb_mps = 0;   // vertical speed commanded after lift-off
+  double landing_descent_mps = 0; // vertical speed commanded while landing
+  double max_touchdown_speed_mps = 0;  // faster contact counts as a crash in the simulator
+};
+
+struct Control {
+  AerialControl aerial;
+  TerrestrialControl terrestrial;
+  TransitionControl transition;
+  ModeControl mode;
+};
+
+struct Planning {
+  double wheel_power_w = 0, wheel_speed_mps = 0, wheel_climb_efficiency = 0;
+  double air_power_w = 0, air_speed_mps = 0, air_climb_efficiency = 0;
+  double takeoff_align_s = 0, takeoff_spinup_s = 0, landing_s = 0;
+  double time_weight_j_per_s = 0;
+  double air_noise_db_at_1m = 0, wheel_noise_db_at_1m = 0;
+};
+
+enum class UnknownSpace { kObstacle, kFree };
+
+struct MapRules {
+  UnknownSpace unknown_space = UnknownSpace::kObstacle;
+  double max_slope_deg = 0;
+  double max_step_m = 0;
+  double clearance_margin_m = 0;   // above the robot's height, and around it in the air
+};
+
+struct Simulation {
+  double control_rate_hz = 0;       // onboard loop rate (the paper's 400 Hz)
+  int substeps = 0;                 // RK4 steps per control period
+  double gyro_noise_rad_s = 0;      // white noise sigma per sample
+  double accel_noise_mps2 = 0;
+  double gyro_bias_rad_s = 0;       // constant bias sigma, drawn per run
+  double accel_bias_mps2 = 0;
+  double sensor_delay_s = 0;
+};
+
+struct Robot {
+  std::string name;
+  Body body;
+  Geometry geometry;
+  Wheels wheels;
+  Rotors rotors;
+  Servos servos;
+  Power power;
+  Battery battery;
+  Control control;
+  Planning planning;
+  MapRules maps;
+  Simulation sim;
+};
+
+constexpr double kGravity = 9.80665;  // m/s^2, standard gravity
+
+}  // namespace capsule::robot

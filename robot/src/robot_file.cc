@@ -1,0 +1,436 @@
+#include "capsule/robot/robot_file.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <type_traits>
+
+namespace capsule::robot {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Range {
+  double min = -kInf;
+  double max = kInf;
+};
+
+// The one list of every key of the robot file: its place in Robot and its range.
+// Loading, --set, validation, parameter access and writing all walk this list.
+template <class R, class V>
+void VisitFields(R& r, V&& v) {
+  v("name", r.name, Range{});
+  v("body.mass_kg", r.body.mass_kg, Range{0.05, 100});
+  v("body.inertia_kg_m2", r.body.inertia_kg_m2, Range{1e-6, 10});
+  v("geometry.rotor_spacing_m", r.geometry.rotor_spacing_m, Range{0.02, 5});
+  v("geometry.rotor_height_m", r.geometry.rotor_height_m, Range{-1, 1});
+  v("geometry.com_offset_x_m", r.geometry.com_offset_x_m, Range{-0.5, 0.5});
+  v("geometry.wheel_radius_m", r.geometry.wheel_radius_m, Range{0.01, 1});
+  v("geometry.track_m", r.geometry.track_m, Range{0.02, 5});
+  v("geometry.size_m", r.geometry.size_m, Range{0.01, 10});
+  v("wheels.mass_kg", r.wheels.mass_kg, Range{0, 50});
+  v("wheels.inertia_kg_m2", r.wheels.inertia_kg_m2, Range{1e-7, 10});
+  v("wheels.yaw_inertia_kg_m2", r.wheels.yaw_inertia_kg_m2, Range{1e-7, 10});
+  v("wheels.rolling_resistance", r.wheels.rolling_resistance, Range{0, 1});
+  v("wheels.yaw_damping_n_m_s", r.wheels.yaw_damping_n_m_s, Range{0, 100});
+  v("rotors.max_thrust_n", r.rotors.max_thrust_n, Range{0.01, 1000});
+  v("rotors.min_thrust_n", r.rotors.min_thrust_n, Range{0, 1000});
+  v("rotors.thrust_curve_quadratic", r.rotors.thrust_curve_quadratic, Range{0, 1});
+  v("rotors.thrust_voltage_exponent", r.rotors.thrust_voltage_exponent, Range{0, 4});
+  v("rotors.time_constant_s", r.rotors.time_constant_s, Range{1e-4, 2});
+  v("rotors.drag_torque_coeff_m", r.rotors.drag_torque_coeff_m, Range{0, 1});
+  v("rotors.diameter_m", r.rotors.diameter_m, Range{0.01, 3});
+  v("servos.tilt_limit_deg", r.servos.tilt_limit_deg, Range{0.1, 89});
+  v("servos.rate_limit_deg_s", r.servos.rate_limit_deg_s, Range{0.1, 10000});
+  v("servos.time_constant_s", r.servos.time_constant_s, Range{1e-4, 2});
+  v("servos.torque_limit_n_m", r.servos.torque_limit_n_m, Range{1e-3, 1000});
+  v("servos.speed_limit_rad_s", r.servos.speed_limit_rad_s, Range{0.01, 1000});
+  v("servos.velocity_gain_n_m_s", r.servos.velocity_gain_n_m_s, Range{1e-4, 1000});
+  v("power.air_density_kg_m3", r.power.air_density_kg_m3, Range{0.3, 2});
+  v("power.figure_of_merit", r.power.figure_of_merit, Range{0.05, 1});
+  v("power.motor_esc_efficiency", r.power.motor_esc_efficiency, Range{0.05, 1});
+  v("power.avionics_w", r.power.avionics_w, Range{0, 1000});
+  v("power.servo_idle_w", r.power.servo_idle_w, Range{0, 1000});
+  v("power.servo_torque_constant_n_m_per_a", r.power.servo_torque_constant_n_m_per_a,
+    Range{1e-4, 100});
+  v("power.servo_resistance_ohm", r.power.servo_resistance_ohm, Range{0, 1000});
+  v("power.servo_gear_efficiency", r.power.servo_gear_efficiency, Range{0.05, 1});
+  v("battery.full_voltage_v", r.battery.full_voltage_v, Range{1, 200});
+  v("battery.empty_voltage_v", r.battery.empty_voltage_v, Range{1, 200});
+  v("battery.nominal_voltage_v", r.battery.nominal_voltage_v, Range{1, 200});
+  v("battery.capacity_ah", r.battery.capacity_ah, Range{0.01, 1000});
+  v("battery.internal_resistance_ohm", r.battery.internal_resistance_ohm, Range{0, 10});
+  auto& a = r.control.aerial;
+  v("control.aerial.position_p_1_s2", a.position_p_1_s2, Range{0, 1000});
+  v("control.aerial.velocity_p_1_s", a.velocity_p_1_s, Range{0, 1000});
+  v("control.aerial.velocity_i_1_s2", a.velocity_i_1_s2, Range{0, 1000});
+  v("control.aerial.max_tilt_deg", a.max_tilt_deg, Range{1, 80});
+  v("control.aerial.max_accel_mps2", a.max_accel_mps2, Range{0.1, 100});
+  v("control.aerial.attitude_p_1_s", a.attitude_p_1_s, Range{0, 1000});
+  v("control.aerial.rate_p", a.rate_p, Range{0, 1000});
+  v("control.aerial.rate_i", a.rate_i, Range{0, 1000});
+  v("control.aerial.rate_d", a.rate_d, Range{0, 1000});
+  v("control.aerial.rate_integral_limit_n_m", a.rate_integral_limit_n_m, Range{0, 1000});
+  v("control.aerial.max_rate_rad_s", a.max_rate_rad_s, Range{0.1, 100});
+  auto& t = r.control.terrestrial;
+  v("control.terrestrial.velocity_gain_rad_per_mps", t.velocity_gain_rad_per_mps,
+    Range{-100, 100});
+  v("control.terrestrial.velocity_i_rad_per_m", t.velocity_i_rad_per_m, Range{-100, 100});
+  v("control.terrestrial.max_pitch_ref_deg", t.max_pitch_ref_deg, Range{0, 60});
+  v("control.terrestrial.pitch_p", t.pitch_p, Range{-1000, 1000});
+  v("control.terrestrial.pitch_i", t.pitch_i, Range{-1000, 1000});
+  v("control.terrestrial.pitch_d", t.pitch_d, Range{-1000, 1000});
+  v("control.terrestrial.yaw_rate_gain", t.yaw_rate_gain, Range{-1000, 1000});
+  auto& x = r.control.transition;
+  v("control.transition.balance_p", x.balance_p, Range{-1000, 1000});
+  v("control.transition.balance_i", x.balance_i, Range{-1000, 1000});
+  v("control.transition.balance_d", x.balance_d, Range{-1000, 1000});
+  v("control.transition.position_p", x.position_p, Range{-1000, 1000});
+  v("control.transition.position_i", x.position_i, Range{-1000, 1000});
+  v("control.transition.position_d", x.position_d, Range{-1000, 1000});
+  v("control.transition.k_delta", x.k_delta, Range{0, 100});
+  v("control.transition.k_x", x.k_x, Range{0, 100});
+  v("control.transition.done_tolerance_deg", x.done_tolerance_deg, Range{0.01, 45});
+  v("control.transition.done_hold_s", x.done_hold_s, Range{0, 10});
+  auto& m = r.control.mode;
+  v("control.mode.spinup_s", m.spinup_s, Range{0.01, 30});
+  v("control.mode.takeoff_climb_mps", m.takeoff_climb_mps, Range{0.01, 20});
+  v("control.mode.landing_descent_mps", m.landing_descent_mps, Range{0.01, 20});
+  v("control.mode.max_touchdown_speed_mps", m.max_touchdown_speed_mps, Range{0.01, 20});
+  auto& p = r.planning;
+  v("planning.wheel_power_w", p.wheel_power_w, Range{0, 1e5});
+  v("planning.wheel_speed_mps", p.wheel_speed_mps, Range{1e-3, 100});
+  v("planning.wheel_climb_efficiency", p.wheel_climb_efficiency, Range{1e-3, 1});
+  v("planning.air_power_w", p.air_power_w, Range{0, 1e6});
+  v("planning.air_speed_mps", p.air_speed_mps, Range{1e-3, 100});
+  v("planning.air_climb_efficiency", p.air_climb_efficiency, Range{1e-3, 1});
+  v("planning.takeoff_align_s", p.takeoff_align_s, Range{0, 600});
+  v("planning.takeoff_spinup_s", p.takeoff_spinup_s, Range{0, 600});
+  v("planning.landing_s", p.landing_s, Range{0, 600});
+  v("planning.time_weight_j_per_s", p.time_weight_j_per_s, Range{0, 1e6});
+  v("planning.air_noise_db_at_1m", p.air_noise_db_at_1m, Range{0, 200});
+  v("planning.wheel_noise_db_at_1m", p.wheel_noise_db_at_1m, Range{0, 200});
+  v("maps.unknown_space", r.maps.unknown_space, Range{});
+  v("maps.max_slope_deg", r.maps.max_slope_deg, Range{0, 60});
+  v("maps.max_step_m", r.maps.max_step_m, Range{0, 1});
+  v("maps.clearance_margin_m", r.maps.clearance_margin_m, Range{0, 5});
+  v("sim.control_rate_hz", r.sim.control_rate_hz, Range{10, 100000});
+  v("sim.substeps", r.sim.substeps, Range{1, 1000});
+  v("sim.gyro_noise_rad_s", r.sim.gyro_noise_rad_s, Range{0, 10});
+  v("sim.accel_noise_mps2", r.sim.accel_noise_mps2, Range{0, 100});
+  v("sim.gyro_bias_rad_s", r.sim.gyro_bias_rad_s, Range{0, 10});
+  v("sim.accel_bias_mps2", r.sim.accel_bias_mps2, Range{0, 100});
+  v("sim.sensor_delay_s", r.sim.sensor_delay_s, Range{0, 1});
+}
+
+[[noreturn]] void Fail(const std::string& origin, const std::string& key,
+                       const std::string& what) {
+  throw RobotFileError(origin + ": " + (key.empty() ? "" : "'" + key + "': ") + what);
+}
+
+void CheckRange(double value, const Range& range, const std::string& origin,
+                const std::string& key) {
+  if (!std::isfinite(value)) Fail(origin, key, "value is not a finite number");
+  if (value < range.min || value > range.max) {
+    std::ostringstream s;
+    s << "value " << value << " is outside [" << range.min << ", " << range.max << "]";
+    Fail(origin, key, s.str());
+  }
+}
+
+double ReadDouble(const YAML::Node& n, const std::string& origin, const std::string& key) {
+  if (!n.IsScalar()) Fail(origin, key, "expected a number");
+  try {
+    return n.as<double>();
+  } catch (const YAML::Exception&) {
+    Fail(origin, key, "expected a number, got '" + n.Scalar() + "'");
+  }
+}
+
+// Reads one YAML value into a field of the right type.
+struct Reader {
+  const std::string& origin;
+  const std::string& key;
+  const YAML::Node& node;
+
+  void operator()(double& out) { out = ReadDouble(node, origin, key); }
+  void operator()(int& out) {
+    double d = ReadDouble(node, origin, key);
+    if (d != std::floor(d)) Fail(origin, key, "expected a whole number");
+    out = static_cast<int>(d);
+  }
+  void operator()(std::array<double, 3>& out) {
+    if (!node.IsSequence() || node.size() != 3) Fail(origin, key, "expected a list of 3 numbers");
+    for (int i = 0; i < 3; ++i) out[i] = ReadDouble(node[i], origin, key);
+  }
+  void operator()(std::string& out) {
+    if (!node.IsScalar()) Fail(origin, key, "expected a text value");
+    out = node.Scalar();
+  }
+  void operator()(UnknownSpace& out) {
+    if (!node.IsScalar()) Fail(origin, key, "expected 'obstacle' or 'free'");
+    if (node.Scalar() == "obstacle") {
+      out = UnknownSpace::kObstacle;
+    } else if (node.Scalar() == "free") {
+      out = UnknownSpace::kFree;
+    } else {
+      Fail(origin, key, "expected 'obstacle' or 'free', got '" + node.Scalar() + "'");
+    }
+  }
+};
+
+void CheckFieldRange(double v, const Range& r, const std::string& o, const std::string& k) {
+  CheckRange(v, r, o, k);
+}
+void CheckFieldRange(int v, const Range& r, const std::string& o, const std::string& k) {
+  CheckRange(v, r, o, k);
+}
+void CheckFieldRange(const std::array<double, 3>& v, const Range& r, const std::string& o,
+                     const std::string& k) {
+  for (double x : v) CheckRange(x, r, o, k);
+}
+void CheckFieldRange(const std::string&, const Range&, const std::string&, const std::string&) {}
+void CheckFieldRange(UnknownSpace, const Range&, const std::string&, const std::string&) {}
+
+// Flattens nested mappings into dotted keys ("control.aerial.rate_p").
+void Flatten(const YAML::Node& node, const std::string& prefix,
+             std::map<std::string, YAML::Node>& out, const std::string& origin) {
+  if (!node.IsMap()) Fail(origin, prefix, "expected a mapping of keys");
+  for (const auto& kv : node) {
+    const std::string key = (prefix.empty() ? "" : prefix + ".") + kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      Flatten(kv.second, key, out, origin);
+    } else {
+      if (out.count(key)) Fail(origin, key, "key given twice");
+      out[key] = kv.second;
+    }
+  }
+}
+
+bool IsKnownPrefix(const std::string& key) {
+  bool known = false;
+  Robot dummy;
+  VisitFields(dummy, [&](const std::string& k, auto&, const Range&) {
+    if (k.rfind(key + ".", 0) == 0) known = true;
+  });
+  return known;
+}
+
+std::string YamlOf(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+struct Writer {
+  std::string operator()(double v) const { return YamlOf(v); }
+  std::string operator()(int v) const { return std::to_string(v); }
+  std::string operator()(const std::array<double, 3>& v) const {
+    return "[" + YamlOf(v[0]) + ", " + YamlOf(v[1]) + ", " + YamlOf(v[2]) + "]";
+  }
+  std::string operator()(const std::string& v) const {
+    YAML::Emitter e;
+    e << v;
+    return e.c_str();
+  }
+  std::string operator()(UnknownSpace v) const {
+    return v == UnknownSpace::kObstacle ? "obstacle" : "free";
+  }
+};
+
+// Splits "body.inertia_kg_m2[1]" into its key and index (-1 without index).
+std::pair<std::string, int> SplitIndex(const std::string& key) {
+  auto open = key.find('[');
+  if (open == std::string::npos || key.back() != ']') return {key, -1};
+  int index = -1;
+  try {
+    index = std::stoi(key.substr(open + 1, key.size() - open - 2));
+  } catch (const std::exception&) {
+    throw RobotFileError("parameter '" + key + "': bad index");
+  }
+  return {key.substr(0, open), index};
+}
+
+template <class R>
+auto* ScalarPointer(R& robot, const std::string& full_key) {
+  auto [key, index] = SplitIndex(full_key);
+  using Ptr = std::conditional_t<std::is_const_v<R>, const double*, double*>;
+  Ptr result = nullptr;
+  bool found = false;
+  VisitFields(robot, [&](const std::string& k, auto& field, const Range&) {
+    if (k != key) return;
+    found = true;
+    using F = std::decay_t<decltype(field)>;
+    if constexpr (std::is_same_v<F, double>) {
+      if (index < 0) result = &field;
+    } else if constexpr (std::is_same_v<F, std::array<double, 3>>) {
+      if (index >= 0 && index < 3) result = &field[index];
+    }
+  });
+  if (!found) throw RobotFileError("parameter '" + full_key + "': no such key in the robot file");
+  if (!result) throw RobotFileError("parameter '" + full_key + "': not a number (arrays need [i])");
+  return result;
+}
+
+}  // namespace
+
+Robot ParseRobotYaml(const std::string& text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw RobotFileError(origin + ": not valid YAML: " + e.what());
+  }
+  if (!root.IsMap()) throw RobotFileError(origin + ": expected a mapping of sections");
+  std::map<std::string, YAML::Node> values;
+  Flatten(root, "", values, origin);
+
+  Robot robot;
+  std::set<std::string> used;
+  VisitFields(robot, [&](const std::string& key, auto& field, const Range&) {
+    auto it = values.find(key);
+    if (it == values.end()) Fail(origin, key, "missing value");
+    Reader{origin, key, it->second}(field);
+    used.insert(key);
+  });
+  for (const auto& kv : values) {
+    if (!used.count(kv.first)) Fail(origin, kv.first, "unknown key");
+  }
+  Validate(robot, origin);
+  return robot;
+}
+
+Robot LoadRobot(const std::string& path, const std::vector<std::string>& overrides) {
+  Robot robot;
+  std::string origin = "robot file " + (path.empty() ? std::string("capsulebot.yaml (built in)") : path);
+  if (path.empty()) {
+    robot = ParseRobotYaml(DefaultRobotYaml(), origin);
+  } else {
+    std::ifstream in(path);
+    if (!in) throw RobotFileError(origin + ": cannot open the file");
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    robot = ParseRobotYaml(buffer.str(), origin);
+  }
+  for (const auto& assignment : overrides) ApplyOverride(robot, assignment);
+  if (!overrides.empty()) Validate(robot, origin + " with --set overrides");
+  return robot;
+}
+
+void ApplyOverride(Robot& robot, const std::string& assignment) {
+  const std::string origin = "--set " + assignment;
+  auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw RobotFileError(origin + ": expected section.key=value");
+  }
+  const std::string key = assignment.substr(0, eq);
+  YAML::Node node;
+  try {
+    node = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw RobotFileError(origin + ": value is not valid YAML: " + e.what());
+  }
+  bool found = false;
+  VisitFields(robot, [&](const std::string& k, auto& field, const Range& range) {
+    if (k != key) return;
+    found = true;
+    Reader{origin, key, node}(field);
+    CheckFieldRange(field, range, origin, key);
+  });
+  if (!found) {
+    Fail(origin, key, IsKnownPrefix(key) ? "is a section, not a value" : "unknown key");
+  }
+}
+
+void Validate(const Robot& r, const std::string& origin) {
+  VisitFields(r, [&](const std::string& key, const auto& field, const Range& range) {
+    CheckFieldRange(field, range, origin, key);
+  });
+  const auto& g = r.geometry;
+  const auto& J = r.body.inertia_kg_m2;
+  for (int i = 0; i < 3; ++i) {
+    if (J[i] > J[(i + 1) % 3] + J[(i + 2) % 3] * (1 + 1e-9)) {
+      Fail(origin, "body.inertia_kg_m2",
+           "inconsistent: each principal moment must not exceed the sum of the other two");
+    }
+  }
+  if (2 * r.wheels.mass_kg >= r.body.mass_kg) {
+    Fail(origin, "wheels.mass_kg", "inconsistent: two wheels weigh as much as the whole robot");
+  }
+  if (g.rotor_spacing_m > g.size_m[1]) {
+    Fail(origin, "geometry.rotor_spacing_m", "inconsistent: wider than the body (geometry.size_m[1])");
+  }
+  if (g.track_m > g.size_m[1]) {
+    Fail(origin, "geometry.track_m", "inconsistent: wider than the body (geometry.size_m[1])");
+  }
+  if (2 * g.wheel_radius_m > g.size_m[2] * 1.001) {
+    Fail(origin, "geometry.wheel_radius_m", "inconsistent: wheel taller than the body (geometry.size_m[2])");
+  }
+  if (std::abs(g.rotor_height_m) >= g.wheel_radius_m) {
+    Fail(origin, "geometry.rotor_height_m", "inconsistent: the axle must lie inside the wheel radius of the COM");
+  }
+  if (r.rotors.diameter_m > 2 * g.wheel_radius_m) {
+    Fail(origin, "rotors.diameter_m", "inconsistent: the propeller must fit inside its wheel");
+  }
+  if (r.rotors.min_thrust_n >= r.rotors.max_thrust_n) {
+    Fail(origin, "rotors.min_thrust_n", "inconsistent: not below rotors.max_thrust_n");
+  }
+  if (2 * r.rotors.max_thrust_n <= r.body.mass_kg * kGravity) {
+    Fail(origin, "rotors.max_thrust_n", "inconsistent: two rotors cannot lift body.mass_kg");
+  }
+  const auto& b = r.battery;
+  if (!(b.empty_voltage_v < b.nominal_voltage_v && b.nominal_voltage_v <= b.full_voltage_v)) {
+    Fail(origin, "battery.nominal_voltage_v", "inconsistent: need empty < nominal <= full voltage");
+  }
+  if (r.control.aerial.max_tilt_deg >= 89) {
+    Fail(origin, "control.aerial.max_tilt_deg", "must be below 89 degrees");
+  }
+}
+
+std::vector<std::string> RobotKeys() {
+  std::vector<std::string> keys;
+  Robot dummy;
+  VisitFields(dummy, [&](const std::string& k, auto&, const Range&) { keys.push_back(k); });
+  return keys;
+}
+
+double GetParameter(const Robot& robot, const std::string& key) {
+  return *ScalarPointer(robot, key);
+}
+
+void SetParameter(Robot& robot, const std::string& key, double value) {
+  *ScalarPointer(robot, key) = value;
+}
+
+std::string EmitRobotYaml(const Robot& robot, const std::map<std::string, std::string>& comments) {
+  std::ostringstream out;
+  out << "# capsule robot file (schema: README, \"The robot file\").\n";
+  std::vector<std::string> open;  // the sections currently open
+  VisitFields(robot, [&](const std::string& key, const auto& field, const Range&) {
+    std::vector<std::string> parts;
+    std::stringstream ss(key);
+    for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+    const std::vector<std::string> sections(parts.begin(), parts.end() - 1);
+    size_t common = 0;
+    while (common < open.size() && common < sections.size() && open[common] == sections[common]) {
+      ++common;
+    }
+    for (size_t i = common; i < sections.size(); ++i) {
+      if (i == 0) out << "\n";
+      out << std::string(2 * i, ' ') << sections[i] << ":\n";
+    }
+    open = sections;
+    out << std::string(2 * sections.size(), ' ') << parts.back() << ": " << Writer{}(field);
+    auto c = comments.find(key);
+    if (c != comments.end()) out << "  # " << c->second;
+    out << "\n";
+  });
+  return out.str();
+}
+
+}  // namespace capsule::robot

@@ -1,0 +1,1 @@
+# capsule::sysid (see README, "Architecture"). Sources are added as the module grows.

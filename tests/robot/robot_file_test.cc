@@ -1,0 +1,128 @@
+#include "capsule/robot/robot_file.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+namespace capsule::robot {
+namespace {
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    ParseRobotYaml(yaml, "test.yaml");
+  } catch (const RobotFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return text.replace(pos, from.size(), to);
+}
+
+TEST(RobotFile, DefaultParsesWithThePapersNumbers) {
+  const Robot r = LoadRobot("");
+  EXPECT_EQ(r.name, "capsulebot");
+  EXPECT_DOUBLE_EQ(r.body.mass_kg, 1.8);
+  EXPECT_DOUBLE_EQ(r.geometry.rotor_spacing_m, 0.30);
+  EXPECT_DOUBLE_EQ(r.planning.wheel_power_w, 5.2);
+  EXPECT_DOUBLE_EQ(r.planning.air_power_w, 480.6);
+  EXPECT_EQ(r.maps.unknown_space, UnknownSpace::kObstacle);
+  EXPECT_EQ(r.sim.substeps, 1);
+}
+
+TEST(RobotFile, UnknownKeyIsNamed) {
+  const std::string bad = Replace(DefaultRobotYaml(), "  mass_kg: 1.8", "  mass_kg: 1.8\n  colour: red");
+  EXPECT_NE(ErrorOf(bad).find("'body.colour': unknown key"), std::string::npos) << ErrorOf(bad);
+  EXPECT_NE(ErrorOf(bad).find("test.yaml"), std::string::npos);
+}
+
+TEST(RobotFile, MissingValueIsNamed) {
+  const std::string bad = Replace(DefaultRobotYaml(), "  max_thrust_n: 27.0\n", "");
+  EXPECT_NE(ErrorOf(bad).find("'rotors.max_thrust_n': missing value"), std::string::npos)
+      << ErrorOf(bad);
+}
+
+TEST(RobotFile, NegativeMassIsRejected) {
+  const std::string bad = Replace(DefaultRobotYaml(), "mass_kg: 1.8", "mass_kg: -1.8");
+  EXPECT_NE(ErrorOf(bad).find("'body.mass_kg': value -1.8 is outside"), std::string::npos)
+      << ErrorOf(bad);
+}
+
+TEST(RobotFile, InconsistentGeometryIsRejected) {
+  const std::string bad = Replace(DefaultRobotYaml(), "rotor_spacing_m: 0.30", "rotor_spacing_m: 0.60");
+  EXPECT_NE(ErrorOf(bad).find("'geometry.rotor_spacing_m': inconsistent"), std::string::npos)
+      << ErrorOf(bad);
+  const std::string heavy = Replace(DefaultRobotYaml(), "mass_kg: 1.8", "mass_kg: 6.0");
+  EXPECT_NE(ErrorOf(heavy).find("'rotors.max_thrust_n': inconsistent"), std::string::npos)
+      << ErrorOf(heavy);
+}
+
+TEST(RobotFile, NotANumberIsRejected) {
+  const std::string bad = Replace(DefaultRobotYaml(), "mass_kg: 1.8", "mass_kg: heavy");
+  EXPECT_NE(ErrorOf(bad).find("'body.mass_kg': expected a number"), std::string::npos);
+  EXPECT_NE(ErrorOf("{{{").find("not valid YAML"), std::string::npos);
+  EXPECT_NE(ErrorOf("- a\n- b\n").find("expected a mapping"), std::string::npos);
+}
+
+TEST(RobotFile, OverridesApplyAndValidate) {
+  Robot r = LoadRobot("", {"planning.air_power_w=20", "body.inertia_kg_m2=[0.02, 0.02, 0.03]",
+                           "maps.unknown_space=free"});
+  EXPECT_DOUBLE_EQ(r.planning.air_power_w, 20);
+  EXPECT_DOUBLE_EQ(r.body.inertia_kg_m2[2], 0.03);
+  EXPECT_EQ(r.maps.unknown_space, UnknownSpace::kFree);
+  EXPECT_THROW(LoadRobot("", {"planning.air_power=20"}), RobotFileError);
+  EXPECT_THROW(LoadRobot("", {"planning=20"}), RobotFileError);
+  EXPECT_THROW(LoadRobot("", {"body.mass_kg=-2"}), RobotFileError);
+  EXPECT_THROW(LoadRobot("", {"body.mass_kg"}), RobotFileError);
+  EXPECT_THROW(LoadRobot("", {"maps.unknown_space=maybe"}), RobotFileError);
+  try {
+    LoadRobot("", {"planning.air_power=20"});
+  } catch (const RobotFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set planning.air_power=20"), std::string::npos);
+  }
+}
+
+TEST(RobotFile, MissingFileIsNamed) {
+  try {
+    LoadRobot("/nonexistent/robot.yaml");
+    FAIL();
+  } catch (const RobotFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.yaml: cannot open"), std::string::npos);
+  }
+}
+
+TEST(RobotFile, EmitRoundTrips) {
+  Robot r = LoadRobot("", {"rotors.max_thrust_n=25.5", "geometry.rotor_height_m=-0.021"});
+  const std::string text = EmitRobotYaml(r, {{"rotors.max_thrust_n", "fitted"}});
+  EXPECT_NE(text.find("max_thrust_n: 25.5  # fitted"), std::string::npos);
+  const Robot back = ParseRobotYaml(text, "emitted");
+  for (const auto& key : RobotKeys()) {
+    if (key == "name" || key == "maps.unknown_space" || key == "sim.substeps") continue;
+    if (key.find("inertia_kg_m2") != std::string::npos && key.rfind("body.", 0) == 0) continue;
+    if (key.find("_1_s") != std::string::npos || key.find("rate_") != std::string::npos ||
+        key == "geometry.size_m" || key == "control.aerial.rate_integral_limit_n_m") {
+      continue;  // arrays: checked below
+    }
+    EXPECT_DOUBLE_EQ(GetParameter(back, key), GetParameter(r, key)) << key;
+  }
+  EXPECT_EQ(back.body.inertia_kg_m2, r.body.inertia_kg_m2);
+  EXPECT_EQ(back.control.aerial.rate_p, r.control.aerial.rate_p);
+  EXPECT_EQ(back.name, r.name);
+}
+
+TEST(RobotFile, ParameterAccessByKey) {
+  Robot r = LoadRobot("");
+  EXPECT_DOUBLE_EQ(GetParameter(r, "body.inertia_kg_m2[1]"), r.body.inertia_kg_m2[1]);
+  SetParameter(r, "body.inertia_kg_m2[1]", 0.02);
+  EXPECT_DOUBLE_EQ(r.body.inertia_kg_m2[1], 0.02);
+  EXPECT_THROW(GetParameter(r, "body.inertia_kg_m2"), RobotFileError);
+  EXPECT_THROW(GetParameter(r, "body.nothing"), RobotFileError);
+  EXPECT_THROW(GetParameter(r, "name"), RobotFileError);
+}
+
+}  // namespace
+}  // namespace capsule::robot
