@@ -14,6 +14,9 @@ body:
   # two servos (89 g, Table I) at y = +-0.09 m, the rest (1.36 kg, battery 0.48 kg
   # included) as a 0.20 x 0.12 x 0.20 m box between the wheels.
   inertia_kg_m2: [0.0142, 0.0107, 0.0142]
+  # estimate: 0.5 rho Cd A v linearised at 1 m/s with Cd A = 0.16 m^2 (the 0.48 x 0.28 m
+  # side of the capsule with Cd about 1.2).
+  linear_drag_n_s_m: 0.1
 
 geometry:
   rotor_spacing_m: 0.30         # paper II-B: "distance between the two rotors is about 30 cm"

@@ -26,6 +26,7 @@ void VisitFields(R& r, V&& v) {
   v("name", r.name, Range{});
   v("body.mass_kg", r.body.mass_kg, Range{0.05, 100});
   v("body.inertia_kg_m2", r.body.inertia_kg_m2, Range{1e-6, 10});
+  v("body.linear_drag_n_s_m", r.body.linear_drag_n_s_m, Range{0, 100});
   v("geometry.rotor_spacing_m", r.geometry.rotor_spacing_m, Range{0.02, 5});
   v("geometry.rotor_height_m", r.geometry.rotor_height_m, Range{-1, 1});
   v("geometry.com_offset_x_m", r.geometry.com_offset_x_m, Range{-0.5, 0.5});

@@ -18,6 +18,7 @@ namespace capsule::robot {
 struct Body {
   double mass_kg = 0;                           // total mass, wheels included
   std::array<double, 3> inertia_kg_m2{};        // diagonal of J_B about the COM
+  double linear_drag_n_s_m = 0;                 // aerodynamic drag force per m/s of airspeed
 };
 
 struct Geometry {
