@@ -20,10 +20,13 @@ body:
 
 geometry:
   rotor_spacing_m: 0.30         # paper II-B: "distance between the two rotors is about 30 cm"
-  # estimate: the rotor hub sits on the wheel shaft (the tilt axis); the centre of mass is
-  # taken 3 cm above the shaft, so the wheel mode is a self-balancing inverted pendulum
-  # (paper III-B) and H = -0.03 m. To be identified (capsule fit).
-  rotor_height_m: -0.03
+  # estimate: the rotor hub sits on the wheel shaft (the tilt axis), and the centre of
+  # mass lies above the shaft, so the wheel mode is a self-balancing inverted pendulum
+  # (paper III-B) and H < 0. Holding a slope beta at rest needs a lean delta with
+  # sin(delta) = M r sin(beta) / (M_b l); with the COM 6 cm above the shaft the paper's
+  # 10-degree incline (IV-C) takes a 24-degree lean and the steepest slope is 25 degrees.
+  # To be identified (capsule fit).
+  rotor_height_m: -0.06
   com_offset_x_m: 0.0           # estimate: the design is symmetric (paper II-B)
   wheel_radius_m: 0.14          # paper II-B: wheel diameter about 28 cm
   track_m: 0.30                 # estimate: each wheel is centred on its rotor (paper II-A), so track = D
@@ -96,7 +99,7 @@ control:
   terrestrial:
     velocity_gain_rad_per_mps: 0.3        # tuned, paper III-B K_v^terr
     velocity_i_rad_per_m: 0.1             # tuned
-    max_pitch_ref_deg: 20.0               # tuned
+    max_pitch_ref_deg: 35.0               # tuned
     pitch_p: 40.0                         # tuned, K_p^terr
     pitch_i: 0.0                          # tuned, K_i^terr
     pitch_d: 3.0                          # tuned, K_d^terr
