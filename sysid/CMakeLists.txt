@@ -1,1 +1,21 @@
-# capsule::sysid (see README, "Architecture"). Sources are added as the module grows.
+# capsule::sysid (see README, "Architecture").
+# capsule::logs: the log readers (PX4 ULog, flight-log CSV) and the unified, time-aligned
+# view of a log. It has no Ceres, so `capsule log` and the fuzzer stay light.
+capsule_add_module(logs
+  SOURCES
+    src/ulog.cc
+  PUBLIC_DEPS
+    Eigen3::Eigen
+)
+
+# libFuzzer target for the ULog parser (clang only): cmake -DCAPSULE_BUILD_FUZZERS=ON
+# -DCMAKE_CXX_COMPILER=clang++; run with the corpus in tests/sysid/fuzz_corpus/.
+if(CAPSULE_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CAPSULE_BUILD_FUZZERS needs clang (libFuzzer): set CMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_executable(ulog_fuzzer fuzz/ulog_fuzzer.cc src/ulog.cc)
+  target_include_directories(ulog_fuzzer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_compile_options(ulog_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -g -O1)
+  target_link_options(ulog_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()
