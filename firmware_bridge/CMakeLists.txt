@@ -1,1 +1,19 @@
-# capsule::firmware_bridge (see README, "Architecture"). Sources are added as the module grows.
+# capsule::firmware_bridge: MAVLink v2 codec, transports, streaming, upload and the
+# vehicle endpoint (see docs/firmware_bridge.md). Knows MAVLink and the robot file,
+# nothing of planning or control.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+
+capsule_add_module(firmware_bridge
+  SOURCES
+    src/message_definition.cc
+    src/messages.cc
+    src/signing.cc
+    src/codec.cc
+    src/frames.cc
+    src/setpoints.cc
+  PUBLIC_DEPS
+    capsule::robot
+  PRIVATE_DEPS
+    OpenSSL::Crypto
+    nlohmann_json::nlohmann_json
+)

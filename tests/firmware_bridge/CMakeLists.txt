@@ -1,0 +1,4 @@
+capsule_add_gtest(firmware_bridge_codec_test
+  SOURCES codec_test.cc
+  DEPS capsule::firmware_bridge
+  LABELS firmware_bridge)
