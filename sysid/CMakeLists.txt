@@ -4,6 +4,9 @@
 capsule_add_module(logs
   SOURCES
     src/ulog.cc
+    src/log_series.cc
+    src/flight_csv.cc
+    src/px4_log_series.cc
   PUBLIC_DEPS
     Eigen3::Eigen
 )

@@ -1,0 +1,292 @@
+#include "capsule/sysid/flight_csv.h"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string_view>
+
+namespace capsule::sysid {
+namespace {
+
+struct Group {
+  TimeSeries LogSeries::*member;  // nullptr: checked, not part of LogSeries
+  std::vector<std::string> columns;
+  double lo;
+  double hi;
+  bool allow_empty;
+};
+
+// Ranges are plausibility limits: a value outside is a unit or sign mistake, not a flight.
+const std::vector<Group>& Groups() {
+  static const std::vector<Group> kGroups = {
+      {&LogSeries::gyro_rad_s, {"gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s"}, -100.0, 100.0, false},
+      {&LogSeries::accel_mps2, {"accel_x_mps2", "accel_y_mps2", "accel_z_mps2"}, -1000.0, 1000.0, false},
+      {&LogSeries::attitude_wxyz, {"q_w", "q_x", "q_y", "q_z"}, -1.001, 1.001, false},
+      {&LogSeries::position_m, {"x_m", "y_m", "z_m"}, -1e7, 1e7, false},
+      {&LogSeries::velocity_mps, {"vx_mps", "vy_mps", "vz_mps"}, -1000.0, 1000.0, false},
+      {&LogSeries::motor_cmd, {"motor1_cmd", "motor2_cmd"}, 0.0, 1.0, false},
+      {&LogSeries::thrust_n, {"thrust1_n", "thrust2_n"}, 0.0, 1e4, true},
+      {&LogSeries::servo_cmd_rad, {"servo1_cmd_rad", "servo2_cmd_rad"}, -7.0, 7.0, false},
+      {&LogSeries::servo_rad, {"servo1_rad", "servo2_rad"}, -1e9, 1e9, false},
+      {&LogSeries::servo_rate_rad_s, {"servo1_rate_rad_s", "servo2_rate_rad_s"}, -1e4, 1e4, false},
+      {&LogSeries::wheel_cmd_rad_s, {"wheel1_cmd_rad_s", "wheel2_cmd_rad_s"}, -1e4, 1e4, false},
+      {&LogSeries::battery_v, {"battery_v"}, 0.0, 1000.0, false},
+      {&LogSeries::battery_a, {"battery_a"}, -1e4, 1e4, false},
+      {nullptr, {"power_w"}, -1e7, 1e7, false},
+  };
+  return kGroups;
+}
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string_view> SplitCells(std::string_view line) {
+  std::vector<std::string_view> cells;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    cells.push_back(Trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return cells;
+}
+
+// Where a column sits: its group and component, or t_s / mode.
+struct ColumnSlot {
+  enum Kind { kTime, kMode, kValue } kind;
+  std::size_t group = 0;
+  std::size_t component = 0;
+};
+
+class Parser {
+ public:
+  explicit Parser(const std::string& source) : source_(source) {}
+
+  [[noreturn]] void Fail(std::size_t line, const std::string& what) const {
+    throw FlightCsvError(source_ + ": line " + std::to_string(line) + ": " + what);
+  }
+  [[noreturn]] void FailCell(std::size_t line, std::size_t column, const std::string& name,
+                             const std::string& what) const {
+    throw FlightCsvError(source_ + ": line " + std::to_string(line) + ", column " + std::to_string(column) +
+                         " (" + name + "): " + what);
+  }
+
+  FlightCsv Parse(const std::string& text) {
+    FlightCsv out;
+    out.path = source_;
+    out.series.source = source_;
+    std::size_t line_no = 0;
+    std::size_t pos = 0;
+    bool header_done = false;
+    std::vector<ColumnSlot> slots;  // per cell position; kValue with group == npos: unknown
+    std::vector<std::string> names;
+    std::vector<int> present(Groups().size(), 0);
+    std::vector<std::vector<double>> rows_of_group(Groups().size());
+    std::vector<std::vector<double>> times_of_group(Groups().size());
+    std::vector<double> t_s;
+    std::vector<double> modes;
+    bool has_time = false;
+    bool has_mode = false;
+    std::vector<double> row_values;
+    std::vector<bool> row_empty;
+    while (pos <= text.size()) {
+      std::size_t nl = text.find('\n', pos);
+      if (nl == std::string::npos) nl = text.size();
+      std::string_view line(text.data() + pos, nl - pos);
+      pos = nl + 1;
+      ++line_no;
+      if (Trim(line).empty()) {
+        if (pos > text.size()) break;  // the end
+        // Empty lines at the very end are fine; in the middle they are an error.
+        bool rest_empty = true;
+        for (std::size_t i = pos; i < text.size(); ++i) {
+          if (text[i] != '\n' && text[i] != '\r' && text[i] != ' ') {
+            rest_empty = false;
+            break;
+          }
+        }
+        if (rest_empty) break;
+        Fail(line_no, "empty line inside the file");
+      }
+      const auto cells = SplitCells(line);
+      if (!header_done) {
+        header_done = true;
+        for (std::size_t c = 0; c < cells.size(); ++c) {
+          const std::string name(cells[c]);
+          for (const auto& seen : names) {
+            if (seen == name) FailCell(line_no, c + 1, name, "column appears twice in the header");
+          }
+          names.push_back(name);
+          ColumnSlot slot{ColumnSlot::kValue, kUnknown, 0};
+          if (name == "t_s") {
+            slot.kind = ColumnSlot::kTime;
+            has_time = true;
+          } else if (name == "mode") {
+            slot.kind = ColumnSlot::kMode;
+            has_mode = true;
+          } else {
+            for (std::size_t g = 0; g < Groups().size(); ++g) {
+              for (std::size_t k = 0; k < Groups()[g].columns.size(); ++k) {
+                if (Groups()[g].columns[k] == name) {
+                  slot.group = g;
+                  slot.component = k;
+                  ++present[g];
+                }
+              }
+            }
+          }
+          if (slot.kind == ColumnSlot::kValue && slot.group == kUnknown) {
+            out.warnings.push_back(source_ + ": line 1, column " + std::to_string(c + 1) + ": unknown column '" +
+                                   name + "' ignored (docs/formats.md lists the columns)");
+          } else {
+            out.columns.push_back(name);
+          }
+          slots.push_back(slot);
+        }
+        if (!has_time) Fail(line_no, "missing column t_s (the header must name it)");
+        for (std::size_t g = 0; g < Groups().size(); ++g) {
+          const auto& group = Groups()[g];
+          if (present[g] != 0 && present[g] != static_cast<int>(group.columns.size())) {
+            std::string missing;
+            for (const auto& col : group.columns) {
+              bool found = false;
+              for (const auto& n : names) found = found || n == col;
+              if (!found) missing += (missing.empty() ? "" : ", ") + col;
+            }
+            Fail(line_no, "column group " + group.columns.front() + "... is incomplete: missing " + missing);
+          }
+        }
+        continue;
+      }
+      if (cells.size() != slots.size()) {
+        Fail(line_no, std::to_string(cells.size()) + " cells, the header has " + std::to_string(slots.size()));
+      }
+      row_values.assign(slots.size(), 0.0);
+      row_empty.assign(slots.size(), false);
+      double t = 0.0;
+      for (std::size_t c = 0; c < cells.size(); ++c) {
+        const ColumnSlot& slot = slots[c];
+        if (slot.kind == ColumnSlot::kValue && slot.group == kUnknown) continue;
+        if (slot.kind == ColumnSlot::kMode) {
+          LogMode mode;
+          if (!ParseLogMode(cells[c], &mode)) {
+            FailCell(line_no, c + 1, names[c],
+                     "unknown mode '" + std::string(cells[c]) + "' (wheel, transition, takeoff, air, landing)");
+          }
+          modes.push_back(static_cast<double>(mode));
+          continue;
+        }
+        if (cells[c].empty()) {
+          if (slot.kind == ColumnSlot::kValue && Groups()[slot.group].allow_empty) {
+            row_empty[c] = true;
+            continue;
+          }
+          FailCell(line_no, c + 1, names[c], "empty cell");
+        }
+        const double v = Number(cells[c], line_no, c + 1, names[c]);
+        if (slot.kind == ColumnSlot::kTime) {
+          if (!t_s.empty() && !(v > t_s.back())) {
+            FailCell(line_no, c + 1, names[c], "time " + std::string(cells[c]) + " does not increase");
+          }
+          t = v;
+          continue;
+        }
+        const Group& g = Groups()[slot.group];
+        if (v < g.lo || v > g.hi) {
+          std::ostringstream os;
+          os << "value " << cells[c] << " outside [" << g.lo << ", " << g.hi << "]";
+          FailCell(line_no, c + 1, names[c], os.str());
+        }
+        row_values[c] = v;
+      }
+      t_s.push_back(t);
+      // Gather the row's groups (a thrust group with an empty cell is left out of this row).
+      for (std::size_t g = 0; g < Groups().size(); ++g) {
+        if (present[g] == 0) continue;
+        std::vector<double> comp(Groups()[g].columns.size(), 0.0);
+        bool any_empty = false;
+        for (std::size_t c = 0; c < slots.size(); ++c) {
+          if (slots[c].kind != ColumnSlot::kValue || slots[c].group != g) continue;
+          comp[slots[c].component] = row_values[c];
+          any_empty = any_empty || row_empty[c];
+        }
+        if (any_empty) continue;
+        if (Groups()[g].member == &LogSeries::attitude_wxyz) {
+          const double n = std::sqrt(comp[0] * comp[0] + comp[1] * comp[1] + comp[2] * comp[2] + comp[3] * comp[3]);
+          if (std::abs(n - 1.0) > 1e-3) {
+            std::ostringstream os;
+            os << "quaternion q_w..q_z has norm " << n << ", not 1";
+            Fail(line_no, os.str());
+          }
+        }
+        rows_of_group[g].insert(rows_of_group[g].end(), comp.begin(), comp.end());
+        times_of_group[g].push_back(t);
+      }
+    }
+    if (!header_done) Fail(1, "the file is empty (no header line)");
+    out.rows = t_s.size();
+    if (out.rows == 0) Fail(2, "no data rows after the header");
+    for (std::size_t g = 0; g < Groups().size(); ++g) {
+      const Group& group = Groups()[g];
+      if (present[g] == 0 || group.member == nullptr || times_of_group[g].empty()) continue;
+      TimeSeries& ts = out.series.*group.member;
+      ts.t_s = times_of_group[g];
+      const Eigen::Index dims = static_cast<Eigen::Index>(group.columns.size());
+      ts.values = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          rows_of_group[g].data(), static_cast<Eigen::Index>(ts.t_s.size()), dims);
+      out.series.notes.push_back(group.columns.front() + "...: CSV columns");
+    }
+    if (has_mode) {
+      out.series.mode.t_s = t_s;
+      out.series.mode.values = Eigen::Map<const Eigen::VectorXd>(modes.data(), static_cast<Eigen::Index>(modes.size()));
+    }
+    return out;
+  }
+
+ private:
+  static constexpr std::size_t kUnknown = static_cast<std::size_t>(-1);
+
+  double Number(std::string_view cell, std::size_t line, std::size_t column, const std::string& name) const {
+    std::string_view s = cell;
+    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || ptr != s.data() + s.size()) {
+      FailCell(line, column, name, "'" + std::string(cell) + "' is not a number");
+    }
+    if (!std::isfinite(v)) FailCell(line, column, name, "'" + std::string(cell) + "' is not a finite number");
+    return v;
+  }
+
+  std::string source_;
+};
+
+}  // namespace
+
+const std::vector<std::string>& FlightCsvColumns() {
+  static const std::vector<std::string> kColumns = [] {
+    std::vector<std::string> c = {"t_s", "mode"};
+    for (const auto& g : Groups()) c.insert(c.end(), g.columns.begin(), g.columns.end());
+    return c;
+  }();
+  return kColumns;
+}
+
+FlightCsv ParseFlightCsv(const std::string& text, const std::string& source) {
+  return Parser(source).Parse(text);
+}
+
+FlightCsv ReadFlightCsv(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FlightCsvError(path + ": cannot open the file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ParseFlightCsv(ss.str(), path);
+}
+
+}  // namespace capsule::sysid

@@ -1,0 +1,145 @@
+#include "capsule/sysid/log_series.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace capsule::sysid {
+namespace {
+
+constexpr std::string_view kModeNames[] = {"wheel", "transition", "takeoff", "air", "landing"};
+
+// Index j with t_s[j] <= t < t_s[j+1] (or the last interval for t == end), moving forward
+// from `hint` (the grid is increasing).
+std::size_t Bracket(const std::vector<double>& t_s, double t, std::size_t hint) {
+  std::size_t j = std::min(hint, t_s.size() - 2);
+  while (j + 2 < t_s.size() && t_s[j + 1] <= t) ++j;
+  while (j > 0 && t_s[j] > t) --j;
+  return j;
+}
+
+Eigen::VectorXd Blend(const TimeSeries& s, std::size_t j, double t, Interpolation interpolation) {
+  const double t0 = s.t_s[j];
+  const double t1 = s.t_s[j + 1];
+  if (interpolation == Interpolation::kPrevious) {
+    return (t >= t1 ? s.values.row(j + 1) : s.values.row(j)).transpose();
+  }
+  const double a = t1 > t0 ? std::clamp((t - t0) / (t1 - t0), 0.0, 1.0) : 1.0;
+  Eigen::VectorXd y0 = s.values.row(j).transpose();
+  Eigen::VectorXd y1 = s.values.row(j + 1).transpose();
+  if (interpolation == Interpolation::kQuaternion) {
+    if (y0.dot(y1) < 0.0) y1 = -y1;
+    Eigen::VectorXd q = (1.0 - a) * y0 + a * y1;
+    const double n = q.norm();
+    return n > 0.0 ? Eigen::VectorXd(q / n) : y0;
+  }
+  return (1.0 - a) * y0 + a * y1;
+}
+
+}  // namespace
+
+std::string_view LogModeName(LogMode mode) {
+  const int i = static_cast<int>(mode);
+  return i >= 0 && i < 5 ? kModeNames[i] : "unknown";
+}
+
+bool ParseLogMode(std::string_view text, LogMode* mode) {
+  for (int i = 0; i < 5; ++i) {
+    if (kModeNames[i] == text) {
+      *mode = static_cast<LogMode>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
+double TimeSeries::MeanRateHz() const {
+  if (size() < 2 || end_s() <= begin_s()) return 0.0;
+  return static_cast<double>(size() - 1) / (end_s() - begin_s());
+}
+
+const std::vector<LogSignal>& LogSignals() {
+  static const std::vector<LogSignal> kSignals = {
+      {"gyro_rad_s", &LogSeries::gyro_rad_s, Interpolation::kLinear},
+      {"accel_mps2", &LogSeries::accel_mps2, Interpolation::kLinear},
+      {"attitude_wxyz", &LogSeries::attitude_wxyz, Interpolation::kQuaternion},
+      {"position_m", &LogSeries::position_m, Interpolation::kLinear},
+      {"velocity_mps", &LogSeries::velocity_mps, Interpolation::kLinear},
+      {"motor_cmd", &LogSeries::motor_cmd, Interpolation::kLinear},
+      {"thrust_n", &LogSeries::thrust_n, Interpolation::kLinear},
+      {"servo_cmd_rad", &LogSeries::servo_cmd_rad, Interpolation::kLinear},
+      {"servo_rad", &LogSeries::servo_rad, Interpolation::kLinear},
+      {"servo_rate_rad_s", &LogSeries::servo_rate_rad_s, Interpolation::kLinear},
+      {"wheel_cmd_rad_s", &LogSeries::wheel_cmd_rad_s, Interpolation::kLinear},
+      {"battery_v", &LogSeries::battery_v, Interpolation::kLinear},
+      {"battery_a", &LogSeries::battery_a, Interpolation::kLinear},
+      {"mode", &LogSeries::mode, Interpolation::kPrevious},
+  };
+  return kSignals;
+}
+
+Eigen::VectorXd Interpolate(const TimeSeries& series, double t_s, Interpolation interpolation) {
+  if (series.empty() || t_s < series.begin_s() || t_s > series.end_s()) {
+    std::ostringstream os;
+    os << "time " << t_s << " s is outside the series";
+    if (!series.empty()) os << " [" << series.begin_s() << ", " << series.end_s() << "] s";
+    throw std::out_of_range(os.str());
+  }
+  if (series.size() == 1) return series.values.row(0).transpose();
+  return Blend(series, Bracket(series.t_s, t_s, 0), t_s, interpolation);
+}
+
+AlignedLog AlignLog(const LogSeries& log, const AlignOptions& options) {
+  if (!(options.rate_hz > 0.0 && options.rate_hz <= 1e5)) {
+    throw std::invalid_argument("alignment rate must be in (0, 1e5] Hz");
+  }
+  if (!(options.max_gap_s > 0.0)) throw std::invalid_argument("alignment max_gap_s must be > 0");
+  double begin = -1e300;
+  double end = 1e300;
+  std::string spans;
+  for (const LogSignal& s : LogSignals()) {
+    const TimeSeries& ts = log.*s.member;
+    if (ts.empty()) continue;
+    if (ts.size() < 2) {
+      throw std::invalid_argument(log.source + ": signal " + std::string(s.name) +
+                                  " has a single sample; cannot align it");
+    }
+    begin = std::max(begin, ts.begin_s());
+    end = std::min(end, ts.end_s());
+    std::ostringstream os;
+    os << (spans.empty() ? "" : ", ") << s.name << " [" << ts.begin_s() << ", " << ts.end_s() << "] s";
+    spans += os.str();
+  }
+  if (spans.empty()) throw std::invalid_argument(log.source + ": the log has no signals to align");
+  if (!(end > begin)) {
+    throw std::invalid_argument(log.source + ": the signals do not overlap in time: " + spans);
+  }
+  AlignedLog out;
+  const std::size_t n = static_cast<std::size_t>(std::floor((end - begin) * options.rate_hz)) + 1;
+  out.t_s.resize(n);
+  for (std::size_t k = 0; k < n; ++k) out.t_s[k] = begin + static_cast<double>(k) / options.rate_hz;
+  out.valid.assign(n, true);
+  out.series.source = log.source;
+  out.series.notes = log.notes;
+  for (const LogSignal& s : LogSignals()) {
+    const TimeSeries& in = log.*s.member;
+    if (in.empty()) continue;
+    TimeSeries& res = out.series.*s.member;
+    res.t_s = out.t_s;
+    res.values.resize(static_cast<Eigen::Index>(n), in.values.cols());
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = std::min(out.t_s[k], in.end_s());
+      j = Bracket(in.t_s, t, j);
+      res.values.row(static_cast<Eigen::Index>(k)) = Blend(in, j, t, s.interpolation).transpose();
+      // Strictly inside a gap: the samples at its ends are measurements.
+      if (in.t_s[j + 1] - in.t_s[j] > options.max_gap_s && t > in.t_s[j] && t < in.t_s[j + 1]) {
+        out.valid[k] = false;
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace capsule::sysid
