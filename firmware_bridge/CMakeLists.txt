@@ -11,9 +11,16 @@ capsule_add_module(firmware_bridge
     src/codec.cc
     src/frames.cc
     src/setpoints.cc
+    src/setpoint_messages.cc
+    src/transport.cc
+    src/link.cc
+    src/vehicle.cc
+    src/mission_client.cc
+    src/streamer.cc
   PUBLIC_DEPS
     capsule::robot
   PRIVATE_DEPS
+    Threads::Threads
     OpenSSL::Crypto
     nlohmann_json::nlohmann_json
 )

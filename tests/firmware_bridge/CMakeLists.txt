@@ -2,3 +2,7 @@ capsule_add_gtest(firmware_bridge_codec_test
   SOURCES codec_test.cc
   DEPS capsule::firmware_bridge
   LABELS firmware_bridge)
+capsule_add_gtest(firmware_bridge_test
+  SOURCES bridge_test.cc
+  DEPS capsule::firmware_bridge
+  LABELS firmware_bridge)

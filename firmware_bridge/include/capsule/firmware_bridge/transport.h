@@ -1,0 +1,113 @@
+// Byte transports for MAVLink, behind one interface: UDP and serial (termios).
+//
+// UDP: "connect" mode sends to a given address from an ephemeral port and reads what
+// comes back; "listen" mode binds a port and answers whoever sent the last datagram
+// (the MAVLink-over-UDP convention of ground stations and autopilots). Each datagram
+// holds whole frames, so the end of a datagram is a frame boundary.
+// Serial: raw mode, 8 data bits, no parity, 1 stop bit (8N1), no flow control, at a
+// standard baud rate (9600 ... 921600). A pseudo-terminal pair (posix_openpt) stands
+// in for a radio in the tests.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace capsule::firmware_bridge {
+
+// Monotonic time in seconds (steady clock), the time base of links and loops.
+double MonotonicSeconds();
+
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Transport {
+ public:
+  virtual ~Transport() = default;
+  // Sends bytes; false when there is nobody to send to yet (a listener before the
+  // first datagram) or the peer is unreachable. Throws TransportError on a broken device.
+  virtual bool Send(const uint8_t* data, size_t length) = 0;
+  // Waits at most timeout_s for bytes; returns how many were read (0: none came).
+  virtual size_t Receive(uint8_t* buffer, size_t capacity, double timeout_s) = 0;
+  // Whether each Receive returns whole datagrams (ends are frame boundaries).
+  virtual bool datagrams() const = 0;
+  virtual std::string Describe() const = 0;
+};
+
+class UdpTransport : public Transport {
+ public:
+  // Sends to host:port (numeric IPv4 or a resolvable name) from an ephemeral port.
+  static std::unique_ptr<UdpTransport> Connect(const std::string& host, uint16_t port);
+  // Binds host:port (port 0: the OS picks one, see local_port()) and answers the sender.
+  static std::unique_ptr<UdpTransport> Listen(const std::string& host, uint16_t port);
+  ~UdpTransport() override;
+
+  bool Send(const uint8_t* data, size_t length) override;
+  size_t Receive(uint8_t* buffer, size_t capacity, double timeout_s) override;
+  bool datagrams() const override { return true; }
+  std::string Describe() const override;
+  uint16_t local_port() const;
+
+ private:
+  UdpTransport(int fd, bool listening, std::string description);
+  int fd_;
+  bool listening_;
+  bool have_peer_ = false;
+  std::string description_;
+  unsigned char peer_[128] = {};  // sockaddr_storage
+  unsigned int peer_length_ = 0;
+};
+
+// "HOST:PORT" into its parts; throws std::invalid_argument naming the text.
+std::pair<std::string, uint16_t> ParseHostPort(const std::string& text);
+
+class SerialTransport : public Transport {
+ public:
+  // Opens a serial device in raw 8N1 mode; throws TransportError naming the device or
+  // the baud rate when either is unusable.
+  static std::unique_ptr<SerialTransport> Open(const std::string& device, int baud);
+  ~SerialTransport() override;
+
+  bool Send(const uint8_t* data, size_t length) override;
+  size_t Receive(uint8_t* buffer, size_t capacity, double timeout_s) override;
+  bool datagrams() const override { return false; }
+  std::string Describe() const override { return description_; }
+  // Holds writes to what `baud` carries at 10 bits a byte (8N1): a pseudo-terminal has
+  // no baud rate of its own, so benchmarks and tests of a radio link pace themselves.
+  void PaceToBaudRate(int baud);
+
+ private:
+  friend class PseudoTerminal;
+  SerialTransport(int fd, std::string description) : fd_(fd), description_(std::move(description)) {}
+  int fd_;
+  std::string description_;
+  double pace_bytes_per_s_ = 0;  // 0: not paced
+  double pace_start_s_ = 0;
+  double paced_bytes_ = 0;
+};
+
+// Whether `baud` is one of the standard rates SerialTransport accepts.
+bool IsStandardBaudRate(int baud);
+
+// A pseudo-terminal: the master side as a transport, the slave's device path to open
+// with SerialTransport::Open.
+class PseudoTerminal {
+ public:
+  PseudoTerminal();  // throws TransportError
+  ~PseudoTerminal();
+  const std::string& slave_path() const { return slave_path_; }
+  // The master side, raw mode; valid while this object lives.
+  Transport& master() { return *master_; }
+
+ private:
+  int master_fd_;
+  std::string slave_path_;
+  std::unique_ptr<SerialTransport> master_;
+};
+
+}  // namespace capsule::firmware_bridge

@@ -1,0 +1,140 @@
+// The vehicle side of the bridge: a MAVLink endpoint in front of a vehicle backend.
+//
+// The endpoint speaks for one vehicle (system id, component id): it sends HEARTBEAT
+// (custom_mode = VehicleMode) and SYSTEM_TIME at heartbeat_rate_hz, ATTITUDE and
+// LOCAL_POSITION_NED at telemetry_rate_hz; answers TIMESYNC; accepts
+// SET_POSITION_TARGET_LOCAL_NED (LOCAL_NED: position/velocity/yaw; BODY_NED: forward
+// speed and yaw rate on wheels) and SET_ATTITUDE_TARGET (attitude, body rates,
+// thrust normalised by 2 rotors.max_thrust_n), echoing each as
+// POSITION_TARGET_LOCAL_NED / ATTITUDE_TARGET with the same time_boot_ms; acknowledges
+// COMMAND_LONG (MAV_CMD_DO_SET_MODE with a custom mode); serves the mission protocol
+// (upload, download, clear) with timeouts and re-requests; and when streamed
+// setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
+// With a signing key it signs what it sends and drops every frame that is unsigned,
+// signed with another key or replayed (signing.h).
+//
+// The backend is an interface so that the endpoint does not depend on the simulator:
+// KinematicBackend (below) follows setpoints exactly; the closed-loop simulator of
+// capsule::control is wired in by apps/.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "capsule/firmware_bridge/link.h"
+#include "capsule/firmware_bridge/setpoints.h"
+
+namespace capsule::firmware_bridge {
+
+// Custom modes: HEARTBEAT.custom_mode and MAV_CMD_DO_SET_MODE param2 (param1 =
+// MAV_MODE_FLAG_CUSTOM_MODE_ENABLED).
+enum class VehicleMode : uint32_t { kWheel = 1, kTransition = 2, kAir = 3, kHold = 4, kLand = 5 };
+const char* ToString(VehicleMode mode);
+bool IsValidVehicleMode(uint32_t custom_mode);
+VehicleMode ModeFor(SetpointMode mode);  // takeoff, air, landing -> kAir
+
+struct VehicleState {
+  VehicleMode mode = VehicleMode::kWheel;
+  Vec3 p_WB{};
+  Vec3 v_WB_W{};
+  Quat q_WB{1, 0, 0, 0};
+  Vec3 w_WB_B{};
+  bool airborne = false;
+};
+
+class VehicleBackend {
+ public:
+  virtual ~VehicleBackend() = default;
+  virtual void Step(double dt_s) = 0;
+  // The latest setpoint (map frame W, body frame B) for the current mode.
+  virtual void Track(const Setpoint& setpoint) = 0;
+  // Switches mode; false when the backend refuses (the command is then denied).
+  virtual bool SetMode(VehicleMode mode) = 0;
+  virtual VehicleState State() const = 0;
+  virtual std::string Name() const = 0;
+};
+
+// Not a simulator: a vehicle that is exactly where its setpoints say. In the air it
+// takes the setpoint's position, velocity and attitude; on wheels it integrates the
+// forward speed along its heading and the yaw rate; holding, it stops; landing, it
+// descends at descent_mps to the height it started at.
+class KinematicBackend : public VehicleBackend {
+ public:
+  KinematicBackend(const Vec3& p0_WB, double yaw0_rad, double descent_mps);
+  void Step(double dt_s) override;
+  void Track(const Setpoint& setpoint) override;
+  bool SetMode(VehicleMode mode) override;
+  VehicleState State() const override { return state_; }
+  std::string Name() const override { return "kinematic (follows setpoints exactly)"; }
+
+ private:
+  VehicleState state_;
+  Setpoint setpoint_;
+  bool have_setpoint_ = false;
+  double yaw_rad_;
+  double ground_z_m_;
+  double descent_mps_;
+};
+
+struct VehicleOptions {
+  uint8_t system_id = 1;
+  uint8_t component_id = 1;
+  double max_total_thrust_n = 54;   // 2 rotors.max_thrust_n: thrust 1.0 in SET_ATTITUDE_TARGET
+  double heartbeat_rate_hz = 1;
+  double telemetry_rate_hz = 50;
+  double setpoint_timeout_s = 1;
+  double step_rate_hz = 400;        // backend steps
+  double mission_timeout_s = 0.25;  // re-request a mission item after this long
+  int mission_retries = 20;
+  size_t max_mission_items = 65535;
+  std::optional<SigningKey> signing_key;
+};
+
+struct VehicleStats {
+  uint64_t setpoints = 0;        // setpoint messages accepted
+  uint64_t commands = 0;         // COMMAND_LONG answered
+  uint64_t missions_received = 0;
+  uint64_t failsafes = 0;        // holds or landings after setpoints stopped
+  ParserStats link;              // what the parser saw (rejected frames included)
+};
+
+class VehicleEndpoint {
+ public:
+  VehicleEndpoint(Transport& transport, VehicleBackend& backend, const VehicleOptions& options);
+  // Serves until `stop` becomes true or duration_s has passed.
+  void Run(const std::atomic<bool>& stop, double duration_s);
+  const std::vector<MissionItemInt>& mission() const { return mission_; }
+  VehicleStats stats() const;
+
+ private:
+  void Handle(const Frame& frame, double now);
+  void HandleCommand(const CommandLong& c, const Frame& frame);
+  void HandleMission(const Frame& frame, double now);
+  void Periodic(double now);
+  void Status(uint8_t severity, const std::string& text);
+
+  Link link_;
+  VehicleBackend& backend_;
+  VehicleOptions options_;
+  VehicleStats stats_;
+  double boot_s_;
+  double next_heartbeat_s_ = 0, next_telemetry_s_ = 0, last_step_s_ = 0;
+  double last_setpoint_s_ = 0;
+  bool streaming_ = false;       // setpoints have come since the last mode change
+  Setpoint setpoint_;
+  std::vector<MissionItemInt> mission_;
+  // Mission upload in progress.
+  bool receiving_ = false;
+  uint16_t receive_count_ = 0;
+  uint16_t expected_seq_ = 0;
+  std::vector<MissionItemInt> incoming_;
+  double last_request_s_ = 0;
+  int request_retries_ = 0;
+  uint8_t peer_system_ = 0, peer_component_ = 0;
+};
+
+}  // namespace capsule::firmware_bridge

@@ -1,0 +1,187 @@
+#include "capsule/firmware_bridge/mission_client.h"
+
+#include <sstream>
+
+#include "capsule/firmware_bridge/setpoint_messages.h"
+
+namespace capsule::firmware_bridge {
+
+const char* ToString(MissionStatus status) {
+  switch (status) {
+    case MissionStatus::kVerified: return "verified";
+    case MissionStatus::kUploaded: return "uploaded";
+    case MissionStatus::kDownloaded: return "downloaded";
+    case MissionStatus::kRejected: return "rejected by the vehicle";
+    case MissionStatus::kTimedOut: return "timed out";
+    case MissionStatus::kMismatch: return "read back differs";
+  }
+  return "unknown";
+}
+
+std::string MissionResult::Summary() const {
+  std::ostringstream s;
+  s << ToString(status) << ": " << items << " items, " << retransmissions
+    << " retransmissions, " << duration_s << " s";
+  if (status == MissionStatus::kMismatch) {
+    s << ", " << mismatches << " items differ (first: " << first_mismatch << ")";
+  }
+  if (status == MissionStatus::kRejected) s << ", MAV_MISSION_RESULT " << int(vehicle_result);
+  return s.str();
+}
+
+MissionResult UploadMission(Link& link, const std::vector<MissionItemInt>& items,
+                            const MissionOptions& o) {
+  MissionResult r;
+  r.items = items.size();
+  const double start = MonotonicSeconds();
+  const uint16_t n = static_cast<uint16_t>(items.size());
+  MissionCount count;
+  count.target_system = o.target_system;
+  count.target_component = o.target_component;
+  count.count = n;
+  auto send_item = [&](uint16_t seq) {
+    MissionItemInt it = items[seq];
+    it.target_system = o.target_system;
+    it.target_component = o.target_component;
+    link.Send(it);
+  };
+  link.Send(count);
+  int last_sent = -1;  // -1: the count
+  int highest_requested = -1;
+  double last_progress = MonotonicSeconds();
+  int retries = 0;
+  Frame f;
+  while (true) {
+    const double left = last_progress + o.timeout_s - MonotonicSeconds();
+    if (left > 0 && link.Poll(&f, left)) {
+      if (f.system_id != o.target_system) continue;
+      if (auto req = Decode<MissionRequestInt>(f)) {
+        if (req->seq >= n) continue;
+        send_item(req->seq);
+        last_sent = req->seq;
+        if (req->seq > highest_requested) {
+          highest_requested = req->seq;
+          retries = 0;
+          last_progress = MonotonicSeconds();
+        }
+      } else if (auto ack = Decode<MissionAck>(f)) {
+        if (ack->type != mav::kMissionAccepted) {
+          r.status = MissionStatus::kRejected;
+          r.vehicle_result = ack->type;
+          break;
+        }
+        if (n == 0 || highest_requested == n - 1) {
+          r.status = MissionStatus::kUploaded;
+          break;
+        }
+      }
+      continue;
+    }
+    if (++retries > o.retries) {
+      r.status = MissionStatus::kTimedOut;
+      break;
+    }
+    ++r.retransmissions;
+    if (last_sent < 0) {
+      link.Send(count);
+    } else {
+      send_item(static_cast<uint16_t>(last_sent));
+    }
+    last_progress = MonotonicSeconds();
+  }
+  r.duration_s = MonotonicSeconds() - start;
+  return r;
+}
+
+MissionResult DownloadMission(Link& link, const MissionOptions& o,
+                              std::vector<MissionItemInt>* items) {
+  MissionResult r;
+  const double start = MonotonicSeconds();
+  items->clear();
+  Frame f;
+  // Ask for the count until it comes.
+  MissionRequestList list;
+  list.target_system = o.target_system;
+  list.target_component = o.target_component;
+  int count = -1;
+  for (int attempt = 0; attempt <= o.retries && count < 0; ++attempt) {
+    if (attempt > 0) ++r.retransmissions;
+    link.Send(list);
+    const double deadline = MonotonicSeconds() + o.timeout_s;
+    while (count < 0) {
+      const double left = deadline - MonotonicSeconds();
+      if (left <= 0 || !link.Poll(&f, left)) break;
+      if (f.system_id != o.target_system) continue;
+      if (auto c = Decode<MissionCount>(f)) count = c->count;
+    }
+  }
+  if (count < 0) {
+    r.duration_s = MonotonicSeconds() - start;
+    return r;
+  }
+  r.items = static_cast<size_t>(count);
+  items->reserve(r.items);
+  for (uint16_t seq = 0; seq < count; ++seq) {
+    MissionRequestInt req;
+    req.target_system = o.target_system;
+    req.target_component = o.target_component;
+    req.seq = seq;
+    bool got = false;
+    for (int attempt = 0; attempt <= o.retries && !got; ++attempt) {
+      if (attempt > 0) ++r.retransmissions;
+      link.Send(req);
+      const double deadline = MonotonicSeconds() + o.timeout_s;
+      while (!got) {
+        const double left = deadline - MonotonicSeconds();
+        if (left <= 0 || !link.Poll(&f, left)) break;
+        if (f.system_id != o.target_system) continue;
+        if (auto it = Decode<MissionItemInt>(f); it && it->seq == seq) {
+          items->push_back(*it);
+          got = true;
+        }
+      }
+    }
+    if (!got) {
+      r.duration_s = MonotonicSeconds() - start;
+      return r;
+    }
+  }
+  MissionAck ack;
+  ack.target_system = o.target_system;
+  ack.target_component = o.target_component;
+  link.Send(ack);
+  r.status = MissionStatus::kDownloaded;
+  r.duration_s = MonotonicSeconds() - start;
+  return r;
+}
+
+MissionResult UploadAndVerify(Link& link, const std::vector<MissionItemInt>& items,
+                              const MissionOptions& options) {
+  MissionResult up = UploadMission(link, items, options);
+  if (up.status != MissionStatus::kUploaded) return up;
+  std::vector<MissionItemInt> back;
+  MissionResult down = DownloadMission(link, options, &back);
+  MissionResult r;
+  r.items = items.size();
+  r.retransmissions = up.retransmissions + down.retransmissions;
+  r.duration_s = up.duration_s + down.duration_s;
+  if (down.status != MissionStatus::kDownloaded) {
+    r.status = down.status;
+    return r;
+  }
+  if (back.size() != items.size()) {
+    r.status = MissionStatus::kMismatch;
+    r.mismatches = back.size() > items.size() ? back.size() - items.size() : items.size() - back.size();
+    r.first_mismatch = std::min(back.size(), items.size());
+    return r;
+  }
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (!SameMissionItem(items[i], back[i])) {
+      if (r.mismatches++ == 0) r.first_mismatch = i;
+    }
+  }
+  r.status = r.mismatches == 0 ? MissionStatus::kVerified : MissionStatus::kMismatch;
+  return r;
+}
+
+}  // namespace capsule::firmware_bridge

@@ -1,0 +1,341 @@
+#include "capsule/firmware_bridge/streamer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "capsule/firmware_bridge/setpoint_messages.h"
+
+namespace capsule::firmware_bridge {
+namespace {
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t i = static_cast<size_t>(std::ceil(p * static_cast<double>(v.size()))) - 1;
+  return v[std::min(i, v.size() - 1)];
+}
+
+// What the stream loop shares between sending and receiving.
+class Session {
+ public:
+  Session(Link& link, const StreamOptions& o, StreamResult* r) : link_(link), o_(o), r_(r) {}
+
+  double now() const { return MonotonicSeconds(); }
+
+  void SendHeartbeatIfDue() {
+    const double t = now();
+    if (t < next_heartbeat_) return;
+    next_heartbeat_ = t + 1.0 / o_.config.heartbeat_rate_hz;
+    Heartbeat hb;
+    hb.type = mav::kTypeGcs;
+    hb.autopilot = mav::kAutopilotInvalid;
+    hb.system_status = mav::kStateActive;
+    link_.Send(hb);
+  }
+
+  // Receives for up to `wait_s`, handling what comes.
+  void Receive(double wait_s) {
+    Frame f;
+    const double end = now() + wait_s;
+    while (true) {
+      const double left = end - now();
+      if (!link_.Poll(&f, left > 0 ? left : 0)) return;
+      Handle(f);
+      if (now() >= end) return;
+    }
+  }
+
+  void Handle(const Frame& f) {
+    if (f.system_id != o_.target_system) return;
+    if (auto hb = Decode<Heartbeat>(f)) {
+      last_heartbeat_ = now();
+      have_heartbeat_ = true;
+      if (IsValidVehicleMode(hb->custom_mode)) mode_ = static_cast<VehicleMode>(hb->custom_mode);
+    } else if (auto e = Decode<PositionTargetLocalNed>(f)) {
+      if (pending_.erase(e->time_boot_ms) > 0) ++r_->acknowledged;
+    } else if (auto ack = Decode<CommandAck>(f)) {
+      if (ack->command == mav::kCmdDoSetMode && command_pending_) {
+        command_pending_ = false;
+        ++r_->commands_acknowledged;
+        command_result_ = ack->result;
+        command_answered_ = true;
+      }
+    } else if (auto t = Decode<Timesync>(f)) {
+      if (t->tc1 != 0) {
+        const double t_now = now();
+        const double sent = static_cast<double>(t->ts1) * 1e-9;
+        const double rtt = t_now - sent;
+        if (rtt >= 0 && rtt < 10) {
+          rtts_.push_back(rtt);
+          offset_sum_ += static_cast<double>(t->tc1) * 1e-9 - (sent + t_now) / 2;
+        }
+      }
+    } else if (auto lp = Decode<LocalPositionNed>(f)) {
+      if (recording_) {
+        TelemetrySample s;
+        s.t_s = now() - t0_;
+        s.p_WB = NedToWorld({lp->x, lp->y, lp->z});
+        s.v_WB_W = NedToWorld({lp->vx, lp->vy, lp->vz});
+        s.roll_pitch_yaw_ned = attitude_;
+        s.mode = mode_;
+        r_->telemetry.push_back(s);
+      }
+    } else if (auto a = Decode<Attitude>(f)) {
+      attitude_ = {a->roll, a->pitch, a->yaw};
+    }
+  }
+
+  void SendSetpoint(const Setpoint& s, uint32_t time_boot_ms) {
+    link_.Send(PositionTargetFor(s, time_boot_ms, o_.target_system, o_.target_component));
+    if (IsAirMode(s.mode)) {
+      link_.Send(AttitudeTargetFor(s, o_.max_total_thrust_n, time_boot_ms, o_.target_system,
+                                   o_.target_component));
+    }
+  }
+
+  void SendMode(VehicleMode mode) {
+    CommandLong c;
+    c.target_system = o_.target_system;
+    c.target_component = o_.target_component;
+    c.command = mav::kCmdDoSetMode;
+    c.confirmation = static_cast<uint8_t>(std::min(command_attempts_, 255));
+    c.param1 = mav::kModeFlagCustomModeEnabled;
+    c.param2 = static_cast<float>(static_cast<uint32_t>(mode));
+    link_.Send(c);
+    ++r_->commands_sent;
+    command_pending_ = true;
+    command_answered_ = false;
+    command_sent_at_ = now();
+  }
+
+  // Retries an unanswered mode command; false once the retries are used up.
+  bool RetryModeIfDue(VehicleMode mode) {
+    if (!command_pending_ || now() - command_sent_at_ < o_.command_timeout_s) return true;
+    if (++command_attempts_ > o_.command_retries) return false;
+    SendMode(mode);
+    return true;
+  }
+
+  bool link_lost() const {
+    return have_heartbeat_ && now() - last_heartbeat_ > o_.config.link_timeout_s;
+  }
+
+  Link& link_;
+  const StreamOptions& o_;
+  StreamResult* r_;
+  double next_heartbeat_ = 0;
+  double last_heartbeat_ = 0;
+  bool have_heartbeat_ = false;
+  VehicleMode mode_ = VehicleMode::kWheel;
+  std::set<uint32_t> pending_;
+  bool command_pending_ = false, command_answered_ = false;
+  uint8_t command_result_ = 0;
+  int command_attempts_ = 0;
+  double command_sent_at_ = 0;
+  std::vector<double> rtts_;
+  double offset_sum_ = 0;
+  bool recording_ = false;
+  double t0_ = 0;
+  Vec3 attitude_{};
+};
+
+}  // namespace
+
+const char* ToString(StreamStatus status) {
+  switch (status) {
+    case StreamStatus::kCompleted: return "completed";
+    case StreamStatus::kLimitsViolated: return "refused: setpoints break the limits";
+    case StreamStatus::kNoHeartbeat: return "no heartbeat from the vehicle";
+    case StreamStatus::kModeRefused: return "mode change refused or unanswered";
+    case StreamStatus::kLinkLost: return "link lost";
+    case StreamStatus::kInterrupted: return "interrupted (hold requested)";
+  }
+  return "unknown";
+}
+
+std::string StreamResult::Summary() const {
+  std::ostringstream s;
+  s << ToString(status);
+  if (!message.empty()) s << " (" << message << ")";
+  s << ": sent " << sent << ", acknowledged " << acknowledged << " ("
+    << (sent ? 100.0 * static_cast<double>(sent - std::min(sent, acknowledged)) / static_cast<double>(sent) : 0.0)
+    << " % unacknowledged), late " << late << ", jitter p50 " << jitter_p50_s * 1e3
+    << " ms p99 " << jitter_p99_s * 1e3 << " ms max " << jitter_max_s * 1e3
+    << " ms, round trip " << rtt_mean_s * 1e3 << " ms (max " << rtt_max_s * 1e3
+    << " ms), commands " << commands_acknowledged << "/" << commands_sent
+    << " acknowledged, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost;
+  return s.str();
+}
+
+StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const SetpointLimits& limits,
+                             const StreamOptions& o, const std::atomic<bool>& interrupt,
+                             const ProgressFn& progress) {
+  StreamResult r;
+  const double start = MonotonicSeconds();
+  auto finish = [&](StreamStatus status, const std::string& message) {
+    r.status = status;
+    r.message = message;
+    r.duration_s = MonotonicSeconds() - start;
+    r.frames_lost = link.received().lost;
+    r.frames_received = link.received().frames;
+    return r;
+  };
+  const LimitReport report = CheckLimits(seq, limits);
+  if (report.status != LimitStatus::kWithinLimits) {
+    return finish(StreamStatus::kLimitsViolated, report.Summary());
+  }
+  if (seq.items.empty()) return finish(StreamStatus::kCompleted, "no setpoints");
+  Session s(link, o, &r);
+
+  // 1. heartbeat
+  const double hb_deadline = s.now() + o.heartbeat_wait_s;
+  while (!s.have_heartbeat_) {
+    if (interrupt.load()) return finish(StreamStatus::kInterrupted, "before the vehicle answered");
+    if (s.now() > hb_deadline) {
+      std::ostringstream m;
+      m << "none within " << o.heartbeat_wait_s << " s";
+      return finish(StreamStatus::kNoHeartbeat, m.str());
+    }
+    s.SendHeartbeatIfDue();
+    s.Receive(0.05);
+  }
+  // 2. time synchronisation
+  for (int i = 0; i < o.timesync_exchanges; ++i) {
+    Timesync t;
+    t.tc1 = 0;
+    t.ts1 = static_cast<int64_t>(s.now() * 1e9);
+    t.target_system = o.target_system;
+    t.target_component = o.target_component;
+    link.Send(t);
+    s.Receive(0.02);
+  }
+  s.Receive(0.05);
+  if (!s.rtts_.empty()) {
+    double sum = 0;
+    for (double v : s.rtts_) sum += v;
+    r.rtt_mean_s = sum / static_cast<double>(s.rtts_.size());
+    r.rtt_max_s = *std::max_element(s.rtts_.begin(), s.rtts_.end());
+    r.clock_offset_s = s.offset_sum_ / static_cast<double>(s.rtts_.size());
+  }
+  const double period = 1.0 / seq.rate_hz;
+  const double base = s.now();
+  auto boot_ms = [&] { return static_cast<uint32_t>((s.now() - base) * 1000) + 1; };
+  // 3. pre-stream, 4. mode request (the pre-stream goes on until the ACK)
+  const Setpoint& first = seq.items.front();
+  VehicleMode wanted = ModeFor(first.mode);
+  const double prestream_end = s.now() + o.config.prestream_s;
+  bool mode_requested = false;
+  double next_send = s.now();
+  while (true) {
+    if (interrupt.load()) break;
+    if (s.link_lost()) return finish(StreamStatus::kLinkLost, "during the pre-stream");
+    const double t = s.now();
+    if (t >= next_send) {
+      s.SendSetpoint(first, boot_ms());
+      next_send += period;
+    }
+    s.SendHeartbeatIfDue();
+    if (t >= prestream_end && !mode_requested) {
+      if (s.mode_ == wanted) break;
+      s.SendMode(wanted);
+      mode_requested = true;
+    }
+    if (mode_requested) {
+      if (s.command_answered_) {
+        if (s.command_result_ != mav::kResultAccepted) {
+          return finish(StreamStatus::kModeRefused, std::string("mode ") + ToString(wanted) +
+                                                        " refused, MAV_RESULT " +
+                                                        std::to_string(s.command_result_));
+        }
+        break;
+      }
+      if (!s.RetryModeIfDue(wanted)) {
+        return finish(StreamStatus::kModeRefused, std::string("no answer to mode ") + ToString(wanted));
+      }
+    }
+    s.Receive(std::max(0.0, std::min(next_send - s.now(), 0.01)));
+  }
+  // 5. the timed stream
+  std::vector<double> lateness;
+  lateness.reserve(seq.items.size());
+  s.recording_ = true;
+  s.t0_ = s.now();
+  const double t_first = first.t_s;
+  double next_progress = s.t0_ + o.progress_period_s;
+  StreamStatus status = StreamStatus::kCompleted;
+  std::string message;
+  for (size_t i = 0; i < seq.items.size(); ++i) {
+    const Setpoint& sp = seq.items[i];
+    const double due = s.t0_ + (sp.t_s - t_first);
+    // Receive until the setpoint is due, then send it.
+    while (true) {
+      const double left = due - s.now();
+      if (left <= 0) break;
+      s.Receive(std::min(left, 0.005));
+      s.SendHeartbeatIfDue();
+    }
+    if (interrupt.load()) {
+      status = StreamStatus::kInterrupted;
+      break;
+    }
+    if (s.link_lost()) {
+      std::ostringstream m;
+      m << "no heartbeat for " << o.config.link_timeout_s << " s at setpoint " << i;
+      status = StreamStatus::kLinkLost;
+      message = m.str();
+      break;
+    }
+    const VehicleMode mode = ModeFor(sp.mode);
+    if (mode != wanted) {
+      wanted = mode;
+      s.command_attempts_ = 0;
+      s.SendMode(wanted);
+    } else if (!s.RetryModeIfDue(wanted)) {
+      status = StreamStatus::kModeRefused;
+      message = std::string("no answer to mode ") + ToString(wanted);
+      break;
+    }
+    const uint32_t id = boot_ms();
+    const double sent_at = s.now();
+    s.SendSetpoint(sp, id);
+    s.pending_.insert(id);
+    ++r.sent;
+    const double late = sent_at - due;
+    lateness.push_back(late);
+    if (late > period / 2) ++r.late;
+    if (progress && sent_at >= next_progress) {
+      next_progress += o.progress_period_s;
+      std::ostringstream line;
+      line << "t " << sp.t_s << " / " << seq.items.back().t_s << " s, sent " << r.sent
+           << ", acknowledged " << r.acknowledged << ", mode " << ToString(s.mode_)
+           << ", vehicle frames lost " << link.received().lost;
+      progress(line.str());
+    }
+  }
+  if (status == StreamStatus::kInterrupted) {
+    // Hold first, then report.
+    s.command_attempts_ = 0;
+    s.SendMode(VehicleMode::kHold);
+    const double end = s.now() + o.command_timeout_s * (o.command_retries + 1);
+    while (!s.command_answered_ && s.now() < end) {
+      s.RetryModeIfDue(VehicleMode::kHold);
+      s.Receive(0.01);
+    }
+    message = s.command_answered_ ? "hold acknowledged" : "hold not acknowledged";
+  } else {
+    s.Receive(std::min(0.2, 2 * period + 2 * r.rtt_max_s + 0.05));
+  }
+  if (!lateness.empty()) {
+    std::vector<double> abs_late(lateness.size());
+    std::transform(lateness.begin(), lateness.end(), abs_late.begin(), [](double v) { return std::abs(v); });
+    r.jitter_p50_s = Percentile(abs_late, 0.5);
+    r.jitter_p99_s = Percentile(abs_late, 0.99);
+    r.jitter_max_s = *std::max_element(abs_late.begin(), abs_late.end());
+  }
+  return finish(status, message);
+}
+
+}  // namespace capsule::firmware_bridge

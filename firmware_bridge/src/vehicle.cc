@@ -1,0 +1,407 @@
+#include "capsule/firmware_bridge/vehicle.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "capsule/firmware_bridge/setpoint_messages.h"
+
+namespace capsule::firmware_bridge {
+namespace {
+
+Quat YawQuat(double yaw) { return {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)}; }
+
+}  // namespace
+
+const char* ToString(VehicleMode mode) {
+  switch (mode) {
+    case VehicleMode::kWheel: return "wheel";
+    case VehicleMode::kTransition: return "transition";
+    case VehicleMode::kAir: return "air";
+    case VehicleMode::kHold: return "hold";
+    case VehicleMode::kLand: return "land";
+  }
+  return "unknown";
+}
+
+bool IsValidVehicleMode(uint32_t m) { return m >= 1 && m <= 5; }
+
+VehicleMode ModeFor(SetpointMode mode) {
+  switch (mode) {
+    case SetpointMode::kWheel: return VehicleMode::kWheel;
+    case SetpointMode::kTransition: return VehicleMode::kTransition;
+    default: return VehicleMode::kAir;
+  }
+}
+
+// ---- KinematicBackend --------------------------------------------------------------
+
+KinematicBackend::KinematicBackend(const Vec3& p0_WB, double yaw0_rad, double descent_mps)
+    : yaw_rad_(yaw0_rad), ground_z_m_(p0_WB[2]), descent_mps_(descent_mps) {
+  state_.p_WB = p0_WB;
+  state_.q_WB = YawQuat(yaw0_rad);
+}
+
+void KinematicBackend::Track(const Setpoint& setpoint) {
+  setpoint_ = setpoint;
+  have_setpoint_ = true;
+}
+
+bool KinematicBackend::SetMode(VehicleMode mode) {
+  // Taking off needs the transition first (the rotors must be vertical).
+  if (mode == VehicleMode::kAir && state_.mode == VehicleMode::kWheel) return false;
+  state_.mode = mode;
+  have_setpoint_ = false;
+  return true;
+}
+
+void KinematicBackend::Step(double dt) {
+  VehicleState& s = state_;
+  switch (s.mode) {
+    case VehicleMode::kAir:
+      if (!have_setpoint_) break;
+      s.p_WB = setpoint_.p_WB;
+      s.v_WB_W = setpoint_.v_WB_W;
+      s.q_WB = setpoint_.q_WB;
+      s.w_WB_B = setpoint_.w_WB_B;
+      yaw_rad_ = setpoint_.yaw_rad;
+      s.airborne = s.p_WB[2] > ground_z_m_ + 1e-3;
+      break;
+    case VehicleMode::kWheel:
+    case VehicleMode::kTransition: {
+      const double v = have_setpoint_ ? setpoint_.forward_speed_mps : 0;
+      const double r = have_setpoint_ ? setpoint_.yaw_rate_rad_s : 0;
+      // Exact integration over dt of a unicycle turning at constant r.
+      const double y0 = yaw_rad_, y1 = yaw_rad_ + r * dt;
+      if (std::abs(r) > 1e-9) {
+        s.p_WB[0] += v / r * (std::sin(y1) - std::sin(y0));
+        s.p_WB[1] += v / r * (std::cos(y0) - std::cos(y1));
+      } else {
+        s.p_WB[0] += v * std::cos(y0) * dt;
+        s.p_WB[1] += v * std::sin(y0) * dt;
+      }
+      yaw_rad_ = y1;
+      s.v_WB_W = {v * std::cos(y1), v * std::sin(y1), 0};
+      s.q_WB = YawQuat(y1);
+      s.w_WB_B = {0, 0, r};
+      break;
+    }
+    case VehicleMode::kHold:
+      s.v_WB_W = {0, 0, 0};
+      s.w_WB_B = {0, 0, 0};
+      break;
+    case VehicleMode::kLand:
+      s.q_WB = YawQuat(yaw_rad_);
+      s.w_WB_B = {0, 0, 0};
+      if (s.p_WB[2] > ground_z_m_) {
+        s.p_WB[2] = std::max(ground_z_m_, s.p_WB[2] - descent_mps_ * dt);
+        s.v_WB_W = {0, 0, s.p_WB[2] > ground_z_m_ ? -descent_mps_ : 0.0};
+      } else {
+        s.v_WB_W = {0, 0, 0};
+        s.airborne = false;
+      }
+      break;
+  }
+}
+
+// ---- VehicleEndpoint ---------------------------------------------------------------
+
+VehicleEndpoint::VehicleEndpoint(Transport& transport, VehicleBackend& backend,
+                                 const VehicleOptions& options)
+    : link_(transport, options.system_id, options.component_id),
+      backend_(backend),
+      options_(options),
+      boot_s_(MonotonicSeconds()) {
+  if (options.signing_key) link_.UseSigningKey(*options.signing_key, 0);
+  last_step_s_ = boot_s_;
+}
+
+VehicleStats VehicleEndpoint::stats() const {
+  VehicleStats s = stats_;
+  s.link = link_.received();
+  return s;
+}
+
+void VehicleEndpoint::Status(uint8_t severity, const std::string& text) {
+  StatusText m;
+  m.severity = severity;
+  m.SetText(text);
+  link_.Send(m);
+}
+
+void VehicleEndpoint::Run(const std::atomic<bool>& stop, double duration_s) {
+  const double end = MonotonicSeconds() + duration_s;
+  const double step = 1.0 / options_.step_rate_hz;
+  Frame frame;
+  while (!stop.load() && MonotonicSeconds() < end) {
+    const double now = MonotonicSeconds();
+    const double wait = std::max(0.0, std::min(last_step_s_ + step - now, 0.005));
+    if (link_.Poll(&frame, wait)) {
+      Handle(frame, MonotonicSeconds());
+      continue;  // drain what is queued before stepping
+    }
+    Periodic(MonotonicSeconds());
+  }
+}
+
+void VehicleEndpoint::Periodic(double now) {
+  // Backend steps at a fixed rate, catching up at most 0.1 s.
+  const double step = 1.0 / options_.step_rate_hz;
+  if (now - last_step_s_ > 0.1) last_step_s_ = now - 0.1;
+  while (last_step_s_ + step <= now) {
+    backend_.Step(step);
+    last_step_s_ += step;
+  }
+  const auto boot_ms = static_cast<uint32_t>((now - boot_s_) * 1000);
+  const VehicleState st = backend_.State();
+  if (now >= next_heartbeat_s_) {
+    next_heartbeat_s_ = now + 1.0 / options_.heartbeat_rate_hz;
+    Heartbeat hb;
+    hb.type = mav::kTypeGeneric;
+    hb.autopilot = mav::kAutopilotGeneric;
+    hb.base_mode = mav::kModeFlagCustomModeEnabled | mav::kModeFlagGuidedEnabled;
+    hb.custom_mode = static_cast<uint32_t>(st.mode);
+    hb.system_status = mav::kStateActive;
+    link_.Send(hb);
+    SystemTime t;
+    t.time_boot_ms = boot_ms;
+    t.time_unix_usec = static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(
+            std::chrono::system_clock::now().time_since_epoch()).count());
+    link_.Send(t);
+  }
+  if (now >= next_telemetry_s_) {
+    next_telemetry_s_ = std::max(next_telemetry_s_ + 1.0 / options_.telemetry_rate_hz, now - 0.1);
+    const Quat q = WorldBodyToNedFrd(st.q_WB);
+    const Vec3 rpy = QuatToEulerZyx(q);
+    const Vec3 w = BodyFluToFrd(st.w_WB_B);
+    Attitude a;
+    a.time_boot_ms = boot_ms;
+    a.roll = static_cast<float>(rpy[0]);
+    a.pitch = static_cast<float>(rpy[1]);
+    a.yaw = static_cast<float>(rpy[2]);
+    a.rollspeed = static_cast<float>(w[0]);
+    a.pitchspeed = static_cast<float>(w[1]);
+    a.yawspeed = static_cast<float>(w[2]);
+    link_.Send(a);
+    const Vec3 p = WorldToNed(st.p_WB), v = WorldToNed(st.v_WB_W);
+    LocalPositionNed l;
+    l.time_boot_ms = boot_ms;
+    l.x = static_cast<float>(p[0]); l.y = static_cast<float>(p[1]); l.z = static_cast<float>(p[2]);
+    l.vx = static_cast<float>(v[0]); l.vy = static_cast<float>(v[1]); l.vz = static_cast<float>(v[2]);
+    link_.Send(l);
+  }
+  // Setpoints stopped: hold on the ground, land in the air.
+  if (streaming_ && now - last_setpoint_s_ > options_.setpoint_timeout_s) {
+    streaming_ = false;
+    const bool air = st.mode == VehicleMode::kAir;
+    backend_.SetMode(air ? VehicleMode::kLand : VehicleMode::kHold);
+    ++stats_.failsafes;
+    Status(mav::kSeverityWarning, air ? "setpoints stopped: landing" : "setpoints stopped: holding");
+  }
+  // Mission upload: re-request an item that did not come.
+  if (receiving_ && now - last_request_s_ > options_.mission_timeout_s) {
+    if (++request_retries_ > options_.mission_retries) {
+      receiving_ = false;
+      MissionAck ack;
+      ack.target_system = peer_system_;
+      ack.target_component = peer_component_;
+      ack.type = mav::kMissionOperationCancelled;
+      link_.Send(ack);
+      Status(mav::kSeverityError, "mission upload timed out");
+    } else {
+      MissionRequestInt r;
+      r.target_system = peer_system_;
+      r.target_component = peer_component_;
+      r.seq = expected_seq_;
+      link_.Send(r);
+      last_request_s_ = now;
+    }
+  }
+}
+
+void VehicleEndpoint::Handle(const Frame& frame, double now) {
+  const VehicleMode mode = backend_.State().mode;
+  const bool accepts_setpoints = mode == VehicleMode::kWheel ||
+                                 mode == VehicleMode::kTransition || mode == VehicleMode::kAir;
+  if (auto m = Decode<SetPositionTargetLocalNed>(frame)) {
+    if (m->target_system != options_.system_id || !accepts_setpoints) return;
+    ApplyPositionTarget(*m, &setpoint_);
+    setpoint_.mode = mode == VehicleMode::kAir ? SetpointMode::kAir
+                     : mode == VehicleMode::kTransition ? SetpointMode::kTransition
+                                                        : SetpointMode::kWheel;
+    backend_.Track(setpoint_);
+    last_setpoint_s_ = now;
+    streaming_ = true;
+    ++stats_.setpoints;
+    PositionTargetLocalNed echo;
+    echo.time_boot_ms = m->time_boot_ms;
+    echo.coordinate_frame = m->coordinate_frame;
+    echo.type_mask = m->type_mask;
+    echo.x = m->x; echo.y = m->y; echo.z = m->z;
+    echo.vx = m->vx; echo.vy = m->vy; echo.vz = m->vz;
+    echo.afx = m->afx; echo.afy = m->afy; echo.afz = m->afz;
+    echo.yaw = m->yaw; echo.yaw_rate = m->yaw_rate;
+    link_.Send(echo);
+  } else if (auto a = Decode<SetAttitudeTarget>(frame)) {
+    if (a->target_system != options_.system_id || !accepts_setpoints) return;
+    ApplyAttitudeTarget(*a, options_.max_total_thrust_n, &setpoint_);
+    backend_.Track(setpoint_);
+    last_setpoint_s_ = now;
+    streaming_ = true;
+    ++stats_.setpoints;
+    AttitudeTarget echo;
+    echo.time_boot_ms = a->time_boot_ms;
+    echo.type_mask = a->type_mask;
+    echo.q = a->q;
+    echo.body_roll_rate = a->body_roll_rate;
+    echo.body_pitch_rate = a->body_pitch_rate;
+    echo.body_yaw_rate = a->body_yaw_rate;
+    echo.thrust = a->thrust;
+    link_.Send(echo);
+  } else if (auto c = Decode<CommandLong>(frame)) {
+    if (c->target_system == options_.system_id) HandleCommand(*c, frame);
+  } else if (auto t = Decode<Timesync>(frame)) {
+    if (t->tc1 == 0) {
+      Timesync reply;
+      reply.tc1 = static_cast<int64_t>((now - boot_s_) * 1e9);
+      reply.ts1 = t->ts1;
+      reply.target_system = frame.system_id;
+      reply.target_component = frame.component_id;
+      link_.Send(reply);
+    }
+  } else {
+    HandleMission(frame, now);
+  }
+}
+
+void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
+  ++stats_.commands;
+  CommandAck ack;
+  ack.command = c.command;
+  ack.target_system = frame.system_id;
+  ack.target_component = frame.component_id;
+  if (c.command == mav::kCmdDoSetMode) {
+    const auto custom = static_cast<uint32_t>(c.param2);
+    const bool flag = (static_cast<uint32_t>(c.param1) & mav::kModeFlagCustomModeEnabled) != 0;
+    if (!flag || !IsValidVehicleMode(custom) || static_cast<float>(custom) != c.param2) {
+      ack.result = mav::kResultDenied;
+    } else if (backend_.State().mode == static_cast<VehicleMode>(custom)) {
+      ack.result = mav::kResultAccepted;  // already there (a retransmitted command)
+    } else if (backend_.SetMode(static_cast<VehicleMode>(custom))) {
+      ack.result = mav::kResultAccepted;
+      streaming_ = false;
+      Status(mav::kSeverityInfo, std::string("mode ") + ToString(static_cast<VehicleMode>(custom)));
+    } else {
+      ack.result = mav::kResultTemporarilyRejected;
+    }
+  } else {
+    ack.result = mav::kResultUnsupported;
+  }
+  link_.Send(ack);
+}
+
+void VehicleEndpoint::HandleMission(const Frame& frame, double now) {
+  auto targeted = [&](uint8_t target_system) { return target_system == options_.system_id; };
+  if (auto count = Decode<MissionCount>(frame)) {
+    if (!targeted(count->target_system)) return;
+    peer_system_ = frame.system_id;
+    peer_component_ = frame.component_id;
+    if (count->count > options_.max_mission_items) {
+      MissionAck ack;
+      ack.target_system = peer_system_;
+      ack.target_component = peer_component_;
+      ack.type = 4;  // MAV_MISSION_NO_SPACE
+      link_.Send(ack);
+      return;
+    }
+    if (count->count == 0) {
+      mission_.clear();
+      MissionAck ack;
+      ack.target_system = peer_system_;
+      ack.target_component = peer_component_;
+      link_.Send(ack);
+      return;
+    }
+    // A repeated MISSION_COUNT for the same upload (our request was lost): ask again.
+    if (!(receiving_ && count->count == receive_count_ && expected_seq_ == 0)) {
+      receiving_ = true;
+      receive_count_ = count->count;
+      expected_seq_ = 0;
+      incoming_.clear();
+      incoming_.reserve(count->count);
+    }
+    request_retries_ = 0;
+    MissionRequestInt r;
+    r.target_system = peer_system_;
+    r.target_component = peer_component_;
+    r.seq = expected_seq_;
+    link_.Send(r);
+    last_request_s_ = now;
+  } else if (auto item = Decode<MissionItemInt>(frame)) {
+    if (!targeted(item->target_system)) return;
+    if (!receiving_) {
+      // The last item again: our final ACK was lost.
+      if (!mission_.empty() && item->seq + 1u == mission_.size()) {
+        MissionAck ack;
+        ack.target_system = frame.system_id;
+        ack.target_component = frame.component_id;
+        link_.Send(ack);
+      }
+      return;
+    }
+    if (item->seq == expected_seq_) {
+      incoming_.push_back(*item);
+      ++expected_seq_;
+      request_retries_ = 0;
+      if (expected_seq_ == receive_count_) {
+        receiving_ = false;
+        mission_ = incoming_;
+        ++stats_.missions_received;
+        MissionAck ack;
+        ack.target_system = peer_system_;
+        ack.target_component = peer_component_;
+        link_.Send(ack);
+        return;
+      }
+    }
+    MissionRequestInt r;
+    r.target_system = peer_system_;
+    r.target_component = peer_component_;
+    r.seq = expected_seq_;
+    link_.Send(r);
+    last_request_s_ = now;
+  } else if (auto list = Decode<MissionRequestList>(frame)) {
+    if (!targeted(list->target_system)) return;
+    MissionCount c;
+    c.target_system = frame.system_id;
+    c.target_component = frame.component_id;
+    c.count = static_cast<uint16_t>(mission_.size());
+    link_.Send(c);
+  } else if (auto req = Decode<MissionRequestInt>(frame)) {
+    if (!targeted(req->target_system)) return;
+    if (req->seq < mission_.size()) {
+      MissionItemInt it = mission_[req->seq];
+      it.target_system = frame.system_id;
+      it.target_component = frame.component_id;
+      link_.Send(it);
+    } else {
+      MissionAck ack;
+      ack.target_system = frame.system_id;
+      ack.target_component = frame.component_id;
+      ack.type = mav::kMissionInvalidSequence;
+      link_.Send(ack);
+    }
+  } else if (auto clear = Decode<MissionClearAll>(frame)) {
+    if (!targeted(clear->target_system)) return;
+    mission_.clear();
+    receiving_ = false;
+    MissionAck ack;
+    ack.target_system = frame.system_id;
+    ack.target_component = frame.component_id;
+    link_.Send(ack);
+  }
+}
+
+}  // namespace capsule::firmware_bridge

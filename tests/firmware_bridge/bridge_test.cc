@@ -1,0 +1,208 @@
+// Frames, setpoint files and limits, message mapping, transports.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+#include "capsule/firmware_bridge/link.h"
+#include "capsule/firmware_bridge/setpoint_messages.h"
+#include "capsule/firmware_bridge/setpoints.h"
+#include "capsule/firmware_bridge/transport.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::firmware_bridge {
+namespace {
+
+Vec3 Rotate(const Quat& q, const Vec3& v) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double R[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+                          {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+                          {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
+  return {R[0][0] * v[0] + R[0][1] * v[1] + R[0][2] * v[2],
+          R[1][0] * v[0] + R[1][1] * v[1] + R[1][2] * v[2],
+          R[2][0] * v[0] + R[2][1] * v[1] + R[2][2] * v[2]};
+}
+
+TEST(FramesTest, MapAndBodyVectorsMapToNedAndFrd) {
+  const Vec3 up_W{0, 0, 1};
+  EXPECT_EQ(WorldToNed(up_W), (Vec3{0, 0, -1}));
+  const Vec3 left_B{0, 1, 0};
+  EXPECT_EQ(BodyFluToFrd(left_B), (Vec3{0, -1, 0}));
+  EXPECT_EQ(NedToWorld(WorldToNed({1, 2, 3})), (Vec3{1, 2, 3}));
+  // A yaw of +30 deg about z_W (towards +y_W, west) is -30 deg in NED.
+  EXPECT_DOUBLE_EQ(WorldYawToNed(0.5), -0.5);
+}
+
+TEST(FramesTest, AttitudeConversionCommutesWithRotation) {
+  // R_NED_FRD (S v_B) must equal S (R_WB v_B) for any v_B: the quaternion map is right.
+  const Quat q_WB = EulerZyxToQuat({0.3, -0.4, 1.1});
+  const Quat q_NF = WorldBodyToNedFrd(q_WB);
+  for (const Vec3& v_B : {Vec3{1, 0, 0}, Vec3{0, 1, 0}, Vec3{0.2, -0.7, 0.5}}) {
+    const Vec3 a = Rotate(q_NF, BodyFluToFrd(v_B));
+    const Vec3 b = WorldToNed(Rotate(q_WB, v_B));
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], b[i], 1e-12);
+  }
+  const Vec3 rpy = QuatToEulerZyx(EulerZyxToQuat({0.1, 0.2, -2.5}));
+  EXPECT_NEAR(rpy[0], 0.1, 1e-12);
+  EXPECT_NEAR(rpy[1], 0.2, 1e-12);
+  EXPECT_NEAR(rpy[2], -2.5, 1e-12);
+  EXPECT_NEAR(TiltAngle(EulerZyxToQuat({0.0, 0.5, 1.0})), 0.5, 1e-12);
+}
+
+const char* kTrajectory = R"({
+  "format": "capsule-trajectory", "version": 1, "robot": "capsulebot", "status": "solved",
+  "setpoints": {"rate_hz": 50, "items": [
+    {"t_s": 0.0, "mode": "wheel", "position_m": [0, 0, 0.14], "velocity_mps": [0, 0, 0],
+     "yaw_rad": 0.0, "forward_speed_mps": 0.0, "yaw_rate_rad_s": 0.0},
+    {"t_s": 0.02, "mode": "air", "position_m": [0, 0, 0.2], "velocity_mps": [1, 0, 0],
+     "yaw_rad": 0.1, "attitude_wxyz": [1, 0, 0, 0], "thrust_n": 17.7,
+     "body_rates_rad_s": [0, 0, 0.1]}]}})";
+
+TEST(SetpointsTest, ReadsTrajectoryJson) {
+  const SetpointSequence s = ParseTrajectoryJson(kTrajectory, "t.json");
+  EXPECT_EQ(s.rate_hz, 50);
+  ASSERT_EQ(s.items.size(), 2u);
+  EXPECT_EQ(s.items[1].mode, SetpointMode::kAir);
+  EXPECT_EQ(s.items[1].thrust_n, 17.7);
+  EXPECT_EQ(s.items[1].w_WB_B[2], 0.1);
+  EXPECT_EQ(s.items[0].p_WB[2], 0.14);
+  const SetpointSequence back = ParseTrajectoryJson(WriteTrajectoryJson(s), "again");
+  EXPECT_TRUE(back.items[0] == s.items[0] && back.items[1] == s.items[1]);
+}
+
+TEST(SetpointsTest, ErrorsNameTheItemAndKey) {
+  std::string bad = kTrajectory;
+  bad.replace(bad.find("17.7"), 4, "\"x\"");
+  try {
+    ParseTrajectoryJson(bad, "t.json");
+    FAIL() << "no error";
+  } catch (const TrajectoryError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.json: setpoints.items[1].thrust_n"), std::string::npos)
+        << e.what();
+  }
+  std::string no_mode = kTrajectory;
+  no_mode.replace(no_mode.find("\"air\""), 5, "\"swim\"");
+  EXPECT_THROW(ParseTrajectoryJson(no_mode, "t.json"), TrajectoryError);
+  EXPECT_THROW(ParseTrajectoryJson("{", "t.json"), TrajectoryError);
+  EXPECT_THROW(ReadTrajectoryFile("/nonexistent/t.json"), TrajectoryError);
+}
+
+TEST(SetpointsTest, LimitsNameTheSetpoint) {
+  const robot::Robot robot = robot::LoadRobot("");
+  const SetpointLimits limits = LimitsFrom(robot, BridgeConfig{});
+  EXPECT_DOUBLE_EQ(limits.max_thrust_n, 2 * robot.rotors.max_thrust_n);
+  EXPECT_DOUBLE_EQ(limits.max_wheel_speed_mps, robot.servos.speed_limit_rad_s * robot.geometry.wheel_radius_m);
+  SetpointSequence s = ParseTrajectoryJson(kTrajectory, "t.json");
+  EXPECT_EQ(CheckLimits(s, limits).status, LimitStatus::kWithinLimits);
+  s.items[1].thrust_n = 60;                                   // above 54 N
+  s.items[1].q_WB = EulerZyxToQuat({0.0, 0.7, 0.0});          // 40 deg > 30 deg
+  s.items[0].forward_speed_mps = 1.5;                         // above 0.98 m/s
+  const LimitReport r = CheckLimits(s, limits);
+  ASSERT_EQ(r.status, LimitStatus::kViolated);
+  ASSERT_EQ(r.violations.size(), 3u);
+  EXPECT_EQ(r.violations[0].index, 0u);
+  EXPECT_EQ(r.violations[1].index, 1u);
+  EXPECT_NE(r.Summary().find("setpoint 1 (t = 0.02 s): thrust_n 60 outside [0, 54]"), std::string::npos)
+      << r.Summary();
+  s = ParseTrajectoryJson(kTrajectory, "t.json");
+  s.items[1].p_WB = {1, 0, 0.2};  // a 1 m jump in 20 ms
+  EXPECT_NE(CheckLimits(s, limits).Summary().find("jump of"), std::string::npos);
+}
+
+TEST(SetpointMessagesTest, AirAndWheelSetpointsSurviveTheMapping) {
+  Setpoint air;
+  air.mode = SetpointMode::kAir;
+  air.p_WB = {1.5, 2.0, 1.2};
+  air.v_WB_W = {0.5, -0.25, 0.1};
+  air.yaw_rad = 0.75;
+  air.q_WB = EulerZyxToQuat({0.1, -0.2, 0.75});
+  air.thrust_n = 17.7;
+  air.w_WB_B = {0.1, 0.2, 0.3};
+  const auto pos = PositionTargetFor(air, 10, 1, 1);
+  EXPECT_EQ(pos.coordinate_frame, mav::kFrameLocalNed);
+  EXPECT_FLOAT_EQ(pos.y, -2.0f);
+  EXPECT_FLOAT_EQ(pos.z, -1.2f);
+  const auto att = AttitudeTargetFor(air, 54.0, 10, 1, 1);
+  EXPECT_NEAR(att.thrust, 17.7 / 54.0, 1e-7);
+  Setpoint back;
+  back.mode = SetpointMode::kAir;
+  ApplyPositionTarget(pos, &back);
+  ApplyAttitudeTarget(att, 54.0, &back);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(back.p_WB[i], air.p_WB[i], 1e-6);
+    EXPECT_NEAR(back.v_WB_W[i], air.v_WB_W[i], 1e-6);
+    EXPECT_NEAR(back.w_WB_B[i], air.w_WB_B[i], 1e-6);
+  }
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(back.q_WB[i], air.q_WB[i], 1e-6);
+  EXPECT_NEAR(back.yaw_rad, 0.75, 1e-6);
+  EXPECT_NEAR(back.thrust_n, 17.7, 1e-5);
+
+  Setpoint wheel;
+  wheel.forward_speed_mps = 0.5;
+  wheel.yaw_rate_rad_s = 0.3;
+  const auto w = PositionTargetFor(wheel, 11, 1, 1);
+  EXPECT_EQ(w.coordinate_frame, mav::kFrameBodyNed);
+  EXPECT_FLOAT_EQ(w.yaw_rate, -0.3f);
+  Setpoint wb;
+  ApplyPositionTarget(w, &wb);
+  EXPECT_NEAR(wb.forward_speed_mps, 0.5, 1e-7);
+  EXPECT_NEAR(wb.yaw_rate_rad_s, 0.3, 1e-7);
+
+  const MissionItemInt item = MissionItemFor(air, 4, 1, 1);
+  EXPECT_EQ(item.x, 15000);
+  EXPECT_EQ(item.y, -20000);
+  const Setpoint from_item = SetpointFromMissionItem(item);
+  EXPECT_EQ(from_item.mode, SetpointMode::kAir);
+  EXPECT_NEAR(from_item.p_WB[1], 2.0, 1e-4);
+  EXPECT_NEAR(from_item.thrust_n, 17.7, 1e-5);
+}
+
+TEST(TransportTest, UdpListenerAnswersTheSender) {
+  auto vehicle = UdpTransport::Listen("127.0.0.1", 0);
+  auto ground = UdpTransport::Connect("127.0.0.1", vehicle->local_port());
+  const uint8_t hello[] = {1, 2, 3};
+  EXPECT_FALSE(vehicle->Send(hello, 3)) << "nobody to answer yet";
+  ASSERT_TRUE(ground->Send(hello, 3));
+  uint8_t buf[16];
+  ASSERT_EQ(vehicle->Receive(buf, sizeof(buf), 2.0), 3u);
+  const uint8_t answer[] = {9, 8};
+  ASSERT_TRUE(vehicle->Send(answer, 2));
+  ASSERT_EQ(ground->Receive(buf, sizeof(buf), 2.0), 2u);
+  EXPECT_EQ(buf[0], 9);
+  EXPECT_EQ(ground->Receive(buf, sizeof(buf), 0.01), 0u);
+  EXPECT_THROW(ParseHostPort("localhost"), std::invalid_argument);
+  EXPECT_THROW(ParseHostPort("h:99999"), std::invalid_argument);
+  EXPECT_EQ(ParseHostPort("127.0.0.1:14550").second, 14550);
+}
+
+TEST(TransportTest, SerialOverPseudoTerminalCarriesFrames) {
+  PseudoTerminal pty;
+  auto serial = SerialTransport::Open(pty.slave_path(), 57600);
+  EXPECT_NE(serial->Describe().find("57600 baud 8N1"), std::string::npos);
+  Link ground(*serial, 255, 190);
+  Link vehicle(pty.master(), 1, 1);
+  for (int i = 0; i < 200; ++i) {
+    Attitude a;
+    a.time_boot_ms = static_cast<uint32_t>(i);
+    ASSERT_TRUE(vehicle.Send(a));
+  }
+  Frame f;
+  int got = 0;
+  // Bounded: at most 200 frames or 2 s without one.
+  while (got < 200 && ground.Poll(&f, 2.0)) {
+    const auto a = Decode<Attitude>(f);
+    ASSERT_TRUE(a.has_value());
+    EXPECT_EQ(a->time_boot_ms, static_cast<uint32_t>(got));
+    ++got;
+  }
+  EXPECT_EQ(got, 200);
+  EXPECT_EQ(ground.received().lost, 0u);
+  ASSERT_TRUE(ground.Send(Heartbeat{}));
+  ASSERT_TRUE(vehicle.Poll(&f, 2.0));
+  EXPECT_EQ(f.system_id, 255);
+  EXPECT_THROW(SerialTransport::Open(pty.slave_path(), 12345), TransportError);
+  EXPECT_THROW(SerialTransport::Open("/dev/nonexistent-tty", 57600), TransportError);
+}
+
+}  // namespace
+}  // namespace capsule::firmware_bridge
