@@ -1,0 +1,279 @@
+// capsule log: summarise a flight log (PX4 ULog or the flight-log CSV) and export a ULog
+// topic as CSV. Reading is capsule::logs (sysid/); this file only wires and prints.
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "capsule/sysid/flight_csv.h"
+#include "capsule/sysid/log_series.h"
+#include "capsule/sysid/ulog.h"
+#include "command.h"
+
+namespace capsule::apps {
+namespace {
+
+using sysid::Ulog;
+
+bool IsUlogFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CommandError(kExitBadInput, path + ": cannot open the file");
+  char magic[4] = {0, 0, 0, 0};
+  in.read(magic, 4);
+  return in.gcount() == 4 && std::string(magic, 4) == "ULog";
+}
+
+Ulog ReadUlog(const std::string& path) {
+  try {
+    return sysid::ReadUlogFile(path);
+  } catch (const sysid::UlogError& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+}
+
+std::string Seconds(double s) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(3) << s;
+  return os.str();
+}
+
+std::string Num(double v) {
+  std::ostringstream os;
+  os << std::setprecision(9) << v;
+  return os.str();
+}
+
+void UlogInfo(const std::string& path, const Ulog& log, bool json, bool all_parameters) {
+  const double t0 = static_cast<double>(log.start_time_us());
+  auto rel_s = [&](std::uint64_t t_us) { return (static_cast<double>(t_us) - t0) * 1e-6; };
+  double dropout_total_s = 0.0;
+  double dropout_max_s = 0.0;
+  for (const auto& d : log.dropouts()) {
+    dropout_total_s += d.duration_s;
+    dropout_max_s = std::max(dropout_max_s, d.duration_s);
+  }
+  if (json) {
+    nlohmann::json topics = nlohmann::json::array();
+    for (const auto& t : log.topics()) {
+      const double span_s = (static_cast<double>(t.timestamps_us().back()) -
+                             static_cast<double>(t.timestamps_us().front())) * 1e-6;
+      topics.push_back({{"name", t.name()},
+                        {"instance", t.instance()},
+                        {"count", t.count()},
+                        {"rate_hz", span_s > 0 ? static_cast<double>(t.count() - 1) / span_s : 0.0},
+                        {"first_s", rel_s(t.timestamps_us().front())},
+                        {"last_s", rel_s(t.timestamps_us().back())},
+                        {"message_size_bytes", t.message_size()},
+                        {"fields", t.fields().size()}});
+    }
+    nlohmann::json info = nlohmann::json::object();
+    for (const auto& i : log.info()) info[i.key] = i.ToString();
+    nlohmann::json params = nlohmann::json::object();
+    for (const auto& p : log.parameters()) params[p.name] = p.value;
+    nlohmann::json changes = nlohmann::json::array();
+    for (const auto& c : log.parameter_changes()) {
+      changes.push_back({{"t_s", rel_s(c.timestamp_us)}, {"name", c.parameter.name}, {"value", c.parameter.value}});
+    }
+    nlohmann::json messages = nlohmann::json::array();
+    for (const auto& m : log.log_messages()) {
+      nlohmann::json j = {{"t_s", rel_s(m.timestamp_us)}, {"level", m.LevelName()}, {"text", m.text}};
+      if (m.tagged) j["tag"] = m.tag;
+      messages.push_back(j);
+    }
+    nlohmann::json dropouts = nlohmann::json::array();
+    for (const auto& d : log.dropouts()) dropouts.push_back({{"t_s", rel_s(d.timestamp_us)}, {"duration_s", d.duration_s}});
+    nlohmann::json warnings = nlohmann::json::array();
+    for (const auto& w : log.warnings()) warnings.push_back({{"offset_bytes", w.offset}, {"text", w.text}});
+    PrintJson({{"file", path},
+               {"format", "ulog"},
+               {"version", log.version()},
+               {"file_bytes", log.stats().file_bytes},
+               {"start_time_s", t0 * 1e-6},
+               {"duration_s", log.duration_s()},
+               {"info", info},
+               {"topics", topics},
+               {"parameter_count", log.parameters().size()},
+               {"parameters", params},
+               {"parameter_changes", changes},
+               {"default_parameter_count", log.default_parameters().size()},
+               {"dropouts", dropouts},
+               {"dropout_total_s", dropout_total_s},
+               {"log_messages", messages},
+               {"sync_count", log.sync_count()},
+               {"appended_offsets_bytes", log.appended_offsets()},
+               {"warnings", warnings}});
+    return;
+  }
+  std::cout << path << ": PX4 ULog version " << int{log.version()} << ", " << log.stats().file_bytes << " bytes\n";
+  for (const char* key : {"sys_name", "ver_hw", "ver_sw", "ver_sw_branch"}) {
+    if (const auto* i = log.FindInfo(key)) std::cout << "  " << key << ": " << i->ToString() << "\n";
+  }
+  std::cout << "start " << Seconds(t0 * 1e-6) << " s after boot, duration " << Seconds(log.duration_s()) << " s\n";
+  std::cout << "dropouts: " << log.dropouts().size() << ", total " << Seconds(dropout_total_s) << " s, max "
+            << Seconds(dropout_max_s) << " s\n";
+  std::cout << "topics: " << log.topics().size() << "\n";
+  std::cout << "  " << std::left << std::setw(40) << "name" << std::right << std::setw(9) << "instance"
+            << std::setw(9) << "count" << std::setw(11) << "rate_hz" << "\n";
+  for (const auto& t : log.topics()) {
+    const double span_s =
+        (static_cast<double>(t.timestamps_us().back()) - static_cast<double>(t.timestamps_us().front())) * 1e-6;
+    std::cout << "  " << std::left << std::setw(40) << t.name() << std::right << std::setw(9) << int{t.instance()}
+              << std::setw(9) << t.count() << std::setw(11) << std::fixed << std::setprecision(1)
+              << (span_s > 0 ? static_cast<double>(t.count() - 1) / span_s : 0.0) << "\n";
+    std::cout.unsetf(std::ios::floatfield);
+  }
+  std::cout << "parameters: " << log.parameters().size() << " (" << log.parameter_changes().size()
+            << " changes during the log, " << log.default_parameters().size() << " default values)\n";
+  if (all_parameters) {
+    for (const auto& p : log.parameters()) std::cout << "  " << p.name << " = " << Num(p.value) << "\n";
+  }
+  for (const auto& c : log.parameter_changes()) {
+    std::cout << "  at " << Seconds(rel_s(c.timestamp_us)) << " s: " << c.parameter.name << " = "
+              << Num(c.parameter.value) << "\n";
+  }
+  std::cout << "logged strings: " << log.log_messages().size() << "\n";
+  for (const auto& m : log.log_messages()) {
+    std::cout << "  " << Seconds(rel_s(m.timestamp_us)) << " s " << m.LevelName() << ": " << m.text << "\n";
+  }
+  for (const auto& w : log.warnings()) std::cerr << "warning: byte " << w.offset << ": " << w.text << "\n";
+}
+
+void CsvInfo(const std::string& path, bool json) {
+  sysid::FlightCsv csv;
+  try {
+    csv = sysid::ReadFlightCsv(path);
+  } catch (const sysid::FlightCsvError& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+  const sysid::LogSeries& s = csv.series;
+  double first = 0.0;
+  double last = 0.0;
+  bool any = false;
+  nlohmann::json topics = nlohmann::json::array();
+  for (const auto& sig : sysid::LogSignals()) {
+    const sysid::TimeSeries& ts = s.*sig.member;
+    if (ts.empty()) continue;
+    first = any ? std::min(first, ts.begin_s()) : ts.begin_s();
+    last = any ? std::max(last, ts.end_s()) : ts.end_s();
+    any = true;
+    topics.push_back({{"name", sig.name}, {"instance", 0}, {"count", ts.size()}, {"rate_hz", ts.MeanRateHz()},
+                      {"components", ts.dims()}});
+  }
+  // Time spent in each mode (zero-order hold of the mode column).
+  nlohmann::json modes = nlohmann::json::object();
+  for (std::size_t i = 0; i + 1 < s.mode.size(); ++i) {
+    const auto name = std::string(sysid::LogModeName(static_cast<sysid::LogMode>(static_cast<int>(s.mode.values(i, 0)))));
+    modes[name] = modes.value(name, 0.0) + (s.mode.t_s[i + 1] - s.mode.t_s[i]);
+  }
+  const double duration_s = last - first;
+  if (json) {
+    PrintJson({{"file", path},
+               {"format", "csv"},
+               {"rows", csv.rows},
+               {"duration_s", duration_s},
+               {"columns", csv.columns},
+               {"topics", topics},
+               {"mode_durations_s", modes},
+               {"warnings", csv.warnings}});
+    return;
+  }
+  std::cout << path << ": flight-log CSV, " << csv.rows << " rows, " << csv.columns.size() << " columns\n";
+  std::cout << "duration " << Seconds(duration_s) << " s\n";
+  std::cout << "signals:\n";
+  for (const auto& t : topics) {
+    std::cout << "  " << std::left << std::setw(20) << t["name"].get<std::string>() << std::right << std::setw(9)
+              << t["count"].get<std::size_t>() << " samples " << std::fixed << std::setprecision(1) << std::setw(8)
+              << t["rate_hz"].get<double>() << " Hz\n";
+    std::cout.unsetf(std::ios::floatfield);
+  }
+  for (const auto& [mode, d] : modes.items()) std::cout << "mode " << mode << ": " << Seconds(d.get<double>()) << " s\n";
+  for (const auto& w : csv.warnings) std::cerr << "warning: " << w << "\n";
+}
+
+// Integers exactly, floats with enough digits to read back the same value.
+void WriteValue(std::ostream& out, const sysid::UlogField& f, double v) {
+  char buf[32];
+  switch (f.type) {
+    case sysid::UlogType::kFloat: std::snprintf(buf, sizeof(buf), "%.9g", v); break;
+    case sysid::UlogType::kDouble: std::snprintf(buf, sizeof(buf), "%.17g", v); break;
+    default: std::snprintf(buf, sizeof(buf), "%.0f", v); break;
+  }
+  out << buf;
+}
+
+void Export(const std::string& path, const std::string& topic_name, int instance, const std::string& out_path,
+            bool json) {
+  if (!IsUlogFile(path)) throw CommandError(kExitBadInput, path + ": log export reads PX4 ULog files only");
+  if (instance < 0 || instance > 255) throw CommandError(kExitBadInput, "--instance must be 0 to 255");
+  const Ulog log = ReadUlog(path);
+  const sysid::UlogTopic* topic = nullptr;
+  try {
+    topic = &log.Topic(topic_name, static_cast<std::uint8_t>(instance));
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+  std::ofstream out(out_path);
+  if (!out) throw CommandError(kExitBadInput, out_path + ": cannot write the file");
+  const auto& fields = topic->fields();
+  for (std::size_t k = 0; k < fields.size(); ++k) out << (k ? "," : "") << fields[k].name;
+  out << "\n";
+  for (std::size_t i = 0; i < topic->count(); ++i) {
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      if (k) out << ",";
+      WriteValue(out, fields[k], topic->Value(i, fields[k]));
+    }
+    out << "\n";
+  }
+  out.close();
+  if (!out) throw CommandError(kExitFailed, out_path + ": write failed");
+  if (json) {
+    PrintJson({{"file", path}, {"topic", topic_name}, {"instance", instance}, {"rows", topic->count()},
+               {"columns", fields.size()}, {"out", out_path}});
+  } else {
+    std::cout << "wrote " << topic->count() << " rows x " << fields.size() << " columns of " << topic_name
+              << " instance " << instance << " to " << out_path << "\n";
+  }
+}
+
+void AddLogCommand(CLI::App& app) {
+  auto* log_cmd = app.add_subcommand("log", "Summarise a flight log (PX4 ULog or flight-log CSV), export a topic");
+  log_cmd->require_subcommand(1);
+
+  auto* info = log_cmd->add_subcommand(
+      "info", "Duration, topics with instance, count and rate, parameters, dropouts, logged strings");
+  auto info_file = std::make_shared<std::string>();
+  auto info_json = std::make_shared<bool>(false);
+  auto info_params = std::make_shared<bool>(false);
+  info->add_option("file", *info_file, "A .ulg file or a flight-log CSV (docs/formats.md)")->required();
+  info->add_flag("--json", *info_json, "Print the summary as one JSON object");
+  info->add_flag("--parameters", *info_params, "List every parameter's initial value");
+  info->callback([info_file, info_json, info_params] {
+    if (IsUlogFile(*info_file)) {
+      UlogInfo(*info_file, ReadUlog(*info_file), *info_json, *info_params);
+    } else {
+      CsvInfo(*info_file, *info_json);
+    }
+  });
+
+  auto* exp = log_cmd->add_subcommand("export", "Write one ULog topic's fields as CSV (one row per sample)");
+  auto exp_file = std::make_shared<std::string>();
+  auto exp_topic = std::make_shared<std::string>();
+  auto exp_instance = std::make_shared<int>(0);
+  auto exp_out = std::make_shared<std::string>();
+  auto exp_json = std::make_shared<bool>(false);
+  exp->add_option("file", *exp_file, "A .ulg file")->required();
+  exp->add_option("--topic", *exp_topic, "Topic name, e.g. sensor_combined")->required();
+  exp->add_option("--instance", *exp_instance, "Topic instance (multi_id)")->capture_default_str();
+  exp->add_option("--out", *exp_out, "CSV file to write")->required();
+  exp->add_flag("--json", *exp_json, "Print the summary as one JSON object");
+  exp->callback([exp_file, exp_topic, exp_instance, exp_out, exp_json] {
+    Export(*exp_file, *exp_topic, *exp_instance, *exp_out, *exp_json);
+  });
+}
+
+}  // namespace
+CAPSULE_REGISTER_COMMAND(AddLogCommand, 70);
+}  // namespace capsule::apps
