@@ -239,7 +239,6 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     }
     s.SendHeartbeatIfDue();
     if (t >= prestream_end && !mode_requested) {
-      if (s.mode_ == wanted) break;
       s.SendMode(wanted);
       mode_requested = true;
     }

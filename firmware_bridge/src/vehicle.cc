@@ -195,6 +195,7 @@ void VehicleEndpoint::Periodic(double now) {
   // Setpoints stopped: hold on the ground, land in the air.
   if (streaming_ && now - last_setpoint_s_ > options_.setpoint_timeout_s) {
     streaming_ = false;
+    engaged_ = false;
     const bool air = st.mode == VehicleMode::kAir;
     backend_.SetMode(air ? VehicleMode::kLand : VehicleMode::kHold);
     ++stats_.failsafes;
@@ -225,15 +226,18 @@ void VehicleEndpoint::Handle(const Frame& frame, double now) {
   const VehicleMode mode = backend_.State().mode;
   const bool accepts_setpoints = mode == VehicleMode::kWheel ||
                                  mode == VehicleMode::kTransition || mode == VehicleMode::kAir;
+  const bool follow = accepts_setpoints && engaged_;
   if (auto m = Decode<SetPositionTargetLocalNed>(frame)) {
     if (m->target_system != options_.system_id || !accepts_setpoints) return;
     ApplyPositionTarget(*m, &setpoint_);
     setpoint_.mode = mode == VehicleMode::kAir ? SetpointMode::kAir
                      : mode == VehicleMode::kTransition ? SetpointMode::kTransition
                                                         : SetpointMode::kWheel;
-    backend_.Track(setpoint_);
-    last_setpoint_s_ = now;
-    streaming_ = true;
+    if (follow) {
+      backend_.Track(setpoint_);
+      last_setpoint_s_ = now;
+      streaming_ = true;
+    }
     ++stats_.setpoints;
     PositionTargetLocalNed echo;
     echo.time_boot_ms = m->time_boot_ms;
@@ -247,9 +251,11 @@ void VehicleEndpoint::Handle(const Frame& frame, double now) {
   } else if (auto a = Decode<SetAttitudeTarget>(frame)) {
     if (a->target_system != options_.system_id || !accepts_setpoints) return;
     ApplyAttitudeTarget(*a, options_.max_total_thrust_n, &setpoint_);
-    backend_.Track(setpoint_);
-    last_setpoint_s_ = now;
-    streaming_ = true;
+    if (follow) {
+      backend_.Track(setpoint_);
+      last_setpoint_s_ = now;
+      streaming_ = true;
+    }
     ++stats_.setpoints;
     AttitudeTarget echo;
     echo.time_boot_ms = a->time_boot_ms;
@@ -288,9 +294,11 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
     if (!flag || !IsValidVehicleMode(custom) || static_cast<float>(custom) != c.param2) {
       ack.result = mav::kResultDenied;
     } else if (backend_.State().mode == static_cast<VehicleMode>(custom)) {
-      ack.result = mav::kResultAccepted;  // already there (a retransmitted command)
+      ack.result = mav::kResultAccepted;  // already there (or a retransmitted command)
+      engaged_ = true;
     } else if (backend_.SetMode(static_cast<VehicleMode>(custom))) {
       ack.result = mav::kResultAccepted;
+      engaged_ = true;
       streaming_ = false;
       Status(mav::kSeverityInfo, std::string("mode ") + ToString(static_cast<VehicleMode>(custom)));
     } else {

@@ -7,7 +7,9 @@
 // speed and yaw rate on wheels) and SET_ATTITUDE_TARGET (attitude, body rates,
 // thrust normalised by 2 rotors.max_thrust_n), echoing each as
 // POSITION_TARGET_LOCAL_NED / ATTITUDE_TARGET with the same time_boot_ms; acknowledges
-// COMMAND_LONG (MAV_CMD_DO_SET_MODE with a custom mode); serves the mission protocol
+// COMMAND_LONG (MAV_CMD_DO_SET_MODE with a custom mode; as in offboard control,
+// setpoints are echoed but not followed until a mode command was accepted, so that a
+// pre-stream does not move the vehicle); serves the mission protocol
 // (upload, download, clear) with timeouts and re-requests; and when streamed
 // setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
 // With a signing key it signs what it sends and drops every frame that is unsigned,
@@ -124,6 +126,7 @@ class VehicleEndpoint {
   double boot_s_;
   double next_heartbeat_s_ = 0, next_telemetry_s_ = 0, last_step_s_ = 0;
   double last_setpoint_s_ = 0;
+  bool engaged_ = false;         // a mode command was accepted: setpoints are followed
   bool streaming_ = false;       // setpoints have come since the last mode change
   Setpoint setpoint_;
   std::vector<MissionItemInt> mission_;

@@ -1,0 +1,355 @@
+// The vehicle endpoint and the ground side together on loopback: streaming, upload,
+// link loss, interrupts, the setpoint failsafe, signing; faults through a lossy relay.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+#include "capsule/firmware_bridge/mission_client.h"
+#include "capsule/firmware_bridge/setpoint_messages.h"
+#include "capsule/firmware_bridge/streamer.h"
+#include "capsule/firmware_bridge/vehicle.h"
+#include "capsule/robot/robot_file.h"
+#include "lossy_relay.h"
+
+namespace capsule::firmware_bridge {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A vehicle on 127.0.0.1 (OS-chosen port), served by a thread for at most max_s.
+class VehicleThread {
+ public:
+  explicit VehicleThread(VehicleOptions options, double max_s = 60)
+      : transport_(UdpTransport::Listen("127.0.0.1", 0)),
+        backend_({0, 0, 0.14}, 0.0, 0.4),
+        endpoint_(*transport_, backend_, options) {
+    thread_ = std::thread([this, max_s] { endpoint_.Run(stop_, max_s); });
+  }
+  ~VehicleThread() { Stop(); }
+  void Stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  uint16_t port() const { return transport_->local_port(); }
+  VehicleEndpoint& endpoint() { return endpoint_; }
+  VehicleState state() const { return backend_.State(); }
+
+ private:
+  std::unique_ptr<UdpTransport> transport_;
+  KinematicBackend backend_;
+  VehicleEndpoint endpoint_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// Hand-written sequence at rate_hz: 1 s rolling forward at 0.4 m/s while turning at
+// 0.2 rad/s, 0.4 s of transition (stopped), then 1 s of flight climbing to 0.64 m.
+SetpointSequence HandWrittenSequence(double rate_hz) {
+  SetpointSequence s;
+  s.rate_hz = rate_hz;
+  const double dt = 1 / rate_hz;
+  double x = 0, y = 0, yaw = 0, t = 0;
+  const double v = 0.4, r = 0.2;
+  for (; t < 1.0 - 1e-9; t += dt) {
+    Setpoint p;
+    p.t_s = t;
+    p.mode = SetpointMode::kWheel;
+    p.p_WB = {x, y, 0.14};
+    p.v_WB_W = {v * std::cos(yaw), v * std::sin(yaw), 0};
+    p.yaw_rad = yaw;
+    p.forward_speed_mps = v;
+    p.yaw_rate_rad_s = r;
+    s.items.push_back(p);
+    x += v / r * (std::sin(yaw + r * dt) - std::sin(yaw));
+    y += v / r * (std::cos(yaw) - std::cos(yaw + r * dt));
+    yaw += r * dt;
+  }
+  for (const double t_end = t + 0.4; t < t_end - 1e-9; t += dt) {
+    Setpoint p;
+    p.t_s = t;
+    p.mode = SetpointMode::kTransition;
+    p.p_WB = {x, y, 0.14};
+    p.yaw_rad = yaw;
+    s.items.push_back(p);
+  }
+  const double t_air = t;
+  for (const double t_end = t + 1.0; t < t_end - 1e-9; t += dt) {
+    Setpoint p;
+    p.t_s = t;
+    p.mode = SetpointMode::kAir;
+    p.p_WB = {x, y, 0.14 + 0.5 * (t - t_air)};
+    p.v_WB_W = {0, 0, 0.5};
+    p.yaw_rad = yaw;
+    p.q_WB = {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)};
+    p.thrust_n = 1.8 * 9.80665;
+    s.items.push_back(p);
+  }
+  return s;
+}
+
+StreamOptions FastOptions() {
+  StreamOptions o;
+  o.config.prestream_s = 0.2;
+  o.heartbeat_wait_s = 5;
+  o.command_timeout_s = 0.1;
+  o.command_retries = 10;
+  return o;
+}
+
+VehicleOptions FastVehicle() {
+  VehicleOptions v;
+  v.heartbeat_rate_hz = 10;
+  v.telemetry_rate_hz = 50;
+  v.mission_timeout_s = 0.01;
+  v.mission_retries = 400;
+  return v;
+}
+
+SetpointLimits DefaultLimits() { return LimitsFrom(robot::LoadRobot(""), BridgeConfig{}); }
+
+// Position of the setpoint sequence at time t (piecewise constant between items).
+Vec3 ExpectedAt(const SetpointSequence& s, double t) {
+  const double t0 = s.items.front().t_s;
+  size_t i = 0;
+  while (i + 1 < s.items.size() && s.items[i + 1].t_s - t0 <= t) ++i;
+  return s.items[i].p_WB;
+}
+
+TEST(EndToEndTest, StreamsAHandWrittenSequenceAndTheVehicleTracksIt) {
+  VehicleThread vehicle(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  const SetpointSequence seq = HandWrittenSequence(50);
+  std::atomic<bool> interrupt{false};
+  std::vector<std::string> progress;
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), FastOptions(), interrupt,
+                                         [&](const std::string& l) { progress.push_back(l); });
+  ASSERT_EQ(r.status, StreamStatus::kCompleted) << r.Summary();
+  EXPECT_EQ(r.sent, seq.items.size());
+  EXPECT_EQ(r.acknowledged, r.sent) << r.Summary();
+  EXPECT_EQ(r.commands_acknowledged, 3u) << "wheel, transition, air";
+  EXPECT_GT(r.rtt_mean_s, 0.0);
+  EXPECT_LT(r.rtt_mean_s, 0.05);
+  EXPECT_GE(progress.size(), 1u);
+  // Telemetry (50 Hz) follows the setpoints: within one setpoint period of motion
+  // (0.5 m/s x 20 ms = 1 cm) plus the telemetry period (1 cm) plus scheduling (2 cm).
+  ASSERT_GT(r.telemetry.size(), 80u);
+  double worst = 0;
+  for (const TelemetrySample& t : r.telemetry) {
+    if (t.t_s > seq.items.back().t_s - seq.items.front().t_s) break;
+    const Vec3 e = ExpectedAt(seq, t.t_s);
+    worst = std::max(worst, std::hypot(t.p_WB[0] - e[0], t.p_WB[1] - e[1], t.p_WB[2] - e[2]));
+  }
+  EXPECT_LT(worst, 0.04) << "largest telemetry-to-setpoint distance";
+  vehicle.Stop();
+  const VehicleState final_state = vehicle.state();
+  EXPECT_NEAR(final_state.p_WB[2], seq.items.back().p_WB[2], 0.02);
+  EXPECT_EQ(vehicle.endpoint().stats().failsafes, 0u);
+}
+
+TEST(EndToEndTest, RefusesASequenceBreakingTheLimitsAndNamesTheSetpoint) {
+  VehicleThread vehicle(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  SetpointSequence seq = HandWrittenSequence(50);
+  seq.items[70].thrust_n = 80;
+  std::atomic<bool> interrupt{false};
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), FastOptions(), interrupt, {});
+  EXPECT_EQ(r.status, StreamStatus::kLimitsViolated);
+  EXPECT_NE(r.message.find("setpoint 70"), std::string::npos) << r.message;
+  EXPECT_EQ(link.frames_sent(), 0u);
+}
+
+TEST(EndToEndTest, ReportsLinkLossWhenTheVehicleGoesSilent) {
+  auto vehicle = std::make_unique<VehicleThread>(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle->port());
+  Link link(*udp, 255, 190);
+  SetpointSequence seq = HandWrittenSequence(50);
+  StreamOptions o = FastOptions();
+  o.config.link_timeout_s = 0.3;
+  std::atomic<bool> interrupt{false};
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    vehicle->Stop();
+  });
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), o, interrupt, {});
+  killer.join();
+  EXPECT_EQ(r.status, StreamStatus::kLinkLost) << r.Summary();
+  EXPECT_LT(r.sent, seq.items.size());
+}
+
+TEST(EndToEndTest, InterruptRequestsHoldFirst) {
+  VehicleThread vehicle(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  std::atomic<bool> interrupt{false};
+  std::thread ctrl_c([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    interrupt = true;
+  });
+  const StreamResult r = StreamSetpoints(link, HandWrittenSequence(50), DefaultLimits(),
+                                         FastOptions(), interrupt, {});
+  ctrl_c.join();
+  EXPECT_EQ(r.status, StreamStatus::kInterrupted);
+  EXPECT_EQ(r.message, "hold acknowledged");
+  vehicle.Stop();
+  EXPECT_EQ(vehicle.state().mode, VehicleMode::kHold);
+}
+
+TEST(EndToEndTest, VehicleLandsWhenSetpointsStopInTheAir) {
+  VehicleOptions vo = FastVehicle();
+  vo.setpoint_timeout_s = 0.2;
+  VehicleThread vehicle(vo);
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  std::atomic<bool> interrupt{false};
+  const StreamResult r = StreamSetpoints(link, HandWrittenSequence(50), DefaultLimits(),
+                                         FastOptions(), interrupt, {});
+  ASSERT_EQ(r.status, StreamStatus::kCompleted) << r.Summary();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  vehicle.Stop();
+  EXPECT_EQ(vehicle.state().mode, VehicleMode::kLand);
+  EXPECT_EQ(vehicle.endpoint().stats().failsafes, 1u);
+  EXPECT_LT(vehicle.state().p_WB[2], 0.64 - 0.4 * 0.2) << "descending";
+}
+
+std::vector<MissionItemInt> Items(size_t n) {
+  std::vector<MissionItemInt> items;
+  for (size_t i = 0; i < n; ++i) {
+    Setpoint s;
+    s.t_s = 0.02 * static_cast<double>(i);
+    s.mode = i % 3 == 0 ? SetpointMode::kAir : SetpointMode::kWheel;
+    s.p_WB = {0.01 * static_cast<double>(i), std::sin(0.01 * static_cast<double>(i)), 1.0};
+    s.thrust_n = 17.0 + 0.001 * static_cast<double>(i);
+    s.forward_speed_mps = 0.5;
+    s.yaw_rad = 0.001 * static_cast<double>(i);
+    items.push_back(MissionItemFor(s, static_cast<uint16_t>(i), 1, 1));
+  }
+  return items;
+}
+
+TEST(EndToEndTest, UploadReadsBackIdentical) {
+  VehicleThread vehicle(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  const auto items = Items(100);
+  MissionOptions o;
+  o.timeout_s = 0.05;
+  const MissionResult r = UploadAndVerify(link, items, o);
+  EXPECT_EQ(r.status, MissionStatus::kVerified) << r.Summary();
+  EXPECT_EQ(r.items, 100u);
+  vehicle.Stop();
+  ASSERT_EQ(vehicle.endpoint().mission().size(), 100u);
+  EXPECT_TRUE(SameMissionItem(vehicle.endpoint().mission()[57], items[57]));
+}
+
+TEST(FaultTest, UploadOf1000ItemsAt20PercentLossCompletesAndReadsBackIdentical) {
+  VehicleThread vehicle(FastVehicle(), 120);
+  testing::LossyRelay relay(vehicle.port(), {0.2, 0.05, 0.05}, 42);
+  auto udp = UdpTransport::Connect("127.0.0.1", relay.front_port());
+  Link link(*udp, 255, 190);
+  const auto items = Items(1000);
+  MissionOptions o;
+  o.timeout_s = 0.005;
+  o.retries = 400;
+  const MissionResult r = UploadAndVerify(link, items, o);
+  EXPECT_EQ(r.status, MissionStatus::kVerified) << r.Summary();
+  // Each item's exchange crosses the relay twice: about 1 - 0.8^2 = 36 % need a retry.
+  EXPECT_GT(r.retransmissions, 400u) << r.Summary();
+  EXPECT_GT(relay.dropped(), 500u);
+  std::cout << "[ upload ] " << r.Summary() << ", relay dropped " << relay.dropped() << " of "
+            << relay.relayed() << "\n";
+}
+
+TEST(FaultTest, StreamingAt10PercentLossKeepsGoingAndReportsTheLoss) {
+  VehicleThread vehicle(FastVehicle());
+  testing::LossyRelay relay(vehicle.port(), {0.1, 0.02, 0.02}, 7);
+  auto udp = UdpTransport::Connect("127.0.0.1", relay.front_port());
+  Link link(*udp, 255, 190);
+  const SetpointSequence seq = HandWrittenSequence(100);
+  std::atomic<bool> interrupt{false};
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), FastOptions(), interrupt, {});
+  ASSERT_EQ(r.status, StreamStatus::kCompleted) << r.Summary();
+  EXPECT_EQ(r.sent, seq.items.size());
+  // An echo crosses the relay twice: about 81 % come back; the vehicle's sequence
+  // numbers show about 10 % of its frames lost on the way.
+  const double acked = static_cast<double>(r.acknowledged) / static_cast<double>(r.sent);
+  EXPECT_GT(acked, 0.65);
+  EXPECT_LT(acked, 0.95);
+  const double lost = static_cast<double>(r.frames_lost) /
+                      static_cast<double>(r.frames_lost + r.frames_received);
+  EXPECT_GT(lost, 0.04);
+  EXPECT_LT(lost, 0.18);
+  std::cout << "[ stream ] " << r.Summary() << "\n";
+}
+
+TEST(SigningTest, SignedVehicleRefusesForgedAndReplayedCommands) {
+  const SigningKey key = KeyFromPassphrase("capsule vehicle key");
+  VehicleOptions vo = FastVehicle();
+  vo.signing_key = key;
+  VehicleThread vehicle(vo);
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+
+  auto set_mode = [](VehicleMode m) {
+    CommandLong c;
+    c.target_system = 1;
+    c.target_component = 1;
+    c.command = mav::kCmdDoSetMode;
+    c.param1 = mav::kModeFlagCustomModeEnabled;
+    c.param2 = static_cast<float>(static_cast<uint32_t>(m));
+    return c;
+  };
+  auto acked = [](Link& link, double wait_s) {
+    Frame f;
+    const double end = MonotonicSeconds() + wait_s;
+    while (MonotonicSeconds() < end) {
+      if (link.Poll(&f, 0.01) && Decode<CommandAck>(f)) return true;
+    }
+    return false;
+  };
+  // Unsigned, and signed with another key: no answer, no effect.
+  {
+    Link plain(*udp, 255, 190);
+    plain.Send(set_mode(VehicleMode::kTransition));
+    EXPECT_FALSE(acked(plain, 0.3));
+  }
+  {
+    Link forged(*udp, 255, 190);
+    forged.UseSigningKey(KeyFromPassphrase("guess"), 0);
+    forged.Send(set_mode(VehicleMode::kTransition));
+    EXPECT_FALSE(acked(forged, 0.3));
+  }
+  EXPECT_EQ(vehicle.state().mode, VehicleMode::kWheel);
+  // Signed with the key: accepted. Keep the bytes for a replay.
+  Encoder enc(255, 190);
+  enc.EnableSigning(key, 3);
+  const auto to_transition = enc.Encode(set_mode(VehicleMode::kTransition));
+  const auto to_hold = enc.Encode(set_mode(VehicleMode::kHold));
+  Link listener(*udp, 255, 190);
+  listener.UseSigningKey(key, 4);
+  udp->Send(to_transition.data(), to_transition.size());
+  EXPECT_TRUE(acked(listener, 1.0));
+  udp->Send(to_hold.data(), to_hold.size());
+  EXPECT_TRUE(acked(listener, 1.0));
+  EXPECT_EQ(vehicle.state().mode, VehicleMode::kHold);
+  // Replaying the earlier command: refused, the vehicle stays in hold.
+  udp->Send(to_transition.data(), to_transition.size());
+  EXPECT_FALSE(acked(listener, 0.3));
+  // A frame whose payload was altered after signing: refused.
+  auto altered = enc.Encode(set_mode(VehicleMode::kTransition));
+  altered[kHeaderLengthV2 + 4] ^= 0x01;
+  udp->Send(altered.data(), altered.size());
+  EXPECT_FALSE(acked(listener, 0.3));
+  vehicle.Stop();
+  EXPECT_EQ(vehicle.state().mode, VehicleMode::kHold);
+  const VehicleStats st = vehicle.endpoint().stats();
+  EXPECT_EQ(st.link.unsigned_rejected, 1u);
+  EXPECT_EQ(st.link.bad_signatures, 1u);
+  EXPECT_EQ(st.link.replays, 1u);
+  EXPECT_EQ(st.commands, 2u);
+  (void)kPi;
+}
+
+}  // namespace
+}  // namespace capsule::firmware_bridge
