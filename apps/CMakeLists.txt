@@ -5,10 +5,12 @@ add_executable(capsule
   capsule_main.cc
   command.cc
   cmd_robot.cc
+  cmd_map.cc
   cmd_log.cc
 )
 target_link_libraries(capsule PRIVATE
   capsule::robot
+  capsule::maps
   capsule::logs
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(capsule PRIVATE -Wall -Wextra)

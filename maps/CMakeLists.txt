@@ -1,1 +1,18 @@
-# capsule::maps (see README, "Architecture"). Sources are added as the module grows.
+# capsule::maps: OctoMap loading, ground model, distance field, collision, scenario
+# maps and map pictures. A leaf: it knows OctoMap, not dynamics or planning.
+find_package(octomap REQUIRED)        # Debian liboctomap-dev: imported targets octomap, octomath
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+
+capsule_add_module(maps
+  SOURCES
+    src/voxel_grid.cc
+    src/map_file.cc
+    src/ground_rules.cc
+    src/ground_model.cc
+    src/distance_field.cc
+    src/collision.cc
+    src/scenarios.cc
+    src/render.cc
+  PUBLIC_DEPS capsule::robot Eigen3::Eigen
+  PRIVATE_DEPS octomap octomath PkgConfig::CAIRO)

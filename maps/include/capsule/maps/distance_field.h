@@ -1,0 +1,71 @@
+// A signed Euclidean distance field over the voxel grid: how far every point of the
+// air is from an obstacle.
+//
+// Blocked voxels (occupied, and unknown under the obstacle policy) are the obstacle
+// set O; the other voxels are the free set F. At a voxel centre c the field holds
+//   d(c) = + min_{o in O} |c - o|   for c in F   (centre to centre, metres),
+//   d(c) = - min_{f in F} |c - f|   for c in O,
+// exactly (integer squared distances, Felzenszwalb & Huttenlocher's separable lower
+// envelope transform: one pass along z, then y, then x; exact at voxel centres). The
+// space outside the grid box counts as blocked under the obstacle policy and free under
+// the free policy (a one-voxel shell around the grid). Distances are kept up to
+// kMaxDistanceVoxels voxels; beyond that the field reads that cap.
+//
+// Between centres the field is the trilinear interpolant of the centre values, and
+// Gradient() is the interpolant's exact gradient: continuous in value, piecewise
+// smooth, as an interior-point optimiser wants; at a centre it equals d(c). Outside the
+// box of centres the point is clamped into it and, under the obstacle policy, the
+// distance from the point to the clamped point is subtracted.
+//
+// Memory: 2 bytes a voxel. Queries are const and thread-safe.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "capsule/maps/voxel_grid.h"
+
+namespace capsule::maps {
+
+class DistanceField {
+ public:
+  // sqrt(32767): squared distances are stored in 16 bits.
+  static constexpr double kMaxDistanceVoxels = 181.0;
+
+  DistanceField(const VoxelGrid& grid, UnknownPolicy policy);
+
+  double resolution_m() const { return resolution_m_; }
+  UnknownPolicy policy() const { return policy_; }
+  const std::array<int, 3>& size() const { return size_; }
+  const std::array<int, 3>& min_index() const { return min_index_; }
+  double max_distance_m() const { return kMaxDistanceVoxels * resolution_m_; }
+
+  // Exact signed distance at the centre of grid voxel (i, j, k) [m].
+  double AtVoxel(int i, int j, int k) const;
+  // Trilinear signed distance at p_W [m], and its gradient (unitless) when asked.
+  double Distance(const Eigen::Vector3d& p_W) const;
+  double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const;
+  // Centre of grid voxel (i, j, k) in W [m].
+  Eigen::Vector3d Centre(int i, int j, int k) const;
+  // Whether p_W lies in the grid box.
+  bool InBox(const Eigen::Vector3d& p_W) const;
+
+  std::size_t memory_bytes() const { return squared_.size() * sizeof(std::int16_t); }
+
+ private:
+  std::size_t Index(int i, int j, int k) const {
+    return (static_cast<std::size_t>(j) * size_[0] + i) * size_[2] + k;
+  }
+
+  double resolution_m_;
+  UnknownPolicy policy_;
+  std::array<int, 3> min_index_;
+  std::array<int, 3> size_;
+  // > 0: free voxel, squared voxel distance to O; < 0: blocked, minus squared distance to F.
+  std::vector<std::int16_t> squared_;
+};
+
+}  // namespace capsule::maps

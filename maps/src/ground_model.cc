@@ -1,0 +1,392 @@
+#include "capsule/maps/ground_model.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "capsule/maps/map_file.h"
+
+namespace capsule::maps {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr double kSlopeWindowVoxels = 10.0;
+const double kFitConeTan = std::tan(30.0 * M_PI / 180.0);
+
+// A disc of columns as rows (cheap to clip at the map border), sampled every
+// `stride` columns when it is wide.
+struct Window {
+  struct Row {
+    int dj;
+    int di0, di1;  // inclusive
+  };
+  int stride = 1;
+  std::vector<Row> rows;
+
+  Window(double radius_m, double r, int stride_in) : stride(stride_in) {
+    const int reach = static_cast<int>(std::floor(radius_m / r + 1e-9));
+    for (int dj = -reach; dj <= reach; dj += 1) {
+      if (dj % stride != 0) continue;
+      const double dy = dj * r;
+      const double half = std::sqrt(std::max(0.0, radius_m * radius_m + 1e-12 - dy * dy));
+      int w = static_cast<int>(std::floor(half / r + 1e-9));
+      w -= w % stride;
+      rows.push_back({dj, -w, w});
+    }
+  }
+
+  // Calls f(ii, jj, di, dj) for the window's columns inside an nx x ny map.
+  template <class F>
+  void ForEach(int i, int j, int nx, int ny, F&& f) const {
+    for (const Row& row : rows) {
+      const int jj = j + row.dj;
+      if (jj < 0 || jj >= ny) continue;
+      int lo = row.di0;
+      while (i + lo < 0) lo += stride;
+      const int hi = std::min(row.di1, nx - 1 - i);
+      for (int di = lo; di <= hi; di += stride) f(i + di, jj, di, row.dj);
+    }
+  }
+  // Calls g(di, dj) for every offset, inside the map or not.
+  template <class G>
+  void ForEachOffset(G&& g) const {
+    for (const Row& row : rows) {
+      for (int di = row.di0; di <= row.di1; di += stride) g(di, row.dj);
+    }
+  }
+};
+
+// Why a footprint column has no surface near the reference height.
+CellClass UnmatchedReason(const VoxelGrid& grid, int i, int j, double h_m, UnknownPolicy policy) {
+  const int k = grid.CellOf(2, h_m + 0.5 * grid.resolution_m());  // the voxel just above h
+  if (!grid.Contains(i, j, 0)) return CellClass::kUnknown;
+  const Voxel v = grid.StateOrUnknown(i, j, k);
+  if (v == Voxel::kOccupied) return CellClass::kNoClearance;
+  if (v == Voxel::kUnknown && policy == UnknownPolicy::kObstacle) return CellClass::kUnknown;
+  return CellClass::kStep;  // free space at h: the ground drops away
+}
+
+int Rank(CellClass c) {
+  switch (c) {
+    case CellClass::kUnknown: return 4;
+    case CellClass::kNoClearance: return 3;
+    case CellClass::kStep: return 2;
+    case CellClass::kTooSteep: return 1;
+    case CellClass::kTraversable: return 0;
+  }
+  return 0;
+}
+
+}  // namespace
+
+const char* ToString(CellClass c) {
+  switch (c) {
+    case CellClass::kTraversable: return "traversable";
+    case CellClass::kTooSteep: return "too_steep";
+    case CellClass::kStep: return "step";
+    case CellClass::kNoClearance: return "no_clearance";
+    case CellClass::kUnknown: return "unknown";
+  }
+  return "?";
+}
+
+std::string GroundSummary::Report() const {
+  std::ostringstream s;
+  s << "ground: " << surfaces << " surfaces in " << columns_with_ground << " of " << columns
+    << " columns (" << multi_level_columns << " with several levels)\n";
+  for (int c = 0; c < kCellClassCount; ++c) {
+    s << "  " << ToString(static_cast<CellClass>(c)) << ": " << per_class[c] << "\n";
+  }
+  return s.str();
+}
+
+GroundModel::GroundModel(const VoxelGrid& grid, const GroundRules& rules)
+    : rules_(rules),
+      resolution_m_(grid.resolution_m()),
+      min_index_(grid.min_index()),
+      nx_(grid.nx()),
+      ny_(grid.ny()) {
+  const double r = resolution_m_;
+  const int nz = grid.nz();
+  const UnknownPolicy policy = rules.unknown;
+  match_window_m_ = rules.footprint_radius_m + r;
+  step_threshold_m_ = rules.max_step_m + r;
+  const double needed_clearance = rules.robot_height_m + rules.clearance_margin_m;
+
+  // 1. Surfaces and clearance, column by column.
+  const std::size_t columns = static_cast<std::size_t>(nx_) * ny_;
+  column_start_.assign(columns + 1, 0);
+  column_known_.assign(columns, 0);
+  std::vector<std::uint8_t> clearance_ends_unknown;
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const std::size_t c = Col(i, j);
+      column_start_[c] = static_cast<std::uint32_t>(surfaces_.size());
+      const Voxel* col = grid.voxels().data() + grid.Index(i, j, 0);
+      bool known = false;
+      for (int k = 0; k < nz; ++k) {
+        if (col[k] != Voxel::kUnknown) known = true;
+        if (col[k] != Voxel::kOccupied) continue;
+        const Voxel above = k + 1 < nz ? col[k + 1] : Voxel::kUnknown;
+        if (VoxelGrid::Blocked(above, policy)) continue;
+        int run = 0;
+        while (k + 1 + run < nz && !VoxelGrid::Blocked(col[k + 1 + run], policy)) ++run;
+        const bool reaches_top = k + 1 + run >= nz;
+        Surface s{};
+        s.height_m = static_cast<float>(grid.CentreOf(2, k) + 0.5 * r);
+        s.clearance_m = reaches_top && policy == UnknownPolicy::kFree ? kInf : static_cast<float>(run * r);
+        const Voxel bound = reaches_top ? Voxel::kUnknown : col[k + 1 + run];
+        clearance_ends_unknown.push_back(bound == Voxel::kUnknown);
+        surfaces_.push_back(s);
+      }
+      column_known_[c] = known;
+    }
+  }
+  column_start_[columns] = static_cast<std::uint32_t>(surfaces_.size());
+  if (surfaces_.empty()) {
+    throw MapFileError("map has no ground: no occupied voxel with open space above it");
+  }
+
+  // The footprint disc (every second column when it is more than 12 voxels wide: a
+  // step shows in both columns beside it, so it cannot fall between samples).
+  const int fp_reach = static_cast<int>(std::floor(rules.footprint_radius_m / r + 1e-9));
+  const Window footprint(rules.footprint_radius_m, r, fp_reach > 12 ? 2 : 1);
+  // The plane-fit window: at least kSlopeWindowVoxels voxels in radius, since a plane
+  // fitted to heights quantised to r over a radius R has a slope error of about
+  // +-0.5 degree at R = 10 r and several degrees at R = 2.5 r. Sampled so that about
+  // 10 samples span its radius.
+  const double fit_radius = std::max(rules.footprint_radius_m, kSlopeWindowVoxels * r);
+  const int fit_reach = static_cast<int>(std::floor(fit_radius / r + 1e-9));
+  const Window fit_window(fit_radius, r, std::max(1, fit_reach / 10));
+  // Height tolerance of the fit at each offset: r + d tan 30deg.
+  std::vector<float> fit_tol(static_cast<std::size_t>(2 * fit_reach + 1) * (2 * fit_reach + 1));
+  auto tol_index = [fit_reach](int di, int dj) {
+    return static_cast<std::size_t>(dj + fit_reach) * (2 * fit_reach + 1) + (di + fit_reach);
+  };
+  fit_window.ForEachOffset([&](int di, int dj) {
+    fit_tol[tol_index(di, dj)] = static_cast<float>(r + kFitConeTan * std::hypot(di * r, dj * r));
+  });
+  std::vector<float> heights(surfaces_.size());
+  for (std::size_t s = 0; s < surfaces_.size(); ++s) heights[s] = surfaces_[s].height_m;
+
+  // 2. Plane fit and roughness over the fit window; support and clearance over the footprint.
+  std::vector<std::uint8_t> support_class(surfaces_.size(), 0);
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const std::size_t c = Col(i, j);
+      for (std::uint32_t s = column_start_[c]; s < column_start_[c + 1]; ++s) {
+        Surface& surf = surfaces_[s];
+        const double h = surf.height_m;
+        double n = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, syy = 0, sxz = 0, syz = 0, szz = 0;
+        fit_window.ForEach(i, j, nx_, ny_, [&](int ii, int jj, int di, int dj) {
+          const std::size_t cc = Col(ii, jj);
+          const std::uint32_t s0 = column_start_[cc], s1 = column_start_[cc + 1];
+          if (s0 == s1) return;
+          const float tol = fit_tol[tol_index(di, dj)];
+          // Same surface: the nearest in height, within a 30 degree cone (plus a voxel).
+          float best = tol + 1;
+          for (std::uint32_t t = s0; t < s1; ++t) {
+            const float d = heights[t] - static_cast<float>(h);
+            if (std::abs(d) < std::abs(best)) best = d;
+          }
+          if (std::abs(best) > tol) return;
+          const double dx = di * r, dy = dj * r, dz = best;
+          n += 1; sx += dx; sy += dy; sz += dz;
+          sxx += dx * dx; sxy += dx * dy; syy += dy * dy;
+          sxz += dx * dz; syz += dy * dz; szz += dz * dz;
+        });
+        CellClass worst = CellClass::kTraversable;
+        float min_clearance = kInf;
+        bool clearance_unknown = false;
+        footprint.ForEachOffset([&](int di, int dj) {
+          const int ii = i + di, jj = j + dj;
+          std::optional<std::uint32_t> m;
+          if (ii >= 0 && jj >= 0 && ii < nx_ && jj < ny_) m = Match(ii, jj, h);
+          if (!m) {
+            const CellClass why = ii >= 0 && jj >= 0 && ii < nx_ && jj < ny_
+                                      ? UnmatchedReason(grid, ii, jj, h, policy)
+                                      : CellClass::kUnknown;
+            if (Rank(why) > Rank(worst)) worst = why;
+            return;
+          }
+          const Surface& t = surfaces_[*m];
+          if (t.clearance_m < min_clearance) {
+            min_clearance = t.clearance_m;
+            clearance_unknown = clearance_ends_unknown[*m] != 0;
+          }
+        });
+        // Solve [sxx sxy sx; sxy syy sy; sx sy n] [a b c]' = [sxz syz sz]'.
+        Eigen::Matrix3d A;
+        A << sxx, sxy, sx, sxy, syy, sy, sx, sy, n;
+        const Eigen::Vector3d rhs(sxz, syz, sz);
+        double a = 0, b = 0, c0 = 0;
+        if (n >= 3 && std::abs(A.determinant()) > 1e-12 * std::pow(r, 4) * n * n) {
+          const Eigen::Vector3d x = A.ldlt().solve(rhs);
+          a = x[0]; b = x[1]; c0 = x[2];
+        } else if (n >= 1) {
+          c0 = sz / n;
+        }
+        // Residual sum of squares sum (dz - a dx - b dy - c)^2, expanded into the sums.
+        const double rss = std::max(0.0, szz - 2 * (a * sxz + b * syz + c0 * sz) + a * a * sxx +
+                                             2 * a * b * sxy + b * b * syy + 2 * a * c0 * sx +
+                                             2 * b * c0 * sy + c0 * c0 * n);
+        surf.gradient_x = static_cast<float>(a);
+        surf.gradient_y = static_cast<float>(b);
+        surf.slope_deg = static_cast<float>(std::atan(std::hypot(a, b)) * kRadToDeg);
+        surf.roughness_m = static_cast<float>(n > 0 ? std::sqrt(rss / n) : 0.0);
+        if (min_clearance < needed_clearance) {
+          const CellClass why = clearance_unknown ? CellClass::kUnknown : CellClass::kNoClearance;
+          if (Rank(why) > Rank(worst)) worst = why;
+        }
+        support_class[s] = static_cast<std::uint8_t>(worst);
+      }
+    }
+  }
+
+  // 3. Steps to the 4 neighbours, against each surface's own plane.
+  const int four[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const std::size_t c = Col(i, j);
+      for (std::uint32_t s = column_start_[c]; s < column_start_[c + 1]; ++s) {
+        Surface& surf = surfaces_[s];
+        double step = 0;
+        for (const auto& d : four) {
+          const int ii = i + d[0], jj = j + d[1];
+          if (ii < 0 || jj < 0 || ii >= nx_ || jj >= ny_) continue;
+          const std::optional<std::uint32_t> m = Match(ii, jj, surf.height_m);
+          if (!m) continue;
+          const double predicted = surf.gradient_x * d[0] * r + surf.gradient_y * d[1] * r;
+          step = std::max(step, std::abs(surfaces_[*m].height_m - surf.height_m - predicted));
+        }
+        surf.step_m = static_cast<float>(step);
+      }
+    }
+  }
+
+  // 4. Footprint step and the class.
+  summary_.columns = columns;
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const std::size_t c = Col(i, j);
+      const std::uint32_t count = column_start_[c + 1] - column_start_[c];
+      if (count > 0) ++summary_.columns_with_ground;
+      if (count > 1) ++summary_.multi_level_columns;
+      for (std::uint32_t s = column_start_[c]; s < column_start_[c + 1]; ++s) {
+        Surface& surf = surfaces_[s];
+        float worst_step = 0;
+        footprint.ForEach(i, j, nx_, ny_, [&](int ii, int jj, int, int) {
+          const std::optional<std::uint32_t> m = Match(ii, jj, surf.height_m);
+          if (m) worst_step = std::max(worst_step, surfaces_[*m].step_m);
+        });
+        surf.footprint_step_m = worst_step;
+        CellClass cls = static_cast<CellClass>(support_class[s]);
+        auto raise = [&cls](CellClass why) {
+          if (Rank(why) > Rank(cls)) cls = why;
+        };
+        if (worst_step > step_threshold_m_) raise(CellClass::kStep);
+        if (surf.slope_deg > rules.max_slope_deg) raise(CellClass::kTooSteep);
+        surf.cell_class = cls;
+        ++summary_.per_class[static_cast<int>(cls)];
+      }
+    }
+  }
+  summary_.surfaces = surfaces_.size();
+}
+
+std::optional<std::uint32_t> GroundModel::Match(int i, int j, double h_m) const {
+  return Match(i, j, h_m, match_window_m_);
+}
+
+std::optional<std::uint32_t> GroundModel::Match(int i, int j, double h_m, double window_m) const {
+  const std::size_t c = Col(i, j);
+  std::optional<std::uint32_t> best;
+  double best_d = window_m;
+  for (std::uint32_t s = column_start_[c]; s < column_start_[c + 1]; ++s) {
+    const double d = std::abs(surfaces_[s].height_m - h_m);
+    if (d <= best_d) {
+      best_d = d;
+      best = s;
+    }
+  }
+  return best;
+}
+
+std::optional<std::array<int, 2>> GroundModel::ColumnAt(double x_m, double y_m) const {
+  const int i = static_cast<int>(std::floor(x_m / resolution_m_)) - min_index_[0];
+  const int j = static_cast<int>(std::floor(y_m / resolution_m_)) - min_index_[1];
+  if (i < 0 || j < 0 || i >= nx_ || j >= ny_) return std::nullopt;
+  return std::array<int, 2>{i, j};
+}
+
+int GroundModel::SurfaceCount(int i, int j) const {
+  const std::size_t c = Col(i, j);
+  return static_cast<int>(column_start_[c + 1] - column_start_[c]);
+}
+
+SurfaceId GroundModel::FirstSurface(int i, int j) const { return {column_start_[Col(i, j)]}; }
+
+std::vector<SurfaceId> GroundModel::SurfacesAt(double x_m, double y_m) const {
+  std::vector<SurfaceId> out;
+  const auto col = ColumnAt(x_m, y_m);
+  if (!col) return out;
+  const std::size_t c = Col((*col)[0], (*col)[1]);
+  for (std::uint32_t s = column_start_[c]; s < column_start_[c + 1]; ++s) out.push_back({s});
+  return out;
+}
+
+std::array<int, 2> GroundModel::ColumnOf(SurfaceId id) const {
+  // column_start_ is sorted: the column is the last start <= id.
+  const auto it = std::upper_bound(column_start_.begin(), column_start_.end(), id.value);
+  const std::size_t c = static_cast<std::size_t>(it - column_start_.begin()) - 1;
+  return {static_cast<int>(c % nx_), static_cast<int>(c / nx_)};
+}
+
+Eigen::Vector3d GroundModel::PointOf(SurfaceId id) const {
+  const auto col = ColumnOf(id);
+  return {ColumnX(col[0]), ColumnY(col[1]), surfaces_[id.value].height_m};
+}
+
+std::optional<SurfaceId> GroundModel::SurfaceUnder(const Eigen::Vector3d& p_W, double max_gap_m) const {
+  const auto col = ColumnAt(p_W.x(), p_W.y());
+  if (!col) return std::nullopt;
+  const std::size_t c = Col((*col)[0], (*col)[1]);
+  std::optional<SurfaceId> best;
+  for (std::uint32_t s = column_start_[c]; s < column_start_[c + 1]; ++s) {
+    const double h = surfaces_[s].height_m;
+    if (h <= p_W.z() + 0.5 * resolution_m_ && p_W.z() - h <= max_gap_m) best = SurfaceId{s};
+  }
+  return best;
+}
+
+NeighbourList GroundModel::Neighbours(SurfaceId id) const {
+  NeighbourList out;
+  const Surface& s = surfaces_[id.value];
+  if (s.cell_class != CellClass::kTraversable) return out;
+  const auto col = ColumnOf(id);
+  const double r = resolution_m_;
+  for (int dj = -1; dj <= 1; ++dj) {
+    for (int di = -1; di <= 1; ++di) {
+      if (di == 0 && dj == 0) continue;
+      const int ii = col[0] + di, jj = col[1] + dj;
+      if (ii < 0 || jj < 0 || ii >= nx_ || jj >= ny_) continue;
+      const std::optional<std::uint32_t> m = Match(ii, jj, s.height_m);
+      if (!m) continue;
+      const Surface& t = surfaces_[*m];
+      if (t.cell_class != CellClass::kTraversable) continue;
+      const double dx = di * r, dy = dj * r;
+      const double dz = t.height_m - s.height_m;
+      if (std::abs(dz - s.gradient_x * dx - s.gradient_y * dy) > step_threshold_m_) continue;
+      const double dist = std::hypot(dx, dy);
+      const double grade = (0.5 * (s.gradient_x + t.gradient_x) * dx + 0.5 * (s.gradient_y + t.gradient_y) * dy) / dist;
+      out.edges[out.count++] = {SurfaceId{*m}, dz, dist, std::atan(grade) * kRadToDeg};
+    }
+  }
+  return out;
+}
+
+}  // namespace capsule::maps
