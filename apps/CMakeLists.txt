@@ -5,11 +5,13 @@ add_executable(capsule
   capsule_main.cc
   command.cc
   cmd_robot.cc
+  cmd_bridge.cc
   cmd_map.cc
   cmd_log.cc
 )
 target_link_libraries(capsule PRIVATE
   capsule::robot
+  capsule::firmware_bridge
   capsule::maps
   capsule::logs
   CLI11::CLI11 nlohmann_json::nlohmann_json)
