@@ -23,7 +23,9 @@ constexpr std::uint8_t kIncompatDataAppended = 0x01;
 constexpr std::size_t kMaxFormatBytes = 65535;
 constexpr std::size_t kMaxNesting = 32;
 constexpr std::size_t kMaxWarnings = 200;
-constexpr std::int32_t kNoTopic = -1;
+// Bound on the flattened fields of all formats and subscriptions together, so a small
+// file cannot unroll into gigabytes (real logs have some 10^4).
+constexpr std::size_t kMaxTotalFields = 2000000;
 
 // A malformed payload; the parser adds the file, offset and message type.
 struct Malformed {
@@ -289,7 +291,7 @@ class UlogParser {
  public:
   UlogParser(const std::uint8_t* data, std::size_t size, const std::string& source,
              const UlogReadOptions& options)
-      : data_(data), size_(size), source_(source), options_(options), topic_of_msg_id_(65536, kNoTopic) {}
+      : data_(data), size_(size), source_(source), options_(options) {}
 
   Ulog Parse() {
     log_.source_ = source_;
@@ -500,10 +502,9 @@ class UlogParser {
       case 'R': {
         Need(n, 2, "unsubscription message");
         const std::uint16_t msg_id = Load<std::uint16_t>(p);
-        if (topic_of_msg_id_[msg_id] == kNoTopic) {
+        if (topic_of_msg_id_.erase(msg_id) == 0) {
           Warn(pos, "unsubscription of msg_id " + std::to_string(msg_id) + " that has no subscription");
         }
-        topic_of_msg_id_[msg_id] = kNoTopic;
         return;
       }
       case 'D': return HandleData(p, n);
@@ -632,6 +633,8 @@ class UlogParser {
       }
       offset += element_size * f.array_length;
     }
+    total_fields_ += layout->fields.size();
+    if (total_fields_ > kMaxTotalFields) throw Malformed{"the formats unroll into more than 2e6 fields"};
     layout->size = offset;
     // Trailing padding may be left out of a data message; a format of padding only may not.
     layout->size_without_tail = in_tail && !layout->fields.empty() ? tail_start : offset;
@@ -645,7 +648,7 @@ class UlogParser {
     const std::uint8_t multi_id = p[0];
     const std::uint16_t msg_id = Load<std::uint16_t>(p + 1);
     const std::string name = sysid::Printable(p + 3, n - 3);
-    if (topic_of_msg_id_[msg_id] != kNoTopic) {
+    if (topic_of_msg_id_.count(msg_id) != 0) {
       throw Malformed{"msg_id " + std::to_string(msg_id) + " is subscribed twice"};
     }
     const Layout& layout = ResolveLayout(name, 0);
@@ -671,12 +674,14 @@ class UlogParser {
     for (std::size_t i = 0; i < topics_.size(); ++i) {
       if (topics_[i].topic.name_ == name && topics_[i].topic.multi_id_ == multi_id &&
           topics_[i].topic.row_size_ == layout.size) {
-        topic_of_msg_id_[msg_id] = static_cast<std::int32_t>(i);
+        topic_of_msg_id_[msg_id] = i;
         Warn(pos, "topic '" + name + "' instance " + std::to_string(multi_id) + " subscribed again as msg_id " +
                       std::to_string(msg_id) + "; samples are joined");
         return;
       }
     }
+    total_fields_ += layout.fields.size();
+    if (total_fields_ > kMaxTotalFields) throw Malformed{"the subscriptions unroll into more than 2e6 fields"};
     Subscription s;
     s.topic.name_ = name;
     s.topic.multi_id_ = multi_id;
@@ -686,15 +691,17 @@ class UlogParser {
     s.ts_type = ts_type;
     s.ts_offset = ts_offset;
     topics_.push_back(std::move(s));
-    topic_of_msg_id_[msg_id] = static_cast<std::int32_t>(topics_.size() - 1);
+    topic_of_msg_id_[msg_id] = topics_.size() - 1;
   }
 
   void HandleData(const std::uint8_t* p, std::size_t n) {
     Need(n, 2, "data message");
     const std::uint16_t msg_id = Load<std::uint16_t>(p);
-    const std::int32_t index = topic_of_msg_id_[msg_id];
-    if (index == kNoTopic) throw Malformed{"data for msg_id " + std::to_string(msg_id) + " without a subscription"};
-    Subscription& s = topics_[static_cast<std::size_t>(index)];
+    const auto found = topic_of_msg_id_.find(msg_id);
+    if (found == topic_of_msg_id_.end()) {
+      throw Malformed{"data for msg_id " + std::to_string(msg_id) + " without a subscription"};
+    }
+    Subscription& s = topics_[found->second];
     UlogTopic& t = s.topic;
     const std::size_t data_size = n - 2;
     if (data_size < t.message_size_ || data_size > t.row_size_) {
@@ -757,12 +764,13 @@ class UlogParser {
   UlogReadOptions options_;
   Ulog log_;
   bool in_data_section_ = false;
+  std::size_t total_fields_ = 0;
   std::uint64_t last_time_us_ = 0;
   std::map<std::string, Format> formats_;
   std::map<std::string, std::unique_ptr<Layout>> layouts_;
   std::map<std::string, UlogParameter> initial_parameters_;
   std::vector<Subscription> topics_;
-  std::vector<std::int32_t> topic_of_msg_id_;
+  std::unordered_map<std::uint16_t, std::size_t> topic_of_msg_id_;  // subscribed msg_id -> topics_ index
 };
 
 Ulog ParseUlog(const std::uint8_t* data, std::size_t size, const std::string& source,

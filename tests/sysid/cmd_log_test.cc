@@ -1,0 +1,102 @@
+// `capsule log info` and `capsule log export` as a user runs them: exit codes, the --json
+// contract, and the exported CSV read back.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+namespace {
+
+struct RunResult {
+  int code;
+  std::string out;
+};
+
+RunResult Capsule(const std::string& args) {
+  const std::string cmd = std::string(CAPSULE_BINARY_DIR) + "/capsule " + args + " 2>/dev/null";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return {-1, ""};
+  std::string out;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+const std::string kCorpus = std::string(CAPSULE_SOURCE_DIR) + "/tests/sysid/fuzz_corpus/";
+
+TEST(CapsuleLog, InfoJsonOnAULog) {
+  const RunResult r = Capsule("log info --json " + kCorpus + "all_messages.ulg");
+  ASSERT_EQ(r.code, 0);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["duration_s"].get<double>(), 1.002, 1e-9);
+  ASSERT_EQ(j["topics"].size(), 2u);
+  EXPECT_EQ(j["topics"][0]["name"], "imu");
+  EXPECT_EQ(j["topics"][0]["instance"], 0);
+  EXPECT_EQ(j["topics"][0]["count"], 3);
+  EXPECT_NEAR(j["topics"][0]["rate_hz"].get<double>(), 1000.0, 1e-6);  // 3 samples over 2 ms
+  EXPECT_EQ(j["topics"][1]["instance"], 1);
+  EXPECT_EQ(j["parameter_count"], 2);
+  EXPECT_NEAR(j["parameters"]["MPC_THR_HOVER"].get<double>(), 0.5, 1e-7);
+  ASSERT_EQ(j["parameter_changes"].size(), 1u);
+  EXPECT_NEAR(j["dropout_total_s"].get<double>(), 0.062, 1e-12);
+  EXPECT_EQ(j["log_messages"].size(), 2u);
+  EXPECT_EQ(j["log_messages"][1]["tag"], 42);
+}
+
+TEST(CapsuleLog, InfoOnAFlightCsv) {
+  const std::string path = std::string(CAPSULE_BINARY_DIR) + "/cmd_log_test.csv";
+  {
+    std::ofstream out(path);
+    out << "t_s,mode,battery_v,battery_a\n";
+    for (int i = 0; i <= 800; ++i) out << i / 400.0 << "," << (i < 400 ? "wheel" : "air") << ",16,2\n";
+  }
+  const RunResult r = Capsule("log info --json " + path);
+  ASSERT_EQ(r.code, 0);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["format"], "csv");
+  EXPECT_EQ(j["rows"], 801);
+  EXPECT_NEAR(j["duration_s"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(j["mode_durations_s"]["wheel"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(j["mode_durations_s"]["air"].get<double>(), 1.0, 1e-9);
+  bool battery = false;
+  for (const auto& t : j["topics"]) {
+    if (t["name"] == "battery_v") {
+      battery = true;
+      EXPECT_EQ(t["count"], 801);
+      EXPECT_NEAR(t["rate_hz"].get<double>(), 400.0, 1e-6);
+    }
+  }
+  EXPECT_TRUE(battery);
+  std::remove(path.c_str());
+}
+
+TEST(CapsuleLog, ExportWritesEveryFieldOfATopic) {
+  const std::string out = std::string(CAPSULE_BINARY_DIR) + "/cmd_log_test_imu.csv";
+  const RunResult r = Capsule("log export " + kCorpus + "all_messages.ulg --topic imu --instance 1 --out " + out + " --json");
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["rows"], 1);
+  std::ifstream in(out);
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  EXPECT_EQ(header, "timestamp,gyro[0],gyro[1],gyro[2],acc.x,acc.y,acc.z,arr[0].x,arr[0].y,arr[0].z,"
+                    "arr[1].x,arr[1].y,arr[1].z,flag");
+  EXPECT_EQ(row, "2000500,100,101,102,103,104,105,106,107,108,109,110,111,7");
+  std::remove(out.c_str());
+}
+
+TEST(CapsuleLog, BadInputExitsWithTwo) {
+  EXPECT_EQ(Capsule("log info " + kCorpus + "unknown_incompat.ulg").code, 2);
+  EXPECT_EQ(Capsule("log info /nonexistent.ulg").code, 2);
+  EXPECT_EQ(Capsule("log export " + kCorpus + "all_messages.ulg --topic nope --out /tmp/x.csv").code, 2);
+  EXPECT_EQ(Capsule("log export " + kCorpus + "all_messages.ulg --topic imu --instance 3 --out /tmp/x.csv").code, 2);
+}
+
+}  // namespace
