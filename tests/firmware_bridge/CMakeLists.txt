@@ -10,3 +10,19 @@ capsule_add_gtest(firmware_bridge_end_to_end_test
   SOURCES end_to_end_test.cc
   DEPS capsule::firmware_bridge capsule::robot Threads::Threads
   LABELS firmware_bridge)
+
+# node-mavlink interoperability (node/interop.js, node/gcs.js), run by a script that
+# installs the pinned package (npm ci) and skips, saying why, without node or npm.
+if(CAPSULE_BUILD_TESTS)
+  add_executable(firmware_bridge_interop_tool interop_tool.cc)
+  target_link_libraries(firmware_bridge_interop_tool PRIVATE capsule::firmware_bridge nlohmann_json::nlohmann_json)
+  target_compile_options(firmware_bridge_interop_tool PRIVATE -Wall -Wextra)
+endif()
+if(CAPSULE_BUILD_TESTS)
+  add_test(NAME firmware_bridge_node_interop
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_interop.sh
+      $<TARGET_FILE:firmware_bridge_interop_tool> $<TARGET_FILE:capsule>
+      ${CMAKE_CURRENT_SOURCE_DIR}/node ${CMAKE_CURRENT_BINARY_DIR}/interop)
+  set_tests_properties(firmware_bridge_node_interop PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS firmware_bridge)
+endif()

@@ -432,6 +432,15 @@ template <class M> M UnpackPayload(const uint8_t* payload, size_t length) {
   return m;
 }
 
+// Calls f(M{}) for every message type M above (for dispatch by id, tests, tools).
+template <class F> void ForEachMessageType(F&& f) {
+  f(Heartbeat{}); f(SystemTime{}); f(Attitude{}); f(LocalPositionNed{});
+  f(MissionRequestList{}); f(MissionCount{}); f(MissionClearAll{}); f(MissionAck{});
+  f(MissionRequestInt{}); f(MissionItemInt{}); f(CommandLong{}); f(CommandAck{});
+  f(SetAttitudeTarget{}); f(AttitudeTarget{}); f(SetPositionTargetLocalNed{});
+  f(PositionTargetLocalNed{}); f(Timesync{}); f(StatusText{});
+}
+
 // Every message capsule knows, looked up by id (nullptr when unknown).
 const MessageInfo* FindMessageInfo(uint32_t id);
 const std::vector<const MessageInfo*>& KnownMessages();
