@@ -3,3 +3,8 @@
 # sysid: ULog parsing throughput on the shared logs, flight-log CSV reading.
 add_executable(sysid_bench sysid_bench.cc)
 target_link_libraries(sysid_bench PRIVATE capsule::logs benchmark::benchmark)
+# firmware_bridge: codec throughput beside node-mavlink's, setpoint jitter at 50/100 Hz,
+# setpoint rate over a 57600-baud pseudo-terminal.
+add_executable(bridge_bench bridge_bench.cc)
+target_link_libraries(bridge_bench PRIVATE capsule::firmware_bridge Threads::Threads)
+target_compile_definitions(bridge_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAPSULE_BINARY_DIR="${PROJECT_BINARY_DIR}")

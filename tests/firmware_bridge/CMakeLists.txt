@@ -26,3 +26,20 @@ if(CAPSULE_BUILD_TESTS)
   set_tests_properties(firmware_bridge_node_interop PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS firmware_bridge)
 endif()
+
+# libFuzzer target of the parser: configure with CXX=clang++ -DCAPSULE_BUILD_FUZZERS=ON.
+# The codec sources are compiled into it so that they are instrumented too.
+if(CAPSULE_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(WARNING "CAPSULE_BUILD_FUZZERS needs clang (CXX=clang++); firmware_bridge_fuzz_parser not built")
+  else()
+    find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+    set(fb_src ${PROJECT_SOURCE_DIR}/firmware_bridge/src)
+    add_executable(firmware_bridge_fuzz_parser fuzz_parser.cc
+      ${fb_src}/message_definition.cc ${fb_src}/messages.cc ${fb_src}/signing.cc ${fb_src}/codec.cc)
+    target_include_directories(firmware_bridge_fuzz_parser PRIVATE ${PROJECT_SOURCE_DIR}/firmware_bridge/include)
+    target_compile_options(firmware_bridge_fuzz_parser PRIVATE -fsanitize=fuzzer,address,undefined -g)
+    target_link_options(firmware_bridge_fuzz_parser PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(firmware_bridge_fuzz_parser PRIVATE OpenSSL::Crypto)
+  endif()
+endif()
