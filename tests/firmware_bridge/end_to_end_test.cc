@@ -148,6 +148,25 @@ TEST(EndToEndTest, StreamsAHandWrittenSequenceAndTheVehicleTracksIt) {
   EXPECT_EQ(vehicle.endpoint().stats().failsafes, 0u);
 }
 
+TEST(EndToEndTest, StreamsOverASerialPseudoTerminal) {
+  PseudoTerminal pty;
+  KinematicBackend backend({0, 0, 0.14}, 0.0, 0.4);
+  VehicleEndpoint vehicle(pty.master(), backend, FastVehicle());
+  std::atomic<bool> stop{false};
+  std::thread th([&] { vehicle.Run(stop, 30); });
+  auto serial = SerialTransport::Open(pty.slave_path(), 115200);
+  Link link(*serial, 255, 190);
+  const SetpointSequence seq = HandWrittenSequence(50);
+  std::atomic<bool> interrupt{false};
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), FastOptions(), interrupt, {});
+  stop = true;
+  th.join();
+  ASSERT_EQ(r.status, StreamStatus::kCompleted) << r.Summary();
+  EXPECT_EQ(r.acknowledged, r.sent);
+  EXPECT_EQ(r.frames_lost, 0u);
+  EXPECT_NEAR(backend.State().p_WB[2], seq.items.back().p_WB[2], 0.02);
+}
+
 TEST(EndToEndTest, RefusesASequenceBreakingTheLimitsAndNamesTheSetpoint) {
   VehicleThread vehicle(FastVehicle());
   auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());

@@ -1,6 +1,6 @@
 // libFuzzer target of the MAVLink parser (CAPSULE_BUILD_FUZZERS=ON, clang):
-//   build-bridge-fuzz/tests/firmware_bridge/firmware_bridge_fuzz_parser \
-//       tests/firmware_bridge/fuzz_corpus -max_total_time=300
+//   build-bridge-fuzz/tests/firmware_bridge/firmware_bridge_fuzz_parser
+//       NEW_CORPUS_DIR tests/firmware_bridge/fuzz_corpus -max_total_time=300
 // The first input byte chooses the chunk size the bytes are fed in and whether a
 // signature verifier is set; every accepted frame of a known message is decoded,
 // encoded again and parsed again, which must give back the same message id and payload.
@@ -27,7 +27,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     parser.Push(data + pos, n);
     if (data[0] & 0x80) parser.MarkBoundary();
     while (parser.Next(&f)) {
-      if (f.raw_length > fb::kMaxFrameLength || f.payload_length > 255) std::abort();
+      if (f.raw_length > fb::kMaxFrameLength ||
+          f.raw_length != f.header_length() + f.payload_length + 2 + (f.is_signed() ? 13 : 0)) {
+        std::abort();
+      }
       fb::ForEachMessageType([&](auto tag) {
         using M = decltype(tag);
         if (f.message_id != M::kId) return;
