@@ -3,6 +3,9 @@
 # sysid: ULog parsing throughput on the shared logs, flight-log CSV reading.
 add_executable(sysid_bench sysid_bench.cc)
 target_link_libraries(sysid_bench PRIVATE capsule::logs benchmark::benchmark)
+# maps: load, ground model, distance field and peak memory on hills of 50/100/200 m.
+add_executable(maps_bench maps_bench.cc)
+target_link_libraries(maps_bench PRIVATE capsule::maps)
 # firmware_bridge: codec throughput beside node-mavlink's, setpoint jitter at 50/100 Hz,
 # setpoint rate over a 57600-baud pseudo-terminal.
 add_executable(bridge_bench bridge_bench.cc)

@@ -9,13 +9,17 @@ namespace {
 
 constexpr std::int32_t kCap = 32767;  // squared voxel distance stored at most
 
+constexpr std::int32_t kInsideCap = 16 * 16;  // inside obstacles: down to -16 voxels
+
 // One line of the lower envelope transform (Felzenszwalb & Huttenlocher 2012):
-//   out[p] = min(kCap, min_q (p - q)^2 + f[q]),
-// over the sites q with f[q] < kCap, plus virtual sites at -1 and n (f = 0) when
-// `boundary_sites`. A site with f >= kCap cannot bring the result below kCap.
+//   out[p] = min(cap, min_q (p - q)^2 + f[q]),
+// over the sites q with f[q] < cap, plus virtual sites at -1 and n (f = 0) when
+// `boundary_sites`. A site with f >= cap cannot bring the result below cap, and
+// clamping between passes commutes with the transform: min over q of
+// (p - q)^2 + min(f(q), cap) = min(d(p), cap).
 class LineTransform {
  public:
-  void Run(const std::int32_t* f, int n, bool boundary_sites, std::int32_t* out) {
+  void Run(const std::int32_t* f, int n, bool boundary_sites, std::int32_t cap, std::int32_t* out) {
     site_.resize(n + 2);
     fval_.resize(n + 2);
     z_.resize(n + 3);
@@ -40,18 +44,18 @@ class LineTransform {
     };
     if (boundary_sites) add(-1, 0);
     for (int q = 0; q < n; ++q) {
-      if (f[q] < kCap) add(q, f[q]);
+      if (f[q] < cap) add(q, f[q]);
     }
     if (boundary_sites) add(n, 0);
     if (count == 0) {
-      std::fill(out, out + n, kCap);
+      std::fill(out, out + n, cap);
       return;
     }
     int k = 0;
     for (int p = 0; p < n; ++p) {
       while (z_[k + 1] < p) ++k;
       const std::int64_t d = std::int64_t{p - site_[k]} * (p - site_[k]) + fval_[k];
-      out[p] = static_cast<std::int32_t>(std::min<std::int64_t>(d, kCap));
+      out[p] = static_cast<std::int32_t>(std::min<std::int64_t>(d, cap));
     }
   }
 
@@ -102,48 +106,55 @@ DistanceField::DistanceField(const VoxelGrid& grid, UnknownPolicy policy)
             next_free = k;
             dist[k] = std::min(dist[k], next_blocked - k);
           }
-          const std::int64_t sq = std::min<std::int64_t>(std::int64_t{dist[k]} * dist[k], kCap);
+          const std::int64_t sq = std::min<std::int64_t>(std::int64_t{dist[k]} * dist[k], blocked[k] ? kInsideCap : kCap);
           squared_[base + k] = static_cast<std::int16_t>(blocked[k] ? -sq : sq);
         }
       }
     }
   }
 
-  // Passes 2 and 3, along y then x: both envelopes on each line.
+  // Passes 2 and 3, along y then x: both envelopes on each line. The lines of one
+  // slab (fixed x for the y pass, fixed y for the x pass; all z) are copied into a
+  // buffer first: its n runs of nz contiguous voxels are cheap to read, where a line
+  // read straight from the grid would touch a new page per voxel.
   LineTransform transform;
-  auto pass = [&](int n, auto&& line_start, std::size_t stride, std::size_t lines) {
+  auto pass = [&](int n, int slabs, auto&& run_start) {
+    std::vector<std::int16_t> slab(static_cast<std::size_t>(n) * nz);
     std::vector<std::int32_t> f_out(n), f_in(n), d_out(n), d_in(n);
-    std::vector<std::int16_t> line(n);
-    for (std::size_t l = 0; l < lines; ++l) {
-      const std::size_t start = line_start(l);
-      bool any_free = false, any_blocked = false;
+    for (int o = 0; o < slabs; ++o) {
       for (int q = 0; q < n; ++q) {
-        const std::int16_t v = squared_[start + q * stride];
-        line[q] = v;
-        if (v > 0) {
-          any_free = true;
-          f_out[q] = v;
-          f_in[q] = 0;
-        } else {
-          any_blocked = true;
-          f_out[q] = 0;
-          f_in[q] = -v;
+        const std::int16_t* src = squared_.data() + run_start(o, q);
+        std::copy(src, src + nz, slab.data() + static_cast<std::size_t>(q) * nz);
+      }
+      for (int k = 0; k < nz; ++k) {
+        bool any_free = false, any_blocked = false;
+        for (int q = 0; q < n; ++q) {
+          const std::int16_t v = slab[static_cast<std::size_t>(q) * nz + k];
+          if (v > 0) {
+            any_free = true;
+            f_out[q] = v;
+            f_in[q] = 0;
+          } else {
+            any_blocked = true;
+            f_out[q] = 0;
+            f_in[q] = -v;
+          }
+        }
+        if (any_free) transform.Run(f_out.data(), n, shell_blocked, kCap, d_out.data());
+        if (any_blocked) transform.Run(f_in.data(), n, !shell_blocked, kInsideCap, d_in.data());
+        for (int q = 0; q < n; ++q) {
+          std::int16_t& v = slab[static_cast<std::size_t>(q) * nz + k];
+          v = static_cast<std::int16_t>(v > 0 ? d_out[q] : -d_in[q]);
         }
       }
-      if (any_free) transform.Run(f_out.data(), n, shell_blocked, d_out.data());
-      if (any_blocked) transform.Run(f_in.data(), n, !shell_blocked, d_in.data());
       for (int q = 0; q < n; ++q) {
-        squared_[start + q * stride] =
-            static_cast<std::int16_t>(line[q] > 0 ? d_out[q] : -d_in[q]);
+        const std::int16_t* src = slab.data() + static_cast<std::size_t>(q) * nz;
+        std::copy(src, src + nz, squared_.data() + run_start(o, q));
       }
     }
   };
-  // Along y: lines at fixed (i, k), consecutive k share cache lines.
-  pass(ny, [&](std::size_t l) { return Index(static_cast<int>(l / nz), 0, static_cast<int>(l % nz)); },
-       static_cast<std::size_t>(nx) * nz, static_cast<std::size_t>(nx) * nz);
-  // Along x: lines at fixed (j, k).
-  pass(nx, [&](std::size_t l) { return Index(0, static_cast<int>(l / nz), static_cast<int>(l % nz)); },
-       static_cast<std::size_t>(nz), static_cast<std::size_t>(ny) * nz);
+  pass(ny, nx, [&](int i, int j) { return Index(i, j, 0); });  // along y, slab = fixed x
+  pass(nx, ny, [&](int j, int i) { return Index(i, j, 0); });  // along x, slab = fixed y
 }
 
 double DistanceField::AtVoxel(int i, int j, int k) const {

@@ -172,6 +172,19 @@ GroundModel::GroundModel(const VoxelGrid& grid, const GroundRules& rules)
   });
   std::vector<float> heights(surfaces_.size());
   for (std::size_t s = 0; s < surfaces_.size(); ++s) heights[s] = surfaces_[s].height_m;
+  // Per column: its height when it has exactly one surface, else NaN; and per map row a
+  // prefix count of the columns with several surfaces.
+  std::vector<float> single_height(columns, std::numeric_limits<float>::quiet_NaN());
+  std::vector<std::uint32_t> multi_prefix(static_cast<std::size_t>(ny_) * (nx_ + 1), 0);
+  for (int j = 0; j < ny_; ++j) {
+    for (int i = 0; i < nx_; ++i) {
+      const std::size_t c = Col(i, j);
+      const std::uint32_t count = column_start_[c + 1] - column_start_[c];
+      if (count == 1) single_height[c] = heights[column_start_[c]];
+      const std::size_t p = static_cast<std::size_t>(j) * (nx_ + 1) + i;
+      multi_prefix[p + 1] = multi_prefix[p] + (count >= 2 ? 1 : 0);
+    }
+  }
 
   // 2. Plane fit and roughness over the fit window; support and clearance over the footprint.
   std::vector<std::uint8_t> support_class(surfaces_.size(), 0);
@@ -182,23 +195,48 @@ GroundModel::GroundModel(const VoxelGrid& grid, const GroundRules& rules)
         Surface& surf = surfaces_[s];
         const double h = surf.height_m;
         double n = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, syy = 0, sxz = 0, syz = 0, szz = 0;
-        fit_window.ForEach(i, j, nx_, ny_, [&](int ii, int jj, int di, int dj) {
-          const std::size_t cc = Col(ii, jj);
-          const std::uint32_t s0 = column_start_[cc], s1 = column_start_[cc + 1];
-          if (s0 == s1) return;
-          const float tol = fit_tol[tol_index(di, dj)];
-          // Same surface: the nearest in height, within a 30 degree cone (plus a voxel).
-          float best = tol + 1;
-          for (std::uint32_t t = s0; t < s1; ++t) {
-            const float d = heights[t] - static_cast<float>(h);
-            if (std::abs(d) < std::abs(best)) best = d;
+        // Offsets in cells (x, y) and metres (z); converted to metres after the solve.
+        const float hf = static_cast<float>(h);
+        for (const Window::Row& row : fit_window.rows) {
+          const int jj = j + row.dj;
+          if (jj < 0 || jj >= ny_) continue;
+          int lo = row.di0;
+          while (i + lo < 0) lo += fit_window.stride;
+          const int hi = std::min(row.di1, nx_ - 1 - i);
+          if (lo > hi) continue;
+          const float* hrow = single_height.data() + Col(i, jj);
+          const float* trow = fit_tol.data() + tol_index(0, row.dj);
+          // Columns with one surface: branch-free (NaN marks the others and fails the test).
+          float rn = 0, rsx = 0, rsz = 0, rsxx = 0, rsxz = 0, rszz = 0;
+          for (int di = lo; di <= hi; di += fit_window.stride) {
+            const float d = hrow[di] - hf;
+            const bool ok = std::abs(d) <= trow[di];
+            const float w = ok ? 1.0f : 0.0f;
+            const float x = static_cast<float>(di);
+            const float wd = ok ? d : 0.0f;
+            rn += w; rsx += w * x; rsz += wd; rsxx += w * x * x; rsxz += x * wd; rszz += wd * wd;
           }
-          if (std::abs(best) > tol) return;
-          const double dx = di * r, dy = dj * r, dz = best;
-          n += 1; sx += dx; sy += dy; sz += dz;
-          sxx += dx * dx; sxy += dx * dy; syy += dy * dy;
-          sxz += dx * dz; syz += dy * dz; szz += dz * dz;
-        });
+          // Columns with several surfaces: the nearest in height within the cone.
+          const std::size_t row0 = static_cast<std::size_t>(jj) * (nx_ + 1);
+          if (multi_prefix[row0 + i + hi + 1] != multi_prefix[row0 + i + lo]) {
+            for (int di = lo; di <= hi; di += fit_window.stride) {
+              const std::size_t cc = Col(i + di, jj);
+              const std::uint32_t s0 = column_start_[cc], s1 = column_start_[cc + 1];
+              if (s1 - s0 < 2) continue;
+              float best = trow[di] + 1;
+              for (std::uint32_t t = s0; t < s1; ++t) {
+                const float d = heights[t] - hf;
+                if (std::abs(d) < std::abs(best)) best = d;
+              }
+              if (std::abs(best) > trow[di]) continue;
+              const float x = static_cast<float>(di);
+              rn += 1; rsx += x; rsz += best; rsxx += x * x; rsxz += x * best; rszz += best * best;
+            }
+          }
+          const double y = row.dj;
+          n += rn; sx += rsx; sz += rsz; sxx += rsxx; sxz += rsxz; szz += rszz;
+          sy += y * rn; syy += y * y * rn; sxy += y * rsx; syz += y * rsz;
+        }
         CellClass worst = CellClass::kTraversable;
         float min_clearance = kInf;
         bool clearance_unknown = false;
@@ -219,6 +257,7 @@ GroundModel::GroundModel(const VoxelGrid& grid, const GroundRules& rules)
             clearance_unknown = clearance_ends_unknown[*m] != 0;
           }
         });
+        sx *= r; sy *= r; sxx *= r * r; sxy *= r * r; syy *= r * r; sxz *= r; syz *= r;
         // Solve [sxx sxy sx; sxy syy sy; sx sy n] [a b c]' = [sxz syz sz]'.
         Eigen::Matrix3d A;
         A << sxx, sxy, sx, sxy, syy, sy, sx, sy, n;

@@ -161,7 +161,7 @@ std::size_t WalkOtNodes(const std::string& bytes, std::size_t& pos, std::size_t 
 
 // Expands `tree` into the dense grid and counts its leaves.
 template <class Tree>
-LoadedMap Expand(const Tree& tree, MapInfo info) {
+LoadedMap Expand(const Tree& tree, MapInfo info, std::size_t max_voxels) {
   const double res = tree.getResolution();
   std::array<long, 3> lo{std::numeric_limits<long>::max(), std::numeric_limits<long>::max(),
                          std::numeric_limits<long>::max()};
@@ -196,10 +196,10 @@ LoadedMap Expand(const Tree& tree, MapInfo info) {
     size[a] = static_cast<int>(hi[a] - lo[a]);
     voxels *= size[a];
   }
-  if (voxels > static_cast<double>(kMaxGridVoxels)) {
+  if (voxels > static_cast<double>(max_voxels)) {
     Fail(info.origin, "known space spans " + std::to_string(size[0]) + " x " + std::to_string(size[1]) +
                           " x " + std::to_string(size[2]) + " voxels, more than the dense grid limit of " +
-                          std::to_string(kMaxGridVoxels) + " voxels");
+                          std::to_string(max_voxels) + " voxels");
   }
   LoadedMap out{info, VoxelGrid(res, min_index, size)};
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
@@ -322,7 +322,7 @@ std::string MapInfo::Summary() const {
   return s.str();
 }
 
-LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin) {
+LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin, std::size_t max_grid_voxels) {
   if (bytes.empty()) Fail(origin, "the file is empty");
   const std::size_t eol = bytes.find('\n');
   std::string first = bytes.substr(0, std::min(eol, std::size_t{200}));
@@ -375,16 +375,16 @@ LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin) 
   if (format == MapFormat::kBinaryBt) {
     octomap::OcTree tree(h.res);
     if (!tree.readBinary(in)) Fail(origin, "OctoMap could not read the binary tree");
-    return Expand(tree, info);
+    return Expand(tree, info, max_grid_voxels);
   }
   std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
   if (!tree) Fail(origin, "OctoMap could not read the tree");
-  if (const auto* t = dynamic_cast<const octomap::OcTree*>(tree.get())) return Expand(*t, info);
-  if (const auto* t = dynamic_cast<const octomap::ColorOcTree*>(tree.get())) return Expand(*t, info);
+  if (const auto* t = dynamic_cast<const octomap::OcTree*>(tree.get())) return Expand(*t, info, max_grid_voxels);
+  if (const auto* t = dynamic_cast<const octomap::ColorOcTree*>(tree.get())) return Expand(*t, info, max_grid_voxels);
   Fail(origin, "tree type '" + tree->getTreeType() + "' cannot be used");
 }
 
-LoadedMap LoadMap(const std::string& path) {
+LoadedMap LoadMap(const std::string& path, std::size_t max_grid_voxels) {
   struct stat st;
   if (::stat(path.c_str(), &st) != 0) Fail(path, "does not exist");
   if (S_ISDIR(st.st_mode)) Fail(path, "is a directory, not a map file");
@@ -392,7 +392,7 @@ LoadedMap LoadMap(const std::string& path) {
   if (!in) Fail(path, "cannot be opened for reading");
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) Fail(path, "read error");
-  return LoadMapFromBytes(bytes, path);
+  return LoadMapFromBytes(bytes, path, max_grid_voxels);
 }
 
 std::string MapToBtBytes(const VoxelGrid& grid) {

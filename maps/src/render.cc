@@ -40,17 +40,17 @@ const char* Label(CellClass c) {
   return "?";
 }
 
-// 1, 2 or 5 times a power of ten, about span / 6.
-double NiceStep(double span) {
-  const double raw = span / 6;
-  const double p = std::pow(10, std::floor(std::log10(raw)));
+// The smallest 1, 2 or 5 times a power of ten that is at least `at_least`.
+double NiceAtLeast(double at_least) {
+  const double p = std::pow(10, std::floor(std::log10(at_least)));
   for (double m : {1.0, 2.0, 5.0, 10.0}) {
-    if (m * p >= raw) return m * p;
+    if (m * p >= at_least * (1 - 1e-9)) return m * p;
   }
   return 10 * p;
 }
 
 std::string Format(double v) {
+  if (std::abs(v) < 1e-9) v = 0;  // no "-0"
   char buf[32];
   if (std::abs(v - std::round(v)) < 1e-6) {
     std::snprintf(buf, sizeof buf, "%.0f", v);
@@ -139,7 +139,7 @@ void RenderGroundPng(const GroundModel& ground, const std::string& png_path, con
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 12);
   cairo_text_extents_t ext;
-  const double tick = NiceStep(std::max(x1 - x0, y1 - y0));
+  const double tick = NiceAtLeast(70.0 / px_per_m);  // ticks at least 70 px apart
   for (double x = std::ceil(x0 / tick) * tick; x <= x1 + 1e-9; x += tick) {
     const double px = left + (x - x0) * px_per_m;
     cairo_move_to(cr, px, top + map_h);
@@ -211,8 +211,8 @@ void RenderGroundPng(const GroundModel& ground, const std::string& png_path, con
   ly += 34;
   // Scale bar.
   // Scale bar: the longest 1/2/5 x 10^n metres that fits the legend column.
-  double bar_m = NiceStep((x1 - x0) * 0.9);
-  while (bar_m * px_per_m > legend_w - 20) bar_m = NiceStep(bar_m * 6 / 2.5 / 6 * 6 / 2.1);
+  double bar_m = NiceAtLeast(0.5 * (legend_w - 20) / px_per_m);
+  if (bar_m * px_per_m > legend_w - 20) bar_m = NiceAtLeast(0.2 * (legend_w - 20) / px_per_m);
   const double bar_px = bar_m * px_per_m;
   const double bar_shown_m = bar_m;
   cairo_set_source_rgb(cr, 0, 0, 0);

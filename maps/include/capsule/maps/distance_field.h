@@ -9,7 +9,9 @@
 // envelope transform: one pass along z, then y, then x; exact at voxel centres). The
 // space outside the grid box counts as blocked under the obstacle policy and free under
 // the free policy (a one-voxel shell around the grid). Distances are kept up to
-// kMaxDistanceVoxels voxels; beyond that the field reads that cap.
+// kMaxDistanceVoxels voxels in free space and kMaxDepthVoxels inside obstacles (enough
+// to point an optimiser out of a wall, and it keeps the inner transform cheap: a site
+// deeper than the cap is skipped); beyond, the field reads the cap.
 //
 // Between centres the field is the trilinear interpolant of the centre values, and
 // Gradient() is the interpolant's exact gradient: continuous in value, piecewise
@@ -34,6 +36,7 @@ class DistanceField {
  public:
   // sqrt(32767): squared distances are stored in 16 bits.
   static constexpr double kMaxDistanceVoxels = 181.0;
+  static constexpr double kMaxDepthVoxels = 16.0;
 
   DistanceField(const VoxelGrid& grid, UnknownPolicy policy);
 

@@ -59,10 +59,12 @@ struct LoadedMap {
 // Largest dense grid LoadMap builds (one byte a voxel); larger maps are rejected.
 constexpr std::size_t kMaxGridVoxels = std::size_t{2} << 30;
 
-// Reads `path` (.bt or .ot, chosen by the file's first line). Throws MapFileError.
-LoadedMap LoadMap(const std::string& path);
+// Reads `path` (.bt or .ot, chosen by the file's first line). Throws MapFileError, also
+// when the dense grid would exceed `max_grid_voxels`.
+LoadedMap LoadMap(const std::string& path, std::size_t max_grid_voxels = kMaxGridVoxels);
 // The same from bytes in memory; `origin` names them in messages.
-LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin);
+LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin,
+                           std::size_t max_grid_voxels = kMaxGridVoxels);
 
 // Writes `grid` as an OctoMap binary OcTree (.bt). Unknown voxels are left out.
 void WriteMapBt(const VoxelGrid& grid, const std::string& path);
