@@ -723,7 +723,7 @@ class UlogParser {
     if (!t.timestamps_us_.empty() && stamp < t.timestamps_us_.back()) ++t.non_monotonic_count_;
     t.timestamps_us_.push_back(stamp);
     t.bytes_in_file_ += kMessageHeaderBytes + n;
-    if (stamp > last_time_us_) last_time_us_ = stamp;
+    last_time_us_ = stamp;  // file order: the time of the latest data message
   }
 
   struct Subscription {
@@ -743,7 +743,17 @@ class UlogParser {
   }
 
   void Finish() {
-    log_.last_time_us_ = last_time_us_;
+    // The end of the log: the latest sample of the topics with at least two samples. A
+    // topic logged once can carry an old or unrelated time (PX4's `mission` holds the time
+    // the mission was stored), which must not stretch the duration.
+    std::uint64_t end = log_.start_time_us_;
+    bool any_series = false;
+    for (const auto& s : topics_) any_series = any_series || s.topic.count() >= 2;
+    for (const auto& s : topics_) {
+      if (s.topic.count() == 0 || (any_series && s.topic.count() < 2)) continue;
+      end = std::max(end, *std::max_element(s.topic.timestamps_us_.begin(), s.topic.timestamps_us_.end()));
+    }
+    log_.last_time_us_ = end;
     for (auto& [name, p] : initial_parameters_) log_.parameters_.push_back(std::move(p));
     for (auto& s : topics_) {
       if (s.topic.count() == 0) continue;

@@ -56,7 +56,7 @@ TEST_P(EveryLog, ParsesCompletelyAndConsistently) {
     for (std::size_t i = 1; i < t.count(); ++i) {
       ASSERT_GE(t.timestamps_us()[i], t.timestamps_us()[i - 1]) << "sample " << i;
     }
-    EXPECT_LE(t.timestamps_us().back(), log.last_time_us());
+    if (t.count() >= 2) EXPECT_LE(t.timestamps_us().back(), log.last_time_us());
     // The timestamp field and the timestamps agree.
     const UlogField& ts = t.Field("timestamp");
     EXPECT_EQ(t.Value(t.count() - 1, ts), static_cast<double>(t.timestamps_us().back()));
@@ -162,6 +162,10 @@ TEST(SharedLogs, BenchLogMatchesPyulogInfo) {
 TEST(SharedLogs, VtolLogMatchesPyulogMessages) {
   SKIP_WITHOUT(path, "px4_vtol_short.ulg");
   const Ulog log = ReadUlogFile(path);
+  // data/README.md: 6.5 s. Its `mission` topic has one sample stamped 1174 s after the
+  // start (the time the mission was stored), which must not count as the log's end.
+  EXPECT_NEAR(log.duration_s(), 6.5, 0.05);
+  EXPECT_GT(log.Topic("mission").timestamps_us()[0], log.last_time_us());
   ASSERT_EQ(log.log_messages().size(), 3u);
   EXPECT_EQ(log.log_messages()[0].text, "[commander] Takeoff detected");
   EXPECT_EQ(log.log_messages()[1].text, "[commander] Landing detected");

@@ -376,5 +376,22 @@ TEST(Ulog, EveryTruncationAndByteFlipGivesAValueOrAUlogError) {
   EXPECT_GT(errors, 0u);
 }
 
+
+TEST(Ulog, ATopicLoggedOnceDoesNotStretchTheDuration) {
+  UlogWriter w;
+  w.Format("t:uint64_t timestamp;float v;");
+  w.Format("mission:uint64_t timestamp;");
+  w.Subscribe(0, 0, "t");
+  w.Subscribe(0, 1, "mission");
+  for (std::uint64_t t : {1100000, 1200000}) w.Data(0, Packer().Add(t).Add(1.0f).bytes());
+  w.Data(1, Packer().Add(std::uint64_t{900000000}).bytes());
+  w.Dropout(10);
+  const Ulog log = Parse(w.bytes());
+  EXPECT_EQ(log.last_time_us(), 1200000u);
+  EXPECT_NEAR(log.duration_s(), 0.2, 1e-12);
+  // The dropout takes the time of the data message before it.
+  EXPECT_EQ(log.dropouts()[0].timestamp_us, 900000000u);
+}
+
 }  // namespace
 }  // namespace capsule::sysid

@@ -80,7 +80,8 @@ struct UlogParameter {
   double value;   // exact for both types
 };
 
-// A P message in the data section: the parameter changed at the last data timestamp.
+// A P message in the data section: the parameter changed at the time of the data message
+// before it in the file.
 struct UlogParameterChange {
   std::uint64_t timestamp_us;
   UlogParameter parameter;
@@ -104,7 +105,7 @@ struct UlogLogMessage {
 };
 
 struct UlogDropout {
-  std::uint64_t timestamp_us;  // the last data timestamp before the dropout
+  std::uint64_t timestamp_us;  // the time of the data message before it in the file
   double duration_s;
 };
 
@@ -174,9 +175,12 @@ class Ulog {
   const std::string& source() const { return source_; }
   std::uint8_t version() const { return version_; }
   std::uint64_t start_time_us() const { return start_time_us_; }
-  // Largest data timestamp seen (start_time_us() when there is no data).
+  // The latest sample time of the topics with at least two samples (of all topics when
+  // none has two; start_time_us() without data). pyulog takes the largest timestamp of
+  // any message instead, which a topic logged once with an old time (`mission`) can
+  // push far beyond the end of the recording.
   std::uint64_t last_time_us() const { return last_time_us_; }
-  double duration_s() const;  // (last_time_us - start_time_us) * 1e-6, as pyulog reports it
+  double duration_s() const;  // (last_time_us - start_time_us) * 1e-6
   const std::array<std::uint8_t, 8>& compat_flags() const { return compat_flags_; }
   const std::array<std::uint8_t, 8>& incompat_flags() const { return incompat_flags_; }
   const std::vector<std::uint64_t>& appended_offsets() const { return appended_offsets_; }
