@@ -38,7 +38,7 @@ wheels:
   mass_kg: 0.13
   inertia_kg_m2: 0.0006         # estimate: carbon plates' rim at r = 0.14 m dominate
   yaw_inertia_kg_m2: 0.0003     # estimate: half the axial moment (thin disc)
-  rolling_resistance: 0.06      # estimate: hard carbon wheel edges on indoor floor
+  rolling_resistance: 0.02      # estimate: narrow hard wheel rims on an indoor floor
   yaw_damping_n_m_s: 0.02       # estimate: tyre scrub of two narrow contact patches
 
 rotors:
@@ -67,10 +67,10 @@ power:
   air_density_kg_m3: 1.225      # ISA sea level
   # calibrated: with motor_esc_efficiency 0.80, the simulated 0.5 m/s flight draws the
   # paper's 480.6 W (IV-A); the propeller spins inside its wheel, hence the low value.
-  figure_of_merit: 0.553
+  figure_of_merit: 0.5589
   motor_esc_efficiency: 0.80    # estimate: a 45 A ESC and F90 motor at partial load
   # calibrated: the rest of the paper's 5.2 W rolling at 0.5 m/s on a 1 m circle (IV-A).
-  avionics_w: 2.9
+  avionics_w: 3.69
   servo_idle_w: 0.6             # estimate: STS3025 electronics, powered in both modes
   servo_torque_constant_n_m_per_a: 1.0  # estimate: 2.9 N m stall at about 2.9 A
   servo_resistance_ohm: 4.0     # estimate: 12 V / 2.9 A stall
@@ -85,7 +85,7 @@ battery:
 
 control:
   aerial:
-    position_p_1_s2: [2.0, 2.0, 4.0]      # tuned
+    position_p_1_s: [1.0, 1.0, 1.5]       # tuned
     velocity_p_1_s: [3.0, 3.0, 4.0]       # tuned
     velocity_i_1_s2: [0.5, 0.5, 2.0]      # tuned
     max_tilt_deg: 30.0                    # tuned
@@ -97,27 +97,25 @@ control:
     rate_integral_limit_n_m: [0.2, 0.2, 0.2]  # tuned
     max_rate_rad_s: 6.0                   # tuned
   terrestrial:
-    velocity_gain_rad_per_mps: 0.3        # tuned, paper III-B K_v^terr
-    velocity_i_rad_per_m: 0.1             # tuned
+    velocity_gain_rad_per_mps: 2.2        # tuned, paper III-B K_v^terr
+    velocity_i_rad_per_m: 2.1             # tuned
     max_pitch_ref_deg: 35.0               # tuned
-    pitch_p: 40.0                         # tuned, K_p^terr
-    pitch_i: 0.0                          # tuned, K_i^terr
-    pitch_d: 3.0                          # tuned, K_d^terr
+    pitch_p: 38.0                         # tuned, K_p^terr
+    pitch_i: 2.8                          # tuned, K_i^terr
+    pitch_d: 5.7                          # tuned, K_d^terr
     yaw_rate_gain: 2.0                    # tuned, K_gamma^terr
   transition:
-    balance_p: 40.0                       # tuned, paper III-B K^bal
-    balance_i: 0.0
-    balance_d: 3.0
-    position_p: 1.5                       # tuned, K^pos
-    position_i: 0.0
-    position_d: 0.2
-    k_delta: 1.0                          # tuned, signal combiner
-    k_x: 1.0
+    # paper III-B: an outer wheel-position loop around the balance cascade; the loop's
+    # form is capsule's (README, "Controllers").
+    position_p_1_s: 2.5                   # tuned
+    position_i_1_s2: 4.8                  # tuned
+    max_speed_mps: 0.32                   # tuned
+    max_accel_mps2: 1.1                   # tuned
+    differential_p_1_s: 5.0               # tuned
     done_tolerance_deg: 2.0               # issue criterion: rotors within 2 degrees of vertical
     done_hold_s: 0.2
   mode:
     spinup_s: 1.0                         # planning.takeoff_spinup_s's default
-    takeoff_climb_mps: 0.5
     landing_descent_mps: 0.4
     max_touchdown_speed_mps: 1.0
 

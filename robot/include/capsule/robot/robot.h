@@ -77,9 +77,9 @@ struct Battery {
 };
 
 struct AerialControl {
-  std::array<double, 3> position_p_1_s2{};   // acceleration per metre of position error
-  std::array<double, 3> velocity_p_1_s{};    // acceleration per m/s of velocity error
-  std::array<double, 3> velocity_i_1_s2{};   // integral of velocity error
+  std::array<double, 3> position_p_1_s{};    // velocity command per metre of position error
+  std::array<double, 3> velocity_p_1_s{};    // acceleration per m/s of velocity-command error
+  std::array<double, 3> velocity_i_1_s2{};   // on the integral of the velocity-command error
   double max_tilt_deg = 0;                   // attitude the position loop may ask for
   double max_accel_mps2 = 0;                 // horizontal acceleration the position loop may ask for
   std::array<double, 3> attitude_p_1_s{};    // K_p^att, per axis
@@ -101,16 +101,18 @@ struct TerrestrialControl {
 };
 
 struct TransitionControl {
-  double balance_p = 0, balance_i = 0, balance_d = 0;    // K^bal, on pitch (rad)
-  double position_p = 0, position_i = 0, position_d = 0; // K^pos, on servo angle (rad)
-  double k_delta = 0, k_x = 0;                           // signal combiner weights
-  double done_tolerance_deg = 0;                         // rotors this close to vertical ...
-  double done_hold_s = 0;                                // ... for this long ends the transition
+  // The wheel-position loop around the balance cascade (README, "Controllers").
+  double position_p_1_s = 0;       // speed command per metre of mean wheel-angle error (r x)
+  double position_i_1_s2 = 0;      // on its integral
+  double max_speed_mps = 0;        // limit of that speed command
+  double max_accel_mps2 = 0;       // and of its rate of change
+  double differential_p_1_s = 0;   // turn rate per unit of half the wheel-angle difference
+  double done_tolerance_deg = 0;   // rotors this close to vertical ...
+  double done_hold_s = 0;          // ... for this long ends the transition
 };
 
 struct ModeControl {
   double spinup_s = 0;            // rotor ramp from idle to hover thrust before lift-off
-  double takeoff_climb_mps = 0;   // vertical speed commanded after lift-off
   double landing_descent_mps = 0; // vertical speed commanded while landing
   double max_touchdown_speed_mps = 0;  // faster contact counts as a crash in the simulator
 };

@@ -1,0 +1,165 @@
+// capsule simulate: the closed-loop simulator on built-in scenarios and the paper's table.
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "capsule/control/scenarios.h"
+#include "command.h"
+
+namespace capsule::apps {
+namespace {
+
+struct SimulateOptions {
+  RobotOptions robot;
+  std::string scenario;
+  std::string log_path;
+  unsigned seed = 1;
+  bool json = false;
+};
+
+nlohmann::json ModesJson(const control::ScenarioResult& r) {
+  nlohmann::json modes = nlohmann::json::object();
+  for (int m = 0; m < control::kModeCount; ++m) {
+    const auto& t = r.totals[m];
+    if (t.time_s <= 0) continue;
+    modes[control::ModeName(static_cast<control::Mode>(m))] = {
+        {"mean_power_w", t.energy_j / t.time_s}, {"time_s", t.time_s}, {"energy_j", t.energy_j}};
+  }
+  return modes;
+}
+
+double MeanPower(const control::ScenarioResult& r, control::Mode mode) {
+  const auto& t = r.totals[static_cast<int>(mode)];
+  return t.time_s > 0 ? t.energy_j / t.time_s : 0.0;
+}
+
+nlohmann::json SummaryJson(const control::ScenarioResult& r) {
+  nlohmann::json j;
+  j["scenario"] = r.name;
+  j["completed"] = r.completed;
+  j["crashed"] = r.crashed;
+  j["duration_s"] = r.duration_s;
+  j["modes"] = ModesJson(r);
+  double energy = 0;
+  for (const auto& t : r.totals) energy += t.energy_j;
+  j["energy_j"] = energy;
+  const double p_wheel = MeanPower(r, control::Mode::kWheel), p_air = MeanPower(r, control::Mode::kAir);
+  if (p_wheel > 0 && p_air > 0) j["comprehensive_efficiency"] = 1 - p_wheel / p_air;
+  for (const auto& [key, value] : r.metrics) j[key] = value;
+  nlohmann::json events = nlohmann::json::array();
+  for (const auto& [t, what] : r.events) events.push_back({{"t_s", t}, {"event", what}});
+  j["events"] = events;
+  return j;
+}
+
+void PrintSummary(const control::ScenarioResult& r) {
+  std::cout << "scenario " << r.name << ": " << std::fixed << std::setprecision(1) << r.duration_s << " s simulated"
+            << (r.completed ? "" : " (did not complete)") << (r.crashed ? ", CRASHED" : "") << "\n";
+  std::cout << "  mode         time_s  mean_power_w  energy_j\n";
+  for (int m = 0; m < control::kModeCount; ++m) {
+    const auto& t = r.totals[m];
+    if (t.time_s <= 0) continue;
+    std::cout << "  " << std::left << std::setw(11) << control::ModeName(static_cast<control::Mode>(m)) << std::right
+              << std::setw(8) << std::setprecision(2) << t.time_s << std::setw(14) << t.energy_j / t.time_s
+              << std::setw(10) << std::setprecision(1) << t.energy_j << "\n";
+  }
+  const double p_wheel = MeanPower(r, control::Mode::kWheel), p_air = MeanPower(r, control::Mode::kAir);
+  if (p_wheel > 0 && p_air > 0) {
+    std::cout << "  comprehensive efficiency 1 - P_wheel/P_air = " << std::setprecision(2)
+              << 100 * (1 - p_wheel / p_air) << " %\n";
+  }
+  for (const auto& [key, value] : r.metrics) {
+    std::cout << "  " << key << " = " << std::setprecision(4) << value << "\n";
+  }
+  for (const auto& [t, what] : r.events) {
+    std::cout << "  t = " << std::setprecision(2) << std::setw(6) << t << " s  " << what << "\n";
+  }
+}
+
+void PaperTable(const SimulateOptions& opts) {
+  const robot::Robot robot = opts.robot.Load();
+  const control::ScenarioResult circle = control::RunScenario("circle", robot, opts.seed);
+  const control::ScenarioResult fly = control::RunScenario("fly", robot, opts.seed);
+  const double p_g = MeanPower(circle, control::Mode::kWheel);
+  const double p_a = MeanPower(fly, control::Mode::kAir);
+  const double mass_g = robot.body.mass_kg * 1000;
+  const double eta = 1 - p_g / p_a;
+  constexpr double kPaperPg = 5.2, kPaperPa = 480.6, kPaperEta = 0.989;
+  if (opts.json) {
+    PrintJson({{"wheel_power_w", p_g},
+               {"air_power_w", p_a},
+               {"comprehensive_efficiency", eta},
+               {"ground_efficiency_g_per_w", mass_g / p_g},
+               {"aerial_efficiency_g_per_w", mass_g / p_a},
+               {"paper", {{"wheel_power_w", kPaperPg}, {"air_power_w", kPaperPa}, {"comprehensive_efficiency", kPaperEta}}}});
+    return;
+  }
+  std::cout << std::fixed;
+  std::cout << "The paper's power table (Sec. IV-A) against capsule's simulator (" << robot.name << ")\n";
+  std::cout << "  wheel: 'circle' scenario, 0.5 m/s on a 1 m circle; air: 'fly' scenario, 0.5 m/s\n\n";
+  std::cout << "  quantity                    paper   simulated   difference\n";
+  auto row = [](const char* name, double paper, double sim, int digits) {
+    std::cout << "  " << std::left << std::setw(26) << name << std::right << std::setprecision(digits) << std::setw(7)
+              << paper << std::setw(12) << sim << std::setw(11) << std::setprecision(1)
+              << 100 * (sim - paper) / paper << " %\n";
+  };
+  row("ground power (W)", kPaperPg, p_g, 1);
+  row("ground efficiency (g/W)", 346.2, mass_g / p_g, 1);
+  row("aerial power (W)", kPaperPa, p_a, 1);
+  row("aerial efficiency (g/W)", 3.7, mass_g / p_a, 2);
+  row("comprehensive efficiency", 98.9, 100 * eta, 1);
+}
+
+void AddSimulateCommand(CLI::App& app) {
+  auto opts = std::make_shared<SimulateOptions>();
+  auto* cmd = app.add_subcommand("simulate", "Run the closed-loop simulator on a built-in scenario");
+  std::string names = "paper-table";
+  std::ostringstream help;
+  help << "Scenario:\n";
+  for (const auto& s : control::Scenarios()) {
+    names += "|" + s.name;
+    help << "    " << std::left << std::setw(12) << s.name << s.description << "\n";
+  }
+  help << "    " << std::setw(12) << "paper-table" << "the paper's power table beside the simulated figures";
+  cmd->footer(help.str());
+  cmd->add_option("scenario", opts->scenario, "Scenario to run (" + names + ")")->required();
+  cmd->add_option("--log", opts->log_path, "Write the time series as CSV (schema: docs/formats.md)");
+  cmd->add_option("--seed", opts->seed, "Seed of the sensor noise (robot file sim: section)");
+  cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
+  opts->robot.AddTo(cmd);
+  cmd->callback([opts] {
+    if (opts->scenario == "paper-table") {
+      PaperTable(*opts);
+      return;
+    }
+    bool known = false;
+    for (const auto& s : control::Scenarios()) known |= s.name == opts->scenario;
+    if (!known) throw CommandError(kExitBadInput, "unknown scenario '" + opts->scenario + "' (see --help)");
+    const robot::Robot robot = opts->robot.Load();
+    std::unique_ptr<control::CsvLogWriter> writer;
+    if (!opts->log_path.empty()) {
+      try {
+        writer = std::make_unique<control::CsvLogWriter>(opts->log_path);
+      } catch (const std::exception& e) {
+        throw CommandError(kExitBadInput, e.what());
+      }
+    }
+    control::LogSink sink;
+    if (writer) sink = [&writer](const control::LogRow& row) { writer->Write(row); };
+    const control::ScenarioResult r = control::RunScenario(opts->scenario, robot, opts->seed, sink);
+    if (opts->json) {
+      PrintJson(SummaryJson(r));
+    } else {
+      PrintSummary(r);
+      if (writer) std::cout << "  log: " << opts->log_path << "\n";
+    }
+    if (r.crashed || !r.completed) {
+      throw CommandError(kExitFailed, "scenario " + r.name + (r.crashed ? " crashed" : " did not complete"));
+    }
+  });
+}
+
+}  // namespace
+CAPSULE_REGISTER_COMMAND(AddSimulateCommand, 40);
+}  // namespace capsule::apps

@@ -1,0 +1,87 @@
+// The onboard software: a mode manager with explicit states and guarded switches around
+// the aerial and wheel controllers (paper Sec. III).
+//
+//   wheel ──(air wanted, stopped)──► transition ──(rotors vertical for done_hold_s)──► takeoff
+//     ▲                                  │ (wheel wanted)                                 │
+//     │◄─────────────────────────────────┘                                   (lifted off) ▼
+//   landing ◄──────────────────────(wheel wanted)──────────────────────────────────────  air
+//     └──(ground contact)──► wheel
+//
+// wheel:      terrestrial cascade on the reference's forward speed and yaw rate; when air
+//             is wanted it first brakes to a stop.
+// transition: balance + wheel-position controllers bring both rotors vertical.
+// takeoff:    rotors vertical (their thrust passes through the axle, so it exerts no
+//             pitch torque), the wheels keep balancing while the thrust ramps to 105 % of
+//             the weight over control.mode.spinup_s; the robot lifts off gently and the
+//             aerial cascade takes over from there.
+// air:        aerial cascade on the reference.
+// landing:    vertical descent at control.mode.landing_descent_mps above where it began;
+//             on ground contact the rotors stop and the wheel state resumes.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "capsule/control/aerial_controller.h"
+#include "capsule/control/wheel_controller.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::control {
+
+enum class Mode { kWheel, kTransition, kTakeoff, kAir, kLanding };
+constexpr int kModeCount = 5;
+const char* ModeName(Mode mode);
+
+enum class Locomotion { kWheel, kAir };
+
+// What the mission asks for at one instant.
+struct Reference {
+  Locomotion locomotion = Locomotion::kWheel;
+  double forward_speed_mps = 0;   // wheel
+  double yaw_rate_rad_s = 0;      // wheel
+  AerialReference air;            // air (and the climb target of a take-off)
+};
+
+// How each servo is driven: its speed (wheel mode) or its angle (tilt, in the air).
+enum class ServoMode { kSpeed, kPosition };
+
+struct ActuatorCommand {
+  Vec2<double> motor_cmd = Vec2<double>::Zero();   // u_i in [0, 1]; 0 = rotors off
+  ServoMode servo_mode = ServoMode::kSpeed;
+  Vec2<double> servo_cmd = Vec2<double>::Zero();   // rad/s (speed) or rad (position)
+};
+
+struct OnboardInputs {
+  NavigationEstimate nav;
+  WheelMeasurement wheel;
+  bool ground_contact = true;
+};
+
+class OnboardController {
+ public:
+  OnboardController(const robot::Robot& robot, Mode initial_mode);
+
+  ActuatorCommand Update(const Reference& ref, const OnboardInputs& in);
+
+  Mode mode() const { return mode_; }
+  double time_in_mode_s() const { return time_in_mode_s_; }
+  const AerialCommand& last_aerial() const { return last_aerial_; }
+
+ private:
+  void Enter(Mode mode, const OnboardInputs& in);
+  ActuatorCommand Air(const AerialReference& ref, const OnboardInputs& in);
+
+  robot::Robot robot_;
+  double dt_s_;
+  dynamics::RotorParams<double> rotor_;
+  AerialController aerial_;
+  WheelController wheel_;
+  Mode mode_;
+  double time_in_mode_s_ = 0;
+  double transition_done_s_ = 0;
+  Vec3<double> landing_start_W_ = Vec3<double>::Zero();
+  double landing_yaw_rad_ = 0;
+  AerialCommand last_aerial_;
+};
+
+}  // namespace capsule::control

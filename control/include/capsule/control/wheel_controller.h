@@ -1,0 +1,76 @@
+// Wheel-mode controllers (paper Sec. III-B), outputs are wheel speed commands relative to
+// the body (what the servos track). Sign convention (README): pitch delta > 0 leans the
+// top forward, so the wheels must drive forward to catch a forward lean; the paper's
+// equations are the same with its pitch sign flipped.
+//
+// Terrestrial state (velocity -> pitch reference -> wheel speed, plus the yaw-rate term):
+//   delta_ref = clamp(K_v (v_d - v) + K_vi int(v_d - v), +-delta_max)
+//   e         = delta - delta_ref
+//   w_base    = K_p e + K_i int(e) + K_d delta_dot
+//   w_1,2     = w_base -+ [ d/(2r) yaw_rate_d + K_gamma (yaw_rate_d - yaw_rate) ]
+// The kinematic feed-forward d/(2r) yaw_rate_d is added to the paper's P term on the
+// yaw-rate error, which alone would leave a large steady error on a circle.
+//
+// Transitional state (rotors brought vertical, body balanced; paper III-B: "the inner loop
+// tracks the desired pitch angle of zero to maintain balance, and the outer loop tracks
+// the desired wheel position"): a wheel-position loop commands the cascade above.
+//   x_i   = wrap(alpha_i + delta), rotor i's angle from the vertical (the wheel's angle:
+//           rolling changes it, leaning does not; zero with the body upright means the
+//           encoder is at its zero, the rotor along z_B)
+//   x     = (x_1 + x_2) / 2,  x_t = (x_2 - x_1) / 2
+//   v_d   = clamp(-r (K_p^pos x + K_i^pos int(x)), +-v_max)     (roll to the zero),
+//           slew-limited to a_max
+//   yaw_rate_d = -(2 r / d) K_t x_t                               (turn the difference out)
+// The paper's signal combiner w = k_delta u_delta + k_x u_x (a position PID added to the
+// balance PID's wheel-speed output) was tried first: with the servo's finite stiffness and
+// the rolling resistance it either stalls short of the zero or topples the body
+// (README, "Controllers"); feeding the position error in as the balance cascade's speed
+// reference is the paper's own description of the state, and it meets the criterion.
+// The integral of the pitch error carries over between the two states (bumpless).
+#pragma once
+
+#include "capsule/dynamics/math.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::control {
+
+using dynamics::Vec2;
+
+// What the wheel controllers measure: IMU pitch and rates, servo encoders.
+struct WheelMeasurement {
+  double pitch_rad = 0;
+  double pitch_rate_rad_s = 0;
+  double yaw_rate_rad_s = 0;
+  Vec2<double> servo_angle_rad = Vec2<double>::Zero();  // alpha_i
+  Vec2<double> servo_rate_rad_s = Vec2<double>::Zero(); // alpha_i_dot
+};
+
+// Forward speed on the surface from the encoders and the gyro: r (mean alpha_dot + delta_dot).
+double ForwardSpeedFromEncoders(const WheelMeasurement& m, double wheel_radius_m);
+
+class WheelController {
+ public:
+  WheelController(const robot::Robot& robot, double dt_s);
+
+  Vec2<double> Terrestrial(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m);
+  Vec2<double> Transition(const WheelMeasurement& m);
+
+  void Reset();
+  double pitch_reference_rad() const { return pitch_reference_; }
+
+ private:
+  Vec2<double> Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m);
+
+  robot::TerrestrialControl terrestrial_;
+  robot::TransitionControl transition_;
+  double dt_s_;
+  double wheel_radius_m_;
+  double track_m_;
+  double pitch_integral_ = 0;      // shared by both states
+  double velocity_integral_ = 0;
+  double position_integral_ = 0;
+  double transition_speed_ = 0;    // the slew-limited speed command of the transition
+  double pitch_reference_ = 0;
+};
+
+}  // namespace capsule::control

@@ -1,0 +1,128 @@
+#include "capsule/control/onboard.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace capsule::control {
+namespace {
+
+constexpr double kStoppedSpeedMps = 0.05;
+constexpr double kStoppedPitchRateRadS = 0.2;
+constexpr double kLiftOffThrustFraction = 1.05;
+
+}  // namespace
+
+const char* ModeName(Mode mode) {
+  switch (mode) {
+    case Mode::kWheel: return "wheel";
+    case Mode::kTransition: return "transition";
+    case Mode::kTakeoff: return "takeoff";
+    case Mode::kAir: return "air";
+    case Mode::kLanding: return "landing";
+  }
+  return "unknown";
+}
+
+OnboardController::OnboardController(const robot::Robot& robot, Mode initial_mode)
+    : robot_(robot),
+      dt_s_(1.0 / robot.sim.control_rate_hz),
+      rotor_(dynamics::RotorParamsFromRobot(robot)),
+      aerial_(robot, dt_s_),
+      wheel_(robot, dt_s_),
+      mode_(initial_mode) {}
+
+void OnboardController::Enter(Mode mode, const OnboardInputs& in) {
+  const Mode previous = mode_;
+  mode_ = mode;
+  time_in_mode_s_ = 0;
+  transition_done_s_ = 0;
+  // Integrators restart where a loop starts; take-off -> air keeps the aerial ones.
+  if (mode == Mode::kTakeoff) aerial_.Reset();
+  if (mode == Mode::kLanding) {
+    landing_start_W_ = in.nav.p_W;
+    landing_yaw_rad_ = dynamics::YawPitchRollFromQuaternion(in.nav.q_WB)[0];
+  }
+  if (mode == Mode::kWheel && mode != previous) wheel_.Reset();
+}
+
+ActuatorCommand OnboardController::Air(const AerialReference& ref, const OnboardInputs& in) {
+  last_aerial_ = aerial_.Update(ref, in.nav);
+  ActuatorCommand cmd;
+  cmd.motor_cmd = last_aerial_.motor_cmd;
+  cmd.servo_mode = ServoMode::kPosition;
+  cmd.servo_cmd = last_aerial_.tilt_cmd_rad;
+  return cmd;
+}
+
+ActuatorCommand OnboardController::Update(const Reference& ref, const OnboardInputs& in) {
+  const double speed = ForwardSpeedFromEncoders(in.wheel, robot_.geometry.wheel_radius_m);
+  // Guarded switches first, then the controller of the state we are in.
+  switch (mode_) {
+    case Mode::kWheel:
+      if (ref.locomotion == Locomotion::kAir && std::abs(speed) < kStoppedSpeedMps &&
+          std::abs(in.wheel.pitch_rate_rad_s) < kStoppedPitchRateRadS) {
+        Enter(Mode::kTransition, in);
+      }
+      break;
+    case Mode::kTransition: {
+      if (ref.locomotion == Locomotion::kWheel) {
+        Enter(Mode::kWheel, in);
+        break;
+      }
+      const double tol = robot_.control.transition.done_tolerance_deg * M_PI / 180;
+      bool vertical = std::abs(in.wheel.pitch_rad) < tol;
+      for (int i = 0; i < 2; ++i) {
+        vertical &= std::abs(in.wheel.pitch_rad + dynamics::WrapAngle(in.wheel.servo_angle_rad[i])) < tol;
+      }
+      transition_done_s_ = vertical ? transition_done_s_ + dt_s_ : 0;
+      if (transition_done_s_ >= robot_.control.transition.done_hold_s) Enter(Mode::kTakeoff, in);
+      break;
+    }
+    case Mode::kTakeoff:
+      if (!in.ground_contact) Enter(Mode::kAir, in);
+      break;
+    case Mode::kAir:
+      if (ref.locomotion == Locomotion::kWheel) Enter(Mode::kLanding, in);
+      break;
+    case Mode::kLanding:
+      if (in.ground_contact) Enter(Mode::kWheel, in);
+      break;
+  }
+  time_in_mode_s_ += dt_s_;
+
+  ActuatorCommand cmd;
+  switch (mode_) {
+    case Mode::kWheel: {
+      const bool braking = ref.locomotion == Locomotion::kAir;
+      cmd.servo_cmd = wheel_.Terrestrial(braking ? 0.0 : ref.forward_speed_mps, braking ? 0.0 : ref.yaw_rate_rad_s,
+                                         in.wheel);
+      return cmd;
+    }
+    case Mode::kTransition:
+      cmd.servo_cmd = wheel_.Transition(in.wheel);
+      return cmd;
+    case Mode::kTakeoff: {
+      // Rotors vertical (through the axle, so no pitch torque) and ramping to a little
+      // more than the weight; the wheels keep the body balanced until the robot lifts off.
+      const double ramp = std::min(1.0, time_in_mode_s_ / robot_.control.mode.spinup_s);
+      const double thrust = kLiftOffThrustFraction * robot_.body.mass_kg * robot::kGravity / 2 * ramp;
+      const double u = dynamics::CommandForThrust(rotor_, thrust, in.nav.battery_v);
+      cmd.motor_cmd = Vec2<double>(u, u);
+      cmd.servo_cmd = wheel_.Transition(in.wheel);
+      return cmd;
+    }
+    case Mode::kAir:
+      return Air(ref.air, in);
+    case Mode::kLanding: {
+      AerialReference down;
+      const double descent = robot_.control.mode.landing_descent_mps;
+      down.p_W = landing_start_W_ - Vec3<double>(0, 0, descent * time_in_mode_s_);
+      down.v_W = Vec3<double>(0, 0, -descent);
+      down.yaw_rad = landing_yaw_rad_;
+      return Air(down, in);
+    }
+  }
+  return cmd;
+}
+
+}  // namespace capsule::control

@@ -1,0 +1,370 @@
+#include "capsule/control/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+#include "capsule/dynamics/integrator.h"
+
+namespace capsule::control {
+namespace {
+
+using AI = dynamics::AerialIndex;
+using WI = dynamics::WheelIndex;
+using dynamics::Mat3;
+
+Mat3<double> RotationYawPitch(double yaw, double pitch) {
+  return dynamics::RotationFromQuaternion<double>(dynamics::QuaternionFromYawPitchRoll(yaw, pitch, 0));
+}
+
+}  // namespace
+
+Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const InitialState& initial, unsigned seed)
+    : robot_(robot),
+      terrain_(terrain),
+      dt_s_(1.0 / robot.sim.control_rate_hz),
+      aerial_(dynamics::AerialParamsFromRobot(robot)),
+      wheel_(dynamics::WheelParamsFromRobot(robot)),
+      power_(dynamics::PowerParamsFromRobot(robot)),
+      onboard_(robot, initial.mode),
+      rng_(seed) {
+  battery_charge_ah_ = robot.battery.capacity_ah;
+  battery_v_ = robot.battery.full_voltage_v;
+  for (int i = 0; i < 3; ++i) {
+    gyro_bias_[i] = robot.sim.gyro_bias_rad_s * normal_(rng_);
+    accel_bias_[i] = robot.sim.accel_bias_mps2 * normal_(rng_);
+  }
+  const size_t delay_steps = static_cast<size_t>(std::lround(robot.sim.sensor_delay_s / dt_s_));
+  delay_line_.resize(delay_steps + 1);
+
+  const bool in_air = initial.mode == Mode::kAir || initial.mode == Mode::kLanding;
+  if (in_air) {
+    airborne_ = true;
+    x_air_ = dynamics::HoverState(aerial_, initial.p_W, initial.yaw_rad);
+  } else {
+    x_ground_.setZero();
+    x_ground_[WI::kX] = initial.p_W[0];
+    x_ground_[WI::kY] = initial.p_W[1];
+    x_ground_[WI::kYaw] = initial.yaw_rad;
+    x_ground_[WI::kPitch] = initial.pitch_rad;
+    x_ground_.segment<2>(WI::kServo) = initial.servo_rad;
+  }
+  last_v_W_ = ComVelocity_W();
+  // Fill the delay line with the initial measurement.
+  const OnboardInputs first = Measure();
+  std::fill(delay_line_.begin(), delay_line_.end(), first);
+}
+
+double Simulator::Slope(double x, double y, double yaw) const {
+  const dynamics::Vec2<double> g = terrain_.Gradient(x, y);
+  return std::atan(g[0] * std::cos(yaw) + g[1] * std::sin(yaw));
+}
+
+Vec4<double> Simulator::Attitude_WB() const {
+  if (airborne_) return x_air_.segment<4>(AI::kQuaternion);
+  return dynamics::QuaternionFromYawPitchRoll(x_ground_[WI::kYaw], x_ground_[WI::kPitch], 0);
+}
+
+// The COM relative to the axle midpoint, in B: (c_x, 0, -H).
+static Vec3<double> ComFromAxle_B(const robot::Robot& r) {
+  return Vec3<double>(r.geometry.com_offset_x_m, 0, -r.geometry.rotor_height_m);
+}
+
+Vec3<double> Simulator::CentrePosition_W() const {
+  if (airborne_) {
+    const Mat3<double> R = dynamics::RotationFromQuaternion<double>(x_air_.segment<4>(AI::kQuaternion));
+    return x_air_.segment<3>(AI::kPosition) - R * ComFromAxle_B(robot_);
+  }
+  const double x = x_ground_[WI::kX], y = x_ground_[WI::kY];
+  const double beta = Slope(x, y, x_ground_[WI::kYaw]);
+  return Vec3<double>(x, y, terrain_.Height(x, y) + robot_.geometry.wheel_radius_m / std::cos(beta));
+}
+
+Vec3<double> Simulator::ComPosition_W() const {
+  if (airborne_) return x_air_.segment<3>(AI::kPosition);
+  return CentrePosition_W() + RotationYawPitch(x_ground_[WI::kYaw], x_ground_[WI::kPitch]) * ComFromAxle_B(robot_);
+}
+
+Vec3<double> Simulator::BodyRate_B() const {
+  if (airborne_) return x_air_.segment<3>(AI::kRate);
+  const double yaw = x_ground_[WI::kYaw];
+  const Vec3<double> w_W = x_ground_[WI::kPitchRate] * Vec3<double>(-std::sin(yaw), std::cos(yaw), 0) +
+                           Vec3<double>(0, 0, x_ground_[WI::kYawRate]);
+  return RotationYawPitch(yaw, x_ground_[WI::kPitch]).transpose() * w_W;
+}
+
+Vec3<double> Simulator::ComVelocity_W() const {
+  if (airborne_) return x_air_.segment<3>(AI::kVelocity);
+  const double yaw = x_ground_[WI::kYaw];
+  const double beta = Slope(x_ground_[WI::kX], x_ground_[WI::kY], yaw);
+  const Vec3<double> tangent(std::cos(beta) * std::cos(yaw), std::cos(beta) * std::sin(yaw), std::sin(beta));
+  const Mat3<double> R = RotationYawPitch(yaw, x_ground_[WI::kPitch]);
+  const Vec3<double> w_W = R * BodyRate_B();
+  return x_ground_[WI::kSpeed] * tangent + w_W.cross(R * ComFromAxle_B(robot_));
+}
+
+double Simulator::ForwardSpeed() const {
+  if (!airborne_) return x_ground_[WI::kSpeed];
+  const double yaw = dynamics::YawPitchRollFromQuaternion(Attitude_WB())[0];
+  return ComVelocity_W().head<2>().dot(dynamics::Vec2<double>(std::cos(yaw), std::sin(yaw)));
+}
+
+double Simulator::Pitch() const {
+  if (!airborne_) return x_ground_[WI::kPitch];
+  return dynamics::YawPitchRollFromQuaternion(Attitude_WB())[1];
+}
+
+Vec2<double> Simulator::ServoAngles() const {
+  return airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kTilt)) : Vec2<double>(x_ground_.segment<2>(WI::kServo));
+}
+
+void Simulator::AddPitch(double delta_rad) {
+  if (airborne_) throw std::logic_error("AddPitch: only on the ground");
+  x_ground_[WI::kPitch] += delta_rad;
+}
+
+OnboardInputs Simulator::Measure() {
+  OnboardInputs in;
+  in.ground_contact = !airborne_;
+  const Vec3<double> gyro_noise(normal_(rng_), normal_(rng_), normal_(rng_));
+  const Vec3<double> w_B = BodyRate_B() + gyro_bias_ + robot_.sim.gyro_noise_rad_s * gyro_noise;
+  in.nav.p_W = ComPosition_W();
+  in.nav.v_W = ComVelocity_W();
+  in.nav.q_WB = Attitude_WB();
+  in.nav.w_B = w_B;
+  in.nav.battery_v = battery_v_;
+  if (airborne_) {
+    const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(in.nav.q_WB);
+    in.wheel.pitch_rad = ypr[1];
+    in.wheel.pitch_rate_rad_s = w_B[1];
+    in.wheel.yaw_rate_rad_s = w_B[2];
+    in.wheel.servo_angle_rad = x_air_.segment<2>(AI::kTilt);
+    in.wheel.servo_rate_rad_s.setZero();
+  } else {
+    const double pitch = x_ground_[WI::kPitch];
+    in.wheel.pitch_rad = pitch;
+    // The gyro's pitch and yaw rates in the heading frame.
+    in.wheel.pitch_rate_rad_s = w_B[1];
+    in.wheel.yaw_rate_rad_s = w_B[2] * std::cos(pitch) - w_B[0] * std::sin(pitch);
+    in.wheel.servo_angle_rad = x_ground_.segment<2>(WI::kServo);
+    in.wheel.servo_rate_rad_s = dynamics::ServoRelativeSpeed(wheel_, x_ground_);
+  }
+  return in;
+}
+
+void Simulator::IntegrateGround(const ActuatorCommand& cmd, double dt) {
+  dynamics::WheelEnvironment<double> env;
+  env.slope_rad = Slope(x_ground_[WI::kX], x_ground_[WI::kY], x_ground_[WI::kYaw]);
+  env.thrust_n = thrust_ground_;
+  const double tau_s = aerial_.servo_time_constant_s;
+  const double rate_max = aerial_.servo_rate_limit_rad_s;
+  auto flow = [&](const dynamics::WheelState<double>& x) {
+    dynamics::WheelInput<double> u;
+    for (int i = 0; i < 2; ++i) {
+      u[i] = cmd.servo_mode == ServoMode::kSpeed
+                 ? cmd.servo_cmd[i]
+                 : std::clamp((cmd.servo_cmd[i] - x[WI::kServo + i]) / tau_s, -rate_max, rate_max);
+    }
+    return dynamics::WheelDerivative(wheel_, x, u, env);
+  };
+  x_ground_ = dynamics::Rk4Step(x_ground_, dt, flow);
+  // Rotor thrust lag, exact for a command held over the step.
+  const double decay = std::exp(-dt / aerial_.rotor.time_constant_s);
+  for (int i = 0; i < 2; ++i) {
+    const double target = dynamics::SteadyThrust(aerial_.rotor, cmd.motor_cmd[i], battery_v_);
+    thrust_ground_[i] = target + (thrust_ground_[i] - target) * decay;
+  }
+}
+
+void Simulator::IntegrateAir(const ActuatorCommand& cmd, double dt) {
+  dynamics::AerialInput<double> u;
+  u.segment<2>(AI::kMotorCommand) = cmd.motor_cmd;
+  u.segment<2>(AI::kTiltCommand) = cmd.servo_mode == ServoMode::kPosition
+                                       ? cmd.servo_cmd
+                                       : Vec2<double>(x_air_.segment<2>(AI::kTilt));
+  const double v = battery_v_;
+  x_air_ = dynamics::Rk4Step(x_air_, dt, [&](const dynamics::AerialState<double>& x) {
+    return dynamics::AerialDerivative(aerial_, x, u, v);
+  });
+  x_air_.segment<4>(AI::kQuaternion).normalize();
+}
+
+void Simulator::ToAir() {
+  const Vec3<double> p = ComPosition_W();
+  const Vec3<double> v = ComVelocity_W();
+  const Vec3<double> w_B = BodyRate_B();
+  const Vec4<double> q = Attitude_WB();
+  x_air_.setZero();
+  x_air_.segment<3>(AI::kPosition) = p;
+  x_air_.segment<3>(AI::kVelocity) = v;
+  x_air_.segment<4>(AI::kQuaternion) = q;
+  x_air_.segment<3>(AI::kRate) = w_B;
+  x_air_.segment<2>(AI::kThrust) = thrust_ground_;
+  for (int i = 0; i < 2; ++i) x_air_[AI::kTilt + i] = dynamics::WrapAngle(x_ground_[WI::kServo + i]);
+  airborne_ = true;
+}
+
+void Simulator::ToGround() {
+  const Vec4<double> q = x_air_.segment<4>(AI::kQuaternion);
+  const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(q);
+  const Mat3<double> R = dynamics::RotationFromQuaternion<double>(q);
+  const Vec3<double> w_W = R * Vec3<double>(x_air_.segment<3>(AI::kRate));
+  const Vec3<double> r_axle = -(R * ComFromAxle_B(robot_));
+  const Vec3<double> axle = Vec3<double>(x_air_.segment<3>(AI::kPosition)) + r_axle;
+  const Vec3<double> v_axle = Vec3<double>(x_air_.segment<3>(AI::kVelocity)) + w_W.cross(r_axle);
+  const double yaw = ypr[0];
+  const double beta = Slope(axle[0], axle[1], yaw);
+  const Vec3<double> tangent(std::cos(beta) * std::cos(yaw), std::cos(beta) * std::sin(yaw), std::sin(beta));
+  const Vec3<double> normal(-std::sin(beta) * std::cos(yaw), -std::sin(beta) * std::sin(yaw), std::cos(beta));
+  touchdown_speed_mps_ = std::abs(v_axle.dot(normal));
+  if (touchdown_speed_mps_ > robot_.control.mode.max_touchdown_speed_mps) crashed_ = true;
+  x_ground_.setZero();
+  x_ground_[WI::kX] = axle[0];
+  x_ground_[WI::kY] = axle[1];
+  x_ground_[WI::kYaw] = yaw;
+  x_ground_[WI::kPitch] = ypr[1];
+  x_ground_.segment<2>(WI::kServo) = x_air_.segment<2>(AI::kTilt);
+  x_ground_[WI::kSpeed] = v_axle.dot(tangent);
+  x_ground_[WI::kYawRate] = w_W[2];
+  x_ground_[WI::kPitchRate] = w_W.dot(Vec3<double>(-std::sin(yaw), std::cos(yaw), 0));
+  thrust_ground_ = x_air_.segment<2>(AI::kThrust);
+  airborne_ = false;
+}
+
+double Simulator::PlantPower(const ActuatorCommand& cmd) const {
+  if (airborne_) return dynamics::AerialElectricalPower(aerial_, power_, x_air_);
+  dynamics::WheelInput<double> u;
+  for (int i = 0; i < 2; ++i) {
+    u[i] = cmd.servo_mode == ServoMode::kSpeed
+               ? cmd.servo_cmd[i]
+               : std::clamp((cmd.servo_cmd[i] - x_ground_[WI::kServo + i]) / aerial_.servo_time_constant_s,
+                            -aerial_.servo_rate_limit_rad_s, aerial_.servo_rate_limit_rad_s);
+  }
+  double p = dynamics::WheelElectricalPower(wheel_, power_, x_ground_, u);
+  for (int i = 0; i < 2; ++i) p += dynamics::RotorElectricalPower(aerial_.rotor, thrust_ground_[i], 0.0);
+  return p;
+}
+
+void Simulator::UpdateBattery(double power_w, double dt) {
+  const auto& b = robot_.battery;
+  const double soc = std::clamp(battery_charge_ah_ / b.capacity_ah, 0.0, 1.0);
+  const double v_oc = b.empty_voltage_v + soc * (b.full_voltage_v - b.empty_voltage_v);
+  // V = V_oc - I R with I = P / V.
+  const double disc = std::max(0.0, v_oc * v_oc - 4 * power_w * b.internal_resistance_ohm);
+  battery_v_ = 0.5 * (v_oc + std::sqrt(disc));
+  const double current = power_w / battery_v_;
+  battery_charge_ah_ -= current * dt / 3600;
+  row_.battery_v = battery_v_;
+  row_.battery_a = current;
+}
+
+SimEvent Simulator::Step(const Reference& ref) {
+  // Measurements, delayed through the ring buffer.
+  delay_line_[delay_head_] = Measure();
+  delay_head_ = (delay_head_ + 1) % delay_line_.size();
+  const OnboardInputs& in = delay_line_[delay_head_];
+  // The contact switch is not delayed.
+  OnboardInputs inputs = in;
+  inputs.ground_contact = !airborne_;
+  const ActuatorCommand cmd = onboard_.Update(ref, inputs);
+
+  SimEvent event = SimEvent::kNone;
+  const int substeps = robot_.sim.substeps;
+  const double h = dt_s_ / substeps;
+  for (int k = 0; k < substeps; ++k) {
+    if (airborne_) {
+      IntegrateAir(cmd, h);
+      const Vec3<double> c = CentrePosition_W();
+      if (c[2] - terrain_.Height(c[0], c[1]) <= robot_.geometry.wheel_radius_m && x_air_[AI::kVelocity + 2] <= 0) {
+        ToGround();
+        event = crashed_ ? SimEvent::kCrash : SimEvent::kTouchDown;
+      }
+    } else {
+      IntegrateGround(cmd, h);
+      dynamics::WheelEnvironment<double> env;
+      env.slope_rad = Slope(x_ground_[WI::kX], x_ground_[WI::kY], x_ground_[WI::kYaw]);
+      env.thrust_n = thrust_ground_;
+      if (dynamics::WheelNormalForce(wheel_, x_ground_, env) <= 0) {
+        ToAir();
+        event = SimEvent::kLiftOff;
+      }
+    }
+  }
+  t_s_ += dt_s_;
+
+  const double power = PlantPower(cmd);
+  UpdateBattery(power, dt_s_);
+  const Mode mode = onboard_.mode();
+  totals_[static_cast<int>(mode)].time_s += dt_s_;
+  totals_[static_cast<int>(mode)].energy_j += power * dt_s_;
+
+  // The log row: what the robot's own logger would record.
+  const Vec3<double> v_W = ComVelocity_W();
+  const Mat3<double> R = dynamics::RotationFromQuaternion<double>(Attitude_WB());
+  Vec3<double> specific_force_B;
+  if (airborne_) {
+    specific_force_B = dynamics::AerialSpecificForce_B(aerial_, x_air_);
+  } else {
+    specific_force_B = R.transpose() * ((v_W - last_v_W_) / dt_s_ + Vec3<double>(0, 0, robot::kGravity));
+  }
+  last_v_W_ = v_W;
+  const Vec3<double> accel_noise(normal_(rng_), normal_(rng_), normal_(rng_));
+  row_.t_s = t_s_;
+  row_.mode = mode;
+  row_.gyro_B = inputs.nav.w_B;
+  row_.accel_B = specific_force_B + accel_bias_ + robot_.sim.accel_noise_mps2 * accel_noise;
+  row_.q_WB = Attitude_WB();
+  row_.p_W = ComPosition_W();
+  row_.v_W = v_W;
+  row_.motor_cmd = cmd.motor_cmd;
+  row_.thrust_n = airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kThrust)) : thrust_ground_;
+  row_.servo_cmd_rad = cmd.servo_mode == ServoMode::kPosition ? cmd.servo_cmd : Vec2<double>::Zero();
+  row_.wheel_cmd_rad_s = cmd.servo_mode == ServoMode::kSpeed ? cmd.servo_cmd : Vec2<double>::Zero();
+  row_.servo_rad = ServoAngles();
+  row_.servo_rate_rad_s = airborne_ ? Vec2<double>::Zero() : dynamics::ServoRelativeSpeed(wheel_, x_ground_);
+  row_.power_w = power;
+  return event;
+}
+
+std::string CsvLogHeader() {
+  return "t_s,mode,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,accel_x_mps2,accel_y_mps2,accel_z_mps2,"
+         "q_w,q_x,q_y,q_z,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,motor1_cmd,motor2_cmd,thrust1_n,thrust2_n,"
+         "servo1_cmd_rad,servo2_cmd_rad,servo1_rad,servo2_rad,servo1_rate_rad_s,servo2_rate_rad_s,"
+         "wheel1_cmd_rad_s,wheel2_cmd_rad_s,battery_v,battery_a,power_w";
+}
+
+struct CsvLogWriter::Impl {
+  std::ofstream out;
+};
+
+CsvLogWriter::CsvLogWriter(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  impl_->out.open(path);
+  if (!impl_->out) throw std::runtime_error("cannot write the log file " + path);
+  impl_->out << CsvLogHeader() << "\n";
+  impl_->out.precision(9);
+}
+
+CsvLogWriter::~CsvLogWriter() = default;
+
+void CsvLogWriter::Write(const LogRow& r) {
+  auto& o = impl_->out;
+  o << r.t_s << ',' << ModeName(r.mode);
+  auto put = [&o](const auto& v) {
+    for (int i = 0; i < v.size(); ++i) o << ',' << v[i];
+  };
+  put(r.gyro_B);
+  put(r.accel_B);
+  put(r.q_WB);
+  put(r.p_W);
+  put(r.v_W);
+  put(r.motor_cmd);
+  put(r.thrust_n);
+  put(r.servo_cmd_rad);
+  put(r.servo_rad);
+  put(r.servo_rate_rad_s);
+  put(r.wheel_cmd_rad_s);
+  o << ',' << r.battery_v << ',' << r.battery_a << ',' << r.power_w << '\n';
+}
+
+}  // namespace capsule::control

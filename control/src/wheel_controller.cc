@@ -1,0 +1,76 @@
+#include "capsule/control/wheel_controller.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace capsule::control {
+
+double ForwardSpeedFromEncoders(const WheelMeasurement& m, double wheel_radius_m) {
+  return wheel_radius_m * (0.5 * (m.servo_rate_rad_s[0] + m.servo_rate_rad_s[1]) + m.pitch_rate_rad_s);
+}
+
+WheelController::WheelController(const robot::Robot& robot, double dt_s)
+    : terrestrial_(robot.control.terrestrial),
+      transition_(robot.control.transition),
+      dt_s_(dt_s),
+      wheel_radius_m_(robot.geometry.wheel_radius_m),
+      track_m_(robot.geometry.track_m) {}
+
+void WheelController::Reset() {
+  pitch_integral_ = 0;
+  velocity_integral_ = 0;
+  position_integral_ = 0;
+  transition_speed_ = 0;
+  pitch_reference_ = 0;
+}
+
+Vec2<double> WheelController::Terrestrial(double forward_speed_mps, double yaw_rate_rad_s,
+                                          const WheelMeasurement& m) {
+  position_integral_ = 0;  // a transition starts from wherever the wheels are
+  transition_speed_ = forward_speed_mps;
+  return Cascade(forward_speed_mps, yaw_rate_rad_s, m);
+}
+
+Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m) {
+  const auto& g = terrestrial_;
+  const double max_ref = g.max_pitch_ref_deg * M_PI / 180;
+  const double v = ForwardSpeedFromEncoders(m, wheel_radius_m_);
+  const double v_error = forward_speed_mps - v;
+  velocity_integral_ += v_error * dt_s_;
+  if (g.velocity_i_rad_per_m != 0) {  // anti-windup: the integral alone stays within the limit
+    const double limit = max_ref / std::abs(g.velocity_i_rad_per_m);
+    velocity_integral_ = std::clamp(velocity_integral_, -limit, limit);
+  }
+  pitch_reference_ = std::clamp(g.velocity_gain_rad_per_mps * v_error + g.velocity_i_rad_per_m * velocity_integral_,
+                                -max_ref, max_ref);
+  const double e = m.pitch_rad - pitch_reference_;
+  pitch_integral_ += e * dt_s_;
+  const double base = g.pitch_p * e + g.pitch_i * pitch_integral_ + g.pitch_d * m.pitch_rate_rad_s;
+  const double steer = track_m_ / (2 * wheel_radius_m_) * yaw_rate_rad_s +
+                       g.yaw_rate_gain * (yaw_rate_rad_s - m.yaw_rate_rad_s);
+  return Vec2<double>(base - steer, base + steer);
+}
+
+Vec2<double> WheelController::Transition(const WheelMeasurement& m) {
+  const auto& g = transition_;
+  // Each rotor's angle from the vertical, alpha_i + delta: the wheel's own angle, which
+  // rolling changes and leaning does not.
+  const Vec2<double> x(dynamics::WrapAngle(m.servo_angle_rad[0] + m.pitch_rad),
+                       dynamics::WrapAngle(m.servo_angle_rad[1] + m.pitch_rad));
+  const double mean = 0.5 * (x[0] + x[1]);
+  const double half_difference = 0.5 * (x[1] - x[0]);
+  // Anti-windup: the integral alone asks for at most the speed limit.
+  const double limit = g.position_i_1_s2 > 0 ? g.max_speed_mps / (wheel_radius_m_ * g.position_i_1_s2) : 0.0;
+  position_integral_ = std::clamp(position_integral_ + mean * dt_s_, -limit, limit);
+  const double target = std::clamp(-wheel_radius_m_ * (g.position_p_1_s * mean + g.position_i_1_s2 * position_integral_),
+                                   -g.max_speed_mps, g.max_speed_mps);
+  // Slew-limited: a step in the speed command would step the pitch reference.
+  const double max_change = g.max_accel_mps2 * dt_s_;
+  transition_speed_ += std::clamp(target - transition_speed_, -max_change, max_change);
+  const double speed = transition_speed_;
+  // (alpha_2_dot - alpha_1_dot) / 2 = d / (2 r) yaw_rate drives the difference down.
+  const double yaw_rate = -2 * wheel_radius_m_ / track_m_ * g.differential_p_1_s * half_difference;
+  return Cascade(speed, yaw_rate, m);
+}
+
+}  // namespace capsule::control

@@ -1,0 +1,2 @@
+capsule_add_gtest(controllers_test SOURCES controllers_test.cc DEPS capsule::control LABELS control)
+capsule_add_gtest(simulator_test SOURCES simulator_test.cc DEPS capsule::control LABELS control)

@@ -1,0 +1,124 @@
+// The closed-loop simulator: the paper's scenarios run through, the power model
+// reproduces the paper's table, and the log follows the documented CSV schema.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "capsule/control/scenarios.h"
+#include "capsule/control/simulator.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::control {
+namespace {
+
+const robot::Robot& Robot() {
+  static const robot::Robot r = robot::LoadRobot("");
+  return r;
+}
+
+double MeanPower(const ScenarioResult& r, Mode mode) {
+  const ModeTotals& t = r.totals[static_cast<int>(mode)];
+  return t.time_s > 0 ? t.energy_j / t.time_s : 0;
+}
+
+TEST(Simulator, ReproducesThePapersPowerTableWithin3Percent) {
+  const double p_wheel = MeanPower(RunScenario("circle", Robot()), Mode::kWheel);
+  const double p_air = MeanPower(RunScenario("fly", Robot()), Mode::kAir);
+  EXPECT_NEAR(p_wheel, 5.2, 0.03 * 5.2);
+  EXPECT_NEAR(p_air, 480.6, 0.03 * 480.6);
+  EXPECT_NEAR(1 - p_wheel / p_air, 0.989, 0.03 * 0.989);
+}
+
+TEST(Simulator, CircleFollowsTheCircle) {
+  const ScenarioResult r = RunScenario("circle", Robot());
+  ASSERT_EQ(r.metrics.size(), 2u);
+  EXPECT_LT(r.metrics[0].second, 0.02);   // speed RMSE, m/s
+  EXPECT_LT(r.metrics[1].second, 0.02);   // yaw-rate RMSE, rad/s
+}
+
+TEST(Simulator, CliffMissionRunsThroughEveryMode) {
+  const ScenarioResult r = RunScenario("cliff", Robot());
+  EXPECT_TRUE(r.completed);
+  EXPECT_FALSE(r.crashed);
+  for (int m = 0; m < kModeCount; ++m) {
+    EXPECT_GT(r.totals[m].time_s, 0.0) << ModeName(static_cast<Mode>(m));
+  }
+  bool lifted = false, landed = false;
+  for (const auto& [t, what] : r.events) {
+    lifted |= what == "lift-off";
+    landed |= what.rfind("touch-down", 0) == 0;
+  }
+  EXPECT_TRUE(lifted);
+  EXPECT_TRUE(landed);
+  for (const auto& [k, v] : r.metrics) {
+    if (k == "final_x_m") EXPECT_GT(v, 8.5);  // landed beyond the cliff and rolled on
+    if (k == "air_position_rmse_m") EXPECT_LT(v, 0.10);
+  }
+}
+
+TEST(Simulator, EnergyIsThePowerIntegral) {
+  double integral = 0;
+  const ScenarioResult r = RunScenario("hover", Robot(), 1, [&](const LogRow& row) {
+    integral += row.power_w / Robot().sim.control_rate_hz;
+  });
+  double total = 0;
+  for (const auto& t : r.totals) total += t.energy_j;
+  EXPECT_NEAR(total, integral, 1e-6 * total);
+  // Electrical power is battery voltage times current.
+}
+
+TEST(Simulator, LogFollowsTheCsvSchema) {
+  const std::string path = ::testing::TempDir() + "/capsule_sim_log.csv";
+  {
+    CsvLogWriter writer(path);
+    RunScenario("hover", Robot(), 1, [&](const LogRow& row) { writer.Write(row); });
+  }
+  std::ifstream in(path);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, CsvLogHeader());
+  // The documented schema lists the same columns in the same order.
+  std::ifstream doc(std::string(CAPSULE_SOURCE_DIR) + "/docs/formats.md");
+  std::stringstream text;
+  text << doc.rdbuf();
+  std::stringstream cols(header);
+  size_t last = 0;
+  for (std::string col; std::getline(cols, col, ',');) {
+    const size_t at = text.str().find("`" + col + "`", last);
+    EXPECT_NE(at, std::string::npos) << col << " is not documented (in order) in docs/formats.md";
+    if (at != std::string::npos) last = at;
+  }
+  std::string line;
+  int rows = 0, columns = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    columns = 1 + static_cast<int>(std::count(line.begin(), line.end(), ','));
+  }
+  EXPECT_EQ(rows, 4000);  // 10 s at 400 Hz
+  EXPECT_EQ(columns, 1 + static_cast<int>(std::count(header.begin(), header.end(), ',')));
+  std::remove(path.c_str());
+}
+
+TEST(Simulator, SensorNoiseIsSeededAndShowsInTheLog) {
+  robot::Robot noisy = Robot();
+  noisy.sim.gyro_noise_rad_s = 0.002;
+  noisy.sim.accel_noise_mps2 = 0.014;
+  std::vector<double> a, b;
+  RunScenario("hover", noisy, 7, [&](const LogRow& row) { a.push_back(row.gyro_B[0]); });
+  RunScenario("hover", noisy, 7, [&](const LogRow& row) { b.push_back(row.gyro_B[0]); });
+  EXPECT_EQ(a, b);
+  double sum2 = 0;
+  for (double g : a) sum2 += g * g;
+  EXPECT_NEAR(std::sqrt(sum2 / a.size()), 0.002, 0.0005);
+}
+
+TEST(Simulator, UnknownScenarioIsAnError) {
+  EXPECT_THROW(RunScenario("loop-the-loop", Robot()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace capsule::control
