@@ -6,14 +6,16 @@ add_executable(capsule
   command.cc
   cmd_robot.cc
   cmd_bridge.cc
-  cmd_map.cc
+  cmd_simulate.cc
   cmd_log.cc
+  cmd_map.cc
 )
 target_link_libraries(capsule PRIVATE
   capsule::robot
   capsule::firmware_bridge
-  capsule::maps
+  capsule::control
   capsule::logs
+  capsule::maps
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(capsule PRIVATE -Wall -Wextra)
 # build/capsule, so that the README's commands need no deeper path.
