@@ -75,12 +75,14 @@ VoxelGrid Rough(double r, std::uint32_t seed) {
   std::mt19937 rng(seed);
   constexpr int kTilesX = 20, kTilesY = 10;
   std::vector<double> a(kTilesX * kTilesY), b(kTilesX * kTilesY);
-  std::uniform_int_distribution<int> pick(0, 4);
+  // mt19937's output is fixed by the standard (its distributions are not): the maps are
+  // the same on every platform.
+  auto pick = [&rng] { return static_cast<int>(rng() % 5); };
   for (auto& h : a) {
-    const int p = pick(rng);
+    const int p = pick();
     h = p < 2 ? 0.0 : (p < 4 ? 0.02 : 0.03);
   }
-  for (auto& h : b) h = pick(rng) < 2 ? 0.0 : 0.08;
+  for (auto& h : b) h = pick() < 2 ? 0.0 : 0.08;
   Scene s(r, 4.0, 3.0, -0.05, 0.6);
   s.Terrain([&](double x, double y) {
     const int tx = static_cast<int>(std::floor((x - 1.0) / 0.1));
@@ -137,7 +139,7 @@ VoxelGrid Canyon(double r, std::uint32_t seed) {
   // plateaus at z 6; a 1 x 1 x 1.2 m boulder on the channel floor near x = 20 (its x
   // moves by up to 2 m with the seed). Ceiling 8 m.
   std::mt19937 rng(seed);
-  const double boulder_x = 20.0 + std::uniform_real_distribution<double>(-2.0, 2.0)(rng);
+  const double boulder_x = 20.0 + 4.0 * (rng() / 4294967296.0) - 2.0;
   auto centre = [](double x) { return 8.0 + 3.0 * std::sin(2 * M_PI * x / 20.0); };
   Scene s(r, 40.0, 16.0, -0.3, 8.0);
   s.Terrain([&](double x, double y) { return std::abs(y - centre(x)) < 1.5 ? 0.0 : 6.0; });

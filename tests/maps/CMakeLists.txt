@@ -2,12 +2,21 @@ find_package(octomap REQUIRED)
 capsule_add_gtest(maps_file_test SOURCES map_file_test.cc DEPS capsule::maps octomap octomath LABELS maps)
 capsule_add_gtest(maps_ground_test SOURCES ground_model_test.cc DEPS capsule::maps capsule::robot LABELS maps)
 capsule_add_gtest(maps_distance_test SOURCES distance_field_test.cc DEPS capsule::maps LABELS maps)
+capsule_add_gtest(maps_scenario_test SOURCES scenario_test.cc DEPS capsule::maps LABELS maps)
 
-# libFuzzer target for the loading path (clang only): cmake -DCAPSULE_BUILD_FUZZERS=ON
-# with CXX=clang++, then build maps_load_fuzzer (docs/maps.md, "Fuzzing").
-if(CAPSULE_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(maps_load_fuzzer load_fuzzer.cc)
-  target_link_libraries(maps_load_fuzzer PRIVATE capsule::maps)
-  target_compile_options(maps_load_fuzzer PRIVATE -fsanitize=fuzzer,address)
-  target_link_options(maps_load_fuzzer PRIVATE -fsanitize=fuzzer,address)
+# libFuzzer target of the loading path: configure with CXX=clang++ -DCAPSULE_BUILD_FUZZERS=ON,
+# build maps_load_fuzzer, run it on tests/maps/fuzz_corpus/ (docs/maps.md, "Fuzzing").
+# The loader's sources are compiled into it so that they carry the coverage
+# instrumentation and the sanitizers.
+if(CAPSULE_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(WARNING "CAPSULE_BUILD_FUZZERS needs clang (CXX=clang++); maps_load_fuzzer not built")
+  else()
+    add_executable(maps_load_fuzzer load_fuzzer.cc
+      ${PROJECT_SOURCE_DIR}/maps/src/map_file.cc ${PROJECT_SOURCE_DIR}/maps/src/voxel_grid.cc)
+    target_include_directories(maps_load_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/maps/include)
+    target_compile_options(maps_load_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -g -O1)
+    target_link_options(maps_load_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(maps_load_fuzzer PRIVATE octomap octomath)
+  endif()
 endif()

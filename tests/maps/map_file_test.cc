@@ -6,6 +6,7 @@
 #include <octomap/OcTree.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -181,6 +182,31 @@ TEST(MapFile, SharedGeb079) {
   EXPECT_NEAR(m.info.max_m[2] - m.info.min_m[2], 3.12, 0.01);
   EXPECT_GT(m.info.occupied_leaves, 100000u);
   EXPECT_GT(m.info.free_leaves, 200000u);
+}
+
+}  // namespace
+}  // namespace capsule::maps
+
+namespace capsule::maps {
+namespace {
+
+// Every input of the fuzz corpus (tests/maps/fuzz_corpus/, grown by maps_load_fuzzer)
+// gives a map or a MapFileError.
+TEST(MapFile, FuzzCorpusLoadsOrIsRejected) {
+  const std::filesystem::path dir = std::filesystem::path(CAPSULE_SOURCE_DIR) / "tests/maps/fuzz_corpus";
+  int files = 0, loaded = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ++files;
+    try {
+      LoadMapFromBytes(bytes, entry.path().filename().string(), std::size_t{64} << 20);
+      ++loaded;
+    } catch (const MapFileError&) {
+    }
+  }
+  EXPECT_GT(files, 100);
+  EXPECT_GT(loaded, 0);
 }
 
 }  // namespace
