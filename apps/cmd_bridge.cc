@@ -3,6 +3,7 @@
 // capsule::firmware_bridge.
 #include <atomic>
 #include <csignal>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -14,10 +15,124 @@
 #include "capsule/firmware_bridge/vehicle.h"
 #include "command.h"
 
+// The closed-loop simulator of capsule::control, when this build links it (apps/
+// CMakeLists.txt); without it only the kinematic backend exists.
+#if __has_include("capsule/control/simulator.h")
+#include "capsule/control/simulator.h"
+#define CAPSULE_BRIDGE_HAS_SIMULATOR 1
+#else
+#define CAPSULE_BRIDGE_HAS_SIMULATOR 0
+#endif
+
 namespace capsule::apps {
 namespace {
 
 namespace fb = capsule::firmware_bridge;
+
+#if CAPSULE_BRIDGE_HAS_SIMULATOR
+// capsule::control's closed-loop simulator (the paper's controllers around the plant,
+// on flat ground at z = 0) behind the bridge's backend interface. Bridge modes map to
+// the onboard mode manager's references: wheel -> wheel reference (forward speed, yaw
+// rate); transition and air -> air reference (the manager goes wheel -> transition ->
+// takeoff -> air by itself; during transition the reference is where the mode began);
+// hold -> zero speed on the ground, the hold point in the air; land -> wheel reference
+// (the manager lands). The reported position is the robot's centre, the axle midpoint
+// (on flat ground z = wheel radius, as trajectory.json's wheel positions); the hold
+// point in the air is the centre of mass (the aerial controller's reference).
+class SimulatorBackend : public fb::VehicleBackend {
+ public:
+  SimulatorBackend(const robot::Robot& robot, const fb::Vec3& p0)
+      : terrain_(control::FlatTerrain(0.0)), sim_(robot, terrain_, Initial(p0)) {
+    hold_ = sim_.ComPosition_W();
+  }
+  void Step(double dt_s) override {
+    pending_s_ += dt_s;
+    while (pending_s_ >= sim_.dt_s()) {
+      sim_.Step(Ref());
+      pending_s_ -= sim_.dt_s();
+    }
+  }
+  void Track(const fb::Setpoint& s) override {
+    setpoint_ = s;
+    have_setpoint_ = true;
+  }
+  bool SetMode(fb::VehicleMode mode) override {
+    if (sim_.crashed()) return false;
+    mode_ = mode;
+    hold_ = sim_.ComPosition_W();
+    have_setpoint_ = false;
+    return true;
+  }
+  fb::VehicleState State() const override {
+    fb::VehicleState st;
+    switch (sim_.mode()) {
+      case control::Mode::kWheel: st.mode = fb::VehicleMode::kWheel; break;
+      case control::Mode::kTransition: st.mode = fb::VehicleMode::kTransition; break;
+      case control::Mode::kTakeoff:
+      case control::Mode::kAir: st.mode = fb::VehicleMode::kAir; break;
+      case control::Mode::kLanding: st.mode = fb::VehicleMode::kLand; break;
+    }
+    // Hold is a reference, not an onboard mode: report what was asked.
+    if (mode_ == fb::VehicleMode::kHold) st.mode = fb::VehicleMode::kHold;
+    const auto p = sim_.CentrePosition_W(), v = sim_.ComVelocity_W(), w = sim_.BodyRate_B();
+    const auto q = sim_.Attitude_WB();
+    st.p_WB = {p[0], p[1], p[2]};
+    st.v_WB_W = {v[0], v[1], v[2]};
+    st.q_WB = {q[0], q[1], q[2], q[3]};
+    st.w_WB_B = {w[0], w[1], w[2]};
+    st.airborne = sim_.airborne();
+    return st;
+  }
+  std::string Name() const override { return "closed-loop simulator (capsule::control)"; }
+
+ private:
+  static control::InitialState Initial(const fb::Vec3& p0) {
+    control::InitialState init;
+    init.mode = control::Mode::kWheel;
+    init.p_W = control::Vec3<double>(p0[0], p0[1], 0.0);
+    return init;
+  }
+  control::Reference Ref() const {
+    control::Reference ref;
+    const bool air_setpoint = have_setpoint_ && mode_ == fb::VehicleMode::kAir;
+    switch (mode_) {
+      case fb::VehicleMode::kWheel:
+        ref.locomotion = control::Locomotion::kWheel;
+        if (have_setpoint_) {
+          ref.forward_speed_mps = setpoint_.forward_speed_mps;
+          ref.yaw_rate_rad_s = setpoint_.yaw_rate_rad_s;
+        }
+        break;
+      case fb::VehicleMode::kTransition:
+      case fb::VehicleMode::kAir:
+        ref.locomotion = control::Locomotion::kAir;
+        ref.air.p_W = air_setpoint ? control::Vec3<double>(setpoint_.p_WB[0], setpoint_.p_WB[1], setpoint_.p_WB[2])
+                                   : hold_;
+        if (air_setpoint) {
+          ref.air.v_W = control::Vec3<double>(setpoint_.v_WB_W[0], setpoint_.v_WB_W[1], setpoint_.v_WB_W[2]);
+          ref.air.yaw_rad = setpoint_.yaw_rad;
+        }
+        break;
+      case fb::VehicleMode::kHold:
+        ref.locomotion = sim_.airborne() ? control::Locomotion::kAir : control::Locomotion::kWheel;
+        ref.air.p_W = hold_;
+        break;
+      case fb::VehicleMode::kLand:
+        ref.locomotion = control::Locomotion::kWheel;
+        break;
+    }
+    return ref;
+  }
+
+  control::ProfileTerrain terrain_;
+  control::Simulator sim_;
+  fb::VehicleMode mode_ = fb::VehicleMode::kWheel;
+  fb::Setpoint setpoint_;
+  bool have_setpoint_ = false;
+  control::Vec3<double> hold_;
+  double pending_s_ = 0;
+};
+#endif
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void OnSignal(int) { g_interrupted = true; }
@@ -86,6 +201,7 @@ struct StreamCli {
   std::string trajectory;
   fb::StreamOptions options;
   int target_system = 1;
+  std::string telemetry_csv;
   bool json = false;
 };
 
@@ -108,6 +224,20 @@ void RunStream(const StreamCli& cli) {
   CatchSignals();
   const fb::StreamResult res = fb::StreamSetpoints(
       link, seq, limits, o, g_interrupted, [](const std::string& line) { std::cerr << line << "\n"; });
+  if (!cli.telemetry_csv.empty()) {
+    std::ofstream out(cli.telemetry_csv);
+    if (!out) throw CommandError(kExitBadInput, "--telemetry-csv: cannot write '" + cli.telemetry_csv + "'");
+    out << "t_s,mode,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,setpoint_x_m,setpoint_y_m,setpoint_z_m\n";
+    size_t k = 0;
+    const double t0 = seq.items.front().t_s;
+    for (const fb::TelemetrySample& t : res.telemetry) {
+      while (k + 1 < seq.items.size() && seq.items[k + 1].t_s - t0 <= t.t_s) ++k;
+      const fb::Vec3& p = seq.items[k].p_WB;
+      out << t.t_s << "," << fb::ToString(t.mode) << "," << t.p_WB[0] << "," << t.p_WB[1] << ","
+          << t.p_WB[2] << "," << t.v_WB_W[0] << "," << t.v_WB_W[1] << "," << t.v_WB_W[2] << ","
+          << p[0] << "," << p[1] << "," << p[2] << "\n";
+    }
+  }
   if (cli.json) {
     PrintJson({{"status", fb::ToString(res.status)}, {"message", res.message},
                {"sent", res.sent}, {"acknowledged", res.acknowledged}, {"late", res.late},
@@ -116,7 +246,8 @@ void RunStream(const StreamCli& cli) {
                {"rtt_max_s", res.rtt_max_s}, {"commands_sent", res.commands_sent},
                {"commands_acknowledged", res.commands_acknowledged},
                {"frames_lost", res.frames_lost}, {"frames_received", res.frames_received},
-               {"telemetry_samples", res.telemetry.size()}, {"duration_s", res.duration_s}});
+               {"telemetry_samples", res.telemetry.size()}, {"tracking_rms_m", res.tracking_rms_m},
+               {"tracking_max_m", res.tracking_max_m}, {"duration_s", res.duration_s}});
   } else {
     std::cout << res.Summary() << "\n";
   }
@@ -165,6 +296,7 @@ struct VehicleCli {
   fb::VehicleOptions options;
   double duration_s = 0;
   std::vector<double> start_m{0, 0, 0};
+  std::string backend = CAPSULE_BRIDGE_HAS_SIMULATOR ? "simulator" : "kinematic";
   bool json = false;
 };
 
@@ -176,13 +308,21 @@ void RunVehicle(const VehicleCli& cli) {
   if (cli.start_m.size() != 3) throw CommandError(kExitBadInput, "--start needs x,y,z in metres");
   const fb::Vec3 p0{cli.start_m[0], cli.start_m[1],
                     cli.start_m[2] == 0 ? r.geometry.wheel_radius_m : cli.start_m[2]};
-  // capsule::control's closed-loop simulator has no API yet: a kinematic stand-in.
-  fb::KinematicBackend backend(p0, 0.0, r.control.mode.landing_descent_mps);
+  std::unique_ptr<fb::VehicleBackend> owned;
+  if (cli.backend == "kinematic") {
+    owned = std::make_unique<fb::KinematicBackend>(p0, 0.0, r.control.mode.landing_descent_mps);
+  } else {
+#if CAPSULE_BRIDGE_HAS_SIMULATOR
+    owned = std::make_unique<SimulatorBackend>(r, p0);
+#else
+    throw CommandError(kExitBadInput, "--backend simulator: this build has no capsule::control simulator");
+#endif
+  }
+  fb::VehicleBackend& backend = *owned;
   auto transport = cli.link.Open(true);
   fb::VehicleEndpoint endpoint(*transport, backend, o);
   std::cerr << "vehicle " << int(o.system_id) << " on " << transport->Describe()
-            << (o.signing_key ? ", signed" : "") << "; backend: " << backend.Name()
-            << " (not the closed-loop simulator)\n";
+            << (o.signing_key ? ", signed" : "") << "; backend: " << backend.Name() << "\n";
   CatchSignals();
   endpoint.Run(g_interrupted, cli.duration_s > 0 ? cli.duration_s : 1e9);
   const fb::VehicleStats st = endpoint.stats();
@@ -222,6 +362,8 @@ void AddBridgeCommands(CLI::App& app) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   stream->add_option("--heartbeat-wait", sc->options.heartbeat_wait_s, "Seconds to wait for the vehicle's heartbeat")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  stream->add_option("--telemetry-csv", sc->telemetry_csv,
+                     "Write the vehicle's telemetry beside the setpoint in force (CSV)");
   stream->add_flag("--json", sc->json, "Print the statistics as JSON");
   stream->callback([sc] { RunStream(*sc); });
 
@@ -253,6 +395,9 @@ void AddBridgeCommands(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   vehicle->add_option("--start", vc->start_m, "Start position x,y,z in W, m (z 0: on the wheels)")
       ->delimiter(',')->expected(3);
+  vehicle->add_option("--backend", vc->backend,
+                      "simulator: capsule::control's closed-loop simulator; kinematic: follows setpoints exactly")
+      ->check(CLI::IsMember({"simulator", "kinematic"}))->capture_default_str();
   vehicle->add_flag("--json", vc->json, "Print the final state and statistics as JSON");
   vehicle->callback([vc] { RunVehicle(*vc); });
 }

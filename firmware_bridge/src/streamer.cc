@@ -166,7 +166,8 @@ std::string StreamResult::Summary() const {
     << " ms p99 " << jitter_p99_s * 1e3 << " ms max " << jitter_max_s * 1e3
     << " ms, round trip " << rtt_mean_s * 1e3 << " ms (max " << rtt_max_s * 1e3
     << " ms), commands " << commands_acknowledged << "/" << commands_sent
-    << " acknowledged, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost;
+    << " acknowledged, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost
+    << ", tracking rms " << tracking_rms_m << " m max " << tracking_max_m << " m";
   return s.str();
 }
 
@@ -334,6 +335,21 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     r.jitter_p99_s = Percentile(abs_late, 0.99);
     r.jitter_max_s = *std::max_element(abs_late.begin(), abs_late.end());
   }
+  // Tracking: telemetry against the setpoint in force when it arrived.
+  double sum2 = 0;
+  size_t n = 0, k = 0;
+  for (const TelemetrySample& t : r.telemetry) {
+    if (t.t_s > seq.items.back().t_s - t_first) break;
+    while (k + 1 < seq.items.size() && seq.items[k + 1].t_s - t_first <= t.t_s) ++k;
+    const Vec3& p = seq.items[k].p_WB;
+    const double e = std::sqrt((t.p_WB[0] - p[0]) * (t.p_WB[0] - p[0]) +
+                               (t.p_WB[1] - p[1]) * (t.p_WB[1] - p[1]) +
+                               (t.p_WB[2] - p[2]) * (t.p_WB[2] - p[2]));
+    sum2 += e * e;
+    r.tracking_max_m = std::max(r.tracking_max_m, e);
+    ++n;
+  }
+  if (n > 0) r.tracking_rms_m = std::sqrt(sum2 / static_cast<double>(n));
   return finish(status, message);
 }
 

@@ -142,6 +142,8 @@ TEST(EndToEndTest, StreamsAHandWrittenSequenceAndTheVehicleTracksIt) {
     worst = std::max(worst, std::hypot(t.p_WB[0] - e[0], t.p_WB[1] - e[1], t.p_WB[2] - e[2]));
   }
   EXPECT_LT(worst, 0.04) << "largest telemetry-to-setpoint distance";
+  EXPECT_NEAR(r.tracking_max_m, worst, 0.02) << "the streamer's own tracking figure";
+  EXPECT_LE(r.tracking_rms_m, r.tracking_max_m);
   vehicle.Stop();
   const VehicleState final_state = vehicle.state();
   EXPECT_NEAR(final_state.p_WB[2], seq.items.back().p_WB[2], 0.02);

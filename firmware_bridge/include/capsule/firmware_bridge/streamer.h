@@ -13,7 +13,9 @@
 // POSITION_TARGET_LOCAL_NED with the same time_boot_ms), late ones (sent more than half
 // a period after their time), send-time jitter (p50, p99, max of send time minus
 // scheduled time), TIMESYNC round trip, and the frames the vehicle's sequence numbers
-// say were lost.
+// say were lost. Tracking: each LOCAL_POSITION_NED received during the stream is
+// compared with the setpoint in force at its arrival (the last one due by then):
+// tracking_rms_m and tracking_max_m of |p_WB(telemetry) - p_WB(setpoint)|.
 #pragma once
 
 #include <atomic>
@@ -64,6 +66,7 @@ struct StreamResult {
   uint64_t frames_lost = 0;     // from the vehicle's sequence numbers
   uint64_t frames_received = 0;
   double duration_s = 0;
+  double tracking_rms_m = 0, tracking_max_m = 0;
   std::vector<TelemetrySample> telemetry;
   std::string Summary() const;
 };
