@@ -47,3 +47,9 @@ if(CAPSULE_BUILD_FUZZERS)
     target_link_libraries(firmware_bridge_fuzz_parser PRIVATE OpenSSL::Crypto)
   endif()
 endif()
+if(CAPSULE_BUILD_TESTS)
+  add_test(NAME firmware_bridge_cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_e2e.sh $<TARGET_FILE:capsule>
+      ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli)
+  set_tests_properties(firmware_bridge_cli PROPERTIES TIMEOUT 120 LABELS firmware_bridge)
+endif()

@@ -1,0 +1,51 @@
+#!/bin/bash
+# CTest driver of the command line: `capsule vehicle` (kinematic backend) and
+# `capsule stream` / `capsule upload` on loopback with the hand-written trajectory,
+# then a sequence breaking the limits (exit 2, the setpoint named) and a missing
+# vehicle (exit 1).   run_cli_e2e.sh CAPSULE DATA_DIR WORK_DIR
+set -u
+capsule=$1 data=$2 work=$3
+mkdir -p "$work"
+fail=0 passed=0
+check() { if eval "$2"; then passed=$((passed + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi; }
+
+"$capsule" vehicle --udp 127.0.0.1:0 --backend kinematic --duration 30 --json \
+  >"$work/vehicle.json" 2>"$work/vehicle.log" &
+pid=$!
+port=""
+for _ in $(seq 1 100); do
+  port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/vehicle.log")
+  [ -n "$port" ] && break
+  sleep 0.05
+done
+check "vehicle started" '[ -n "$port" ]'
+
+"$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port \
+  --prestream 0.2 --json >"$work/stream.json" 2>"$work/stream.log"
+check "stream exits 0" '[ $? -eq 0 ]'
+check "stream completed, all acknowledged" \
+  'python3 -c "import json,sys; j=json.load(open(\"$work/stream.json\")); sys.exit(0 if j[\"status\"]==\"completed\" and j[\"sent\"]==120 and j[\"acknowledged\"]==120 and j[\"tracking_max_m\"]<0.05 else 1)"'
+check "progress lines on stderr" 'grep -q "acknowledged" "$work/stream.log"'
+
+"$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port --json \
+  >"$work/upload.json" 2>"$work/upload.log"
+check "upload exits 0" '[ $? -eq 0 ]'
+check "upload verified" 'grep -q "\"status\": \"verified\"" "$work/upload.json"'
+
+sed 's/"thrust_n": 17.65/"thrust_n": 99.0/' "$data/hand_written_trajectory.json" >"$work/too_much_thrust.json"
+"$capsule" stream --trajectory "$work/too_much_thrust.json" --udp 127.0.0.1:$port 2>"$work/limits.log"
+check "limits: exit 2" '[ $? -eq 2 ]'
+check "limits: the setpoint is named" 'grep -q "setpoint 70 (t = 1.4 s): thrust_n 99 outside \[0, 54\]" "$work/limits.log"'
+
+kill -INT $pid; wait $pid
+check "vehicle stops on Ctrl-C with exit 0" '[ $? -eq 0 ]'
+check "vehicle reports the uploaded items" 'grep -q "\"mission_items\": 120" "$work/vehicle.json"'
+
+"$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port \
+  --heartbeat-wait 0.5 2>"$work/nobody.log" >/dev/null
+check "no vehicle: exit 1" '[ $? -eq 1 ]'
+check "no vehicle: says so" 'grep -q "no heartbeat" "$work/nobody.log"'
+
+echo "cli: $passed passed, $fail failed"
+echo "$passed passed, $fail failed"
+[ $fail -eq 0 ]
