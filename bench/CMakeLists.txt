@@ -11,3 +11,6 @@ target_link_libraries(maps_bench PRIVATE capsule::maps)
 add_executable(bridge_bench bridge_bench.cc)
 target_link_libraries(bridge_bench PRIVATE capsule::firmware_bridge Threads::Threads)
 target_compile_definitions(bridge_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAPSULE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+# control: closed-loop simulation speed, x real time, per scenario.
+add_executable(sim_bench sim_bench.cc)
+target_link_libraries(sim_bench PRIVATE capsule::control)

@@ -25,7 +25,9 @@ AerialController::AerialController(const robot::Robot& robot, double dt_s)
       mass_kg_(robot.body.mass_kg),
       dt_s_(dt_s),
       mixer_(dynamics::MixerGeometryFromRobot(robot)),
-      rotor_(dynamics::RotorParamsFromRobot(robot)) {}
+      rotor_(dynamics::RotorParamsFromRobot(robot)),
+      max_tilt_tan_(std::tan(robot.control.aerial.max_tilt_deg * kDegToRad)),
+      derivative_filter_gain_(1 - std::exp(-2 * M_PI * kRateDerivativeCutoffHz * dt_s)) {}
 
 void AerialController::Reset() {
   velocity_integral_.setZero();
@@ -77,7 +79,7 @@ AerialCommand AerialController::Update(const AerialReference& ref, const Navigat
   }
   // Never ask for thrust pointing down, and limit the tilt of the thrust vector.
   f_W[2] = std::max(f_W[2], 0.1 * mass_kg_ * robot::kGravity);
-  const double max_tan = std::tan(gains_.max_tilt_deg * kDegToRad);
+  const double max_tan = max_tilt_tan_;
   const double f_h = f_W.head<2>().norm();
   if (f_h > max_tan * f_W[2]) f_W.head<2>() *= max_tan * f_W[2] / f_h;
 
@@ -115,8 +117,7 @@ AerialCommand AerialController::Allocate(const Vec4<double>& q_d, double thrust_
   }
   // Filtered derivative of the rate error.
   if (last_rate_error_) {
-    const double alpha = 1 - std::exp(-2 * M_PI * kRateDerivativeCutoffHz * dt_s_);
-    rate_derivative_ += alpha * ((error - *last_rate_error_) / dt_s_ - rate_derivative_);
+    rate_derivative_ += derivative_filter_gain_ * ((error - *last_rate_error_) / dt_s_ - rate_derivative_);
   }
   last_rate_error_ = error;
   dynamics::Wrench wrench;

@@ -50,7 +50,8 @@ Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const In
     x_ground_[WI::kPitch] = initial.pitch_rad;
     x_ground_.segment<2>(WI::kServo) = initial.servo_rad;
   }
-  last_v_W_ = ComVelocity_W();
+  pose_ = ComputePose();
+  last_v_W_ = pose_.v_com_W;
   // Fill the delay line with the initial measurement.
   const OnboardInputs first = Measure();
   std::fill(delay_line_.begin(), delay_line_.end(), first);
@@ -61,58 +62,52 @@ double Simulator::Slope(double x, double y, double yaw) const {
   return std::atan(g[0] * std::cos(yaw) + g[1] * std::sin(yaw));
 }
 
-Vec4<double> Simulator::Attitude_WB() const {
-  if (airborne_) return x_air_.segment<4>(AI::kQuaternion);
-  return dynamics::QuaternionFromYawPitchRoll(x_ground_[WI::kYaw], x_ground_[WI::kPitch], 0);
-}
-
 // The COM relative to the axle midpoint, in B: (c_x, 0, -H).
 static Vec3<double> ComFromAxle_B(const robot::Robot& r) {
   return Vec3<double>(r.geometry.com_offset_x_m, 0, -r.geometry.rotor_height_m);
 }
 
-Vec3<double> Simulator::CentrePosition_W() const {
+Simulator::Pose Simulator::ComputePose() const {
+  Pose pose;
   if (airborne_) {
-    const Mat3<double> R = dynamics::RotationFromQuaternion<double>(x_air_.segment<4>(AI::kQuaternion));
-    return x_air_.segment<3>(AI::kPosition) - R * ComFromAxle_B(robot_);
+    pose.q_WB = x_air_.segment<4>(AI::kQuaternion);
+    pose.R_WB = dynamics::RotationFromQuaternion<double>(pose.q_WB);
+    pose.w_B = x_air_.segment<3>(AI::kRate);
+    pose.com_W = x_air_.segment<3>(AI::kPosition);
+    pose.centre_W = pose.com_W - pose.R_WB * ComFromAxle_B(robot_);
+    pose.v_com_W = x_air_.segment<3>(AI::kVelocity);
+    return pose;
   }
-  const double x = x_ground_[WI::kX], y = x_ground_[WI::kY];
-  const double beta = Slope(x, y, x_ground_[WI::kYaw]);
-  return Vec3<double>(x, y, terrain_.Height(x, y) + robot_.geometry.wheel_radius_m / std::cos(beta));
+  const double x = x_ground_[WI::kX], y = x_ground_[WI::kY], yaw = x_ground_[WI::kYaw];
+  const double beta = Slope(x, y, yaw);
+  const double cy = std::cos(yaw), sy = std::sin(yaw), cb = std::cos(beta), sb = std::sin(beta);
+  pose.q_WB = dynamics::QuaternionFromYawPitchRoll(yaw, x_ground_[WI::kPitch], 0);
+  pose.R_WB = dynamics::RotationFromQuaternion<double>(pose.q_WB);
+  // Pitching turns about the heading's left axis, yawing about the world vertical.
+  const Vec3<double> w_W = x_ground_[WI::kPitchRate] * Vec3<double>(-sy, cy, 0) + Vec3<double>(0, 0, x_ground_[WI::kYawRate]);
+  pose.w_B = pose.R_WB.transpose() * w_W;
+  pose.centre_W = Vec3<double>(x, y, terrain_.Height(x, y) + robot_.geometry.wheel_radius_m / cb);
+  const Vec3<double> r_com_W = pose.R_WB * ComFromAxle_B(robot_);
+  pose.com_W = pose.centre_W + r_com_W;
+  const Vec3<double> tangent(cb * cy, cb * sy, sb);
+  pose.v_com_W = x_ground_[WI::kSpeed] * tangent + w_W.cross(r_com_W);
+  return pose;
 }
 
-Vec3<double> Simulator::ComPosition_W() const {
-  if (airborne_) return x_air_.segment<3>(AI::kPosition);
-  return CentrePosition_W() + RotationYawPitch(x_ground_[WI::kYaw], x_ground_[WI::kPitch]) * ComFromAxle_B(robot_);
-}
-
-Vec3<double> Simulator::BodyRate_B() const {
-  if (airborne_) return x_air_.segment<3>(AI::kRate);
-  const double yaw = x_ground_[WI::kYaw];
-  const Vec3<double> w_W = x_ground_[WI::kPitchRate] * Vec3<double>(-std::sin(yaw), std::cos(yaw), 0) +
-                           Vec3<double>(0, 0, x_ground_[WI::kYawRate]);
-  return RotationYawPitch(yaw, x_ground_[WI::kPitch]).transpose() * w_W;
-}
-
-Vec3<double> Simulator::ComVelocity_W() const {
-  if (airborne_) return x_air_.segment<3>(AI::kVelocity);
-  const double yaw = x_ground_[WI::kYaw];
-  const double beta = Slope(x_ground_[WI::kX], x_ground_[WI::kY], yaw);
-  const Vec3<double> tangent(std::cos(beta) * std::cos(yaw), std::cos(beta) * std::sin(yaw), std::sin(beta));
-  const Mat3<double> R = RotationYawPitch(yaw, x_ground_[WI::kPitch]);
-  const Vec3<double> w_W = R * BodyRate_B();
-  return x_ground_[WI::kSpeed] * tangent + w_W.cross(R * ComFromAxle_B(robot_));
+Vec3<double> Simulator::AirCentre_W() const {
+  const Mat3<double> R = dynamics::RotationFromQuaternion<double>(x_air_.segment<4>(AI::kQuaternion));
+  return x_air_.segment<3>(AI::kPosition) - R * ComFromAxle_B(robot_);
 }
 
 double Simulator::ForwardSpeed() const {
   if (!airborne_) return x_ground_[WI::kSpeed];
-  const double yaw = dynamics::YawPitchRollFromQuaternion(Attitude_WB())[0];
-  return ComVelocity_W().head<2>().dot(dynamics::Vec2<double>(std::cos(yaw), std::sin(yaw)));
+  const double yaw = dynamics::YawPitchRollFromQuaternion(pose_.q_WB)[0];
+  return pose_.v_com_W.head<2>().dot(dynamics::Vec2<double>(std::cos(yaw), std::sin(yaw)));
 }
 
 double Simulator::Pitch() const {
   if (!airborne_) return x_ground_[WI::kPitch];
-  return dynamics::YawPitchRollFromQuaternion(Attitude_WB())[1];
+  return dynamics::YawPitchRollFromQuaternion(pose_.q_WB)[1];
 }
 
 Vec2<double> Simulator::ServoAngles() const {
@@ -122,16 +117,21 @@ Vec2<double> Simulator::ServoAngles() const {
 void Simulator::AddPitch(double delta_rad) {
   if (airborne_) throw std::logic_error("AddPitch: only on the ground");
   x_ground_[WI::kPitch] += delta_rad;
+  pose_ = ComputePose();
+}
+
+Vec3<double> Simulator::Noise(double sigma) {
+  if (sigma == 0) return Vec3<double>::Zero();  // no draws: noise-free runs stay fast
+  return sigma * Vec3<double>(normal_(rng_), normal_(rng_), normal_(rng_));
 }
 
 OnboardInputs Simulator::Measure() {
   OnboardInputs in;
   in.ground_contact = !airborne_;
-  const Vec3<double> gyro_noise(normal_(rng_), normal_(rng_), normal_(rng_));
-  const Vec3<double> w_B = BodyRate_B() + gyro_bias_ + robot_.sim.gyro_noise_rad_s * gyro_noise;
-  in.nav.p_W = ComPosition_W();
-  in.nav.v_W = ComVelocity_W();
-  in.nav.q_WB = Attitude_WB();
+  const Vec3<double> w_B = pose_.w_B + gyro_bias_ + Noise(robot_.sim.gyro_noise_rad_s);
+  in.nav.p_W = pose_.com_W;
+  in.nav.v_W = pose_.v_com_W;
+  in.nav.q_WB = pose_.q_WB;
   in.nav.w_B = w_B;
   in.nav.battery_v = battery_v_;
   if (airborne_) {
@@ -169,6 +169,7 @@ void Simulator::IntegrateGround(const ActuatorCommand& cmd, double dt) {
     return dynamics::WheelDerivative(wheel_, x, u, env);
   };
   x_ground_ = dynamics::Rk4Step(x_ground_, dt, flow);
+  x_ground_[WI::kYaw] = dynamics::WrapAngle(x_ground_[WI::kYaw]);  // keeps the trig on small angles
   // Rotor thrust lag, exact for a command held over the step.
   const double decay = std::exp(-dt / aerial_.rotor.time_constant_s);
   for (int i = 0; i < 2; ++i) {
@@ -191,10 +192,11 @@ void Simulator::IntegrateAir(const ActuatorCommand& cmd, double dt) {
 }
 
 void Simulator::ToAir() {
-  const Vec3<double> p = ComPosition_W();
-  const Vec3<double> v = ComVelocity_W();
-  const Vec3<double> w_B = BodyRate_B();
-  const Vec4<double> q = Attitude_WB();
+  const Pose pose = ComputePose();
+  const Vec3<double> p = pose.com_W;
+  const Vec3<double> v = pose.v_com_W;
+  const Vec3<double> w_B = pose.w_B;
+  const Vec4<double> q = pose.q_WB;
   x_air_.setZero();
   x_air_.segment<3>(AI::kPosition) = p;
   x_air_.segment<3>(AI::kVelocity) = v;
@@ -275,7 +277,7 @@ SimEvent Simulator::Step(const Reference& ref) {
   for (int k = 0; k < substeps; ++k) {
     if (airborne_) {
       IntegrateAir(cmd, h);
-      const Vec3<double> c = CentrePosition_W();
+      const Vec3<double> c = AirCentre_W();
       if (c[2] - terrain_.Height(c[0], c[1]) <= robot_.geometry.wheel_radius_m && x_air_[AI::kVelocity + 2] <= 0) {
         ToGround();
         event = crashed_ ? SimEvent::kCrash : SimEvent::kTouchDown;
@@ -292,6 +294,7 @@ SimEvent Simulator::Step(const Reference& ref) {
     }
   }
   t_s_ += dt_s_;
+  pose_ = ComputePose();
 
   const double power = PlantPower(cmd);
   UpdateBattery(power, dt_s_);
@@ -300,8 +303,8 @@ SimEvent Simulator::Step(const Reference& ref) {
   totals_[static_cast<int>(mode)].energy_j += power * dt_s_;
 
   // The log row: what the robot's own logger would record.
-  const Vec3<double> v_W = ComVelocity_W();
-  const Mat3<double> R = dynamics::RotationFromQuaternion<double>(Attitude_WB());
+  const Vec3<double> v_W = pose_.v_com_W;
+  const Mat3<double> R = pose_.R_WB;
   Vec3<double> specific_force_B;
   if (airborne_) {
     specific_force_B = dynamics::AerialSpecificForce_B(aerial_, x_air_);
@@ -309,13 +312,12 @@ SimEvent Simulator::Step(const Reference& ref) {
     specific_force_B = R.transpose() * ((v_W - last_v_W_) / dt_s_ + Vec3<double>(0, 0, robot::kGravity));
   }
   last_v_W_ = v_W;
-  const Vec3<double> accel_noise(normal_(rng_), normal_(rng_), normal_(rng_));
   row_.t_s = t_s_;
   row_.mode = mode;
   row_.gyro_B = inputs.nav.w_B;
-  row_.accel_B = specific_force_B + accel_bias_ + robot_.sim.accel_noise_mps2 * accel_noise;
-  row_.q_WB = Attitude_WB();
-  row_.p_W = ComPosition_W();
+  row_.accel_B = specific_force_B + accel_bias_ + Noise(robot_.sim.accel_noise_mps2);
+  row_.q_WB = pose_.q_WB;
+  row_.p_W = pose_.com_W;
   row_.v_W = v_W;
   row_.motor_cmd = cmd.motor_cmd;
   row_.thrust_n = airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kThrust)) : thrust_ground_;

@@ -16,9 +16,7 @@ RotorParams<double> RotorParamsFromRobot(const robot::Robot& r) {
 }
 
 double CommandForThrust(const RotorParams<double>& p, double thrust_n, double voltage_v) {
-  const double scale =
-      p.voltage_exponent == 0 ? 1.0 : std::pow(voltage_v / p.nominal_voltage_v, p.voltage_exponent);
-  const double f = std::clamp(thrust_n / (p.max_thrust_n * scale), 0.0, 1.0);
+  const double f = std::clamp(thrust_n / (p.max_thrust_n * VoltageScale(p, voltage_v)), 0.0, 1.0);
   const double k = p.quadratic;
   if (k < 1e-9) return f;
   // k u^2 + (1 - k) u - f = 0, the root in [0, 1].

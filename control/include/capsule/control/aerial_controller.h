@@ -87,6 +87,8 @@ class AerialController {
   double dt_s_;
   dynamics::MixerGeometry mixer_;
   dynamics::RotorParams<double> rotor_;
+  double max_tilt_tan_;
+  double derivative_filter_gain_;  // first-order filter on the rate error's derivative
   Vec3<double> velocity_integral_ = Vec3<double>::Zero();
   Vec3<double> rate_integral_ = Vec3<double>::Zero();
   Vec3<double> rate_derivative_ = Vec3<double>::Zero();

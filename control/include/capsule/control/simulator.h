@@ -89,12 +89,12 @@ class Simulator {
   const std::array<ModeTotals, kModeCount>& totals() const { return totals_; }
   const OnboardController& onboard() const { return onboard_; }
 
-  // Truth, for tests and metrics.
-  Vec3<double> CentrePosition_W() const;   // the robot's centre (the axle midpoint)
-  Vec3<double> ComPosition_W() const;
-  Vec3<double> ComVelocity_W() const;
-  Vec4<double> Attitude_WB() const;
-  Vec3<double> BodyRate_B() const;
+  // Truth, for tests and metrics (as of the end of the last step).
+  Vec3<double> CentrePosition_W() const { return pose_.centre_W; }  // the axle midpoint
+  Vec3<double> ComPosition_W() const { return pose_.com_W; }
+  Vec3<double> ComVelocity_W() const { return pose_.v_com_W; }
+  Vec4<double> Attitude_WB() const { return pose_.q_WB; }
+  Vec3<double> BodyRate_B() const { return pose_.w_B; }
   double ForwardSpeed() const;             // along the heading, on the ground
   double Pitch() const;
   Vec2<double> ServoAngles() const;
@@ -104,7 +104,19 @@ class Simulator {
   void AddPitch(double delta_rad);
 
  private:
+  // The plant's kinematics in W, computed once a step from either plant state.
+  struct Pose {
+    Vec4<double> q_WB = Vec4<double>(1, 0, 0, 0);
+    dynamics::Mat3<double> R_WB = dynamics::Mat3<double>::Identity();
+    Vec3<double> w_B = Vec3<double>::Zero();
+    Vec3<double> centre_W = Vec3<double>::Zero();
+    Vec3<double> com_W = Vec3<double>::Zero();
+    Vec3<double> v_com_W = Vec3<double>::Zero();
+  };
+  Pose ComputePose() const;
+  Vec3<double> AirCentre_W() const;
   OnboardInputs Measure();
+  Vec3<double> Noise(double sigma);  // white noise of standard deviation sigma, per axis
   void IntegrateGround(const ActuatorCommand& cmd, double dt);
   void IntegrateAir(const ActuatorCommand& cmd, double dt);
   double Slope(double x, double y, double yaw) const;
@@ -139,6 +151,7 @@ class Simulator {
   size_t delay_head_ = 0;
   Vec3<double> last_v_W_ = Vec3<double>::Zero();
 
+  Pose pose_;
   LogRow row_;
   std::array<ModeTotals, kModeCount> totals_{};
 };

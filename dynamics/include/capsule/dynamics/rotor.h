@@ -43,12 +43,21 @@ struct RotorParams {
 
 RotorParams<double> RotorParamsFromRobot(const robot::Robot& robot);
 
+// (V / V_nom)^e, the thrust's voltage factor (e = 0 and e = 2 without pow(), which
+// dominates a simulation step otherwise).
+template <class T>
+T VoltageScale(const RotorParams<T>& p, const T& voltage_v) {
+  using std::pow;
+  if (p.voltage_exponent == T(0)) return T(1);
+  const T ratio = voltage_v / p.nominal_voltage_v;
+  if (p.voltage_exponent == T(2)) return ratio * ratio;
+  return pow(ratio, p.voltage_exponent);
+}
+
 // Steady thrust for command u at battery voltage v (N).
 template <class T>
 T SteadyThrust(const RotorParams<T>& p, const T& u, const T& voltage_v) {
-  using std::pow;
-  const T scale = p.voltage_exponent == T(0) ? T(1) : pow(voltage_v / p.nominal_voltage_v, p.voltage_exponent);
-  return p.max_thrust_n * scale * ((T(1) - p.quadratic) * u + p.quadratic * u * u);
+  return p.max_thrust_n * VoltageScale(p, voltage_v) * ((T(1) - p.quadratic) * u + p.quadratic * u * u);
 }
 
 // The command u in [0, 1] whose steady thrust is `thrust_n` (clamped to the curve's range).

@@ -124,6 +124,7 @@ Vec2<T> ThrustOnSurface(const WheelState<T>& x, const WheelEnvironment<T>& env) 
   using std::sin;
   T along = T(0), normal = T(0);
   for (int i = 0; i < 2; ++i) {
+    if (env.thrust_n[i] == T(0)) continue;  // rotors off: skip the trig of a wound-up wheel angle
     const T tilt_from_vertical = x[I::kPitch] + x[I::kServo + i];
     along += env.thrust_n[i] * sin(tilt_from_vertical + env.slope_rad);
     normal += env.thrust_n[i] * cos(tilt_from_vertical + env.slope_rad);
