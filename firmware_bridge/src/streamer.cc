@@ -326,7 +326,7 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     }
     message = s.command_answered_ ? "hold acknowledged" : "hold not acknowledged";
   } else {
-    s.Receive(std::min(0.2, 2 * period + 2 * r.rtt_max_s + 0.05));
+    s.Receive(0.3);  // the last echoes
   }
   if (!lateness.empty()) {
     std::vector<double> abs_late(lateness.size());
