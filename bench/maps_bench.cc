@@ -13,6 +13,13 @@
 #include <string>
 #include <vector>
 
+#include <dynamicEDT3D/dynamicEDTOctomap.h>
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
 #include "capsule/maps/distance_field.h"
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/map_file.h"
@@ -35,11 +42,52 @@ struct Row {
   double load_s, ground_s, edt_s;
   long long voxels, surfaces;
   double file_mb;
+  double max_diff_m;  // dynamicEDT3D comparison only
+  long long compared;
 };
+
+// dynamicEDT3D (OctoMap's companion EDT) on the same file, clamped at the same
+// distance as ours; returns its update time and the largest difference from our field
+// over a sample of free voxel centres below the clamp.
+Row RunDynamicEdt(const std::string& path) {
+  Row out{};
+  octomap::OcTree tree(0.1);
+  tree.readBinary(path);
+  double x0, y0, z0, x1, y1, z1;
+  tree.getMetricMin(x0, y0, z0);
+  tree.getMetricMax(x1, y1, z1);
+  const capsule::maps::LoadedMap map = capsule::maps::LoadMap(path);
+  const capsule::maps::DistanceField ours(map.grid, capsule::maps::UnknownPolicy::kObstacle);
+  const float max_dist = 5.0f;
+  auto t0 = Clock::now();
+  DynamicEDTOctomap edt(max_dist, &tree, octomap::point3d(x0, y0, z0), octomap::point3d(x1, y1, z1), true);
+  edt.update();
+  out.edt_s = Since(t0);
+  std::mt19937 rng(1);
+  for (int n = 0; n < 20000; ++n) {
+    const int i = static_cast<int>(rng() % map.grid.nx()), j = static_cast<int>(rng() % map.grid.ny());
+    const int k = static_cast<int>(rng() % map.grid.nz());
+    if (map.grid.at(i, j, k) != capsule::maps::Voxel::kFree) continue;
+    const double d = ours.AtVoxel(i, j, k);
+    if (d >= max_dist - 0.2) continue;
+    // Where the nearest obstacle is our shell outside the box (dynamicEDT3D has none),
+    // the two fields differ by design: compare the rest.
+    const int to_shell = std::min({i + 1, map.grid.nx() - i, j + 1, map.grid.ny() - j, k + 1, map.grid.nz() - k});
+    if (d >= to_shell * map.grid.resolution_m() - 1e-9) continue;
+    const Eigen::Vector3d c = ours.Centre(i, j, k);
+    const float theirs = edt.getDistance(octomap::point3d(c.x(), c.y(), c.z()));
+    if (theirs == DynamicEDTOctomap::distanceValue_Error) continue;
+    out.max_diff_m = std::max(out.max_diff_m, std::abs(d - theirs));
+    ++out.compared;
+  }
+  out.voxels = static_cast<long long>(map.grid.voxel_count());
+  return out;
+}
 
 // Runs `job` in a child; returns its peak RSS [MiB] and fills `row` through a pipe.
 template <class Job>
 double InChild(Job&& job, Row* row) {
+  std::fflush(stdout);  // or the child's exit flushes a copy of the parent's buffer
   int fd[2];
   if (pipe(fd) != 0) std::exit(1);
   const pid_t pid = fork();
@@ -111,6 +159,37 @@ int main(int argc, char** argv) {
     std::printf("| %.0f | %lld | %lld | %.1f | %.2f | %.2f | %.2f | %.0f |\n", size, row.surfaces, row.voxels,
                 row.file_mb, row.load_s, row.ground_s, row.edt_s, peak);
     std::fflush(stdout);
+  }
+  // dynamicEDT3D on the small maps only (it keeps ~30 bytes a voxel and propagates
+  // from every obstacle cell; clamped at 5 m here).
+  std::printf("\ndynamicEDT3D vs ours on the same maps (obstacle policy; its clamp 5 m)\n");
+  std::printf("| size m | voxels | dynamicEDT3D s | ours s | peak MiB (dynamicEDT3D child) | max diff m (n) |\n");
+  std::printf("|---|---|---|---|---|---|\n");
+  std::fflush(stdout);
+  for (double size : sizes) {
+    if (size > 60) continue;
+    const std::string path = "/tmp/maps_bench_dedt_" + std::to_string(getpid()) + ".bt";
+    InChild([&] {
+      capsule::maps::ScenarioOptions o;
+      o.resolution_m = r;
+      o.size_m = size;
+      capsule::maps::WriteMapBt(capsule::maps::MakeScenario("hills", o), path);
+      return Row{};
+    }, nullptr);
+    Row ours{};
+    InChild([&] {
+      const capsule::maps::LoadedMap map = capsule::maps::LoadMap(path);
+      const auto t0 = Clock::now();
+      const capsule::maps::DistanceField field(map.grid, capsule::maps::UnknownPolicy::kObstacle);
+      Row out{};
+      out.edt_s = Since(t0);
+      return out;
+    }, &ours);
+    Row theirs{};
+    const double peak = InChild([&] { return RunDynamicEdt(path); }, &theirs);
+    std::remove(path.c_str());
+    std::printf("| %.0f | %lld | %.2f | %.2f | %.0f | %.3f (%lld) |\n", size, theirs.voxels, theirs.edt_s, ours.edt_s,
+                peak, theirs.max_diff_m, theirs.compared);
   }
   return 0;
 }

@@ -167,16 +167,17 @@ LoadedMap Expand(const Tree& tree, MapInfo info, std::size_t max_voxels) {
                          std::numeric_limits<long>::max()};
   std::array<long, 3> hi{std::numeric_limits<long>::min(), std::numeric_limits<long>::min(),
                          std::numeric_limits<long>::min()};
+  double occupied_voxels = 0, free_voxels = 0;
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
     const long cells = 1L << (kTreeDepth - static_cast<int>(it.getDepth()));
     const octomap::OcTreeKey key = it.getIndexKey();
-    const double volume = std::pow(cells * res, 3);
+    const double voxel_count = static_cast<double>(cells) * cells * cells;  // exact below 2^53
     if (tree.isNodeOccupied(*it)) {
       ++info.occupied_leaves;
-      info.occupied_volume_m3 += volume;
+      occupied_voxels += voxel_count;
     } else {
       ++info.free_leaves;
-      info.free_volume_m3 += volume;
+      free_voxels += voxel_count;
     }
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::min(lo[a], static_cast<long>(key[a]) - kKeyOffset);
@@ -212,9 +213,10 @@ LoadedMap Expand(const Tree& tree, MapInfo info, std::size_t max_voxels) {
     }
     out.grid.FillBox(a0, a1, tree.isNodeOccupied(*it) ? Voxel::kOccupied : Voxel::kFree);
   }
-  const double box_volume = voxels * res * res * res;
-  out.info.unknown_volume_m3 =
-      std::max(0.0, box_volume - out.info.occupied_volume_m3 - out.info.free_volume_m3);
+  const double voxel_volume = res * res * res;
+  out.info.occupied_volume_m3 = occupied_voxels * voxel_volume;
+  out.info.free_volume_m3 = free_voxels * voxel_volume;
+  out.info.unknown_volume_m3 = std::max(0.0, voxels - occupied_voxels - free_voxels) * voxel_volume;
   out.info.min_m = out.grid.min_m();
   out.info.max_m = out.grid.max_m();
   out.info.grid_size = size;
