@@ -22,3 +22,16 @@ if(CAPSULE_BUILD_FUZZERS)
   target_compile_options(ulog_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -g -O1)
   target_link_options(ulog_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
+
+# capsule::sysid: parameter identification with Ceres on the aerial model.
+find_package(Ceres REQUIRED)
+capsule_add_module(sysid
+  SOURCES
+    src/aerial_fit.cc
+  PUBLIC_DEPS
+    capsule::logs
+    capsule::robot
+  PRIVATE_DEPS
+    capsule::dynamics
+    Ceres::ceres
+)

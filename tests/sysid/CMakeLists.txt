@@ -7,3 +7,4 @@ capsule_add_gtest(cmd_log_test SOURCES cmd_log_test.cc DEPS nlohmann_json::nlohm
 if(TARGET cmd_log_test)
   add_dependencies(cmd_log_test capsule)
 endif()
+capsule_add_gtest(aerial_fit_test SOURCES aerial_fit_test.cc DEPS capsule::sysid capsule::dynamics LABELS sysid)

@@ -1,0 +1,89 @@
+// Identification of the bi-copter's aerial parameters from a flight log, by equation error
+// on the aerial model of capsule::dynamics (aerial_model.h), solved with Ceres (automatic
+// differentiation, Huber loss) and with 1-sigma bounds from ceres::Covariance.
+//
+// The log is aligned on one time base (log_series.h) and only in-air samples are used
+// (mode `air`, valid, away from the window's ends). For each such sample k:
+//   F_i,k      = first-order lag (time constant tau_m) of the steady thrust
+//                F_ss = F_max (V / V_nom)^e ((1 - k) u_i + k u_i^2)        (rotor.h),
+//                L_k = L_k-1 + (1 - exp(-dt / tau_m)) (F_ss,k-1 - L_k-1): exact for a
+//                command held over each step; computed as F_max ((1 - k) lag(s_V u) +
+//                k lag(s_V u^2)) since the lag is linear
+//   theta_i,k  = the measured servo angle servo_i_rad (0 when the log has none)
+//   F_B, tau_B = RotorWrench_B(F, theta; D, H, c_x, c_q)                 (aerial_model.h)
+//   r_f,k      = f_meas,k - b_f - (F_B - c_d R_WB^T v_WB_W) / m            (m/s^2, 3)
+//   r_w,k      = w_dot_meas,k - J^-1 (tau_B - w x J w)                     (rad/s^2, 3)
+// where f_meas is the accelerometer's specific force, b_f its bias (estimated, a nuisance
+// parameter), and w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
+// (local quadratic fit over 2N+1 samples: w_dot_k = sum_j j w_k+j / (dt sum_j j^2),
+// j = -N..N), which adds no lag. Each residual group is divided by its RMS at the prior
+// (so both weigh alike) and passed through a Huber loss of width 3.
+//
+// Estimated: rotors.max_thrust_n (F_max), rotors.thrust_curve_quadratic (k),
+// rotors.drag_torque_coeff_m (c_q), body.inertia_kg_m2[0..2] (J), geometry.rotor_height_m
+// (H), geometry.com_offset_x_m (c_x), body.linear_drag_n_s_m (c_d), and
+// rotors.time_constant_s (tau_m, by golden-section search of the solved cost over
+// [2 ms, 200 ms]). Given: body.mass_kg, geometry.rotor_spacing_m, the battery's nominal
+// voltage and rotors.thrust_voltage_exponent.
+//
+// Identifiability: a parameter whose column of the weighted Jacobian is (nearly) zero or
+// which makes the covariance rank-deficient is held at its prior and reported as not
+// identifiable; so is one whose 1-sigma exceeds 30 % of its scale.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "capsule/robot/robot.h"
+#include "capsule/sysid/log_series.h"
+
+namespace capsule::sysid {
+
+struct AerialFitOptions {
+  double rate_hz = 400.0;          // alignment rate
+  int derivative_half_width = 2;   // N of the gyro derivative
+  bool fit_motor_time_constant = true;
+  double max_sensor_delay_s = 0.02;  // IMU delay searched in whole grid samples; 0: none
+  int max_iterations = 50;
+};
+
+struct FitParameter {
+  std::string key;     // the robot file's dotted key (what --set takes)
+  double prior = 0.0;
+  double estimate = 0.0;
+  double sigma = 0.0;  // 1-sigma; 0 when not identifiable
+  bool identifiable = false;
+};
+
+enum class FitStatus { kConverged, kNotConverged, kNotEnoughData };
+
+// Root-mean-square residuals of a model on a log.
+struct PredictionError {
+  double specific_force_mps2 = 0.0;   // RMS of |r_f| (3 components pooled)
+  double angular_accel_rad_s2 = 0.0;  // RMS of |r_w|
+  std::size_t samples = 0;
+};
+
+struct AerialFitResult {
+  FitStatus status = FitStatus::kNotEnoughData;
+  std::string summary;  // one paragraph a person can read (Ceres' brief report included)
+  std::vector<FitParameter> parameters;
+  std::vector<double> accel_bias_mps2;  // b_f (3)
+  double imu_delay_s = 0.0;             // the IMU delay found (whole grid samples)
+  double residual_correlation_samples = 1.0;  // tau_int the variances were scaled by
+  robot::Robot fitted;                  // the prior with the identifiable estimates
+  PredictionError prior_error;
+  PredictionError fitted_error;
+  double air_time_s = 0.0;
+};
+
+// Throws std::invalid_argument when the log lacks a signal the model needs (named), has
+// fewer than 1 s in the air, or the options are out of range.
+AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const AerialFitOptions& options = {});
+
+// The prediction error of `model` on `log` (in-air samples, as in the fit, accelerometer
+// bias taken as the mean residual).
+PredictionError EvaluateAerial(const LogSeries& log, const robot::Robot& model, const AerialFitOptions& options = {});
+
+}  // namespace capsule::sysid
