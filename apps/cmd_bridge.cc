@@ -259,6 +259,7 @@ struct UploadCli {
   LinkOptions link;
   std::string trajectory;
   fb::MissionOptions options;
+  bool start = false;
   bool json = false;
 };
 
@@ -280,14 +281,21 @@ void RunUpload(const UploadCli& cli) {
   if (auto key = cli.link.Key()) link.UseSigningKey(*key, 1);
   std::cerr << "uploading " << items.size() << " items over " << transport->Describe() << "\n";
   const fb::MissionResult res = fb::UploadAndVerify(link, items, cli.options);
+  std::string started = "not asked";
+  if (res.status == fb::MissionStatus::kVerified && cli.start) {
+    started = fb::ToString(fb::StartMission(link, cli.options).status);
+  }
   if (cli.json) {
     PrintJson({{"status", fb::ToString(res.status)}, {"items", res.items},
                {"retransmissions", res.retransmissions}, {"mismatches", res.mismatches},
-               {"duration_s", res.duration_s}});
+               {"duration_s", res.duration_s}, {"mission_start", started}});
   } else {
-    std::cout << res.Summary() << "\n";
+    std::cout << res.Summary() << (cli.start ? "; mission start: " + started : "") << "\n";
   }
   if (res.status != fb::MissionStatus::kVerified) throw CommandError(kExitFailed, res.Summary());
+  if (cli.start && started != fb::ToString(fb::MissionStatus::kStarted)) {
+    throw CommandError(kExitFailed, "mission start " + started);
+  }
 }
 
 struct VehicleCli {
@@ -377,6 +385,7 @@ void AddBridgeCommands(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(0.001, 60.0));
   upload->add_option("--retries", uc->options.retries, "Retransmissions in a row before giving up")
       ->capture_default_str()->check(CLI::Range(0, 10000));
+  upload->add_flag("--start", uc->start, "Once verified, ask the vehicle to fly it (MAV_CMD_MISSION_START)");
   upload->add_flag("--json", uc->json, "Print the result as JSON");
   upload->callback([uc] { RunUpload(*uc); });
 

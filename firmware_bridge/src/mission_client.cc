@@ -1,5 +1,6 @@
 #include "capsule/firmware_bridge/mission_client.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include "capsule/firmware_bridge/setpoint_messages.h"
@@ -11,6 +12,7 @@ const char* ToString(MissionStatus status) {
     case MissionStatus::kVerified: return "verified";
     case MissionStatus::kUploaded: return "uploaded";
     case MissionStatus::kDownloaded: return "downloaded";
+    case MissionStatus::kStarted: return "started";
     case MissionStatus::kRejected: return "rejected by the vehicle";
     case MissionStatus::kTimedOut: return "timed out";
     case MissionStatus::kMismatch: return "read back differs";
@@ -151,6 +153,35 @@ MissionResult DownloadMission(Link& link, const MissionOptions& o,
   ack.target_component = o.target_component;
   link.Send(ack);
   r.status = MissionStatus::kDownloaded;
+  r.duration_s = MonotonicSeconds() - start;
+  return r;
+}
+
+MissionResult StartMission(Link& link, const MissionOptions& o) {
+  MissionResult r;
+  const double start = MonotonicSeconds();
+  CommandLong c;
+  c.target_system = o.target_system;
+  c.target_component = o.target_component;
+  c.command = mav::kCmdMissionStart;
+  Frame f;
+  for (int attempt = 0; attempt <= o.retries; ++attempt) {
+    if (attempt > 0) ++r.retransmissions;
+    c.confirmation = static_cast<uint8_t>(std::min(attempt, 255));
+    link.Send(c);
+    const double deadline = MonotonicSeconds() + o.timeout_s;
+    while (true) {
+      const double left = deadline - MonotonicSeconds();
+      if (left <= 0 || !link.Poll(&f, left)) break;
+      if (f.system_id != o.target_system) continue;
+      if (auto ack = Decode<CommandAck>(f); ack && ack->command == mav::kCmdMissionStart) {
+        r.status = ack->result == mav::kResultAccepted ? MissionStatus::kStarted : MissionStatus::kRejected;
+        r.vehicle_result = ack->result;
+        r.duration_s = MonotonicSeconds() - start;
+        return r;
+      }
+    }
+  }
   r.duration_s = MonotonicSeconds() - start;
   return r;
 }

@@ -192,6 +192,7 @@ void VehicleEndpoint::Periodic(double now) {
     l.vx = static_cast<float>(v[0]); l.vy = static_cast<float>(v[1]); l.vz = static_cast<float>(v[2]);
     link_.Send(l);
   }
+  if (playing_) Play(now);
   // Setpoints stopped: hold on the ground, land in the air.
   if (streaming_ && now - last_setpoint_s_ > options_.setpoint_timeout_s) {
     streaming_ = false;
@@ -222,6 +223,41 @@ void VehicleEndpoint::Periodic(double now) {
   }
 }
 
+void VehicleEndpoint::Play(double now) {
+  const double t0 = mission_.front().param1;
+  while (play_index_ < mission_.size() && mission_[play_index_].param1 - t0 <= now - play_start_s_) {
+    const size_t i = play_index_++;
+    Setpoint s = SetpointFromMissionItem(mission_[i]);
+    if (i + 1 < mission_.size()) {
+      const Setpoint next = SetpointFromMissionItem(mission_[i + 1]);
+      const double dt = next.t_s - s.t_s;
+      if (dt > 0) {
+        for (int k = 0; k < 3; ++k) s.v_WB_W[k] = (next.p_WB[k] - s.p_WB[k]) / dt;
+        s.yaw_rate_rad_s = std::remainder(next.yaw_rad - s.yaw_rad, 2 * 3.14159265358979323846) / dt;
+      }
+    }
+    s.q_WB = {std::cos(s.yaw_rad / 2), 0, 0, std::sin(s.yaw_rad / 2)};
+    const VehicleMode mode = ModeFor(s.mode);
+    if (backend_.State().mode != mode && !backend_.SetMode(mode)) {
+      playing_ = false;
+      backend_.SetMode(VehicleMode::kHold);
+      Status(mav::kSeverityError, std::string("mission: mode ") + ToString(mode) + " refused at item " +
+                                      std::to_string(i));
+      return;
+    }
+    backend_.Track(s);
+  }
+  // The last item holds for one interval, like every other, before the hold.
+  const size_t n = mission_.size();
+  const double last_interval = n > 1 ? mission_[n - 1].param1 - mission_[n - 2].param1 : 0.0;
+  if (play_index_ >= n && now - play_start_s_ >= mission_[n - 1].param1 - t0 + last_interval) {
+    playing_ = false;
+    ++stats_.missions_flown;
+    backend_.SetMode(VehicleMode::kHold);
+    Status(mav::kSeverityInfo, "mission flown: holding");
+  }
+}
+
 void VehicleEndpoint::Handle(const Frame& frame, double now) {
   const VehicleMode mode = backend_.State().mode;
   const bool accepts_setpoints = mode == VehicleMode::kWheel ||
@@ -229,6 +265,7 @@ void VehicleEndpoint::Handle(const Frame& frame, double now) {
   const bool follow = accepts_setpoints && engaged_;
   if (auto m = Decode<SetPositionTargetLocalNed>(frame)) {
     if (m->target_system != options_.system_id || !accepts_setpoints) return;
+    if (follow) playing_ = false;
     ApplyPositionTarget(*m, &setpoint_);
     setpoint_.mode = mode == VehicleMode::kAir ? SetpointMode::kAir
                      : mode == VehicleMode::kTransition ? SetpointMode::kTransition
@@ -288,7 +325,21 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
   ack.command = c.command;
   ack.target_system = frame.system_id;
   ack.target_component = frame.component_id;
-  if (c.command == mav::kCmdDoSetMode) {
+  if (c.command == mav::kCmdMissionStart) {
+    if (mission_.empty() || receiving_) {
+      ack.result = mav::kResultDenied;
+    } else {
+      ack.result = mav::kResultAccepted;
+      if (!playing_) {  // a retransmitted start does not restart it
+        playing_ = true;
+        play_start_s_ = MonotonicSeconds();
+        play_index_ = 0;
+        streaming_ = false;
+        engaged_ = false;
+      }
+    }
+  } else if (c.command == mav::kCmdDoSetMode) {
+    playing_ = false;
     const auto custom = static_cast<uint32_t>(c.param2);
     const bool flag = (static_cast<uint32_t>(c.param1) & mav::kModeFlagCustomModeEnabled) != 0;
     if (!flag || !IsValidVehicleMode(custom) || static_cast<float>(custom) != c.param2) {

@@ -265,6 +265,34 @@ TEST(EndToEndTest, UploadReadsBackIdentical) {
   EXPECT_TRUE(SameMissionItem(vehicle.endpoint().mission()[57], items[57]));
 }
 
+TEST(EndToEndTest, VehicleFliesAnUploadedSequenceOnMissionStart) {
+  VehicleThread vehicle(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  const SetpointSequence seq = HandWrittenSequence(50);
+  std::vector<MissionItemInt> items;
+  for (size_t i = 0; i < seq.items.size(); ++i) {
+    items.push_back(MissionItemFor(seq.items[i], static_cast<uint16_t>(i), 1, 1));
+  }
+  MissionOptions o;
+  o.timeout_s = 0.05;
+  ASSERT_EQ(UploadAndVerify(link, items, o).status, MissionStatus::kVerified);
+  const MissionResult start = StartMission(link, o);
+  ASSERT_EQ(start.status, MissionStatus::kStarted) << start.Summary();
+  // The sequence lasts 2.38 s; the vehicle then holds where it ended.
+  std::this_thread::sleep_for(std::chrono::milliseconds(2900));
+  vehicle.Stop();
+  const VehicleState s = vehicle.state();
+  EXPECT_EQ(s.mode, VehicleMode::kHold);
+  EXPECT_EQ(vehicle.endpoint().stats().missions_flown, 1u);
+  // Wheel motion integrated from speed and yaw-rate differences (yaw steps 0.004 rad):
+  // the end point within 2 cm.
+  const Vec3& end = seq.items.back().p_WB;
+  EXPECT_NEAR(s.p_WB[0], end[0], 0.02);
+  EXPECT_NEAR(s.p_WB[1], end[1], 0.02);
+  EXPECT_NEAR(s.p_WB[2], end[2], 1e-3);
+}
+
 TEST(FaultTest, UploadOf1000ItemsAt20PercentLossCompletesAndReadsBackIdentical) {
   VehicleThread vehicle(FastVehicle(), 120);
   testing::LossyRelay relay(vehicle.port(), {0.2, 0.05, 0.05}, 42);

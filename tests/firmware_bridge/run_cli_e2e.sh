@@ -31,6 +31,10 @@ check "progress lines on stderr" 'grep -q "acknowledged" "$work/stream.log"'
   >"$work/upload.json" 2>"$work/upload.log"
 check "upload exits 0" '[ $? -eq 0 ]'
 check "upload verified" 'grep -q "\"status\": \"verified\"" "$work/upload.json"'
+"$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port --start \
+  >"$work/upload_start.txt" 2>&1
+check "upload --start exits 0" '[ $? -eq 0 ]'
+check "upload --start: started" 'grep -q "mission start: started" "$work/upload_start.txt"'
 
 sed 's/"thrust_n": 17.65/"thrust_n": 99.0/' "$data/hand_written_trajectory.json" >"$work/too_much_thrust.json"
 "$capsule" stream --trajectory "$work/too_much_thrust.json" --udp 127.0.0.1:$port 2>"$work/limits.log"

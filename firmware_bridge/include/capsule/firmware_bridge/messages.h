@@ -26,6 +26,7 @@ namespace capsule::firmware_bridge {
 namespace mav {
 constexpr uint16_t kCmdNavWaypoint = 16;
 constexpr uint16_t kCmdDoSetMode = 176;
+constexpr uint16_t kCmdMissionStart = 300;
 constexpr uint16_t kCmdComponentArmDisarm = 400;
 constexpr uint8_t kResultAccepted = 0;
 constexpr uint8_t kResultTemporarilyRejected = 1;

@@ -25,7 +25,7 @@ struct MissionOptions {
   int retries = 20;
 };
 
-enum class MissionStatus { kVerified, kUploaded, kDownloaded, kRejected, kTimedOut, kMismatch };
+enum class MissionStatus { kVerified, kUploaded, kDownloaded, kStarted, kRejected, kTimedOut, kMismatch };
 const char* ToString(MissionStatus status);
 
 struct MissionResult {
@@ -48,5 +48,9 @@ MissionResult DownloadMission(Link& link, const MissionOptions& options,
 // Upload, download, compare: kVerified only when every item read back equals the one sent.
 MissionResult UploadAndVerify(Link& link, const std::vector<MissionItemInt>& items,
                               const MissionOptions& options);
+
+// Asks the vehicle to fly its mission (COMMAND_LONG MAV_CMD_MISSION_START) and waits for
+// the COMMAND_ACK, retrying. kStarted when accepted.
+MissionResult StartMission(Link& link, const MissionOptions& options);
 
 }  // namespace capsule::firmware_bridge

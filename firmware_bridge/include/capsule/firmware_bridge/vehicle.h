@@ -10,7 +10,10 @@
 // COMMAND_LONG (MAV_CMD_DO_SET_MODE with a custom mode; as in offboard control,
 // setpoints are echoed but not followed until a mode command was accepted, so that a
 // pre-stream does not move the vehicle); serves the mission protocol
-// (upload, download, clear) with timeouts and re-requests; and when streamed
+// (upload, download, clear) with timeouts and re-requests; flies an uploaded sequence
+// on MAV_CMD_MISSION_START (each item at its t_s, the mode switched as the items say,
+// velocities and yaw rates from the differences of consecutive items, holding at the
+// end; a mode command or a streamed setpoint ends it); and when streamed
 // setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
 // With a signing key it signs what it sends and drops every frame that is unsigned,
 // signed with another key or replayed (signing.h).
@@ -100,6 +103,7 @@ struct VehicleStats {
   uint64_t setpoints = 0;        // setpoint messages accepted
   uint64_t commands = 0;         // COMMAND_LONG answered
   uint64_t missions_received = 0;
+  uint64_t missions_flown = 0;       // uploaded sequences flown to their end
   uint64_t failsafes = 0;        // holds or landings after setpoints stopped
   ParserStats link;              // what the parser saw (rejected frames included)
 };
@@ -117,6 +121,7 @@ class VehicleEndpoint {
   void HandleCommand(const CommandLong& c, const Frame& frame);
   void HandleMission(const Frame& frame, double now);
   void Periodic(double now);
+  void Play(double now);
   void Status(uint8_t severity, const std::string& text);
 
   Link link_;
@@ -138,6 +143,10 @@ class VehicleEndpoint {
   double last_request_s_ = 0;
   int request_retries_ = 0;
   uint8_t peer_system_ = 0, peer_component_ = 0;
+  // Flying the uploaded sequence.
+  bool playing_ = false;
+  double play_start_s_ = 0;
+  size_t play_index_ = 0;
 };
 
 }  // namespace capsule::firmware_bridge
