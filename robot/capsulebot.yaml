@@ -115,7 +115,7 @@ control:
     done_tolerance_deg: 2.0               # issue criterion: rotors within 2 degrees of vertical
     done_hold_s: 0.2
   mode:
-    spinup_s: 1.0                         # planning.takeoff_spinup_s's default
+    spinup_s: 0.25                         # tuned: thrust ramp to 130 % of the weight
     landing_descent_mps: 0.4
     max_touchdown_speed_mps: 1.0
 

@@ -8,7 +8,7 @@ namespace {
 
 constexpr double kStoppedSpeedMps = 0.05;
 constexpr double kStoppedPitchRateRadS = 0.2;
-constexpr double kLiftOffThrustFraction = 1.05;
+constexpr double kLiftOffThrustFraction = 1.3;
 
 }  // namespace
 
@@ -102,8 +102,8 @@ ActuatorCommand OnboardController::Update(const Reference& ref, const OnboardInp
       cmd.servo_cmd = wheel_.Transition(in.wheel);
       return cmd;
     case Mode::kTakeoff: {
-      // Rotors vertical (through the axle, so no pitch torque) and ramping to a little
-      // more than the weight; the wheels keep the body balanced until the robot lifts off.
+      // Rotors vertical (through the axle, so no pitch torque) and ramping past the
+      // weight; the wheels keep the body balanced until the robot lifts off.
       const double ramp = std::min(1.0, time_in_mode_s_ / robot_.control.mode.spinup_s);
       const double thrust = kLiftOffThrustFraction * robot_.body.mass_kg * robot::kGravity / 2 * ramp;
       const double u = dynamics::CommandForThrust(rotor_, thrust, in.nav.battery_v);

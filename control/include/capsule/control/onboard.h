@@ -11,9 +11,11 @@
 //             is wanted it first brakes to a stop.
 // transition: balance + wheel-position controllers bring both rotors vertical.
 // takeoff:    rotors vertical (their thrust passes through the axle, so it exerts no
-//             pitch torque), the wheels keep balancing while the thrust ramps to 105 % of
-//             the weight over control.mode.spinup_s; the robot lifts off gently and the
-//             aerial cascade takes over from there.
+//             pitch torque), the wheels keep balancing while the thrust ramps to 130 % of
+//             the weight over control.mode.spinup_s; the aerial cascade takes over at
+//             lift-off. The ramp is quick on purpose: the rotors tilt with the wheels, and
+//             while thrust nearly carries the weight its horizontal part pushes the balance
+//             loop over within a second (seen in simulation with a 1 s ramp).
 // air:        aerial cascade on the reference.
 // landing:    vertical descent at control.mode.landing_descent_mps above where it began;
 //             on ground contact the rotors stop and the wheel state resumes.
