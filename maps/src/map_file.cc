@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -223,6 +224,19 @@ LoadedMap Expand(const Tree& tree, MapInfo info, std::size_t max_voxels) {
   return out;
 }
 
+// Silences std::cerr while OctoMap reads (it reports each tree it reads there); the
+// caller's own messages are errors we throw.
+class QuietCerr {
+ public:
+  QuietCerr() : saved_(std::cerr.rdbuf(nullptr)) {}
+  ~QuietCerr() { std::cerr.rdbuf(saved_); }
+  QuietCerr(const QuietCerr&) = delete;
+  QuietCerr& operator=(const QuietCerr&) = delete;
+
+ private:
+  std::streambuf* saved_;
+};
+
 // An OcTree that can be built node by node from the top (for WriteMapBt).
 class TreeBuilder : public octomap::OcTree {
  public:
@@ -376,10 +390,19 @@ LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin, 
   std::istringstream in(bytes);
   if (format == MapFormat::kBinaryBt) {
     octomap::OcTree tree(h.res);
-    if (!tree.readBinary(in)) Fail(origin, "OctoMap could not read the binary tree");
+    bool ok;
+    {
+      QuietCerr quiet;
+      ok = tree.readBinary(in);
+    }
+    if (!ok) Fail(origin, "OctoMap could not read the binary tree");
     return Expand(tree, info, max_grid_voxels);
   }
-  std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
+  std::unique_ptr<octomap::AbstractOcTree> tree;
+  {
+    QuietCerr quiet;
+    tree.reset(octomap::AbstractOcTree::read(in));
+  }
   if (!tree) Fail(origin, "OctoMap could not read the tree");
   if (const auto* t = dynamic_cast<const octomap::OcTree*>(tree.get())) return Expand(*t, info, max_grid_voxels);
   if (const auto* t = dynamic_cast<const octomap::ColorOcTree*>(tree.get())) return Expand(*t, info, max_grid_voxels);

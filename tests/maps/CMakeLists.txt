@@ -4,6 +4,21 @@ capsule_add_gtest(maps_ground_test SOURCES ground_model_test.cc DEPS capsule::ma
 capsule_add_gtest(maps_distance_test SOURCES distance_field_test.cc DEPS capsule::maps LABELS maps)
 capsule_add_gtest(maps_scenario_test SOURCES scenario_test.cc DEPS capsule::maps LABELS maps)
 
+# The command line on the shipped maps (apps/cmd_map.cc).
+if(CAPSULE_BUILD_TESTS AND TARGET capsule)
+  add_test(NAME maps_cli_info COMMAND capsule map info ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt --json)
+  set_tests_properties(maps_cli_info PROPERTIES LABELS maps
+    PASS_REGULAR_EXPRESSION "\"resolution_m\": 0.05")
+  add_test(NAME maps_cli_render COMMAND capsule map render ${PROJECT_SOURCE_DIR}/maps/scenarios/building.bt
+    --below 3.4 --out ${CMAKE_CURRENT_BINARY_DIR}/building_floor1.png)
+  set_tests_properties(maps_cli_render PROPERTIES LABELS maps)
+  add_test(NAME maps_cli_mapgen COMMAND capsule mapgen wall --resolution 0.2 --out ${CMAKE_CURRENT_BINARY_DIR}/wall_02.bt)
+  set_tests_properties(maps_cli_mapgen PROPERTIES LABELS maps)
+  add_test(NAME maps_cli_bad_file COMMAND capsule map info ${PROJECT_SOURCE_DIR}/maps/CMakeLists.txt)
+  set_tests_properties(maps_cli_bad_file PROPERTIES LABELS maps
+    PASS_REGULAR_EXPRESSION "not an OctoMap file")
+endif()
+
 # libFuzzer target of the loading path: configure with CXX=clang++ -DCAPSULE_BUILD_FUZZERS=ON,
 # build maps_load_fuzzer, run it on tests/maps/fuzz_corpus/ (docs/maps.md, "Fuzzing").
 # The loader's sources are compiled into it so that they carry the coverage

@@ -12,7 +12,8 @@
 //   building       24 x 16 m: two floors (z 0 and 3.3) joined by 0.3 m stairs, doors,
 //                  open windows on both floors, a roof at 6.3 m.
 //   canyon         40 x 16 m: a winding 3 m wide channel between 6 m cliffs, a boulder.
-//   hills          S x S m (--size, default 50): smooth value-noise terrain, 0 to ~4 m.
+//   hills          S x S m (--size, default 50): smooth value-noise terrain, about 1 to
+//                  3 m high, grades up to ~15 degrees; free up to 5.8 m.
 #pragma once
 
 #include <cstdint>
