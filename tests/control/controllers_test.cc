@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "capsule/control/aerial_controller.h"
 #include "capsule/control/scenarios.h"
@@ -32,6 +33,7 @@ TEST(AerialControl, HoverHoldsPositionWithin2cm) {
   const ScenarioResult r = RunScenario("hover", Robot());
   ASSERT_FALSE(r.metrics.empty());
   EXPECT_EQ(r.metrics[1].first, "max_position_error_m");
+  std::cout << "hover: max position error over 10 s " << r.metrics[1].second << " m\n";
   EXPECT_LT(r.metrics[1].second, 0.02);
   EXPECT_FALSE(r.crashed);
 }
@@ -50,6 +52,7 @@ TEST(AerialControl, HoverHoldsPositionAfterAnOffset) {
     sim.Step(ref);
     if (sim.time_s() > 5) max_late_error = std::max(max_late_error, (sim.ComPosition_W() - ref.air.p_W).norm());
   }
+  std::cout << "hover from a 0.36 m offset: max error after 5 s " << max_late_error << " m\n";
   EXPECT_LT(max_late_error, 0.02);
 }
 
@@ -100,7 +103,8 @@ TEST(AerialControl, ThirtyDegreeAttitudeStepsSettleWithin1sUnder20PercentOversho
     const StepResponse r = AttitudeStep(axis);
     EXPECT_LT(r.settle_time_s, 1.0) << names[axis];
     EXPECT_LT(r.overshoot_fraction, 0.20) << names[axis];
-    RecordProperty(std::string(names[axis]) + "_settle_s", std::to_string(r.settle_time_s));
+    std::cout << names[axis] << ": 30 degree step settles (5 % band) in " << r.settle_time_s << " s, overshoot "
+              << 100 * r.overshoot_fraction << " %\n";
   }
 }
 
@@ -162,6 +166,7 @@ TEST(WheelControl, Tracks0p5MetresPerSecondOnFlatGroundAndOnA10DegreeIncline) {
     if (k == "flat_speed_rmse_mps") flat = v;
     if (k == "incline_speed_rmse_mps") incline = v;
   }
+  std::cout << "speed RMSE at 0.5 m/s: flat " << flat << " m/s, 10 degree incline " << incline << " m/s\n";
   EXPECT_GE(flat, 0);
   EXPECT_LT(flat, 0.05);
   EXPECT_GE(incline, 0);
@@ -181,6 +186,8 @@ TEST(WheelControl, RecoversBalanceFromA10DegreePitchDisturbance) {
       max_pitch = std::max(max_pitch, std::abs(sim.Pitch()));
       if (sim.time_s() > 6 + 2.0) late_error = std::max(late_error, std::abs(sim.Pitch() - settled_pitch));
     }
+    std::cout << "10 degree pitch kick at " << speed << " m/s: max pitch " << max_pitch / kDeg
+              << " deg, error 2 s later below " << late_error / kDeg << " deg\n";
     EXPECT_LT(max_pitch, 25 * kDeg) << "speed " << speed;
     EXPECT_LT(late_error, 1 * kDeg) << "speed " << speed;
     EXPECT_NEAR(sim.ForwardSpeed(), speed, 0.05);
@@ -208,6 +215,8 @@ TEST(WheelControl, TransitionBringsBothRotorsVerticalWithin3s) {
       if (worst < 2 * kDeg && reached < 0) reached = sim.time_s();
       if (worst >= 2 * kDeg) reached = -1;
     }
+    std::cout << "transition from wheel angles (" << c[0] << ", " << c[1] << ") rad: rotors within 2 deg at "
+              << reached << " s, max pitch " << max_pitch / kDeg << " deg\n";
     EXPECT_GE(reached, 0) << c[0] << ", " << c[1];
     EXPECT_LT(reached, 3.0) << c[0] << ", " << c[1];
     EXPECT_LT(max_pitch, 35 * kDeg) << c[0] << ", " << c[1];

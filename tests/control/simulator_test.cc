@@ -60,6 +60,19 @@ TEST(Simulator, CliffMissionRunsThroughEveryMode) {
   }
 }
 
+TEST(Simulator, CliffMissionSurvivesSensorNoiseBiasAndDelay) {
+  robot::Robot noisy = Robot();
+  noisy.sim.gyro_noise_rad_s = 0.002;   // ICM20608 at 400 Hz
+  noisy.sim.accel_noise_mps2 = 0.014;
+  noisy.sim.gyro_bias_rad_s = 0.002;
+  noisy.sim.sensor_delay_s = 0.005;
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const ScenarioResult r = RunScenario("cliff", noisy, seed);
+    EXPECT_TRUE(r.completed) << "seed " << seed;
+    EXPECT_FALSE(r.crashed) << "seed " << seed;
+  }
+}
+
 TEST(Simulator, EnergyIsThePowerIntegral) {
   double integral = 0;
   const ScenarioResult r = RunScenario("hover", Robot(), 1, [&](const LogRow& row) {
@@ -68,7 +81,6 @@ TEST(Simulator, EnergyIsThePowerIntegral) {
   double total = 0;
   for (const auto& t : r.totals) total += t.energy_j;
   EXPECT_NEAR(total, integral, 1e-6 * total);
-  // Electrical power is battery voltage times current.
 }
 
 TEST(Simulator, LogFollowsTheCsvSchema) {
