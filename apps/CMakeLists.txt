@@ -14,7 +14,7 @@ target_link_libraries(capsule PRIVATE
   capsule::robot
   capsule::firmware_bridge
   capsule::control
-  capsule::logs
+  capsule::sysid
   capsule::maps
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(capsule PRIVATE -Wall -Wextra)

@@ -1,15 +1,20 @@
-// capsule log: summarise a flight log (PX4 ULog or the flight-log CSV) and export a ULog
-// topic as CSV. Reading is capsule::logs (sysid/); this file only wires and prints.
+// The sysid commands. capsule log: summarise a flight log (PX4 ULog or the flight-log CSV)
+// and export a ULog topic as CSV. capsule fit: identify the robot's aerial parameters from
+// a log and write the fitted robot file. The work is in sysid/; this file wires and prints.
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
 
+#include "capsule/robot/robot_file.h"
+#include "capsule/sysid/aerial_fit.h"
 #include "capsule/sysid/flight_csv.h"
 #include "capsule/sysid/log_series.h"
+#include "capsule/sysid/px4_log_series.h"
 #include "capsule/sysid/ulog.h"
 #include "command.h"
 
@@ -238,6 +243,104 @@ void Export(const std::string& path, const std::string& topic_name, int instance
   }
 }
 
+
+sysid::LogSeries ReadLogSeries(const std::string& path) {
+  if (IsUlogFile(path)) return sysid::LogSeriesFromUlog(ReadUlog(path));
+  try {
+    return sysid::ReadFlightCsv(path).series;
+  } catch (const sysid::FlightCsvError& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+}
+
+void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std::string& out_path, bool json) {
+  const robot::Robot prior = robot_opts.Load();
+  const sysid::LogSeries log = ReadLogSeries(log_path);
+  if (!json) std::cerr << "fitting " << log_path << " ...\n";
+  sysid::AerialFitResult fit;
+  try {
+    fit = sysid::FitAerial(log, prior);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+  if (fit.status == sysid::FitStatus::kNotEnoughData) throw CommandError(kExitFailed, fit.summary);
+  std::map<std::string, std::string> comments;
+  for (const auto& p : fit.parameters) {
+    std::ostringstream c;
+    c << std::setprecision(4);
+    if (p.identifiable) {
+      c << "fitted by capsule fit from " << log_path << ": +- " << p.sigma << " (1 sigma)";
+    } else {
+      c << "prior kept: not identifiable from " << log_path;
+    }
+    comments[p.key.substr(0, p.key.find('['))] += (comments.count(p.key.substr(0, p.key.find('['))) ? "; " : "") + c.str();
+  }
+  if (fit.status == sysid::FitStatus::kConverged) {
+    std::ofstream out(out_path);
+    if (!out) throw CommandError(kExitBadInput, out_path + ": cannot write the file");
+    out << robot::EmitRobotYaml(fit.fitted, comments);
+    if (!out) throw CommandError(kExitFailed, out_path + ": write failed");
+  }
+  auto error_json = [](const sysid::PredictionError& e) {
+    return nlohmann::json{{"specific_force_mps2", e.specific_force_mps2},
+                          {"angular_accel_rad_s2", e.angular_accel_rad_s2},
+                          {"samples", e.samples}};
+  };
+  if (json) {
+    nlohmann::json params = nlohmann::json::array();
+    for (const auto& p : fit.parameters) {
+      params.push_back({{"name", p.key},
+                        {"prior", p.prior},
+                        {"estimate", p.identifiable ? nlohmann::json(p.estimate) : nlohmann::json(nullptr)},
+                        {"sigma", p.identifiable ? nlohmann::json(p.sigma) : nlohmann::json(nullptr)},
+                        {"identifiable", p.identifiable}});
+    }
+    PrintJson({{"status", fit.status == sysid::FitStatus::kConverged ? "converged" : "not_converged"},
+               {"summary", fit.summary},
+               {"log", log_path},
+               {"out", fit.status == sysid::FitStatus::kConverged ? nlohmann::json(out_path) : nlohmann::json(nullptr)},
+               {"air_time_s", fit.air_time_s},
+               {"imu_delay_s", fit.imu_delay_s},
+               {"accel_bias_mps2", fit.accel_bias_mps2},
+               {"parameters", params},
+               {"prediction_error", {{"prior", error_json(fit.prior_error)}, {"fitted", error_json(fit.fitted_error)}}}});
+  } else {
+    std::cout << std::left << std::setw(32) << "parameter" << std::right << std::setw(13) << "prior" << std::setw(13)
+              << "estimate" << std::setw(13) << "1-sigma" << "\n";
+    for (const auto& p : fit.parameters) {
+      std::cout << std::left << std::setw(32) << p.key << std::right << std::setw(13) << Num(p.prior);
+      if (p.identifiable) {
+        std::cout << std::setw(13) << Num(p.estimate) << std::setw(13) << Num(p.sigma) << "\n";
+      } else {
+        std::cout << "   not identifiable from this log\n";
+      }
+    }
+    std::cout << "IMU delay " << fit.imu_delay_s * 1e3 << " ms, accelerometer bias (" << fit.accel_bias_mps2[0] << ", "
+              << fit.accel_bias_mps2[1] << ", " << fit.accel_bias_mps2[2] << ") m/s^2\n";
+    std::cout << "prediction error (RMS): specific force " << Num(fit.prior_error.specific_force_mps2) << " -> "
+              << Num(fit.fitted_error.specific_force_mps2) << " m/s^2, angular acceleration "
+              << Num(fit.prior_error.angular_accel_rad_s2) << " -> " << Num(fit.fitted_error.angular_accel_rad_s2)
+              << " rad/s^2\n";
+    std::cout << fit.summary << "\n";
+    if (fit.status == sysid::FitStatus::kConverged) std::cout << "wrote " << out_path << "\n";
+  }
+  if (fit.status != sysid::FitStatus::kConverged) throw CommandError(kExitFailed, "the fit did not converge: " + fit.summary);
+}
+
+void AddFitCommand(CLI::App& app) {
+  auto* fit = app.add_subcommand(
+      "fit", "Identify the aerial parameters (thrust curve, inertia, H, drag, motor lag) from a flight log");
+  auto log_path = std::make_shared<std::string>();
+  auto out_path = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  auto robot_opts = std::make_shared<RobotOptions>();
+  fit->add_option("--log", *log_path, "A .ulg file or a flight-log CSV (docs/formats.md)")->required();
+  robot_opts->AddTo(fit);
+  fit->add_option("--out", *out_path, "Fitted robot file to write (YAML)")->required();
+  fit->add_flag("--json", *json, "Print the result as one JSON object");
+  fit->callback([log_path, out_path, json, robot_opts] { Fit(*log_path, *robot_opts, *out_path, *json); });
+}
+
 void AddLogCommand(CLI::App& app) {
   auto* log_cmd = app.add_subcommand("log", "Summarise a flight log (PX4 ULog or flight-log CSV), export a topic");
   log_cmd->require_subcommand(1);
@@ -276,4 +379,5 @@ void AddLogCommand(CLI::App& app) {
 
 }  // namespace
 CAPSULE_REGISTER_COMMAND(AddLogCommand, 70);
+CAPSULE_REGISTER_COMMAND(AddFitCommand, 71);
 }  // namespace capsule::apps

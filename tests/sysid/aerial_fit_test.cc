@@ -6,124 +6,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
-#include "capsule/dynamics/aerial_model.h"
-#include "capsule/dynamics/integrator.h"
-#include "capsule/dynamics/mixer.h"
-#include "capsule/dynamics/rotor.h"
 #include "capsule/robot/robot_file.h"
+#include "simulated_log.h"
 
 namespace capsule::sysid {
 namespace {
 
-using dynamics::AerialIndex;
-
-struct SimOptions {
-  double duration_s = 40.0;
-  unsigned seed = 1;
-  double excitation = 1.0;
-};
-
-// Flies `truth` for duration_s and logs what a simulator's CSV would hold.
-LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
-  using I = AerialIndex;
-  const auto p = dynamics::AerialParamsFromRobot(truth);
-  const auto mix = dynamics::MixerGeometryFromRobot(truth);
-  const double rate = 400.0, dt = 1.0 / rate;
-  const std::size_t n = static_cast<std::size_t>(o.duration_s * rate);
-  std::mt19937 rng(o.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  // ICM20608: gyro noise 0.008 deg/s/sqrt(Hz), accelerometer 100 ug/sqrt(Hz); 200 Hz band.
-  const double gyro_sigma = 0.008 * M_PI / 180 * std::sqrt(200.0);
-  const double accel_sigma = 100e-6 * 9.81 * std::sqrt(200.0);
-  const double gyro_bias[3] = {0.01, -0.006, 0.004};
-  const double accel_bias[3] = {0.08, -0.05, 0.12};
-  const double voltage = truth.battery.nominal_voltage_v;
-  dynamics::AerialState<double> x = dynamics::HoverState(p, {0, 0, 1.5});
-  LogSeries log;
-  log.source = "simulated";
-  Eigen::MatrixXd gyro(n, 3), acc(n, 3), q(n, 4), vel(n, 3), motor(n, 2), servo(n, 2), bat(n, 1), mode(n, 1);
-  std::vector<double> t_s(n);
-  Eigen::Vector3d last_gyro = Eigen::Vector3d::Zero(), last_acc(0, 0, 9.81);  // one sample of delay
-  double phase[6];
-  for (double& ph : phase) ph = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = k * dt;
-    // References: attitude and height wobbles of several frequencies.
-    const double e = o.excitation;
-    const double roll_ref = e * (0.25 * std::sin(2 * M_PI * 0.9 * t + phase[0]) + 0.1 * std::sin(2 * M_PI * 2.7 * t + phase[1]));
-    const double pitch_ref = e * (0.25 * std::sin(2 * M_PI * 0.7 * t + phase[2]) + 0.1 * std::sin(2 * M_PI * 2.3 * t + phase[3]));
-    const double yaw_rate_ref = e * 1.5 * std::sin(2 * M_PI * 0.35 * t + phase[4]);
-    const double z_ref = 1.5 + e * 0.4 * std::sin(2 * M_PI * 0.45 * t + phase[5]);
-    const Eigen::Vector4d qk = x.segment<4>(I::kQuaternion);
-    const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(qk);
-    const double roll = std::atan2(R(2, 1), R(2, 2));
-    const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
-    const Eigen::Vector3d w = x.segment<3>(I::kRate);
-    const Eigen::Vector3d J = p.inertia_kg_m2;
-    dynamics::Wrench wr;
-    wr.torque_n_m = Eigen::Vector3d(J[0] * (60 * (roll_ref - roll) - 12 * w[0]),
-                                    J[1] * (60 * (pitch_ref - pitch) - 12 * w[1]),
-                                    J[2] * (8 * (yaw_rate_ref - w[2])));
-    const double az = 4 * (z_ref - x[I::kPosition + 2]) - 3 * x[I::kVelocity + 2];
-    wr.force_n = p.mass_kg * (p.gravity_mps2 + az) / std::max(0.5, R(2, 2));
-    const auto alloc = dynamics::MixerAllocate(mix, wr);
-    dynamics::AerialInput<double> u;
-    for (int i = 0; i < 2; ++i) {
-      u[I::kMotorCommand + i] = dynamics::CommandForThrust(p.rotor, alloc.actuators.thrust_n[i], voltage);
-      u[I::kTiltCommand + i] = alloc.actuators.tilt_rad[i];
-    }
-    // Log the state before the step with the command applied during it.
-    const Eigen::Vector3d f = dynamics::AerialSpecificForce_B(p, x);
-    Eigen::Vector3d g_meas, a_meas;
-    for (int c = 0; c < 3; ++c) {
-      g_meas[c] = w[c] + gyro_bias[c] + gyro_sigma * gauss(rng);
-      a_meas[c] = f[c] + accel_bias[c] + accel_sigma * gauss(rng);
-    }
-    t_s[k] = t;
-    gyro.row(k) = last_gyro.transpose();
-    acc.row(k) = last_acc.transpose();
-    last_gyro = g_meas;
-    last_acc = a_meas;
-    q.row(k) = qk.transpose();
-    vel.row(k) = x.segment<3>(I::kVelocity).transpose();
-    motor.row(k) << u[0], u[1];
-    servo.row(k) << x[I::kTilt], x[I::kTilt + 1];
-    bat(k, 0) = voltage;
-    mode(k, 0) = static_cast<double>(LogMode::kAir);
-    for (int sub = 0; sub < 4; ++sub) {
-      x = dynamics::Rk4Step(x, dt / 4, [&](const dynamics::AerialState<double>& s) {
-        return dynamics::AerialDerivative(p, s, u, voltage);
-      });
-      x.segment<4>(I::kQuaternion).normalize();
-    }
-  }
-  auto series = [&](const Eigen::MatrixXd& v) {
-    TimeSeries s;
-    s.t_s = t_s;
-    s.values = v;
-    return s;
-  };
-  log.gyro_rad_s = series(gyro);
-  log.accel_mps2 = series(acc);
-  log.attitude_wxyz = series(q);
-  log.velocity_mps = series(vel);
-  log.motor_cmd = series(motor);
-  log.servo_rad = series(servo);
-  log.battery_v = series(bat);
-  log.mode = series(mode);
-  return log;
-}
-
-robot::Robot Truth() {
-  robot::Robot r = robot::LoadRobot("");
-  r.rotors.max_thrust_n *= 1.08;
-  r.rotors.drag_torque_coeff_m *= 1.25;
-  r.body.inertia_kg_m2 = {r.body.inertia_kg_m2[0] * 1.12, r.body.inertia_kg_m2[1] * 0.9, r.body.inertia_kg_m2[2] * 1.15};
-  r.rotors.time_constant_s *= 1.3;
-  return r;
-}
+using testing::SimOptions;
+using testing::Simulate;
+using testing::Truth;
 
 const FitParameter& Param(const AerialFitResult& r, const std::string& key) {
   for (const auto& p : r.parameters) {

@@ -10,6 +10,8 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "simulated_log.h"
+
 namespace {
 
 struct RunResult {
@@ -97,6 +99,51 @@ TEST(CapsuleLog, BadInputExitsWithTwo) {
   EXPECT_EQ(Capsule("log info /nonexistent.ulg").code, 2);
   EXPECT_EQ(Capsule("log export " + kCorpus + "all_messages.ulg --topic nope --out /tmp/x.csv").code, 2);
   EXPECT_EQ(Capsule("log export " + kCorpus + "all_messages.ulg --topic imu --instance 3 --out /tmp/x.csv").code, 2);
+}
+
+// capsule fit on a simulated flight-log CSV: the table as JSON, the fitted robot file.
+TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
+  const std::string csv = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_test.csv";
+  const std::string out = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_test.yaml";
+  capsule::sysid::testing::SimOptions o;
+  o.duration_s = 30.0;
+  const capsule::robot::Robot truth = capsule::sysid::testing::Truth();
+  capsule::sysid::testing::WriteCsv(capsule::sysid::testing::Simulate(truth, o), csv);
+  const RunResult r = Capsule("fit --log " + csv + " --out " + out + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "converged");
+  bool found = false;
+  for (const auto& p : j["parameters"]) {
+    EXPECT_TRUE(p.contains("name") && p.contains("prior") && p.contains("estimate") && p.contains("sigma") &&
+                p.contains("identifiable"));
+    if (p["name"] == "rotors.max_thrust_n") {
+      found = true;
+      ASSERT_TRUE(p["identifiable"].get<bool>());
+      EXPECT_NEAR(p["estimate"].get<double>(), truth.rotors.max_thrust_n, 0.02 * truth.rotors.max_thrust_n);
+    }
+  }
+  EXPECT_TRUE(found);
+  EXPECT_LT(j["prediction_error"]["fitted"]["angular_accel_rad_s2"].get<double>(),
+            j["prediction_error"]["prior"]["angular_accel_rad_s2"].get<double>());
+  // Every other command accepts the fitted file.
+  const RunResult check = Capsule("robot check --json --robot " + out);
+  EXPECT_EQ(check.code, 0);
+  const auto fitted = capsule::robot::LoadRobot(out);
+  EXPECT_NEAR(fitted.rotors.max_thrust_n, truth.rotors.max_thrust_n, 0.02 * truth.rotors.max_thrust_n);
+  std::remove(csv.c_str());
+  std::remove(out.c_str());
+}
+
+TEST(CapsuleFit, AQuadrotorLogIsBadInputForTheBicopterModel) {
+  const std::string path = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_quad.csv";
+  {
+    std::ofstream f(path);
+    f << "t_s,mode,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,accel_x_mps2,accel_y_mps2,accel_z_mps2\n0,air,0,0,0,0,0,9.8\n";
+  }
+  const RunResult r = Capsule("fit --log " + path + " --out /tmp/never.yaml");
+  EXPECT_EQ(r.code, 2);
+  std::remove(path.c_str());
 }
 
 }  // namespace
