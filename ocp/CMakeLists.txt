@@ -1,1 +1,14 @@
-# capsule::ocp (see README, "Architecture"). Sources are added as the module grows.
+# capsule::ocp: Ipopt trajectory refinement of plan segments on the dynamics models.
+# Uses dynamics, robot and maps (the distance field, the ground model); Ipopt stays
+# behind src/ipopt_adapter.cc, Ceres Jets inside src/.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(Ceres REQUIRED)
+capsule_add_module(ocp
+  SOURCES
+    src/problem.cc
+    src/ipopt_adapter.cc
+    src/settings.cc
+    src/flight.cc
+  PUBLIC_DEPS capsule::dynamics capsule::robot capsule::maps Eigen3::Eigen
+  PRIVATE_DEPS PkgConfig::IPOPT Ceres::ceres)

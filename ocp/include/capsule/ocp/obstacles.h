@@ -1,0 +1,39 @@
+// What the flight problem knows of obstacles: a signed clearance d(p) (m) with its
+// gradient, smooth enough for an interior-point method. The map adapter reads the maps
+// module's trilinear distance field (continuous, piecewise smooth).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "capsule/maps/distance_field.h"
+
+namespace capsule::ocp {
+
+class Obstacles {
+ public:
+  virtual ~Obstacles() = default;
+  // Signed distance from p_W (m) to the nearest obstacle, and d d / d p.
+  virtual double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const = 0;
+};
+
+class MapObstacles : public Obstacles {
+ public:
+  explicit MapObstacles(const maps::DistanceField& field) : field_(field) {}
+  double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const override {
+    return field_.Distance(p_W, gradient_W);
+  }
+
+ private:
+  const maps::DistanceField& field_;
+};
+
+// No obstacle anywhere (open air).
+class NoObstacles : public Obstacles {
+ public:
+  double Distance(const Eigen::Vector3d&, Eigen::Vector3d* gradient_W) const override {
+    gradient_W->setZero();
+    return 1e3;
+  }
+};
+
+}  // namespace capsule::ocp

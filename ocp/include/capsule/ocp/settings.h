@@ -1,0 +1,37 @@
+// The limits and weights of capsule's trajectory problems, and where each comes from.
+// Defaults that are not in the robot file are stated here and in docs/ocp.md.
+#pragma once
+
+#include "capsule/ocp/solver.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::ocp {
+
+struct OcpSettings {
+  // Discretisation: knots per second of the nominal duration, clamped to [min, max].
+  double knots_per_second = 10;
+  int min_knots = 10;
+  int max_knots = 200;
+  // Flight.
+  double max_air_speed_mps = 2.0;        // |v_WB_W|; twice the planner's cruise speed
+  double max_attitude_tilt_rad = 0;      // angle of z_B from vertical: control.aerial.max_tilt_deg
+  double max_body_rate_rad_s = 0;        // |w_WB_B| per axis: control.aerial.max_rate_rad_s
+  double max_climb_mps = 1.5;            // |v_z| in the air (the onboard position loop's climb rate)
+  double clearance_m = 0;                // distance-field value at the COM: footprint radius + margin
+  double max_touchdown_speed_mps = 0;    // |v_z| at the end of a landing: control.mode.landing_descent_mps
+  // Wheels.
+  double max_wheel_speed_mps = 1.0;      // |s_dot|
+  double max_pitch_rad = 0;              // |delta| from the balance pitch: control.terrestrial.max_pitch_ref_deg
+  double max_yaw_rate_rad_s = 1.5;
+  double corridor_half_width_m = 0.25;   // lateral distance from the plan's polyline
+  // Objective: energy + time_weight_j_per_s T + input-rate regularisation.
+  double time_weight_j_per_s = 0;        // planning.time_weight_j_per_s
+  double motor_rate_weight_j = 50;       // J per (unit of u per knot)^2
+  double tilt_rate_weight_j_per_rad2 = 5;  // J per (rad per knot)^2
+  double wheel_rate_weight_j_s2_per_rad2 = 0.01;  // J per (rad/s per knot)^2
+  SolverOptions solver;
+};
+
+OcpSettings SettingsFromRobot(const robot::Robot& robot);
+
+}  // namespace capsule::ocp

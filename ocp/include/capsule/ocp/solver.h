@@ -1,0 +1,62 @@
+// Solving a Problem (problem.h) with Ipopt 3.11 (interior point, MUMPS for the linear
+// systems). Ipopt's types stay in src/ipopt_adapter.cc; this header only names the
+// options capsule sets and the outcome as a value.
+//
+// Hessian: the limited-memory BFGS approximation (hessian_approximation =
+// limited-memory); docs/ocp.md, "Solver" says why and gives the measurement.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <string>
+
+#include "capsule/ocp/problem.h"
+
+namespace capsule::ocp {
+
+struct SolverOptions {
+  double tolerance = 1e-3;               // Ipopt tol (scaled NLP error; docs/ocp.md, "Solver")
+  double constraint_tolerance = 1e-6;    // Ipopt constr_viol_tol (absolute, unscaled)
+  double acceptable_tolerance = 1e-4;    // Ipopt acceptable_tol
+  int max_iterations = 1000;             // Ipopt max_iter
+  double max_cpu_time_s = 60;            // Ipopt max_cpu_time
+  int lbfgs_memory = 20;                 // limited_memory_max_history
+  int print_level = 0;                   // Ipopt print_level (0 quiet .. 12)
+};
+
+enum class SolveStatus {
+  kSolved,               // converged to tolerance
+  kSolvedAcceptable,     // converged to the acceptable tolerance
+  kInfeasible,           // Ipopt detected local infeasibility
+  kIterationLimit,       // max_iter or max_cpu_time reached
+  kRestorationFailed,
+  kFailed,               // any other Ipopt error
+};
+const char* ToString(SolveStatus s);
+inline bool Succeeded(SolveStatus s) { return s == SolveStatus::kSolved || s == SolveStatus::kSolvedAcceptable; }
+
+// The most violated constraint row (or variable bound) at the returned point.
+struct Violation {
+  std::string constraint;   // the constraint set's name, or "bound <variable set>"
+  RowInfo row;
+  double amount = 0;        // how far outside its bounds, in the row's unit
+};
+
+struct SolveResult {
+  SolveStatus status = SolveStatus::kFailed;
+  std::string ipopt_status;  // Ipopt's own return code, for people
+  int iterations = 0;
+  double cost = 0;
+  double solve_time_s = 0;
+  Eigen::VectorXd z;         // the last iterate
+  std::optional<Violation> worst;  // the largest violation above constraint_tolerance
+  std::string Summary() const;
+};
+
+SolveResult Solve(const Problem& problem, const SolverOptions& options);
+
+// The largest bound or constraint violation of z (none above `tolerance`: empty).
+std::optional<Violation> WorstViolation(const Problem& problem, const Eigen::VectorXd& z, double tolerance);
+
+}  // namespace capsule::ocp

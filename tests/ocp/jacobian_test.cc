@@ -1,0 +1,102 @@
+// Every constraint set's Jacobian block and every cost term's gradient of the ocp
+// problems against central finite differences, at a perturbed warm start (one test that
+// walks all of them).
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "capsule/ocp/flight.h"
+#include "test_problems.h"
+
+namespace capsule::ocp {
+namespace {
+
+// Relative-absolute tolerance of the comparison: |analytic - fd| <= kTol (1 + |fd|).
+constexpr double kTol = 2e-5;
+constexpr double kStep = 1e-6;
+
+void CheckProblem(const Problem& p, const Eigen::VectorXd& z0, const std::string& label) {
+  const int n = p.num_variables();
+  const Layout& layout = p.layout();
+  int checked_sets = 0;
+  for (size_t c = 0; c < p.constraint_sets().size(); ++c) {
+    const ConstraintSet& set = *p.constraint_sets()[c];
+    const std::vector<JacobianEntry> entries = set.Structure(layout);
+    std::vector<double> values(entries.size());
+    set.Jacobian(VariableView(layout, z0.data()), values.data());
+    Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(set.size(), n);
+    for (size_t e = 0; e < entries.size(); ++e) analytic(entries[e].row, entries[e].col) += values[e];
+    Eigen::MatrixXd fd(set.size(), n);
+    Eigen::VectorXd gp(set.size()), gm(set.size());
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd zp = z0, zm = z0;
+      zp[j] += kStep;
+      zm[j] -= kStep;
+      set.Evaluate(VariableView(layout, zp.data()), gp);
+      set.Evaluate(VariableView(layout, zm.data()), gm);
+      fd.col(j) = (gp - gm) / (2 * kStep);
+    }
+    const Eigen::ArrayXXd err = (analytic - fd).array().abs() / (1 + fd.array().abs());
+    Eigen::Index r, col;
+    const double worst = err.maxCoeff(&r, &col);
+    EXPECT_LT(worst, kTol) << label << ": constraint set '" << set.name() << "' row " << r << " ("
+                           << set.Describe(static_cast<int>(r)).what << ") column " << col << ": analytic "
+                           << analytic(r, col) << " vs fd " << fd(r, col);
+    // Declared sparsity covers every nonzero of the finite differences.
+    for (int i = 0; i < set.size(); ++i) {
+      for (int j = 0; j < n; ++j) {
+        if (std::abs(fd(i, j)) > 1e-6) {
+          bool declared = false;
+          for (const auto& e : entries) declared |= e.row == i && e.col == j;
+          ASSERT_TRUE(declared) << label << ": '" << set.name() << "' row " << i << " depends on column " << j
+                                << " outside its declared sparsity";
+        }
+      }
+    }
+    ++checked_sets;
+  }
+  for (const auto& cost : p.cost_terms()) {
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
+    cost->AddGradient(VariableView(layout, z0.data()), grad);
+    double worst = 0;
+    int worst_j = 0;
+    double fd_worst = 0;
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd zp = z0, zm = z0;
+      zp[j] += kStep;
+      zm[j] -= kStep;
+      const double fd = (cost->Evaluate(VariableView(layout, zp.data())) - cost->Evaluate(VariableView(layout, zm.data()))) / (2 * kStep);
+      const double e = std::abs(grad[j] - fd) / (1 + std::abs(fd));
+      if (e > worst) worst = e, worst_j = j, fd_worst = fd;
+    }
+    // Energy sums hundreds of watts over the knots: allow for the finite difference's round-off.
+    EXPECT_LT(worst, 1e-4) << label << ": cost '" << cost->name() << "' column " << worst_j << ": analytic "
+                           << grad[worst_j] << " vs fd " << fd_worst;
+  }
+  EXPECT_GE(checked_sets, 1);
+}
+
+TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  OcpSettings s = SettingsFromRobot(robot);
+  s.time_weight_j_per_s = 3;  // include the time cost
+  FlightSpec spec;
+  spec.waypoints = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1.5, 0.3, 1.4)};
+  spec.start = dynamics::HoverState(dynamics::AerialParamsFromRobot(robot), spec.waypoints.front(), 0.3);
+  spec.nominal_duration_s = 2.0;
+  spec.knots = 6;
+  const testing::SphereObstacle sphere(Eigen::Vector3d(0.8, 1.0, 1.2), 0.4);
+  const FlightProblem fp(robot, spec, s, sphere);
+  Eigen::VectorXd z(fp.problem().num_variables());
+  fp.problem().InitialGuess(z.data());
+  // Move away from the warm start's symmetric, zero-rate point so every term is exercised.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> d(-1, 1);
+  for (int i = 0; i < z.size() - 1; ++i) z[i] += 0.05 * d(rng);
+  CheckProblem(fp.problem(), z, "flight");
+}
+
+}  // namespace
+}  // namespace capsule::ocp
