@@ -238,4 +238,51 @@ double DistanceField::Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* grad
   return d;
 }
 
+double DistanceField::SmoothDistance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const {
+  std::array<int, 3> i0{};
+  std::array<std::array<double, 4>, 3> w{}, dw{};
+  Eigen::Vector3d clamped = p_W;
+  for (int a = 0; a < 3; ++a) {
+    const double lo = (min_index_[a] + 0.5) * resolution_m_;
+    const double hi = (min_index_[a] + size_[a] - 0.5) * resolution_m_;
+    clamped[a] = std::clamp(p_W[a], lo, hi);
+    const double u = (clamped[a] - lo) / resolution_m_;
+    i0[a] = std::min(static_cast<int>(std::floor(u)), std::max(size_[a] - 2, 0));
+    const double t = size_[a] > 1 ? u - i0[a] : 0.0;
+    const double t2 = t * t, t3 = t2 * t;
+    w[a] = {(-t3 + 2 * t2 - t) / 2, (3 * t3 - 5 * t2 + 2) / 2, (-3 * t3 + 4 * t2 + t) / 2, (t3 - t2) / 2};
+    dw[a] = {(-3 * t2 + 4 * t - 1) / 2, (9 * t2 - 10 * t) / 2, (-9 * t2 + 8 * t + 1) / 2, (3 * t2 - 2 * t) / 2};
+  }
+  double d = 0;
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (int c = 0; c < 4; ++c) {
+    const int k = std::clamp(i0[2] - 1 + c, 0, size_[2] - 1);
+    for (int b = 0; b < 4; ++b) {
+      const int j = std::clamp(i0[1] - 1 + b, 0, size_[1] - 1);
+      for (int a = 0; a < 4; ++a) {
+        const int i = std::clamp(i0[0] - 1 + a, 0, size_[0] - 1);
+        const double v = AtVoxel(i, j, k);
+        d += w[0][a] * w[1][b] * w[2][c] * v;
+        g.x() += dw[0][a] * w[1][b] * w[2][c] * v;
+        g.y() += w[0][a] * dw[1][b] * w[2][c] * v;
+        g.z() += w[0][a] * w[1][b] * dw[2][c] * v;
+      }
+    }
+  }
+  g /= resolution_m_;
+  for (int a = 0; a < 3; ++a) {
+    if (size_[a] == 1) g[a] = 0;
+  }
+  if (policy_ == UnknownPolicy::kObstacle) {
+    const Eigen::Vector3d out = p_W - clamped;
+    const double n = out.norm();
+    if (n > 0) {
+      d -= n;
+      g -= out / n;
+    }
+  }
+  if (gradient_W) *gradient_W = g;
+  return d;
+}
+
 }  // namespace capsule::maps

@@ -402,6 +402,29 @@ std::optional<SurfaceId> GroundModel::SurfaceUnder(const Eigen::Vector3d& p_W, d
   return best;
 }
 
+std::array<NeighbourStep, 8> GroundModel::NeighbourSteps(SurfaceId id) const {
+  std::array<NeighbourStep, 8> out{};
+  const Surface& s = surfaces_[id.value];
+  const auto col = ColumnOf(id);
+  int n = 0;
+  for (int dj = -1; dj <= 1; ++dj) {
+    for (int di = -1; di <= 1; ++di) {
+      if (di == 0 && dj == 0) continue;
+      NeighbourStep& step = out[n++];
+      step.di = di;
+      step.dj = dj;
+      const int ii = col[0] + di, jj = col[1] + dj;
+      if (ii < 0 || jj < 0 || ii >= nx_ || jj >= ny_) continue;
+      const std::optional<std::uint32_t> m = Match(ii, jj, s.height_m);
+      if (!m) continue;
+      step.to = SurfaceId{*m};
+      step.dz_m = surfaces_[*m].height_m - s.height_m;
+      step.step_m = std::abs(step.dz_m - s.gradient_x * di * resolution_m_ - s.gradient_y * dj * resolution_m_);
+    }
+  }
+  return out;
+}
+
 NeighbourList GroundModel::Neighbours(SurfaceId id) const {
   NeighbourList out;
   const Surface& s = surfaces_[id.value];

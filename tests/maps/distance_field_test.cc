@@ -102,6 +102,42 @@ TEST(DistanceField, GradientMatchesFiniteDifferences) {
   EXPECT_LT(grad.x(), -0.9);
 }
 
+TEST(DistanceField, SmoothDistanceIsExactAtCentresAndC1) {
+  const VoxelGrid g = LoadMapFromBytes(MapToBtBytes(MakeScenario("wall", {})), "wall").grid;
+  const DistanceField f(g, UnknownPolicy::kObstacle);
+  for (int i = 120; i < 150; i += 3) {
+    for (int k = 3; k < 35; k += 4) {
+      ASSERT_NEAR(f.SmoothDistance(f.Centre(i, 100, k), nullptr), f.AtVoxel(i, 100, k), 1e-12);
+    }
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(10, 18), uy(1, 19), uz(0.3, 3.5);
+  const double h = 1e-6;
+  for (int n = 0; n < 200; ++n) {
+    const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
+    Eigen::Vector3d grad;
+    f.SmoothDistance(p, &grad);
+    for (int a = 0; a < 3; ++a) {
+      Eigen::Vector3d dp = Eigen::Vector3d::Zero();
+      dp[a] = h;
+      const double fd = (f.SmoothDistance(p + dp, nullptr) - f.SmoothDistance(p - dp, nullptr)) / (2 * h);
+      EXPECT_NEAR(grad[a], fd, 1e-5) << "at " << p.transpose();
+    }
+  }
+  // Across the plane of centres x = 13.45, where interpolation cells meet, the C1
+  // query's gradient is continuous; the trilinear one's x component jumps there, off
+  // the end of the wall (last wall voxel centre at y 16.95), where the distance is not
+  // linear in x.
+  const Eigen::Vector3d below(13.45 - 1e-9, 17.42, 1.37), above(13.45 + 1e-9, 17.42, 1.37);
+  Eigen::Vector3d g0, g1, t0, t1;
+  f.SmoothDistance(below, &g0);
+  f.SmoothDistance(above, &g1);
+  f.Distance(below, &t0);
+  f.Distance(above, &t1);
+  EXPECT_LT((g0 - g1).norm(), 1e-6);
+  EXPECT_GT((t0 - t1).norm(), 1e-3);
+}
+
 TEST(DistanceField, OutsideTheBoxIsObstacleUnderTheDefaultPolicy) {
   const VoxelGrid g = RandomGrid(4);
   const DistanceField f(g, UnknownPolicy::kObstacle);

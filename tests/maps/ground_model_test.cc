@@ -146,6 +146,18 @@ TEST(GroundModel, RoughTwoCentimetreBlocksPassEightCentimetreBlocksDoNot) {
   }
   EXPECT_EQ(a_ok, a_total) << "2-3 cm field: every cell passable";
   EXPECT_EQ(b_ok, 0) << "8 cm field: no cell passable";
+  // Per neighbour: a column next to an 8 cm tile edge sees the 8 cm rise.
+  {
+    bool saw_8cm = false;
+    for (double x = 1.005; x < 2.0 && !saw_8cm; x += 0.01) {
+      const auto id = g.SurfacesAt(x, 2.005).at(0);
+      for (const NeighbourStep& n : g.NeighbourSteps(id)) {
+        ASSERT_TRUE(n.to.has_value());
+        if (std::abs(std::abs(n.dz_m) - 0.08) < 1e-6 && std::abs(n.step_m - 0.08) < 0.002) saw_8cm = true;
+      }
+    }
+    EXPECT_TRUE(saw_8cm);
+  }
   // Steps seen where they are: at most 3 cm in field A, 8 cm in field B.
   double max_a = 0, max_b = 0;
   for (double x = 1.05; x < 2.95; x += 0.01) {

@@ -19,6 +19,14 @@
 // box of centres the point is clamped into it and, under the obstacle policy, the
 // distance from the point to the clamped point is subtracted.
 //
+// SmoothDistance() is the C1 alternative: separable cubic Catmull-Rom interpolation over
+// the 4 x 4 x 4 centres around the point (weights, with t the fraction along an axis,
+//   w_-1 = (-t^3 + 2t^2 - t)/2, w_0 = (3t^3 - 5t^2 + 2)/2,
+//   w_1 = (-3t^3 + 4t^2 + t)/2, w_2 = (t^3 - t^2)/2),
+// also exact at the centres, with a gradient continuous everywhere, also across the
+// planes of centres where trilinear cells meet (64 samples a query instead of 8).
+// Indices beyond the grid are clamped to its edge.
+//
 // Memory: 2 bytes a voxel. Queries are const and thread-safe.
 #pragma once
 
@@ -51,6 +59,8 @@ class DistanceField {
   // Trilinear signed distance at p_W [m], and its gradient (unitless) when asked.
   double Distance(const Eigen::Vector3d& p_W) const;
   double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const;
+  // Catmull-Rom (C1) signed distance at p_W [m] and its gradient when asked.
+  double SmoothDistance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const;
   // Centre of grid voxel (i, j, k) in W [m].
   Eigen::Vector3d Centre(int i, int j, int k) const;
   // Whether p_W lies in the grid box.

@@ -91,6 +91,14 @@ struct NeighbourList {
   int count = 0;
 };
 
+// One of the 8 neighbouring columns of a surface, whatever the classes.
+struct NeighbourStep {
+  int di = 0, dj = 0;            // column offset
+  std::optional<SurfaceId> to;   // its surface nearest in height within R + r, if any
+  double dz_m = 0;               // height of `to` minus the source's (0 without `to`)
+  double step_m = 0;             // abs(dz - plane rise) against the source's plane (0 without `to`)
+};
+
 struct GroundSummary {
   std::size_t columns = 0;
   std::size_t columns_with_ground = 0;
@@ -129,6 +137,8 @@ class GroundModel {
   std::optional<SurfaceId> SurfaceUnder(const Eigen::Vector3d& p_W, double max_gap_m) const;
   // Traversable 8-neighbours joined to `id` (empty when `id` is not traversable).
   NeighbourList Neighbours(SurfaceId id) const;
+  // The step to each of the 8 neighbouring columns (outside the map: no `to`).
+  std::array<NeighbourStep, 8> NeighbourSteps(SurfaceId id) const;
   // Whether a column holds any observed (free or occupied) voxel.
   bool ColumnKnown(int i, int j) const { return column_known_[static_cast<std::size_t>(j) * nx_ + i] != 0; }
 
