@@ -1,0 +1,142 @@
+// The exact reference planner: A* over the mode-augmented lattice, with the cost model
+// of cost_model.h as edge costs.
+//
+// Nodes
+//   wheel  a traversable surface of the ground model (one per column and level); the
+//          robot's centre is wheel_radius_m above the column centre's surface height.
+//   air    a voxel centre on the sub-lattice of spacing s = air_stride r (grid indices
+//          multiples of air_stride) whose exact field distance is
+//            D(c) >= R + s r sqrt(3) / 2 + r sqrt(3) / 2,
+//          R = capsule radius + half axis (the robot at any yaw, margin included). A
+//          point of an edge lies within s r sqrt(3) / 2 of an end, and a blocked cube
+//          within r sqrt(3) / 2 of its centre, so a straight edge between two air nodes
+//          keeps the robot clear (D is 1-Lipschitz).
+// Edges (implicit: generated when a node is expanded, never stored)
+//   wheel-wheel  the 8 neighbours the ground model joins, and the 8 knight moves
+//                (+-1, +-2), (+-2, +-1) when both cells the straight line crosses join
+//                both ends (16-connected); cost: rolling piece between the centres;
+//   air-air      the 26 neighbours on the sub-lattice, both ends air nodes; flying piece;
+//   take-off     from a wheel node in a sub-lattice column to the lowest air node above
+//                it, at most max_rise_m higher, when every voxel between is free with
+//                D >= min(R, height above the surface) - r; cost: take-off (fixed part
+//                plus the flying rise);
+//   landing      the reverse edge, from that air node down to the same wheel node.
+// Quiet zones make an edge invalid when any point of it comes closer to an observer
+// than the mode's d_min (cost_model.h). Costs are >= 0 and the A* heuristic
+//   h(n) = min(wheel, air objective per metre) |p_n - p_goal|
+// never overestimates, so the first time the goal is popped its cost is optimal on this
+// lattice.
+//
+// Memory: one hash-map entry for every node reached (the lattice itself is implicit).
+// Not thread-safe during a search (one Lattice per thread); the const queries are.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "capsule/maps/distance_field.h"
+#include "capsule/maps/ground_model.h"
+#include "capsule/planner/cost_model.h"
+
+namespace capsule::planner {
+
+struct LatticeOptions {
+  int air_stride = 2;        // air sub-lattice spacing in voxels
+  double max_rise_m = 1.5;   // highest take-off/landing rise from the ground pose [m]
+  bool roll = true;          // false: wheel nodes only take off (pure flight)
+  bool fly = true;           // false: no take-off edges (pure rolling)
+};
+
+// Node identifier: a wheel node is its SurfaceId value; an air node has the top bit set
+// and the grid voxel index below it.
+using NodeId = std::uint64_t;
+
+struct LatticeEdge {
+  NodeId to;
+  Mode mode;      // wheel, takeoff, air or landing
+  double cost;    // objective J of the edge
+};
+
+class Lattice {
+ public:
+  // Keeps references to ground, field and model: they must outlive the lattice.
+  Lattice(const maps::GroundModel& ground, const maps::DistanceField& field, const CostModel& model,
+          std::vector<QuietZone> quiet, const LatticeOptions& options);
+
+  const LatticeOptions& options() const { return options_; }
+  double air_clearance_m() const { return air_clearance_m_; }
+  double robot_radius_m() const { return robot_radius_m_; }
+  // min(wheel, air) objective per metre: the A* heuristic's factor.
+  double heuristic_per_metre() const;
+
+  static bool IsAir(NodeId n) { return (n >> 63) != 0; }
+  NodeId WheelNode(maps::SurfaceId id) const { return id.value; }
+  // The air node of grid voxel (i, j, k) (need not be valid).
+  NodeId AirNode(int i, int j, int k) const;
+  bool AirValid(NodeId n) const;
+  bool WheelValid(NodeId n) const;
+  // Robot centre at the node in W [m].
+  Eigen::Vector3d Position(NodeId n) const;
+  // The valid air node nearest to p_W within `radius_m`, if any.
+  std::optional<NodeId> NearestAirNode(const Eigen::Vector3d& p_W, double radius_m) const;
+  // Whether the quiet zones allow a piece a-b in mode.
+  bool Quiet(Mode mode, const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+
+  // Appends the edges leaving n.
+  void Successors(NodeId n, std::vector<LatticeEdge>* out) const;
+
+ private:
+  std::array<int, 3> AirIndex(NodeId n) const;
+  // The lowest air node above wheel node w within max_rise_m, with a free rise.
+  std::optional<NodeId> TakeoffNode(maps::SurfaceId w) const;
+  std::optional<maps::SurfaceId> JoinedIn(maps::SurfaceId from, int di, int dj) const;
+  void WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const;
+  void AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const;
+  void AddEdge(NodeId from, NodeId to, Mode mode, std::vector<LatticeEdge>* out) const;
+
+  const maps::GroundModel& ground_;
+  const maps::DistanceField& field_;
+  const CostModel& model_;
+  std::vector<QuietZone> quiet_;
+  LatticeOptions options_;
+  double resolution_m_;
+  double robot_radius_m_;     // R: capsule radius + half axis
+  double air_clearance_m_;    // node threshold on D
+};
+
+enum class SearchStatus { kSolved, kNoPath, kStopped };
+const char* ToString(SearchStatus status);
+
+struct SearchProgress {
+  std::size_t expanded = 0;
+  double lower_bound = 0;   // smallest f = g + h on the open list
+};
+
+struct SearchResult {
+  SearchStatus status = SearchStatus::kNoPath;
+  double cost = 0;                 // objective of the path
+  std::vector<NodeId> nodes;       // start .. goal
+  std::vector<Mode> edge_modes;    // nodes.size() - 1 modes
+  std::size_t expanded = 0;        // nodes taken off the open list
+  std::size_t reached = 0;         // nodes given a cost (hash-map entries)
+  std::size_t memory_bytes = 0;    // estimate of the search's peak memory
+  double time_s = 0;
+  std::string Summary() const;
+};
+
+struct SearchOptions {
+  std::function<void(const SearchProgress&)> progress;  // called every progress_every expansions
+  std::size_t progress_every = 200000;
+  std::function<bool()> stop;                           // asked with progress; true ends the search
+};
+
+// A* from start to goal (Dijkstra when use_heuristic is false).
+SearchResult ShortestPath(const Lattice& lattice, NodeId start, NodeId goal, bool use_heuristic = true,
+                          const SearchOptions& options = {});
+
+}  // namespace capsule::planner

@@ -1,0 +1,95 @@
+// A mission: a map, a robot, a start and a goal in, a Plan (plan.h) out. Resolves the
+// endpoints, builds the map models once, runs the chosen planner and prices the
+// result with the cost model.
+//
+// Endpoints (map frame W, metres):
+//   (x, y)     on the highest traversable surface of the column holding (x, y);
+//   (x, y, z)  the robot centre there: snapped to the surface under it when one lies
+//              within kSnapBelowM below the point and is traversable (rolling), else a
+//              point in the air, snapped to the nearest air-lattice node within
+//              2 air spacings.
+// Anything else (outside the map, inside an obstacle, no traversable surface where
+// rolling is required, too close to obstacles to fly) is a MissionInputError saying
+// which endpoint and why.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "capsule/maps/distance_field.h"
+#include "capsule/maps/ground_model.h"
+#include "capsule/maps/voxel_grid.h"
+#include "capsule/planner/cost_model.h"
+#include "capsule/planner/lattice.h"
+#include "capsule/planner/plan.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::planner {
+
+constexpr double kSnapBelowM = 0.5;
+
+class MissionInputError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct MissionRequest {
+  std::vector<double> start;   // 2 or 3 coordinates [m]
+  std::vector<double> goal;    // 2 or 3 coordinates [m]
+  std::vector<QuietZone> quiet;
+  std::string planner = "lattice";
+  std::optional<double> time_limit_s;   // unlimited when empty
+  LatticeOptions lattice;
+  bool compare_pure_flight = true;      // also plan take-off at start, fly, land at goal
+};
+
+struct MissionResult {
+  Plan plan;                       // status solved or no_path
+  SearchResult search;
+  std::string tried;               // what was tried (for a no_path outcome)
+  std::optional<double> pure_flight_objective;  // J of the best pure flight, when one exists
+  std::optional<SegmentCost> pure_flight_total;
+  std::string Summary() const;     // a few lines for people
+};
+
+struct Endpoint {
+  NodeId node;
+  Mode mode;                 // kWheel or kAir
+  Eigen::Vector3d p_W;       // robot centre at the snapped node
+};
+
+class MissionPlanner {
+ public:
+  // Builds the ground model and distance field of `grid` (the grid must outlive this).
+  MissionPlanner(const maps::VoxelGrid& grid, const robot::Robot& robot, std::string map_name);
+
+  const maps::GroundModel& ground() const { return ground_; }
+  const maps::DistanceField& field() const { return field_; }
+  const CostModel& model() const { return model_; }
+
+  // Throws MissionInputError naming `what` ("start" or "goal").
+  Endpoint Resolve(const std::vector<double>& coords, const Lattice& lattice, const std::string& what) const;
+
+  // Throws MissionInputError for bad endpoints or an unknown planner.
+  MissionResult Run(const MissionRequest& request,
+                    const std::function<void(const SearchProgress&)>& progress = {}) const;
+
+ private:
+  const maps::VoxelGrid& grid_;
+  maps::GroundModel ground_;
+  maps::DistanceField field_;
+  CostModel model_;
+  std::string map_name_;
+};
+
+// Turns a lattice path into plan segments (wheel runs, take-offs, flights, landings),
+// drops waypoints on straight runs (which changes no cost) and prices them.
+Plan PlanFromPath(const Lattice& lattice, const CostModel& model, const SearchResult& path);
+
+}  // namespace capsule::planner

@@ -1,0 +1,306 @@
+#include "capsule/planner/lattice.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <queue>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "capsule/maps/collision.h"
+
+namespace capsule::planner {
+
+namespace {
+constexpr NodeId kAirBit = NodeId{1} << 63;
+const double kSqrt3 = std::sqrt(3.0);
+}  // namespace
+
+Lattice::Lattice(const maps::GroundModel& ground, const maps::DistanceField& field, const CostModel& model,
+                 std::vector<QuietZone> quiet, const LatticeOptions& options)
+    : ground_(ground),
+      field_(field),
+      model_(model),
+      quiet_(std::move(quiet)),
+      options_(options),
+      resolution_m_(field.resolution_m()) {
+  if (options_.air_stride < 1) throw std::invalid_argument("lattice air_stride must be >= 1");
+  if (!(options_.max_rise_m > 0)) throw std::invalid_argument("lattice max_rise_m must be > 0");
+  const maps::RobotShape shape = maps::ShapeFromRules(ground.rules());
+  robot_radius_m_ = shape.radius_m + shape.half_length_m;
+  air_clearance_m_ = robot_radius_m_ + options_.air_stride * resolution_m_ * kSqrt3 / 2 + resolution_m_ * kSqrt3 / 2;
+}
+
+NodeId Lattice::AirNode(int i, int j, int k) const {
+  const auto& s = field_.size();
+  return kAirBit | ((static_cast<NodeId>(j) * s[0] + i) * s[2] + k);
+}
+
+std::array<int, 3> Lattice::AirIndex(NodeId n) const {
+  const auto& s = field_.size();
+  NodeId v = n & ~kAirBit;
+  const int k = static_cast<int>(v % s[2]);
+  v /= s[2];
+  const int i = static_cast<int>(v % s[0]);
+  const int j = static_cast<int>(v / s[0]);
+  return {i, j, k};
+}
+
+bool Lattice::AirValid(NodeId n) const {
+  if (!IsAir(n)) return false;
+  const auto& s = field_.size();
+  if ((n & ~kAirBit) >= static_cast<NodeId>(s[0]) * s[1] * s[2]) return false;
+  const auto [i, j, k] = AirIndex(n);
+  const int st = options_.air_stride;
+  if (i % st != 0 || j % st != 0 || k % st != 0) return false;
+  if (field_.AtVoxel(i, j, k) < air_clearance_m_) return false;
+  return true;
+}
+
+bool Lattice::WheelValid(NodeId n) const {
+  if (IsAir(n) || n >= ground_.surface_count()) return false;
+  return ground_.surface(maps::SurfaceId{static_cast<std::uint32_t>(n)}).cell_class == maps::CellClass::kTraversable;
+}
+
+Eigen::Vector3d Lattice::Position(NodeId n) const {
+  if (IsAir(n)) {
+    const auto [i, j, k] = AirIndex(n);
+    return field_.Centre(i, j, k);
+  }
+  Eigen::Vector3d p = ground_.PointOf(maps::SurfaceId{static_cast<std::uint32_t>(n)});
+  p.z() += model_.wheel_radius_m();
+  return p;
+}
+
+std::optional<NodeId> Lattice::NearestAirNode(const Eigen::Vector3d& p_W, double radius_m) const {
+  const auto& s = field_.size();
+  const auto& mi = field_.min_index();
+  const int st = options_.air_stride;
+  std::array<int, 3> c;
+  for (int a = 0; a < 3; ++a) {
+    c[a] = static_cast<int>(std::floor(p_W[a] / resolution_m_)) - mi[a];
+  }
+  const int reach = static_cast<int>(std::ceil(radius_m / resolution_m_)) + st;
+  std::optional<NodeId> best;
+  double best_d = radius_m;
+  for (int i = std::max(0, (c[0] - reach) / st * st); i <= std::min(s[0] - 1, c[0] + reach); i += st) {
+    for (int j = std::max(0, (c[1] - reach) / st * st); j <= std::min(s[1] - 1, c[1] + reach); j += st) {
+      for (int k = std::max(0, (c[2] - reach) / st * st); k <= std::min(s[2] - 1, c[2] + reach); k += st) {
+        const NodeId n = AirNode(i, j, k);
+        const double d = (field_.Centre(i, j, k) - p_W).norm();
+        if (d <= best_d && AirValid(n)) {
+          best_d = d;
+          best = n;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+double Lattice::heuristic_per_metre() const {
+  if (!options_.roll) return model_.ObjectivePerMetre(Mode::kAir);
+  if (!options_.fly) return model_.ObjectivePerMetre(Mode::kWheel);
+  return std::min(model_.ObjectivePerMetre(Mode::kWheel), model_.ObjectivePerMetre(Mode::kAir));
+}
+
+bool Lattice::Quiet(Mode mode, const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  return quiet_.empty() || model_.Quiet(mode == Mode::kWheel ? Mode::kWheel : Mode::kAir, a, b, quiet_);
+}
+
+std::optional<NodeId> Lattice::TakeoffNode(maps::SurfaceId w) const {
+  const auto col = ground_.ColumnOf(w);
+  const int st = options_.air_stride;
+  if (col[0] % st != 0 || col[1] % st != 0) return std::nullopt;
+  const double h = ground_.surface(w).height_m;
+  const double z0 = h + model_.wheel_radius_m();
+  const auto& s = field_.size();
+  const double zmin = field_.Centre(0, 0, 0).z();
+  const int k_start = std::max(0, static_cast<int>(std::floor((h - zmin) / resolution_m_)) + 1);
+  for (int k = k_start; k < s[2]; ++k) {
+    const Eigen::Vector3d c = field_.Centre(col[0], col[1], k);
+    if (c.z() - z0 > options_.max_rise_m) return std::nullopt;
+    const double d = field_.AtVoxel(col[0], col[1], k);
+    if (d <= 0 || d < std::min(robot_radius_m_, c.z() - h) - resolution_m_) return std::nullopt;
+    if (k % st == 0 && c.z() > z0) {
+      const NodeId n = AirNode(col[0], col[1], k);
+      if (AirValid(n)) return n;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<maps::SurfaceId> Lattice::JoinedIn(maps::SurfaceId from, int di, int dj) const {
+  const auto c = ground_.ColumnOf(from);
+  const maps::NeighbourList nl = ground_.Neighbours(from);
+  for (int e = 0; e < nl.count; ++e) {
+    const auto t = ground_.ColumnOf(nl.edges[e].to);
+    if (t[0] - c[0] == di && t[1] - c[1] == dj) return nl.edges[e].to;
+  }
+  return std::nullopt;
+}
+
+void Lattice::AddEdge(NodeId from, NodeId to, Mode mode, std::vector<LatticeEdge>* out) const {
+  const Eigen::Vector3d a = Position(from);
+  const Eigen::Vector3d b = Position(to);
+  if (!Quiet(mode, a, b)) return;
+  out->push_back({to, mode, model_.Objective(model_.Segment(mode, {a, b}))});
+}
+
+void Lattice::WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const {
+  const NodeId from = WheelNode(w);
+  if (options_.roll) {
+    const maps::NeighbourList nl = ground_.Neighbours(w);
+    for (int e = 0; e < nl.count; ++e) AddEdge(from, WheelNode(nl.edges[e].to), Mode::kWheel, out);
+    static constexpr int kKnight[8][2] = {{1, 2}, {-1, 2}, {1, -2}, {-1, -2}, {2, 1}, {-2, 1}, {2, -1}, {-2, -1}};
+    for (const auto& m : kKnight) {
+      const int di = m[0], dj = m[1];
+      // The two cells the straight line crosses.
+      int c1i, c1j, c2i, c2j;
+      if (std::abs(dj) == 2) {
+        c1i = 0, c1j = dj / 2, c2i = di, c2j = dj / 2;
+      } else {
+        c1i = di / 2, c1j = 0, c2i = di / 2, c2j = dj;
+      }
+      const auto s1 = JoinedIn(w, c1i, c1j);
+      const auto s2 = JoinedIn(w, c2i, c2j);
+      if (!s1 || !s2) continue;
+      const auto b1 = JoinedIn(*s1, di - c1i, dj - c1j);
+      const auto b2 = JoinedIn(*s2, di - c2i, dj - c2j);
+      if (!b1 || !b2 || !(*b1 == *b2)) continue;
+      AddEdge(from, WheelNode(*b1), Mode::kWheel, out);
+    }
+  }
+  if (options_.fly) {
+    if (const auto air = TakeoffNode(w)) AddEdge(from, *air, Mode::kTakeoff, out);
+  }
+}
+
+void Lattice::AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const {
+  const auto [i, j, k] = AirIndex(n);
+  const auto& s = field_.size();
+  const int st = options_.air_stride;
+  for (int dj = -st; dj <= st; dj += st) {
+    for (int di = -st; di <= st; di += st) {
+      for (int dk = -st; dk <= st; dk += st) {
+        if (di == 0 && dj == 0 && dk == 0) continue;
+        const int a = i + di, b = j + dj, c = k + dk;
+        if (a < 0 || b < 0 || c < 0 || a >= s[0] || b >= s[1] || c >= s[2]) continue;
+        const NodeId to = AirNode(a, b, c);
+        if (AirValid(to)) AddEdge(n, to, Mode::kAir, out);
+      }
+    }
+  }
+  // Landing: the traversable surfaces of this column whose take-off node is n.
+  if (i < ground_.nx() && j < ground_.ny()) {
+    const int count = ground_.SurfaceCount(i, j);
+    const maps::SurfaceId first = ground_.FirstSurface(i, j);
+    for (int q = 0; q < count; ++q) {
+      const maps::SurfaceId w{first.value + static_cast<std::uint32_t>(q)};
+      if (!WheelValid(WheelNode(w))) continue;
+      const auto up = TakeoffNode(w);
+      if (up && *up == n) AddEdge(n, WheelNode(w), Mode::kLanding, out);
+    }
+  }
+}
+
+void Lattice::Successors(NodeId n, std::vector<LatticeEdge>* out) const {
+  if (IsAir(n)) {
+    if (AirValid(n)) AirSuccessors(n, out);
+  } else if (WheelValid(n)) {
+    WheelSuccessors(maps::SurfaceId{static_cast<std::uint32_t>(n)}, out);
+  }
+}
+
+const char* ToString(SearchStatus status) {
+  switch (status) {
+    case SearchStatus::kSolved: return "solved";
+    case SearchStatus::kNoPath: return "no_path";
+    case SearchStatus::kStopped: return "stopped";
+  }
+  return "?";
+}
+
+std::string SearchResult::Summary() const {
+  std::ostringstream os;
+  os << "lattice search " << ToString(status) << ": cost " << cost << " J, " << nodes.size() << " nodes on the path, "
+     << expanded << " expanded, " << reached << " reached, ~" << memory_bytes / (1024.0 * 1024.0) << " MiB, "
+     << time_s << " s";
+  return os.str();
+}
+
+SearchResult ShortestPath(const Lattice& lattice, NodeId start, NodeId goal, bool use_heuristic,
+                          const SearchOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  struct Record {
+    double g;
+    NodeId parent;
+    Mode mode;
+    bool closed;
+  };
+  const Eigen::Vector3d goal_p = lattice.Position(goal);
+  // Cheapest objective per metre of any mode: an admissible heuristic factor.
+  const double per_metre = use_heuristic ? lattice.heuristic_per_metre() : 0.0;
+  auto h = [&](NodeId n) { return per_metre * (lattice.Position(n) - goal_p).norm(); };
+  std::unordered_map<NodeId, Record> rec;
+  using Entry = std::pair<double, NodeId>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  SearchResult result;
+  rec[start] = {0.0, start, Mode::kWheel, false};
+  open.push({h(start), start});
+  std::vector<LatticeEdge> edges;
+  std::size_t peak_open = 1;
+  while (!open.empty()) {
+    const auto [f, n] = open.top();
+    open.pop();
+    Record& r = rec[n];
+    if (r.closed) continue;
+    r.closed = true;
+    ++result.expanded;
+    if (n == goal) {
+      result.status = SearchStatus::kSolved;
+      result.cost = r.g;
+      break;
+    }
+    if (options.progress_every > 0 && result.expanded % options.progress_every == 0) {
+      if (options.progress) options.progress({result.expanded, f});
+      if (options.stop && options.stop()) {
+        result.status = SearchStatus::kStopped;
+        break;
+      }
+    }
+    const double g = r.g;
+    edges.clear();
+    lattice.Successors(n, &edges);
+    for (const auto& e : edges) {
+      const double ng = g + e.cost;
+      auto it = rec.find(e.to);
+      if (it == rec.end()) {
+        rec.emplace(e.to, Record{ng, n, e.mode, false});
+      } else if (it->second.closed || it->second.g <= ng) {
+        continue;
+      } else {
+        it->second = Record{ng, n, e.mode, false};
+      }
+      open.push({ng + h(e.to), e.to});
+    }
+    peak_open = std::max(peak_open, open.size());
+  }
+  result.reached = rec.size();
+  result.memory_bytes = rec.size() * (sizeof(std::pair<const NodeId, Record>) + 2 * sizeof(void*)) +
+                        rec.bucket_count() * sizeof(void*) + peak_open * sizeof(Entry);
+  if (result.status == SearchStatus::kSolved) {
+    for (NodeId n = goal;; n = rec[n].parent) {
+      result.nodes.push_back(n);
+      if (n == start) break;
+      result.edge_modes.push_back(rec[n].mode);
+    }
+    std::reverse(result.nodes.begin(), result.nodes.end());
+    std::reverse(result.edge_modes.begin(), result.edge_modes.end());
+  }
+  result.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace capsule::planner

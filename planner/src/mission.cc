@@ -1,0 +1,209 @@
+#include "capsule/planner/mission.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "capsule/maps/ground_rules.h"
+
+namespace capsule::planner {
+
+namespace {
+
+std::string Coords(const std::vector<double>& c) {
+  std::ostringstream os;
+  os << "(";
+  for (std::size_t i = 0; i < c.size(); ++i) os << (i ? ", " : "") << c[i];
+  os << ")";
+  return os.str();
+}
+
+maps::UnknownPolicy Policy(const robot::Robot& robot) { return maps::FromRobot(robot).unknown; }
+
+bool Collinear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d u = b - a, v = c - b;
+  const double nu = u.norm(), nv = v.norm();
+  if (nu == 0 || nv == 0) return true;
+  return (u / nu - v / nv).norm() < 1e-9;
+}
+
+}  // namespace
+
+MissionPlanner::MissionPlanner(const maps::VoxelGrid& grid, const robot::Robot& robot, std::string map_name)
+    : grid_(grid),
+      ground_(grid, maps::FromRobot(robot)),
+      field_(grid, Policy(robot)),
+      model_(robot),
+      map_name_(std::move(map_name)) {}
+
+Endpoint MissionPlanner::Resolve(const std::vector<double>& coords, const Lattice& lattice,
+                                 const std::string& what) const {
+  if (coords.size() != 2 && coords.size() != 3) {
+    throw MissionInputError(what + " " + Coords(coords) + ": give X,Y or X,Y,Z");
+  }
+  for (double c : coords) {
+    if (!std::isfinite(c)) throw MissionInputError(what + " " + Coords(coords) + ": not a finite coordinate");
+  }
+  const auto lo = grid_.min_m(), hi = grid_.max_m();
+  std::ostringstream box;
+  box << "[" << lo[0] << ", " << hi[0] << "] x [" << lo[1] << ", " << hi[1] << "] x [" << lo[2] << ", " << hi[2]
+      << "] m";
+  const auto col = ground_.ColumnAt(coords[0], coords[1]);
+  const bool outside = !col || (coords.size() == 3 && (coords[2] < lo[2] || coords[2] > hi[2]));
+  if (outside) throw MissionInputError(what + " " + Coords(coords) + " is outside the map " + box.str());
+  if (coords.size() == 2) {
+    const auto surfaces = ground_.SurfacesAt(coords[0], coords[1]);
+    std::string classes;
+    for (auto it = surfaces.rbegin(); it != surfaces.rend(); ++it) {
+      const maps::Surface& s = ground_.surface(*it);
+      if (s.cell_class == maps::CellClass::kTraversable) {
+        return {lattice.WheelNode(*it), Mode::kWheel, lattice.Position(lattice.WheelNode(*it))};
+      }
+      std::ostringstream c;
+      c << (classes.empty() ? "" : ", ") << maps::ToString(s.cell_class) << " at z " << s.height_m;
+      classes += c.str();
+    }
+    throw MissionInputError(what + " " + Coords(coords) + ": no traversable surface to roll on there (" +
+                            (classes.empty() ? std::string("no surface at all") : "surfaces: " + classes) + ")");
+  }
+  const Eigen::Vector3d p(coords[0], coords[1], coords[2]);
+  if (field_.Distance(p) < 0) throw MissionInputError(what + " " + Coords(coords) + " is inside an obstacle");
+  const auto under = ground_.SurfaceUnder(p, kSnapBelowM);
+  if (under && ground_.surface(*under).cell_class == maps::CellClass::kTraversable) {
+    return {lattice.WheelNode(*under), Mode::kWheel, lattice.Position(lattice.WheelNode(*under))};
+  }
+  const double spacing = lattice.options().air_stride * ground_.resolution_m();
+  if (const auto air = lattice.NearestAirNode(p, 2 * spacing)) {
+    return {*air, Mode::kAir, lattice.Position(*air)};
+  }
+  std::ostringstream os;
+  os << what << " " << Coords(coords) << ": ";
+  if (under) {
+    os << "the surface below (z " << ground_.surface(*under).height_m << ") is "
+       << maps::ToString(ground_.surface(*under).cell_class) << ", so the robot cannot roll there, and ";
+  }
+  os << "the air there is too close to obstacles to fly (clearance " << field_.Distance(p) << " m, flight needs "
+     << lattice.air_clearance_m() << " m within " << 2 * spacing << " m)";
+  throw MissionInputError(os.str());
+}
+
+Plan PlanFromPath(const Lattice& lattice, const CostModel& model, const SearchResult& path) {
+  Plan plan;
+  plan.status = path.status == SearchStatus::kSolved ? PlanStatus::kSolved : PlanStatus::kNoPath;
+  if (plan.status != PlanStatus::kSolved) return plan;
+  plan.start_W = lattice.Position(path.nodes.front());
+  plan.goal_W = lattice.Position(path.nodes.back());
+  for (std::size_t k = 0; k + 1 < path.nodes.size(); ++k) {
+    const Mode m = path.edge_modes[k];
+    const Eigen::Vector3d a = lattice.Position(path.nodes[k]);
+    const Eigen::Vector3d b = lattice.Position(path.nodes[k + 1]);
+    const bool run = m == Mode::kWheel || m == Mode::kAir;
+    if (run && !plan.segments.empty() && plan.segments.back().mode == m) {
+      auto& w = plan.segments.back().waypoints;
+      if (w.size() >= 2 && Collinear(w[w.size() - 2], w.back(), b)) {
+        w.back() = b;
+      } else {
+        w.push_back(b);
+      }
+    } else {
+      plan.segments.push_back({m, SegmentCost{}, {a, b}});
+    }
+  }
+  if (plan.segments.empty()) plan.segments.push_back({Mode::kWheel, SegmentCost{}, {plan.start_W}});
+  PriceSegments(model, &plan);
+  return plan;
+}
+
+std::string MissionResult::Summary() const {
+  std::ostringstream os;
+  os.precision(4);
+  if (plan.status != PlanStatus::kSolved) {
+    os << "no path: " << tried << "\n";
+    return os.str();
+  }
+  os << "plan (" << plan.planner << ", " << plan.planning_time_s << " s): " << plan.segments.size() << " segments, "
+     << plan.total.energy_j << " J, " << plan.total.duration_s << " s, " << plan.total.length_m << " m\n";
+  for (const auto& s : plan.segments) {
+    os << "  " << ToString(s.mode) << ": " << s.cost.energy_j << " J, " << s.cost.duration_s << " s, "
+       << s.cost.length_m << " m, from (" << s.waypoints.front().transpose() << ") to (" << s.waypoints.back().transpose()
+       << ")\n";
+  }
+  os << "energy by mode: wheel " << plan.EnergyOf(Mode::kWheel) << " J, takeoff " << plan.EnergyOf(Mode::kTakeoff)
+     << " J, air " << plan.EnergyOf(Mode::kAir) << " J, landing " << plan.EnergyOf(Mode::kLanding) << " J\n";
+  if (pure_flight_total) {
+    os << "a pure flight (take off at the start, fly, land at the goal) would cost " << pure_flight_total->energy_j
+       << " J, " << pure_flight_total->duration_s << " s (" << pure_flight_total->energy_j / plan.total.energy_j
+       << " x this plan)\n";
+  } else {
+    os << "a pure flight is not possible here\n";
+  }
+  return os.str();
+}
+
+MissionResult MissionPlanner::Run(const MissionRequest& request,
+                                  const std::function<void(const SearchProgress&)>& progress) const {
+  if (request.planner != "lattice") {
+    throw MissionInputError("unknown planner '" + request.planner + "' (known: lattice)");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const Lattice lattice(ground_, field_, model_, request.quiet, request.lattice);
+  const Endpoint start = Resolve(request.start, lattice, "start");
+  const Endpoint goal = Resolve(request.goal, lattice, "goal");
+  for (const QuietZone& z : request.quiet) {
+    for (const Endpoint* e : {&start, &goal}) {
+      if (!lattice.Quiet(e->mode, e->p_W, e->p_W)) {
+        std::ostringstream os;
+        os << (e == &start ? "start" : "goal") << " is too loud for the quiet zone at (" << z.p_W.transpose()
+           << ") limit " << z.limit_db << " dB";
+        throw MissionInputError(os.str());
+      }
+    }
+  }
+  SearchOptions so;
+  so.progress = progress;
+  std::optional<std::chrono::steady_clock::time_point> deadline;
+  if (request.time_limit_s) {
+    deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        std::chrono::duration<double>(*request.time_limit_s));
+    so.progress_every = 20000;
+    so.stop = [deadline] { return std::chrono::steady_clock::now() > *deadline; };
+  }
+  MissionResult result;
+  result.search = ShortestPath(lattice, start.node, goal.node, true, so);
+  result.plan = PlanFromPath(lattice, model_, result.search);
+  result.plan.planner = request.planner;
+  result.plan.map = map_name_;
+  result.plan.start_W = start.p_W;
+  result.plan.goal_W = goal.p_W;
+  if (result.search.status != SearchStatus::kSolved) {
+    std::ostringstream os;
+    os << (result.search.status == SearchStatus::kStopped ? "the lattice search hit the time limit" :
+                                                            "the lattice holds no path")
+       << " after expanding " << result.search.expanded << " nodes (rolling on traversable surfaces, 16-connected; "
+       << "flying through air voxels with clearance >= " << lattice.air_clearance_m() << " m; take-off/landing rises <= "
+       << request.lattice.max_rise_m << " m";
+    if (!request.quiet.empty()) os << "; " << request.quiet.size() << " quiet zone(s)";
+    os << ")";
+    result.tried = os.str();
+  }
+  result.plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (request.compare_pure_flight) {
+    LatticeOptions flight = request.lattice;
+    flight.roll = false;
+    const Lattice air_only(ground_, field_, model_, request.quiet, flight);
+    SearchOptions fo;
+    if (deadline) {
+      fo.progress_every = 20000;
+      fo.stop = so.stop;
+    }
+    const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, fo);
+    if (r.status == SearchStatus::kSolved) {
+      const Plan p = PlanFromPath(air_only, model_, r);
+      result.pure_flight_objective = p.objective;
+      result.pure_flight_total = p.total;
+    }
+  }
+  return result;
+}
+
+}  // namespace capsule::planner

@@ -1,0 +1,83 @@
+// plan.json: writer and reader round trip, pricing agreement, and errors that name the
+// file and the key.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "capsule/planner/plan.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::planner {
+namespace {
+
+Plan Example(const CostModel& m) {
+  Plan p;
+  p.status = PlanStatus::kSolved;
+  p.planner = "lattice";
+  p.planning_time_s = 0.25;
+  p.map = "x.bt";
+  p.start_W = {1, 2, 0.14};
+  p.goal_W = {5, 2, 0.14};
+  p.segments = {{Mode::kWheel, {}, {{1, 2, 0.14}, {2, 2, 0.14}}},
+                {Mode::kTakeoff, {}, {{2, 2, 0.14}, {2, 2, 1.0}}},
+                {Mode::kAir, {}, {{2, 2, 1.0}, {4, 2, 1.0}}},
+                {Mode::kLanding, {}, {{4, 2, 1.0}, {4, 2, 0.14}}},
+                {Mode::kWheel, {}, {{4, 2, 0.14}, {5, 2, 0.14}}}};
+  PriceSegments(m, &p);
+  return p;
+}
+
+TEST(PlanFile, RoundTripAndPricing) {
+  const CostModel m(robot::LoadRobot(""));
+  const Plan p = Example(m);
+  EXPECT_NEAR(p.total.length_m, 1 + 0.86 + 2 + 0.86 + 1, 1e-12);
+  EXPECT_NEAR(p.EnergyOf(Mode::kWheel), 2 * 10.4, 1e-12);
+  EXPECT_NEAR(p.EnergyOf(Mode::kAir), 2 * 480.6, 1e-12);
+  const std::string path = std::string(CAPSULE_BINARY_DIR) + "/planner_round_trip.json";
+  WritePlanFile(p, path);
+  const Plan q = ReadPlanFile(path);
+  std::remove(path.c_str());
+  ASSERT_EQ(q.segments.size(), 5u);
+  EXPECT_EQ(q.status, PlanStatus::kSolved);
+  EXPECT_EQ(q.planner, "lattice");
+  EXPECT_EQ(q.segments[1].mode, Mode::kTakeoff);
+  EXPECT_EQ(q.segments[3].mode, Mode::kLanding);
+  EXPECT_NEAR(q.total.energy_j, p.total.energy_j, 1e-9);
+  EXPECT_NEAR(q.objective, p.objective, 1e-9);
+  EXPECT_NEAR((q.segments[2].waypoints[1] - Eigen::Vector3d(4, 2, 1)).norm(), 0.0, 1e-12);
+  EXPECT_LT(PricingError(m, q), 1e-12);
+  Plan bad = q;
+  bad.segments[2].cost.energy_j *= 1.1;
+  EXPECT_NEAR(PricingError(m, bad), 0.1, 1e-9);
+}
+
+void ExpectError(const std::string& text, const std::string& fragment) {
+  try {
+    PlanFromJsonText(text, "p.json");
+    ADD_FAILURE() << "no error for " << text;
+  } catch (const PlanFileError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("p.json"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlanFile, ErrorsNameTheKey) {
+  const CostModel m(robot::LoadRobot(""));
+  const std::string good = PlanToJsonText(Example(m));
+  ExpectError("{", "not JSON");
+  ExpectError("[1]", "not an object");
+  ExpectError("{\"status\": \"maybe\"}", "'status'");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  ExpectError(replace("\"wheel\"", "\"swim\""), "segment 0 'mode'");
+  ExpectError(replace("\"energy_j\"", "\"energy\""), "no key 'energy_j'");
+  ExpectError(replace("\"waypoints\": [", "\"waypoints\": [[1, 2], "), "waypoint 0");
+  EXPECT_THROW(ReadPlanFile("/nonexistent/plan.json"), PlanFileError);
+}
+
+}  // namespace
+}  // namespace capsule::planner
