@@ -8,6 +8,7 @@
 
 #include "capsule/maps/collision.h"
 #include "capsule/maps/distance_field.h"
+#include "capsule/maps/ground_model.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/maps/scenarios.h"
 
@@ -185,6 +186,29 @@ TEST(Collision, CapsuleAgainstTheWall) {
   EXPECT_EQ(c.CheckSegment({12, 10, 3.25}, level, {16, 10, 3.25}, level).status, CollisionStatus::kFree);
   // Out through the ceiling (unknown above 4 m): collision.
   EXPECT_EQ(c.CheckPose({12, 10, 3.95}, level).status, CollisionStatus::kCollision);
+}
+
+// The default mission on incline_cliff: roll up, take off near the edge, fly down over
+// the cliff and land on the low ground: the air path is free, the landing spot rollable.
+TEST(Collision, InclineCliffMissionIsFlyable) {
+  const VoxelGrid g = LoadMapFromBytes(MapToBtBytes(MakeScenario("incline_cliff", {})), "ic").grid;
+  const GroundRules rules;
+  const DistanceField f(g, rules.unknown);
+  const CollisionChecker c(f, ShapeFromRules(rules));
+  const GroundModel ground(g, rules);
+  const Eigen::Quaterniond level = Eigen::Quaterniond::Identity();
+  const auto takeoff = ground.SurfaceUnder({10.6, 2.0, 1.2}, 0.5);
+  const auto landing = ground.SurfaceUnder({12.5, 2.0, 0.2}, 0.5);
+  ASSERT_TRUE(takeoff && landing);
+  EXPECT_EQ(ground.surface(*takeoff).cell_class, CellClass::kTraversable);
+  EXPECT_EQ(ground.surface(*landing).cell_class, CellClass::kTraversable);
+  // Lift off to 0.6 m above the platform, cross the edge, descend to 0.5 m above the
+  // low ground.
+  const Eigen::Vector3d a(10.6, 2.0, 1.6), b(11.6, 2.0, 1.6), d(12.5, 2.0, 0.5);
+  EXPECT_EQ(c.CheckSegment(a, level, b, level).status, CollisionStatus::kFree);
+  EXPECT_EQ(c.CheckSegment(b, level, d, level).status, CollisionStatus::kFree);
+  // Straight down the cliff face would hit it.
+  EXPECT_EQ(c.CheckSegment({10.8, 2.0, 1.6}, level, {10.8, 2.0, 0.5}, level).status, CollisionStatus::kCollision);
 }
 
 }  // namespace
