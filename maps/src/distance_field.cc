@@ -19,7 +19,8 @@ constexpr std::int32_t kInsideCap = 16 * 16;  // inside obstacles: down to -16 v
 // (p - q)^2 + min(f(q), cap) = min(d(p), cap).
 class LineTransform {
  public:
-  void Run(const std::int32_t* f, int n, bool boundary_sites, std::int32_t cap, std::int32_t* out) {
+  // Returns false (and leaves `out` alone) when there is no site: every result is `cap`.
+  bool Run(const std::int32_t* f, int n, bool boundary_sites, std::int32_t cap, std::int32_t* out) {
     site_.resize(n + 2);
     fval_.resize(n + 2);
     z_.resize(n + 3);
@@ -47,16 +48,14 @@ class LineTransform {
       if (f[q] < cap) add(q, f[q]);
     }
     if (boundary_sites) add(n, 0);
-    if (count == 0) {
-      std::fill(out, out + n, cap);
-      return;
-    }
+    if (count == 0) return false;
     int k = 0;
     for (int p = 0; p < n; ++p) {
       while (z_[k + 1] < p) ++k;
       const std::int64_t d = std::int64_t{p - site_[k]} * (p - site_[k]) + fval_[k];
       out[p] = static_cast<std::int32_t>(std::min<std::int64_t>(d, cap));
     }
+    return true;
   }
 
  private:
@@ -140,11 +139,15 @@ DistanceField::DistanceField(const VoxelGrid& grid, UnknownPolicy policy)
             f_in[q] = -v;
           }
         }
-        if (any_free) transform.Run(f_out.data(), n, shell_blocked, kCap, d_out.data());
-        if (any_blocked) transform.Run(f_in.data(), n, !shell_blocked, kInsideCap, d_in.data());
+        const bool out_sites = any_free && transform.Run(f_out.data(), n, shell_blocked, kCap, d_out.data());
+        const bool in_sites = any_blocked && transform.Run(f_in.data(), n, !shell_blocked, kInsideCap, d_in.data());
         for (int q = 0; q < n; ++q) {
           std::int16_t& v = slab[static_cast<std::size_t>(q) * nz + k];
-          v = static_cast<std::int16_t>(v > 0 ? d_out[q] : -d_in[q]);
+          if (v > 0) {
+            v = static_cast<std::int16_t>(out_sites ? d_out[q] : kCap);
+          } else {
+            v = static_cast<std::int16_t>(in_sites ? -d_in[q] : -kInsideCap);
+          }
         }
       }
       for (int q = 0; q < n; ++q) {
