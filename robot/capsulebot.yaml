@@ -37,7 +37,6 @@ wheels:
   # bearing (about 37 g) turn with the shaft in wheel mode.
   mass_kg: 0.13
   inertia_kg_m2: 0.0006         # estimate: carbon plates' rim at r = 0.14 m dominate
-  yaw_inertia_kg_m2: 0.0003     # estimate: half the axial moment (thin disc)
   rolling_resistance: 0.02      # estimate: narrow hard wheel rims on an indoor floor
   yaw_damping_n_m_s: 0.02       # estimate: tyre scrub of two narrow contact patches
 

@@ -35,7 +35,6 @@ void VisitFields(R& r, V&& v) {
   v("geometry.size_m", r.geometry.size_m, Range{0.01, 10});
   v("wheels.mass_kg", r.wheels.mass_kg, Range{0, 50});
   v("wheels.inertia_kg_m2", r.wheels.inertia_kg_m2, Range{1e-7, 10});
-  v("wheels.yaw_inertia_kg_m2", r.wheels.yaw_inertia_kg_m2, Range{1e-7, 10});
   v("wheels.rolling_resistance", r.wheels.rolling_resistance, Range{0, 1});
   v("wheels.yaw_damping_n_m_s", r.wheels.yaw_damping_n_m_s, Range{0, 100});
   v("rotors.max_thrust_n", r.rotors.max_thrust_n, Range{0.01, 1000});
@@ -355,6 +354,12 @@ void Validate(const Robot& r, const std::string& origin) {
       Fail(origin, "body.inertia_kg_m2",
            "inconsistent: each principal moment must not exceed the sum of the other two");
     }
+  }
+  // The body's own pitch inertia (the whole robot's less the wheels' about the COM).
+  const double axle_offset2 = g.com_offset_x_m * g.com_offset_x_m + g.rotor_height_m * g.rotor_height_m;
+  if (J[1] <= 2 * (r.wheels.inertia_kg_m2 + r.wheels.mass_kg * axle_offset2)) {
+    Fail(origin, "body.inertia_kg_m2",
+         "inconsistent: the pitch moment [1] leaves nothing for the body beyond the two wheels");
   }
   if (2 * r.wheels.mass_kg >= r.body.mass_kg) {
     Fail(origin, "wheels.mass_kg", "inconsistent: two wheels weigh as much as the whole robot");

@@ -56,6 +56,9 @@ TEST(RobotFile, InconsistentGeometryIsRejected) {
   const std::string bad = Replace(DefaultRobotYaml(), "rotor_spacing_m: 0.30", "rotor_spacing_m: 0.60");
   EXPECT_NE(ErrorOf(bad).find("'geometry.rotor_spacing_m': inconsistent"), std::string::npos)
       << ErrorOf(bad);
+  const std::string light_body = Replace(DefaultRobotYaml(), "[0.0142, 0.0107, 0.0142]", "[0.0142, 0.0010, 0.0142]");
+  EXPECT_NE(ErrorOf(light_body).find("'body.inertia_kg_m2': inconsistent"), std::string::npos)
+      << ErrorOf(light_body);
   const std::string heavy = Replace(DefaultRobotYaml(), "mass_kg: 1.8", "mass_kg: 6.0");
   EXPECT_NE(ErrorOf(heavy).find("'rotors.max_thrust_n': inconsistent"), std::string::npos)
       << ErrorOf(heavy);

@@ -33,7 +33,6 @@ struct Geometry {
 struct Wheels {
   double mass_kg = 0;              // one wheel assembly turning with the shaft
   double inertia_kg_m2 = 0;        // one wheel assembly about the axle
-  double yaw_inertia_kg_m2 = 0;    // one wheel assembly about a vertical diameter
   double rolling_resistance = 0;   // C_rr: rolling force = C_rr * normal force
   double yaw_damping_n_m_s = 0;    // tyre scrub torque per yaw rate
 };
