@@ -15,5 +15,6 @@ target_compile_definitions(bridge_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SO
 add_executable(sim_bench sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE capsule::control)
 # maps_bench also times dynamicEDT3D (Debian libdynamicedt3d-dev) on the same maps.
+find_package(octomap REQUIRED)
 find_package(dynamicEDT3D REQUIRED)
 target_link_libraries(maps_bench PRIVATE dynamicedt3d octomap octomath)
