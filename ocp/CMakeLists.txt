@@ -10,5 +10,7 @@ capsule_add_module(ocp
     src/ipopt_adapter.cc
     src/settings.cc
     src/flight.cc
+    src/wheel.cc
+    src/refine.cc
   PUBLIC_DEPS capsule::dynamics capsule::robot capsule::maps Eigen3::Eigen
-  PRIVATE_DEPS PkgConfig::IPOPT Ceres::ceres)
+  PRIVATE_DEPS PkgConfig::IPOPT Ceres::ceres nlohmann_json::nlohmann_json)

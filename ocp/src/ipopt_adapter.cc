@@ -178,6 +178,7 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   opt->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
   opt->SetNumericValue("acceptable_tol", options.acceptable_tolerance);
   opt->SetNumericValue("acceptable_constr_viol_tol", 10 * options.constraint_tolerance);
+  opt->SetIntegerValue("acceptable_iter", options.acceptable_iterations);
   opt->SetIntegerValue("max_iter", options.max_iterations);
   opt->SetNumericValue("max_cpu_time", options.max_cpu_time_s);
   opt->SetIntegerValue("print_level", options.print_level);

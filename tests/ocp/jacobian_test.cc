@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "capsule/ocp/flight.h"
+#include "capsule/ocp/wheel.h"
 #include "test_problems.h"
 
 namespace capsule::ocp {
@@ -96,6 +97,26 @@ TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) {
   std::uniform_real_distribution<double> d(-1, 1);
   for (int i = 0; i < z.size() - 1; ++i) z[i] += 0.05 * d(rng);
   CheckProblem(fp.problem(), z, "flight");
+}
+
+TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  OcpSettings s = SettingsFromRobot(robot);
+  s.time_weight_j_per_s = 3;
+  WheelSpec spec;
+  spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(2, 0.5)};
+  spec.nominal_duration_s = 5;
+  spec.knots = 6;
+  spec.slope = [](double x, double, double) { return 0.05 * x; };
+  const WheelProblem wp(robot, spec, s);
+  Eigen::VectorXd z(wp.problem().num_variables());
+  wp.problem().InitialGuess(z.data());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> d(-1, 1);
+  for (int i = 0; i < z.size() - 1; ++i) z[i] += 0.05 * d(rng);
+  // Keep the speeds away from zero, where rolling resistance's tanh(v / 0.01) is steep.
+  for (int k = 0; k < 6; ++k) z[k * 9 + dynamics::WheelIndex::kSpeed] = 0.3 + 0.1 * d(rng);
+  CheckProblem(wp.problem(), z, "wheel");
 }
 
 }  // namespace

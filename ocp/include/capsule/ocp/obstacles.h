@@ -1,6 +1,6 @@
 // What the flight problem knows of obstacles: a signed clearance d(p) (m) with its
 // gradient, smooth enough for an interior-point method. The map adapter reads the maps
-// module's trilinear distance field (continuous, piecewise smooth).
+// module's Catmull-Rom distance field (C1: value and gradient continuous).
 #pragma once
 
 #include <Eigen/Core>
@@ -20,7 +20,7 @@ class MapObstacles : public Obstacles {
  public:
   explicit MapObstacles(const maps::DistanceField& field) : field_(field) {}
   double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const override {
-    return field_.Distance(p_W, gradient_W);
+    return field_.SmoothDistance(p_W, gradient_W);
   }
 
  private:

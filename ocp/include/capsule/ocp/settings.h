@@ -9,7 +9,8 @@ namespace capsule::ocp {
 
 struct OcpSettings {
   // Discretisation: knots per second of the nominal duration, clamped to [min, max].
-  double knots_per_second = 10;
+  double knots_per_second = 10;          // flight
+  double wheel_knots_per_second = 4;     // wheels (slower motion, stiffer solve)
   int min_knots = 10;
   int max_knots = 200;
   // Flight.

@@ -18,7 +18,8 @@ namespace capsule::ocp {
 struct SolverOptions {
   double tolerance = 1e-3;               // Ipopt tol (scaled NLP error; docs/ocp.md, "Solver")
   double constraint_tolerance = 1e-6;    // Ipopt constr_viol_tol (absolute, unscaled)
-  double acceptable_tolerance = 1e-4;    // Ipopt acceptable_tol
+  double acceptable_tolerance = 1e-2;    // Ipopt acceptable_tol
+  int acceptable_iterations = 5;         // Ipopt acceptable_iter
   int max_iterations = 1000;             // Ipopt max_iter
   double max_cpu_time_s = 60;            // Ipopt max_cpu_time
   int lbfgs_memory = 20;                 // limited_memory_max_history

@@ -1,0 +1,133 @@
+// Refining a whole plan (plan.json, planner/plan.h's schema) into a trajectory, segment
+// by segment (flight.h, wheel.h), each warm-started from the plan's path at nominal
+// speed, with the segments joined continuously:
+//   wheel -> take-off: the take-off climb starts at rest where the wheels stopped, with
+//     the heading the wheels ended on, rotors vertical and thrust at the weight (the
+//     moment of lift-off after the transitional state); the onboard transition and
+//     spin-up (planning.takeoff_align_s + planning.takeoff_spinup_s) come first, as a
+//     timed hold with mode "transition";
+//   take-off -> air -> landing: each flight segment starts in the full aerial state the
+//     previous one ended in (position, velocity, attitude, rates, thrusts, tilts);
+//   landing -> wheel: the wheels start at rest where the landing touched down, with its
+//     heading.
+// The robot's centre (plan.json, trajectory.json) is the axle midpoint; the aerial
+// model's position is the COM: p_COM = p_centre - R_WB (-c_x, 0, H).
+//
+// A segment that fails stops the refinement: the result names the segment, the solver
+// status and the worst violated constraint with its time. A plan whose flight needs
+// more thrust than the rotors give fails before any solve, naming the limit.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "capsule/maps/distance_field.h"
+#include "capsule/maps/ground_model.h"
+#include "capsule/ocp/flight.h"
+#include "capsule/ocp/settings.h"
+#include "capsule/ocp/solver.h"
+#include "capsule/ocp/wheel.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::ocp {
+
+enum class SegmentMode { kWheel, kTakeoff, kAir, kLanding };
+const char* ToString(SegmentMode mode);
+inline bool IsFlight(SegmentMode m) { return m != SegmentMode::kWheel; }
+
+// plan.json as the optimiser reads it (planner/plan.h writes it).
+struct PlanSegmentInput {
+  SegmentMode mode = SegmentMode::kWheel;
+  double energy_j = 0, duration_s = 0, length_m = 0;
+  std::vector<Eigen::Vector3d> waypoints;  // robot centre in W
+};
+struct PlanInput {
+  std::string status;
+  std::vector<PlanSegmentInput> segments;
+};
+
+class PlanReadError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+// Throws PlanReadError naming `origin` and the key.
+PlanInput PlanFromJsonText(const std::string& text, const std::string& origin);
+PlanInput ReadPlan(const std::string& path);
+
+// One refined segment.
+struct RefinedSegment {
+  int index = 0;
+  SegmentMode mode = SegmentMode::kWheel;
+  double t0_s = 0;            // start of the optimised motion on the trajectory clock
+  double hold_s = 0;          // fixed hold before t0_s (the take-off's transition)
+  double duration_s = 0;
+  double predicted_energy_j = 0;  // the solved motion plus the hold
+  SolveStatus status = SolveStatus::kFailed;
+  int iterations = 0;
+  double solve_time_s = 0;
+  int variables = 0, constraints = 0;
+  std::optional<FlightKnots> flight;
+  std::optional<WheelKnots> wheel;
+  std::vector<Eigen::Vector3d> plan_waypoints;  // the plan's path (heights of wheel setpoints)
+};
+
+struct RefineFailure {
+  int segment = 0;
+  SegmentMode mode = SegmentMode::kWheel;
+  SolveStatus status = SolveStatus::kFailed;
+  std::string limit;          // the binding limit or worst violated constraint
+  std::optional<double> t_s;  // when, on the trajectory clock
+  std::string message;        // one line for people
+};
+
+struct Trajectory {
+  std::vector<RefinedSegment> segments;
+  double duration_s = 0;
+  double predicted_energy_j = 0;
+};
+
+struct RefineResult {
+  Trajectory trajectory;
+  std::optional<RefineFailure> failure;   // empty: every segment solved
+};
+
+struct RefineInputs {
+  const maps::DistanceField* field = nullptr;   // flight clearance (none: open air)
+  const maps::GroundModel* ground = nullptr;    // wheel slopes (none: flat)
+};
+
+using RefineProgress = std::function<void(const RefinedSegment&)>;
+
+RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const RefineInputs& inputs,
+                        const OcpSettings& settings, const RefineProgress& progress = nullptr);
+
+// The robot centre (axle midpoint) of an aerial state, and the COM of a centre.
+Eigen::Vector3d CentreOfAerial(const robot::Robot& robot, const dynamics::AerialState<double>& x);
+
+// One setpoint of the stream (docs/formats.md, "trajectory.json").
+struct Setpoint {
+  double t_s = 0;
+  std::string mode;                 // wheel, transition, takeoff, air, landing
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();   // robot centre in W
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  double yaw_rad = 0;
+  // wheel, transition
+  double forward_speed_mps = 0, yaw_rate_rad_s = 0;
+  // takeoff, air, landing
+  Eigen::Vector4d attitude_wxyz = Eigen::Vector4d(1, 0, 0, 0);
+  double thrust_n = 0;
+  Eigen::Vector3d body_rates_rad_s = Eigen::Vector3d::Zero();
+};
+
+// The setpoint stream at `rate_hz`, from t = 0 to the trajectory's end.
+std::vector<Setpoint> SampleSetpoints(const robot::Robot& robot, const Trajectory& trajectory, double rate_hz);
+
+// trajectory.json text (schema in docs/ocp.md).
+std::string TrajectoryToJsonText(const robot::Robot& robot, const Trajectory& trajectory, double rate_hz);
+
+}  // namespace capsule::ocp

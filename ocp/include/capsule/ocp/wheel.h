@@ -1,0 +1,72 @@
+// A wheel segment as an optimal-control problem on the wheeled inverted pendulum of
+// dynamics/wheel_model.h, by the same trapezoidal collocation with free final time as
+// flight.h (knots t_k = k T / N, defects x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0).
+//
+//   f         WheelDerivative with the slope beta_k under knot k (rotors off)
+//   path      |delta - delta_rest(beta_k)| <= max_pitch (bounds), |s_dot| <= max
+//             wheel speed, |psi_dot| <= max yaw rate, |omega_cmd_i| <= servo speed
+//             limit (bounds); servo torque |K (omega_cmd_i - alpha_i_dot)| <= tau_max
+//             (a constraint, so the model's torque clamp stays inactive);
+//             corridor: |n_k . (p_k - a_k)| <= corridor half-width, with a_k, n_k the
+//             plan polyline's point and left normal nearest the warm start's knot k
+//   boundary  x_0 fixed (at rest); at x_N the axle position is fixed, speed, yaw rate
+//             and pitch rate zero
+//   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
+//
+// The slope under each knot is taken from the ground at the warm start's position and
+// held fixed during the solve (the corridor keeps the knot within a few decimetres of
+// it; the refined path's slopes are checked afterwards by the caller).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <vector>
+
+#include "capsule/dynamics/power.h"
+#include "capsule/dynamics/wheel_model.h"
+#include "capsule/ocp/problem.h"
+#include "capsule/ocp/settings.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::ocp {
+
+// Slope along heading `yaw_rad` at (x, y) in W, uphill positive (rad).
+using SlopeFunction = std::function<double(double x_m, double y_m, double yaw_rad)>;
+
+struct WheelSpec {
+  std::vector<Eigen::Vector2d> waypoints;   // axle midpoint path (x, y) in W
+  double start_yaw_rad = 0;                 // heading at the first knot
+  double nominal_duration_s = 0;
+  int knots = 0;
+  SlopeFunction slope;                      // flat ground when empty
+};
+
+struct WheelKnots {
+  double duration_s = 0;
+  std::vector<double> t_s;
+  std::vector<double> slope_rad;
+  std::vector<dynamics::WheelState<double>> x;
+  std::vector<dynamics::WheelInput<double>> u;
+};
+
+// Pitch at rest on slope beta: sin(delta + delta_0) = M r sin(beta) / (M_b l).
+double RestPitch(const dynamics::WheelParams<double>& p, double slope_rad);
+
+class WheelProblem {
+ public:
+  WheelProblem(const robot::Robot& robot, const WheelSpec& spec, const OcpSettings& settings);
+  const Problem& problem() const { return problem_; }
+  WheelKnots Decode(const Eigen::VectorXd& z) const;
+  int knots() const { return knots_; }
+
+ private:
+  Problem problem_;
+  int knots_;
+  std::vector<double> slope_;
+  VariableHandle x_, u_, duration_;
+};
+
+double WheelEnergy(const robot::Robot& robot, const WheelKnots& knots);
+
+}  // namespace capsule::ocp

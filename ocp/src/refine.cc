@@ -1,0 +1,431 @@
+#include "capsule/ocp/refine.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "path.h"
+
+namespace capsule::ocp {
+namespace {
+
+using dynamics::AerialIndex;
+using dynamics::WheelIndex;
+
+SegmentMode ModeFromName(const std::string& name, const std::string& where) {
+  if (name == "wheel") return SegmentMode::kWheel;
+  if (name == "takeoff") return SegmentMode::kTakeoff;
+  if (name == "air") return SegmentMode::kAir;
+  if (name == "landing") return SegmentMode::kLanding;
+  throw PlanReadError(where + ": mode '" + name + "' is none of wheel, takeoff, air, landing");
+}
+
+double Number(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) throw PlanReadError(where + ": '" + key + "' is missing or not a number");
+  const double v = j[key].get<double>();
+  if (!std::isfinite(v)) throw PlanReadError(where + ": '" + key + "' is not finite");
+  return v;
+}
+
+// Offset of the COM from the robot centre in W for attitude R: -R (-c_x, 0, H).
+Eigen::Vector3d ComOffset(const robot::Robot& r, const Eigen::Vector4d& q) {
+  return -(dynamics::RotationFromQuaternion<double>(q.normalized()) *
+           Eigen::Vector3d(-r.geometry.com_offset_x_m, 0, r.geometry.rotor_height_m));
+}
+
+int KnotCount(double duration_s, double per_second, const OcpSettings& s) {
+  return std::clamp(static_cast<int>(std::lround(duration_s * per_second)) + 1, s.min_knots, s.max_knots);
+}
+
+// Arc-length-nearest height of the plan's polyline under (x, y).
+double PlanHeightAt(const std::vector<Eigen::Vector3d>& pts, double x, double y) {
+  double best = 1e300, z = pts.front()[2];
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    const Eigen::Vector2d a = pts[i].head<2>(), b = pts[i + 1].head<2>(), p(x, y);
+    const Eigen::Vector2d d = b - a;
+    const double t = d.squaredNorm() > 0 ? std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    const double dist = (a + t * d - p).norm();
+    if (dist < best) best = dist, z = pts[i][2] + t * (pts[i + 1][2] - pts[i][2]);
+  }
+  if (pts.size() == 1) z = pts.front()[2];
+  return z;
+}
+
+std::string ViolationText(const Violation& v) {
+  std::ostringstream s;
+  s << v.constraint << " (" << v.row.what << ") violated by " << v.amount;
+  return s.str();
+}
+
+}  // namespace
+
+const char* ToString(SegmentMode m) {
+  switch (m) {
+    case SegmentMode::kWheel: return "wheel";
+    case SegmentMode::kTakeoff: return "takeoff";
+    case SegmentMode::kAir: return "air";
+    case SegmentMode::kLanding: return "landing";
+  }
+  return "wheel";
+}
+
+PlanInput PlanFromJsonText(const std::string& text, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    throw PlanReadError("plan '" + origin + "': not JSON: " + e.what());
+  }
+  if (!j.is_object()) throw PlanReadError("plan '" + origin + "': not a JSON object");
+  PlanInput plan;
+  if (!j.contains("status") || !j["status"].is_string()) throw PlanReadError("plan '" + origin + "': 'status' is missing");
+  plan.status = j["status"].get<std::string>();
+  if (!j.contains("segments") || !j["segments"].is_array()) throw PlanReadError("plan '" + origin + "': 'segments' is missing or not an array");
+  for (size_t i = 0; i < j["segments"].size(); ++i) {
+    const auto& s = j["segments"][i];
+    const std::string where = "plan '" + origin + "' segment " + std::to_string(i);
+    if (!s.is_object()) throw PlanReadError(where + ": not an object");
+    PlanSegmentInput seg;
+    if (!s.contains("mode") || !s["mode"].is_string()) throw PlanReadError(where + ": 'mode' is missing");
+    seg.mode = ModeFromName(s["mode"].get<std::string>(), where);
+    seg.energy_j = Number(s, "energy_j", where);
+    seg.duration_s = Number(s, "duration_s", where);
+    seg.length_m = Number(s, "length_m", where);
+    if (!s.contains("waypoints") || !s["waypoints"].is_array() || s["waypoints"].size() < 2) {
+      throw PlanReadError(where + ": 'waypoints' must be an array of at least two [x, y, z]");
+    }
+    for (size_t w = 0; w < s["waypoints"].size(); ++w) {
+      const auto& p = s["waypoints"][w];
+      if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() || !p[2].is_number()) {
+        throw PlanReadError(where + ": waypoint " + std::to_string(w) + " is not [x, y, z]");
+      }
+      seg.waypoints.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+      if (!seg.waypoints.back().allFinite()) throw PlanReadError(where + ": waypoint " + std::to_string(w) + " is not finite");
+    }
+    plan.segments.push_back(std::move(seg));
+  }
+  if (plan.status != "solved") throw PlanReadError("plan '" + origin + "': status is '" + plan.status + "', not 'solved'");
+  if (plan.segments.empty()) throw PlanReadError("plan '" + origin + "': no segments");
+  return plan;
+}
+
+PlanInput ReadPlan(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw PlanReadError("plan '" + path + "': cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return PlanFromJsonText(ss.str(), path);
+}
+
+Eigen::Vector3d CentreOfAerial(const robot::Robot& robot, const dynamics::AerialState<double>& x) {
+  return x.segment<3>(AerialIndex::kPosition) - ComOffset(robot, x.segment<4>(AerialIndex::kQuaternion));
+}
+
+RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const RefineInputs& inputs,
+                        const OcpSettings& s, const RefineProgress& progress) {
+  RefineResult result;
+  Trajectory& traj = result.trajectory;
+  const auto aerial = dynamics::AerialParamsFromRobot(robot);
+  const auto power = dynamics::PowerParamsFromRobot(robot);
+  const double weight_n = aerial.mass_kg * aerial.gravity_mps2;
+  const double max_total_n = 2 * aerial.rotor.max_thrust_n * dynamics::VoltageScale(aerial.rotor, robot.battery.nominal_voltage_v);
+  const NoObstacles open_air;
+  std::optional<MapObstacles> map_obstacles;
+  if (inputs.field) map_obstacles.emplace(*inputs.field);
+  const Obstacles& obstacles = map_obstacles ? static_cast<const Obstacles&>(*map_obstacles) : open_air;
+
+  // A robot that cannot carry its weight fails before any solve, naming the limit.
+  for (size_t i = 0; i < plan.segments.size(); ++i) {
+    if (!IsFlight(plan.segments[i].mode) || weight_n <= max_total_n) continue;
+    std::ostringstream m;
+    m << "segment " << i << " (" << ToString(plan.segments[i].mode) << "): the robot weighs " << weight_n
+      << " N and both rotors give at most " << max_total_n << " N (rotors.max_thrust_n = " << robot.rotors.max_thrust_n
+      << " N a rotor): it cannot fly";
+    result.failure = RefineFailure{static_cast<int>(i), plan.segments[i].mode, SolveStatus::kInfeasible,
+                                   "rotors.max_thrust_n", std::nullopt, m.str()};
+    return result;
+  }
+  double clock = 0;
+  double yaw = 0;
+  std::optional<dynamics::AerialState<double>> last_air;
+  {
+    const auto& w = plan.segments.front().waypoints;
+    const Eigen::Vector3d d = w.back() - w.front();
+    if (d.head<2>().norm() > 1e-6) yaw = std::atan2(d[1], d[0]);
+  }
+  for (size_t i = 0; i < plan.segments.size(); ++i) {
+    const PlanSegmentInput& in = plan.segments[i];
+    RefinedSegment seg;
+    seg.index = static_cast<int>(i);
+    seg.mode = in.mode;
+    seg.plan_waypoints = in.waypoints;
+    SolveResult solved;
+    if (in.mode == SegmentMode::kWheel) {
+      last_air.reset();
+      WheelSpec spec;
+      for (const auto& p : in.waypoints) spec.waypoints.emplace_back(p[0], p[1]);
+      spec.start_yaw_rad = yaw;
+      const double length = in.length_m > 0 ? in.length_m : (in.waypoints.back() - in.waypoints.front()).norm();
+      spec.nominal_duration_s = std::max({1.0, in.duration_s, length / robot.planning.wheel_speed_mps});
+      spec.knots = KnotCount(spec.nominal_duration_s, s.wheel_knots_per_second, s);
+      if (inputs.ground) {
+        const maps::GroundModel& g = *inputs.ground;
+        const double r = robot.geometry.wheel_radius_m;
+        const std::vector<Eigen::Vector3d> pts = in.waypoints;
+        spec.slope = [&g, pts, r](double x, double y, double heading) {
+          const double z = PlanHeightAt(pts, x, y) - r;
+          double best = 1e300, slope = 0;
+          for (const maps::SurfaceId id : g.SurfacesAt(x, y)) {
+            const maps::Surface& sf = g.surface(id);
+            if (std::abs(sf.height_m - z) < best) {
+              best = std::abs(sf.height_m - z);
+              slope = std::atan(sf.gradient_x * std::cos(heading) + sf.gradient_y * std::sin(heading));
+            }
+          }
+          return slope;
+        };
+      }
+      const WheelProblem wp(robot, spec, s);
+      solved = Solve(wp.problem(), s.solver);
+      seg.variables = wp.problem().num_variables();
+      seg.constraints = wp.problem().num_constraints();
+      seg.wheel = wp.Decode(solved.z);
+      seg.duration_s = seg.wheel->duration_s;
+      seg.predicted_energy_j = WheelEnergy(robot, *seg.wheel);
+      yaw = seg.wheel->x.back()[WheelIndex::kYaw];
+    } else {
+      FlightSpec spec;
+      if (!last_air) {
+        dynamics::AerialState<double> x0 = dynamics::HoverState(aerial, Eigen::Vector3d::Zero(), yaw);
+        x0.segment<3>(AerialIndex::kPosition) = in.waypoints.front() + ComOffset(robot, x0.segment<4>(AerialIndex::kQuaternion));
+        last_air = x0;
+      }
+      spec.start = *last_air;
+      const Eigen::Vector3d com_offset = ComOffset(robot, dynamics::QuaternionFromYawPitchRoll(yaw, 0, 0));
+      spec.waypoints.push_back(spec.start.segment<3>(AerialIndex::kPosition));
+      for (size_t w = 1; w < in.waypoints.size(); ++w) spec.waypoints.push_back(in.waypoints[w] + com_offset);
+      const double length = (in.waypoints.back() - in.waypoints.front()).norm();
+      const double speed = in.mode == SegmentMode::kAir ? robot.planning.air_speed_mps : 0.5;
+      spec.nominal_duration_s = std::max(1.5, length / speed);
+      spec.knots = KnotCount(spec.nominal_duration_s, s.knots_per_second, s);
+      spec.clearance_from_plan = in.mode != SegmentMode::kAir;
+      if (in.mode == SegmentMode::kLanding) spec.end_vz_min_mps = -s.max_touchdown_speed_mps;
+      if (in.mode == SegmentMode::kTakeoff) {
+        seg.hold_s = robot.planning.takeoff_align_s + robot.planning.takeoff_spinup_s;
+      }
+      const FlightProblem fp(robot, spec, s, obstacles);
+      solved = Solve(fp.problem(), s.solver);
+      seg.variables = fp.problem().num_variables();
+      seg.constraints = fp.problem().num_constraints();
+      seg.flight = fp.Decode(solved.z);
+      seg.duration_s = seg.flight->duration_s;
+      const double hover_w = dynamics::AerialElectricalPower(aerial, power, dynamics::HoverState(aerial, Eigen::Vector3d::Zero()));
+      seg.predicted_energy_j = FlightEnergy(robot, *seg.flight) +
+                               (seg.hold_s > 0 ? robot.planning.takeoff_align_s * power.IdlePower() +
+                                                     robot.planning.takeoff_spinup_s * hover_w
+                                               : 0.0);
+      last_air = seg.flight->x.back();
+      yaw = dynamics::YawPitchRollFromQuaternion(last_air->segment<4>(AerialIndex::kQuaternion))[0];
+      if (in.mode == SegmentMode::kLanding) last_air.reset();
+    }
+    seg.t0_s = clock + seg.hold_s;
+    seg.status = solved.status;
+    seg.iterations = solved.iterations;
+    seg.solve_time_s = solved.solve_time_s;
+    clock = seg.t0_s + seg.duration_s;
+    if (progress) progress(seg);
+    if (!Succeeded(solved.status) || solved.worst) {
+      RefineFailure f;
+      f.segment = seg.index;
+      f.mode = seg.mode;
+      f.status = Succeeded(solved.status) ? SolveStatus::kFailed : solved.status;
+      std::ostringstream m;
+      m << "segment " << i << " (" << ToString(in.mode) << "): " << ToString(f.status) << " after " << solved.iterations
+        << " iterations";
+      if (solved.worst) {
+        f.limit = solved.worst->constraint + " (" + solved.worst->row.what + ")";
+        if (solved.worst->row.knot) {
+          const std::vector<double>& t = seg.flight ? seg.flight->t_s : seg.wheel->t_s;
+          f.t_s = seg.t0_s + t.at(*solved.worst->row.knot);
+        }
+        m << "; worst violated: " << ViolationText(*solved.worst);
+        if (f.t_s) m << " at t = " << *f.t_s << " s";
+      }
+      f.message = m.str();
+      traj.segments.push_back(std::move(seg));
+      result.failure = f;
+      return result;
+    }
+    traj.predicted_energy_j += seg.predicted_energy_j;
+    traj.segments.push_back(std::move(seg));
+  }
+  traj.duration_s = clock;
+  return result;
+}
+
+namespace {
+
+template <class State>
+State Lerp(const std::vector<double>& t, const std::vector<State>& x, double tau, size_t* piece) {
+  if (tau <= t.front()) {
+    *piece = 0;
+    return x.front();
+  }
+  if (tau >= t.back()) {
+    *piece = t.size() - 2;
+    return x.back();
+  }
+  const size_t i = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), tau) - t.begin()) - 1;
+  *piece = i;
+  const double a = (tau - t[i]) / (t[i + 1] - t[i]);
+  return x[i] + a * (x[i + 1] - x[i]);
+}
+
+Setpoint AirSetpoint(const robot::Robot& robot, const RefinedSegment& seg, double tau) {
+  size_t piece;
+  const dynamics::AerialState<double> x = Lerp(seg.flight->t_s, seg.flight->x, tau, &piece);
+  Setpoint sp;
+  sp.mode = ToString(seg.mode);
+  const Eigen::Vector4d q = x.segment<4>(AerialIndex::kQuaternion).normalized();
+  sp.attitude_wxyz = q;
+  sp.position_m = x.segment<3>(AerialIndex::kPosition) - ComOffset(robot, q);
+  sp.velocity_mps = x.segment<3>(AerialIndex::kVelocity);
+  sp.yaw_rad = dynamics::YawPitchRollFromQuaternion(q)[0];
+  sp.thrust_n = x[AerialIndex::kThrust] * std::cos(x[AerialIndex::kTilt]) +
+                x[AerialIndex::kThrust + 1] * std::cos(x[AerialIndex::kTilt + 1]);
+  sp.body_rates_rad_s = x.segment<3>(AerialIndex::kRate);
+  return sp;
+}
+
+Setpoint WheelSetpoint(const robot::Robot& robot, const RefinedSegment& seg, double tau) {
+  size_t piece;
+  const dynamics::WheelState<double> x = Lerp(seg.wheel->t_s, seg.wheel->x, tau, &piece);
+  Setpoint sp;
+  sp.mode = "wheel";
+  sp.position_m = Eigen::Vector3d(x[WheelIndex::kX], x[WheelIndex::kY],
+                                  PlanHeightAt(seg.plan_waypoints, x[WheelIndex::kX], x[WheelIndex::kY]));
+  const double slope = seg.wheel->slope_rad[piece];
+  const double yaw = x[WheelIndex::kYaw];
+  sp.velocity_mps = x[WheelIndex::kSpeed] *
+                    Eigen::Vector3d(std::cos(slope) * std::cos(yaw), std::cos(slope) * std::sin(yaw), std::sin(slope));
+  sp.yaw_rad = dynamics::WrapAngle(yaw);
+  sp.forward_speed_mps = x[WheelIndex::kSpeed];
+  sp.yaw_rate_rad_s = x[WheelIndex::kYawRate];
+  (void)robot;
+  return sp;
+}
+
+nlohmann::json Vec(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+}  // namespace
+
+std::vector<Setpoint> SampleSetpoints(const robot::Robot& robot, const Trajectory& traj, double rate_hz) {
+  std::vector<Setpoint> out;
+  if (!(rate_hz > 0)) throw std::invalid_argument("setpoint rate must be > 0 Hz");
+  const long n = static_cast<long>(std::floor(traj.duration_s * rate_hz + 1e-9));
+  size_t s = 0;
+  for (long k = 0; k <= n; ++k) {
+    const double t = k / rate_hz;
+    while (s + 1 < traj.segments.size() && t >= traj.segments[s].t0_s + traj.segments[s].duration_s) ++s;
+    const RefinedSegment& seg = traj.segments[s];
+    Setpoint sp;
+    if (t < seg.t0_s) {  // the hold before a take-off: stand still in transition
+      sp = AirSetpoint(robot, seg, 0);
+      sp.mode = "transition";
+      sp.velocity_mps.setZero();
+      sp.forward_speed_mps = sp.yaw_rate_rad_s = 0;
+    } else if (seg.flight) {
+      sp = AirSetpoint(robot, seg, t - seg.t0_s);
+    } else {
+      sp = WheelSetpoint(robot, seg, t - seg.t0_s);
+    }
+    sp.t_s = t;
+    out.push_back(sp);
+  }
+  return out;
+}
+
+std::string TrajectoryToJsonText(const robot::Robot& robot, const Trajectory& traj, double rate_hz) {
+  nlohmann::json j;
+  j["format"] = "capsule-trajectory";
+  j["version"] = 1;
+  j["robot"] = robot.name;
+  j["status"] = "solved";
+  j["predicted_energy_j"] = traj.predicted_energy_j;
+  j["duration_s"] = traj.duration_s;
+  nlohmann::json segs = nlohmann::json::array();
+  nlohmann::json switches = nlohmann::json::array();
+  for (const auto& seg : traj.segments) {
+    nlohmann::json s;
+    s["index"] = seg.index;
+    s["mode"] = ToString(seg.mode);
+    s["t0_s"] = seg.t0_s;
+    s["hold_s"] = seg.hold_s;
+    s["duration_s"] = seg.duration_s;
+    s["predicted_energy_j"] = seg.predicted_energy_j;
+    s["solver"] = {{"status", ToString(seg.status)}, {"iterations", seg.iterations}, {"solve_time_s", seg.solve_time_s},
+                   {"variables", seg.variables}, {"constraints", seg.constraints}};
+    nlohmann::json knots = nlohmann::json::array();
+    if (seg.flight) {
+      for (size_t k = 0; k < seg.flight->x.size(); ++k) {
+        const auto& x = seg.flight->x[k];
+        const auto& u = seg.flight->u[k];
+        knots.push_back({{"t_s", seg.t0_s + seg.flight->t_s[k]},
+                         {"state", {{"com_position_m", Vec(x.segment<3>(AerialIndex::kPosition))},
+                                    {"velocity_mps", Vec(x.segment<3>(AerialIndex::kVelocity))},
+                                    {"attitude_wxyz", Vec(x.segment<4>(AerialIndex::kQuaternion))},
+                                    {"body_rates_rad_s", Vec(x.segment<3>(AerialIndex::kRate))},
+                                    {"thrust_n", Vec(x.segment<2>(AerialIndex::kThrust))},
+                                    {"tilt_rad", Vec(x.segment<2>(AerialIndex::kTilt))}}},
+                         {"input", {{"motor_cmd", Vec(u.segment<2>(AerialIndex::kMotorCommand))},
+                                    {"tilt_cmd_rad", Vec(u.segment<2>(AerialIndex::kTiltCommand))}}}});
+      }
+    } else {
+      for (size_t k = 0; k < seg.wheel->x.size(); ++k) {
+        const auto& x = seg.wheel->x[k];
+        knots.push_back({{"t_s", seg.t0_s + seg.wheel->t_s[k]},
+                         {"state", {{"axle_xy_m", {x[WheelIndex::kX], x[WheelIndex::kY]}},
+                                    {"yaw_rad", x[WheelIndex::kYaw]},
+                                    {"pitch_rad", x[WheelIndex::kPitch]},
+                                    {"servo_rad", {x[WheelIndex::kServo], x[WheelIndex::kServo + 1]}},
+                                    {"speed_mps", x[WheelIndex::kSpeed]},
+                                    {"yaw_rate_rad_s", x[WheelIndex::kYawRate]},
+                                    {"pitch_rate_rad_s", x[WheelIndex::kPitchRate]},
+                                    {"slope_rad", seg.wheel->slope_rad[k]}}},
+                         {"input", {{"wheel_cmd_rad_s", Vec(seg.wheel->u[k])}}}});
+      }
+    }
+    s["knots"] = knots;
+    segs.push_back(s);
+    if (seg.hold_s > 0) switches.push_back({{"t_s", seg.t0_s - seg.hold_s}, {"to", "transition"}});
+    switches.push_back({{"t_s", seg.t0_s}, {"to", ToString(seg.mode)}});
+  }
+  j["segments"] = segs;
+  nlohmann::json items = nlohmann::json::array();
+  for (const Setpoint& sp : SampleSetpoints(robot, traj, rate_hz)) {
+    nlohmann::json it = {{"t_s", sp.t_s}, {"mode", sp.mode}, {"position_m", Vec(sp.position_m)},
+                         {"velocity_mps", Vec(sp.velocity_mps)}, {"yaw_rad", sp.yaw_rad}};
+    if (sp.mode == "wheel" || sp.mode == "transition") {
+      it["forward_speed_mps"] = sp.forward_speed_mps;
+      it["yaw_rate_rad_s"] = sp.yaw_rate_rad_s;
+    }
+    if (sp.mode != "wheel") {
+      it["attitude_wxyz"] = Vec(sp.attitude_wxyz);
+      it["thrust_n"] = sp.thrust_n;
+      it["body_rates_rad_s"] = Vec(sp.body_rates_rad_s);
+    }
+    items.push_back(it);
+  }
+  j["setpoints"] = {{"rate_hz", rate_hz}, {"items", items}};
+  j["mode_switches"] = switches;
+  return j.dump(1);
+}
+
+}  // namespace capsule::ocp

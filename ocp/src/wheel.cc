@@ -1,0 +1,214 @@
+#include "capsule/ocp/wheel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "collocation.h"
+#include "path.h"
+
+namespace capsule::ocp {
+namespace {
+
+using dynamics::WheelIndex;
+constexpr int NX = WheelIndex::kStateSize, NU = WheelIndex::kInputSize;
+using Vars = internal::KnotVariables<NX, NU>;
+
+const std::vector<std::string>& StateNames() {
+  static const std::vector<std::string> names = {"x", "y", "yaw", "pitch", "alpha_1", "alpha_2", "speed", "yaw rate", "pitch rate"};
+  return names;
+}
+
+struct WheelModel {
+  static constexpr int kStates = NX, kInputs = NU;
+  dynamics::WheelParams<double> params;
+  std::vector<double> slope_rad;
+  template <class T>
+  Eigen::Matrix<T, NX, 1> operator()(const Eigen::Matrix<T, NX, 1>& x, const Eigen::Matrix<T, NU, 1>& u, int k) const {
+    dynamics::WheelEnvironment<T> env;
+    env.slope_rad = T(slope_rad[k]);
+    return dynamics::WheelDerivative<T>(params.Cast<T>(), x, u, env);
+  }
+};
+
+struct ServoTorqueLimit {
+  static constexpr int kRows = 2;
+  dynamics::WheelParams<double> params;
+  std::vector<int> Depends() const {
+    return {WheelIndex::kSpeed, WheelIndex::kYawRate, WheelIndex::kPitchRate, NX, NX + 1};
+  }
+  template <class T>
+  void operator()(const T* z, int, T* out) const {
+    const Eigen::Matrix<T, NX, 1> x = Eigen::Map<const Eigen::Matrix<T, NX, 1>>(z);
+    const dynamics::Vec2<T> rel = dynamics::ServoRelativeSpeed<T>(params.Cast<T>(), x);
+    for (int i = 0; i < 2; ++i) out[i] = T(params.servo_gain_n_m_s) * (z[NX + i] - rel[i]);
+  }
+  void Bounds(int, int, double* lo, double* hi) const {
+    *lo = -params.servo_torque_limit_n_m;
+    *hi = params.servo_torque_limit_n_m;
+  }
+  std::string RowName(int r) const { return r == 0 ? "servo 1 torque" : "servo 2 torque"; }
+};
+
+struct Corridor {
+  static constexpr int kRows = 1;
+  std::vector<Eigen::Vector2d> point, normal;
+  double half_width_m;
+  std::vector<int> Depends() const { return {WheelIndex::kX, WheelIndex::kY}; }
+  template <class T>
+  void operator()(const T* z, int k, T* out) const {
+    out[0] = T(normal[k][0]) * (z[WheelIndex::kX] - T(point[k][0])) + T(normal[k][1]) * (z[WheelIndex::kY] - T(point[k][1]));
+  }
+  void Bounds(int, int, double* lo, double* hi) const {
+    *lo = -half_width_m;
+    *hi = half_width_m;
+  }
+  std::string RowName(int) const { return "corridor"; }
+};
+
+// dynamics::WheelElectricalPower with its kink max(tau w, 0) replaced by a softplus,
+// eps ln(1 + exp(tau w / eps)) with eps = kSoftplusW (at most eps ln 2 = 0.035 W above
+// the model, at tau w = 0): the L-BFGS iterations stall on the kink otherwise.
+constexpr double kSoftplusW = 0.05;
+
+template <class T>
+T SmoothServoPower(const dynamics::PowerParams<double>& p, const T& torque, const T& speed) {
+  using std::exp;
+  using std::log;
+  const T mech = torque * speed;
+  const T x = mech / T(kSoftplusW);
+  const T drive = x > T(30) ? mech : T(kSoftplusW) * log(T(1) + exp(x));
+  const T current = torque / T(p.servo_torque_constant_n_m_per_a);
+  return drive / T(p.servo_gear_efficiency) + current * current * T(p.servo_resistance_ohm);
+}
+
+struct WheelPower {
+  dynamics::WheelParams<double> params;
+  dynamics::PowerParams<double> power;
+  template <class T>
+  T operator()(const T* z, int) const {
+    const Eigen::Matrix<T, NX, 1> x = Eigen::Map<const Eigen::Matrix<T, NX, 1>>(z);
+    const Eigen::Matrix<T, NU, 1> u = Eigen::Map<const Eigen::Matrix<T, NU, 1>>(z + NX);
+    const dynamics::WheelParams<T> p = params.Cast<T>();
+    const dynamics::Vec2<T> tau = dynamics::ServoTorque<T>(p, x, u);
+    const dynamics::Vec2<T> rel = dynamics::ServoRelativeSpeed<T>(p, x);
+    return T(power.IdlePower()) + SmoothServoPower(power, tau[0], rel[0]) + SmoothServoPower(power, tau[1], rel[1]);
+  }
+};
+
+}  // namespace
+
+double RestPitch(const dynamics::WheelParams<double>& p, double slope_rad) {
+  const double s = p.total_mass_kg * p.wheel_radius_m * std::sin(slope_rad) / (p.body_mass_kg * p.body_com_distance_m);
+  return std::asin(std::clamp(s, -1.0, 1.0)) - p.body_com_angle_rad;
+}
+
+WheelProblem::WheelProblem(const robot::Robot& robot, const WheelSpec& spec, const OcpSettings& s) : knots_(spec.knots) {
+  using I = WheelIndex;
+  if (spec.waypoints.size() < 2) throw std::invalid_argument("wheel segment: fewer than two waypoints");
+  if (knots_ < 3) throw std::invalid_argument("wheel segment: fewer than three knots");
+  if (!(spec.nominal_duration_s > 0)) throw std::invalid_argument("wheel segment: nominal duration must be > 0");
+  const int N = knots_ - 1;
+  const dynamics::WheelParams<double> params = dynamics::WheelParamsFromRobot(robot);
+  std::vector<Eigen::Vector3d> pts;
+  for (const auto& w : spec.waypoints) pts.emplace_back(w[0], w[1], 0);
+  const PolylinePath path(pts);
+  const double T0 = spec.nominal_duration_s, L = path.length(), r = params.wheel_radius_m;
+
+  VariableSet X{"wheel states", Eigen::VectorXd(knots_ * NX), Eigen::VectorXd(knots_ * NX), Eigen::VectorXd(knots_ * NX)};
+  VariableSet U{"wheel inputs", Eigen::VectorXd(knots_ * NU), Eigen::VectorXd(knots_ * NU), Eigen::VectorXd(knots_ * NU)};
+  Corridor corridor{{}, {}, s.corridor_half_width_m};
+  slope_.resize(knots_);
+  double previous_yaw = spec.start_yaw_rad;
+  for (int k = 0; k < knots_; ++k) {
+    const double tau = static_cast<double>(k) / N;
+    const double sigma = tau * tau * (3 - 2 * tau), sigma_dot = 6 * tau * (1 - tau) / T0;
+    const double arc = sigma * L;
+    const Eigen::Vector3d p = path.At(arc), d = path.Direction(arc);
+    double yaw = k == 0 || d.head<2>().norm() < 1e-9 ? spec.start_yaw_rad : std::atan2(d[1], d[0]);
+    if (k > 0) yaw = previous_yaw + dynamics::WrapAngle(yaw - previous_yaw);  // no 2 pi jumps
+    previous_yaw = yaw;
+    slope_[k] = spec.slope ? spec.slope(p[0], p[1], yaw) : 0.0;
+    dynamics::WheelState<double> x = dynamics::WheelState<double>::Zero();
+    x[I::kX] = p[0];
+    x[I::kY] = p[1];
+    x[I::kYaw] = yaw;
+    x[I::kPitch] = RestPitch(params, slope_[k]);
+    x[I::kServo] = x[I::kServo + 1] = arc / r - x[I::kPitch];
+    x[I::kSpeed] = sigma_dot * L;
+    X.initial.segment<NX>(k * NX) = x;
+    const dynamics::Vec2<double> rel = dynamics::ServoRelativeSpeed(params, x);
+    U.initial.segment<NU>(k * NU) = rel;
+    corridor.point.push_back(p.head<2>());
+    const Eigen::Vector3d dir = d.norm() > 0 ? d : path.Direction(0);
+    corridor.normal.emplace_back(-dir[1], dir[0]);
+
+    Eigen::Matrix<double, NX, 1> lo, hi;
+    lo.setConstant(-1e4);
+    hi.setConstant(1e4);
+    const double rest = RestPitch(params, slope_[k]);
+    lo[I::kPitch] = rest - s.max_pitch_rad;
+    hi[I::kPitch] = rest + s.max_pitch_rad;
+    lo[I::kSpeed] = -s.max_wheel_speed_mps;
+    hi[I::kSpeed] = s.max_wheel_speed_mps;
+    lo[I::kYawRate] = -s.max_yaw_rate_rad_s;
+    hi[I::kYawRate] = s.max_yaw_rate_rad_s;
+    lo[I::kPitchRate] = -5;
+    hi[I::kPitchRate] = 5;
+    if (k == 0) lo = hi = x;
+    if (k == N) {
+      lo[I::kX] = hi[I::kX] = spec.waypoints.back()[0];
+      lo[I::kY] = hi[I::kY] = spec.waypoints.back()[1];
+      lo[I::kSpeed] = hi[I::kSpeed] = 0;
+      lo[I::kYawRate] = hi[I::kYawRate] = 0;
+      lo[I::kPitchRate] = hi[I::kPitchRate] = 0;
+    }
+    X.lower.segment<NX>(k * NX) = lo;
+    X.upper.segment<NX>(k * NX) = hi;
+    U.lower.segment<NU>(k * NU).setConstant(-params.servo_speed_limit_rad_s);
+    U.upper.segment<NU>(k * NU).setConstant(params.servo_speed_limit_rad_s);
+  }
+  VariableSet D{"duration", Eigen::VectorXd::Constant(1, 0.25 * T0), Eigen::VectorXd::Constant(1, 4 * T0),
+                Eigen::VectorXd::Constant(1, T0)};
+  x_ = problem_.AddVariables(std::move(X));
+  u_ = problem_.AddVariables(std::move(U));
+  duration_ = problem_.AddVariables(std::move(D));
+  const Vars v{x_, u_, duration_, N};
+  problem_.AddConstraints(std::make_unique<internal::TrapezoidDefects<WheelModel>>(WheelModel{params, slope_}, v, StateNames()));
+  problem_.AddConstraints(std::make_unique<internal::KnotConstraints<ServoTorqueLimit, NX, NU>>(
+      "servo torque", ServoTorqueLimit{params}, v, 0, N));
+  problem_.AddConstraints(std::make_unique<internal::KnotConstraints<Corridor, NX, NU>>("corridor", corridor, v, 1, N - 1));
+  problem_.AddCost(std::make_unique<internal::IntegratedPower<WheelPower, NX, NU>>(
+      WheelPower{params, dynamics::PowerParamsFromRobot(robot)}, v));
+  if (s.time_weight_j_per_s > 0) problem_.AddCost(std::make_unique<internal::TimeCost>(duration_, s.time_weight_j_per_s));
+  problem_.AddCost(std::make_unique<internal::InputRateCost>(
+      u_, NU, Eigen::VectorXd::Constant(NU, s.wheel_rate_weight_j_s2_per_rad2)));
+}
+
+WheelKnots WheelProblem::Decode(const Eigen::VectorXd& z) const {
+  const VariableView view(problem_.layout(), z.data());
+  WheelKnots out;
+  out.duration_s = view(duration_)[0];
+  out.slope_rad = slope_;
+  const auto X = view(x_), U = view(u_);
+  for (int k = 0; k < knots_; ++k) {
+    out.t_s.push_back(out.duration_s * k / (knots_ - 1));
+    out.x.push_back(X.segment<NX>(k * NX));
+    out.u.push_back(U.segment<NU>(k * NU));
+  }
+  return out;
+}
+
+double WheelEnergy(const robot::Robot& robot, const WheelKnots& knots) {
+  const auto params = dynamics::WheelParamsFromRobot(robot);
+  const auto power = dynamics::PowerParamsFromRobot(robot);
+  double e = 0;
+  for (size_t k = 0; k + 1 < knots.x.size(); ++k) {
+    const double p0 = dynamics::WheelElectricalPower(params, power, knots.x[k], knots.u[k]);
+    const double p1 = dynamics::WheelElectricalPower(params, power, knots.x[k + 1], knots.u[k + 1]);
+    e += 0.5 * (p0 + p1) * (knots.t_s[k + 1] - knots.t_s[k]);
+  }
+  return e;
+}
+
+}  // namespace capsule::ocp

@@ -1,0 +1,138 @@
+// Whole plans refined segment by segment on the shipped scenario maps: every limit at
+// every knot, continuity at the joins, clearance, the trajectory.json it writes, and a
+// robot that cannot fly failing with the binding limit named.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "capsule/maps/map_file.h"
+#include "capsule/ocp/refine.h"
+#include "test_problems.h"
+
+namespace capsule::ocp {
+namespace {
+
+using dynamics::AerialIndex;
+using dynamics::WheelIndex;
+
+struct MapData {
+  maps::LoadedMap map;
+  maps::DistanceField field;
+  maps::GroundModel ground;
+  MapData(const std::string& name, const robot::Robot& robot)
+      : map(maps::LoadMap(std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/" + name + ".bt")),
+        field(map.grid, maps::FromRobot(robot).unknown),
+        ground(map.grid, maps::FromRobot(robot)) {}
+};
+
+void CheckTrajectory(const robot::Robot& robot, const OcpSettings& s, const maps::DistanceField& field,
+                     const Trajectory& t) {
+  const double tilt_limit = robot.servos.tilt_limit_deg * M_PI / 180;
+  const auto wheel = dynamics::WheelParamsFromRobot(robot);
+  std::optional<Eigen::Vector3d> last_end;
+  bool last_was_wheel = false;
+  for (const auto& seg : t.segments) {
+    EXPECT_TRUE(Succeeded(seg.status)) << "segment " << seg.index;
+    if (seg.flight) {
+      const auto& k = *seg.flight;
+      const Eigen::Vector3d start = CentreOfAerial(robot, k.x.front());
+      // After wheels the join is in the plane (the wheel state has no height).
+      if (last_end) EXPECT_LT((start - *last_end).head(last_was_wheel ? 2 : 3).norm(), 0.02) << "join before segment " << seg.index;
+      last_was_wheel = false;
+      for (size_t i = 0; i < k.x.size(); ++i) {
+        const auto& x = k.x[i];
+        for (int j = 0; j < 2; ++j) {
+          EXPECT_LE(x[AerialIndex::kThrust + j], robot.rotors.max_thrust_n + 1e-5);
+          EXPECT_LE(std::abs(x[AerialIndex::kTilt + j]), tilt_limit + 1e-5);
+        }
+        EXPECT_LE(x.segment<3>(AerialIndex::kVelocity).norm(), s.max_air_speed_mps + 1e-4);
+        if (seg.mode == SegmentMode::kAir) {
+          Eigen::Vector3d g;
+          EXPECT_GE(field.SmoothDistance(x.segment<3>(0), &g), s.clearance_m - 1e-4) << "segment " << seg.index << " knot " << i;
+        }
+      }
+      // Between knots: the linear interpolation at 10 points an interval keeps the clearance
+      // of the cruise within 2 cm.
+      if (seg.mode == SegmentMode::kAir) {
+        for (size_t i = 0; i + 1 < k.x.size(); ++i) {
+          for (int m = 1; m < 10; ++m) {
+            const Eigen::Vector3d p = k.x[i].segment<3>(0) + m / 10.0 * (k.x[i + 1].segment<3>(0) - k.x[i].segment<3>(0));
+            EXPECT_GE(field.Distance(p), s.clearance_m - 0.02);
+          }
+        }
+      }
+      last_end = CentreOfAerial(robot, k.x.back());
+    } else {
+      const auto& k = *seg.wheel;
+      const Eigen::Vector2d start(k.x.front()[WheelIndex::kX], k.x.front()[WheelIndex::kY]);
+      if (last_end) EXPECT_LT((start - last_end->head<2>()).norm(), 0.02) << "join before segment " << seg.index;
+      for (size_t i = 0; i < k.x.size(); ++i) {
+        const auto& x = k.x[i];
+        EXPECT_LE(std::abs(x[WheelIndex::kSpeed]), s.max_wheel_speed_mps + 1e-5);
+        EXPECT_LE(std::abs(x[WheelIndex::kPitch] - RestPitch(wheel, k.slope_rad[i])), s.max_pitch_rad + 1e-5);
+        EXPECT_LE(dynamics::ServoTorque(wheel, x, k.u[i]).cwiseAbs().maxCoeff(), wheel.servo_torque_limit_n_m + 1e-5);
+      }
+      last_end = Eigen::Vector3d(k.x.back()[WheelIndex::kX], k.x.back()[WheelIndex::kY], 0);
+      last_was_wheel = true;
+    }
+  }
+}
+
+TEST(OcpRefine, InclineCliffPlan) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  const OcpSettings s = SettingsFromRobot(robot);
+  const MapData m("incline_cliff", robot);
+  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/incline_cliff.json");
+  const RefineResult r = RefinePlan(robot, plan, {&m.field, &m.ground}, s);
+  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  ASSERT_EQ(r.trajectory.segments.size(), 5u);
+  CheckTrajectory(robot, s, m.field, r.trajectory);
+  // The incline's slope reached the wheel problem: about 10 degrees in the middle of the climb.
+  const auto& w = *r.trajectory.segments[0].wheel;
+  double max_slope = 0;
+  for (double b : w.slope_rad) max_slope = std::max(max_slope, b);
+  EXPECT_NEAR(max_slope * 180 / M_PI, 10, 1.5);
+  const nlohmann::json j = nlohmann::json::parse(TrajectoryToJsonText(robot, r.trajectory, 50));
+  EXPECT_EQ(j["format"], "capsule-trajectory");
+  EXPECT_EQ(j["segments"].size(), 5u);
+  EXPECT_NEAR(j["setpoints"]["items"].size(), r.trajectory.duration_s * 50, 2);
+  EXPECT_GT(r.trajectory.predicted_energy_j, 0);
+  for (const auto& seg : r.trajectory.segments) {
+    std::printf("segment %d %-8s T %6.2f s  E %7.1f J  %3d iterations  %.2f s  (%d variables)\n", seg.index,
+                ToString(seg.mode), seg.duration_s, seg.predicted_energy_j, seg.iterations, seg.solve_time_s, seg.variables);
+  }
+}
+
+TEST(OcpRefine, TooLittleThrustFailsNamingTheLimit) {
+  robot::Robot robot = testing::DefaultRobot();
+  robot.rotors.max_thrust_n = 8.0;  // 16 N for a 17.7 N robot
+  const OcpSettings s = SettingsFromRobot(robot);
+  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/incline_cliff.json");
+  const RefineResult r = RefinePlan(robot, plan, {}, s);
+  ASSERT_TRUE(r.failure.has_value());
+  EXPECT_EQ(r.failure->segment, 1);
+  EXPECT_EQ(r.failure->status, SolveStatus::kInfeasible);
+  EXPECT_EQ(r.failure->limit, "rotors.max_thrust_n");
+  EXPECT_NE(r.failure->message.find("cannot fly"), std::string::npos) << r.failure->message;
+}
+
+TEST(OcpRefine, BadPlanFilesSayWhatIsWrong) {
+  EXPECT_THROW(PlanFromJsonText("{", "x.json"), PlanReadError);
+  try {
+    PlanFromJsonText(R"({"status":"solved","segments":[{"mode":"swim","energy_j":1,"duration_s":1,"length_m":1,"waypoints":[[0,0,0],[1,0,0]]}]})", "x.json");
+    FAIL();
+  } catch (const PlanReadError& e) {
+    EXPECT_NE(std::string(e.what()).find("segment 0: mode 'swim'"), std::string::npos) << e.what();
+  }
+  try {
+    PlanFromJsonText(R"({"status":"solved","segments":[{"mode":"air","energy_j":1,"duration_s":1,"length_m":1,"waypoints":[[0,0]]}]})", "x.json");
+    FAIL();
+  } catch (const PlanReadError& e) {
+    EXPECT_NE(std::string(e.what()).find("waypoints"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace capsule::ocp
