@@ -144,13 +144,22 @@ std::optional<maps::SurfaceId> Lattice::JoinedIn(maps::SurfaceId from, int di, i
 void Lattice::AddEdge(NodeId from, NodeId to, Mode mode, std::vector<LatticeEdge>* out) const {
   const Eigen::Vector3d a = Position(from);
   const Eigen::Vector3d b = Position(to);
+  if (mode == Mode::kWheel && !RollAllowed(a, b)) return;
   if (!Quiet(mode, a, b)) return;
   out->push_back({to, mode, model_.Objective(model_.Segment(mode, {a, b}))});
 }
 
+bool Lattice::RollAllowed(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  if (options_.roll) return true;
+  for (const auto& q : options_.roll_near) {
+    if ((a - q).norm() <= options_.roll_near_radius_m && (b - q).norm() <= options_.roll_near_radius_m) return true;
+  }
+  return false;
+}
+
 void Lattice::WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const {
   const NodeId from = WheelNode(w);
-  if (options_.roll) {
+  if (options_.roll || !options_.roll_near.empty()) {
     const maps::NeighbourList nl = ground_.Neighbours(w);
     for (int e = 0; e < nl.count; ++e) AddEdge(from, WheelNode(nl.edges[e].to), Mode::kWheel, out);
     static constexpr int kKnight[8][2] = {{1, 2}, {-1, 2}, {1, -2}, {-1, -2}, {2, 1}, {-2, 1}, {2, -1}, {-2, -1}};

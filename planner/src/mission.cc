@@ -190,6 +190,8 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
   if (request.compare_pure_flight) {
     LatticeOptions flight = request.lattice;
     flight.roll = false;
+    flight.roll_near = {start.p_W, goal.p_W};
+    flight.roll_near_radius_m = 1.5 * flight.air_stride * ground_.resolution_m();
     const Lattice air_only(ground_, field_, model_, request.quiet, flight);
     SearchOptions fo;
     if (deadline) {

@@ -1,3 +1,25 @@
 capsule_add_gtest(planner_cost_test SOURCES cost_model_test.cc DEPS capsule::planner capsule::robot LABELS planner)
 capsule_add_gtest(planner_plan_file_test SOURCES plan_file_test.cc DEPS capsule::planner capsule::robot LABELS planner)
 capsule_add_gtest(planner_lattice_test SOURCES lattice_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
+capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
+
+# The command line on the shipped maps (apps/cmd_plan.cc): exit codes 0, 2 and 3.
+if(CAPSULE_BUILD_TESTS AND TARGET capsule)
+  set(scen ${PROJECT_SOURCE_DIR}/maps/scenarios)
+  add_test(NAME planner_cli_incline COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 1,2 --goal 15,2
+    --json --out ${CMAKE_CURRENT_BINARY_DIR}/incline_plan.json)
+  set_tests_properties(planner_cli_incline PROPERTIES LABELS planner
+    PASS_REGULAR_EXPRESSION "\"status\": \"solved\"")
+  add_test(NAME planner_cli_outside COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 40,2 --goal 15,2)
+  set_tests_properties(planner_cli_outside PROPERTIES LABELS planner WILL_FAIL ON)
+  add_test(NAME planner_cli_outside_message COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 40,2 --goal 15,2)
+  set_tests_properties(planner_cli_outside_message PROPERTIES LABELS planner
+    PASS_REGULAR_EXPRESSION "start \\(40, 2\\) is outside the map")
+  add_test(NAME planner_cli_no_path COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 1,2 --goal 15,2
+    --quiet 11,2,1,60)
+  set_tests_properties(planner_cli_no_path PROPERTIES LABELS planner
+    PASS_REGULAR_EXPRESSION "no path from start to goal")
+  add_test(NAME planner_cli_bad_flag COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 1,x --goal 15,2)
+  set_tests_properties(planner_cli_bad_flag PROPERTIES LABELS planner
+    PASS_REGULAR_EXPRESSION "--start '1,x': 'x' is not a number")
+endif()

@@ -48,7 +48,11 @@ namespace capsule::planner {
 struct LatticeOptions {
   int air_stride = 2;        // air sub-lattice spacing in voxels
   double max_rise_m = 1.5;   // highest take-off/landing rise from the ground pose [m]
-  bool roll = true;          // false: wheel nodes only take off (pure flight)
+  bool roll = true;          // false: no rolling except near roll_near (pure flight)
+  // With roll false: rolling edges whose both ends lie within roll_near_radius_m of one
+  // of these points stay (to reach the air sub-lattice from a start or goal cell).
+  std::vector<Eigen::Vector3d> roll_near;
+  double roll_near_radius_m = 0;
   bool fly = true;           // false: no take-off edges (pure rolling)
 };
 
@@ -97,6 +101,7 @@ class Lattice {
   std::optional<maps::SurfaceId> JoinedIn(maps::SurfaceId from, int di, int dj) const;
   void WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const;
   void AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const;
+  bool RollAllowed(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
   void AddEdge(NodeId from, NodeId to, Mode mode, std::vector<LatticeEdge>* out) const;
 
   const maps::GroundModel& ground_;

@@ -46,7 +46,9 @@ struct MissionRequest {
   std::string planner = "lattice";
   std::optional<double> time_limit_s;   // unlimited when empty
   LatticeOptions lattice;
-  bool compare_pure_flight = true;      // also plan take-off at start, fly, land at goal
+  // Also plan a pure flight: take off at the start, fly, land at the goal (rolling only
+  // within 1.5 air spacings of them, to reach the air sub-lattice).
+  bool compare_pure_flight = true;
 };
 
 struct MissionResult {

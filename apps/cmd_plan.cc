@@ -1,0 +1,151 @@
+// capsule plan: wiring of capsule::planner (docs/planner.md).
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "capsule/maps/map_file.h"
+#include "capsule/planner/mission.h"
+#include "capsule/planner/plan.h"
+#include "command.h"
+
+namespace capsule::apps {
+namespace {
+
+struct PlanOptions {
+  std::string map;
+  std::string start, goal;
+  std::vector<std::string> quiet;
+  std::string planner = "lattice";
+  double time_limit_s = 0;
+  int air_stride = 0;
+  std::string out;
+  bool json = false;
+  RobotOptions robot;
+};
+
+std::vector<double> ParseNumbers(const std::string& text, const std::string& flag) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(x)) {
+      throw CommandError(kExitBadInput, flag + " '" + text + "': '" + item + "' is not a number");
+    }
+    v.push_back(x);
+  }
+  return v;
+}
+
+nlohmann::json Cost(const planner::SegmentCost& c) {
+  return {{"energy_j", c.energy_j}, {"duration_s", c.duration_s}, {"length_m", c.length_m}};
+}
+
+void AddPlanCommand(CLI::App& app) {
+  auto opts = std::make_shared<PlanOptions>();
+  auto* cmd = app.add_subcommand("plan", "Plan where to roll and where to fly, minimising energy (docs/planner.md)");
+  cmd->add_option("--map", opts->map, "OctoMap file (.bt or .ot)")->required();
+  cmd->add_option("--start", opts->start, "X,Y (on the highest traversable surface) or X,Y,Z [m, map frame]")->required();
+  cmd->add_option("--goal", opts->goal, "X,Y or X,Y,Z [m, map frame]")->required();
+  cmd->add_option("--quiet", opts->quiet, "X,Y,Z,LIMIT_DB: an observer where the sound level must stay below the limit (repeatable)");
+  cmd->add_option("--planner", opts->planner, "lattice (the exact reference)");
+  auto* tl = cmd->add_option("--time-limit", opts->time_limit_s, "Stop planning after this many seconds");
+  auto* st = cmd->add_option("--air-stride", opts->air_stride, "Lattice air spacing in voxels (default: about 0.2 m)");
+  cmd->add_option("--out", opts->out, "Write the plan as JSON (plan.json schema: docs/planner.md)");
+  cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
+  opts->robot.AddTo(cmd);
+  cmd->callback([opts, tl, st] {
+    const robot::Robot robot = opts->robot.Load();
+    planner::MissionRequest req;
+    req.start = ParseNumbers(opts->start, "--start");
+    req.goal = ParseNumbers(opts->goal, "--goal");
+    for (const auto& q : opts->quiet) {
+      const auto v = ParseNumbers(q, "--quiet");
+      if (v.size() != 4) throw CommandError(kExitBadInput, "--quiet '" + q + "': give X,Y,Z,LIMIT_DB");
+      req.quiet.push_back({Eigen::Vector3d(v[0], v[1], v[2]), v[3]});
+    }
+    req.planner = opts->planner;
+    if (tl->count() > 0) {
+      if (!(opts->time_limit_s > 0)) throw CommandError(kExitBadInput, "--time-limit must be > 0");
+      req.time_limit_s = opts->time_limit_s;
+    }
+    const maps::LoadedMap map = [&] {
+      try {
+        return maps::LoadMap(opts->map);
+      } catch (const maps::MapFileError& e) {
+        throw CommandError(kExitBadInput, e.what());
+      }
+    }();
+    if (st->count() > 0) {
+      if (opts->air_stride < 1) throw CommandError(kExitBadInput, "--air-stride must be >= 1");
+      req.lattice.air_stride = opts->air_stride;
+    } else {
+      req.lattice.air_stride = std::max(1, static_cast<int>(std::lround(0.2 / map.info.resolution_m)));
+    }
+    std::unique_ptr<planner::MissionPlanner> mission;
+    try {
+      mission = std::make_unique<planner::MissionPlanner>(map.grid, robot, opts->map);
+    } catch (const maps::MapFileError& e) {
+      throw CommandError(kExitBadInput, "map file '" + opts->map + "': " + e.what());
+    } catch (const std::invalid_argument& e) {
+      throw CommandError(kExitBadInput, e.what());
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    auto progress = [t0](const planner::SearchProgress& p) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::cerr << "planning: " << s << " s, " << p.expanded << " nodes expanded, cost >= " << p.lower_bound << " J\n";
+    };
+    planner::MissionResult r;
+    try {
+      r = mission->Run(req, progress);
+    } catch (const planner::MissionInputError& e) {
+      throw CommandError(kExitBadInput, e.what());
+    }
+    if (!opts->out.empty()) {
+      try {
+        planner::WritePlanFile(r.plan, opts->out);
+      } catch (const planner::PlanFileError& e) {
+        throw CommandError(kExitFailed, e.what());
+      }
+    }
+    if (opts->json) {
+      nlohmann::json segs = nlohmann::json::array();
+      for (const auto& s : r.plan.segments) {
+        nlohmann::json j = Cost(s.cost);
+        j["mode"] = planner::ToString(s.mode);
+        j["waypoints"] = s.waypoints.size();
+        segs.push_back(j);
+      }
+      nlohmann::json j = {{"status", planner::ToString(r.plan.status)},
+                          {"planner", r.plan.planner},
+                          {"planning_time_s", r.plan.planning_time_s},
+                          {"start_m", {r.plan.start_W.x(), r.plan.start_W.y(), r.plan.start_W.z()}},
+                          {"goal_m", {r.plan.goal_W.x(), r.plan.goal_W.y(), r.plan.goal_W.z()}},
+                          {"total", Cost(r.plan.total)},
+                          {"objective_j", r.plan.objective},
+                          {"segments", segs},
+                          {"expanded_nodes", r.search.expanded},
+                          {"search_memory_bytes", r.search.memory_bytes}};
+      if (r.pure_flight_total) j["pure_flight"] = Cost(*r.pure_flight_total);
+      if (r.plan.status != planner::PlanStatus::kSolved) j["tried"] = r.tried;
+      PrintJson(j);
+    } else if (r.plan.status == planner::PlanStatus::kSolved) {
+      std::cout << r.Summary();
+    }
+    if (r.plan.status != planner::PlanStatus::kSolved) {
+      throw CommandError(kExitNoSolution, "no path from start to goal: " + r.tried);
+    }
+  });
+}
+
+}  // namespace
+CAPSULE_REGISTER_COMMAND(AddPlanCommand, 40);
+}  // namespace capsule::apps
