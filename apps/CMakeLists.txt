@@ -7,20 +7,16 @@ add_executable(capsule
   cmd_robot.cc
   cmd_bridge.cc
   cmd_simulate.cc
-  sim_figures.cc
   cmd_log.cc
   cmd_map.cc
-  cmd_refine.cc
   cmd_plan.cc
 )
 target_link_libraries(capsule PRIVATE
   capsule::robot
   capsule::firmware_bridge
   capsule::control
-  capsule::report
   capsule::sysid
   capsule::maps
-  capsule::ocp
   capsule::planner
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(capsule PRIVATE -Wall -Wextra)
