@@ -34,13 +34,16 @@ namespace fb = capsule::firmware_bridge;
 // on flat ground at z = 0) behind the bridge's backend interface. Bridge modes map to
 // the onboard mode manager's references: wheel -> wheel reference (forward speed, yaw
 // rate); transition and air -> air reference (the manager goes wheel -> transition ->
-// takeoff -> air by itself; during transition the reference is where the mode began);
+// takeoff -> air by itself; until the first air setpoint the reference is where the mode
+// began, kClimbM higher while still on the ground: the take-off's climb target);
 // hold -> zero speed on the ground, the hold point in the air; land -> wheel reference
 // (the manager lands). The reported position is the robot's centre, the axle midpoint
 // (on flat ground z = wheel radius, as trajectory.json's wheel positions); the hold
 // point in the air is the centre of mass (the aerial controller's reference).
 class SimulatorBackend : public fb::VehicleBackend {
  public:
+  static constexpr double kClimbM = 0.5;  // take-off climb target above the hold point
+
   SimulatorBackend(const robot::Robot& robot, const fb::Vec3& p0)
       : terrain_(control::FlatTerrain(0.0)), sim_(robot, terrain_, Initial(p0)) {
     hold_ = sim_.ComPosition_W();
@@ -107,7 +110,8 @@ class SimulatorBackend : public fb::VehicleBackend {
       case fb::VehicleMode::kAir:
         ref.locomotion = control::Locomotion::kAir;
         ref.air.p_W = air_setpoint ? control::Vec3<double>(setpoint_.p_WB[0], setpoint_.p_WB[1], setpoint_.p_WB[2])
-                                   : hold_;
+                      : sim_.airborne() ? hold_
+                                        : control::Vec3<double>(hold_[0], hold_[1], hold_[2] + kClimbM);
         if (air_setpoint) {
           ref.air.v_W = control::Vec3<double>(setpoint_.v_WB_W[0], setpoint_.v_WB_W[1], setpoint_.v_WB_W[2]);
           ref.air.yaw_rad = setpoint_.yaw_rad;

@@ -198,7 +198,8 @@ void VehicleEndpoint::Periodic(double now) {
     streaming_ = false;
     engaged_ = false;
     const bool air = st.mode == VehicleMode::kAir;
-    backend_.SetMode(air ? VehicleMode::kLand : VehicleMode::kHold);
+    commanded_ = air ? VehicleMode::kLand : VehicleMode::kHold;
+    backend_.SetMode(commanded_);
     ++stats_.failsafes;
     Status(mav::kSeverityWarning, air ? "setpoints stopped: landing" : "setpoints stopped: holding");
   }
@@ -238,12 +239,16 @@ void VehicleEndpoint::Play(double now) {
     }
     s.q_WB = {std::cos(s.yaw_rad / 2), 0, 0, std::sin(s.yaw_rad / 2)};
     const VehicleMode mode = ModeFor(s.mode);
-    if (backend_.State().mode != mode && !backend_.SetMode(mode)) {
-      playing_ = false;
-      backend_.SetMode(VehicleMode::kHold);
-      Status(mav::kSeverityError, std::string("mission: mode ") + ToString(mode) + " refused at item " +
-                                      std::to_string(i));
-      return;
+    if (commanded_ != mode) {
+      if (!backend_.SetMode(mode)) {
+        playing_ = false;
+        commanded_ = VehicleMode::kHold;
+        backend_.SetMode(commanded_);
+        Status(mav::kSeverityError, std::string("mission: mode ") + ToString(mode) +
+                                        " refused at item " + std::to_string(i));
+        return;
+      }
+      commanded_ = mode;
     }
     backend_.Track(s);
   }
@@ -253,7 +258,8 @@ void VehicleEndpoint::Play(double now) {
   if (play_index_ >= n && now - play_start_s_ >= mission_[n - 1].param1 - t0 + last_interval) {
     playing_ = false;
     ++stats_.missions_flown;
-    backend_.SetMode(VehicleMode::kHold);
+    commanded_ = VehicleMode::kHold;
+    backend_.SetMode(commanded_);
     Status(mav::kSeverityInfo, "mission flown: holding");
   }
 }
@@ -344,11 +350,15 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
     const bool flag = (static_cast<uint32_t>(c.param1) & mav::kModeFlagCustomModeEnabled) != 0;
     if (!flag || !IsValidVehicleMode(custom) || static_cast<float>(custom) != c.param2) {
       ack.result = mav::kResultDenied;
-    } else if (backend_.State().mode == static_cast<VehicleMode>(custom)) {
+    } else if (commanded_ == static_cast<VehicleMode>(custom) &&
+               backend_.State().mode == commanded_) {
       ack.result = mav::kResultAccepted;  // already there (or a retransmitted command)
       engaged_ = true;
     } else if (backend_.SetMode(static_cast<VehicleMode>(custom))) {
+      // Given to the backend even when its state shows the mode already (a simulator
+      // may get there by itself): the backend then takes the new mode's setpoints.
       ack.result = mav::kResultAccepted;
+      commanded_ = static_cast<VehicleMode>(custom);
       engaged_ = true;
       streaming_ = false;
       Status(mav::kSeverityInfo, std::string("mode ") + ToString(static_cast<VehicleMode>(custom)));

@@ -132,6 +132,7 @@ class VehicleEndpoint {
   double next_heartbeat_s_ = 0, next_telemetry_s_ = 0, last_step_s_ = 0;
   double last_setpoint_s_ = 0;
   bool engaged_ = false;         // a mode command was accepted: setpoints are followed
+  VehicleMode commanded_ = VehicleMode::kWheel;  // the last mode given to the backend
   bool streaming_ = false;       // setpoints have come since the last mode change
   Setpoint setpoint_;
   std::vector<MissionItemInt> mission_;
