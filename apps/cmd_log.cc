@@ -264,16 +264,23 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
     throw CommandError(kExitBadInput, e.what());
   }
   if (fit.status == sysid::FitStatus::kNotEnoughData) throw CommandError(kExitFailed, fit.summary);
+  // One comment a key; an array key (body.inertia_kg_m2[i]) lists its entries' sigmas.
+  std::map<std::string, std::vector<const sysid::FitParameter*>> by_key;
+  for (const auto& p : fit.parameters) by_key[p.key.substr(0, p.key.find('['))].push_back(&p);
   std::map<std::string, std::string> comments;
-  for (const auto& p : fit.parameters) {
+  for (const auto& [key, entries] : by_key) {
     std::ostringstream c;
-    c << std::setprecision(4);
-    if (p.identifiable) {
-      c << "fitted by capsule fit from " << log_path << ": +- " << p.sigma << " (1 sigma)";
-    } else {
-      c << "prior kept: not identifiable from " << log_path;
+    c << std::setprecision(3) << "capsule fit from " << log_path << ": ";
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      if (i) c << ", ";
+      if (entries[i]->identifiable) {
+        c << "+- " << entries[i]->sigma;
+      } else {
+        c << "not identifiable, prior kept";
+      }
     }
-    comments[p.key.substr(0, p.key.find('['))] += (comments.count(p.key.substr(0, p.key.find('['))) ? "; " : "") + c.str();
+    if (entries.front()->identifiable || entries.size() > 1) c << " (1 sigma)";
+    comments[key] = c.str();
   }
   if (fit.status == sysid::FitStatus::kConverged) {
     std::ofstream out(out_path);
@@ -305,14 +312,19 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
                {"parameters", params},
                {"prediction_error", {{"prior", error_json(fit.prior_error)}, {"fitted", error_json(fit.fitted_error)}}}});
   } else {
-    std::cout << std::left << std::setw(32) << "parameter" << std::right << std::setw(13) << "prior" << std::setw(13)
-              << "estimate" << std::setw(13) << "1-sigma" << "\n";
+    auto cell = [](double v) {
+      std::ostringstream os;
+      os << std::setprecision(5) << v;
+      return os.str();
+    };
+    std::cout << std::left << std::setw(32) << "parameter" << std::right << std::setw(12) << "prior" << std::setw(12)
+              << "estimate" << std::setw(12) << "1-sigma" << "\n";
     for (const auto& p : fit.parameters) {
-      std::cout << std::left << std::setw(32) << p.key << std::right << std::setw(13) << Num(p.prior);
+      std::cout << std::left << std::setw(32) << p.key << std::right << std::setw(12) << cell(p.prior);
       if (p.identifiable) {
-        std::cout << std::setw(13) << Num(p.estimate) << std::setw(13) << Num(p.sigma) << "\n";
+        std::cout << std::setw(12) << cell(p.estimate) << std::setw(12) << cell(p.sigma) << "\n";
       } else {
-        std::cout << "   not identifiable from this log\n";
+        std::cout << "  not identifiable from this log\n";
       }
     }
     std::cout << "IMU delay " << fit.imu_delay_s * 1e3 << " ms, accelerometer bias (" << fit.accel_bias_mps2[0] << ", "

@@ -1,8 +1,9 @@
 # Benchmark programs. Each prints a table; bench/run runs them all.
 # Each module's benchmarks add their own lines below.
-# sysid: ULog parsing throughput on the shared logs, flight-log CSV reading.
+# sysid: ULog parsing throughput on the shared logs, flight-log CSV reading, fit time.
 add_executable(sysid_bench sysid_bench.cc)
-target_link_libraries(sysid_bench PRIVATE capsule::logs benchmark::benchmark)
+target_include_directories(sysid_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/sysid)
+target_link_libraries(sysid_bench PRIVATE capsule::sysid capsule::dynamics benchmark::benchmark)
 # maps: load, ground model, distance field and peak memory on hills of 50/100/200 m.
 add_executable(maps_bench maps_bench.cc)
 target_link_libraries(maps_bench PRIVATE capsule::maps)

@@ -1,7 +1,8 @@
 // sysid benchmarks: ULog parsing throughput on the shared PX4 logs (from memory, so disk
-// speed is left out), the PX4 -> LogSeries mapping, and the flight-log CSV reader on a
-// 10-minute 400 Hz log. Google Benchmark prints the table; bytes_per_second is the
-// throughput. The shared logs come from $CAPSULE_SHARED_DATA/logs (skipped without it).
+// speed is left out), the PX4 -> LogSeries mapping, the flight-log CSV reader on a
+// 10-minute 400 Hz log, and the aerial fit on a simulated 10-minute 400 Hz log (one core).
+// Google Benchmark prints the table; bytes_per_second is the throughput. The shared logs
+// come from $CAPSULE_SHARED_DATA/logs (skipped without it).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -14,9 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "capsule/sysid/aerial_fit.h"
 #include "capsule/sysid/flight_csv.h"
 #include "capsule/sysid/px4_log_series.h"
 #include "capsule/sysid/ulog.h"
+#include "simulated_log.h"
 
 namespace {
 
@@ -65,6 +68,18 @@ void BM_ParseFlightCsv(benchmark::State& state) {
   state.counters["rows"] = 240000;
 }
 
+void BM_FitAerial10Min(benchmark::State& state) {
+  capsule::sysid::testing::SimOptions o;
+  o.duration_s = 600.0;
+  const auto log = capsule::sysid::testing::Simulate(capsule::sysid::testing::Truth(), o);
+  const auto prior = capsule::robot::LoadRobot("");
+  for (auto _ : state) {
+    auto fit = capsule::sysid::FitAerial(log, prior);
+    benchmark::DoNotOptimize(fit);
+    state.counters["samples"] = static_cast<double>(fit.fitted_error.samples);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -87,6 +102,7 @@ int main(int argc, char** argv) {
     }
   }
   benchmark::RegisterBenchmark("ParseFlightCsv/10min_400Hz", BM_ParseFlightCsv)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("FitAerial/10min_400Hz", BM_FitAerial10Min)->Unit(benchmark::kMillisecond)->Iterations(1);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

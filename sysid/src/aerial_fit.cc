@@ -368,9 +368,7 @@ class Problem {
   // the covariance is rank-deficient.
   bool Covariance(std::array<double, kParamCount>* var) {
     ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.min_reciprocal_condition_number = 1e-12;
-    co.null_space_rank = 0;
+    co.algorithm_type = ceres::SPARSE_QR;  // fails on a rank-deficient Jacobian
     ceres::Covariance cov(co);
     std::vector<std::pair<const double*, const double*>> blocks;
     for (int j = 0; j < kParamCount; ++j) {
@@ -425,8 +423,12 @@ Fixed MakeFixed(const Prepared& p, const robot::Robot& prior) {
 // squares treats the residuals as independent; with correlated ones the variances are
 // this many times larger.
 double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<double, kParamCount>& values,
-                       const std::array<double, 3>& bias) {
-  const Residuals r = Evaluate(p, fixed, values, bias);
+                       const std::array<double, 3>& bias, std::size_t stride) {
+  Residuals r = Evaluate(p, fixed, values, bias);
+  // The samples the fit used (every stride-th).
+  std::size_t used = 0;
+  for (std::size_t k = 0; k < r.r.size(); k += stride) r.r[used++] = r.r[k];
+  r.r.resize(used);
   const std::size_t n = r.r.size();
   double worst = 1.0;
   for (int c = 0; c < 6; ++c) {
@@ -492,17 +494,22 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   };
   int delay = 0;
   double tau = prior.rotors.time_constant_s;
+  // The searches solve on every search_stride-th sample (about 4000 of them), the final
+  // fit on at most about 50000 (beyond that, longer logs add little: neighbouring
+  // residuals are correlated through the gyro derivative).
+  const std::size_t search_stride = std::max<std::size_t>(4, p.samples.size() / 4000);
+  const std::size_t final_stride = std::max<std::size_t>(1, p.samples.size() / 50000);
   const int max_delay = static_cast<int>(std::floor(options.max_sensor_delay_s * options.rate_hz + 1e-9));
   // Golden-section search of the solved cost over log(tau) in [2 ms, 200 ms] at IMU
   // delay d; returns the cost at the best tau.
   auto search_tau = [&](int d, double* best_tau) {
     Prepared q = Prepare(shifted(d), prior, options);
-    auto cost = [&](double log_t) { return mean_cost(q, std::exp(log_t), 4); };
+    auto cost = [&](double log_t) { return mean_cost(q, std::exp(log_t), search_stride); };
     double lo = std::log(0.002), hi = std::log(0.2);
     const double g = (std::sqrt(5.0) - 1.0) / 2.0;
     double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
     double c1 = cost(x1), c2 = cost(x2);
-    for (int it = 0; it < 14; ++it) {
+    for (int it = 0; it < 11; ++it) {
       if (c1 < c2) {
         hi = x2;
         x2 = x1;
@@ -536,7 +543,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     double best = 1e300;
     for (int d = 0; d <= max_delay; ++d) {
       Prepared q = Prepare(shifted(d), prior, options);
-      const double c = mean_cost(q, tau, 4);
+      const double c = mean_cost(q, tau, search_stride);
       if (c >= best) break;
       best = c;
       delay = d;
@@ -551,7 +558,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     // correlation time below.
     const double h = 0.05 * tau;
     const double n_res = static_cast<double>(p.samples.size() * 6);
-    const double cm = mean_cost(p, tau - h, 1), c0 = mean_cost(p, tau, 1), cp = mean_cost(p, tau + h, 1);
+    const double cm = mean_cost(p, tau - h, search_stride / 4), c0 = mean_cost(p, tau, search_stride / 4),
+                 cp = mean_cost(p, tau + h, search_stride / 4);
     const double per_sample_curvature = (cp - 2 * c0 + cm) / (h * h);
     const double curvature = per_sample_curvature * static_cast<double>(p.samples.size());
     const double s2 = 2.0 * c0 * static_cast<double>(p.samples.size()) / (n_res - kParamCount - 4);
@@ -569,7 +577,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   std::array<double, kParamCount> var{};
   double corr_time = 1.0;
   for (int round = 0; round < kParamCount; ++round) {
-    Problem prob(p, fixed, free, 1);
+    Problem prob(p, fixed, free, final_stride);
     s = prob.Run(options.max_iterations);
     // Rank check on J^T J of the free z (bias block last, always kept).
     Eigen::MatrixXd info = prob.Information();
@@ -604,7 +612,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
           }
         }
       } else {
-        corr_time = CorrelationTime(p, fixed, ValuesOf(fixed, s.z), s.bias);
+        corr_time = CorrelationTime(p, fixed, ValuesOf(fixed, s.z), s.bias, final_stride);
         for (int j = 0; j < kParamCount; ++j) var[j] *= s2 * corr_time;
         double worst = kMaxRelativeSigma;
         for (int j = 0; j < kParamCount; ++j) {
