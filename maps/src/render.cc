@@ -192,7 +192,7 @@ void RenderGroundPng(const GroundModel& ground, const std::string& png_path, con
     ly += 22;
   };
   for (int c = 0; c < kCellClassCount; ++c) entry(kClassColour[c], Label(static_cast<CellClass>(c)));
-  entry(kNoGround, "observed, no ground");
+  entry(kNoGround, "no surface (wall, void)");
   entry(kUnobserved, "not observed");
   ly += 8;
   cairo_set_source_rgb(cr, 0, 0, 0);

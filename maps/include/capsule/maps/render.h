@@ -2,10 +2,10 @@
 //
 // Each column is drawn in the colour of the class of its highest surface (or of the
 // highest surface at or below `below_m`), shaded by height: brightness
-// 0.45 + 0.55 (h - h_min) / (h_max - h_min) over the drawn surfaces. Columns without
-// a surface are dark grey when something in them was observed (a wall top under the
-// ceiling, a drop into the void) and light grey when nothing was. With a legend, a
-// scale bar, axes labelled in metres (x right, y up, map frame W) and a title.
+// 0.45 + 0.55 (h - h_min) / (h_max - h_min) over the drawn surfaces. Columns without a
+// surface are dark grey ("no surface") when something in them was observed (a wall up
+// to the ceiling, a drop into the void) and light grey when nothing was. With a legend,
+// a scale bar, axes labelled in metres (x right, y up, map frame W) and a title.
 #pragma once
 
 #include <optional>
