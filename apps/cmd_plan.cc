@@ -8,6 +8,7 @@
 #include "capsule/maps/map_file.h"
 #include "capsule/planner/mission.h"
 #include "capsule/planner/plan.h"
+#include "capsule/planner/plan_picture.h"
 #include "command.h"
 
 namespace capsule::apps {
@@ -21,6 +22,7 @@ struct PlanOptions {
   double time_limit_s = 0;
   int air_stride = 0;
   std::string out;
+  std::string png;
   bool json = false;
   RobotOptions robot;
 };
@@ -60,6 +62,7 @@ void AddPlanCommand(CLI::App& app) {
   auto* tl = cmd->add_option("--time-limit", opts->time_limit_s, "Stop planning after this many seconds");
   auto* st = cmd->add_option("--air-stride", opts->air_stride, "Lattice air spacing in voxels (default: about 0.2 m)");
   cmd->add_option("--out", opts->out, "Write the plan as JSON (plan.json schema: docs/planner.md)");
+  cmd->add_option("--png", opts->png, "Draw the plan over the map, with a side view, as a PNG");
   cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
   opts->robot.AddTo(cmd);
   cmd->callback([opts, tl, st] {
@@ -113,6 +116,13 @@ void AddPlanCommand(CLI::App& app) {
       try {
         planner::WritePlanFile(r.plan, opts->out);
       } catch (const planner::PlanFileError& e) {
+        throw CommandError(kExitFailed, e.what());
+      }
+    }
+    if (!opts->png.empty()) {
+      try {
+        planner::RenderPlanPng(mission->ground(), r.plan, "capsule plan " + opts->map, opts->png);
+      } catch (const std::runtime_error& e) {
         throw CommandError(kExitFailed, e.what());
       }
     }

@@ -19,3 +19,7 @@ target_link_libraries(sim_bench PRIVATE capsule::control)
 find_package(octomap REQUIRED)
 find_package(dynamicEDT3D REQUIRED)
 target_link_libraries(maps_bench PRIVATE dynamicedt3d octomap octomath)
+# planner: lattice reference time, nodes and memory per scenario and on 200 m hills; hybrid vs pure-flight energy.
+add_executable(planner_bench planner_bench.cc)
+target_link_libraries(planner_bench PRIVATE capsule::planner capsule::maps capsule::robot)
+target_compile_definitions(planner_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "capsule/maps/map_file.h"
 #include "capsule/planner/mission.h"
+#include "capsule/planner/plan_picture.h"
 #include "capsule/robot/robot_file.h"
 
 namespace capsule::planner {
@@ -53,6 +55,14 @@ TEST(Mission, InclineCliffRollsUpTakesOffAtTheCliffLandsBeyond) {
   EXPECT_LT(PricingError(mp.model(), r.plan), 1e-12);
   ASSERT_TRUE(r.pure_flight_total.has_value());
   EXPECT_GT(r.pure_flight_total->energy_j, 3 * r.plan.total.energy_j);
+  // The picture is written (looked at by eye: docs/planner.md).
+  const std::string png = std::string(CAPSULE_BINARY_DIR) + "/planner_incline_cliff.png";
+  RenderPlanPng(mp.ground(), r.plan, "incline_cliff", png);
+  std::ifstream in(png, std::ios::binary);
+  char magic[4] = {};
+  in.read(magic, 4);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  EXPECT_THROW(RenderPlanPng(mp.ground(), r.plan, "x", "/nonexistent/dir/x.png"), std::runtime_error);
 }
 
 double ClosestAirApproach(const Plan& p, const Eigen::Vector3d& q) {
