@@ -7,6 +7,7 @@ add_executable(capsule
   cmd_robot.cc
   cmd_bridge.cc
   cmd_simulate.cc
+  sim_figures.cc
   cmd_log.cc
   cmd_map.cc
   cmd_plan.cc
@@ -15,6 +16,7 @@ target_link_libraries(capsule PRIVATE
   capsule::robot
   capsule::firmware_bridge
   capsule::control
+  capsule::report
   capsule::sysid
   capsule::maps
   capsule::planner

@@ -6,6 +6,7 @@
 
 #include "capsule/control/scenarios.h"
 #include "command.h"
+#include "sim_figures.h"
 
 namespace capsule::apps {
 namespace {
@@ -14,6 +15,7 @@ struct SimulateOptions {
   RobotOptions robot;
   std::string scenario;
   std::string log_path;
+  std::string png_path;
   unsigned seed = 1;
   bool json = false;
 };
@@ -125,6 +127,7 @@ void AddSimulateCommand(CLI::App& app) {
   cmd->footer(help.str());
   cmd->add_option("scenario", opts->scenario, "Scenario to run (" + names + ")")->required();
   cmd->add_option("--log", opts->log_path, "Write the time series as CSV (schema: docs/formats.md)");
+  cmd->add_option("--png", opts->png_path, "Draw time plots (speed, altitude, thrust, tilt, pitch, power, energy by mode)");
   cmd->add_option("--seed", opts->seed, "Seed of the sensor noise (robot file sim: section)");
   cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
   opts->robot.AddTo(cmd);
@@ -145,14 +148,27 @@ void AddSimulateCommand(CLI::App& app) {
         throw CommandError(kExitBadInput, e.what());
       }
     }
-    control::LogSink sink;
-    if (writer) sink = [&writer](const control::LogRow& row) { writer->Write(row); };
+    SimFigureRecorder figures;
+    const bool png = !opts->png_path.empty();
+    const control::LogSink sink = [&](const control::LogRow& row) {
+      if (writer) writer->Write(row);
+      if (png) figures.Add(row);
+    };
     const control::ScenarioResult r = control::RunScenario(opts->scenario, robot, opts->seed, sink);
+    if (png) {
+      try {
+        report::WriteTimeFigurePng(figures.Figure("capsule simulate " + r.name + " (" + robot.name + ")"),
+                                   opts->png_path);
+      } catch (const report::PlotError& e) {
+        throw CommandError(kExitFailed, e.what());
+      }
+    }
     if (opts->json) {
       PrintJson(SummaryJson(r));
     } else {
       PrintSummary(r);
       if (writer) std::cout << "  log: " << opts->log_path << "\n";
+      if (png) std::cout << "  plots: " << opts->png_path << "\n";
     }
     if (r.crashed || !r.completed) {
       throw CommandError(kExitFailed, "scenario " + r.name + (r.crashed ? " crashed" : " did not complete"));

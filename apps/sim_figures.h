@@ -1,0 +1,31 @@
+// Time plots of a closed-loop run (speed, altitude, thrust, tilt, pitch, power, energy by
+// mode), collected from the simulator's log rows. Shared by `simulate --png` and, later,
+// the mission report.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "capsule/control/simulator.h"
+#include "capsule/report/time_plot.h"
+
+namespace capsule::apps {
+
+class SimFigureRecorder {
+ public:
+  // Keeps one row in `every` (400 Hz runs of minutes stay a few thousand points).
+  explicit SimFigureRecorder(int every = 8) : every_(every) {}
+  void Add(const control::LogRow& row);
+  report::TimeFigure Figure(const std::string& title) const;
+
+ private:
+  int every_;
+  long count_ = 0;
+  std::vector<double> t_, speed_, z_, thrust1_, thrust2_, tilt1_, tilt2_, pitch_, power_;
+  std::array<double, control::kModeCount> energy_{};
+  std::array<std::vector<double>, control::kModeCount> energy_series_;
+  double last_t_ = 0;
+};
+
+}  // namespace capsule::apps

@@ -1,0 +1,58 @@
+#include "capsule/report/time_plot.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+namespace capsule::report {
+namespace {
+
+TimeFigure SineFigure() {
+  TimeFigure f;
+  f.title = "test figure with 'quotes'";
+  Series s{"sin", {}, {}};
+  for (int i = 0; i < 100; ++i) {
+    s.t_s.push_back(0.1 * i);
+    s.y.push_back(std::sin(0.1 * i));
+  }
+  f.panels.push_back({"value (1)", {s}, false});
+  f.panels.push_back({"power (W)", {Series{"flat", {0, 1}, {5, 5}}, Series{"empty", {}, {}}}, true});
+  return f;
+}
+
+TEST(TimePlot, WritesAPng) {
+  const std::string path = ::testing::TempDir() + "/capsule_time_plot_test.png";
+  std::remove(path.c_str());
+  WriteTimeFigurePng(SineFigure(), path);
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 1000u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  std::remove(path.c_str());
+}
+
+TEST(TimePlot, MismatchedSeriesIsAnError) {
+  TimeFigure f = SineFigure();
+  f.panels[0].series[0].y.pop_back();
+  EXPECT_THROW(WriteTimeFigurePng(f, ::testing::TempDir() + "/never.png"), PlotError);
+  EXPECT_THROW(WriteTimeFigurePng(TimeFigure{}, ::testing::TempDir() + "/never.png"), PlotError);
+}
+
+TEST(TimePlot, MissingGnuplotIsAClearError) {
+  setenv("CAPSULE_GNUPLOT", "/nonexistent/gnuplot", 1);
+  try {
+    WriteTimeFigurePng(SineFigure(), ::testing::TempDir() + "/never.png");
+    FAIL() << "no error";
+  } catch (const PlotError& e) {
+    EXPECT_NE(std::string(e.what()).find("gnuplot"), std::string::npos);
+  }
+  unsetenv("CAPSULE_GNUPLOT");
+}
+
+}  // namespace
+}  // namespace capsule::report
