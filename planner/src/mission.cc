@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "capsule/maps/collision.h"
 #include "capsule/maps/ground_rules.h"
 
 namespace capsule::planner {
@@ -85,6 +86,35 @@ Endpoint MissionPlanner::Resolve(const std::vector<double>& coords, const Lattic
   os << "the air there is too close to obstacles to fly (clearance " << field_.Distance(p) << " m, flight needs "
      << lattice.air_clearance_m() << " m within " << 2 * spacing << " m)";
   throw MissionInputError(os.str());
+}
+
+void ShortenFlights(const maps::DistanceField& field, const Lattice& lattice, const CostModel& model,
+                    const std::vector<QuietZone>& quiet, Plan* plan) {
+  const maps::CollisionChecker checker(field, maps::RobotShape{0.0, lattice.robot_radius_m()});
+  const Eigen::Quaterniond level = Eigen::Quaterniond::Identity();
+  for (auto& seg : plan->segments) {
+    if (seg.mode != Mode::kAir || seg.waypoints.size() < 3) continue;
+    const auto& w = seg.waypoints;
+    std::vector<Eigen::Vector3d> out{w.front()};
+    std::size_t i = 0;
+    while (i + 1 < w.size()) {
+      std::size_t next = i + 1;
+      for (std::size_t j = w.size() - 1; j > i + 1; --j) {
+        std::vector<Eigen::Vector3d> old(w.begin() + i, w.begin() + j + 1);
+        const double before = model.Objective(model.Segment(Mode::kAir, old));
+        const double after = model.Objective(model.Segment(Mode::kAir, {w[i], w[j]}));
+        if (after > before) continue;
+        if (!quiet.empty() && !model.Quiet(Mode::kAir, w[i], w[j], quiet)) continue;
+        if (checker.CheckSegment(w[i], level, w[j], level).status != maps::CollisionStatus::kFree) continue;
+        next = j;
+        break;
+      }
+      out.push_back(w[next]);
+      i = next;
+    }
+    seg.waypoints = std::move(out);
+  }
+  PriceSegments(model, plan);
 }
 
 Plan PlanFromPath(const Lattice& lattice, const CostModel& model, const SearchResult& path) {
@@ -171,6 +201,9 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
   MissionResult result;
   result.search = ShortestPath(lattice, start.node, goal.node, true, so);
   result.plan = PlanFromPath(lattice, model_, result.search);
+  if (request.shorten && result.plan.status == PlanStatus::kSolved) {
+    ShortenFlights(field_, lattice, model_, request.quiet, &result.plan);
+  }
   result.plan.planner = request.planner;
   result.plan.map = map_name_;
   result.plan.start_W = start.p_W;
@@ -200,7 +233,8 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
     }
     const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, fo);
     if (r.status == SearchStatus::kSolved) {
-      const Plan p = PlanFromPath(air_only, model_, r);
+      Plan p = PlanFromPath(air_only, model_, r);
+      if (request.shorten) ShortenFlights(field_, air_only, model_, request.quiet, &p);
       result.pure_flight_objective = p.objective;
       result.pure_flight_total = p.total;
     }

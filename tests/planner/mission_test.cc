@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "capsule/maps/collision.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/planner/mission.h"
 #include "capsule/planner/plan_picture.h"
@@ -178,6 +180,39 @@ TEST(Mission, BadEndpointsSayWhy) {
   MissionRequest bad = Request({1, 2}, {15, 2}, 0.05);
   bad.planner = "teleport";
   EXPECT_THROW(mp.Run(bad), MissionInputError);
+}
+
+}  // namespace
+}  // namespace capsule::planner
+
+namespace capsule::planner {
+namespace {
+
+TEST(Mission, ShorteningNeverCostsMoreAndStaysClear) {
+  const maps::LoadedMap map = Shipped("wall");
+  const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_w=20"}), "wall");
+  MissionRequest raw = Request({13, 1}, {15.5, 1}, map.info.resolution_m);
+  raw.shorten = false;
+  raw.compare_pure_flight = false;
+  MissionRequest shortened = raw;
+  shortened.shorten = true;
+  const MissionResult a = mp.Run(raw), b = mp.Run(shortened);
+  ASSERT_EQ(a.plan.status, PlanStatus::kSolved);
+  ASSERT_EQ(b.plan.status, PlanStatus::kSolved);
+  EXPECT_LE(b.plan.objective, a.plan.objective + 1e-9);
+  EXPECT_LT(PricingError(mp.model(), b.plan), 1e-12);
+  const maps::CollisionChecker checker(mp.field(), maps::RobotShape{0.0, 0.29});
+  for (const auto& s : b.plan.segments) {
+    if (s.mode != Mode::kAir) continue;
+    for (std::size_t k = 1; k < s.waypoints.size(); ++k) {
+      EXPECT_EQ(checker
+                    .CheckSegment(s.waypoints[k - 1], Eigen::Quaterniond::Identity(), s.waypoints[k],
+                                  Eigen::Quaterniond::Identity())
+                    .status,
+                maps::CollisionStatus::kFree);
+    }
+  }
+  std::printf("wall flight: %.2f J raw, %.2f J shortened\n", a.plan.objective, b.plan.objective);
 }
 
 }  // namespace

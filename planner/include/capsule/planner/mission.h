@@ -49,6 +49,8 @@ struct MissionRequest {
   // Also plan a pure flight: take off at the start, fly, land at the goal (rolling only
   // within 1.5 air spacings of them, to reach the air sub-lattice).
   bool compare_pure_flight = true;
+  // Shortcut flight waypoints (ShortenFlights) after the lattice search.
+  bool shorten = true;
 };
 
 struct MissionResult {
@@ -93,5 +95,13 @@ class MissionPlanner {
 // Turns a lattice path into plan segments (wheel runs, take-offs, flights, landings),
 // drops waypoints on straight runs (which changes no cost) and prices them.
 Plan PlanFromPath(const Lattice& lattice, const CostModel& model, const SearchResult& path);
+
+// Shortcuts each air segment greedily: from waypoint i, the farthest j whose straight
+// piece is collision-free for a ball of the lattice's robot radius R (the conservative
+// swept check of maps/collision.h), keeps the quiet zones and costs no more than the
+// pieces it replaces; then reprices. Never increases the cost, never breaks validity.
+// Take-off and landing points (the ends of each air segment) stay.
+void ShortenFlights(const maps::DistanceField& field, const Lattice& lattice, const CostModel& model,
+                    const std::vector<QuietZone>& quiet, Plan* plan);
 
 }  // namespace capsule::planner
