@@ -10,6 +10,7 @@ add_executable(capsule
   sim_figures.cc
   cmd_log.cc
   cmd_map.cc
+  cmd_refine.cc
   cmd_plan.cc
 )
 target_link_libraries(capsule PRIVATE
@@ -19,6 +20,7 @@ target_link_libraries(capsule PRIVATE
   capsule::report
   capsule::sysid
   capsule::maps
+  capsule::ocp
   capsule::planner
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(capsule PRIVATE -Wall -Wextra)

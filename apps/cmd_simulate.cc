@@ -1,10 +1,16 @@
 // capsule simulate: the closed-loop simulator on built-in scenarios and the paper's table.
 #include <iomanip>
 #include <iostream>
+#include <cmath>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "capsule/control/scenarios.h"
+#include "capsule/control/trajectory_follower.h"
+#include "capsule/maps/ground_model.h"
+#include "capsule/maps/map_file.h"
+#include "capsule/ocp/refine.h"
 #include "command.h"
 #include "sim_figures.h"
 
@@ -18,7 +24,128 @@ struct SimulateOptions {
   std::string png_path;
   unsigned seed = 1;
   bool json = false;
+  std::string trajectory_path;
+  std::string map_path;
 };
+
+// The simulator's terrain from a map's ground model: the highest surface of a column.
+class MapTerrain : public control::Terrain {
+ public:
+  explicit MapTerrain(const maps::GroundModel& ground) : ground_(ground) {}
+  double Height(double x, double y) const override {
+    const auto s = Top(x, y);
+    return s ? ground_.surface(*s).height_m : 0.0;
+  }
+  dynamics::Vec2<double> Gradient(double x, double y) const override {
+    const auto s = Top(x, y);
+    return s ? dynamics::Vec2<double>(ground_.surface(*s).gradient_x, ground_.surface(*s).gradient_y)
+             : dynamics::Vec2<double>::Zero();
+  }
+
+ private:
+  std::optional<maps::SurfaceId> Top(double x, double y) const {
+    const std::vector<maps::SurfaceId> ids = ground_.SurfacesAt(x, y);
+    if (ids.empty()) return std::nullopt;
+    return ids.back();
+  }
+  const maps::GroundModel& ground_;
+};
+
+control::TrajectoryMode FollowerMode(const std::string& m) {
+  if (m == "wheel") return control::TrajectoryMode::kWheel;
+  if (m == "transition") return control::TrajectoryMode::kTransition;
+  if (m == "takeoff") return control::TrajectoryMode::kTakeoff;
+  if (m == "air") return control::TrajectoryMode::kAir;
+  return control::TrajectoryMode::kLanding;
+}
+
+// capsule simulate --trajectory: flies trajectory.json with the onboard controllers.
+void RunTrajectory(const SimulateOptions& opts) {
+  const robot::Robot robot = opts.robot.Load();
+  ocp::TrajectoryFile tf;
+  try {
+    tf = ocp::ReadTrajectoryFile(opts.trajectory_path);
+  } catch (const ocp::TrajectoryReadError& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+  const std::string map_path = opts.map_path.empty() ? tf.map : opts.map_path;
+  if (map_path.empty()) throw CommandError(kExitBadInput, "trajectory '" + opts.trajectory_path + "' names no map: give --map");
+  std::optional<maps::LoadedMap> map;
+  std::optional<maps::GroundModel> ground;
+  try {
+    map.emplace(maps::LoadMap(map_path));
+    ground.emplace(map->grid, maps::FromRobot(robot));
+  } catch (const maps::MapFileError& e) {
+    throw CommandError(kExitBadInput, e.what());
+  }
+  const MapTerrain terrain(*ground);
+  std::vector<control::TrajectorySetpoint> sps;
+  for (size_t i = 0; i < tf.setpoints.size(); ++i) {
+    const ocp::Setpoint& s = tf.setpoints[i];
+    control::TrajectorySetpoint c;
+    c.t_s = s.t_s;
+    c.mode = FollowerMode(s.mode);
+    c.segment = tf.setpoint_segment[i];
+    c.position_m = s.position_m;
+    c.velocity_mps = s.velocity_mps;
+    c.yaw_rad = s.yaw_rad;
+    c.forward_speed_mps = s.forward_speed_mps;
+    c.yaw_rate_rad_s = s.yaw_rate_rad_s;
+    c.attitude_wxyz = s.attitude_wxyz;
+    c.thrust_n = s.thrust_n;
+    c.body_rates_rad_s = s.body_rates_rad_s;
+    sps.push_back(c);
+  }
+  std::unique_ptr<control::CsvLogWriter> writer;
+  if (!opts.log_path.empty()) {
+    try {
+      writer = std::make_unique<control::CsvLogWriter>(opts.log_path);
+    } catch (const std::exception& e) {
+      throw CommandError(kExitBadInput, e.what());
+    }
+  }
+  control::LogSink sink;
+  if (writer) sink = [&writer](const control::LogRow& row) { writer->Write(row); };
+  const control::TrajectoryRun run =
+      control::FlyTrajectory(robot, terrain, sps, static_cast<int>(tf.segments.size()), opts.seed, sink);
+  const bool finished = run.completed;
+  const double energy = run.energy_j;
+  const auto& seg = run.segments;
+  nlohmann::json segments = nlohmann::json::array();
+  for (size_t i = 0; i < seg.size(); ++i) {
+    segments.push_back({{"index", i},
+                        {"mode", ocp::ToString(tf.segments[i].mode)},
+                        {"position_rmse_m", seg[i].position_rmse_m},
+                        {"energy_j", seg[i].energy_j},
+                        {"predicted_energy_j", tf.segments[i].predicted_energy_j}});
+  }
+  const nlohmann::json summary = {{"trajectory", opts.trajectory_path},
+                                  {"completed", finished},
+                                  {"crashed", run.crashed},
+                                  {"duration_s", run.duration_s},
+                                  {"position_rmse_m", {{"air", run.air_position_rmse_m}, {"wheel", run.wheel_position_rmse_m}}},
+                                  {"energy_j", energy},
+                                  {"predicted_energy_j", tf.predicted_energy_j},
+                                  {"segments", segments}};
+  if (opts.json) {
+    PrintJson(summary);
+  } else {
+    std::cout << std::fixed << "trajectory " << opts.trajectory_path << ": " << std::setprecision(1) << run.duration_s
+              << " s simulated" << (finished ? "" : " (did not complete)") << (run.crashed ? ", CRASHED" : "") << "\n";
+    std::cout << "  segment  mode      position_rmse_m  energy_j  predicted_energy_j\n";
+    for (size_t i = 0; i < seg.size(); ++i) {
+      std::cout << "  " << std::setw(7) << i << "  " << std::left << std::setw(8) << ocp::ToString(tf.segments[i].mode)
+                << std::right << std::setprecision(3) << std::setw(17) << seg[i].position_rmse_m << std::setprecision(1)
+                << std::setw(10) << seg[i].energy_j << std::setw(20) << tf.segments[i].predicted_energy_j << "\n";
+    }
+    std::cout << "  position RMSE: air " << std::setprecision(3) << run.air_position_rmse_m << " m, wheel " << run.wheel_position_rmse_m
+              << " m; energy " << std::setprecision(1) << energy << " J measured, " << tf.predicted_energy_j
+              << " J predicted\n";
+  }
+  if (run.crashed || !finished) {
+    throw CommandError(kExitFailed, std::string("trajectory ") + (run.crashed ? "crashed" : "did not complete"));
+  }
+}
 
 nlohmann::json ModesJson(const control::ScenarioResult& r) {
   nlohmann::json modes = nlohmann::json::object();
@@ -125,13 +252,21 @@ void AddSimulateCommand(CLI::App& app) {
   }
   help << "    " << std::setw(12) << "paper-table" << "the paper's power table beside the simulated figures";
   cmd->footer(help.str());
-  cmd->add_option("scenario", opts->scenario, "Scenario to run (" + names + ")")->required();
+  cmd->add_option("scenario", opts->scenario, "Scenario to run (" + names + ")");
+  cmd->add_option("--trajectory", opts->trajectory_path, "Fly a trajectory.json from capsule refine instead of a scenario");
+  cmd->add_option("--map", opts->map_path, "With --trajectory: the map (default: the one trajectory.json names)");
   cmd->add_option("--log", opts->log_path, "Write the time series as CSV (schema: docs/formats.md)");
   cmd->add_option("--png", opts->png_path, "Draw time plots (speed, altitude, thrust, tilt, pitch, power, energy by mode)");
   cmd->add_option("--seed", opts->seed, "Seed of the sensor noise (robot file sim: section)");
   cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
   opts->robot.AddTo(cmd);
   cmd->callback([opts] {
+    if (!opts->trajectory_path.empty()) {
+      if (!opts->scenario.empty()) throw CommandError(kExitBadInput, "give a scenario or --trajectory, not both");
+      RunTrajectory(*opts);
+      return;
+    }
+    if (opts->scenario.empty()) throw CommandError(kExitBadInput, "a scenario or --trajectory FILE is required (see --help)");
     if (opts->scenario == "paper-table") {
       PaperTable(*opts);
       return;

@@ -2,5 +2,5 @@
 # simulator. Uses dynamics; knows nothing of maps or MAVLink.
 capsule_add_module(control
   SOURCES src/aerial_controller.cc src/onboard.cc src/scenarios.cc src/simulator.cc src/terrain.cc
-          src/wheel_controller.cc
+          src/wheel_controller.cc src/trajectory_follower.cc
   PUBLIC_DEPS capsule::dynamics capsule::robot)

@@ -357,6 +357,7 @@ std::string TrajectoryToJsonText(const robot::Robot& robot, const Trajectory& tr
   j["format"] = "capsule-trajectory";
   j["version"] = 1;
   j["robot"] = robot.name;
+  j["map"] = traj.map;
   j["status"] = "solved";
   j["predicted_energy_j"] = traj.predicted_energy_j;
   j["duration_s"] = traj.duration_s;
@@ -426,6 +427,107 @@ std::string TrajectoryToJsonText(const robot::Robot& robot, const Trajectory& tr
   j["setpoints"] = {{"rate_hz", rate_hz}, {"items", items}};
   j["mode_switches"] = switches;
   return j.dump(1);
+}
+
+namespace {
+
+Eigen::VectorXd ReadVec(const nlohmann::json& j, const char* key, int n, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_array() || static_cast<int>(j[key].size()) != n) {
+    throw TrajectoryReadError(where + ": '" + key + "' must be an array of " + std::to_string(n) + " numbers");
+  }
+  Eigen::VectorXd v(n);
+  for (int i = 0; i < n; ++i) {
+    if (!j[key][i].is_number()) throw TrajectoryReadError(where + ": '" + key + "' holds a non-number");
+    v[i] = j[key][i].get<double>();
+  }
+  return v;
+}
+
+double ReadNumber(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) throw TrajectoryReadError(where + ": '" + key + "' is missing or not a number");
+  return j[key].get<double>();
+}
+
+}  // namespace
+
+TrajectoryFile TrajectoryFromJsonText(const std::string& text, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    throw TrajectoryReadError("trajectory '" + origin + "': not JSON: " + e.what());
+  }
+  const std::string where = "trajectory '" + origin + "'";
+  if (!j.is_object() || j.value("format", "") != "capsule-trajectory") {
+    throw TrajectoryReadError(where + ": not a capsule-trajectory file (\"format\" is missing or different)");
+  }
+  TrajectoryFile t;
+  t.map = j.value("map", "");
+  t.duration_s = ReadNumber(j, "duration_s", where);
+  t.predicted_energy_j = ReadNumber(j, "predicted_energy_j", where);
+  if (!j.contains("segments") || !j["segments"].is_array()) throw TrajectoryReadError(where + ": 'segments' is missing");
+  for (size_t i = 0; i < j["segments"].size(); ++i) {
+    const auto& s = j["segments"][i];
+    const std::string w = where + " segment " + std::to_string(i);
+    TrajectorySegmentInfo info;
+    info.index = static_cast<int>(i);
+    try {
+      info.mode = ModeFromName(s.value("mode", ""), w);
+    } catch (const PlanReadError& e) {
+      throw TrajectoryReadError(e.what());
+    }
+    info.t0_s = ReadNumber(s, "t0_s", w);
+    info.hold_s = ReadNumber(s, "hold_s", w);
+    info.duration_s = ReadNumber(s, "duration_s", w);
+    info.predicted_energy_j = ReadNumber(s, "predicted_energy_j", w);
+    t.segments.push_back(info);
+  }
+  if (t.segments.empty()) throw TrajectoryReadError(where + ": no segments");
+  if (!j.contains("setpoints") || !j["setpoints"].is_object()) throw TrajectoryReadError(where + ": 'setpoints' is missing");
+  t.rate_hz = ReadNumber(j["setpoints"], "rate_hz", where + " setpoints");
+  const auto& items = j["setpoints"]["items"];
+  if (!items.is_array() || items.empty()) throw TrajectoryReadError(where + ": 'setpoints.items' is missing or empty");
+  size_t seg = 0;
+  for (size_t i = 0; i < items.size(); ++i) {
+    const auto& it = items[i];
+    const std::string w = where + " setpoint " + std::to_string(i);
+    Setpoint sp;
+    sp.t_s = ReadNumber(it, "t_s", w);
+    sp.mode = it.value("mode", "");
+    sp.position_m = ReadVec(it, "position_m", 3, w);
+    sp.velocity_mps = ReadVec(it, "velocity_mps", 3, w);
+    sp.yaw_rad = ReadNumber(it, "yaw_rad", w);
+    if (sp.mode == "wheel" || sp.mode == "transition") {
+      sp.forward_speed_mps = ReadNumber(it, "forward_speed_mps", w);
+      sp.yaw_rate_rad_s = ReadNumber(it, "yaw_rate_rad_s", w);
+    } else if (sp.mode == "takeoff" || sp.mode == "air" || sp.mode == "landing") {
+      sp.attitude_wxyz = ReadVec(it, "attitude_wxyz", 4, w);
+      sp.thrust_n = ReadNumber(it, "thrust_n", w);
+      sp.body_rates_rad_s = ReadVec(it, "body_rates_rad_s", 3, w);
+    } else {
+      throw TrajectoryReadError(w + ": mode '" + sp.mode + "' is none of wheel, transition, takeoff, air, landing");
+    }
+    if (sp.mode == "transition" && !j["setpoints"]["items"][i].contains("attitude_wxyz")) {
+      throw TrajectoryReadError(w + ": a transition setpoint needs 'attitude_wxyz'");
+    }
+    if (sp.mode == "transition") {
+      sp.attitude_wxyz = ReadVec(it, "attitude_wxyz", 4, w);
+      sp.thrust_n = ReadNumber(it, "thrust_n", w);
+    }
+    if (i > 0 && !(sp.t_s > t.setpoints.back().t_s)) throw TrajectoryReadError(w + ": times must increase");
+    while (seg + 1 < t.segments.size() && sp.t_s >= t.segments[seg].t0_s + t.segments[seg].duration_s - 1e-9) ++seg;
+    t.setpoints.push_back(sp);
+    t.setpoint_segment.push_back(static_cast<int>(seg));
+  }
+  return t;
+}
+
+TrajectoryFile ReadTrajectoryFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw TrajectoryReadError("trajectory '" + path + "': cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return TrajectoryFromJsonText(ss.str(), path);
 }
 
 }  // namespace capsule::ocp

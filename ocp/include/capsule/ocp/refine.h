@@ -86,6 +86,7 @@ struct RefineFailure {
 };
 
 struct Trajectory {
+  std::string map;            // the map file it was refined on (trajectory.json "map")
   std::vector<RefinedSegment> segments;
   double duration_s = 0;
   double predicted_energy_j = 0;
@@ -129,5 +130,25 @@ std::vector<Setpoint> SampleSetpoints(const robot::Robot& robot, const Trajector
 
 // trajectory.json text (schema in docs/ocp.md).
 std::string TrajectoryToJsonText(const robot::Robot& robot, const Trajectory& trajectory, double rate_hz);
+
+// What `capsule simulate --trajectory` reads back from trajectory.json.
+struct TrajectorySegmentInfo {
+  int index = 0;
+  SegmentMode mode = SegmentMode::kWheel;
+  double t0_s = 0, hold_s = 0, duration_s = 0, predicted_energy_j = 0;
+};
+struct TrajectoryFile {
+  std::string map;
+  double duration_s = 0, predicted_energy_j = 0, rate_hz = 0;
+  std::vector<TrajectorySegmentInfo> segments;
+  std::vector<Setpoint> setpoints;
+  std::vector<int> setpoint_segment;  // the segment each setpoint belongs to
+};
+class TrajectoryReadError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+TrajectoryFile TrajectoryFromJsonText(const std::string& text, const std::string& origin);
+TrajectoryFile ReadTrajectoryFile(const std::string& path);
 
 }  // namespace capsule::ocp

@@ -21,7 +21,7 @@ struct OcpSettings {
   double clearance_m = 0;                // distance-field value at the COM: footprint radius + margin
   double max_touchdown_speed_mps = 0;    // |v_z| at the end of a landing: control.mode.landing_descent_mps
   // Wheels.
-  double max_wheel_speed_mps = 1.0;      // |s_dot|
+  double max_wheel_speed_mps = 0.6;      // |s_dot|: margin under servos.speed_limit_rad_s x r (0.98 m/s) for balancing
   double max_pitch_rad = 0;              // |delta| from the balance pitch: control.terrestrial.max_pitch_ref_deg
   double max_yaw_rate_rad_s = 1.5;
   double corridor_half_width_m = 0.25;   // lateral distance from the plan's polyline

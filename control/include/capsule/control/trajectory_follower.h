@@ -1,0 +1,104 @@
+// Flying an optimised trajectory (trajectory.json, docs/ocp.md) with the onboard
+// controllers: turns the setpoint stream into the simulator's References.
+//
+// Trajectory clock tau: runs with the simulation time, except at the two mode switches
+// the onboard mode manager times itself:
+//   take-off: at the first "transition" setpoint the reference asks for air; tau holds
+//     at the take-off's first setpoint until the onboard reaches `air` (brake,
+//     transition, spin-up, lift-off), then runs on from there;
+//   landing: at the first "landing" setpoint the reference asks for wheels (the onboard
+//     descends at control.mode.landing_descent_mps); tau holds at the landing's last
+//     setpoint until the onboard is back in `wheel`.
+// Air references: p = the setpoint centre's COM, v, a (finite difference of v between
+// setpoints), yaw and the attitude feed-forward (q_WB, collective thrust, w_WB_B).
+// Wheel references, with e the position error of the axle in the setpoint's heading
+// frame (along e_s, lateral e_l) and e_psi the heading error:
+//   forward_speed = v_ff + k_s e_s,   yaw_rate = w_ff + k_psi e_psi + k_l e_l sign(v)
+// (k_s = 1.5 1/s, k_psi = 2 1/s, k_l = 2 rad/(m s)), the speed within the terrestrial
+// controller's range.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "capsule/control/onboard.h"
+#include "capsule/control/simulator.h"
+#include "capsule/control/terrain.h"
+#include "capsule/dynamics/math.h"
+#include "capsule/robot/robot.h"
+
+namespace capsule::control {
+
+enum class TrajectoryMode { kWheel, kTransition, kTakeoff, kAir, kLanding };
+
+struct TrajectorySetpoint {
+  double t_s = 0;
+  TrajectoryMode mode = TrajectoryMode::kWheel;
+  int segment = 0;                               // index of the trajectory segment
+  Vec3<double> position_m = Vec3<double>::Zero();  // robot centre (axle midpoint) in W
+  Vec3<double> velocity_mps = Vec3<double>::Zero();
+  double yaw_rad = 0;
+  double forward_speed_mps = 0, yaw_rate_rad_s = 0;      // wheel items
+  Vec4<double> attitude_wxyz = Vec4<double>(1, 0, 0, 0);  // air items
+  double thrust_n = 0;
+  Vec3<double> body_rates_rad_s = Vec3<double>::Zero();
+};
+
+// What the follower sees of the robot (the simulator's truth).
+struct FollowerState {
+  Mode onboard_mode = Mode::kWheel;
+  Vec3<double> centre_W = Vec3<double>::Zero();
+  double yaw_rad = 0;
+};
+
+struct FollowerOutput {
+  Reference reference;
+  const TrajectorySetpoint* setpoint = nullptr;  // the setpoint in effect (tau)
+  bool clock_running = true;                     // false while holding for a mode switch
+  bool finished = false;                         // tau reached the last setpoint
+};
+
+class TrajectoryFollower {
+ public:
+  // `setpoints` sorted by t_s, at a constant rate; throws std::invalid_argument if empty.
+  TrajectoryFollower(const robot::Robot& robot, std::vector<TrajectorySetpoint> setpoints);
+
+  FollowerOutput Update(double dt_s, const FollowerState& state);
+  double clock_s() const { return tau_s_; }
+  const std::vector<TrajectorySetpoint>& setpoints() const { return setpoints_; }
+
+ private:
+  size_t IndexAt(double tau) const;
+
+  robot::Robot robot_;
+  std::vector<TrajectorySetpoint> setpoints_;
+  double tau_s_ = 0;
+  bool started_ = false;
+};
+
+// Tracking figures of a closed-loop run of a trajectory. Position error: the axle
+// midpoint against the setpoint's, while the clock runs; in the air over take-off and
+// cruise items flown in onboard mode `air` (the landing is flown by the onboard's own
+// descent law), on wheels in the plane (x, y) over wheel items in mode `wheel`.
+// Energy: the battery's, summed per segment of the setpoint in effect.
+struct SegmentTracking {
+  double position_rmse_m = 0;
+  long samples = 0;
+  double energy_j = 0;
+};
+struct TrajectoryRun {
+  bool completed = false;   // the clock reached the last setpoint (and 1 s more was flown)
+  bool crashed = false;
+  double duration_s = 0;
+  double air_position_rmse_m = 0, wheel_position_rmse_m = 0;
+  double energy_j = 0;
+  std::vector<SegmentTracking> segments;
+};
+
+// Flies `setpoints` in the closed-loop simulator from the first setpoint's pose, until
+// the clock has reached the end plus 1 s, or 2 x the duration + 60 s.
+TrajectoryRun FlyTrajectory(const robot::Robot& robot, const Terrain& terrain, const std::vector<TrajectorySetpoint>& setpoints,
+                            int segment_count, unsigned seed, const std::function<void(const LogRow&)>& log = nullptr);
+
+}  // namespace capsule::control

@@ -1,0 +1,142 @@
+#include "capsule/control/trajectory_follower.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace capsule::control {
+namespace {
+
+constexpr double kAlongGain = 1.5;    // 1/s
+constexpr double kHeadingGain = 2.0;  // 1/s
+constexpr double kLateralGain = 2.0;  // rad/(m s)
+constexpr double kMaxSpeedMps = 0.8;  // forward speed command, under the servos' 0.98 m/s
+
+bool IsAirItem(TrajectoryMode m) { return m == TrajectoryMode::kTakeoff || m == TrajectoryMode::kAir || m == TrajectoryMode::kLanding; }
+
+}  // namespace
+
+TrajectoryFollower::TrajectoryFollower(const robot::Robot& robot, std::vector<TrajectorySetpoint> setpoints)
+    : robot_(robot), setpoints_(std::move(setpoints)) {
+  if (setpoints_.empty()) throw std::invalid_argument("trajectory follower: no setpoints");
+  for (size_t i = 1; i < setpoints_.size(); ++i) {
+    if (!(setpoints_[i].t_s > setpoints_[i - 1].t_s)) throw std::invalid_argument("trajectory follower: setpoint times must increase");
+  }
+}
+
+size_t TrajectoryFollower::IndexAt(double tau) const {
+  const auto it = std::upper_bound(setpoints_.begin(), setpoints_.end(), tau,
+                                   [](double t, const TrajectorySetpoint& s) { return t < s.t_s; });
+  return it == setpoints_.begin() ? 0 : static_cast<size_t>(it - setpoints_.begin()) - 1;
+}
+
+FollowerOutput TrajectoryFollower::Update(double dt_s, const FollowerState& state) {
+  FollowerOutput out;
+  if (started_) {
+    // Hold the clock where the onboard times a mode switch itself.
+    const size_t i = IndexAt(tau_s_);
+    const TrajectorySetpoint& now = setpoints_[i];
+    const TrajectorySetpoint& next = setpoints_[std::min(i + 1, setpoints_.size() - 1)];
+    const bool airborne = state.onboard_mode == Mode::kAir;
+    bool hold = false;
+    if ((now.mode == TrajectoryMode::kTransition || next.mode == TrajectoryMode::kTakeoff) &&
+        next.mode == TrajectoryMode::kTakeoff && !airborne) {
+      hold = true;
+    }
+    if (now.mode == TrajectoryMode::kLanding && next.mode == TrajectoryMode::kWheel && state.onboard_mode != Mode::kWheel) {
+      hold = true;
+    }
+    if (!hold) tau_s_ += dt_s;
+    out.clock_running = !hold;
+  }
+  started_ = true;
+  tau_s_ = std::min(tau_s_, setpoints_.back().t_s);
+  out.finished = tau_s_ >= setpoints_.back().t_s;
+  const size_t i = IndexAt(tau_s_);
+  const TrajectorySetpoint& sp = setpoints_[i];
+  out.setpoint = &sp;
+  Reference& ref = out.reference;
+  if (sp.mode == TrajectoryMode::kWheel) {
+    ref.locomotion = Locomotion::kWheel;
+    const Vec2<double> heading(std::cos(sp.yaw_rad), std::sin(sp.yaw_rad));
+    const Vec2<double> e = (sp.position_m - state.centre_W).head<2>();
+    const double along = heading.dot(e);
+    const double lateral = heading[0] * e[1] - heading[1] * e[0];
+    const double heading_error = dynamics::WrapAngle(sp.yaw_rad - state.yaw_rad);
+    const double direction = sp.forward_speed_mps >= 0 ? 1.0 : -1.0;
+    ref.forward_speed_mps = std::clamp(sp.forward_speed_mps + kAlongGain * along, -kMaxSpeedMps, kMaxSpeedMps);
+    ref.yaw_rate_rad_s = sp.yaw_rate_rad_s + kHeadingGain * heading_error + kLateralGain * lateral * direction;
+    return out;
+  }
+  // Transition, take-off, air, landing: the aerial reference of the setpoint.
+  ref.locomotion = sp.mode == TrajectoryMode::kLanding ? Locomotion::kWheel : Locomotion::kAir;
+  const Vec4<double> q = sp.attitude_wxyz.normalized();
+  const dynamics::Mat3<double> R = dynamics::RotationFromQuaternion(q);
+  const Vec3<double> com_offset = -(R * Vec3<double>(-robot_.geometry.com_offset_x_m, 0, robot_.geometry.rotor_height_m));
+  ref.air.p_W = sp.position_m + com_offset;
+  ref.air.v_W = sp.velocity_mps;
+  ref.air.yaw_rad = sp.yaw_rad;
+  const TrajectorySetpoint& next = setpoints_[std::min(i + 1, setpoints_.size() - 1)];
+  if (IsAirItem(sp.mode) && IsAirItem(next.mode) && next.t_s > sp.t_s) {
+    ref.air.a_W = (next.velocity_mps - sp.velocity_mps) / (next.t_s - sp.t_s);
+  }
+  if (IsAirItem(sp.mode)) ref.air.attitude = AttitudeFeedForward{q, sp.thrust_n, sp.body_rates_rad_s};
+  return out;
+}
+
+TrajectoryRun FlyTrajectory(const robot::Robot& robot, const Terrain& terrain, const std::vector<TrajectorySetpoint>& setpoints,
+                            int segment_count, unsigned seed, const std::function<void(const LogRow&)>& log) {
+  TrajectoryFollower follower(robot, setpoints);
+  const TrajectorySetpoint& first = setpoints.front();
+  InitialState init;
+  init.mode = first.mode == TrajectoryMode::kWheel ? Mode::kWheel : Mode::kAir;
+  init.p_W = first.position_m;
+  init.yaw_rad = first.yaw_rad;
+  Simulator sim(robot, terrain, init, seed);
+  struct Tally {
+    double sq = 0;
+    long n = 0;
+  };
+  std::vector<Tally> seg(static_cast<size_t>(segment_count));
+  TrajectoryRun run;
+  run.segments.resize(static_cast<size_t>(segment_count));
+  Tally air, wheel;
+  const double limit_s = 2 * (setpoints.back().t_s - setpoints.front().t_s) + 60;
+  double after_end_s = 0;
+  while (sim.time_s() < limit_s && !sim.crashed() && after_end_s < 1.0) {
+    FollowerState st;
+    st.onboard_mode = sim.mode();
+    st.centre_W = sim.CentrePosition_W();
+    st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim.Attitude_WB())[0];
+    const FollowerOutput out = follower.Update(sim.dt_s(), st);
+    sim.Step(out.reference);
+    if (log) log(sim.last_row());
+    const TrajectorySetpoint& sp = *out.setpoint;
+    const size_t si = static_cast<size_t>(std::clamp(sp.segment, 0, segment_count - 1));
+    run.segments[si].energy_j += sim.last_row().power_w * sim.dt_s();
+    const bool air_item = sp.mode == TrajectoryMode::kTakeoff || sp.mode == TrajectoryMode::kAir;
+    if (out.clock_running && air_item && sim.mode() == Mode::kAir) {
+      const double e2 = (sim.CentrePosition_W() - sp.position_m).squaredNorm();
+      seg[si].sq += e2, ++seg[si].n, air.sq += e2, ++air.n;
+    }
+    if (out.clock_running && sp.mode == TrajectoryMode::kWheel && sim.mode() == Mode::kWheel) {
+      const double e2 = (sim.CentrePosition_W() - sp.position_m).head<2>().squaredNorm();
+      seg[si].sq += e2, ++seg[si].n, wheel.sq += e2, ++wheel.n;
+    }
+    run.completed = out.finished;
+    if (out.finished) after_end_s += sim.dt_s();
+  }
+  auto rmse = [](const Tally& t) { return t.n ? std::sqrt(t.sq / t.n) : 0.0; };
+  for (size_t i = 0; i < seg.size(); ++i) {
+    run.segments[i].position_rmse_m = rmse(seg[i]);
+    run.segments[i].samples = seg[i].n;
+    run.energy_j += run.segments[i].energy_j;
+  }
+  run.air_position_rmse_m = rmse(air);
+  run.wheel_position_rmse_m = rmse(wheel);
+  run.crashed = sim.crashed();
+  run.duration_s = sim.time_s();
+  return run;
+}
+
+}  // namespace capsule::control
