@@ -237,6 +237,17 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
       if (request.shorten) ShortenFlights(field_, air_only, model_, request.quiet, &p);
       result.pure_flight_objective = p.objective;
       result.pure_flight_total = p.total;
+      // Shortcutting can make the pure flight cheaper than the shortened hybrid optimum;
+      // it is a valid hybrid plan too, so keep the cheaper of the two.
+      if (result.plan.status == PlanStatus::kSolved && p.objective < result.plan.objective) {
+        const double t = result.plan.planning_time_s;
+        p.planner = result.plan.planner;
+        p.map = result.plan.map;
+        p.start_W = result.plan.start_W;
+        p.goal_W = result.plan.goal_W;
+        result.plan = std::move(p);
+        result.plan.planning_time_s = t;
+      }
     }
   }
   return result;
