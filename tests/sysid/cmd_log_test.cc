@@ -109,7 +109,13 @@ TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
   o.duration_s = 30.0;
   const capsule::robot::Robot truth = capsule::sysid::testing::Truth();
   capsule::sysid::testing::WriteCsv(capsule::sysid::testing::Simulate(truth, o), csv);
-  const RunResult r = Capsule("fit --log " + csv + " --out " + out + " --json");
+  // The prior as this test sees it, so that `capsule` and the test agree on it.
+  const std::string prior = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_test_prior.yaml";
+  {
+    std::ofstream f(prior);
+    f << capsule::robot::EmitRobotYaml(capsule::robot::LoadRobot(""));
+  }
+  const RunResult r = Capsule("fit --log " + csv + " --robot " + prior + " --out " + out + " --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["status"], "converged");
@@ -133,6 +139,7 @@ TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
   EXPECT_NEAR(fitted.rotors.max_thrust_n, truth.rotors.max_thrust_n, 0.02 * truth.rotors.max_thrust_n);
   std::remove(csv.c_str());
   std::remove(out.c_str());
+  std::remove(prior.c_str());
 }
 
 TEST(CapsuleFit, AQuadrotorLogIsBadInputForTheBicopterModel) {
