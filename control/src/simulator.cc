@@ -14,10 +14,6 @@ using AI = dynamics::AerialIndex;
 using WI = dynamics::WheelIndex;
 using dynamics::Mat3;
 
-Mat3<double> RotationYawPitch(double yaw, double pitch) {
-  return dynamics::RotationFromQuaternion<double>(dynamics::QuaternionFromYawPitchRoll(yaw, pitch, 0));
-}
-
 }  // namespace
 
 Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const InitialState& initial, unsigned seed)

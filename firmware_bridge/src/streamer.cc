@@ -11,6 +11,8 @@
 namespace capsule::firmware_bridge {
 namespace {
 
+constexpr double kFinalEchoWaitS = 1.0;  // s, for the last setpoints' echoes
+
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -326,7 +328,10 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     }
     message = s.command_answered_ ? "hold acknowledged" : "hold not acknowledged";
   } else {
-    s.Receive(0.3);  // the last echoes
+    // The last echoes: wait until every setpoint is answered, or for at most 1 s (a busy
+    // machine or a slow link delays them; lost ones never come).
+    const double end = s.now() + kFinalEchoWaitS;
+    while (!s.pending_.empty() && s.now() < end) s.Receive(0.01);
   }
   if (!lateness.empty()) {
     std::vector<double> abs_late(lateness.size());
