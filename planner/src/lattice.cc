@@ -131,16 +131,6 @@ std::optional<NodeId> Lattice::TakeoffNode(maps::SurfaceId w) const {
   return std::nullopt;
 }
 
-std::optional<maps::SurfaceId> Lattice::JoinedIn(maps::SurfaceId from, int di, int dj) const {
-  const auto c = ground_.ColumnOf(from);
-  const maps::NeighbourList nl = ground_.Neighbours(from);
-  for (int e = 0; e < nl.count; ++e) {
-    const auto t = ground_.ColumnOf(nl.edges[e].to);
-    if (t[0] - c[0] == di && t[1] - c[1] == dj) return nl.edges[e].to;
-  }
-  return std::nullopt;
-}
-
 void Lattice::AddEdge(NodeId from, NodeId to, Mode mode, std::vector<LatticeEdge>* out) const {
   const Eigen::Vector3d a = Position(from);
   const Eigen::Vector3d b = Position(to);
@@ -160,8 +150,29 @@ bool Lattice::RollAllowed(const Eigen::Vector3d& a, const Eigen::Vector3d& b) co
 void Lattice::WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const {
   const NodeId from = WheelNode(w);
   if (options_.roll || !options_.roll_near.empty()) {
+    // The joined 8-neighbours, and their own joined neighbours (each asked once).
+    const auto c = ground_.ColumnOf(w);
     const maps::NeighbourList nl = ground_.Neighbours(w);
-    for (int e = 0; e < nl.count; ++e) AddEdge(from, WheelNode(nl.edges[e].to), Mode::kWheel, out);
+    std::array<std::optional<maps::SurfaceId>, 9> near;  // index (dj + 1) * 3 + (di + 1)
+    std::array<maps::NeighbourList, 9> near_lists;
+    for (int e = 0; e < nl.count; ++e) {
+      AddEdge(from, WheelNode(nl.edges[e].to), Mode::kWheel, out);
+      const auto t = ground_.ColumnOf(nl.edges[e].to);
+      const int idx = (t[1] - c[1] + 1) * 3 + (t[0] - c[0] + 1);
+      near[idx] = nl.edges[e].to;
+      near_lists[idx] = ground_.Neighbours(nl.edges[e].to);
+    }
+    auto joined = [&](int ci, int cj, int di, int dj) -> std::optional<maps::SurfaceId> {
+      const int idx = (cj + 1) * 3 + (ci + 1);
+      if (!near[idx]) return std::nullopt;
+      const auto base = ground_.ColumnOf(*near[idx]);
+      const maps::NeighbourList& l = near_lists[idx];
+      for (int e = 0; e < l.count; ++e) {
+        const auto t = ground_.ColumnOf(l.edges[e].to);
+        if (t[0] - base[0] == di && t[1] - base[1] == dj) return l.edges[e].to;
+      }
+      return std::nullopt;
+    };
     static constexpr int kKnight[8][2] = {{1, 2}, {-1, 2}, {1, -2}, {-1, -2}, {2, 1}, {-2, 1}, {2, -1}, {-2, -1}};
     for (const auto& m : kKnight) {
       const int di = m[0], dj = m[1];
@@ -172,11 +183,8 @@ void Lattice::WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) 
       } else {
         c1i = di / 2, c1j = 0, c2i = di / 2, c2j = dj;
       }
-      const auto s1 = JoinedIn(w, c1i, c1j);
-      const auto s2 = JoinedIn(w, c2i, c2j);
-      if (!s1 || !s2) continue;
-      const auto b1 = JoinedIn(*s1, di - c1i, dj - c1j);
-      const auto b2 = JoinedIn(*s2, di - c2i, dj - c2j);
+      const auto b1 = joined(c1i, c1j, di - c1i, dj - c1j);
+      const auto b2 = joined(c2i, c2j, di - c2i, dj - c2j);
       if (!b1 || !b2 || !(*b1 == *b2)) continue;
       AddEdge(from, WheelNode(*b1), Mode::kWheel, out);
     }

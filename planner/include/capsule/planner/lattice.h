@@ -33,6 +33,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -98,7 +99,6 @@ class Lattice {
   std::array<int, 3> AirIndex(NodeId n) const;
   // The lowest air node above wheel node w within max_rise_m, with a free rise.
   std::optional<NodeId> TakeoffNode(maps::SurfaceId w) const;
-  std::optional<maps::SurfaceId> JoinedIn(maps::SurfaceId from, int di, int dj) const;
   void WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const;
   void AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const;
   bool RollAllowed(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
