@@ -7,9 +7,11 @@
 namespace capsule::control {
 namespace {
 
-constexpr double kAlongGain = 1.5;    // 1/s
+constexpr double kAlongGain = 0.4;    // 1/s
+constexpr double kMaxCorrectionMps = 0.15;  // the along-track correction's share of the speed command
 constexpr double kHeadingGain = 2.0;  // 1/s
 constexpr double kLateralGain = 2.0;  // rad/(m s)
+constexpr double kSpeedLeadS = 0.15;  // the speed feed-forward is read this far ahead (the balance cascade's lag)
 constexpr double kMaxSpeedMps = 0.8;  // forward speed command, under the servos' 0.98 m/s
 
 bool IsAirItem(TrajectoryMode m) { return m == TrajectoryMode::kTakeoff || m == TrajectoryMode::kAir || m == TrajectoryMode::kLanding; }
@@ -64,7 +66,10 @@ FollowerOutput TrajectoryFollower::Update(double dt_s, const FollowerState& stat
     const double lateral = heading[0] * e[1] - heading[1] * e[0];
     const double heading_error = dynamics::WrapAngle(sp.yaw_rad - state.yaw_rad);
     const double direction = sp.forward_speed_mps >= 0 ? 1.0 : -1.0;
-    ref.forward_speed_mps = std::clamp(sp.forward_speed_mps + kAlongGain * along, -kMaxSpeedMps, kMaxSpeedMps);
+    const double correction = std::clamp(kAlongGain * along, -kMaxCorrectionMps, kMaxCorrectionMps);
+    const TrajectorySetpoint& ahead = setpoints_[IndexAt(tau_s_ + kSpeedLeadS)];
+    const double v_ff = ahead.mode == TrajectoryMode::kWheel ? ahead.forward_speed_mps : 0.0;
+    ref.forward_speed_mps = std::clamp(v_ff + correction, -kMaxSpeedMps, kMaxSpeedMps);
     ref.yaw_rate_rad_s = sp.yaw_rate_rad_s + kHeadingGain * heading_error + kLateralGain * lateral * direction;
     return out;
   }

@@ -182,8 +182,8 @@ FlightProblem::FlightProblem(const robot::Robot& robot, const FlightSpec& spec, 
       lo[I::kVelocity + i] = -s.max_air_speed_mps;
       hi[I::kVelocity + i] = s.max_air_speed_mps;
     }
-    lo[I::kVelocity + 2] = -s.max_climb_mps;
-    hi[I::kVelocity + 2] = s.max_climb_mps;
+    lo[I::kVelocity + 2] = -spec.max_descent_mps.value_or(s.max_climb_mps);
+    hi[I::kVelocity + 2] = spec.max_ascent_mps.value_or(s.max_climb_mps);
     lo.segment<4>(I::kQuaternion).setConstant(-1.2);
     hi.segment<4>(I::kQuaternion).setConstant(1.2);
     lo.segment<3>(I::kRate).setConstant(-s.max_body_rate_rad_s);

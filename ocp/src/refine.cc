@@ -208,11 +208,16 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       spec.waypoints.push_back(spec.start.segment<3>(AerialIndex::kPosition));
       for (size_t w = 1; w < in.waypoints.size(); ++w) spec.waypoints.push_back(in.waypoints[w] + com_offset);
       const double length = (in.waypoints.back() - in.waypoints.front()).norm();
-      const double speed = in.mode == SegmentMode::kAir ? robot.planning.air_speed_mps : 0.5;
+      const double speed = in.mode == SegmentMode::kAir ? robot.planning.air_speed_mps : 0.4;
       spec.nominal_duration_s = std::max(1.5, length / speed);
       spec.knots = KnotCount(spec.nominal_duration_s, s.knots_per_second, s);
       spec.clearance_from_plan = in.mode != SegmentMode::kAir;
-      if (in.mode == SegmentMode::kLanding) spec.end_vz_min_mps = -s.max_touchdown_speed_mps;
+      if (in.mode == SegmentMode::kLanding) {
+        spec.end_vz_min_mps = -s.max_touchdown_speed_mps;
+        spec.max_descent_mps = s.max_touchdown_speed_mps;  // the onboard landing law's descent
+        spec.max_ascent_mps = 0.1;
+      }
+      if (in.mode == SegmentMode::kTakeoff) spec.max_ascent_mps = s.max_takeoff_climb_mps;
       if (in.mode == SegmentMode::kTakeoff) {
         seg.hold_s = robot.planning.takeoff_align_s + robot.planning.takeoff_spinup_s;
       }

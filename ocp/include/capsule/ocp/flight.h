@@ -27,6 +27,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <vector>
 
 #include "capsule/dynamics/aerial_model.h"
@@ -43,6 +44,9 @@ struct FlightSpec {
   dynamics::AerialState<double> start;      // state at the first knot
   double end_vz_min_mps = 0;                // vertical speed window at the last knot
   double end_vz_max_mps = 0;
+  // Vertical speed window at every knot (the settings' max_climb_mps when empty): a
+  // landing descends no faster than the onboard landing law does.
+  std::optional<double> max_descent_mps, max_ascent_mps;
   double nominal_duration_s = 0;            // the warm start's duration
   int knots = 0;                            // N + 1
   // Take-off and landing start or end on the ground, closer to it than the clearance:

@@ -18,6 +18,7 @@ struct OcpSettings {
   double max_attitude_tilt_rad = 0;      // angle of z_B from vertical: control.aerial.max_tilt_deg
   double max_body_rate_rad_s = 0;        // |w_WB_B| per axis: control.aerial.max_rate_rad_s
   double max_climb_mps = 1.5;            // |v_z| in the air (the onboard position loop's climb rate)
+  double max_takeoff_climb_mps = 0.5;    // v_z during the take-off climb (lift-off transient of the onboard)
   double clearance_m = 0;                // distance-field value at the COM: footprint radius + margin
   double max_touchdown_speed_mps = 0;    // |v_z| at the end of a landing: control.mode.landing_descent_mps
   // Wheels.
