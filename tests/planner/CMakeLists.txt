@@ -22,4 +22,11 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
   add_test(NAME planner_cli_bad_flag COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 1,x --goal 15,2)
   set_tests_properties(planner_cli_bad_flag PROPERTIES LABELS planner
     PASS_REGULAR_EXPRESSION "--start '1,x': 'x' is not a number")
+  add_test(NAME planner_cli_time_limit COMMAND capsule plan --map ${scen}/hills_50.bt --start 5,5 --goal 45,45
+    --time-limit 0.2)
+  set_tests_properties(planner_cli_time_limit PROPERTIES LABELS planner
+    PASS_REGULAR_EXPRESSION "hit the time limit")
+  add_test(NAME planner_cli_png COMMAND capsule plan --map ${scen}/wall.bt --start 5,2 --goal 25,2
+    --png ${CMAKE_CURRENT_BINARY_DIR}/wall_plan.png)
+  set_tests_properties(planner_cli_png PROPERTIES LABELS planner)
 endif()
