@@ -23,3 +23,6 @@ target_link_libraries(maps_bench PRIVATE dynamicedt3d octomap octomath)
 add_executable(planner_bench planner_bench.cc)
 target_link_libraries(planner_bench PRIVATE capsule::planner capsule::maps capsule::robot)
 target_compile_definitions(planner_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# ocp: solve time, iterations and size of a 10 s flight segment (100 knots) and a 50 m wheel segment.
+add_executable(ocp_bench ocp_bench.cc)
+target_link_libraries(ocp_bench PRIVATE capsule::ocp capsule::robot)

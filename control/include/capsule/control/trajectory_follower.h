@@ -13,9 +13,12 @@
 // setpoints), yaw and the attitude feed-forward (q_WB, collective thrust, w_WB_B).
 // Wheel references, with e the position error of the axle in the setpoint's heading
 // frame (along e_s, lateral e_l) and e_psi the heading error:
-//   forward_speed = v_ff + k_s e_s,   yaw_rate = w_ff + k_psi e_psi + k_l e_l sign(v)
-// (k_s = 1.5 1/s, k_psi = 2 1/s, k_l = 2 rad/(m s)), the speed within the terrestrial
-// controller's range.
+//   forward_speed = v_ff(tau + 0.15 s) + clamp(k_s e_s, +-0.15 m/s),
+//   yaw_rate      = w_ff + k_psi e_psi + k_l e_l sign(v)
+// (k_s = 0.4 1/s, k_psi = 2 1/s, k_l = 2 rad/(m s)), the speed command within +-0.8 m/s
+// (under the servos' 7 rad/s x 0.14 m). The balance loop is non-minimum-phase (the
+// wheels roll back first), so a stiffer along-track gain (0.8, 1.5 1/s tried) tips it
+// over; the lead on v_ff makes up for the cascade's lag (docs/ocp.md).
 #pragma once
 
 #include <functional>
