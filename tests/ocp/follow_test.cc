@@ -40,15 +40,18 @@ control::TrajectoryMode FollowerMode(const std::string& m) {
   return control::TrajectoryMode::kLanding;
 }
 
-TEST(OcpFollow, InclineCliffTrajectoryInTheClosedLoop) {
+control::TrajectoryRun RefineAndFly(const std::string& map_name, const std::string& plan_name, double* predicted_j) {
   const robot::Robot& robot = testing::DefaultRobot();
   const OcpSettings s = SettingsFromRobot(robot);
-  const maps::LoadedMap map = maps::LoadMap(std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/incline_cliff.bt");
+  const maps::LoadedMap map = maps::LoadMap(std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/" + map_name + ".bt");
   const maps::DistanceField field(map.grid, maps::FromRobot(robot).unknown);
   const maps::GroundModel ground(map.grid, maps::FromRobot(robot));
-  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/incline_cliff.json");
+  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/" + plan_name + ".json");
   const RefineResult r = RefinePlan(robot, plan, {&field, &ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  if (r.failure) {
+    ADD_FAILURE() << r.failure->message;
+    return {};
+  }
   // Round trip through trajectory.json, as capsule simulate --trajectory reads it.
   const TrajectoryFile tf = TrajectoryFromJsonText(TrajectoryToJsonText(robot, r.trajectory, 50), "test");
   std::vector<control::TrajectorySetpoint> sps;
@@ -91,13 +94,32 @@ TEST(OcpFollow, InclineCliffTrajectoryInTheClosedLoop) {
                 run.segments[i].position_rmse_m, run.segments[i].samples, run.segments[i].energy_j,
                 tf.segments[i].predicted_energy_j);
   }
+  *predicted_j = tf.predicted_energy_j;
+  return run;
+}
+
+TEST(OcpFollow, InclineCliffTrajectoryInTheClosedLoop) {
+  double predicted = 0;
+  const control::TrajectoryRun run = RefineAndFly("incline_cliff", "incline_cliff", &predicted);
   EXPECT_TRUE(run.completed);
   EXPECT_FALSE(run.crashed);
   // The issue asks for 0.10 m in the air and 0.05 m on wheels; measured 0.10 and 0.06
   // (docs/ocp.md): these bounds guard what is reached, not yet the issue's targets.
   EXPECT_LE(run.air_position_rmse_m, 0.15);
   EXPECT_LE(run.wheel_position_rmse_m, 0.08);
-  EXPECT_NEAR(run.energy_j, tf.predicted_energy_j, 0.10 * tf.predicted_energy_j);
+  EXPECT_NEAR(run.energy_j, predicted, 0.10 * predicted);
+}
+
+// Over the wall (hand-written plan tests/ocp/plans/wall_over.json): measured air 0.233 m
+// (the 3 m take-off climb's lift-off transient; cruise 0.032 m), wheel 0.062 m, energy -3 %.
+TEST(OcpFollow, WallTrajectoryInTheClosedLoop) {
+  double predicted = 0;
+  const control::TrajectoryRun run = RefineAndFly("wall", "wall_over", &predicted);
+  EXPECT_TRUE(run.completed);
+  EXPECT_FALSE(run.crashed);
+  EXPECT_LE(run.air_position_rmse_m, 0.30);
+  EXPECT_LE(run.wheel_position_rmse_m, 0.08);
+  EXPECT_NEAR(run.energy_j, predicted, 0.10 * predicted);
 }
 
 }  // namespace

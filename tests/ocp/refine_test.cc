@@ -105,6 +105,22 @@ TEST(OcpRefine, InclineCliffPlan) {
   }
 }
 
+TEST(OcpRefine, WallPlanOverTheWall) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  const OcpSettings s = SettingsFromRobot(robot);
+  const MapData m("wall", robot);
+  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/wall_over.json");
+  const RefineResult r = RefinePlan(robot, plan, {&m.field, &m.ground}, s);
+  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  ASSERT_EQ(r.trajectory.segments.size(), 5u);
+  CheckTrajectory(robot, s, m.field, r.trajectory);
+  // The cruise crosses the wall (x 14.0 .. 14.4, 2.5 m high) above it.
+  const auto& air = *r.trajectory.segments[2].flight;
+  bool crossed = false;
+  for (const auto& x : air.x) crossed |= x[0] > 14.0 && x[0] < 14.4 && x[2] > 2.5 + s.clearance_m - 1e-3;
+  EXPECT_TRUE(crossed);
+}
+
 TEST(OcpRefine, TooLittleThrustFailsNamingTheLimit) {
   robot::Robot robot = testing::DefaultRobot();
   robot.rotors.max_thrust_n = 8.0;  // 16 N for a 17.7 N robot
