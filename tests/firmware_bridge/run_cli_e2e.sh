@@ -1,6 +1,7 @@
 #!/bin/bash
-# CTest driver of the command line: `capsule vehicle` (kinematic backend) and
-# `capsule stream` / `capsule upload` on loopback with the hand-written trajectory,
+# CTest driver of the command line: `capsule vehicle` (kinematic backend, then the
+# closed-loop simulator) and `capsule stream` / `capsule upload` on loopback with the
+# hand-written trajectory,
 # then a sequence breaking the limits (exit 2, the setpoint named) and a missing
 # vehicle (exit 1).   run_cli_e2e.sh CAPSULE DATA_DIR WORK_DIR
 set -u
@@ -44,6 +45,27 @@ check "limits: the setpoint is named" 'grep -q "setpoint 70 (t = 1.4 s): thrust_
 kill -INT $pid; wait $pid
 check "vehicle stops on Ctrl-C with exit 0" '[ $? -eq 0 ]'
 check "vehicle reports the uploaded items" 'grep -q "\"mission_items\": 120" "$work/vehicle.json"'
+
+# The same stream against the closed-loop simulator (the paper's controllers): its
+# telemetry must follow the setpoints. The onboard take-off moves the robot for a moment
+# (docs/firmware_bridge.md), hence the looser bound than the kinematic backend's 5 cm.
+"$capsule" vehicle --udp 127.0.0.1:0 --backend simulator --duration 30 --json \
+  >"$work/sim_vehicle.json" 2>"$work/sim_vehicle.log" &
+sim_pid=$!
+sim_port=""
+for _ in $(seq 1 100); do
+  sim_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/sim_vehicle.log")
+  [ -n "$sim_port" ] && break
+  sleep 0.05
+done
+check "simulated vehicle started" '[ -n "$sim_port" ]'
+"$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$sim_port \
+  --prestream 0.2 --json >"$work/sim_stream.json" 2>"$work/sim_stream.log"
+check "stream to the simulator exits 0" '[ $? -eq 0 ]'
+check "simulator: completed, all acknowledged, tracked within 0.35 m RMS" \
+  'python3 -c "import json,sys; j=json.load(open(\"$work/sim_stream.json\")); sys.exit(0 if j[\"status\"]==\"completed\" and j[\"acknowledged\"]==j[\"sent\"]==120 and j[\"tracking_rms_m\"]<0.35 else 1)"'
+kill -INT $sim_pid; wait $sim_pid
+check "simulated vehicle stops on Ctrl-C with exit 0" '[ $? -eq 0 ]'
 
 "$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port \
   --heartbeat-wait 0.5 2>"$work/nobody.log" >/dev/null
