@@ -10,15 +10,23 @@ mkdir -p "$work"
 fail=0 passed=0
 check() { if eval "$2"; then passed=$((passed + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi; }
 
-"$capsule" vehicle --udp 127.0.0.1:0 --backend kinematic --duration 30 --json \
-  >"$work/vehicle.json" 2>"$work/vehicle.log" &
-pid=$!
-port=""
-for _ in $(seq 1 100); do
-  port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/vehicle.log")
-  [ -n "$port" ] && break
-  sleep 0.05
-done
+# start_vehicle BACKEND NAME: runs `capsule vehicle` in the background on a port the OS
+# picks, writing NAME.json / NAME.log; sets vehicle_pid and vehicle_port (empty if it
+# did not start within 5 s).
+start_vehicle() {
+  "$capsule" vehicle --udp 127.0.0.1:0 --backend "$1" --duration 30 --json \
+    >"$work/$2.json" 2>"$work/$2.log" &
+  vehicle_pid=$!
+  vehicle_port=""
+  for _ in $(seq 1 100); do
+    vehicle_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/$2.log")
+    [ -n "$vehicle_port" ] && break
+    sleep 0.05
+  done
+}
+
+start_vehicle kinematic vehicle
+pid=$vehicle_pid port=$vehicle_port
 check "vehicle started" '[ -n "$port" ]'
 
 "$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port \
@@ -49,15 +57,8 @@ check "vehicle reports the uploaded items" 'grep -q "\"mission_items\": 120" "$w
 # The same stream against the closed-loop simulator (the paper's controllers): its
 # telemetry must follow the setpoints. The onboard take-off moves the robot for a moment
 # (docs/firmware_bridge.md), hence the looser bound than the kinematic backend's 5 cm.
-"$capsule" vehicle --udp 127.0.0.1:0 --backend simulator --duration 30 --json \
-  >"$work/sim_vehicle.json" 2>"$work/sim_vehicle.log" &
-sim_pid=$!
-sim_port=""
-for _ in $(seq 1 100); do
-  sim_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/sim_vehicle.log")
-  [ -n "$sim_port" ] && break
-  sleep 0.05
-done
+start_vehicle simulator sim_vehicle
+sim_pid=$vehicle_pid sim_port=$vehicle_port
 check "simulated vehicle started" '[ -n "$sim_port" ]'
 "$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$sim_port \
   --prestream 0.2 --json >"$work/sim_stream.json" 2>"$work/sim_stream.log"
