@@ -121,6 +121,17 @@ void VisitFields(R& r, V&& v) {
   v("sim.gyro_bias_rad_s", r.sim.gyro_bias_rad_s, Range{0, 10});
   v("sim.accel_bias_mps2", r.sim.accel_bias_mps2, Range{0, 100});
   v("sim.sensor_delay_s", r.sim.sensor_delay_s, Range{0, 1});
+  auto& b = r.bridge;
+  v("bridge.max_air_speed_mps", b.max_air_speed_mps, Range{0.01, 100});
+  v("bridge.max_setpoint_jump_m", b.max_setpoint_jump_m, Range{1e-3, 100});
+  v("bridge.link_timeout_s", b.link_timeout_s, Range{0.1, 600});
+  v("bridge.prestream_s", b.prestream_s, Range{0, 60});
+  v("bridge.setpoint_timeout_s", b.setpoint_timeout_s, Range{0.05, 600});
+  v("bridge.heartbeat_rate_hz", b.heartbeat_rate_hz, Range{0.1, 100});
+  v("bridge.telemetry_rate_hz", b.telemetry_rate_hz, Range{0.1, 1000});
+  v("bridge.heartbeat_wait_s", b.heartbeat_wait_s, Range{0.1, 3600});
+  v("bridge.command_timeout_s", b.command_timeout_s, Range{0.01, 60});
+  v("bridge.mission_timeout_s", b.mission_timeout_s, Range{0.01, 60});
 }
 
 [[noreturn]] void Fail(const std::string& origin, const std::string& key,

@@ -150,6 +150,21 @@ struct Simulation {
   double sensor_delay_s = 0;
 };
 
+// The MAVLink link's own settings (capsule::firmware_bridge; docs/firmware_bridge.md).
+// Thrust, tilt and wheel-speed refusal limits come from rotors, control and servos.
+struct Bridge {
+  double max_air_speed_mps = 0;     // refuse faster setpoints in the air
+  double max_setpoint_jump_m = 0;   // refuse a larger step between consecutive positions
+  double link_timeout_s = 0;        // no vehicle heartbeat this long: the link is lost
+  double prestream_s = 0;           // first setpoint streamed this long before the mode switch
+  double setpoint_timeout_s = 0;    // vehicle holds (wheels) or lands (air) after this silence
+  double heartbeat_rate_hz = 0;     // HEARTBEAT (and the vehicle's SYSTEM_TIME)
+  double telemetry_rate_hz = 0;     // vehicle ATTITUDE and LOCAL_POSITION_NED
+  double heartbeat_wait_s = 0;      // how long stream/upload wait for the first heartbeat
+  double command_timeout_s = 0;     // COMMAND_LONG resent after this long without its ACK
+  double mission_timeout_s = 0;     // mission message resent / item re-requested after this
+};
+
 struct Robot {
   std::string name;
   Body body;
@@ -163,6 +178,7 @@ struct Robot {
   Planning planning;
   MapRules maps;
   Simulation sim;
+  Bridge bridge;
 };
 
 constexpr double kGravity = 9.80665;  // m/s^2, standard gravity
