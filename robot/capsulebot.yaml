@@ -158,3 +158,7 @@ bridge:                         # the MAVLink link (docs/firmware_bridge.md)
   heartbeat_wait_s: 10.0        # estimate
   command_timeout_s: 0.5        # estimate: well above a loopback or 57600-baud round trip
   mission_timeout_s: 0.25       # estimate: QGroundControl-like mission retry timer
+
+airframe:                       # the rotor layout capsule fit identifies (docs/sysid.md)
+  model: bicopter               # the two tilting rotors of geometry; multirotor: the rotors listed
+  rotors: []                    # multirotor only: {position_m, axis, spin, tilt_axis, servo} each

@@ -132,6 +132,8 @@ void VisitFields(R& r, V&& v) {
   v("bridge.heartbeat_wait_s", b.heartbeat_wait_s, Range{0.1, 3600});
   v("bridge.command_timeout_s", b.command_timeout_s, Range{0.01, 60});
   v("bridge.mission_timeout_s", b.mission_timeout_s, Range{0.01, 60});
+  v("airframe.model", r.airframe.model, Range{});
+  v("airframe.rotors", r.airframe.rotors, Range{-10, 10});  // range of the positions
 }
 
 [[noreturn]] void Fail(const std::string& origin, const std::string& key,
@@ -188,6 +190,45 @@ struct Reader {
       Fail(origin, key, "expected 'obstacle' or 'free', got '" + node.Scalar() + "'");
     }
   }
+  void operator()(AirframeModel& out) {
+    if (node.IsScalar() && node.Scalar() == "bicopter") {
+      out = AirframeModel::kBicopter;
+    } else if (node.IsScalar() && node.Scalar() == "multirotor") {
+      out = AirframeModel::kMultirotor;
+    } else {
+      Fail(origin, key, "expected 'bicopter' or 'multirotor'");
+    }
+  }
+  // A list of {position_m, axis, spin[, tilt_axis, servo]} mappings.
+  void operator()(std::vector<AirframeRotor>& out) {
+    if (!node.IsSequence()) Fail(origin, key, "expected a list of rotors ([] for none)");
+    out.clear();
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string item = key + "[" + std::to_string(i) + "]";
+      const YAML::Node& n = node[i];
+      if (!n.IsMap()) Fail(origin, item, "expected a mapping {position_m, axis, spin, tilt_axis, servo}");
+      AirframeRotor rotor;
+      for (const auto& kv : n) {
+        const std::string name = kv.first.as<std::string>();
+        const std::string sub = item + "." + name;
+        if (name == "position_m") {
+          Reader{origin, sub, kv.second}(rotor.position_m);
+        } else if (name == "axis") {
+          Reader{origin, sub, kv.second}(rotor.axis);
+        } else if (name == "spin") {
+          Reader{origin, sub, kv.second}(rotor.spin);
+        } else if (name == "tilt_axis") {
+          Reader{origin, sub, kv.second}(rotor.tilt_axis);
+        } else if (name == "servo") {
+          Reader{origin, sub, kv.second}(rotor.servo);
+        } else {
+          Fail(origin, sub, "unknown key (expected position_m, axis, spin, tilt_axis, servo)");
+        }
+      }
+      if (!n["position_m"] || !n["axis"] || !n["spin"]) Fail(origin, item, "needs position_m, axis and spin");
+      out.push_back(rotor);
+    }
+  }
 };
 
 void CheckFieldRange(double v, const Range& r, const std::string& o, const std::string& k) {
@@ -202,6 +243,26 @@ void CheckFieldRange(const std::array<double, 3>& v, const Range& r, const std::
 }
 void CheckFieldRange(const std::string&, const Range&, const std::string&, const std::string&) {}
 void CheckFieldRange(UnknownSpace, const Range&, const std::string&, const std::string&) {}
+void CheckFieldRange(AirframeModel, const Range&, const std::string&, const std::string&) {}
+void CheckFieldRange(const std::vector<AirframeRotor>& rotors, const Range& r, const std::string& o,
+                     const std::string& k) {
+  auto norm = [](const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); };
+  for (std::size_t i = 0; i < rotors.size(); ++i) {
+    const std::string item = k + "[" + std::to_string(i) + "]";
+    const AirframeRotor& rotor = rotors[i];
+    CheckFieldRange(rotor.position_m, r, o, item + ".position_m");
+    CheckFieldRange(rotor.axis, Range{-1.01, 1.01}, o, item + ".axis");
+    CheckFieldRange(rotor.tilt_axis, Range{-1.01, 1.01}, o, item + ".tilt_axis");
+    if (std::abs(norm(rotor.axis) - 1) > 0.01) Fail(o, item + ".axis", "must be a unit vector");
+    if (rotor.spin != 1 && rotor.spin != -1) Fail(o, item + ".spin", "must be 1 (counter-clockwise) or -1");
+    const double tilt = norm(rotor.tilt_axis);
+    if (tilt != 0 && std::abs(tilt - 1) > 0.01) Fail(o, item + ".tilt_axis", "must be [0, 0, 0] or a unit vector");
+    if (tilt != 0 && (rotor.servo < 0 || rotor.servo > 63)) {
+      Fail(o, item + ".servo", "a tilting rotor needs its servo column, 0 to 63");
+    }
+    if (tilt == 0 && rotor.servo != -1) Fail(o, item + ".servo", "only a tilting rotor (tilt_axis) has a servo");
+  }
+}
 
 // Flattens nested mappings into dotted keys ("control.aerial.rate_p").
 void Flatten(const YAML::Node& node, const std::string& prefix,
@@ -247,6 +308,20 @@ struct Writer {
   }
   std::string operator()(UnknownSpace v) const {
     return v == UnknownSpace::kObstacle ? "obstacle" : "free";
+  }
+  std::string operator()(AirframeModel v) const {
+    return v == AirframeModel::kBicopter ? "bicopter" : "multirotor";
+  }
+  // A block list below the key (airframe is a top-level section, so items sit at 4).
+  std::string operator()(const std::vector<AirframeRotor>& rotors) const {
+    if (rotors.empty()) return "[]";
+    std::string s;
+    for (const auto& r : rotors) {
+      s += "\n    - {position_m: " + (*this)(r.position_m) + ", axis: " + (*this)(r.axis) + ", spin: " + YamlOf(r.spin);
+      if (r.servo >= 0) s += ", tilt_axis: " + (*this)(r.tilt_axis) + ", servo: " + std::to_string(r.servo);
+      s += "}";
+    }
+    return s;
   }
 };
 
@@ -402,6 +477,12 @@ void Validate(const Robot& r, const std::string& origin) {
   }
   if (r.control.aerial.max_tilt_deg >= 89) {
     Fail(origin, "control.aerial.max_tilt_deg", "must be below 89 degrees");
+  }
+  if (r.airframe.model == AirframeModel::kMultirotor && r.airframe.rotors.empty()) {
+    Fail(origin, "airframe.rotors", "the multirotor model needs its rotors listed");
+  }
+  if (r.airframe.model == AirframeModel::kBicopter && !r.airframe.rotors.empty()) {
+    Fail(origin, "airframe.rotors", "listed, but airframe.model is bicopter (its rotors come from geometry)");
   }
 }
 

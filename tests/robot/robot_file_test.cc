@@ -105,6 +105,7 @@ TEST(RobotFile, EmitRoundTrips) {
   const Robot back = ParseRobotYaml(text, "emitted");
   for (const auto& key : RobotKeys()) {
     if (key == "name" || key == "maps.unknown_space" || key == "sim.substeps") continue;
+    if (key.rfind("airframe.", 0) == 0) continue;  // not numbers; tests/sysid/multirotor_test.cc
     if (key.find("inertia_kg_m2") != std::string::npos && key.rfind("body.", 0) == 0) continue;
     if (key.find("_1_s") != std::string::npos || key.find("rate_") != std::string::npos ||
         key == "geometry.size_m" || key == "control.aerial.rate_integral_limit_n_m") {

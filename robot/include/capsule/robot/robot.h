@@ -12,6 +12,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 namespace capsule::robot {
 
@@ -165,6 +166,26 @@ struct Bridge {
   double mission_timeout_s = 0;     // mission message resent / item re-requested after this
 };
 
+// The rotor layout system identification fits (capsule fit, docs/sysid.md). The other
+// commands model the bi-copter of `geometry` and ignore this section.
+enum class AirframeModel { kBicopter, kMultirotor };
+
+// One rotor of the generic multirotor model. Positions are in B axes from a reference
+// point; the COM sits at (geometry.com_offset_x_m, 0, -geometry.rotor_height_m) from it,
+// so for the bi-copter the reference point is the axle's midpoint.
+struct AirframeRotor {
+  std::array<double, 3> position_m{};  // hub
+  std::array<double, 3> axis{};        // thrust direction at zero tilt (unit)
+  double spin = 0;                     // +1 counter-clockwise about +axis (drag torque -c_q F axis), -1 clockwise
+  std::array<double, 3> tilt_axis{};   // zero: fixed rotor; else the unit axis its servo turns the thrust about
+  int servo = -1;                      // a tilting rotor's servo: column of servo_rad (0-based)
+};
+
+struct Airframe {
+  AirframeModel model = AirframeModel::kBicopter;  // bicopter: the two tilting rotors of `geometry`
+  std::vector<AirframeRotor> rotors;               // multirotor: rotor i is motor command i (0-based)
+};
+
 struct Robot {
   std::string name;
   Body body;
@@ -179,6 +200,7 @@ struct Robot {
   MapRules maps;
   Simulation sim;
   Bridge bridge;
+  Airframe airframe;
 };
 
 constexpr double kGravity = 9.80665;  // m/s^2, standard gravity
