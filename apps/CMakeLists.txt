@@ -22,6 +22,7 @@ target_link_libraries(capsule PRIVATE
   capsule::maps
   capsule::ocp
   capsule::planner
+  capsule::mission
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(capsule PRIVATE -Wall -Wextra)
 # build/capsule, so that the README's commands need no deeper path.

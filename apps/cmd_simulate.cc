@@ -5,11 +5,13 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "capsule/control/scenarios.h"
 #include "capsule/control/trajectory_follower.h"
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/mission/sim_adapters.h"
 #include "capsule/ocp/refine.h"
 #include "command.h"
 #include "sim_figures.h"
@@ -27,37 +29,6 @@ struct SimulateOptions {
   std::string trajectory_path;
   std::string map_path;
 };
-
-// The simulator's terrain from a map's ground model: the highest surface of a column.
-class MapTerrain : public control::Terrain {
- public:
-  explicit MapTerrain(const maps::GroundModel& ground) : ground_(ground) {}
-  double Height(double x, double y) const override {
-    const auto s = Top(x, y);
-    return s ? ground_.surface(*s).height_m : 0.0;
-  }
-  dynamics::Vec2<double> Gradient(double x, double y) const override {
-    const auto s = Top(x, y);
-    return s ? dynamics::Vec2<double>(ground_.surface(*s).gradient_x, ground_.surface(*s).gradient_y)
-             : dynamics::Vec2<double>::Zero();
-  }
-
- private:
-  std::optional<maps::SurfaceId> Top(double x, double y) const {
-    const std::vector<maps::SurfaceId> ids = ground_.SurfacesAt(x, y);
-    if (ids.empty()) return std::nullopt;
-    return ids.back();
-  }
-  const maps::GroundModel& ground_;
-};
-
-control::TrajectoryMode FollowerMode(const std::string& m) {
-  if (m == "wheel") return control::TrajectoryMode::kWheel;
-  if (m == "transition") return control::TrajectoryMode::kTransition;
-  if (m == "takeoff") return control::TrajectoryMode::kTakeoff;
-  if (m == "air") return control::TrajectoryMode::kAir;
-  return control::TrajectoryMode::kLanding;
-}
 
 // capsule simulate --trajectory: flies trajectory.json with the onboard controllers.
 void RunTrajectory(const SimulateOptions& opts) {
@@ -78,23 +49,12 @@ void RunTrajectory(const SimulateOptions& opts) {
   } catch (const maps::MapFileError& e) {
     throw CommandError(kExitBadInput, e.what());
   }
-  const MapTerrain terrain(*ground);
+  const mission::MapTerrain terrain(*ground);
   std::vector<control::TrajectorySetpoint> sps;
-  for (size_t i = 0; i < tf.setpoints.size(); ++i) {
-    const ocp::Setpoint& s = tf.setpoints[i];
-    control::TrajectorySetpoint c;
-    c.t_s = s.t_s;
-    c.mode = FollowerMode(s.mode);
-    c.segment = tf.setpoint_segment[i];
-    c.position_m = s.position_m;
-    c.velocity_mps = s.velocity_mps;
-    c.yaw_rad = s.yaw_rad;
-    c.forward_speed_mps = s.forward_speed_mps;
-    c.yaw_rate_rad_s = s.yaw_rate_rad_s;
-    c.attitude_wxyz = s.attitude_wxyz;
-    c.thrust_n = s.thrust_n;
-    c.body_rates_rad_s = s.body_rates_rad_s;
-    sps.push_back(c);
+  try {
+    sps = mission::FollowerSetpoints(tf);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(kExitBadInput, opts.trajectory_path + ": " + e.what());
   }
   std::unique_ptr<control::CsvLogWriter> writer;
   if (!opts.log_path.empty()) {

@@ -8,37 +8,12 @@
 
 #include "capsule/control/trajectory_follower.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/mission/sim_adapters.h"
 #include "capsule/ocp/refine.h"
 #include "test_problems.h"
 
 namespace capsule::ocp {
 namespace {
-
-// The highest surface of each column of the ground model (apps/cmd_simulate.cc's adapter).
-class GroundTerrain : public control::Terrain {
- public:
-  explicit GroundTerrain(const maps::GroundModel& g) : g_(g) {}
-  double Height(double x, double y) const override {
-    const auto ids = g_.SurfacesAt(x, y);
-    return ids.empty() ? 0.0 : g_.surface(ids.back()).height_m;
-  }
-  dynamics::Vec2<double> Gradient(double x, double y) const override {
-    const auto ids = g_.SurfacesAt(x, y);
-    if (ids.empty()) return dynamics::Vec2<double>::Zero();
-    return dynamics::Vec2<double>(g_.surface(ids.back()).gradient_x, g_.surface(ids.back()).gradient_y);
-  }
-
- private:
-  const maps::GroundModel& g_;
-};
-
-control::TrajectoryMode FollowerMode(const std::string& m) {
-  if (m == "wheel") return control::TrajectoryMode::kWheel;
-  if (m == "transition") return control::TrajectoryMode::kTransition;
-  if (m == "takeoff") return control::TrajectoryMode::kTakeoff;
-  if (m == "air") return control::TrajectoryMode::kAir;
-  return control::TrajectoryMode::kLanding;
-}
 
 control::TrajectoryRun RefineAndFly(const std::string& map_name, const std::string& plan_name, double* predicted_j) {
   const robot::Robot& robot = testing::DefaultRobot();
@@ -54,25 +29,9 @@ control::TrajectoryRun RefineAndFly(const std::string& map_name, const std::stri
   }
   // Round trip through trajectory.json, as capsule simulate --trajectory reads it.
   const TrajectoryFile tf = TrajectoryFromJsonText(TrajectoryToJsonText(robot, r.trajectory, 50), "test");
-  std::vector<control::TrajectorySetpoint> sps;
-  for (size_t i = 0; i < tf.setpoints.size(); ++i) {
-    const Setpoint& p = tf.setpoints[i];
-    control::TrajectorySetpoint c;
-    c.t_s = p.t_s;
-    c.mode = FollowerMode(p.mode);
-    c.segment = tf.setpoint_segment[i];
-    c.position_m = p.position_m;
-    c.velocity_mps = p.velocity_mps;
-    c.yaw_rad = p.yaw_rad;
-    c.forward_speed_mps = p.forward_speed_mps;
-    c.yaw_rate_rad_s = p.yaw_rate_rad_s;
-    c.attitude_wxyz = p.attitude_wxyz;
-    c.thrust_n = p.thrust_n;
-    c.body_rates_rad_s = p.body_rates_rad_s;
-    sps.push_back(c);
-  }
+  const std::vector<control::TrajectorySetpoint> sps = mission::FollowerSetpoints(tf);
   // The map's ground as the simulator's terrain, as capsule simulate --trajectory does.
-  const GroundTerrain terrain(ground);
+  const mission::MapTerrain terrain(ground);
   control::Mode last_mode = control::Mode::kWheel;
   const control::TrajectoryRun run = control::FlyTrajectory(
       robot, terrain, sps, static_cast<int>(tf.segments.size()), 1, [&last_mode](const control::LogRow& row) {
