@@ -1,8 +1,11 @@
 // ocp: solve time, iterations and problem size of a 10 s flight segment at 100 knots and
-// a 50 m wheel segment, with Ipopt's limited-memory BFGS Hessian (the exact Hessian is
-// not implemented yet, docs/ocp.md). Prints a table.
-#include <chrono>
+// a 50 m wheel segment, with the exact Hessian and with Ipopt's limited-memory BFGS.
+// Solve time as CPU time of this process (Ipopt and sequential MUMPS run on one core;
+// the wall time on the shared machine is printed beside it). Prints a table; `--summary FILE` appends one tab-separated row per headline figure
+// (area, quantity, value, unit, target) for bench/run's combined table.
 #include <cstdio>
+#include <cstring>
+#include <string>
 
 #include "capsule/ocp/flight.h"
 #include "capsule/ocp/solver.h"
@@ -11,36 +14,68 @@
 
 namespace {
 
-void Row(const char* name, const capsule::ocp::Problem& p, const capsule::ocp::SolveResult& r) {
-  std::printf("%-28s %9d %11d %9d %10d %10.3f  %s\n", name, p.num_variables(), p.num_constraints(),
-              p.num_jacobian_nonzeros(), r.iterations, r.solve_time_s, capsule::ocp::ToString(r.status));
-}
+using capsule::ocp::HessianMode;
+
+struct Case {
+  std::string name;
+  const capsule::ocp::Problem* problem;
+  const char* target;
+};
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
   using namespace capsule;
+  std::string summary;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--summary") == 0 && i + 1 < argc) {
+      summary = argv[++i];
+    } else {
+      std::fprintf(stderr, "usage: ocp_bench [--summary FILE]\n");
+      return 2;
+    }
+  }
   const robot::Robot robot = robot::LoadRobot("");
   const ocp::OcpSettings s = ocp::SettingsFromRobot(robot);
-  std::printf("%-28s %9s %11s %9s %10s %10s  %s\n", "problem (L-BFGS)", "variables", "constraints", "jac_nnz",
-              "iterations", "solve_s", "status");
-  {
-    ocp::FlightSpec spec;
-    spec.waypoints = {Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(10, 0, 1.5)};
-    spec.start = dynamics::HoverState(dynamics::AerialParamsFromRobot(robot), spec.waypoints.front(), 0);
-    spec.nominal_duration_s = 10;
-    spec.knots = 101;
-    const ocp::NoObstacles open_air;
-    const ocp::FlightProblem fp(robot, spec, s, open_air);
-    Row("flight 10 s, 100 intervals", fp.problem(), ocp::Solve(fp.problem(), s.solver));
+
+  ocp::FlightSpec fspec;
+  fspec.waypoints = {Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(10, 0, 1.5)};
+  fspec.start = dynamics::HoverState(dynamics::AerialParamsFromRobot(robot), fspec.waypoints.front(), 0);
+  fspec.nominal_duration_s = 10;
+  fspec.knots = 101;
+  const ocp::NoObstacles open_air;
+  const ocp::FlightProblem fp(robot, fspec, s, open_air);
+
+  ocp::WheelSpec wspec;
+  wspec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(50, 0)};
+  wspec.nominal_duration_s = 100;
+  wspec.knots = 201;
+  const ocp::WheelProblem wp(robot, wspec, s);
+
+  const Case cases[] = {{"flight 10 s / 100 knots", &fp.problem(), "< 0.1"},
+                        {"wheel 50 m / 200 knots", &wp.problem(), "< 0.05"}};
+  std::FILE* out = summary.empty() ? nullptr : std::fopen(summary.c_str(), "a");
+  if (!summary.empty() && out == nullptr) {
+    std::fprintf(stderr, "ocp_bench: cannot append to %s\n", summary.c_str());
+    return 1;
   }
-  {
-    ocp::WheelSpec spec;
-    spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(50, 0)};
-    spec.nominal_duration_s = 100;
-    spec.knots = 201;
-    const ocp::WheelProblem wp(robot, spec, s);
-    Row("wheel 50 m, 200 intervals", wp.problem(), ocp::Solve(wp.problem(), s.solver));
+  std::printf("%-26s %-15s %9s %11s %8s %8s %6s %8s %8s %9s  %s\n", "problem", "hessian", "variables",
+              "constraints", "jac_nnz", "hess_nnz", "iter", "cpu_s", "wall_s", "cost_j", "status");
+  for (const Case& c : cases) {
+    for (HessianMode mode : {HessianMode::kExact, HessianMode::kLimitedMemory}) {
+      ocp::SolverOptions options = s.solver;
+      options.hessian = mode;
+      const ocp::SolveResult r = ocp::Solve(*c.problem, options);
+      std::printf("%-26s %-15s %9d %11d %8d %8d %6d %8.3f %8.3f %9.1f  %s\n", c.name.c_str(), ocp::ToString(mode),
+                  c.problem->num_variables(), c.problem->num_constraints(), c.problem->num_jacobian_nonzeros(),
+                  mode == HessianMode::kExact ? c.problem->num_hessian_nonzeros() : 0, r.iterations, r.cpu_time_s,
+                  r.solve_time_s, r.cost, ocp::ToString(r.status));
+      if (out != nullptr) {
+        std::fprintf(out, "ocp\t%s, %s Hessian, CPU (%d iterations, %s)\t%.3f\ts\t%s\n", c.name.c_str(),
+                     ocp::ToString(mode), r.iterations, ocp::ToString(r.status), r.cpu_time_s, c.target);
+      }
+    }
   }
+  if (out != nullptr) std::fclose(out);
   return 0;
 }

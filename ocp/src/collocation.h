@@ -1,7 +1,8 @@
 // Building blocks shared by the flight and wheel problems (internal to capsule::ocp):
 // trapezoidal defects of a model, per-knot path constraints, the integrated power cost,
 // the time cost and the input-rate regularisation. Each is a ConstraintSet or CostTerm
-// with its own sparsity and Jacobian; derivatives are Ceres Jets over templated functors.
+// with its own sparsity and Jacobian; derivatives are Ceres Jets over templated functors,
+// second derivatives nested Jets (second_order.h) over each functor's nonlinear inputs.
 //
 // Variables: states X = [x_0; ...; x_N] (knot-major, NX each), inputs U = [u_0; ...; u_N]
 // (NU each), the duration T (one). h = T / N.
@@ -11,11 +12,14 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "capsule/ocp/problem.h"
+#include "second_order.h"
 
 namespace capsule::ocp::internal {
 
@@ -54,7 +58,36 @@ void EvaluateModel(const Model& model, const double* x, const double* u, int k,
   }
 }
 
+// The lower-triangle entry (a, b) as (row >= col).
+inline HessianEntry Lower(int a, int b) { return a >= b ? HessianEntry{a, b} : HessianEntry{b, a}; }
+
+// Appends the lower triangle over the columns cols[0..K) (the K x K block of one knot).
+template <size_t K>
+void AppendBlock(const std::array<int, K>& cols, std::vector<HessianEntry>* e) {
+  for (size_t a = 0; a < K; ++a) {
+    for (size_t b = 0; b <= a; ++b) e->push_back(Lower(cols[a], cols[b]));
+  }
+}
+
+// sum_i w_i d2 y_i / dz_s dz_t of outputs y (R of them) into the block's lower triangle.
+template <int K>
+void AddBlock(const Jet2<K>* y, const double* w, int rows, double scale, double* values) {
+  int n = 0;
+  for (int a = 0; a < K; ++a) {
+    for (int b = 0; b <= a; ++b) {
+      double sum = 0;
+      for (int i = 0; i < rows; ++i) sum += w[i] * y[i].v[a].v[b];
+      values[n++] += scale * sum;
+    }
+  }
+}
+
 // x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0 for k = 0..N-1.
+//
+// Hessian: f(z_k) enters the Lagrangian as -h/2 mu_k^T f(z_k), mu_k = lambda_{k-1} +
+// lambda_k (the defects of the intervals on either side), so per knot the block over the
+// model's nonlinear inputs is -h/2 sum_i mu_i d2 f_i and the row of T (h = T/N) is
+// -1/(2N) mu^T df/dz_k; d2/dT2 = 0.
 template <class Model>
 class TrapezoidDefects : public ConstraintSet {
  public:
@@ -114,6 +147,47 @@ class TrapezoidDefects : public ConstraintSet {
   RowInfo Describe(int row) const override {
     return {"defect " + names_.at(row % NX), row / NX};
   }
+  std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
+    std::vector<HessianEntry> e;
+    const auto vars = model_.HessianVariables();
+    for (int k = 0; k <= v_.intervals; ++k) {
+      std::array<int, Model::kHessianVars> cols;
+      for (int s = 0; s < Model::kHessianVars; ++s) cols[s] = v_.ZCol(l, k, vars[s]);
+      AppendBlock(cols, &e);
+      for (int c = 0; c < NZ; ++c) e.push_back(Lower(v_.TCol(l), v_.ZCol(l, k, c)));
+    }
+    return e;
+  }
+  void Hessian(const VariableView& z, const double* lambda, double* values) const override {
+    constexpr int K = Model::kHessianVars;
+    const auto X = z(v_.x), U = z(v_.u);
+    const double h = z(v_.duration)[0] / v_.intervals;
+    const auto vars = model_.HessianVariables();
+    Eigen::Matrix<double, NX, 1> f;
+    Eigen::Matrix<double, NX, NZ> J;
+    Eigen::Matrix<Jet2<K>, NX, 1> x2;
+    Eigen::Matrix<Jet2<K>, NU, 1> u2;
+    Jet2<K> z2[NZ];
+    double zk[NZ], mu[NX];
+    int n = 0;
+    for (int k = 0; k <= v_.intervals; ++k) {
+      for (int i = 0; i < NX; ++i) {
+        mu[i] = (k > 0 ? lambda[(k - 1) * NX + i] : 0.0) + (k < v_.intervals ? lambda[k * NX + i] : 0.0);
+      }
+      for (int i = 0; i < NX; ++i) zk[i] = X[k * NX + i];
+      for (int j = 0; j < NU; ++j) zk[NX + j] = U[k * NU + j];
+      SeedSecondOrder<K, NZ>(zk, vars, z2);
+      for (int i = 0; i < NX; ++i) x2[i] = z2[i];
+      for (int j = 0; j < NU; ++j) u2[j] = z2[NX + j];
+      const Eigen::Matrix<Jet2<K>, NX, 1> f2 = model_(x2, u2, k);
+      AddBlock<K>(f2.data(), mu, NX, -h / 2, values + n);
+      n += K * (K + 1) / 2;
+      EvaluateModel(model_, zk, zk + NX, k, &f, &J);
+      const Eigen::Map<const Eigen::Matrix<double, NX, 1>> m(mu);
+      const Eigen::Matrix<double, 1, NZ> t_row = -(m.transpose() * J) / (2.0 * v_.intervals);
+      for (int c = 0; c < NZ; ++c) values[n++] += t_row[c];
+    }
+  }
 
  private:
   Model model_;
@@ -122,8 +196,9 @@ class TrapezoidDefects : public ConstraintSet {
 };
 
 // Per-knot path constraints lo_k <= c(x_k, u_k) <= hi_k, for the knots in [first, last].
-// Fn: kRows; Depends() -> indices into [x; u]; template operator()(z (Jet/double array),
-// knot, out); Bounds(knot, lo, hi); RowName(r).
+// Fn: kRows; Depends() -> indices into [x; u]; kHessianVars and HessianVariables() ->
+// the inputs c is nonlinear in (none for a linear c); template operator()(z (Jet/double
+// array), knot, out); Bounds(knot, lo, hi); RowName(r).
 template <class Fn, int NX, int NU>
 class KnotConstraints : public ConstraintSet {
  public:
@@ -170,6 +245,34 @@ class KnotConstraints : public ConstraintSet {
     }
   }
   RowInfo Describe(int row) const override { return {fn_.RowName(row % R), first_ + row / R}; }
+  std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
+    std::vector<HessianEntry> e;
+    if constexpr (Fn::kHessianVars > 0) {
+      const auto vars = fn_.HessianVariables();
+      for (int k = first_; k <= last_; ++k) {
+        std::array<int, Fn::kHessianVars> cols;
+        for (int s = 0; s < Fn::kHessianVars; ++s) cols[s] = v_.ZCol(l, k, vars[s]);
+        AppendBlock(cols, &e);
+      }
+    }
+    return e;
+  }
+  void Hessian(const VariableView& z, const double* lambda, double* values) const override {
+    if constexpr (Fn::kHessianVars > 0) {
+      constexpr int K = Fn::kHessianVars;
+      const auto vars = fn_.HessianVariables();
+      int n = 0;
+      for (int k = first_; k <= last_; ++k) {
+        double zk[NZ];
+        Gather(z, k, zk);
+        Jet2<K> z2[NZ], out[R];
+        SeedSecondOrder<K, NZ>(zk, vars, z2);
+        fn_(z2, k, out);
+        AddBlock<K>(out, lambda + (k - first_) * R, R, 1.0, values + n);
+        n += K * (K + 1) / 2;
+      }
+    }
+  }
 
  private:
   void Gather(const VariableView& z, int k, double* zk) const {
@@ -185,7 +288,9 @@ class KnotConstraints : public ConstraintSet {
 };
 
 // integral of P(x, u) dt by the trapezoid rule: h sum_k w_k P_k, w = 1/2 at the ends.
-// Fn: template operator()(z array, knot) -> scalar power (W).
+// Fn: template operator()(z array, knot) -> scalar power (W); kHessianVars and
+// HessianVariables(), the inputs P is nonlinear in. Hessian per knot: h w_k d2 P over
+// those, and the row of T, (w_k / N) dP/dz_k.
 template <class Fn, int NX, int NU>
 class IntegratedPower : public CostTerm {
  public:
@@ -217,6 +322,38 @@ class IntegratedPower : public CostTerm {
     }
     grad[v_.TCol(l)] += sum / v_.intervals;
   }
+  std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
+    std::vector<HessianEntry> e;
+    const auto vars = fn_.HessianVariables();
+    for (int k = 0; k <= v_.intervals; ++k) {
+      std::array<int, Fn::kHessianVars> cols;
+      for (int s = 0; s < Fn::kHessianVars; ++s) cols[s] = v_.ZCol(l, k, vars[s]);
+      AppendBlock(cols, &e);
+      for (int c = 0; c < NZ; ++c) e.push_back(Lower(v_.TCol(l), v_.ZCol(l, k, c)));
+    }
+    return e;
+  }
+  void Hessian(const VariableView& z, double factor, double* values) const override {
+    constexpr int K = Fn::kHessianVars;
+    using Jet = ceres::Jet<double, NZ>;
+    const double h = z(v_.duration)[0] / v_.intervals;
+    const auto vars = fn_.HessianVariables();
+    int n = 0;
+    for (int k = 0; k <= v_.intervals; ++k) {
+      double zk[NZ];
+      Gather(z, k, zk);
+      Jet2<K> z2[NZ];
+      SeedSecondOrder<K, NZ>(zk, vars, z2);
+      const Jet2<K> p2 = fn_(z2, k);
+      const double one = 1.0;
+      AddBlock<K>(&p2, &one, 1, factor * h * Weight(k), values + n);
+      n += K * (K + 1) / 2;
+      Jet zj[NZ];
+      for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i], i);
+      const Jet p = fn_(zj, k);
+      for (int c = 0; c < NZ; ++c) values[n++] += factor * Weight(k) / v_.intervals * p.v[c];
+    }
+  }
 
  private:
   double Weight(int k) const { return k == 0 || k == v_.intervals ? 0.5 : 1.0; }
@@ -238,6 +375,8 @@ class TimeCost : public CostTerm {
   void AddGradient(const VariableView& z, Eigen::Ref<Eigen::VectorXd> grad) const override {
     grad[z.layout().Offset(duration_)] += weight_;
   }
+  std::vector<HessianEntry> HessianStructure(const Layout&) const override { return {}; }
+  void Hessian(const VariableView&, double, double*) const override {}
 
  private:
   VariableHandle duration_;
@@ -271,6 +410,29 @@ class InputRateCost : public CostTerm {
         const double d = U[(k + 1) * inputs_ + j] - U[k * inputs_ + j];
         grad[o + (k + 1) * inputs_ + j] += 2 * weights_[j] * d;
         grad[o + k * inputs_ + j] -= 2 * weights_[j] * d;
+      }
+    }
+  }
+  // Constant: 2 w_j on the diagonal per adjacent interval, -2 w_j between neighbours.
+  std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
+    std::vector<HessianEntry> e;
+    const int o = l.Offset(u_), knots = l.Size(u_) / inputs_;
+    for (int k = 0; k < knots; ++k) {
+      for (int j = 0; j < inputs_; ++j) {
+        e.push_back({o + k * inputs_ + j, o + k * inputs_ + j});
+        if (k > 0) e.push_back({o + k * inputs_ + j, o + (k - 1) * inputs_ + j});
+      }
+    }
+    return e;
+  }
+  void Hessian(const VariableView& z, double factor, double* values) const override {
+    const int knots = z.layout().Size(u_) / inputs_;
+    int n = 0;
+    for (int k = 0; k < knots; ++k) {
+      for (int j = 0; j < inputs_; ++j) {
+        const double sides = (k > 0 ? 1.0 : 0.0) + (k + 1 < knots ? 1.0 : 0.0);
+        values[n++] += factor * 2 * weights_[j] * sides;
+        if (k > 0) values[n++] -= factor * 2 * weights_[j];
       }
     }
   }

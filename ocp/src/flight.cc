@@ -1,6 +1,7 @@
 #include "capsule/ocp/flight.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -25,6 +26,15 @@ const std::vector<std::string>& StateNames() {
 // smooth law (the clamp is a separate constraint, ServoRate).
 struct AerialModel {
   static constexpr int kStates = NX, kInputs = NU;
+  // Nonlinear in attitude, rates, thrusts, tilts and motor commands (thrust curve);
+  // linear with constant coefficients in position, velocity (drag) and tilt commands.
+  static constexpr int kHessianVars = 13;
+  std::array<int, kHessianVars> HessianVariables() const {
+    return {AerialIndex::kQuaternion, AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2,
+            AerialIndex::kQuaternion + 3, AerialIndex::kRate, AerialIndex::kRate + 1, AerialIndex::kRate + 2,
+            AerialIndex::kThrust, AerialIndex::kThrust + 1, AerialIndex::kTilt, AerialIndex::kTilt + 1,
+            NX + AerialIndex::kMotorCommand, NX + AerialIndex::kMotorCommand + 1};
+  }
   dynamics::AerialParams<double> params;
   double voltage_v;
   template <class T>
@@ -40,6 +50,8 @@ struct AerialModel {
 
 struct ServoRate {
   static constexpr int kRows = 2;
+  static constexpr int kHessianVars = 0;  // linear
+  std::array<int, 0> HessianVariables() const { return {}; }
   double time_constant_s, limit_rad_s;
   std::vector<int> Depends() const {
     return {AerialIndex::kTilt, AerialIndex::kTilt + 1, NX + AerialIndex::kTiltCommand, NX + AerialIndex::kTiltCommand + 1};
@@ -57,6 +69,8 @@ struct ServoRate {
 
 struct AttitudeTilt {
   static constexpr int kRows = 1;
+  static constexpr int kHessianVars = 2;
+  std::array<int, 2> HessianVariables() const { return {AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2}; }
   double cos_limit;
   std::vector<int> Depends() const { return {AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2}; }
   template <class T>
@@ -73,6 +87,10 @@ struct AttitudeTilt {
 
 struct SpeedSquared {
   static constexpr int kRows = 1;
+  static constexpr int kHessianVars = 3;
+  std::array<int, 3> HessianVariables() const {
+    return {AerialIndex::kVelocity, AerialIndex::kVelocity + 1, AerialIndex::kVelocity + 2};
+  }
   double max_speed_mps;
   std::vector<int> Depends() const { return {AerialIndex::kVelocity, AerialIndex::kVelocity + 1, AerialIndex::kVelocity + 2}; }
   template <class T>
@@ -90,6 +108,14 @@ struct SpeedSquared {
 struct RotorPower {
   dynamics::AerialParams<double> params;
   double idle_w;
+  // Velocity (inflow), attitude, thrusts and tilts.
+  static constexpr int kHessianVars = 11;
+  std::array<int, kHessianVars> HessianVariables() const {
+    return {AerialIndex::kVelocity, AerialIndex::kVelocity + 1, AerialIndex::kVelocity + 2,
+            AerialIndex::kQuaternion, AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2,
+            AerialIndex::kQuaternion + 3, AerialIndex::kThrust, AerialIndex::kThrust + 1,
+            AerialIndex::kTilt, AerialIndex::kTilt + 1};
+  }
   template <class T>
   T operator()(const T* z, int) const {
     const Eigen::Matrix<T, NX, 1> x = Eigen::Map<const Eigen::Matrix<T, NX, 1>>(z);
@@ -131,6 +157,25 @@ class Clearance : public ConstraintSet {
     }
   }
   RowInfo Describe(int row) const override { return {"clearance", row}; }
+  std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
+    std::vector<HessianEntry> e;
+    for (int k = 0; k < size(); ++k) {
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b <= a; ++b) e.push_back(internal::Lower(v_.XCol(l, k, a), v_.XCol(l, k, b)));
+      }
+    }
+    return e;
+  }
+  void Hessian(const VariableView& z, const double* lambda, double* values) const override {
+    const auto X = z(v_.x);
+    int n = 0;
+    for (int k = 0; k < size(); ++k) {
+      const Eigen::Matrix3d H = obstacles_.DistanceHessian(X.segment<3>(k * NX));
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b <= a; ++b) values[n++] += lambda[k] * H(a, b);
+      }
+    }
+  }
 
  private:
   const Obstacles& obstacles_;

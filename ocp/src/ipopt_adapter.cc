@@ -3,6 +3,7 @@
 #include <IpTNLP.hpp>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <sstream>
 
@@ -13,14 +14,15 @@ namespace {
 
 class ProblemTnlp : public Ipopt::TNLP {
  public:
-  explicit ProblemTnlp(const Problem& p) : p_(p), z_(Eigen::VectorXd::Zero(p.num_variables())) {}
+  ProblemTnlp(const Problem& p, bool exact_hessian)
+      : p_(p), exact_hessian_(exact_hessian), z_(Eigen::VectorXd::Zero(p.num_variables())) {}
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
     n = p_.num_variables();
     m = p_.num_constraints();
     nnz_jac_g = p_.num_jacobian_nonzeros();
-    nnz_h_lag = 0;
+    nnz_h_lag = exact_hessian_ ? p_.num_hessian_nonzeros() : 0;
     index_style = C_STYLE;
     return true;
   }
@@ -59,6 +61,20 @@ class ProblemTnlp : public Ipopt::TNLP {
     }
     return true;
   }
+  bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+              const Ipopt::Number* lambda, bool, Ipopt::Index nele, Ipopt::Index* i_row, Ipopt::Index* j_col,
+              Ipopt::Number* values) override {
+    if (!exact_hessian_) return false;
+    if (values == nullptr) {
+      for (Ipopt::Index k = 0; k < nele; ++k) {
+        i_row[k] = p_.hessian_rows()[k];
+        j_col[k] = p_.hessian_cols()[k];
+      }
+    } else {
+      p_.HessianValues(x, obj_factor, lambda, values);
+    }
+    return true;
+  }
   void finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number*,
                          const Ipopt::Number*, Ipopt::Index, const Ipopt::Number*, const Ipopt::Number*,
                          Ipopt::Number obj, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
@@ -78,6 +94,7 @@ class ProblemTnlp : public Ipopt::TNLP {
 
  private:
   const Problem& p_;
+  bool exact_hessian_;
   Eigen::VectorXd z_;
   double cost_ = 0;
   int iterations_ = 0;
@@ -113,6 +130,10 @@ const char* IpoptName(Ipopt::ApplicationReturnStatus s) {
 }
 
 }  // namespace
+
+const char* ToString(HessianMode m) {
+  return m == HessianMode::kExact ? "exact" : "limited-memory";
+}
 
 const char* ToString(SolveStatus s) {
   switch (s) {
@@ -182,18 +203,21 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   opt->SetIntegerValue("max_iter", options.max_iterations);
   opt->SetNumericValue("max_cpu_time", options.max_cpu_time_s);
   opt->SetIntegerValue("print_level", options.print_level);
-  opt->SetStringValue("hessian_approximation", "limited-memory");
-  opt->SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
-  opt->SetStringValue("mu_strategy", "adaptive");
+  const bool exact = options.hessian == HessianMode::kExact;
+  opt->SetStringValue("hessian_approximation", exact ? "exact" : "limited-memory");
+  if (!exact) opt->SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
+  opt->SetStringValue("mu_strategy", options.adaptive_mu ? "adaptive" : "monotone");
   opt->SetStringValue("linear_solver", "mumps");
   opt->SetStringValue("sb", "yes");  // no banner
 
   SolveResult result;
   const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
   Ipopt::ApplicationReturnStatus status = app->Initialize();
-  Ipopt::SmartPtr<ProblemTnlp> tnlp = new ProblemTnlp(problem);
+  Ipopt::SmartPtr<ProblemTnlp> tnlp = new ProblemTnlp(problem, exact);
   if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
   result.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.cpu_time_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   result.status = FromIpopt(status);
   result.ipopt_status = IpoptName(status);
   result.iterations = tnlp->iterations();

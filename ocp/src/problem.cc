@@ -1,6 +1,9 @@
 #include "capsule/ocp/problem.h"
 
+#include <algorithm>
+#include <map>
 #include <stdexcept>
+#include <utility>
 
 namespace capsule::ocp {
 
@@ -21,6 +24,7 @@ VariableHandle Problem::AddVariables(VariableSet set) {
 }
 
 void Problem::AddConstraints(std::unique_ptr<ConstraintSet> set) {
+  hessian_built_ = false;
   const std::vector<JacobianEntry> entries = set->Structure(layout_);
   structure_offsets_.push_back(static_cast<int>(rows_.size()));
   for (const auto& e : entries) {
@@ -35,7 +39,10 @@ void Problem::AddConstraints(std::unique_ptr<ConstraintSet> set) {
   constraints_.push_back(std::move(set));
 }
 
-void Problem::AddCost(std::unique_ptr<CostTerm> cost) { costs_.push_back(std::move(cost)); }
+void Problem::AddCost(std::unique_ptr<CostTerm> cost) {
+  hessian_built_ = false;
+  costs_.push_back(std::move(cost));
+}
 
 void Problem::VariableBounds(double* lower, double* upper) const {
   for (size_t i = 0; i < variables_.size(); ++i) {
@@ -88,6 +95,70 @@ void Problem::Constraints(const double* z, double* g) const {
 void Problem::JacobianValues(const double* z, double* values) const {
   const VariableView view(layout_, z);
   for (size_t i = 0; i < constraints_.size(); ++i) constraints_[i]->Jacobian(view, values + structure_offsets_[i]);
+}
+
+void Problem::BuildHessian() const {
+  if (hessian_built_) return;
+  std::vector<std::vector<HessianEntry>> parts;
+  for (const auto& c : constraints_) parts.push_back(c->HessianStructure(layout_));
+  for (const auto& c : costs_) parts.push_back(c->HessianStructure(layout_));
+  std::map<std::pair<int, int>, int> index;
+  hessian_rows_.clear();
+  hessian_cols_.clear();
+  hessian_maps_.assign(parts.size(), {});
+  size_t largest = 0;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    largest = std::max(largest, parts[i].size());
+    for (const HessianEntry& e : parts[i]) {
+      if (e.col < 0 || e.row < e.col || e.row >= layout_.total_) {
+        throw std::logic_error("ocp::Problem: a Hessian entry outside the lower triangle of z");
+      }
+      const auto [it, added] = index.emplace(std::make_pair(e.row, e.col), static_cast<int>(hessian_rows_.size()));
+      if (added) {
+        hessian_rows_.push_back(e.row);
+        hessian_cols_.push_back(e.col);
+      }
+      hessian_maps_[i].push_back(it->second);
+    }
+  }
+  hessian_scratch_.resize(largest);
+  hessian_built_ = true;
+}
+
+int Problem::num_hessian_nonzeros() const {
+  BuildHessian();
+  return static_cast<int>(hessian_rows_.size());
+}
+const std::vector<int>& Problem::hessian_rows() const {
+  BuildHessian();
+  return hessian_rows_;
+}
+const std::vector<int>& Problem::hessian_cols() const {
+  BuildHessian();
+  return hessian_cols_;
+}
+
+void Problem::HessianValues(const double* z, double objective_factor, const double* lambda, double* values) const {
+  BuildHessian();
+  const VariableView view(layout_, z);
+  std::fill(values, values + hessian_rows_.size(), 0.0);
+  auto scatter = [&](size_t part) {
+    const std::vector<int>& map = hessian_maps_[part];
+    for (size_t e = 0; e < map.size(); ++e) values[map[e]] += hessian_scratch_[e];
+  };
+  for (size_t i = 0; i < constraints_.size(); ++i) {
+    if (hessian_maps_[i].empty()) continue;
+    std::fill(hessian_scratch_.begin(), hessian_scratch_.begin() + hessian_maps_[i].size(), 0.0);
+    constraints_[i]->Hessian(view, lambda + constraint_offsets_[i], hessian_scratch_.data());
+    scatter(i);
+  }
+  for (size_t i = 0; i < costs_.size(); ++i) {
+    const size_t part = constraints_.size() + i;
+    if (hessian_maps_[part].empty() || objective_factor == 0) continue;
+    std::fill(hessian_scratch_.begin(), hessian_scratch_.begin() + hessian_maps_[part].size(), 0.0);
+    costs_[i]->Hessian(view, objective_factor, hessian_scratch_.data());
+    scatter(part);
+  }
 }
 
 }  // namespace capsule::ocp

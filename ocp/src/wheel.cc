@@ -1,6 +1,7 @@
 #include "capsule/ocp/wheel.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -21,6 +22,13 @@ const std::vector<std::string>& StateNames() {
 
 struct WheelModel {
   static constexpr int kStates = NX, kInputs = NU;
+  // Nonlinear in heading, pitch, speed (rolling resistance), the rates and the wheel
+  // commands (torques over the pitch-dependent mass matrix); not in x, y, servo angles.
+  static constexpr int kHessianVars = 7;
+  std::array<int, kHessianVars> HessianVariables() const {
+    return {WheelIndex::kYaw, WheelIndex::kPitch, WheelIndex::kSpeed, WheelIndex::kYawRate, WheelIndex::kPitchRate,
+            NX, NX + 1};
+  }
   dynamics::WheelParams<double> params;
   std::vector<double> slope_rad;
   template <class T>
@@ -33,6 +41,8 @@ struct WheelModel {
 
 struct ServoTorqueLimit {
   static constexpr int kRows = 2;
+  static constexpr int kHessianVars = 0;  // linear
+  std::array<int, 0> HessianVariables() const { return {}; }
   dynamics::WheelParams<double> params;
   std::vector<int> Depends() const {
     return {WheelIndex::kSpeed, WheelIndex::kYawRate, WheelIndex::kPitchRate, NX, NX + 1};
@@ -52,6 +62,8 @@ struct ServoTorqueLimit {
 
 struct Corridor {
   static constexpr int kRows = 1;
+  static constexpr int kHessianVars = 0;  // linear
+  std::array<int, 0> HessianVariables() const { return {}; }
   std::vector<Eigen::Vector2d> point, normal;
   double half_width_m;
   std::vector<int> Depends() const { return {WheelIndex::kX, WheelIndex::kY}; }
@@ -85,6 +97,11 @@ T SmoothServoPower(const dynamics::PowerParams<double>& p, const T& torque, cons
 struct WheelPower {
   dynamics::WheelParams<double> params;
   dynamics::PowerParams<double> power;
+  // Torques and relative speeds: speed, yaw rate, pitch rate, wheel commands.
+  static constexpr int kHessianVars = 5;
+  std::array<int, kHessianVars> HessianVariables() const {
+    return {WheelIndex::kSpeed, WheelIndex::kYawRate, WheelIndex::kPitchRate, NX, NX + 1};
+  }
   template <class T>
   T operator()(const T* z, int) const {
     const Eigen::Matrix<T, NX, 1> x = Eigen::Map<const Eigen::Matrix<T, NX, 1>>(z);

@@ -1,8 +1,10 @@
 // Every constraint set's Jacobian block and every cost term's gradient of the ocp
 // problems against central finite differences, at a perturbed warm start (one test that
-// walks all of them).
+// walks all of them); then every part's Hessian (sum lambda d2 g, d2 cost) and the merged
+// Hessian of the Lagrangian against central differences of the analytic gradients.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -79,6 +81,100 @@ void CheckProblem(const Problem& p, const Eigen::VectorXd& z0, const std::string
   EXPECT_GE(checked_sets, 1);
 }
 
+// Dense symmetric matrix of a lower-triangle entry list.
+Eigen::MatrixXd DenseSymmetric(const std::vector<HessianEntry>& entries, const std::vector<double>& values, int n) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  for (size_t e = 0; e < entries.size(); ++e) {
+    EXPECT_GE(entries[e].row, entries[e].col) << "entry " << e << " above the diagonal";
+    H(entries[e].row, entries[e].col) += values[e];
+    if (entries[e].row != entries[e].col) H(entries[e].col, entries[e].row) += values[e];
+  }
+  return H;
+}
+
+// Compares an analytic Hessian with central differences of an analytic gradient and
+// checks that every nonzero of the differences lies in the declared pattern.
+void CompareHessian(const Eigen::MatrixXd& analytic, const std::vector<HessianEntry>& entries,
+                    const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& gradient, const Eigen::VectorXd& z0,
+                    const std::string& what) {
+  constexpr double kHessStep = 1e-6, kHessTol = 1e-4;
+  const int n = static_cast<int>(z0.size());
+  Eigen::MatrixXd fd(n, n);
+  for (int j = 0; j < n; ++j) {
+    Eigen::VectorXd zp = z0, zm = z0;
+    zp[j] += kHessStep;
+    zm[j] -= kHessStep;
+    fd.col(j) = (gradient(zp) - gradient(zm)) / (2 * kHessStep);
+  }
+  const Eigen::ArrayXXd err = (analytic - fd).array().abs() / (1 + fd.array().abs());
+  Eigen::Index r, c;
+  const double worst = err.maxCoeff(&r, &c);
+  EXPECT_LT(worst, kHessTol) << what << ": Hessian (" << r << ", " << c << "): analytic " << analytic(r, c)
+                             << " vs fd " << fd(r, c);
+  Eigen::MatrixXi declared = Eigen::MatrixXi::Zero(n, n);
+  for (const auto& e : entries) declared(e.row, e.col) = declared(e.col, e.row) = 1;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      if (std::abs(fd(i, j)) > 1e-6 * (1 + fd.cwiseAbs().maxCoeff())) {
+        ASSERT_TRUE(declared(i, j)) << what << ": Hessian nonzero (" << i << ", " << j << ") = " << fd(i, j)
+                                    << " outside the declared pattern";
+      }
+    }
+  }
+}
+
+void CheckHessians(const Problem& p, const Eigen::VectorXd& z0, const std::string& label) {
+  const int n = p.num_variables();
+  const Layout& layout = p.layout();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> d(-1, 1);
+  Eigen::VectorXd lambda(p.num_constraints());
+  for (int i = 0; i < lambda.size(); ++i) lambda[i] = d(rng);
+  for (size_t c = 0; c < p.constraint_sets().size(); ++c) {
+    const ConstraintSet& set = *p.constraint_sets()[c];
+    const double* lam = lambda.data() + p.ConstraintOffset(static_cast<int>(c));
+    const std::vector<JacobianEntry> jac = set.Structure(layout);
+    auto gradient = [&](const Eigen::VectorXd& z) {
+      std::vector<double> values(jac.size());
+      set.Jacobian(VariableView(layout, z.data()), values.data());
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+      for (size_t e = 0; e < jac.size(); ++e) g[jac[e].col] += lam[jac[e].row] * values[e];
+      return g;
+    };
+    const std::vector<HessianEntry> entries = set.HessianStructure(layout);
+    std::vector<double> values(entries.size(), 0.0);
+    set.Hessian(VariableView(layout, z0.data()), lam, values.data());
+    CompareHessian(DenseSymmetric(entries, values, n), entries, gradient, z0,
+                   label + ": constraint set '" + set.name() + "'");
+  }
+  for (const auto& cost : p.cost_terms()) {
+    auto gradient = [&](const Eigen::VectorXd& z) {
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+      cost->AddGradient(VariableView(layout, z.data()), g);
+      return Eigen::VectorXd(0.7 * g);
+    };
+    const std::vector<HessianEntry> entries = cost->HessianStructure(layout);
+    std::vector<double> values(entries.size(), 0.0);
+    cost->Hessian(VariableView(layout, z0.data()), 0.7, values.data());
+    CompareHessian(DenseSymmetric(entries, values, n), entries, gradient, z0, label + ": cost '" + cost->name() + "'");
+  }
+  // The merged Hessian of the Lagrangian, sigma_f = 0.7.
+  std::vector<HessianEntry> merged;
+  for (int e = 0; e < p.num_hessian_nonzeros(); ++e) merged.push_back({p.hessian_rows()[e], p.hessian_cols()[e]});
+  std::vector<double> values(merged.size());
+  p.HessianValues(z0.data(), 0.7, lambda.data(), values.data());
+  auto lagrangian_gradient = [&](const Eigen::VectorXd& z) {
+    Eigen::VectorXd g(n);
+    p.CostGradient(z.data(), g.data());
+    g *= 0.7;
+    std::vector<double> jv(p.num_jacobian_nonzeros());
+    p.JacobianValues(z.data(), jv.data());
+    for (size_t e = 0; e < jv.size(); ++e) g[p.jacobian_cols()[e]] += lambda[p.jacobian_rows()[e]] * jv[e];
+    return g;
+  };
+  CompareHessian(DenseSymmetric(merged, values, n), merged, lagrangian_gradient, z0, label + ": Lagrangian");
+}
+
 TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) {
   const robot::Robot& robot = testing::DefaultRobot();
   OcpSettings s = SettingsFromRobot(robot);
@@ -97,6 +193,7 @@ TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) {
   std::uniform_real_distribution<double> d(-1, 1);
   for (int i = 0; i < z.size() - 1; ++i) z[i] += 0.05 * d(rng);
   CheckProblem(fp.problem(), z, "flight");
+  CheckHessians(fp.problem(), z, "flight");
 }
 
 TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
@@ -117,6 +214,7 @@ TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
   // Keep the speeds away from zero, where rolling resistance's tanh(v / 0.01) is steep.
   for (int k = 0; k < 6; ++k) z[k * 9 + dynamics::WheelIndex::kSpeed] = 0.3 + 0.1 * d(rng);
   CheckProblem(wp.problem(), z, "wheel");
+  CheckHessians(wp.problem(), z, "wheel");
 }
 
 }  // namespace

@@ -22,6 +22,11 @@ class SphereObstacle : public Obstacles {
     *gradient = d.normalized();
     return d.norm() - radius_;
   }
+  Eigen::Matrix3d DistanceHessian(const Eigen::Vector3d& p) const override {
+    const Eigen::Vector3d d = p - c_;
+    const Eigen::Vector3d n = d.normalized();
+    return (Eigen::Matrix3d::Identity() - n * n.transpose()) / d.norm();
+  }
 
  private:
   Eigen::Vector3d c_;

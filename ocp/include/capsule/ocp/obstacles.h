@@ -14,6 +14,22 @@ class Obstacles {
   virtual ~Obstacles() = default;
   // Signed distance from p_W (m) to the nearest obstacle, and d d / d p.
   virtual double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const = 0;
+  // d2 d / dp2 (1/m), for the exact Hessian. The default takes central differences of
+  // the gradient (step kHessianStepM): the map's field is C1, so its second derivative
+  // is piecewise and this averages it across cell faces.
+  virtual Eigen::Matrix3d DistanceHessian(const Eigen::Vector3d& p_W) const {
+    Eigen::Matrix3d H;
+    Eigen::Vector3d gp, gm;
+    for (int j = 0; j < 3; ++j) {
+      Eigen::Vector3d step = Eigen::Vector3d::Zero();
+      step[j] = kHessianStepM;
+      Distance(p_W + step, &gp);
+      Distance(p_W - step, &gm);
+      H.col(j) = (gp - gm) / (2 * kHessianStepM);
+    }
+    return 0.5 * (H + H.transpose());
+  }
+  static constexpr double kHessianStepM = 1e-4;
 };
 
 class MapObstacles : public Obstacles {
@@ -34,6 +50,7 @@ class NoObstacles : public Obstacles {
     gradient_W->setZero();
     return 1e3;
   }
+  Eigen::Matrix3d DistanceHessian(const Eigen::Vector3d&) const override { return Eigen::Matrix3d::Zero(); }
 };
 
 }  // namespace capsule::ocp

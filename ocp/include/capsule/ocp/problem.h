@@ -8,6 +8,12 @@
 // each cost term its gradient. Adding a constraint set touches none of the others.
 // Variable sets are addressed by typed handles (VariableHandle), never by name.
 // Nothing here knows Ipopt: solver.h hands a Problem to Ipopt through an adapter.
+//
+// Second derivatives: each part also declares the lower triangle (row >= col, global z
+// columns) of its Hessian and adds its share of the Hessian of the Lagrangian,
+//   H = sigma_f sum_c d2 cost_c / dz2 + sum_i sum_r lambda_{i,r} d2 g_{i,r} / dz2,
+// so that Ipopt can use the exact Hessian; Problem merges the parts' patterns (entries
+// declared by several parts are summed into one).
 #pragma once
 
 #include <Eigen/Core>
@@ -63,6 +69,12 @@ struct JacobianEntry {
   int col;
 };
 
+// One nonzero of a Hessian's lower triangle: row >= col, both global z indices.
+struct HessianEntry {
+  int row;
+  int col;
+};
+
 // What a constraint row stands for, for failure reports.
 struct RowInfo {
   std::string what;             // e.g. "clearance", "defect v_z"
@@ -81,6 +93,10 @@ class ConstraintSet {
   // Jacobian values in Structure() order.
   virtual void Jacobian(const VariableView& z, double* values) const = 0;
   virtual RowInfo Describe(int row) const = 0;
+  // The lower triangle of sum_r lambda_r d2 g_r / dz2 (empty for a linear set), and its
+  // values in that order given the set's multipliers lambda (size()).
+  virtual std::vector<HessianEntry> HessianStructure(const Layout& layout) const = 0;
+  virtual void Hessian(const VariableView& z, const double* lambda, double* values) const = 0;
 };
 
 class CostTerm {
@@ -90,6 +106,10 @@ class CostTerm {
   virtual double Evaluate(const VariableView& z) const = 0;
   // Adds d cost / dz to `gradient` (size of z).
   virtual void AddGradient(const VariableView& z, Eigen::Ref<Eigen::VectorXd> gradient) const = 0;
+  // The lower triangle of d2 cost / dz2 (empty for a linear cost), and its values in
+  // that order times `factor`.
+  virtual std::vector<HessianEntry> HessianStructure(const Layout& layout) const = 0;
+  virtual void Hessian(const VariableView& z, double factor, double* values) const = 0;
 };
 
 class Problem {
@@ -119,6 +139,12 @@ class Problem {
   const std::vector<int>& jacobian_rows() const { return rows_; }
   const std::vector<int>& jacobian_cols() const { return cols_; }
   void JacobianValues(const double* z, double* values) const;
+  // The Hessian of the Lagrangian, sigma_f d2 cost + sum lambda d2 g: the merged lower
+  // triangle (fixed once the last part is added) and its values.
+  int num_hessian_nonzeros() const;
+  const std::vector<int>& hessian_rows() const;
+  const std::vector<int>& hessian_cols() const;
+  void HessianValues(const double* z, double objective_factor, const double* lambda, double* values) const;
 
   // Replaces the initial guess of one variable set (warm starts).
   void SetInitial(VariableHandle h, const Eigen::VectorXd& initial);
@@ -131,6 +157,13 @@ class Problem {
   std::vector<std::unique_ptr<CostTerm>> costs_;
   int num_constraints_ = 0;
   std::vector<int> rows_, cols_;
+  // Hessian: merged pattern, and for each part (constraint sets, then costs) where each
+  // of its entries goes in the merged list. Built on first use.
+  void BuildHessian() const;
+  mutable bool hessian_built_ = false;
+  mutable std::vector<int> hessian_rows_, hessian_cols_;
+  mutable std::vector<std::vector<int>> hessian_maps_;
+  mutable std::vector<double> hessian_scratch_;
 };
 
 }  // namespace capsule::ocp

@@ -2,8 +2,9 @@
 // systems). Ipopt's types stay in src/ipopt_adapter.cc; this header only names the
 // options capsule sets and the outcome as a value.
 //
-// Hessian: the limited-memory BFGS approximation (hessian_approximation =
-// limited-memory); docs/ocp.md, "Solver" says why and gives the measurement.
+// Hessian: exact (the Problem's own second derivatives, nested Jets) or Ipopt's
+// limited-memory BFGS approximation; docs/ocp.md, "Solver" gives the measurements that
+// chose the default.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,7 +16,15 @@
 
 namespace capsule::ocp {
 
+enum class HessianMode {
+  kExact,          // hessian_approximation exact: Problem::HessianValues
+  kLimitedMemory,  // hessian_approximation limited-memory (L-BFGS, lbfgs_memory pairs)
+};
+const char* ToString(HessianMode m);
+
 struct SolverOptions {
+  HessianMode hessian = HessianMode::kExact;
+  bool adaptive_mu = false;              // Ipopt mu_strategy adaptive (else monotone)
   double tolerance = 1e-3;               // Ipopt tol (scaled NLP error; docs/ocp.md, "Solver")
   double constraint_tolerance = 1e-6;    // Ipopt constr_viol_tol (absolute, unscaled)
   double acceptable_tolerance = 1e-2;    // Ipopt acceptable_tol
@@ -49,7 +58,8 @@ struct SolveResult {
   std::string ipopt_status;  // Ipopt's own return code, for people
   int iterations = 0;
   double cost = 0;
-  double solve_time_s = 0;
+  double solve_time_s = 0;  // wall clock
+  double cpu_time_s = 0;    // this process's CPU time during the solve (one core: Ipopt, MUMPS seq)
   Eigen::VectorXd z;         // the last iterate
   std::optional<Violation> worst;  // the largest violation above constraint_tolerance
   std::string Summary() const;
