@@ -19,6 +19,9 @@
 // CMakeLists.txt); without it only the kinematic backend exists.
 #if __has_include("capsule/control/simulator.h")
 #include "capsule/control/simulator.h"
+#include "capsule/maps/ground_model.h"
+#include "capsule/maps/map_file.h"
+#include "capsule/mission/sim_adapters.h"
 #define CAPSULE_BRIDGE_HAS_SIMULATOR 1
 #else
 #define CAPSULE_BRIDGE_HAS_SIMULATOR 0
@@ -30,22 +33,31 @@ namespace {
 namespace fb = capsule::firmware_bridge;
 
 #if CAPSULE_BRIDGE_HAS_SIMULATOR
-// capsule::control's closed-loop simulator (the paper's controllers around the plant,
-// on flat ground at z = 0) behind the bridge's backend interface. Bridge modes map to
-// the onboard mode manager's references: wheel -> wheel reference (forward speed, yaw
-// rate); transition and air -> air reference (the manager goes wheel -> transition ->
-// takeoff -> air by itself; until the first air setpoint the reference is where the mode
-// began, kClimbM higher while still on the ground: the take-off's climb target);
-// hold -> zero speed on the ground, the hold point in the air; land -> wheel reference
-// (the manager lands). The reported position is the robot's centre, the axle midpoint
-// (on flat ground z = wheel radius, as trajectory.json's wheel positions); the hold
-// point in the air is the centre of mass (the aerial controller's reference).
+// capsule::control's closed-loop simulator (the paper's controllers around the plant) on
+// flat ground at z = 0 or on a map's ground (`--map`: the highest surface of each
+// column, as `capsule simulate --trajectory` flies), behind the bridge's backend
+// interface. Each streamed setpoint becomes the onboard references the way
+// control::TrajectoryFollower makes them from trajectory.json, except that the stream's
+// clock is the ground's (no waiting for the onboard's mode switches):
+//   wheel: forward speed and yaw rate (what the wheel setpoint carries);
+//   transition: the air reference (the mode manager brakes, turns the rotors vertical,
+//     spins up and lifts off by itself), its climb target kClimbM above where the
+//     mode began until the first air setpoint;
+//   air: the setpoint's centre moved to the COM with its attitude (p + R (-x_c, 0, H)
+//     reversed, as the follower does), its velocity, the acceleration between the last
+//     two setpoints, yaw and the attitude feed-forward (q_WB, thrust, w_WB_B);
+//   land: the wheel reference (the mode manager descends at
+//     control.mode.landing_descent_mps and touches down); hold: zero speed on the
+//     ground, the hold point in the air.
+// The reported position is the robot's centre, the axle midpoint (trajectory.json's
+// position_m in every mode).
 class SimulatorBackend : public fb::VehicleBackend {
  public:
-  static constexpr double kClimbM = 0.5;  // take-off climb target above the hold point
+  static constexpr double kClimbM = 0.1;  // lift-off clearance above the hold point
 
-  SimulatorBackend(const robot::Robot& robot, const fb::Vec3& p0)
-      : terrain_(control::FlatTerrain(0.0)), sim_(robot, terrain_, Initial(p0)) {
+  // `terrain` must outlive the backend.
+  SimulatorBackend(const robot::Robot& robot, const control::Terrain& terrain, const fb::Vec3& p0, double yaw0_rad)
+      : robot_(robot), sim_(robot, terrain, Initial(p0, yaw0_rad)) {
     hold_ = sim_.ComPosition_W();
   }
   void Step(double dt_s) override {
@@ -56,6 +68,14 @@ class SimulatorBackend : public fb::VehicleBackend {
     }
   }
   void Track(const fb::Setpoint& s) override {
+    // Acceleration feed-forward from the velocity change between distinct setpoints
+    // (an air setpoint comes as two messages, applied one after the other).
+    const double now = sim_.time_s();
+    if (have_setpoint_ && s.v_WB_W != setpoint_.v_WB_W && now > velocity_time_s_) {
+      for (int k = 0; k < 3; ++k) accel_[k] = (s.v_WB_W[k] - setpoint_.v_WB_W[k]) / (now - velocity_time_s_);
+      velocity_time_s_ = now;
+    }
+    if (!have_setpoint_) velocity_time_s_ = now;
     setpoint_ = s;
     have_setpoint_ = true;
   }
@@ -64,6 +84,7 @@ class SimulatorBackend : public fb::VehicleBackend {
     mode_ = mode;
     hold_ = sim_.ComPosition_W();
     have_setpoint_ = false;
+    accel_ = {0, 0, 0};
     return true;
   }
   fb::VehicleState State() const override {
@@ -87,13 +108,23 @@ class SimulatorBackend : public fb::VehicleBackend {
     return st;
   }
   std::string Name() const override { return "closed-loop simulator (capsule::control)"; }
+  bool crashed() const { return sim_.crashed(); }
 
  private:
-  static control::InitialState Initial(const fb::Vec3& p0) {
+  using V3 = control::Vec3<double>;
+  static control::InitialState Initial(const fb::Vec3& p0, double yaw0_rad) {
     control::InitialState init;
     init.mode = control::Mode::kWheel;
-    init.p_W = control::Vec3<double>(p0[0], p0[1], 0.0);
+    init.p_W = V3(p0[0], p0[1], p0[2]);
+    init.yaw_rad = yaw0_rad;
     return init;
+  }
+  // The setpoint's centre (axle midpoint) moved to the COM with its attitude.
+  V3 ComOf(const fb::Setpoint& s) const {
+    const control::Vec4<double> q(s.q_WB[0], s.q_WB[1], s.q_WB[2], s.q_WB[3]);
+    const auto R = dynamics::RotationFromQuaternion(q.normalized());
+    const V3 centre_from_com(-robot_.geometry.com_offset_x_m, 0, robot_.geometry.rotor_height_m);
+    return V3(s.p_WB[0], s.p_WB[1], s.p_WB[2]) - R * centre_from_com;
   }
   control::Reference Ref() const {
     control::Reference ref;
@@ -109,12 +140,16 @@ class SimulatorBackend : public fb::VehicleBackend {
       case fb::VehicleMode::kTransition:
       case fb::VehicleMode::kAir:
         ref.locomotion = control::Locomotion::kAir;
-        ref.air.p_W = air_setpoint ? control::Vec3<double>(setpoint_.p_WB[0], setpoint_.p_WB[1], setpoint_.p_WB[2])
-                      : sim_.airborne() ? hold_
-                                        : control::Vec3<double>(hold_[0], hold_[1], hold_[2] + kClimbM);
         if (air_setpoint) {
-          ref.air.v_W = control::Vec3<double>(setpoint_.v_WB_W[0], setpoint_.v_WB_W[1], setpoint_.v_WB_W[2]);
+          ref.air.p_W = ComOf(setpoint_);
+          ref.air.v_W = V3(setpoint_.v_WB_W[0], setpoint_.v_WB_W[1], setpoint_.v_WB_W[2]);
+          ref.air.a_W = V3(accel_[0], accel_[1], accel_[2]);
           ref.air.yaw_rad = setpoint_.yaw_rad;
+          const control::Vec4<double> q(setpoint_.q_WB[0], setpoint_.q_WB[1], setpoint_.q_WB[2], setpoint_.q_WB[3]);
+          ref.air.attitude = control::AttitudeFeedForward{
+              q.normalized(), setpoint_.thrust_n, V3(setpoint_.w_WB_B[0], setpoint_.w_WB_B[1], setpoint_.w_WB_B[2])};
+        } else {
+          ref.air.p_W = sim_.airborne() ? hold_ : V3(hold_[0], hold_[1], hold_[2] + kClimbM);
         }
         break;
       case fb::VehicleMode::kHold:
@@ -128,12 +163,14 @@ class SimulatorBackend : public fb::VehicleBackend {
     return ref;
   }
 
-  control::ProfileTerrain terrain_;
+  robot::Robot robot_;
   control::Simulator sim_;
   fb::VehicleMode mode_ = fb::VehicleMode::kWheel;
   fb::Setpoint setpoint_;
   bool have_setpoint_ = false;
-  control::Vec3<double> hold_;
+  fb::Vec3 accel_{};
+  double velocity_time_s_ = 0;
+  V3 hold_;
   double pending_s_ = 0;
 };
 #endif
@@ -191,6 +228,20 @@ struct LinkOptions {
   }
 };
 
+// A flag that replaces a robot-file value when it is given.
+struct Override {
+  double value = 0;
+  CLI::Option* option = nullptr;
+
+  void Add(CLI::App* c, const std::string& name, const std::string& help, const std::string& key,
+           double lo, double hi) {
+    option = c->add_option(name, value, help + " (default: robot file " + key + ")")->check(CLI::Range(lo, hi));
+  }
+  void ApplyTo(double& target) const {
+    if (option != nullptr && option->count() > 0) target = value;
+  }
+};
+
 fb::SetpointSequence LoadTrajectory(const std::string& path) {
   try {
     return fb::ReadTrajectoryFile(path);
@@ -203,7 +254,7 @@ struct StreamCli {
   RobotOptions robot;
   LinkOptions link;
   std::string trajectory;
-  fb::StreamOptions options;
+  Override prestream, link_timeout, max_jump, max_air_speed, heartbeat_wait, command_timeout;
   int target_system = 1;
   std::string telemetry_csv;
   bool json = false;
@@ -212,9 +263,14 @@ struct StreamCli {
 void RunStream(const StreamCli& cli) {
   const robot::Robot r = cli.robot.Load();
   const fb::SetpointSequence seq = LoadTrajectory(cli.trajectory);
-  fb::StreamOptions o = cli.options;
+  fb::StreamOptions o = fb::StreamOptionsFrom(r);
   o.target_system = static_cast<uint8_t>(cli.target_system);
-  o.max_total_thrust_n = 2 * r.rotors.max_thrust_n;
+  cli.prestream.ApplyTo(o.config.prestream_s);
+  cli.link_timeout.ApplyTo(o.config.link_timeout_s);
+  cli.max_jump.ApplyTo(o.config.max_setpoint_jump_m);
+  cli.max_air_speed.ApplyTo(o.config.max_air_speed_mps);
+  cli.heartbeat_wait.ApplyTo(o.heartbeat_wait_s);
+  cli.command_timeout.ApplyTo(o.command_timeout_s);
   const fb::SetpointLimits limits = fb::LimitsFrom(r, o.config);
   const fb::LimitReport report = fb::CheckLimits(seq, limits);
   if (report.status != fb::LimitStatus::kWithinLimits) {
@@ -251,7 +307,11 @@ void RunStream(const StreamCli& cli) {
                {"commands_acknowledged", res.commands_acknowledged},
                {"frames_lost", res.frames_lost}, {"frames_received", res.frames_received},
                {"telemetry_samples", res.telemetry.size()}, {"tracking_rms_m", res.tracking_rms_m},
-               {"tracking_max_m", res.tracking_max_m}, {"duration_s", res.duration_s}});
+               {"tracking_max_m", res.tracking_max_m},
+               {"tracking_wheel_rms_m", res.tracking_wheel_rms_m},
+               {"tracking_wheel_samples", res.tracking_wheel_samples},
+               {"tracking_air_rms_m", res.tracking_air_rms_m},
+               {"tracking_air_samples", res.tracking_air_samples}, {"duration_s", res.duration_s}});
   } else {
     std::cout << res.Summary() << "\n";
   }
@@ -262,7 +322,9 @@ struct UploadCli {
   RobotOptions robot;
   LinkOptions link;
   std::string trajectory;
-  fb::MissionOptions options;
+  Override timeout, max_jump, max_air_speed;
+  int retries = 20;
+  int target_system = 1;
   bool start = false;
   bool json = false;
 };
@@ -270,27 +332,35 @@ struct UploadCli {
 void RunUpload(const UploadCli& cli) {
   const robot::Robot r = cli.robot.Load();
   const fb::SetpointSequence seq = LoadTrajectory(cli.trajectory);
-  const fb::LimitReport report = fb::CheckLimits(seq, fb::LimitsFrom(r, fb::BridgeConfig{}));
+  fb::BridgeConfig config = fb::BridgeConfigFrom(r);
+  cli.max_jump.ApplyTo(config.max_setpoint_jump_m);
+  cli.max_air_speed.ApplyTo(config.max_air_speed_mps);
+  const fb::LimitReport report = fb::CheckLimits(seq, fb::LimitsFrom(r, config));
   if (report.status != fb::LimitStatus::kWithinLimits) {
     throw CommandError(kExitBadInput, cli.trajectory + ": " + report.Summary());
   }
-  if (seq.items.size() > 65535) throw CommandError(kExitBadInput, "more than 65535 setpoints");
+  fb::MissionOptions options = fb::MissionOptionsFrom(r);
+  cli.timeout.ApplyTo(options.timeout_s);
+  options.retries = cli.retries;
+  options.target_system = static_cast<uint8_t>(cli.target_system);
   std::vector<fb::MissionItemInt> items;
-  for (size_t i = 0; i < seq.items.size(); ++i) {
-    items.push_back(fb::MissionItemFor(seq.items[i], static_cast<uint16_t>(i),
-                                       cli.options.target_system, cli.options.target_component));
+  try {
+    items = fb::MissionItemsFor(seq, options.target_system, options.target_component);
+  } catch (const std::length_error& e) {
+    throw CommandError(kExitBadInput, cli.trajectory + ": " + e.what());
   }
   auto transport = cli.link.Open(false);
   fb::Link link(*transport, 255, 190);
   if (auto key = cli.link.Key()) link.UseSigningKey(*key, 1);
-  std::cerr << "uploading " << items.size() << " items over " << transport->Describe() << "\n";
-  const fb::MissionResult res = fb::UploadAndVerify(link, items, cli.options);
+  std::cerr << "uploading " << seq.items.size() << " setpoints as " << items.size() << " mission items over "
+            << transport->Describe() << "\n";
+  const fb::MissionResult res = fb::UploadAndVerify(link, items, options);
   std::string started = "not asked";
   if (res.status == fb::MissionStatus::kVerified && cli.start) {
-    started = fb::ToString(fb::StartMission(link, cli.options).status);
+    started = fb::ToString(fb::StartMission(link, options).status);
   }
   if (cli.json) {
-    PrintJson({{"status", fb::ToString(res.status)}, {"items", res.items},
+    PrintJson({{"status", fb::ToString(res.status)}, {"setpoints", seq.items.size()}, {"items", res.items},
                {"retransmissions", res.retransmissions}, {"mismatches", res.mismatches},
                {"duration_s", res.duration_s}, {"mission_start", started}});
   } else {
@@ -305,27 +375,49 @@ void RunUpload(const UploadCli& cli) {
 struct VehicleCli {
   RobotOptions robot;
   LinkOptions link;
-  fb::VehicleOptions options;
+  Override telemetry_rate, heartbeat_rate, setpoint_timeout;
   double duration_s = 0;
   std::vector<double> start_m{0, 0, 0};
+  double yaw_rad = 0;
+  std::string map_path;
   std::string backend = CAPSULE_BRIDGE_HAS_SIMULATOR ? "simulator" : "kinematic";
   bool json = false;
 };
 
 void RunVehicle(const VehicleCli& cli) {
   const robot::Robot r = cli.robot.Load();
-  fb::VehicleOptions o = cli.options;
-  o.max_total_thrust_n = 2 * r.rotors.max_thrust_n;
+  fb::VehicleOptions o = fb::VehicleOptionsFrom(r);
+  cli.telemetry_rate.ApplyTo(o.telemetry_rate_hz);
+  cli.heartbeat_rate.ApplyTo(o.heartbeat_rate_hz);
+  cli.setpoint_timeout.ApplyTo(o.setpoint_timeout_s);
   o.signing_key = cli.link.Key();
   if (cli.start_m.size() != 3) throw CommandError(kExitBadInput, "--start needs x,y,z in metres");
   const fb::Vec3 p0{cli.start_m[0], cli.start_m[1],
                     cli.start_m[2] == 0 ? r.geometry.wheel_radius_m : cli.start_m[2]};
   std::unique_ptr<fb::VehicleBackend> owned;
+#if CAPSULE_BRIDGE_HAS_SIMULATOR
+  const control::ProfileTerrain flat = control::FlatTerrain(0.0);
+  std::optional<maps::LoadedMap> map;
+  std::optional<maps::GroundModel> ground;
+  std::optional<mission::MapTerrain> map_terrain;
+#endif
   if (cli.backend == "kinematic") {
-    owned = std::make_unique<fb::KinematicBackend>(p0, 0.0, r.control.mode.landing_descent_mps);
+    if (!cli.map_path.empty()) throw CommandError(kExitBadInput, "--map: only the simulator backend has ground");
+    owned = std::make_unique<fb::KinematicBackend>(p0, cli.yaw_rad, r.control.mode.landing_descent_mps);
   } else {
 #if CAPSULE_BRIDGE_HAS_SIMULATOR
-    owned = std::make_unique<SimulatorBackend>(r, p0);
+    const control::Terrain* terrain = &flat;
+    if (!cli.map_path.empty()) {
+      try {
+        map.emplace(maps::LoadMap(cli.map_path));
+        ground.emplace(map->grid, maps::FromRobot(r));
+      } catch (const maps::MapFileError& e) {
+        throw CommandError(kExitBadInput, e.what());
+      }
+      map_terrain.emplace(*ground);
+      terrain = &*map_terrain;
+    }
+    owned = std::make_unique<SimulatorBackend>(r, *terrain, p0, cli.yaw_rad);
 #else
     throw CommandError(kExitBadInput, "--backend simulator: this build has no capsule::control simulator");
 #endif
@@ -364,16 +456,18 @@ void AddBridgeCommands(CLI::App& app) {
   stream->add_option("--trajectory", sc->trajectory, "trajectory.json (docs/formats.md)")
       ->required()->check(CLI::ExistingFile);
   stream->add_option("--target-system", sc->target_system, "Vehicle's MAVLink system id")->capture_default_str();
-  stream->add_option("--prestream", sc->options.config.prestream_s, "Seconds of the first setpoint before the mode switch")
-      ->capture_default_str()->check(CLI::Range(0.0, 60.0));
-  stream->add_option("--link-timeout", sc->options.config.link_timeout_s, "Seconds without heartbeat that count as link loss")
-      ->capture_default_str()->check(CLI::Range(0.1, 600.0));
-  stream->add_option("--max-jump", sc->options.config.max_setpoint_jump_m, "Largest position step between setpoints, m")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  stream->add_option("--max-air-speed", sc->options.config.max_air_speed_mps, "Largest air speed in a setpoint, m/s")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  stream->add_option("--heartbeat-wait", sc->options.heartbeat_wait_s, "Seconds to wait for the vehicle's heartbeat")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+  sc->prestream.Add(stream, "--prestream", "Seconds of the first setpoint before the mode switch",
+                    "bridge.prestream_s", 0.0, 60.0);
+  sc->link_timeout.Add(stream, "--link-timeout", "Seconds without heartbeat that count as link loss",
+                       "bridge.link_timeout_s", 0.1, 600.0);
+  sc->max_jump.Add(stream, "--max-jump", "Largest position step between setpoints, m",
+                   "bridge.max_setpoint_jump_m", 1e-3, 100.0);
+  sc->max_air_speed.Add(stream, "--max-air-speed", "Largest air speed in a setpoint, m/s",
+                        "bridge.max_air_speed_mps", 0.01, 100.0);
+  sc->heartbeat_wait.Add(stream, "--heartbeat-wait", "Seconds to wait for the vehicle's heartbeat",
+                         "bridge.heartbeat_wait_s", 0.1, 3600.0);
+  sc->command_timeout.Add(stream, "--command-timeout", "Seconds before a mode command is sent again",
+                          "bridge.command_timeout_s", 0.01, 60.0);
   stream->add_option("--telemetry-csv", sc->telemetry_csv,
                      "Write the vehicle's telemetry beside the setpoint in force (CSV)");
   stream->add_flag("--json", sc->json, "Print the statistics as JSON");
@@ -385,10 +479,14 @@ void AddBridgeCommands(CLI::App& app) {
   uc->link.AddTo(upload, "Vehicle address HOST:PORT (UDP)");
   upload->add_option("--trajectory", uc->trajectory, "trajectory.json (docs/formats.md)")
       ->required()->check(CLI::ExistingFile);
-  upload->add_option("--timeout", uc->options.timeout_s, "Seconds before a retransmission")
-      ->capture_default_str()->check(CLI::Range(0.001, 60.0));
-  upload->add_option("--retries", uc->options.retries, "Retransmissions in a row before giving up")
+  uc->timeout.Add(upload, "--timeout", "Seconds before a retransmission", "bridge.mission_timeout_s", 0.001, 60.0);
+  upload->add_option("--retries", uc->retries, "Retransmissions in a row before giving up")
       ->capture_default_str()->check(CLI::Range(0, 10000));
+  upload->add_option("--target-system", uc->target_system, "Vehicle's MAVLink system id")->capture_default_str();
+  uc->max_jump.Add(upload, "--max-jump", "Largest position step between setpoints, m",
+                   "bridge.max_setpoint_jump_m", 1e-3, 100.0);
+  uc->max_air_speed.Add(upload, "--max-air-speed", "Largest air speed in a setpoint, m/s",
+                        "bridge.max_air_speed_mps", 0.01, 100.0);
   upload->add_flag("--start", uc->start, "Once verified, ask the vehicle to fly it (MAV_CMD_MISSION_START)");
   upload->add_flag("--json", uc->json, "Print the result as JSON");
   upload->callback([uc] { RunUpload(*uc); });
@@ -397,17 +495,20 @@ void AddBridgeCommands(CLI::App& app) {
   auto vc = std::make_shared<VehicleCli>();
   vc->robot.AddTo(vehicle);
   vc->link.AddTo(vehicle, "Address to listen on, HOST:PORT (UDP); answers the sender");
-  vehicle->add_option("--telemetry-rate", vc->options.telemetry_rate_hz, "ATTITUDE and LOCAL_POSITION_NED rate, Hz")
-      ->capture_default_str()->check(CLI::Range(0.1, 1000.0));
-  vehicle->add_option("--heartbeat-rate", vc->options.heartbeat_rate_hz, "HEARTBEAT rate, Hz")
-      ->capture_default_str()->check(CLI::Range(0.1, 100.0));
-  vehicle->add_option("--setpoint-timeout", vc->options.setpoint_timeout_s,
-                      "Seconds without setpoints before holding (wheels) or landing (air)")
-      ->capture_default_str()->check(CLI::Range(0.01, 600.0));
+  vc->telemetry_rate.Add(vehicle, "--telemetry-rate", "ATTITUDE and LOCAL_POSITION_NED rate, Hz",
+                         "bridge.telemetry_rate_hz", 0.1, 1000.0);
+  vc->heartbeat_rate.Add(vehicle, "--heartbeat-rate", "HEARTBEAT rate, Hz", "bridge.heartbeat_rate_hz", 0.1, 100.0);
+  vc->setpoint_timeout.Add(vehicle, "--setpoint-timeout",
+                           "Seconds without setpoints before holding (wheels) or landing (air)",
+                           "bridge.setpoint_timeout_s", 0.05, 600.0);
   vehicle->add_option("--duration", vc->duration_s, "Stop after this many seconds (default: until Ctrl-C)")
       ->check(CLI::PositiveNumber);
   vehicle->add_option("--start", vc->start_m, "Start position x,y,z in W, m (z 0: on the wheels)")
       ->delimiter(',')->expected(3);
+  vehicle->add_option("--yaw", vc->yaw_rad, "Start heading about z_W, rad")->check(CLI::Range(-10.0, 10.0));
+  vehicle->add_option("--map", vc->map_path,
+                      "Simulator backend: roll and land on this map's ground (else flat ground at z 0)")
+      ->check(CLI::ExistingFile);
   vehicle->add_option("--backend", vc->backend,
                       "simulator: capsule::control's closed-loop simulator; kinematic: follows setpoints exactly")
       ->check(CLI::IsMember({"simulator", "kinematic"}))->capture_default_str();

@@ -7,6 +7,12 @@
 
 namespace capsule::firmware_bridge {
 
+MissionOptions MissionOptionsFrom(const robot::Robot& robot) {
+  MissionOptions o;
+  o.timeout_s = robot.bridge.mission_timeout_s;
+  return o;
+}
+
 const char* ToString(MissionStatus status) {
   switch (status) {
     case MissionStatus::kVerified: return "verified";

@@ -1,9 +1,14 @@
 #include "capsule/firmware_bridge/setpoint_messages.h"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace capsule::firmware_bridge {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 float F(double v) { return static_cast<float>(v); }
 
@@ -102,6 +107,106 @@ Setpoint SetpointFromMissionItem(const MissionItemInt& m) {
   s.yaw_rad = NedYawToWorld(m.param4);
   s.p_WB = NedToWorld({m.x * 1e-4, m.y * 1e-4, m.z});
   return s;
+}
+
+size_t MissionItemCount(const Setpoint& s) { return IsAirMode(s.mode) ? 3 : 2; }
+
+std::vector<MissionItemInt> MissionItemsFor(const SetpointSequence& sequence, uint8_t target_system,
+                                            uint8_t target_component) {
+  size_t total = 0;
+  for (const Setpoint& s : sequence.items) total += MissionItemCount(s);
+  if (total > 65535) {
+    throw std::length_error(std::to_string(sequence.items.size()) + " setpoints need " +
+                            std::to_string(total) + " mission items, more than 65535");
+  }
+  std::vector<MissionItemInt> items;
+  items.reserve(total);
+  auto next = [&](uint16_t command, uint8_t frame) -> MissionItemInt& {
+    MissionItemInt m;
+    m.target_system = target_system;
+    m.target_component = target_component;
+    m.seq = static_cast<uint16_t>(items.size());
+    m.frame = frame;
+    m.command = command;
+    m.current = m.seq == 0 ? 1 : 0;
+    m.autocontinue = 1;
+    items.push_back(m);
+    return items.back();
+  };
+  for (const Setpoint& s : sequence.items) {
+    const uint16_t seq = static_cast<uint16_t>(items.size());
+    items.push_back(MissionItemFor(s, seq, target_system, target_component));
+    MissionItemInt& motion = next(mav::kCmdUser1, mav::kFrameLocalNed);
+    const Vec3 v = WorldToNed(s.v_WB_W);
+    motion.param1 = F(v[0]);
+    motion.param2 = F(v[1]);
+    motion.param3 = F(v[2]);
+    motion.param4 = F(-s.yaw_rate_rad_s);
+    if (IsAirMode(s.mode)) {
+      MissionItemInt& att = next(mav::kCmdUser2, mav::kFrameBodyFrd);
+      const Quat q = WorldBodyToNedFrd(s.q_WB);
+      const Vec3 w = BodyFluToFrd(s.w_WB_B);
+      att.param1 = F(q[0]);
+      att.param2 = F(q[1]);
+      att.param3 = F(q[2]);
+      att.param4 = F(q[3]);
+      att.x = static_cast<int32_t>(std::lround(std::clamp(w[0], -2000.0, 2000.0) * 1e6));
+      att.y = static_cast<int32_t>(std::lround(std::clamp(w[1], -2000.0, 2000.0) * 1e6));
+      att.z = F(w[2]);
+    }
+  }
+  return items;
+}
+
+MissionDecode DecodeMission(const std::vector<MissionItemInt>& items) {
+  MissionDecode out;
+  auto fail = [&](size_t i, const std::string& what) {
+    out.status = MissionDecodeStatus::kMalformed;
+    out.message = "mission item " + std::to_string(i) + ": " + what;
+    out.sequence.items.clear();
+    return out;
+  };
+  std::vector<bool> has_motion;
+  for (size_t i = 0; i < items.size(); ++i) {
+    const MissionItemInt& m = items[i];
+    if (m.command == mav::kCmdNavWaypoint) {
+      if (m.frame != mav::kFrameLocalNed) return fail(i, "waypoint not in MAV_FRAME_LOCAL_NED");
+      const int mode = static_cast<int>(m.param2);
+      if (!(m.param2 == static_cast<float>(mode) && mode >= 0 && mode <= 4)) {
+        return fail(i, "param2 " + std::to_string(m.param2) + " is not a mode index (0..4)");
+      }
+      Setpoint s = SetpointFromMissionItem(m);
+      s.q_WB = {std::cos(s.yaw_rad / 2), 0, 0, std::sin(s.yaw_rad / 2)};
+      out.sequence.items.push_back(s);
+      has_motion.push_back(false);
+      continue;
+    }
+    if (out.sequence.items.empty()) return fail(i, "command " + std::to_string(m.command) + " before any waypoint");
+    Setpoint& s = out.sequence.items.back();
+    if (m.command == mav::kCmdUser1) {
+      if (has_motion.back()) return fail(i, "a second motion item for one waypoint");
+      s.v_WB_W = NedToWorld({m.param1, m.param2, m.param3});
+      s.yaw_rate_rad_s = -static_cast<double>(m.param4);
+      has_motion.back() = true;
+    } else if (m.command == mav::kCmdUser2) {
+      if (!IsAirMode(s.mode)) return fail(i, "an attitude item after a wheel waypoint");
+      s.q_WB = NedFrdToWorldBody({m.param1, m.param2, m.param3, m.param4});
+      s.w_WB_B = BodyFrdToFlu({m.x * 1e-6, m.y * 1e-6, m.z});
+    } else {
+      return fail(i, "command " + std::to_string(m.command) + " is not a setpoint item (16, 31010, 31011)");
+    }
+  }
+  auto& sp = out.sequence.items;
+  for (size_t k = 0; k < sp.size(); ++k) {
+    if (k > 0 && !(sp[k].t_s > sp[k - 1].t_s)) return fail(k, "setpoint times must increase");
+    if (has_motion[k] || k + 1 >= sp.size()) continue;
+    const double dt = sp[k + 1].t_s - sp[k].t_s;
+    if (dt <= 0) continue;
+    for (int j = 0; j < 3; ++j) sp[k].v_WB_W[j] = (sp[k + 1].p_WB[j] - sp[k].p_WB[j]) / dt;
+    sp[k].yaw_rate_rad_s = std::remainder(sp[k + 1].yaw_rad - sp[k].yaw_rad, 2 * kPi) / dt;
+  }
+  out.sequence.rate_hz = sp.size() > 1 ? 1.0 / (sp[1].t_s - sp[0].t_s) : 0.0;
+  return out;
 }
 
 bool SameMissionItem(const MissionItemInt& a, const MissionItemInt& b) {

@@ -156,6 +156,19 @@ std::string WriteTrajectoryJson(const SetpointSequence& sequence) {
   return doc.dump(1) + "\n";
 }
 
+BridgeConfig BridgeConfigFrom(const robot::Robot& robot) {
+  const robot::Bridge& b = robot.bridge;
+  BridgeConfig c;
+  c.max_air_speed_mps = b.max_air_speed_mps;
+  c.max_setpoint_jump_m = b.max_setpoint_jump_m;
+  c.link_timeout_s = b.link_timeout_s;
+  c.setpoint_timeout_s = b.setpoint_timeout_s;
+  c.prestream_s = b.prestream_s;
+  c.heartbeat_rate_hz = b.heartbeat_rate_hz;
+  c.telemetry_rate_hz = b.telemetry_rate_hz;
+  return c;
+}
+
 SetpointLimits LimitsFrom(const robot::Robot& robot, const BridgeConfig& config) {
   SetpointLimits l;
   l.max_thrust_n = 2 * robot.rotors.max_thrust_n;

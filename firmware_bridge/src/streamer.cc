@@ -146,6 +146,15 @@ class Session {
 
 }  // namespace
 
+StreamOptions StreamOptionsFrom(const robot::Robot& robot) {
+  StreamOptions o;
+  o.config = BridgeConfigFrom(robot);
+  o.max_total_thrust_n = 2 * robot.rotors.max_thrust_n;
+  o.heartbeat_wait_s = robot.bridge.heartbeat_wait_s;
+  o.command_timeout_s = robot.bridge.command_timeout_s;
+  return o;
+}
+
 const char* ToString(StreamStatus status) {
   switch (status) {
     case StreamStatus::kCompleted: return "completed";
@@ -169,7 +178,9 @@ std::string StreamResult::Summary() const {
     << " ms, round trip " << rtt_mean_s * 1e3 << " ms (max " << rtt_max_s * 1e3
     << " ms), commands " << commands_acknowledged << "/" << commands_sent
     << " acknowledged, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost
-    << ", tracking rms " << tracking_rms_m << " m max " << tracking_max_m << " m";
+    << ", tracking rms " << tracking_rms_m << " m max " << tracking_max_m << " m (wheel "
+    << tracking_wheel_rms_m << " m over " << tracking_wheel_samples << " samples, air "
+    << tracking_air_rms_m << " m over " << tracking_air_samples << ")";
   return s.str();
 }
 
@@ -341,20 +352,31 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     r.jitter_max_s = *std::max_element(abs_late.begin(), abs_late.end());
   }
   // Tracking: telemetry against the setpoint in force when it arrived.
-  double sum2 = 0;
+  double sum2 = 0, wheel2 = 0, air2 = 0;
   size_t n = 0, k = 0;
   for (const TelemetrySample& t : r.telemetry) {
     if (t.t_s > seq.items.back().t_s - t_first) break;
     while (k + 1 < seq.items.size() && seq.items[k + 1].t_s - t_first <= t.t_s) ++k;
-    const Vec3& p = seq.items[k].p_WB;
-    const double e = std::sqrt((t.p_WB[0] - p[0]) * (t.p_WB[0] - p[0]) +
-                               (t.p_WB[1] - p[1]) * (t.p_WB[1] - p[1]) +
-                               (t.p_WB[2] - p[2]) * (t.p_WB[2] - p[2]));
-    sum2 += e * e;
-    r.tracking_max_m = std::max(r.tracking_max_m, e);
+    const Setpoint& sp = seq.items[k];
+    const Vec3& p = sp.p_WB;
+    const double e2_xy = (t.p_WB[0] - p[0]) * (t.p_WB[0] - p[0]) + (t.p_WB[1] - p[1]) * (t.p_WB[1] - p[1]);
+    const double e2 = e2_xy + (t.p_WB[2] - p[2]) * (t.p_WB[2] - p[2]);
+    sum2 += e2;
+    r.tracking_max_m = std::max(r.tracking_max_m, std::sqrt(e2));
     ++n;
+    if (sp.mode == SetpointMode::kWheel && t.mode == VehicleMode::kWheel) {
+      wheel2 += e2_xy;
+      ++r.tracking_wheel_samples;
+    }
+    if ((sp.mode == SetpointMode::kTakeoff || sp.mode == SetpointMode::kAir) && t.mode == VehicleMode::kAir) {
+      air2 += e2;
+      ++r.tracking_air_samples;
+    }
   }
-  if (n > 0) r.tracking_rms_m = std::sqrt(sum2 / static_cast<double>(n));
+  auto rms = [](double s2, size_t count) { return count ? std::sqrt(s2 / static_cast<double>(count)) : 0.0; };
+  r.tracking_rms_m = rms(sum2, n);
+  r.tracking_wheel_rms_m = rms(wheel2, r.tracking_wheel_samples);
+  r.tracking_air_rms_m = rms(air2, r.tracking_air_samples);
   return finish(status, message);
 }
 

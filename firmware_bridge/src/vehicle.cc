@@ -31,8 +31,19 @@ VehicleMode ModeFor(SetpointMode mode) {
   switch (mode) {
     case SetpointMode::kWheel: return VehicleMode::kWheel;
     case SetpointMode::kTransition: return VehicleMode::kTransition;
+    case SetpointMode::kLanding: return VehicleMode::kLand;
     default: return VehicleMode::kAir;
   }
+}
+
+VehicleOptions VehicleOptionsFrom(const robot::Robot& robot) {
+  VehicleOptions o;
+  o.max_total_thrust_n = 2 * robot.rotors.max_thrust_n;
+  o.heartbeat_rate_hz = robot.bridge.heartbeat_rate_hz;
+  o.telemetry_rate_hz = robot.bridge.telemetry_rate_hz;
+  o.setpoint_timeout_s = robot.bridge.setpoint_timeout_s;
+  o.mission_timeout_s = robot.bridge.mission_timeout_s;
+  return o;
 }
 
 // ---- KinematicBackend --------------------------------------------------------------
@@ -225,37 +236,28 @@ void VehicleEndpoint::Periodic(double now) {
 }
 
 void VehicleEndpoint::Play(double now) {
-  const double t0 = mission_.front().param1;
-  while (play_index_ < mission_.size() && mission_[play_index_].param1 - t0 <= now - play_start_s_) {
+  const std::vector<Setpoint>& sp = play_.items;
+  const double t0 = sp.front().t_s;
+  while (play_index_ < sp.size() && sp[play_index_].t_s - t0 <= now - play_start_s_) {
     const size_t i = play_index_++;
-    Setpoint s = SetpointFromMissionItem(mission_[i]);
-    if (i + 1 < mission_.size()) {
-      const Setpoint next = SetpointFromMissionItem(mission_[i + 1]);
-      const double dt = next.t_s - s.t_s;
-      if (dt > 0) {
-        for (int k = 0; k < 3; ++k) s.v_WB_W[k] = (next.p_WB[k] - s.p_WB[k]) / dt;
-        s.yaw_rate_rad_s = std::remainder(next.yaw_rad - s.yaw_rad, 2 * 3.14159265358979323846) / dt;
-      }
-    }
-    s.q_WB = {std::cos(s.yaw_rad / 2), 0, 0, std::sin(s.yaw_rad / 2)};
-    const VehicleMode mode = ModeFor(s.mode);
+    const VehicleMode mode = ModeFor(sp[i].mode);
     if (commanded_ != mode) {
       if (!backend_.SetMode(mode)) {
         playing_ = false;
         commanded_ = VehicleMode::kHold;
         backend_.SetMode(commanded_);
         Status(mav::kSeverityError, std::string("mission: mode ") + ToString(mode) +
-                                        " refused at item " + std::to_string(i));
+                                        " refused at setpoint " + std::to_string(i));
         return;
       }
       commanded_ = mode;
     }
-    backend_.Track(s);
+    backend_.Track(sp[i]);
   }
-  // The last item holds for one interval, like every other, before the hold.
-  const size_t n = mission_.size();
-  const double last_interval = n > 1 ? mission_[n - 1].param1 - mission_[n - 2].param1 : 0.0;
-  if (play_index_ >= n && now - play_start_s_ >= mission_[n - 1].param1 - t0 + last_interval) {
+  // The last setpoint holds for one interval, like every other, before the hold.
+  const size_t n = sp.size();
+  const double last_interval = n > 1 ? sp[n - 1].t_s - sp[n - 2].t_s : 0.0;
+  if (play_index_ >= n && now - play_start_s_ >= sp[n - 1].t_s - t0 + last_interval) {
     playing_ = false;
     ++stats_.missions_flown;
     commanded_ = VehicleMode::kHold;
@@ -266,14 +268,16 @@ void VehicleEndpoint::Play(double now) {
 
 void VehicleEndpoint::Handle(const Frame& frame, double now) {
   const VehicleMode mode = backend_.State().mode;
-  const bool accepts_setpoints = mode == VehicleMode::kWheel ||
-                                 mode == VehicleMode::kTransition || mode == VehicleMode::kAir;
+  // Landing, the vehicle descends by itself but still takes (and echoes) the stream.
+  const bool accepts_setpoints = mode == VehicleMode::kWheel || mode == VehicleMode::kTransition ||
+                                 mode == VehicleMode::kAir || mode == VehicleMode::kLand;
   const bool follow = accepts_setpoints && engaged_;
   if (auto m = Decode<SetPositionTargetLocalNed>(frame)) {
     if (m->target_system != options_.system_id || !accepts_setpoints) return;
     if (follow) playing_ = false;
     ApplyPositionTarget(*m, &setpoint_);
-    setpoint_.mode = mode == VehicleMode::kAir ? SetpointMode::kAir
+    setpoint_.mode = mode == VehicleMode::kAir           ? SetpointMode::kAir
+                     : mode == VehicleMode::kLand       ? SetpointMode::kLanding
                      : mode == VehicleMode::kTransition ? SetpointMode::kTransition
                                                         : SetpointMode::kWheel;
     if (follow) {
@@ -332,11 +336,17 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
   ack.target_system = frame.system_id;
   ack.target_component = frame.component_id;
   if (c.command == mav::kCmdMissionStart) {
+    MissionDecode decoded;
+    if (!playing_ && !mission_.empty() && !receiving_) decoded = DecodeMission(mission_);
     if (mission_.empty() || receiving_) {
       ack.result = mav::kResultDenied;
+    } else if (!playing_ && (decoded.status != MissionDecodeStatus::kOk || decoded.sequence.items.empty())) {
+      ack.result = mav::kResultDenied;
+      Status(mav::kSeverityError, "mission start refused: " + decoded.message);
     } else {
       ack.result = mav::kResultAccepted;
       if (!playing_) {  // a retransmitted start does not restart it
+        play_ = std::move(decoded.sequence);
         playing_ = true;
         play_start_s_ = MonotonicSeconds();
         play_index_ = 0;

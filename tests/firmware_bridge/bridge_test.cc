@@ -157,6 +157,132 @@ TEST(SetpointMessagesTest, AirAndWheelSetpointsSurviveTheMapping) {
   EXPECT_NEAR(from_item.thrust_n, 17.7, 1e-5);
 }
 
+// A sequence with every field set: wheel items turning, an air item tilted and rotating.
+SetpointSequence FullSequence() {
+  SetpointSequence seq;
+  seq.rate_hz = 50;
+  for (int i = 0; i < 6; ++i) {
+    Setpoint s;
+    s.t_s = 0.02 * i + 1.0 / 3;
+    s.mode = i < 2 ? SetpointMode::kWheel : i == 2 ? SetpointMode::kTransition
+             : i == 3 ? SetpointMode::kTakeoff : i == 4 ? SetpointMode::kAir : SetpointMode::kLanding;
+    s.p_WB = {10.123456 + 0.01 * i, -2.345678, 1.14 + 0.1 * i};
+    s.v_WB_W = {0.4123, -0.0371 * i, 0.1234567};
+    s.yaw_rad = 0.25 + 0.1 * i;
+    if (IsAirMode(s.mode)) {
+      s.q_WB = EulerZyxToQuat({0.1 * i, -0.2, 0.25 + 0.1 * i});
+      s.thrust_n = 17.6543;
+      s.w_WB_B = {0.0123456, -0.3456789, 1.2345678};
+    } else {
+      s.forward_speed_mps = 0.3456;
+      s.yaw_rate_rad_s = -0.123456;
+    }
+    seq.items.push_back(s);
+  }
+  return seq;
+}
+
+TEST(MissionEncodingTest, EverySetpointFieldSurvivesTheRoundTrip) {
+  const SetpointSequence seq = FullSequence();
+  const std::vector<MissionItemInt> items = MissionItemsFor(seq, 1, 1);
+  ASSERT_EQ(items.size(), 2u * 3 + 3u * 3);  // wheel, wheel, transition: 2; air items: 3
+  for (size_t i = 0; i < items.size(); ++i) EXPECT_EQ(items[i].seq, i);
+  EXPECT_EQ(items[0].command, mav::kCmdNavWaypoint);
+  EXPECT_EQ(items[1].command, mav::kCmdUser1);
+  EXPECT_EQ(items[8].command, mav::kCmdUser2);
+  EXPECT_EQ(items[8].frame, mav::kFrameBodyFrd);
+  const MissionDecode d = DecodeMission(items);
+  ASSERT_EQ(d.status, MissionDecodeStatus::kOk) << d.message;
+  ASSERT_EQ(d.sequence.items.size(), seq.items.size());
+  EXPECT_NEAR(d.sequence.rate_hz, 50, 1e-3);
+  // Resolution: float32 (relative 6e-8), positions 0.1 mm, roll/pitch rates 1e-6 rad/s.
+  for (size_t k = 0; k < seq.items.size(); ++k) {
+    const Setpoint& a = seq.items[k];
+    const Setpoint& b = d.sequence.items[k];
+    EXPECT_EQ(b.mode, a.mode) << k;
+    EXPECT_NEAR(b.t_s, a.t_s, 1e-7) << k;
+    EXPECT_NEAR(b.yaw_rad, a.yaw_rad, 1e-6) << k;
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(b.p_WB[j], a.p_WB[j], j < 2 ? 5e-5 : 1e-6) << k;
+      EXPECT_NEAR(b.v_WB_W[j], a.v_WB_W[j], 1e-7) << k;
+      EXPECT_NEAR(b.w_WB_B[j], a.w_WB_B[j], 1e-6) << k;
+    }
+    EXPECT_NEAR(b.forward_speed_mps, a.forward_speed_mps, 1e-7) << k;
+    EXPECT_NEAR(b.yaw_rate_rad_s, a.yaw_rate_rad_s, 1e-7) << k;
+    EXPECT_NEAR(b.thrust_n, a.thrust_n, 1e-5) << k;
+    if (IsAirMode(a.mode)) {
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(b.q_WB[j], a.q_WB[j], 1e-7) << k;
+    }
+  }
+  // Encoding the decoded sequence gives the same items, bit for bit.
+  const std::vector<MissionItemInt> again = MissionItemsFor(d.sequence, 1, 1);
+  ASSERT_EQ(again.size(), items.size());
+  for (size_t i = 0; i < items.size(); ++i) EXPECT_TRUE(SameMissionItem(again[i], items[i])) << i;
+}
+
+TEST(MissionEncodingTest, PlainWaypointsAndMalformedMissions) {
+  // Waypoints only (another ground station's mission): velocity and yaw rate from the
+  // differences, level attitude at the yaw.
+  SetpointSequence seq;
+  seq.rate_hz = 10;
+  for (int i = 0; i < 3; ++i) {
+    Setpoint s;
+    s.t_s = 0.1 * i;
+    s.mode = SetpointMode::kAir;
+    s.p_WB = {0.05 * i, 0, 1};
+    s.yaw_rad = 0.02 * i;
+    seq.items.push_back(s);
+  }
+  std::vector<MissionItemInt> plain;
+  for (size_t i = 0; i < seq.items.size(); ++i) plain.push_back(MissionItemFor(seq.items[i], static_cast<uint16_t>(i), 1, 1));
+  const MissionDecode d = DecodeMission(plain);
+  ASSERT_EQ(d.status, MissionDecodeStatus::kOk) << d.message;
+  EXPECT_NEAR(d.sequence.items[0].v_WB_W[0], 0.5, 1e-4);
+  EXPECT_NEAR(d.sequence.items[0].yaw_rate_rad_s, 0.2, 1e-4);
+  EXPECT_NEAR(TiltAngle(d.sequence.items[1].q_WB), 0, 1e-9);
+
+  std::vector<MissionItemInt> bad = MissionItemsFor(seq, 1, 1);
+  std::swap(bad[0], bad[1]);
+  MissionDecode e = DecodeMission(bad);
+  EXPECT_EQ(e.status, MissionDecodeStatus::kMalformed);
+  EXPECT_NE(e.message.find("mission item 0: command 31010 before any waypoint"), std::string::npos) << e.message;
+  bad = MissionItemsFor(seq, 1, 1);
+  bad[3].command = 22;  // MAV_CMD_NAV_TAKEOFF
+  e = DecodeMission(bad);
+  EXPECT_NE(e.message.find("mission item 3: command 22 is not a setpoint item"), std::string::npos) << e.message;
+  bad = MissionItemsFor(seq, 1, 1);
+  bad[0].param2 = 7;
+  e = DecodeMission(bad);
+  EXPECT_NE(e.message.find("is not a mode index"), std::string::npos) << e.message;
+  // 65535 items at most: 32768 wheel setpoints need 65536.
+  SetpointSequence big;
+  big.items.resize(32768);
+  EXPECT_THROW(MissionItemsFor(big, 1, 1), std::length_error);
+}
+
+TEST(BridgeConfigTest, LimitsAndTimeoutsComeFromTheRobotFile) {
+  const robot::Robot r = robot::LoadRobot("", {"bridge.max_setpoint_jump_m=0.2", "bridge.link_timeout_s=1.5",
+                                               "servos.speed_limit_rad_s=5", "rotors.max_thrust_n=30"});
+  const BridgeConfig c = BridgeConfigFrom(r);
+  EXPECT_DOUBLE_EQ(c.max_setpoint_jump_m, 0.2);
+  EXPECT_DOUBLE_EQ(c.link_timeout_s, 1.5);
+  EXPECT_DOUBLE_EQ(c.prestream_s, 1.0);
+  const SetpointLimits l = LimitsFrom(r, c);
+  EXPECT_DOUBLE_EQ(l.max_setpoint_jump_m, 0.2);
+  EXPECT_DOUBLE_EQ(l.max_wheel_speed_mps, 5 * 0.14);
+  EXPECT_DOUBLE_EQ(l.max_thrust_n, 60);
+  // The defaults of BridgeConfig are capsulebot.yaml's.
+  const BridgeConfig file = BridgeConfigFrom(robot::LoadRobot(""));
+  const BridgeConfig defaults;
+  EXPECT_EQ(file.max_air_speed_mps, defaults.max_air_speed_mps);
+  EXPECT_EQ(file.max_setpoint_jump_m, defaults.max_setpoint_jump_m);
+  EXPECT_EQ(file.link_timeout_s, defaults.link_timeout_s);
+  EXPECT_EQ(file.setpoint_timeout_s, defaults.setpoint_timeout_s);
+  EXPECT_EQ(file.prestream_s, defaults.prestream_s);
+  EXPECT_EQ(file.heartbeat_rate_hz, defaults.heartbeat_rate_hz);
+  EXPECT_EQ(file.telemetry_rate_hz, defaults.telemetry_rate_hz);
+}
+
 TEST(TransportTest, UdpListenerAnswersTheSender) {
   auto vehicle = UdpTransport::Listen("127.0.0.1", 0);
   auto ground = UdpTransport::Connect("127.0.0.1", vehicle->local_port());

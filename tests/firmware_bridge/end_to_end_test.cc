@@ -270,13 +270,31 @@ TEST(EndToEndTest, VehicleFliesAnUploadedSequenceOnMissionStart) {
   auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
   Link link(*udp, 255, 190);
   const SetpointSequence seq = HandWrittenSequence(50);
-  std::vector<MissionItemInt> items;
-  for (size_t i = 0; i < seq.items.size(); ++i) {
-    items.push_back(MissionItemFor(seq.items[i], static_cast<uint16_t>(i), 1, 1));
-  }
+  const std::vector<MissionItemInt> items = MissionItemsFor(seq, 1, 1);
   MissionOptions o;
   o.timeout_s = 0.05;
   ASSERT_EQ(UploadAndVerify(link, items, o).status, MissionStatus::kVerified);
+  // What the vehicle holds decodes to the sequence sent (velocities, attitudes and body
+  // rates included, to float resolution).
+  const MissionDecode held = DecodeMission(vehicle.endpoint().mission());
+  ASSERT_EQ(held.status, MissionDecodeStatus::kOk) << held.message;
+  ASSERT_EQ(held.sequence.items.size(), seq.items.size());
+  for (size_t k = 0; k < seq.items.size(); ++k) {
+    const Setpoint& a = seq.items[k];
+    const Setpoint& b = held.sequence.items[k];
+    ASSERT_EQ(b.mode, a.mode) << k;
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(b.p_WB[j], a.p_WB[j], 5e-5) << k;
+      EXPECT_NEAR(b.v_WB_W[j], a.v_WB_W[j], 1e-6) << k;
+      EXPECT_NEAR(b.w_WB_B[j], a.w_WB_B[j], 1e-6) << k;
+    }
+    if (IsAirMode(a.mode)) {
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(b.q_WB[j], a.q_WB[j], 1e-6) << k;
+    }
+    EXPECT_NEAR(b.yaw_rate_rad_s, a.yaw_rate_rad_s, 1e-6) << k;
+    EXPECT_NEAR(IsAirMode(a.mode) ? b.thrust_n : b.forward_speed_mps,
+                IsAirMode(a.mode) ? a.thrust_n : a.forward_speed_mps, 1e-5) << k;
+  }
   const MissionResult start = StartMission(link, o);
   ASSERT_EQ(start.status, MissionStatus::kStarted) << start.Summary();
   // The sequence lasts 2.38 s; the vehicle then holds where it ended.
@@ -285,8 +303,7 @@ TEST(EndToEndTest, VehicleFliesAnUploadedSequenceOnMissionStart) {
   const VehicleState s = vehicle.state();
   EXPECT_EQ(s.mode, VehicleMode::kHold);
   EXPECT_EQ(vehicle.endpoint().stats().missions_flown, 1u);
-  // Wheel motion integrated from speed and yaw-rate differences (yaw steps 0.004 rad):
-  // the end point within 2 cm.
+  // Wheel motion integrated from the uploaded speeds and yaw rates: the end point within 2 cm.
   const Vec3& end = seq.items.back().p_WB;
   EXPECT_NEAR(s.p_WB[0], end[0], 0.02);
   EXPECT_NEAR(s.p_WB[1], end[1], 0.02);

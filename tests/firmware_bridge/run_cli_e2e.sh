@@ -52,7 +52,7 @@ check "limits: the setpoint is named" 'grep -q "setpoint 70 (t = 1.4 s): thrust_
 
 kill -INT $pid; wait $pid
 check "vehicle stops on Ctrl-C with exit 0" '[ $? -eq 0 ]'
-check "vehicle reports the uploaded items" 'grep -q "\"mission_items\": 120" "$work/vehicle.json"'
+check "vehicle reports the uploaded items (120 setpoints: 290 items)" 'grep -q "\"mission_items\": 290" "$work/vehicle.json"'
 
 # The same stream against the closed-loop simulator (the paper's controllers): its
 # telemetry must follow the setpoints. The onboard take-off moves the robot for a moment

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "capsule/firmware_bridge/link.h"
+#include "capsule/robot/robot.h"
 
 namespace capsule::firmware_bridge {
 
@@ -24,6 +25,9 @@ struct MissionOptions {
   double timeout_s = 0.25;
   int retries = 20;
 };
+
+// timeout_s = the robot file's bridge.mission_timeout_s.
+MissionOptions MissionOptionsFrom(const robot::Robot& robot);
 
 enum class MissionStatus { kVerified, kUploaded, kDownloaded, kStarted, kRejected, kTimedOut, kMismatch };
 const char* ToString(MissionStatus status);

@@ -8,15 +8,29 @@
 // forward speed and yaw_rate = the yaw rate about the NED down axis (= -yaw rate
 // about z_W); position, accelerations and yaw ignored.
 //
-// Mission items (one per setpoint): MISSION_ITEM_INT, MAV_CMD_NAV_WAYPOINT in
-// MAV_FRAME_LOCAL_NED, x = round(1e4 x_NED), y = round(1e4 y_NED), z = z_NED,
-// param1 = t_s, param2 = mode index (0 wheel, 1 transition, 2 takeoff, 3 air,
-// 4 landing), param3 = thrust_n (air) or forward_speed_mps (wheel), param4 = yaw in NED.
-// Velocity, attitude and rates are not carried: the mission is the path, and read
-// back is compared item by item as sent.
+// Mission items: every setpoint is two MISSION_ITEM_INT in a row, three in the air
+// (docs/firmware_bridge.md, "Item encoding"), so that an uploaded sequence carries all
+// the onboard needs to fly it, as the stream does:
+//   1. MAV_CMD_NAV_WAYPOINT (16), MAV_FRAME_LOCAL_NED: x = round(1e4 x_NED),
+//      y = round(1e4 y_NED) (0.1 mm), z = z_NED, param1 = t_s, param2 = mode index
+//      (0 wheel, 1 transition, 2 takeoff, 3 air, 4 landing), param3 = thrust_n (air
+//      items) or forward_speed_mps (wheel items), param4 = yaw in NED (= -yaw_W);
+//   2. MAV_CMD_USER_1 (31010) "motion", MAV_FRAME_LOCAL_NED: param1..3 = velocity
+//      in NED (m/s), param4 = yaw rate about the NED down axis (= -yaw_rate_rad_s);
+//      x = y = 0, z = 0;
+//   3. air items only: MAV_CMD_USER_2 (31011) "attitude", MAV_FRAME_BODY_FRD:
+//      param1..4 = q_NED_FRD (w, x, y, z), x = round(1e6 p), y = round(1e6 q) (body
+//      rates FRD in micro-rad/s), z = r (rad/s).
+// Values travel as float32 (positions 0.1 mm, roll and pitch rates 1e-6 rad/s): the
+// decoded setpoint equals the sent one to that resolution, and encoding it again gives
+// the same items bit for bit. A waypoint with no motion item after it (a plain
+// mission from another ground station) gets its velocity and yaw rate from the
+// differences to the next waypoint; one with no attitude item, a level attitude at its yaw.
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include "capsule/firmware_bridge/messages.h"
 #include "capsule/firmware_bridge/setpoints.h"
@@ -42,9 +56,23 @@ SetAttitudeTarget AttitudeTargetFor(const Setpoint& s, double max_total_thrust_n
 void ApplyPositionTarget(const SetPositionTargetLocalNed& m, Setpoint* s);
 void ApplyAttitudeTarget(const SetAttitudeTarget& m, double max_total_thrust_n, Setpoint* s);
 
+// The waypoint item (1.) of a setpoint, and back (its fields only).
 MissionItemInt MissionItemFor(const Setpoint& s, uint16_t seq, uint8_t target_system,
                               uint8_t target_component);
 Setpoint SetpointFromMissionItem(const MissionItemInt& item);
+
+// Every item of a sequence (seq 0, 1, ...); throws std::length_error beyond 65535 items.
+std::vector<MissionItemInt> MissionItemsFor(const SetpointSequence& sequence, uint8_t target_system,
+                                            uint8_t target_component);
+size_t MissionItemCount(const Setpoint& s);  // 2, or 3 for air items
+
+enum class MissionDecodeStatus { kOk, kMalformed };
+struct MissionDecode {
+  MissionDecodeStatus status = MissionDecodeStatus::kOk;
+  std::string message;          // what is wrong, naming the item
+  SetpointSequence sequence;    // rate_hz from the first two setpoints' interval
+};
+MissionDecode DecodeMission(const std::vector<MissionItemInt>& items);
 // Field-by-field equality of the parts of an item the mission protocol transfers.
 bool SameMissionItem(const MissionItemInt& a, const MissionItemInt& b);
 

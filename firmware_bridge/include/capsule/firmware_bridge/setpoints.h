@@ -4,10 +4,11 @@
 // Limits (docs/firmware_bridge.md, "Limits"):
 //   air items:   0 <= thrust_n <= 2 rotors.max_thrust_n,
 //                tilt(attitude_wxyz) <= control.aerial.max_tilt_deg,
-//                |velocity_mps| <= BridgeConfig::max_air_speed_mps;
+//                |velocity_mps| <= bridge.max_air_speed_mps;
 //   wheel items: |forward_speed_mps| <= servos.speed_limit_rad_s * geometry.wheel_radius_m;
 //   every item:  t_s strictly increasing, finite values,
-//                |position_m[k+1] - position_m[k]| <= BridgeConfig::max_setpoint_jump_m.
+//                |position_m[k+1] - position_m[k]| <= bridge.max_setpoint_jump_m
+// (robot file; BridgeConfig, overridden by the command line).
 // All positions and velocities are in the map frame W, body vectors in B (FLU).
 #pragma once
 
@@ -59,7 +60,8 @@ SetpointSequence ReadTrajectoryFile(const std::string& path);
 // A minimal trajectory.json holding only `sequence` (for tests and tools).
 std::string WriteTrajectoryJson(const SetpointSequence& sequence);
 
-// Bridge settings not in the robot file: limits beyond the robot's, link timing.
+// The link's own settings: the robot file's `bridge:` section (BridgeConfigFrom), the
+// defaults below being capsulebot.yaml's; limits beyond the robot's, link timing.
 struct BridgeConfig {
   double max_air_speed_mps = 3.0;      // 3x planning.air_speed_mps
   double max_setpoint_jump_m = 0.5;    // between consecutive setpoints
@@ -69,6 +71,8 @@ struct BridgeConfig {
   double heartbeat_rate_hz = 1.0;
   double telemetry_rate_hz = 50.0;     // vehicle ATTITUDE and LOCAL_POSITION_NED
 };
+
+BridgeConfig BridgeConfigFrom(const robot::Robot& robot);
 
 struct SetpointLimits {
   double max_thrust_n = 0;

@@ -15,7 +15,11 @@
 // scheduled time), TIMESYNC round trip, and the frames the vehicle's sequence numbers
 // say were lost. Tracking: each LOCAL_POSITION_NED received during the stream is
 // compared with the setpoint in force at its arrival (the last one due by then):
-// tracking_rms_m and tracking_max_m of |p_WB(telemetry) - p_WB(setpoint)|.
+// tracking_rms_m and tracking_max_m of |p_WB(telemetry) - p_WB(setpoint)|, and by mode
+// (as control::FlyTrajectory counts them): tracking_wheel_rms_m in the plane (x, y) over
+// wheel items while the vehicle reports wheel, tracking_air_rms_m over take-off and air
+// items while it reports air (the transition and the landing, which the onboard flies by
+// itself, are in the overall figure only).
 #pragma once
 
 #include <atomic>
@@ -42,6 +46,10 @@ struct StreamOptions {
   double progress_period_s = 1;
 };
 
+// Options from the robot file: BridgeConfigFrom, bridge.heartbeat_wait_s,
+// bridge.command_timeout_s, the thrust normalisation 2 rotors.max_thrust_n.
+StreamOptions StreamOptionsFrom(const robot::Robot& robot);
+
 enum class StreamStatus { kCompleted, kLimitsViolated, kNoHeartbeat, kModeRefused, kLinkLost, kInterrupted };
 const char* ToString(StreamStatus status);
 
@@ -67,6 +75,8 @@ struct StreamResult {
   uint64_t frames_received = 0;
   double duration_s = 0;
   double tracking_rms_m = 0, tracking_max_m = 0;
+  double tracking_wheel_rms_m = 0, tracking_air_rms_m = 0;
+  size_t tracking_wheel_samples = 0, tracking_air_samples = 0;
   std::vector<TelemetrySample> telemetry;
   std::string Summary() const;
 };

@@ -11,9 +11,9 @@
 // setpoints are echoed but not followed until a mode command was accepted, so that a
 // pre-stream does not move the vehicle); serves the mission protocol
 // (upload, download, clear) with timeouts and re-requests; flies an uploaded sequence
-// on MAV_CMD_MISSION_START (each item at its t_s, the mode switched as the items say,
-// velocities and yaw rates from the differences of consecutive items, holding at the
-// end; a mode command or a streamed setpoint ends it); and when streamed
+// on MAV_CMD_MISSION_START (decoded as setpoint_messages.h says, refused when it does
+// not decode; each setpoint at its t_s, the mode switched as the setpoints say,
+// holding at the end; a mode command or a streamed setpoint ends it); and when streamed
 // setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
 // With a signing key it signs what it sends and drops every frame that is unsigned,
 // signed with another key or replayed (signing.h).
@@ -99,6 +99,9 @@ struct VehicleOptions {
   std::optional<SigningKey> signing_key;
 };
 
+// Rates and timeouts from the robot file's bridge section, thrust 1.0 = 2 rotors.max_thrust_n.
+VehicleOptions VehicleOptionsFrom(const robot::Robot& robot);
+
 struct VehicleStats {
   uint64_t setpoints = 0;        // setpoint messages accepted
   uint64_t commands = 0;         // COMMAND_LONG answered
@@ -146,6 +149,7 @@ class VehicleEndpoint {
   uint8_t peer_system_ = 0, peer_component_ = 0;
   // Flying the uploaded sequence.
   bool playing_ = false;
+  SetpointSequence play_;        // the mission decoded at MISSION_START
   double play_start_s_ = 0;
   size_t play_index_ = 0;
 };
