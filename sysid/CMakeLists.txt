@@ -28,6 +28,7 @@ find_package(Ceres REQUIRED)
 capsule_add_module(sysid
   SOURCES
     src/aerial_fit.cc
+    src/multirotor.cc
   PUBLIC_DEPS
     capsule::logs
     capsule::robot

@@ -12,14 +12,13 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "capsule/dynamics/aerial_model.h"
 #include "capsule/dynamics/math.h"
 #include "capsule/robot/robot_file.h"
+#include "capsule/sysid/multirotor.h"
 
 namespace capsule::sysid {
 namespace {
 
-using dynamics::Vec2;
 using dynamics::Vec3;
 
 // The estimated parameters, in the order of the residual's parameter blocks.
@@ -33,6 +32,8 @@ constexpr const char* kTimeConstantKey = "rotors.time_constant_s";
 constexpr double kMaxRelativeSigma = 0.3;
 // Samples this long after the start of the log are left out (the thrust lag's start).
 constexpr double kLagWarmUp_s = 1.0;
+// At most this many samples of measured and predicted signals are kept for plots.
+constexpr std::size_t kMaxPredictionSamples = 20000;
 
 // One in-air sample, everything the residual needs, in B (FLU) and SI units.
 struct Sample {
@@ -40,17 +41,15 @@ struct Sample {
   double wdot[3];    // differentiated gyro
   double w[3];       // gyro
   double v_B[3];     // R_WB^T v_WB_W (zero without a velocity signal)
-  double theta[2];   // servo angles
-  // The steady thrust F_ss = F_max s_V ((1 - k) u + k u^2), s_V = (V / V_nom)^e, is linear
-  // in the two series s_V u and s_V u^2, so its first-order lag is F_max ((1 - k) lag1 + k
-  // lag2) exactly: the lag acts on the thrust, as in the model, not on the command.
-  double lag1[2];    // lag of s_V u
-  double lag2[2];    // lag of s_V u^2
+  // The wrench is linear in the lagged thrust terms: with F_i = F_max ((1 - k) l1_i + k l2_i)
+  // (l1_i, l2_i the lags of s_V u_i and s_V u_i^2), F_B = F_max ((1 - k) a1 + k a2), and
+  // tau_B = F_max ((1 - k) m1 + k m2) + d x F_B - c_q F_max ((1 - k) s1 + k s2), where
+  // a = sum_i l_i t_i, m = sum_i l_i p_i x t_i, s = sum_i s_i l_i t_i, d = (-c_x, 0, H).
+  double a1[3], a2[3], m1[3], m2[3], s1[3], s2[3];
 };
 
 struct Fixed {
   double mass_kg;
-  double spacing_m;
   std::array<double, kParamCount> prior;
   std::array<double, kParamCount> scale;
   double sigma_f;  // residual normalisation (RMS at the prior)
@@ -68,19 +67,17 @@ struct AerialResidual {
   template <class T>
   bool operator()(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
                   const T* cx, const T* cd, const T* bias, T* r) const {
-    dynamics::AerialParams<T> p{};
-    p.rotor_spacing_m = T(fixed_->spacing_m);
-    p.rotor_height_m = Value(kHeight, h);
-    p.com_offset_x_m = Value(kComX, cx);
-    p.rotor.drag_torque_coeff_m = Value(kDragTorque, cq);
     const T f_max = Value(kMaxThrust, fmax);
     const T k = Value(kQuadratic, kq);
-    Vec2<T> thrust;
-    for (int i = 0; i < 2; ++i) {
-      thrust[i] = f_max * ((T(1) - k) * T(s_->lag1[i]) + k * T(s_->lag2[i]));
+    const T w1 = f_max * (T(1) - k), w2 = f_max * k;
+    const Vec3<T> d(-Value(kComX, cx), T(0), Value(kHeight, h));
+    Vec3<T> force_B, rotor_torque, drag_torque;
+    for (int a = 0; a < 3; ++a) {
+      force_B[a] = w1 * s_->a1[a] + w2 * s_->a2[a];
+      rotor_torque[a] = w1 * s_->m1[a] + w2 * s_->m2[a];
+      drag_torque[a] = w1 * s_->s1[a] + w2 * s_->s2[a];
     }
-    Vec3<T> force_B, torque_B;
-    dynamics::RotorWrench_B(p, thrust, Vec2<T>(T(s_->theta[0]), T(s_->theta[1])), &force_B, &torque_B);
+    const Vec3<T> torque_B = rotor_torque + d.cross(force_B) - Value(kDragTorque, cq) * drag_torque;
     const T drag = Value(kDrag, cd);
     const T m(fixed_->mass_kg);
     for (int a = 0; a < 3; ++a) {
@@ -105,36 +102,60 @@ struct AerialResidual {
   const Fixed* fixed_;
 };
 
-// The in-air samples of an aligned log, ready for the residual (u_bar filled per tau_m).
+// The log aligned once on the fit's grid (only the signals the model reads).
+struct Grid {
+  AlignedLog a;
+  Airframe airframe;
+  bool has_velocity = false;
+  bool has_servo = false;
+  bool has_voltage = false;
+  // s_V u_i and s_V u_i^2 of every rotor on the whole grid (the lag runs over all of it):
+  // row k holds 2 N values.
+  std::vector<double> thrust_terms;
+  std::size_t rotors = 0;
+  std::vector<std::string> notes;  // for the summary
+};
+
+// The in-air samples at one IMU delay, ready for the residual (a/m/s filled per tau_m).
 struct Prepared {
   std::vector<Sample> samples;
   double dt_s = 0.0;
   double air_time_s = 0.0;
-  bool has_velocity = false;
-  bool has_servo = false;
-  bool has_voltage = false;
-  std::vector<std::size_t> index;  // grid index of each sample
-  // s_V u and s_V u^2 of both rotors on the whole grid (the lag runs over all of it).
-  std::vector<std::array<double, 4>> thrust_terms;
+  const Grid* grid = nullptr;
+  std::vector<std::size_t> index;  // grid index of each sample's commands
+  // Per sample and rotor: t_i, p_i x t_i, s_i t_i (9 values).
+  std::vector<double> basis;
 };
 
-void RequireSignal(const LogSeries& log, const TimeSeries& s, const char* name, int dims) {
+std::string Num(double v) {
+  std::ostringstream os;
+  os.precision(3);
+  os << v;
+  return os.str();
+}
+
+void RequireSignal(const LogSeries& log, const TimeSeries& s, const char* name, int dims, const std::string& model) {
   if (s.empty()) throw std::invalid_argument(log.source + ": the aerial fit needs " + name + ", which the log lacks");
   if (dims > 0 && s.dims() != dims) {
-    throw std::invalid_argument(log.source + ": the bi-copter model needs " + std::to_string(dims) + " columns of " +
-                                name + "; the log has " + std::to_string(s.dims()));
+    throw std::invalid_argument(log.source + ": the " + model + " model needs " + std::to_string(dims) +
+                                " columns of " + name + "; the log has " + std::to_string(s.dims()) +
+                                " (airframe: in the robot file)");
   }
 }
 
-Prepared Prepare(const LogSeries& log, const robot::Robot& robot, const AerialFitOptions& o) {
+Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFitOptions& o) {
   if (!(o.rate_hz >= 50.0 && o.rate_hz <= 5000.0)) throw std::invalid_argument("fit rate must be 50 to 5000 Hz");
   if (o.derivative_half_width < 1 || o.derivative_half_width > 50) {
     throw std::invalid_argument("derivative half-width must be 1 to 50 samples");
   }
-  RequireSignal(log, log.gyro_rad_s, "gyro_rad_s", 3);
-  RequireSignal(log, log.accel_mps2, "accel_mps2", 3);
-  RequireSignal(log, log.motor_cmd, "motor_cmd", 2);
-  RequireSignal(log, log.mode, "mode", 1);
+  Grid g;
+  g.airframe = AirframeOf(robot);
+  g.rotors = g.airframe.rotors.size();
+  const std::string& model = g.airframe.name;
+  RequireSignal(log, log.gyro_rad_s, "gyro_rad_s", 3, model);
+  RequireSignal(log, log.accel_mps2, "accel_mps2", 3, model);
+  RequireSignal(log, log.motor_cmd, "motor_cmd", static_cast<int>(g.rotors), model);
+  RequireSignal(log, log.mode, "mode", 1, model);
   // Only the signals the model reads take part in the alignment.
   LogSeries used;
   used.source = log.source;
@@ -142,91 +163,174 @@ Prepared Prepare(const LogSeries& log, const robot::Robot& robot, const AerialFi
   used.accel_mps2 = log.accel_mps2;
   used.motor_cmd = log.motor_cmd;
   used.mode = log.mode;
-  Prepared out;
   if (!log.velocity_mps.empty() && !log.attitude_wxyz.empty()) {
     used.velocity_mps = log.velocity_mps;
     used.attitude_wxyz = log.attitude_wxyz;
-    out.has_velocity = true;
+    g.has_velocity = true;
   }
-  if (!log.servo_rad.empty()) {
-    RequireSignal(log, log.servo_rad, "servo_rad", 2);
+  if (g.airframe.tilting() && !log.servo_rad.empty()) {
+    if (log.servo_rad.dims() < g.airframe.servo_count()) {
+      RequireSignal(log, log.servo_rad, "servo_rad", g.airframe.servo_count(), model);
+    }
     used.servo_rad = log.servo_rad;
-    out.has_servo = true;
+    g.has_servo = true;
   }
   if (!log.battery_v.empty()) {
     used.battery_v = log.battery_v;
-    out.has_voltage = true;
+    g.has_voltage = true;
   }
+  // A gap is a dropout: over 5 grid steps, or 3 of the slowest signal's median sample
+  // interval (PX4 logs actuator_outputs at 10 Hz, the IMU at 200-1000 Hz).
   AlignOptions align;
   align.rate_hz = o.rate_hz;
   align.max_gap_s = 5.0 / o.rate_hz;
-  const AlignedLog a = AlignLog(used, align);
+  for (const auto& signal : LogSignals()) {
+    const TimeSeries& ts = used.*signal.member;
+    if (ts.size() < 3 || signal.name == "mode") continue;
+    std::vector<double> dt(ts.size() - 1);
+    for (std::size_t i = 0; i + 1 < ts.size(); ++i) dt[i] = ts.t_s[i + 1] - ts.t_s[i];
+    std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+    const double median = dt[dt.size() / 2];
+    align.max_gap_s = std::max(align.max_gap_s, 3.0 * median);
+    if (median > 2.0 / o.rate_hz) {
+      g.notes.push_back(std::string(signal.name) + " at " + Num(1.0 / median) + " Hz, interpolated");
+    }
+  }
+  g.a = AlignLog(used, align);
+  const std::size_t n = g.a.t_s.size();
+  const double e = robot.rotors.thrust_voltage_exponent;
+  const double v_nom = robot.battery.nominal_voltage_v;
+  g.thrust_terms.resize(n * 2 * g.rotors);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    const double v = g.has_voltage ? g.a.series.battery_v.values(kk, 0) : v_nom;
+    const double sv = e == 0.0 ? 1.0 : std::pow(v / v_nom, e);
+    for (std::size_t i = 0; i < g.rotors; ++i) {
+      const double u = g.a.series.motor_cmd.values(kk, static_cast<Eigen::Index>(i));
+      g.thrust_terms[(k * g.rotors + i) * 2] = sv * u;
+      g.thrust_terms[(k * g.rotors + i) * 2 + 1] = sv * u * u;
+    }
+  }
+  return g;
+}
+
+// The in-air samples with the IMU delayed by d grid samples: the IMU's sample k + d is
+// what it measured at the instant of the commands and servo angles of sample k.
+Prepared Prepare(const Grid& g, const AerialFitOptions& o, int delay, std::size_t stride = 1) {
+  const AlignedLog& a = g.a;
+  Prepared out;
+  out.grid = &g;
   const std::size_t n = a.t_s.size();
   const int N = o.derivative_half_width;
   out.dt_s = 1.0 / o.rate_hz;
   double sum_j2 = 0.0;
   for (int j = -N; j <= N; ++j) sum_j2 += j * j;
-  const double e = robot.rotors.thrust_voltage_exponent;
-  const double v_nom = robot.battery.nominal_voltage_v;
-  out.thrust_terms.resize(n);
+  std::vector<char> in_air(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Index kk = static_cast<Eigen::Index>(k);
-    const double v = out.has_voltage ? a.series.battery_v.values(kk, 0) : v_nom;
-    const double sv = e == 0.0 ? 1.0 : std::pow(v / v_nom, e);
-    const double u1 = a.series.motor_cmd.values(kk, 0), u2 = a.series.motor_cmd.values(kk, 1);
-    out.thrust_terms[k] = {sv * u1, sv * u1 * u1, sv * u2, sv * u2 * u2};
+    in_air[k] = a.valid[k] && static_cast<LogMode>(static_cast<int>(a.series.mode.values(static_cast<Eigen::Index>(k), 0))) ==
+                                  LogMode::kAir;
   }
-  auto in_air = [&](std::size_t k) {
-    return a.valid[k] && static_cast<LogMode>(static_cast<int>(a.series.mode.values(static_cast<Eigen::Index>(k), 0))) ==
-                             LogMode::kAir;
-  };
   // The thrust lag starts from the first command's steady thrust; its error has died out
   // after kLagWarmUp_s (5 tau_m at the search's largest tau_m, 0.2 s).
   const std::size_t warm_up = static_cast<std::size_t>(std::ceil(kLagWarmUp_s * o.rate_hz));
-  for (std::size_t k = std::max<std::size_t>(static_cast<std::size_t>(N), warm_up); k + static_cast<std::size_t>(N) < n;
-       ++k) {
-    bool ok = true;
-    for (int j = -N; j <= N && ok; ++j) ok = in_air(k + j);
-    if (!ok) continue;
+  const std::size_t d = static_cast<std::size_t>(delay);
+  const std::size_t halo = static_cast<std::size_t>(N);
+  // Sample k needs the whole derivative window of the IMU, [k - N, k + N + d], in the
+  // air: counted with a prefix sum of in_air.
+  std::vector<std::size_t> prefix(n + 1, 0);
+  for (std::size_t j = 0; j < n; ++j) prefix[j + 1] = prefix[j] + (in_air[j] ? 1 : 0);
+  const std::size_t width = 2 * halo + d + 1;
+  std::vector<std::size_t> keep;
+  std::size_t seen = 0;
+  for (std::size_t k = std::max(halo, warm_up); k + halo + d < n; ++k) {
+    if (!in_air[k] || prefix[k + halo + d + 1] - prefix[k - halo] != width) continue;
+    if (seen++ % stride == 0) keep.push_back(k);
+  }
+  out.samples.reserve(keep.size());
+  out.index.reserve(keep.size());
+  out.basis.reserve(keep.size() * g.rotors * 9);
+  for (std::size_t k : keep) {
     Sample s{};
-    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    const Eigen::Index kk = static_cast<Eigen::Index>(k), ki = static_cast<Eigen::Index>(k + d);
     for (int c = 0; c < 3; ++c) {
-      s.f[c] = a.series.accel_mps2.values(kk, c);
-      s.w[c] = a.series.gyro_rad_s.values(kk, c);
-      double d = 0.0;
-      for (int j = -N; j <= N; ++j) d += j * a.series.gyro_rad_s.values(kk + j, c);
-      s.wdot[c] = d / (sum_j2 * out.dt_s);
+      s.f[c] = a.series.accel_mps2.values(ki, c);
+      s.w[c] = a.series.gyro_rad_s.values(ki, c);
+      double acc = 0.0;
+      for (int j = -N; j <= N; ++j) acc += j * a.series.gyro_rad_s.values(ki + j, c);
+      s.wdot[c] = acc / (sum_j2 * out.dt_s);
     }
-    if (out.has_velocity) {
+    if (g.has_velocity) {
       const dynamics::Vec4<double> q = a.series.attitude_wxyz.values.row(kk).transpose();
       const Vec3<double> v_W = a.series.velocity_mps.values.row(kk).transpose();
       const Vec3<double> v_B = dynamics::RotationFromQuaternion(q).transpose() * v_W;
       for (int c = 0; c < 3; ++c) s.v_B[c] = v_B[c];
     }
-    for (int i = 0; i < 2; ++i) s.theta[i] = out.has_servo ? a.series.servo_rad.values(kk, i) : 0.0;
+    for (std::size_t i = 0; i < g.rotors; ++i) {
+      const RotorLayout& r = g.airframe.rotors[i];
+      const double theta = (r.servo >= 0 && g.has_servo) ? a.series.servo_rad.values(kk, r.servo) : 0.0;
+      const Eigen::Vector3d t = ThrustDirection(r, theta);
+      const Eigen::Vector3d m = r.position_m.cross(t);
+      for (int c = 0; c < 3; ++c) {
+        out.basis.push_back(t[c]);
+      }
+      for (int c = 0; c < 3; ++c) out.basis.push_back(m[c]);
+      for (int c = 0; c < 3; ++c) out.basis.push_back(r.spin * t[c]);
+    }
     out.samples.push_back(s);
     out.index.push_back(k);
   }
-  out.air_time_s = static_cast<double>(out.samples.size()) * out.dt_s;
+  out.air_time_s = static_cast<double>(seen) * out.dt_s;
   return out;
 }
 
+// Every stride-th sample of p (the lag still runs over the whole grid).
+Prepared Subsample(const Prepared& p, std::size_t stride) {
+  if (stride <= 1) return p;
+  Prepared q;
+  q.dt_s = p.dt_s;
+  q.air_time_s = p.air_time_s;
+  q.grid = p.grid;
+  const std::size_t nr = p.grid->rotors * 9;
+  for (std::size_t k = 0; k < p.samples.size(); k += stride) {
+    q.samples.push_back(p.samples[k]);
+    q.index.push_back(p.index[k]);
+    q.basis.insert(q.basis.end(), p.basis.begin() + static_cast<std::ptrdiff_t>(k * nr),
+                   p.basis.begin() + static_cast<std::ptrdiff_t>((k + 1) * nr));
+  }
+  return q;
+}
+
 // The lagged thrust terms for time constant tau (exact discretisation of the first-order
-// lag with the command held over each step), copied into the samples.
+// lag with the command held over each step), summed into each sample's wrench basis.
 void ApplyLag(Prepared& p, double tau_s) {
+  const Grid& g = *p.grid;
+  const std::size_t nt = 2 * g.rotors;
+  const std::size_t n = g.thrust_terms.size() / std::max<std::size_t>(nt, 1);
   const double alpha = 1.0 - std::exp(-p.dt_s / tau_s);
-  std::array<double, 4> lag = p.thrust_terms.empty() ? std::array<double, 4>{0, 0, 0, 0} : p.thrust_terms[0];
+  std::vector<double> lag(g.thrust_terms.begin(), g.thrust_terms.begin() + static_cast<std::ptrdiff_t>(nt));
   std::size_t next = 0;
-  for (std::size_t k = 0; k < p.thrust_terms.size(); ++k) {
+  for (std::size_t k = 0; k < n && next < p.index.size(); ++k) {
     if (k > 0) {
-      for (int c = 0; c < 4; ++c) lag[c] += alpha * (p.thrust_terms[k - 1][c] - lag[c]);
+      const double* prev = &g.thrust_terms[(k - 1) * nt];
+      for (std::size_t c = 0; c < nt; ++c) lag[c] += alpha * (prev[c] - lag[c]);
     }
     while (next < p.index.size() && p.index[next] == k) {
       Sample& s = p.samples[next];
-      s.lag1[0] = lag[0];
-      s.lag2[0] = lag[1];
-      s.lag1[1] = lag[2];
-      s.lag2[1] = lag[3];
+      const double* b = &p.basis[next * g.rotors * 9];
+      for (int c = 0; c < 3; ++c) {
+        s.a1[c] = s.a2[c] = s.m1[c] = s.m2[c] = s.s1[c] = s.s2[c] = 0.0;
+      }
+      for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
+        const double l1 = lag[2 * i], l2 = lag[2 * i + 1];
+        for (int c = 0; c < 3; ++c) {
+          s.a1[c] += l1 * b[c];
+          s.a2[c] += l2 * b[c];
+          s.m1[c] += l1 * b[3 + c];
+          s.m2[c] += l2 * b[3 + c];
+          s.s1[c] += l1 * b[6 + c];
+          s.s2[c] += l2 * b[6 + c];
+        }
+      }
       ++next;
     }
   }
@@ -293,6 +397,12 @@ std::array<double, 3> MeanForceResidual(const Prepared& p, const Fixed& fixed, c
   return b;
 }
 
+std::array<double, kParamCount> ValuesOf(const Fixed& fixed, const std::array<double, kParamCount>& z) {
+  std::array<double, kParamCount> v{};
+  for (int j = 0; j < kParamCount; ++j) v[j] = fixed.prior[j] + fixed.scale[j] * z[j];
+  return v;
+}
+
 struct Solve {
   std::array<double, kParamCount> z{};
   std::array<double, 3> bias{};
@@ -303,17 +413,22 @@ struct Solve {
 
 class Problem {
  public:
-  Problem(const Prepared& p, const Fixed& fixed, const std::vector<bool>& free, std::size_t stride)
+  // `start`: the normalised unknowns to start from (a warm start), zero (the prior) if null.
+  Problem(const Prepared& p, const Fixed& fixed, const std::vector<bool>& free,
+          const std::array<double, kParamCount>* start = nullptr)
       : fixed_(fixed), free_(free) {
     z_.fill(0.0);
-    bias_ = MeanForceResidual(p, fixed, fixed.prior);
+    if (start != nullptr) {
+      for (int j = 0; j < kParamCount; ++j) z_[j] = free_[j] ? (*start)[j] : 0.0;
+    }
+    bias_ = MeanForceResidual(p, fixed, ValuesOf(fixed, z_));
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem_ = std::make_unique<ceres::Problem>(po);
     loss_ = std::make_unique<ceres::HuberLoss>(3.0);
-    for (std::size_t k = 0; k < p.samples.size(); k += stride) {
-      problem_->AddResidualBlock(AerialResidual::Create(&p.samples[k], &fixed_), loss_.get(), &z_[0], &z_[1], &z_[2],
+    for (const Sample& sample : p.samples) {
+      problem_->AddResidualBlock(AerialResidual::Create(&sample, &fixed_), loss_.get(), &z_[0], &z_[1], &z_[2],
                                  &z_[3], &z_[4], &z_[5], &z_[6], &z_[7], &z_[8], bias_.data());
       ++residual_blocks_;
     }
@@ -368,7 +483,10 @@ class Problem {
   // the covariance is rank-deficient.
   bool Covariance(std::array<double, kParamCount>* var) {
     ceres::Covariance::Options co;
-    co.algorithm_type = ceres::SPARSE_QR;  // fails on a rank-deficient Jacobian
+    // DENSE_SVD: a tall Jacobian of about 12 columns; 4x faster here than SPARSE_QR.
+    // Rank deficiency is caught by the condition-number test (Compute returns false).
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.min_reciprocal_condition_number = 1e-14;
     ceres::Covariance cov(co);
     std::vector<std::pair<const double*, const double*>> blocks;
     for (int j = 0; j < kParamCount; ++j) {
@@ -387,6 +505,12 @@ class Problem {
 
   std::size_t residual_blocks() const { return residual_blocks_; }
 
+  // Puts the unknowns at a solution (found on another sample set).
+  void SetState(const std::array<double, kParamCount>& z, const std::array<double, 3>& bias) {
+    z_ = z;
+    bias_ = bias;
+  }
+
  private:
   Fixed fixed_;
   std::vector<bool> free_;
@@ -397,16 +521,9 @@ class Problem {
   std::size_t residual_blocks_ = 0;
 };
 
-std::array<double, kParamCount> ValuesOf(const Fixed& fixed, const std::array<double, kParamCount>& z) {
-  std::array<double, kParamCount> v{};
-  for (int j = 0; j < kParamCount; ++j) v[j] = fixed.prior[j] + fixed.scale[j] * z[j];
-  return v;
-}
-
 Fixed MakeFixed(const Prepared& p, const robot::Robot& prior) {
   Fixed fixed;
   fixed.mass_kg = prior.body.mass_kg;
-  fixed.spacing_m = prior.geometry.rotor_spacing_m;
   fixed.prior = PriorValues(prior);
   fixed.scale = Scales(prior, fixed.prior);
   fixed.sigma_f = 1.0;
@@ -423,12 +540,8 @@ Fixed MakeFixed(const Prepared& p, const robot::Robot& prior) {
 // squares treats the residuals as independent; with correlated ones the variances are
 // this many times larger.
 double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<double, kParamCount>& values,
-                       const std::array<double, 3>& bias, std::size_t stride) {
-  Residuals r = Evaluate(p, fixed, values, bias);
-  // The samples the fit used (every stride-th).
-  std::size_t used = 0;
-  for (std::size_t k = 0; k < r.r.size(); k += stride) r.r[used++] = r.r[k];
-  r.r.resize(used);
+                       const std::array<double, 3>& bias) {
+  const Residuals r = Evaluate(p, fixed, values, bias);
   const std::size_t n = r.r.size();
   double worst = 1.0;
   for (int c = 0; c < 6; ++c) {
@@ -454,7 +567,8 @@ double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<d
 }  // namespace
 
 PredictionError EvaluateAerial(const LogSeries& log, const robot::Robot& model, const AerialFitOptions& options) {
-  Prepared p = Prepare(log, model, options);
+  const Grid g = AlignForFit(log, model, options);
+  Prepared p = Prepare(g, options, 0);
   ApplyLag(p, model.rotors.time_constant_s);
   Fixed fixed = MakeFixed(p, model);
   return ErrorOf(Evaluate(p, fixed, fixed.prior, MeanForceResidual(p, fixed, fixed.prior)));
@@ -463,15 +577,9 @@ PredictionError EvaluateAerial(const LogSeries& log, const robot::Robot& model, 
 AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const AerialFitOptions& options) {
   AerialFitResult result;
   result.fitted = prior;
-  // The IMU's delay d (whole samples of the fit's grid): its samples are moved d earlier,
-  // so that each one meets the commands and servo angles of the instant it measured.
-  auto shifted = [&](int d) {
-    LogSeries s = log;
-    for (double& t : s.gyro_rad_s.t_s) t -= d / options.rate_hz;
-    for (double& t : s.accel_mps2.t_s) t -= d / options.rate_hz;
-    return s;
-  };
-  Prepared p = Prepare(log, prior, options);
+  const Grid grid = AlignForFit(log, prior, options);
+  result.model = grid.airframe.name;
+  Prepared p = Prepare(grid, options, 0);
   result.air_time_s = p.air_time_s;
   if (p.air_time_s < 1.0) {
     result.status = FitStatus::kNotEnoughData;
@@ -481,35 +589,50 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     return result;
   }
   std::vector<bool> free(kParamCount, true);
-  if (!p.has_velocity) free[kDrag] = false;  // drag needs the velocity
+  if (!grid.has_velocity) free[kDrag] = false;  // drag needs the velocity
 
   // One normalisation for every candidate: the residual RMS at the prior.
   ApplyLag(p, prior.rotors.time_constant_s);
   const Fixed fixed_prior = MakeFixed(p, prior);
+  // Each search solve starts where the previous one ended: neighbouring (d, tau) have
+  // nearly the same optimum, so a solve takes 1-3 iterations instead of 5-10.
+  std::array<double, kParamCount> warm{};
   // Mean solved cost per sample of a prepared log at motor time constant tau.
-  auto mean_cost = [&](Prepared& q, double tau_s, std::size_t stride) {
+  auto mean_cost = [&](Prepared& q, double tau_s) {
     ApplyLag(q, tau_s);
-    Problem prob(q, fixed_prior, free, stride);
-    return prob.Run(20).cost / static_cast<double>(prob.residual_blocks());
+    Problem prob(q, fixed_prior, free, &warm);
+    const Solve s = prob.Run(20);
+    if (s.converged) warm = s.z;
+    return s.cost / static_cast<double>(prob.residual_blocks());
   };
   int delay = 0;
   double tau = prior.rotors.time_constant_s;
-  // The searches solve on every search_stride-th sample (about 4000 of them), the final
-  // fit on at most about 50000 (beyond that, longer logs add little: neighbouring
-  // residuals are correlated through the gyro derivative).
-  const std::size_t search_stride = std::max<std::size_t>(4, p.samples.size() / 4000);
-  const std::size_t final_stride = std::max<std::size_t>(1, p.samples.size() / 50000);
+  // The searches solve on every search_stride-th sample (about max_search_samples of
+  // them), the final fit on at most about max_final_samples (beyond that, longer logs
+  // add little: neighbouring residuals are correlated through the gyro derivative).
+  const std::size_t search_stride =
+      std::max<std::size_t>(4, p.samples.size() / std::max<std::size_t>(1, options.max_search_samples));
+  const std::size_t final_stride =
+      std::max<std::size_t>(1, p.samples.size() / std::max<std::size_t>(1, options.max_final_samples));
   const int max_delay = static_cast<int>(std::floor(options.max_sensor_delay_s * options.rate_hz + 1e-9));
   // Golden-section search of the solved cost over log(tau) in [2 ms, 200 ms] at IMU
   // delay d; returns the cost at the best tau.
   auto search_tau = [&](int d, double* best_tau) {
-    Prepared q = Prepare(shifted(d), prior, options);
-    auto cost = [&](double log_t) { return mean_cost(q, std::exp(log_t), search_stride); };
+    Prepared q = d == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
+    auto cost = [&](double log_t) { return mean_cost(q, std::exp(log_t)); };
     double lo = std::log(0.002), hi = std::log(0.2);
+    int steps = options.tau_search_steps;
+    if (d > 0) {
+      // The best tau moves little from one delay to the next (a few %): a bracket of a
+      // factor 2 either side of the previous delay's tau, and 4 steps fewer.
+      lo = std::max(lo, std::log(*best_tau) - 0.7);
+      hi = std::min(hi, std::log(*best_tau) + 0.7);
+      steps = std::max(1, steps - 4);
+    }
     const double g = (std::sqrt(5.0) - 1.0) / 2.0;
     double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
     double c1 = cost(x1), c2 = cost(x2);
-    for (int it = 0; it < 11; ++it) {
+    for (int it = 0; it < steps; ++it) {
       if (c1 < c2) {
         hi = x2;
         x2 = x1;
@@ -542,34 +665,40 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   } else if (max_delay > 0) {
     double best = 1e300;
     for (int d = 0; d <= max_delay; ++d) {
-      Prepared q = Prepare(shifted(d), prior, options);
-      const double c = mean_cost(q, tau, search_stride);
+      Prepared q = d == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
+      const double c = mean_cost(q, tau);
       if (c >= best) break;
       best = c;
       delay = d;
     }
   }
-  p = Prepare(shifted(delay), prior, options);
+  if (delay != 0) p = Prepare(grid, options, delay);
   double tau_sigma = 0.0;
   bool tau_identifiable = false;
   if (options.fit_motor_time_constant) {
-    // Profile curvature: sigma^2 = s^2 / C'' with C = 1/2 sum r^2 re-solved at each tau
-    // (so the other parameters follow), s^2 = 2 C / (n - p); times the residuals'
-    // correlation time below.
+    // Profile of the re-solved cost C(tau) = 1/2 sum r^2 (the other parameters follow) at
+    // tau and tau +- h on up to 4 max_search_samples samples: one Newton step from the
+    // parabola through them refines the searched tau (the golden section stops at about
+    // 1 % of it), and sigma^2 = s^2 / C'' with s^2 = 2 C / (n - p), n the samples of this
+    // profile (its estimate is theirs); times the residuals' correlation time below.
     const double h = 0.05 * tau;
-    const double n_res = static_cast<double>(p.samples.size() * 6);
-    const double cm = mean_cost(p, tau - h, search_stride / 4), c0 = mean_cost(p, tau, search_stride / 4),
-                 cp = mean_cost(p, tau + h, search_stride / 4);
+    Prepared q = Subsample(p, std::max<std::size_t>(1, search_stride / 4));
+    const double n_samples = static_cast<double>(q.samples.size());
+    const double cm = mean_cost(q, tau - h), cp = mean_cost(q, tau + h), c0 = mean_cost(q, tau);
     const double per_sample_curvature = (cp - 2 * c0 + cm) / (h * h);
-    const double curvature = per_sample_curvature * static_cast<double>(p.samples.size());
-    const double s2 = 2.0 * c0 * static_cast<double>(p.samples.size()) / (n_res - kParamCount - 4);
+    const double curvature = per_sample_curvature * n_samples;
+    const double s2 = 2.0 * c0 * n_samples / (6.0 * n_samples - kParamCount - 4);
     if (curvature > 0 && std::isfinite(curvature)) {
+      const double step = -0.5 * h * (cp - cm) / (cp - 2 * c0 + cm);
+      if (std::abs(step) <= 2 * h) tau += step;
       tau_sigma = std::sqrt(s2 / curvature);
       tau_identifiable = tau_sigma < kMaxRelativeSigma * tau && tau > 0.0021 && tau < 0.199;
     }
     if (!tau_identifiable) tau = prior.rotors.time_constant_s;
   }
-  ApplyLag(p, tau);
+  Prepared pf = Subsample(p, final_stride);
+  ApplyLag(pf, tau);
+  Prepared pc = Subsample(pf, std::max<std::size_t>(1, pf.samples.size() / std::max<std::size_t>(1, options.max_covariance_samples)));
   const Fixed fixed = fixed_prior;
 
   // Solve; hold parameters the log does not excite at their prior and solve again.
@@ -577,10 +706,15 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   std::array<double, kParamCount> var{};
   double corr_time = 1.0;
   for (int round = 0; round < kParamCount; ++round) {
-    Problem prob(p, fixed, free, final_stride);
+    Problem prob(pf, fixed, free, &warm);
     s = prob.Run(options.max_iterations);
+    // The rank check and the covariance use every cov_stride-th sample of the solve: J^T J
+    // of evenly thinned samples is J^T J / cov_stride, so the variances are scaled back.
+    Problem thin(pc, fixed, free);
+    thin.SetState(s.z, s.bias);
+    const double thinning = static_cast<double>(thin.residual_blocks()) / static_cast<double>(prob.residual_blocks());
     // Rank check on J^T J of the free z (bias block last, always kept).
-    Eigen::MatrixXd info = prob.Information();
+    Eigen::MatrixXd info = thin.Information();
     std::vector<int> map;
     for (int j = 0; j < kParamCount; ++j) {
       if (free[j]) map.push_back(j);
@@ -601,7 +735,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     if (drop < 0) {
       const std::size_t dof = std::max<std::size_t>(prob.residual_blocks() * 6, map.size() + 4) - map.size() - 3;
       const double s2 = 2.0 * s.cost / static_cast<double>(dof);
-      if (!prob.Covariance(&var)) {
+      const bool cov_ok = thin.Covariance(&var);
+      if (!cov_ok) {
         // Rank-deficient for Ceres although not by the eigenvalue test: drop the parameter
         // with the least information.
         double least = 1e300;
@@ -612,8 +747,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
           }
         }
       } else {
-        corr_time = CorrelationTime(p, fixed, ValuesOf(fixed, s.z), s.bias, final_stride);
-        for (int j = 0; j < kParamCount; ++j) var[j] *= s2 * corr_time;
+        corr_time = CorrelationTime(pf, fixed, ValuesOf(fixed, s.z), s.bias);
+        for (int j = 0; j < kParamCount; ++j) var[j] *= s2 * corr_time * thinning;
         double worst = kMaxRelativeSigma;
         for (int j = 0; j < kParamCount; ++j) {
           if (!free[j]) continue;
@@ -627,6 +762,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     }
     if (drop < 0) break;
     free[drop] = false;
+    warm = s.z;
+    warm[drop] = 0.0;  // held at its prior
   }
 
   const auto values = ValuesOf(fixed, s.z);
@@ -652,15 +789,47 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   result.imu_delay_s = delay / options.rate_hz;
   result.residual_correlation_samples = corr_time;
 
-  result.prior_error = EvaluateAerial(log, prior, options);
-  result.fitted_error = EvaluateAerial(log, result.fitted, options);
+  // Prediction errors on every in-air sample at the delay found, each model with its own
+  // motor lag and the mean accelerometer bias.
+  std::array<double, kParamCount> fitted_values{};
+  for (int j = 0; j < kParamCount; ++j) fitted_values[j] = result.parameters[static_cast<std::size_t>(j)].estimate;
+  ApplyLag(p, prior.rotors.time_constant_s);
+  result.prior_error = ErrorOf(Evaluate(p, fixed, fixed.prior, MeanForceResidual(p, fixed, fixed.prior)));
+  ApplyLag(p, result.fitted.rotors.time_constant_s);
+  const std::array<double, 3> bias = MeanForceResidual(p, fixed, fitted_values);
+  const Residuals fitted_residuals = Evaluate(p, fixed, fitted_values, bias);
+  result.fitted_error = ErrorOf(fitted_residuals);
+  // Measured and predicted signals (predicted = measured - residual), thinned for plots.
+  {
+    const std::size_t stride = std::max<std::size_t>(1, (p.samples.size() + kMaxPredictionSamples - 1) /
+                                                            kMaxPredictionSamples);
+    const std::size_t m = (p.samples.size() + stride - 1) / stride;
+    AerialPrediction& pr = result.prediction;
+    pr.t_s.resize(m);
+    pr.measured_force_mps2.resize(static_cast<Eigen::Index>(m), 3);
+    pr.predicted_force_mps2.resize(static_cast<Eigen::Index>(m), 3);
+    pr.measured_angular_accel_rad_s2.resize(static_cast<Eigen::Index>(m), 3);
+    pr.predicted_angular_accel_rad_s2.resize(static_cast<Eigen::Index>(m), 3);
+    for (std::size_t i = 0, k = 0; k < p.samples.size(); k += stride, ++i) {
+      const Eigen::Index r = static_cast<Eigen::Index>(i);
+      pr.t_s[i] = grid.a.t_s[p.index[k]];
+      for (int c = 0; c < 3; ++c) {
+        pr.measured_force_mps2(r, c) = p.samples[k].f[c];
+        pr.predicted_force_mps2(r, c) = p.samples[k].f[c] - fitted_residuals.r[k][c];
+        pr.measured_angular_accel_rad_s2(r, c) = p.samples[k].wdot[c];
+        pr.predicted_angular_accel_rad_s2(r, c) = p.samples[k].wdot[c] - fitted_residuals.r[k][3 + c];
+      }
+    }
+  }
   result.status = s.converged ? FitStatus::kConverged : FitStatus::kNotConverged;
   std::ostringstream os;
-  os << "aerial fit on " << p.samples.size() << " in-air samples (" << p.air_time_s << " s), IMU delay "
-     << result.imu_delay_s * 1e3 << " ms, residual correlation " << corr_time << " samples: " << s.report
-     << (p.has_servo ? "" : "; no servo angles in the log, tilt taken as 0")
-     << (p.has_velocity ? "" : "; no velocity, drag held at its prior")
-     << (p.has_voltage ? "" : "; no battery voltage, nominal voltage used");
+  os << grid.airframe.name << " fit on " << pf.samples.size() << " of " << p.samples.size() << " in-air samples ("
+     << p.air_time_s << " s), IMU delay " << result.imu_delay_s * 1e3 << " ms, residual correlation " << corr_time
+     << " samples: " << s.report
+     << (grid.airframe.tilting() && !grid.has_servo ? "; no servo angles in the log, tilt taken as 0" : "")
+     << (grid.has_velocity ? "" : "; no velocity, drag held at its prior")
+     << (grid.has_voltage ? "" : "; no battery voltage, nominal voltage used");
+  for (const auto& note : grid.notes) os << "; " << note;
   result.summary = os.str();
   return result;
 }

@@ -15,6 +15,7 @@
 #include "capsule/dynamics/rotor.h"
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/log_series.h"
+#include "capsule/sysid/multirotor.h"
 
 namespace capsule::sysid::testing {
 
@@ -123,6 +124,150 @@ inline robot::Robot Truth() {
   r.rotors.drag_torque_coeff_m *= 1.25;
   r.body.inertia_kg_m2 = {r.body.inertia_kg_m2[0] * 1.12, r.body.inertia_kg_m2[1] * 0.9, r.body.inertia_kg_m2[2] * 1.15};
   r.rotors.time_constant_s *= 1.3;
+  return r;
+}
+
+// A multirotor of fixed rotors (robot.airframe, model multirotor) flown for duration_s:
+// the rigid body of aerial_model.h with the wrench of multirotor.h, each rotor's thrust a
+// first-order lag of F_ss(u_i) (rotor.h), linear drag; the same controller, sensors and
+// one sample of IMU delay as Simulate(). The thrusts are allocated by the pseudo-inverse
+// of the rotors' (F_z, tau) columns. Logs no servo angles.
+inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions& o) {
+  const Airframe frame = AirframeOf(truth);
+  const std::size_t nr = frame.rotors.size();
+  const auto rp = dynamics::RotorParamsFromRobot(truth);
+  const double m = truth.body.mass_kg, g = robot::kGravity, c_d = truth.body.linear_drag_n_s_m;
+  const Eigen::Vector3d J(truth.body.inertia_kg_m2[0], truth.body.inertia_kg_m2[1], truth.body.inertia_kg_m2[2]);
+  const double cx = truth.geometry.com_offset_x_m, H = truth.geometry.rotor_height_m, cq = truth.rotors.drag_torque_coeff_m;
+  const Eigen::VectorXd no_tilt = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(nr));
+  auto wrench = [&](const Eigen::VectorXd& F, Eigen::Vector3d* f_B, Eigen::Vector3d* tau_B) {
+    MultirotorWrench_B(frame, F, no_tilt, cx, H, cq, f_B, tau_B);
+  };
+  // Allocation: columns (F_z, tau_x, tau_y, tau_z) of unit thrust on each rotor.
+  Eigen::MatrixXd B(4, static_cast<Eigen::Index>(nr));
+  for (std::size_t i = 0; i < nr; ++i) {
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(nr));
+    e[static_cast<Eigen::Index>(i)] = 1.0;
+    Eigen::Vector3d f, tau;
+    wrench(e, &f, &tau);
+    B.col(static_cast<Eigen::Index>(i)) << f[2], tau;
+  }
+  const Eigen::MatrixXd B_pinv = B.completeOrthogonalDecomposition().pseudoInverse();
+  // State: p (3), v (3), q (4), w (3), F (nr).
+  const Eigen::Index kF = 13;
+  using State = Eigen::VectorXd;
+  auto flow = [&](const State& x, const Eigen::VectorXd& u) {
+    State dx = State::Zero(x.size());
+    const Eigen::Vector4d q = x.segment<4>(6);
+    const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(q);
+    const Eigen::Vector3d v = x.segment<3>(3), w = x.segment<3>(10);
+    Eigen::Vector3d f_B, tau_B;
+    wrench(x.segment(kF, static_cast<Eigen::Index>(nr)), &f_B, &tau_B);
+    dx.segment<3>(0) = v;
+    dx.segment<3>(3) = (R * f_B - c_d * v) / m - Eigen::Vector3d(0, 0, g);
+    dx.segment<4>(6) = dynamics::QuaternionDerivative<double>(q, w);
+    dx.segment<3>(10) = (tau_B - w.cross(Eigen::Vector3d(J.cwiseProduct(w)))).cwiseQuotient(J);
+    for (std::size_t i = 0; i < nr; ++i) {
+      const Eigen::Index ii = static_cast<Eigen::Index>(i);
+      dx[kF + ii] = (dynamics::SteadyThrust(rp, u[ii], rp.nominal_voltage_v) - x[kF + ii]) / rp.time_constant_s;
+    }
+    return dx;
+  };
+  const double rate = 400.0, dt = 1.0 / rate;
+  const std::size_t n = static_cast<std::size_t>(o.duration_s * rate);
+  std::mt19937 rng(o.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const double gyro_sigma = 0.008 * M_PI / 180 * std::sqrt(200.0);
+  const double accel_sigma = 100e-6 * 9.81 * std::sqrt(200.0);
+  const double gyro_bias[3] = {0.01, -0.006, 0.004};
+  const double accel_bias[3] = {0.08, -0.05, 0.12};
+  State x = State::Zero(kF + static_cast<Eigen::Index>(nr));
+  x[2] = 1.5;
+  x[6] = 1.0;
+  // Start in hover: the allocation of the weight.
+  x.segment(kF, static_cast<Eigen::Index>(nr)) = B_pinv * Eigen::Vector4d(m * g, 0, 0, 0);
+  LogSeries log;
+  log.source = "simulated multirotor";
+  Eigen::MatrixXd gyro(n, 3), acc(n, 3), qs(n, 4), vel(n, 3), motor(n, static_cast<Eigen::Index>(nr)), bat(n, 1),
+      mode(n, 1);
+  std::vector<double> t_s(n);
+  Eigen::Vector3d last_gyro = Eigen::Vector3d::Zero(), last_acc(0, 0, 9.81);
+  double phase[6];
+  for (double& ph : phase) ph = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
+  Eigen::VectorXd u(static_cast<Eigen::Index>(nr));
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = k * dt;
+    const double e = o.excitation;
+    const double roll_ref = e * (0.25 * std::sin(2 * M_PI * 0.9 * t + phase[0]) + 0.1 * std::sin(2 * M_PI * 2.7 * t + phase[1]));
+    const double pitch_ref = e * (0.25 * std::sin(2 * M_PI * 0.7 * t + phase[2]) + 0.1 * std::sin(2 * M_PI * 2.3 * t + phase[3]));
+    const double yaw_rate_ref = e * 1.5 * std::sin(2 * M_PI * 0.35 * t + phase[4]);
+    const double z_ref = 1.5 + e * 0.4 * std::sin(2 * M_PI * 0.45 * t + phase[5]);
+    const Eigen::Vector4d qk = x.segment<4>(6);
+    const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(qk);
+    const double roll = std::atan2(R(2, 1), R(2, 2));
+    const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+    const Eigen::Vector3d w = x.segment<3>(10);
+    const Eigen::Vector3d torque(J[0] * (60 * (roll_ref - roll) - 12 * w[0]), J[1] * (60 * (pitch_ref - pitch) - 12 * w[1]),
+                                 J[2] * (8 * (yaw_rate_ref - w[2])));
+    const double az = 4 * (z_ref - x[2]) - 3 * x[5];
+    const double force = m * (g + az) / std::max(0.5, R(2, 2));
+    const Eigen::VectorXd F = B_pinv * Eigen::Vector4d(force, torque[0], torque[1], torque[2]);
+    for (std::size_t i = 0; i < nr; ++i) {
+      const Eigen::Index ii = static_cast<Eigen::Index>(i);
+      u[ii] = dynamics::CommandForThrust(rp, std::max(F[ii], 0.0), rp.nominal_voltage_v);
+    }
+    Eigen::Vector3d f_B, tau_B;
+    wrench(x.segment(kF, static_cast<Eigen::Index>(nr)), &f_B, &tau_B);
+    const Eigen::Vector3d f = (f_B - c_d * R.transpose() * Eigen::Vector3d(x.segment<3>(3))) / m;
+    Eigen::Vector3d g_meas, a_meas;
+    for (int c = 0; c < 3; ++c) {
+      g_meas[c] = w[c] + gyro_bias[c] + gyro_sigma * gauss(rng);
+      a_meas[c] = f[c] + accel_bias[c] + accel_sigma * gauss(rng);
+    }
+    t_s[k] = t;
+    gyro.row(k) = last_gyro.transpose();
+    acc.row(k) = last_acc.transpose();
+    last_gyro = g_meas;
+    last_acc = a_meas;
+    qs.row(k) = qk.transpose();
+    vel.row(k) = x.segment<3>(3).transpose();
+    motor.row(k) = u.transpose();
+    bat(k, 0) = truth.battery.nominal_voltage_v;
+    mode(k, 0) = static_cast<double>(LogMode::kAir);
+    for (int sub = 0; sub < 4; ++sub) {
+      x = dynamics::Rk4Step(x, dt / 4, [&](const State& s) { return flow(s, u); });
+      x.segment<4>(6).normalize();
+    }
+  }
+  auto series = [&](const Eigen::MatrixXd& v) {
+    TimeSeries s;
+    s.t_s = t_s;
+    s.values = v;
+    return s;
+  };
+  log.gyro_rad_s = series(gyro);
+  log.accel_mps2 = series(acc);
+  log.attitude_wxyz = series(qs);
+  log.velocity_mps = series(vel);
+  log.motor_cmd = series(motor);
+  log.battery_v = series(bat);
+  log.mode = series(mode);
+  return log;
+}
+
+// The shipped quadrotor file (robot/examples/quad_f450.yaml).
+inline robot::Robot QuadPrior() {
+  return robot::LoadRobot(std::string(CAPSULE_SOURCE_DIR) + "/robot/examples/quad_f450.yaml");
+}
+
+// The quadrotor truth: the shipped file perturbed, COM 1 cm ahead of the rotors' centre.
+inline robot::Robot QuadTruth() {
+  robot::Robot r = QuadPrior();
+  r.rotors.max_thrust_n *= 0.93;
+  r.rotors.drag_torque_coeff_m *= 1.2;
+  r.body.inertia_kg_m2 = {r.body.inertia_kg_m2[0] * 1.1, r.body.inertia_kg_m2[1] * 0.92, r.body.inertia_kg_m2[2] * 1.08};
+  r.rotors.time_constant_s *= 0.8;
+  r.geometry.com_offset_x_m = 0.01;
   return r;
 }
 

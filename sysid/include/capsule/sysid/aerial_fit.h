@@ -31,6 +31,7 @@
 // identifiable; so is one whose 1-sigma exceeds 30 % of its scale.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -46,6 +47,18 @@ struct AerialFitOptions {
   bool fit_motor_time_constant = true;
   double max_sensor_delay_s = 0.02;  // IMU delay searched in whole grid samples; 0: none
   int max_iterations = 50;
+  std::size_t max_search_samples = 4000;   // per solve of the delay / motor-lag search
+  std::size_t max_final_samples = 50000;   // in the final solve
+  std::size_t max_covariance_samples = 12000;  // of those, in the rank check and covariance
+  int tau_search_steps = 11;               // golden-section steps over log tau_m
+};
+
+// Measured and predicted signals of the fitted model on the in-air samples (at most
+// 20000 of them, evenly thinned), for plots: rows are samples, columns x, y, z of B.
+struct AerialPrediction {
+  std::vector<double> t_s;  // s since the log's start
+  Eigen::MatrixXd measured_force_mps2, predicted_force_mps2;                    // specific force
+  Eigen::MatrixXd measured_angular_accel_rad_s2, predicted_angular_accel_rad_s2;  // w_dot
 };
 
 struct FitParameter {
@@ -76,6 +89,8 @@ struct AerialFitResult {
   PredictionError prior_error;
   PredictionError fitted_error;
   double air_time_s = 0.0;
+  std::string model;            // "bi-copter" or "multirotor (N rotors)" (robot file airframe)
+  AerialPrediction prediction;  // of the fitted model
 };
 
 // Throws std::invalid_argument when the log lacks a signal the model needs (named), has

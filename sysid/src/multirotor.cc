@@ -1,0 +1,73 @@
+#include "capsule/sysid/multirotor.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+
+namespace capsule::sysid {
+namespace {
+
+Eigen::Vector3d Vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+}  // namespace
+
+bool Airframe::tilting() const {
+  return std::any_of(rotors.begin(), rotors.end(), [](const RotorLayout& r) { return r.servo >= 0; });
+}
+
+int Airframe::servo_count() const {
+  int n = 0;
+  for (const auto& r : rotors) n = std::max(n, r.servo + 1);
+  return n;
+}
+
+Airframe AirframeOf(const robot::Robot& robot) {
+  Airframe a;
+  if (robot.airframe.model == robot::AirframeModel::kBicopter) {
+    a.name = "bi-copter";
+    for (int i = 0; i < 2; ++i) {
+      RotorLayout r;
+      r.position_m = Eigen::Vector3d(0, (i == 0 ? 0.5 : -0.5) * robot.geometry.rotor_spacing_m, 0);
+      r.tilt_axis = Eigen::Vector3d::UnitY();
+      r.spin = i == 0 ? 1.0 : -1.0;
+      r.servo = i;
+      a.rotors.push_back(r);
+    }
+    return a;
+  }
+  a.name = "multirotor (" + std::to_string(robot.airframe.rotors.size()) + " rotors)";
+  for (const auto& in : robot.airframe.rotors) {
+    RotorLayout r;
+    r.position_m = Vec(in.position_m);
+    r.axis = Vec(in.axis).normalized();  // the robot file accepts 1 % off unit length
+    const Eigen::Vector3d e = Vec(in.tilt_axis);
+    r.tilt_axis = e.norm() > 0 ? Eigen::Vector3d(e.normalized()) : Eigen::Vector3d::Zero();
+    r.spin = in.spin;
+    r.servo = in.servo;
+    a.rotors.push_back(r);
+  }
+  return a;
+}
+
+Eigen::Vector3d ThrustDirection(const RotorLayout& r, double tilt_rad) {
+  if (r.servo < 0) return r.axis;
+  const double c = std::cos(tilt_rad), s = std::sin(tilt_rad);
+  const Eigen::Vector3d& e = r.tilt_axis;
+  return r.axis * c + e.cross(r.axis) * s + e * e.dot(r.axis) * (1 - c);
+}
+
+void MultirotorWrench_B(const Airframe& airframe, const Eigen::VectorXd& thrust_n, const Eigen::VectorXd& tilt_rad,
+                        double com_offset_x_m, double rotor_height_m, double drag_torque_coeff_m,
+                        Eigen::Vector3d* force_B, Eigen::Vector3d* torque_B) {
+  force_B->setZero();
+  torque_B->setZero();
+  const Eigen::Vector3d offset(-com_offset_x_m, 0, rotor_height_m);
+  for (std::size_t i = 0; i < airframe.rotors.size(); ++i) {
+    const RotorLayout& r = airframe.rotors[i];
+    const Eigen::Index ii = static_cast<Eigen::Index>(i);
+    const Eigen::Vector3d f = thrust_n[ii] * ThrustDirection(r, r.servo >= 0 ? tilt_rad[ii] : 0.0);
+    *force_B += f;
+    *torque_B += (r.position_m + offset).cross(f) - r.spin * drag_torque_coeff_m * f;
+  }
+}
+
+}  // namespace capsule::sysid
