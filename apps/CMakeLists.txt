@@ -7,7 +7,7 @@ add_executable(capsule
   cmd_robot.cc
   cmd_bridge.cc
   cmd_simulate.cc
-  sim_figures.cc
+  cmd_mission.cc
   cmd_log.cc
   cmd_map.cc
   cmd_refine.cc

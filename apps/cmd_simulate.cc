@@ -12,9 +12,9 @@
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/mission/sim_adapters.h"
+#include "capsule/mission/sim_figures.h"
 #include "capsule/ocp/refine.h"
 #include "command.h"
-#include "sim_figures.h"
 
 namespace capsule::apps {
 namespace {
@@ -243,7 +243,7 @@ void AddSimulateCommand(CLI::App& app) {
         throw CommandError(kExitBadInput, e.what());
       }
     }
-    SimFigureRecorder figures;
+    mission::SimFigureRecorder figures;
     const bool png = !opts->png_path.empty();
     const control::LogSink sink = [&](const control::LogRow& row) {
       if (writer) writer->Write(row);

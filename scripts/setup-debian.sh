@@ -16,6 +16,7 @@ packages=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libssl-dev
   libcairo2-dev gnuplot-nox
+  chromium
   clang libclang-rt-14-dev
 )
 # node and npm run the interoperability tests against an independent MAVLink

@@ -1,6 +1,7 @@
 // Time plots of a closed-loop run (speed, altitude, thrust, tilt, pitch, power, energy by
-// mode), collected from the simulator's log rows. Shared by `simulate --png` and, later,
-// the mission report.
+// mode), collected from the simulator's log rows. Shared by `simulate --png` and the
+// mission report. Energy by mode is the integral of the battery power over the time spent
+// in each onboard mode (rectangle rule at the log rate); every `every`-th row is kept.
 #pragma once
 
 #include <array>
@@ -10,7 +11,7 @@
 #include "capsule/control/simulator.h"
 #include "capsule/report/time_plot.h"
 
-namespace capsule::apps {
+namespace capsule::mission {
 
 class SimFigureRecorder {
  public:
@@ -28,4 +29,4 @@ class SimFigureRecorder {
   double last_t_ = 0;
 };
 
-}  // namespace capsule::apps
+}  // namespace capsule::mission

@@ -1,11 +1,12 @@
-#include "sim_figures.h"
+#include "capsule/mission/sim_figures.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "capsule/dynamics/math.h"
 
-namespace capsule::apps {
+namespace capsule::mission {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 180 / M_PI;
@@ -48,4 +49,4 @@ report::TimeFigure SimFigureRecorder::Figure(const std::string& title) const {
   return f;
 }
 
-}  // namespace capsule::apps
+}  // namespace capsule::mission

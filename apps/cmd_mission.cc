@@ -1,0 +1,242 @@
+// capsule mission: map to flown mission in one command (wiring of capsule::mission,
+// docs/mission.md); optionally streams the trajectory to a vehicle (firmware_bridge).
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "capsule/firmware_bridge/link.h"
+#include "capsule/firmware_bridge/setpoints.h"
+#include "capsule/firmware_bridge/streamer.h"
+#include "capsule/firmware_bridge/transport.h"
+#include "capsule/mission/mission.h"
+#include "command.h"
+
+namespace capsule::apps {
+namespace {
+
+namespace fb = capsule::firmware_bridge;
+
+struct MissionCli {
+  RobotOptions robot;
+  std::string map, start, goal;
+  std::string out = "out/mission";
+  std::string planner = "lattice";
+  double time_limit_s = 0;
+  double rate_hz = 50;
+  unsigned seed = 1;
+  std::string upload;
+  bool json = false;
+};
+
+std::atomic<bool> g_mission_interrupted{false};
+extern "C" void OnMissionSignal(int) { g_mission_interrupted = true; }
+
+// The shipped map: relative to the working folder (a clone's root), else to the
+// executable's folder's parent (build/capsule in a clone).
+std::string DefaultMap() {
+  const std::filesystem::path rel(mission::kDefaultMapRelativePath);
+  if (std::filesystem::exists(rel)) return rel.string();
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (std::filesystem::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path()) {
+      if (std::filesystem::exists(dir / rel)) return (dir / rel).string();
+    }
+  }
+  throw CommandError(kExitBadInput, std::string("the default map ") + mission::kDefaultMapRelativePath +
+                                        " is not here nor beside the executable: give --map, --start and --goal");
+}
+
+nlohmann::json Cost(const planner::SegmentCost& c) {
+  return {{"energy_j", c.energy_j}, {"duration_s", c.duration_s}, {"length_m", c.length_m}};
+}
+
+nlohmann::json OutcomeJson(const mission::MissionOutcome& o) {
+  nlohmann::json j = {{"status", mission::ToString(o.status)},
+                      {"message", o.message},
+                      {"map", o.config.map_path},
+                      {"start_m", o.config.start},
+                      {"goal_m", o.config.goal},
+                      {"robot", o.robot_name}};
+  if (o.plan && o.plan->plan.status == planner::PlanStatus::kSolved) {
+    const planner::Plan& p = o.plan->plan;
+    nlohmann::json segs = nlohmann::json::array();
+    for (const auto& s : p.segments) {
+      nlohmann::json sj = Cost(s.cost);
+      sj["mode"] = planner::ToString(s.mode);
+      segs.push_back(sj);
+    }
+    j["plan"] = {{"planner", p.planner}, {"planning_time_s", p.planning_time_s}, {"total", Cost(p.total)},
+                 {"segments", segs}, {"expanded_nodes", o.plan->search.expanded}};
+    j["pure_flight"] = o.plan->pure_flight_total ? Cost(*o.plan->pure_flight_total) : nlohmann::json(nullptr);
+    if (o.pure_rolling_checked) j["pure_rolling"] = o.pure_rolling ? Cost(*o.pure_rolling) : nlohmann::json(nullptr);
+    if (const auto e = o.EfficiencyAgainstFlight(o.PlanEnergyJ())) j["mission_efficiency_plan"] = *e;
+    if (o.run) {
+      if (const auto e = o.EfficiencyAgainstFlight(o.SimulatedEnergyJ())) j["mission_efficiency_simulated"] = *e;
+    }
+  }
+  if (o.refine) {
+    nlohmann::json segs = nlohmann::json::array();
+    for (const auto& s : o.refine->trajectory.segments) {
+      segs.push_back({{"index", s.index}, {"mode", ocp::ToString(s.mode)}, {"duration_s", s.duration_s},
+                      {"predicted_energy_j", s.predicted_energy_j}, {"status", ocp::ToString(s.status)},
+                      {"iterations", s.iterations}, {"solve_time_s", s.solve_time_s}});
+    }
+    j["refine"] = {{"predicted_energy_j", o.refine->trajectory.predicted_energy_j},
+                   {"duration_s", o.refine->trajectory.duration_s},
+                   {"segments", segs}};
+    if (o.refine->failure) j["refine"]["failure"] = o.refine->failure->message;
+  }
+  if (o.run) {
+    nlohmann::json modes = nlohmann::json::object();
+    for (int m = 0; m < control::kModeCount; ++m) {
+      const auto& t = o.sim_modes[m];
+      if (t.time_s <= 0) continue;
+      modes[control::ModeName(static_cast<control::Mode>(m))] = {
+          {"time_s", t.time_s}, {"energy_j", t.energy_j}, {"mean_power_w", t.energy_j / t.time_s}};
+    }
+    nlohmann::json segs = nlohmann::json::array();
+    for (size_t i = 0; i < o.run->segments.size(); ++i) {
+      segs.push_back({{"index", i}, {"position_rmse_m", o.run->segments[i].position_rmse_m},
+                      {"samples", o.run->segments[i].samples}, {"energy_j", o.run->segments[i].energy_j}});
+    }
+    j["simulation"] = {{"completed", o.run->completed},
+                       {"crashed", o.run->crashed},
+                       {"duration_s", o.run->duration_s},
+                       {"energy_j", o.run->energy_j},
+                       {"modes", modes},
+                       {"position_rmse_m", {{"air", o.run->air_position_rmse_m}, {"wheel", o.run->wheel_position_rmse_m}}},
+                       {"segments", segs}};
+    if (const auto e = o.PowerEfficiency()) j["comprehensive_efficiency"] = *e;
+  }
+  nlohmann::json stages = nlohmann::json::object();
+  for (const auto& s : o.stages) stages[s.stage + "_s"] = s.wall_s;
+  j["stage_wall_time"] = stages;
+  j["files"] = {{"plan", o.files.plan_json},         {"plan_png", o.files.plan_png},
+                {"trajectory", o.files.trajectory_json}, {"log", o.files.log_csv},
+                {"time_plots_png", o.files.time_plots_png}, {"report", o.files.report_html}};
+  return j;
+}
+
+ExitCode CodeOf(mission::MissionStatus s) {
+  switch (s) {
+    case mission::MissionStatus::kCompleted: return kExitOk;
+    case mission::MissionStatus::kBadInput: return kExitBadInput;
+    case mission::MissionStatus::kNoPath:
+    case mission::MissionStatus::kPlanInfeasible: return kExitNoSolution;
+    default: return kExitFailed;
+  }
+}
+
+// --upload udp:HOST:PORT: streams trajectory.json's setpoints as `capsule stream` does.
+nlohmann::json Upload(const robot::Robot& robot, const std::string& target, const std::string& trajectory,
+                      std::ostream& human) {
+  const std::string prefix = "udp:";
+  if (target.rfind(prefix, 0) != 0) throw CommandError(kExitBadInput, "--upload '" + target + "': give udp:HOST:PORT");
+  std::pair<std::string, uint16_t> host_port;
+  try {
+    host_port = fb::ParseHostPort(target.substr(prefix.size()));
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(kExitBadInput, "--upload '" + target + "': " + e.what());
+  }
+  fb::SetpointSequence seq;
+  try {
+    seq = fb::ReadTrajectoryFile(trajectory);
+  } catch (const fb::TrajectoryError& e) {
+    throw CommandError(kExitFailed, e.what());
+  }
+  const fb::StreamOptions options = fb::StreamOptionsFrom(robot);
+  const fb::SetpointLimits limits = fb::LimitsFrom(robot, options.config);
+  const fb::LimitReport report = fb::CheckLimits(seq, limits);
+  if (report.status != fb::LimitStatus::kWithinLimits) {
+    throw CommandError(kExitFailed, "upload: " + trajectory + ": " + report.Summary());
+  }
+  std::unique_ptr<fb::UdpTransport> transport;
+  try {
+    transport = fb::UdpTransport::Connect(host_port.first, host_port.second);
+  } catch (const fb::TransportError& e) {
+    throw CommandError(kExitBadInput, std::string("--upload: ") + e.what());
+  }
+  fb::Link link(*transport, 255, 190);
+  human << "upload: streaming " << seq.items.size() << " setpoints at " << seq.rate_hz << " Hz to " << target << "\n";
+  g_mission_interrupted = false;
+  std::signal(SIGINT, OnMissionSignal);
+  std::signal(SIGTERM, OnMissionSignal);
+  const fb::StreamResult res = fb::StreamSetpoints(link, seq, limits, options, g_mission_interrupted,
+                                                   [&human](const std::string& line) { human << "upload: " << line << "\n"; });
+  human << "upload: " << res.Summary() << "\n";
+  nlohmann::json j = {{"status", fb::ToString(res.status)},      {"message", res.message},
+                      {"sent", res.sent},                        {"acknowledged", res.acknowledged},
+                      {"tracking_rms_m", res.tracking_rms_m},    {"tracking_air_rms_m", res.tracking_air_rms_m},
+                      {"tracking_wheel_rms_m", res.tracking_wheel_rms_m}, {"duration_s", res.duration_s}};
+  return j;
+}
+
+void Run(const MissionCli& cli) {
+  const robot::Robot robot = cli.robot.Load();
+  mission::MissionConfig config;
+  if (cli.map.empty()) {
+    if (!cli.start.empty() || !cli.goal.empty()) {
+      throw CommandError(kExitBadInput, "--start and --goal need --map (with none, the default incline_cliff mission runs)");
+    }
+    config.map_path = DefaultMap();
+    config.start = mission::DefaultStart();
+    config.goal = mission::DefaultGoal();
+  } else {
+    if (cli.start.empty() || cli.goal.empty()) throw CommandError(kExitBadInput, "--map needs --start and --goal");
+    config.map_path = cli.map;
+    try {
+      config.start = mission::ParseCoordinates(cli.start, "--start");
+      config.goal = mission::ParseCoordinates(cli.goal, "--goal");
+    } catch (const std::invalid_argument& e) {
+      throw CommandError(kExitBadInput, e.what());
+    }
+  }
+  config.planner = cli.planner;
+  if (cli.time_limit_s > 0) config.planner_time_limit_s = cli.time_limit_s;
+  config.out_dir = cli.out;
+  config.rate_hz = cli.rate_hz;
+  config.seed = cli.seed;
+  std::ostream& human = cli.json ? std::cerr : std::cout;
+  const mission::MissionOutcome o =
+      mission::RunMission(robot, config, [&human](const std::string& line) { human << line << std::endl; });
+  nlohmann::json j = OutcomeJson(o);
+  if (o.status != mission::MissionStatus::kBadInput) human << o.Summary();
+  if (o.status == mission::MissionStatus::kCompleted && !cli.upload.empty()) {
+    j["upload"] = Upload(robot, cli.upload, o.files.trajectory_json, human);
+  }
+  if (cli.json) PrintJson(j);
+  if (o.status != mission::MissionStatus::kCompleted) throw CommandError(CodeOf(o.status), o.message);
+  if (j.contains("upload") && j["upload"]["status"] != "completed") {
+    throw CommandError(kExitFailed, "upload: " + j["upload"]["status"].get<std::string>());
+  }
+}
+
+void AddMissionCommand(CLI::App& app) {
+  auto cli = std::make_shared<MissionCli>();
+  auto* cmd = app.add_subcommand(
+      "mission", "Plan, refine, fly in the closed-loop simulator and report (no arguments: the incline_cliff mission)");
+  cmd->add_option("--map", cli->map, "OctoMap file (.bt or .ot); default maps/scenarios/incline_cliff.bt");
+  cmd->add_option("--start", cli->start, "X,Y or X,Y,Z [m, map frame]; default 1,2 on the default map");
+  cmd->add_option("--goal", cli->goal, "X,Y or X,Y,Z [m, map frame]; default 15,2 on the default map");
+  cmd->add_option("--out", cli->out, "Folder for plan.json, trajectory.json, simulation.csv, report.html")
+      ->capture_default_str();
+  cmd->add_option("--planner", cli->planner, "lattice (the exact reference) or an OMPL planner (capsule plan --help)")
+      ->capture_default_str();
+  cmd->add_option("--time-limit", cli->time_limit_s, "Stop planning after this many seconds")->check(CLI::PositiveNumber);
+  cmd->add_option("--rate", cli->rate_hz, "Setpoint rate of trajectory.json, Hz")->check(CLI::Range(1.0, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--seed", cli->seed, "Seed of the simulated sensor noise");
+  cmd->add_option("--upload", cli->upload, "udp:HOST:PORT: then stream the trajectory to a vehicle (capsule vehicle)");
+  cmd->add_flag("--json", cli->json, "Print the summary as one JSON object (progress and summary text to stderr)");
+  cli->robot.AddTo(cmd);
+  cmd->callback([cli] { Run(*cli); });
+}
+
+}  // namespace
+CAPSULE_REGISTER_COMMAND(AddMissionCommand, 30);
+}  // namespace capsule::apps
