@@ -114,7 +114,7 @@ control:
     done_tolerance_deg: 2.0               # issue criterion: rotors within 2 degrees of vertical
     done_hold_s: 0.2
   mode:
-    spinup_s: 0.25                         # tuned: thrust ramp to 130 % of the weight
+    spinup_s: 0.03                         # tuned (docs/ocp.md, "Take-off"): thrust ramp to 130 % of the weight; 0.25 s let the wheel balance loop run away (12 deg pitch at lift-off), the rotors lag 0.03 s anyway
     landing_descent_mps: 0.4
     max_touchdown_speed_mps: 1.0
 
