@@ -151,6 +151,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
   double clock = 0;
   double yaw = 0;
   std::optional<dynamics::AerialState<double>> last_air;
+  std::optional<Eigen::Vector2d> wheel_end;  // where the last wheel segment stopped
   {
     const auto& w = plan.segments.front().waypoints;
     const Eigen::Vector3d d = w.back() - w.front();
@@ -171,6 +172,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       const double length = in.length_m > 0 ? in.length_m : (in.waypoints.back() - in.waypoints.front()).norm();
       spec.nominal_duration_s = std::max({1.0, in.duration_s, length / robot.planning.wheel_speed_mps});
       spec.knots = KnotCount(spec.nominal_duration_s, s.wheel_knots_per_second, s);
+      spec.end_rotors_vertical = i + 1 < plan.segments.size() && plan.segments[i + 1].mode == SegmentMode::kTakeoff;
       if (inputs.ground) {
         const maps::GroundModel& g = *inputs.ground;
         const double r = robot.geometry.wheel_radius_m;
@@ -196,17 +198,24 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       seg.duration_s = seg.wheel->duration_s;
       seg.predicted_energy_j = WheelEnergy(robot, *seg.wheel);
       yaw = seg.wheel->x.back()[WheelIndex::kYaw];
+      wheel_end = Eigen::Vector2d(seg.wheel->x.back()[WheelIndex::kX], seg.wheel->x.back()[WheelIndex::kY]);
     } else {
       FlightSpec spec;
       if (!last_air) {
         dynamics::AerialState<double> x0 = dynamics::HoverState(aerial, Eigen::Vector3d::Zero(), yaw);
-        x0.segment<3>(AerialIndex::kPosition) = in.waypoints.front() + ComOffset(robot, x0.segment<4>(AerialIndex::kQuaternion));
+        // Where the wheels stopped (a take-off stop may lie a little before the plan's point).
+        Eigen::Vector3d centre = in.waypoints.front();
+        if (wheel_end) centre.head<2>() = *wheel_end;
+        x0.segment<3>(AerialIndex::kPosition) = centre + ComOffset(robot, x0.segment<4>(AerialIndex::kQuaternion));
         last_air = x0;
       }
       spec.start = *last_air;
       const Eigen::Vector3d com_offset = ComOffset(robot, dynamics::QuaternionFromYawPitchRoll(yaw, 0, 0));
       spec.waypoints.push_back(spec.start.segment<3>(AerialIndex::kPosition));
-      for (size_t w = 1; w < in.waypoints.size(); ++w) spec.waypoints.push_back(in.waypoints[w] + com_offset);
+      // A take-off climbs from where the wheels stopped: its path moves with the stop.
+      Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+      if (in.mode == SegmentMode::kTakeoff && wheel_end) shift.head<2>() = *wheel_end - in.waypoints.front().head<2>();
+      for (size_t w = 1; w < in.waypoints.size(); ++w) spec.waypoints.push_back(in.waypoints[w] + com_offset + shift);
       const double length = (in.waypoints.back() - in.waypoints.front()).norm();
       const double speed = in.mode == SegmentMode::kAir ? robot.planning.air_speed_mps : 0.4;
       spec.nominal_duration_s = std::max(1.5, length / speed);

@@ -78,6 +78,39 @@ struct Corridor {
   std::string RowName(int) const { return "corridor"; }
 };
 
+// The take-off stop at the last knot: p_N = e + sigma d (lateral offset zero, sigma in
+// its window) and delta_N + alpha_N,i = A_i. Linear.
+struct TakeoffStop {
+  static constexpr int kRows = 4;
+  static constexpr int kHessianVars = 0;
+  Eigen::Vector2d end, direction;
+  double sigma_min_m, sigma_max_m;
+  double target_rad[2];
+  std::array<int, 0> HessianVariables() const { return {}; }
+  std::vector<int> Depends() const {
+    return {WheelIndex::kX, WheelIndex::kY, WheelIndex::kPitch, WheelIndex::kServo, WheelIndex::kServo + 1};
+  }
+  template <class T>
+  void operator()(const T* z, int, T* out) const {
+    const T dx = z[WheelIndex::kX] - T(end[0]), dy = z[WheelIndex::kY] - T(end[1]);
+    out[0] = T(direction[0]) * dy - T(direction[1]) * dx;
+    out[1] = T(direction[0]) * dx + T(direction[1]) * dy;
+    for (int i = 0; i < 2; ++i) out[2 + i] = z[WheelIndex::kPitch] + z[WheelIndex::kServo + i] - T(target_rad[i]);
+  }
+  void Bounds(int, int r, double* lo, double* hi) const {
+    if (r == 1) {
+      *lo = sigma_min_m;
+      *hi = sigma_max_m;
+    } else {
+      *lo = *hi = 0;
+    }
+  }
+  std::string RowName(int r) const {
+    static const char* names[] = {"take-off stop lateral", "take-off stop along", "rotor 1 vertical", "rotor 2 vertical"};
+    return names[r];
+  }
+};
+
 // dynamics::WheelElectricalPower with its kink max(tau w, 0) replaced by a softplus,
 // eps ln(1 + exp(tau w / eps)) with eps = kSoftplusW (at most eps ln 2 = 0.035 W above
 // the model, at tau w = 0): the L-BFGS iterations stall on the kink otherwise.
@@ -173,9 +206,18 @@ WheelProblem::WheelProblem(const robot::Robot& robot, const WheelSpec& spec, con
     lo[I::kPitchRate] = -5;
     hi[I::kPitchRate] = 5;
     if (k == 0) lo = hi = x;
-    if (k == N) {
+    if (k == N && spec.end_rotors_vertical) {
+      // Free along the last piece (TakeoffStop), within a box around the end.
+      const double reach = 2 * M_PI * r + 0.1;
+      lo[I::kX] = spec.waypoints.back()[0] - reach;
+      hi[I::kX] = spec.waypoints.back()[0] + reach;
+      lo[I::kY] = spec.waypoints.back()[1] - reach;
+      hi[I::kY] = spec.waypoints.back()[1] + reach;
+    } else if (k == N) {
       lo[I::kX] = hi[I::kX] = spec.waypoints.back()[0];
       lo[I::kY] = hi[I::kY] = spec.waypoints.back()[1];
+    }
+    if (k == N) {
       lo[I::kSpeed] = hi[I::kSpeed] = 0;
       lo[I::kYawRate] = hi[I::kYawRate] = 0;
       lo[I::kPitchRate] = hi[I::kPitchRate] = 0;
@@ -195,6 +237,22 @@ WheelProblem::WheelProblem(const robot::Robot& robot, const WheelSpec& spec, con
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<ServoTorqueLimit, NX, NU>>(
       "servo torque", ServoTorqueLimit{params}, v, 0, N));
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<Corridor, NX, NU>>("corridor", corridor, v, 1, N - 1));
+  if (spec.end_rotors_vertical) {
+    TakeoffStop stop;
+    stop.end = spec.waypoints.back();
+    const Eigen::Vector3d d = path.Direction(L);
+    stop.direction = d.head<2>().norm() > 1e-9 ? Eigen::Vector2d(d.head<2>().normalized()) : Eigen::Vector2d(1, 0);
+    stop.sigma_max_m = kTakeoffShiftAheadM;
+    stop.sigma_min_m = kTakeoffShiftAheadM - 2 * M_PI * r;
+    // Each rotor's angle from vertical at the warm start's end, and the multiple of
+    // 2 pi within the window's reach (rolling sigma turns it by sigma / r).
+    const auto xN = problem_.variable_sets()[x_.id].initial.segment<NX>(N * NX);
+    for (int i = 0; i < 2; ++i) {
+      const double gamma = xN[I::kPitch] + xN[I::kServo + i];
+      stop.target_rad[i] = 2 * M_PI * std::floor((gamma + stop.sigma_max_m / r) / (2 * M_PI));
+    }
+    problem_.AddConstraints(std::make_unique<internal::KnotConstraints<TakeoffStop, NX, NU>>("take-off stop", stop, v, N, N));
+  }
   problem_.AddCost(std::make_unique<internal::IntegratedPower<WheelPower, NX, NU>>(
       WheelPower{params, dynamics::PowerParamsFromRobot(robot)}, v));
   if (s.time_weight_j_per_s > 0) problem_.AddCost(std::make_unique<internal::TimeCost>(duration_, s.time_weight_j_per_s));

@@ -62,22 +62,23 @@ TEST(OcpFollow, InclineCliffTrajectoryInTheClosedLoop) {
   const control::TrajectoryRun run = RefineAndFly("incline_cliff", "incline_cliff", &predicted);
   EXPECT_TRUE(run.completed);
   EXPECT_FALSE(run.crashed);
-  // The issue asks for 0.10 m in the air and 0.05 m on wheels; measured 0.10 and 0.06
-  // (docs/ocp.md): these bounds guard what is reached, not yet the issue's targets.
-  EXPECT_LE(run.air_position_rmse_m, 0.15);
-  EXPECT_LE(run.wheel_position_rmse_m, 0.08);
+  // The issue asks for 0.10 m in the air and 0.05 m on wheels; measured air 0.030 m,
+  // wheel 0.064 m (docs/ocp.md): the air bound is the issue's, the wheel bound guards
+  // what is reached (the gap is stated in docs/ocp.md).
+  EXPECT_LE(run.air_position_rmse_m, 0.10);
+  EXPECT_LE(run.wheel_position_rmse_m, 0.075);
   EXPECT_NEAR(run.energy_j, predicted, 0.10 * predicted);
 }
 
-// Over the wall (hand-written plan tests/ocp/plans/wall_over.json): measured air 0.233 m
-// (the 3 m take-off climb's lift-off transient; cruise 0.032 m), wheel 0.062 m, energy -3 %.
+// Over the wall (hand-written plan tests/ocp/plans/wall_over.json): measured air 0.017 m
+// (take-off 0.005 m, cruise 0.029 m), wheel 0.057 m, energy -4.6 %.
 TEST(OcpFollow, WallTrajectoryInTheClosedLoop) {
   double predicted = 0;
   const control::TrajectoryRun run = RefineAndFly("wall", "wall_over", &predicted);
   EXPECT_TRUE(run.completed);
   EXPECT_FALSE(run.crashed);
-  EXPECT_LE(run.air_position_rmse_m, 0.30);
-  EXPECT_LE(run.wheel_position_rmse_m, 0.08);
+  EXPECT_LE(run.air_position_rmse_m, 0.10);
+  EXPECT_LE(run.wheel_position_rmse_m, 0.075);
   EXPECT_NEAR(run.energy_j, predicted, 0.10 * predicted);
 }
 

@@ -11,6 +11,14 @@
 //             plan polyline's point and left normal nearest the warm start's knot k
 //   boundary  x_0 fixed (at rest); at x_N the axle position is fixed, speed, yaw rate
 //             and pitch rate zero
+//   take-off  (end_rotors_vertical) the segment ends where both rotors stand vertical,
+//             delta_N + alpha_N,i = A_i (a multiple of 2 pi): the rotor turns with its
+//             wheel, so otherwise the onboard transition rolls the robot up to
+//             pi r = 0.44 m to bring them vertical before it lifts off. The end point
+//             is then free along the last piece of the path, p_N = e + sigma d with
+//             sigma in [-(2 pi r - kTakeoffShiftAheadM), kTakeoffShiftAheadM] (mostly
+//             back along the path, which the plan has shown to be traversable), and
+//             A_i is the multiple that window reaches.
 //   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
 //
 // The slope under each knot is taken from the ground at the warm start's position and
@@ -40,7 +48,12 @@ struct WheelSpec {
   double nominal_duration_s = 0;
   int knots = 0;
   SlopeFunction slope;                      // flat ground when empty
+  // The next segment is a take-off: end with both rotors vertical (see above).
+  bool end_rotors_vertical = false;
 };
+
+// How far past the plan's take-off point a take-off stop may be moved (m).
+constexpr double kTakeoffShiftAheadM = 0.05;
 
 struct WheelKnots {
   double duration_s = 0;
