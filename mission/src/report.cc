@@ -243,11 +243,6 @@ std::string ReportHtml(const MissionOutcome& o) {
       stats.push_back({"lattice nodes expanded", std::to_string(o.plan->search.expanded)});
       stats.push_back({"lattice nodes reached", std::to_string(o.plan->search.reached)});
       stats.push_back({"search memory (estimate)", Num(o.plan->search.memory_bytes / 1048576.0, 1) + " MiB"});
-    } else if (o.plan->sampling) {
-      stats.push_back({"iterations", std::to_string(o.plan->sampling->iterations)});
-      if (o.plan->sampling->first_solution_s) {
-        stats.push_back({"first solution after", Num(*o.plan->sampling->first_solution_s, 3) + " s"});
-      }
     }
     os << Table({"planner statistic", "value"}, stats);
   }
