@@ -3,7 +3,12 @@
 // 10-minute 400 Hz log, and the aerial fit on a simulated 10-minute 400 Hz log (one core).
 // Google Benchmark prints the table; bytes_per_second is the throughput. The shared logs
 // come from $CAPSULE_SHARED_DATA/logs (skipped without it).
+//
+// `--summary FILE` appends the headline figures to FILE, one tab-separated row each
+// (area, quantity, value, unit, target): MB/s per shared log (bytes over CPU time) and
+// the fit time of the 10-minute log (CPU seconds, one thread; target < 5 s).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -82,7 +87,45 @@ void BM_FitAerial10Min(benchmark::State& state) {
 
 }  // namespace
 
+// Keeps each run's CPU time and throughput for the summary rows, printing as usual.
+class SummaryReporter : public benchmark::ConsoleReporter {
+ public:
+  SummaryReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
+  struct Row {
+    std::string name;
+    double cpu_s = 0;
+    double bytes_per_s = 0;
+  };
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& r : runs) {
+      Row row;
+      row.name = r.benchmark_name();
+      row.cpu_s = r.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
+      const auto it = r.counters.find("bytes_per_second");
+      if (it != r.counters.end()) row.bytes_per_s = it->second;
+      rows.push_back(row);
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  std::vector<Row> rows;
+};
+
 int main(int argc, char** argv) {
+  std::string summary_path;
+  {
+    int out = 1;
+    for (int i = 1; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg == "--summary" && i + 1 < argc) {
+        summary_path = argv[++i];
+      } else if (arg.rfind("--summary=", 0) == 0) {
+        summary_path = arg.substr(10);
+      } else {
+        argv[out++] = argv[i];
+      }
+    }
+    argc = out;
+  }
   const char* dir = std::getenv("CAPSULE_SHARED_DATA");
   const std::vector<std::string> names = {"px4_bench_disarmed.ulg", "px4_sitl_tagged_defaults.ulg",
                                           "px4_vtol_short.ulg", "px4_f450_hops.ulg"};
@@ -104,7 +147,22 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("ParseFlightCsv/10min_400Hz", BM_ParseFlightCsv)->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("FitAerial/10min_400Hz", BM_FitAerial10Min)->Unit(benchmark::kMillisecond)->Iterations(1);
   benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
+  SummaryReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
+  if (!summary_path.empty()) {
+    std::ofstream out(summary_path, std::ios::app);
+    if (!out) {
+      std::cerr << "sysid_bench: cannot append to " << summary_path << "\n";
+      return 1;
+    }
+    for (const auto& row : reporter.rows) {
+      if (row.name.rfind("ParseUlog/", 0) == 0) {
+        out << "sysid\tULog parsing " << row.name.substr(10) << "\t" << row.bytes_per_s / 1e6 << "\tMB/s\t-\n";
+      } else if (row.name.rfind("FitAerial/", 0) == 0) {
+        out << "sysid\tfit of a 10-min 400 Hz log, one thread (CPU)\t" << row.cpu_s << "\ts\t< 5\n";
+      }
+    }
+  }
   return 0;
 }

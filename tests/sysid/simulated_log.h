@@ -255,6 +255,7 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
   return log;
 }
 
+#ifdef CAPSULE_SOURCE_DIR
 // The shipped quadrotor file (robot/examples/quad_f450.yaml).
 inline robot::Robot QuadPrior() {
   return robot::LoadRobot(std::string(CAPSULE_SOURCE_DIR) + "/robot/examples/quad_f450.yaml");
@@ -270,6 +271,7 @@ inline robot::Robot QuadTruth() {
   r.geometry.com_offset_x_m = 0.01;
   return r;
 }
+#endif
 
 // Writes the columns of `log` the simulator writes (those the fit reads) as CSV.
 inline void WriteCsv(const LogSeries& log, const std::string& path) {
