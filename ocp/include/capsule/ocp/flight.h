@@ -11,7 +11,9 @@
 //                |w_WB_B| <= max_body_rate, |v| <= max_air_speed (bounds per axis and
 //                |v|^2 as a constraint), |v_z| <= max_climb; attitude: the body z axis
 //                within max_attitude_tilt of vertical, 1 - 2 (q_x^2 + q_y^2) >= cos(.);
-//                clearance d(p_k) >= c_k from obstacles.h; servo rate as above.
+//                clearance d(p) >= c_k from obstacles.h at every knot and at seven
+//                points between neighbouring knots (linear interpolation, as the
+//                setpoint stream); servo rate as above.
 //   boundary     x_0 fixed (the segment's start state); at x_N the position is fixed,
 //                horizontal velocity and body rates zero, v_z in a window (zero, or a
 //                touch-down speed range for a landing)
