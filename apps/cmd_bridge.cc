@@ -1,7 +1,9 @@
 // capsule stream / upload / vehicle: the MAVLink bridge (docs/firmware_bridge.md).
 // Wiring only: the protocol, the transports and the vehicle endpoint are in
 // capsule::firmware_bridge.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <iostream>
@@ -39,7 +41,12 @@ namespace fb = capsule::firmware_bridge;
 // interface. Each streamed setpoint becomes the onboard references the way
 // control::TrajectoryFollower makes them from trajectory.json, except that the stream's
 // clock is the ground's (no waiting for the onboard's mode switches):
-//   wheel: forward speed and yaw rate (what the wheel setpoint carries);
+//   wheel: the setpoint's forward speed and yaw rate, corrected towards its position
+//     and heading with the follower's law (e = setpoint - axle in the setpoint's
+//     heading frame, along e_s and lateral e_l, heading error e_psi):
+//       forward_speed = v + clamp(0.4 e_s, +-0.15 m/s), within +-0.8 m/s,
+//       yaw_rate = w + 2 e_psi + 2 e_l sign(v)
+//     (no speed lead: the vehicle does not know the setpoints to come);
 //   transition: the air reference (the mode manager brakes, turns the rotors vertical,
 //     spins up and lifts off by itself), its climb target kClimbM above where the
 //     mode began until the first air setpoint;
@@ -91,8 +98,8 @@ class SimulatorBackend : public fb::VehicleBackend {
     fb::VehicleState st;
     switch (sim_.mode()) {
       case control::Mode::kWheel: st.mode = fb::VehicleMode::kWheel; break;
-      case control::Mode::kTransition: st.mode = fb::VehicleMode::kTransition; break;
-      case control::Mode::kTakeoff:
+      case control::Mode::kTransition:
+      case control::Mode::kTakeoff: st.mode = fb::VehicleMode::kTransition; break;  // still on the wheels
       case control::Mode::kAir: st.mode = fb::VehicleMode::kAir; break;
       case control::Mode::kLanding: st.mode = fb::VehicleMode::kLand; break;
     }
@@ -126,16 +133,28 @@ class SimulatorBackend : public fb::VehicleBackend {
     const V3 centre_from_com(-robot_.geometry.com_offset_x_m, 0, robot_.geometry.rotor_height_m);
     return V3(s.p_WB[0], s.p_WB[1], s.p_WB[2]) - R * centre_from_com;
   }
+  // The follower's gains (control/trajectory_follower.h).
+  static constexpr double kAlongGain = 0.4, kMaxCorrectionMps = 0.15, kHeadingGain = 2.0;
+  static constexpr double kLateralGain = 2.0, kMaxSpeedMps = 0.8;
+  void WheelReference(control::Reference* ref) const {
+    const double c = std::cos(setpoint_.yaw_rad), s = std::sin(setpoint_.yaw_rad);
+    const auto centre = sim_.CentrePosition_W();
+    const double ex = setpoint_.p_WB[0] - centre[0], ey = setpoint_.p_WB[1] - centre[1];
+    const double along = c * ex + s * ey, lateral = c * ey - s * ex;
+    const double yaw = dynamics::YawPitchRollFromQuaternion(sim_.Attitude_WB())[0];
+    const double heading_error = dynamics::WrapAngle(setpoint_.yaw_rad - yaw);
+    const double direction = setpoint_.forward_speed_mps >= 0 ? 1.0 : -1.0;
+    const double correction = std::clamp(kAlongGain * along, -kMaxCorrectionMps, kMaxCorrectionMps);
+    ref->forward_speed_mps = std::clamp(setpoint_.forward_speed_mps + correction, -kMaxSpeedMps, kMaxSpeedMps);
+    ref->yaw_rate_rad_s = setpoint_.yaw_rate_rad_s + kHeadingGain * heading_error + kLateralGain * lateral * direction;
+  }
   control::Reference Ref() const {
     control::Reference ref;
     const bool air_setpoint = have_setpoint_ && mode_ == fb::VehicleMode::kAir;
     switch (mode_) {
       case fb::VehicleMode::kWheel:
         ref.locomotion = control::Locomotion::kWheel;
-        if (have_setpoint_) {
-          ref.forward_speed_mps = setpoint_.forward_speed_mps;
-          ref.yaw_rate_rad_s = setpoint_.yaw_rate_rad_s;
-        }
+        if (have_setpoint_) WheelReference(&ref);
         break;
       case fb::VehicleMode::kTransition:
       case fb::VehicleMode::kAir:
@@ -288,11 +307,8 @@ void RunStream(const StreamCli& cli) {
     std::ofstream out(cli.telemetry_csv);
     if (!out) throw CommandError(kExitBadInput, "--telemetry-csv: cannot write '" + cli.telemetry_csv + "'");
     out << "t_s,mode,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,setpoint_x_m,setpoint_y_m,setpoint_z_m\n";
-    size_t k = 0;
-    const double t0 = seq.items.front().t_s;
     for (const fb::TelemetrySample& t : res.telemetry) {
-      while (k + 1 < seq.items.size() && seq.items[k + 1].t_s - t0 <= t.t_s) ++k;
-      const fb::Vec3& p = seq.items[k].p_WB;
+      const fb::Vec3& p = seq.items[t.setpoint_index].p_WB;
       out << t.t_s << "," << fb::ToString(t.mode) << "," << t.p_WB[0] << "," << t.p_WB[1] << ","
           << t.p_WB[2] << "," << t.v_WB_W[0] << "," << t.v_WB_W[1] << "," << t.v_WB_W[2] << ","
           << p[0] << "," << p[1] << "," << p[2] << "\n";
@@ -307,7 +323,7 @@ void RunStream(const StreamCli& cli) {
                {"commands_acknowledged", res.commands_acknowledged},
                {"frames_lost", res.frames_lost}, {"frames_received", res.frames_received},
                {"telemetry_samples", res.telemetry.size()}, {"tracking_rms_m", res.tracking_rms_m},
-               {"tracking_max_m", res.tracking_max_m},
+               {"tracking_max_m", res.tracking_max_m}, {"mode_wait_s", res.mode_wait_s},
                {"tracking_wheel_rms_m", res.tracking_wheel_rms_m},
                {"tracking_wheel_samples", res.tracking_wheel_samples},
                {"tracking_air_rms_m", res.tracking_air_rms_m},

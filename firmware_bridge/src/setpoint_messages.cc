@@ -36,6 +36,20 @@ SetPositionTargetLocalNed PositionTargetFor(const Setpoint& s, uint32_t time_boo
   return m;
 }
 
+SetPositionTargetLocalNed WheelPositionTargetFor(const Setpoint& s, uint32_t time_boot_ms,
+                                                 uint8_t target_system, uint8_t target_component) {
+  SetPositionTargetLocalNed m;
+  m.time_boot_ms = time_boot_ms;
+  m.target_system = target_system;
+  m.target_component = target_component;
+  const Vec3 p = WorldToNed(s.p_WB);
+  m.coordinate_frame = mav::kFrameLocalNed;
+  m.type_mask = kIgnoreVelocity | kIgnoreAcceleration | kIgnoreYawRate;
+  m.x = F(p[0]); m.y = F(p[1]); m.z = F(p[2]);
+  m.yaw = F(WorldYawToNed(s.yaw_rad));
+  return m;
+}
+
 SetAttitudeTarget AttitudeTargetFor(const Setpoint& s, double max_total_thrust_n,
                                     uint32_t time_boot_ms, uint8_t target_system,
                                     uint8_t target_component) {

@@ -83,6 +83,7 @@ class Session {
         s.v_WB_W = NedToWorld({lp->vx, lp->vy, lp->vz});
         s.roll_pitch_yaw_ned = attitude_;
         s.mode = mode_;
+        s.setpoint_index = in_force_;
         r_->telemetry.push_back(s);
       }
     } else if (auto a = Decode<Attitude>(f)) {
@@ -91,6 +92,9 @@ class Session {
   }
 
   void SendSetpoint(const Setpoint& s, uint32_t time_boot_ms) {
+    if (!IsAirMode(s.mode)) {
+      link_.Send(WheelPositionTargetFor(s, time_boot_ms, o_.target_system, o_.target_component));
+    }
     link_.Send(PositionTargetFor(s, time_boot_ms, o_.target_system, o_.target_component));
     if (IsAirMode(s.mode)) {
       link_.Send(AttitudeTargetFor(s, o_.max_total_thrust_n, time_boot_ms, o_.target_system,
@@ -140,6 +144,7 @@ class Session {
   std::vector<double> rtts_;
   double offset_sum_ = 0;
   bool recording_ = false;
+  size_t in_force_ = 0;  // index of the setpoint last sent
   double t0_ = 0;
   Vec3 attitude_{};
 };
@@ -177,7 +182,7 @@ std::string StreamResult::Summary() const {
     << " ms p99 " << jitter_p99_s * 1e3 << " ms max " << jitter_max_s * 1e3
     << " ms, round trip " << rtt_mean_s * 1e3 << " ms (max " << rtt_max_s * 1e3
     << " ms), commands " << commands_acknowledged << "/" << commands_sent
-    << " acknowledged, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost
+    << " acknowledged, waited " << mode_wait_s << " s for lift-off/touch-down, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost
     << ", tracking rms " << tracking_rms_m << " m max " << tracking_max_m << " m (wheel "
     << tracking_wheel_rms_m << " m over " << tracking_wheel_samples << " samples, air "
     << tracking_air_rms_m << " m over " << tracking_air_samples << ")";
@@ -236,7 +241,13 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
   }
   const double period = 1.0 / seq.rate_hz;
   const double base = s.now();
-  auto boot_ms = [&] { return static_cast<uint32_t>((s.now() - base) * 1000) + 1; };
+  // time_boot_ms of each setpoint, strictly increasing: it is the key of its echo, and
+  // setpoints sent back to back after a stall would otherwise share a millisecond.
+  uint32_t last_id = 0;
+  auto boot_ms = [&] {
+    last_id = std::max(static_cast<uint32_t>((s.now() - base) * 1000) + 1, last_id + 1);
+    return last_id;
+  };
   // 3. pre-stream, 4. mode request (the pre-stream goes on until the ACK)
   const Setpoint& first = seq.items.front();
   VehicleMode wanted = ModeFor(first.mode);
@@ -280,8 +291,65 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
   double next_progress = s.t0_ + o.progress_period_s;
   StreamStatus status = StreamStatus::kCompleted;
   std::string message;
+  // Holds the stream's clock, re-sending `hold` (not counted as sent), until the vehicle
+  // reports `want`; false (status and message set) on interrupt, link loss or timeout.
+  auto hold_until = [&](VehicleMode want, size_t hold_index, const char* what) {
+    const Setpoint& hold = seq.items[hold_index];
+    s.in_force_ = hold_index;
+    const double begin = s.now();
+    double next = begin;
+    while (s.mode_ != want) {
+      if (interrupt.load()) {
+        status = StreamStatus::kInterrupted;
+        return false;
+      }
+      if (s.link_lost()) {
+        status = StreamStatus::kLinkLost;
+        message = std::string("no heartbeat while waiting for the vehicle to ") + what;
+        return false;
+      }
+      if (s.now() - begin > o.mode_switch_timeout_s) {
+        std::ostringstream m;
+        m << "the vehicle did not " << what << " within " << o.mode_switch_timeout_s << " s";
+        status = StreamStatus::kModeRefused;
+        message = m.str();
+        return false;
+      }
+      if (s.now() >= next) {
+        s.SendSetpoint(hold, boot_ms());
+        next += period;
+      }
+      if (!s.RetryModeIfDue(wanted)) {
+        status = StreamStatus::kModeRefused;
+        message = std::string("no answer to mode ") + ToString(wanted);
+        return false;
+      }
+      s.SendHeartbeatIfDue();
+      s.Receive(std::max(0.0, std::min(next - s.now(), 0.005)));
+    }
+    const double held = s.now() - begin;
+    r.mode_wait_s += held;
+    s.t0_ += held;
+    next_progress += held;
+    if (progress && held > 0) {
+      std::ostringstream line;
+      line << "waited " << held << " s for the vehicle to " << what;
+      progress(line.str());
+    }
+    return true;
+  };
   for (size_t i = 0; i < seq.items.size(); ++i) {
     const Setpoint& sp = seq.items[i];
+    const SetpointMode before = i > 0 ? seq.items[i - 1].mode : sp.mode;
+    // The onboard times its own lift-off and touch-down (as control::TrajectoryFollower
+    // holds its clock): the take-off's first setpoint waits for `air`, the first wheel
+    // setpoint after a landing for `wheel`.
+    const bool lift_off = before == SetpointMode::kTransition && sp.mode == SetpointMode::kTakeoff;
+    const bool touch_down = before == SetpointMode::kLanding && sp.mode == SetpointMode::kWheel;
+    if (touch_down && o.wait_for_mode_switches &&
+        !hold_until(VehicleMode::kWheel, i - 1, "touch down")) {
+      break;
+    }
     const double due = s.t0_ + (sp.t_s - t_first);
     // Receive until the setpoint is due, then send it.
     while (true) {
@@ -311,9 +379,11 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
       message = std::string("no answer to mode ") + ToString(wanted);
       break;
     }
+    if (lift_off && o.wait_for_mode_switches && !hold_until(VehicleMode::kAir, i, "lift off")) break;
     const uint32_t id = boot_ms();
     const double sent_at = s.now();
     s.SendSetpoint(sp, id);
+    s.in_force_ = i;
     s.pending_.insert(id);
     ++r.sent;
     const double late = sent_at - due;
@@ -353,11 +423,10 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
   }
   // Tracking: telemetry against the setpoint in force when it arrived.
   double sum2 = 0, wheel2 = 0, air2 = 0;
-  size_t n = 0, k = 0;
+  size_t n = 0;
   for (const TelemetrySample& t : r.telemetry) {
-    if (t.t_s > seq.items.back().t_s - t_first) break;
-    while (k + 1 < seq.items.size() && seq.items[k + 1].t_s - t_first <= t.t_s) ++k;
-    const Setpoint& sp = seq.items[k];
+    if (t.setpoint_index + 1 >= seq.items.size()) break;  // after the last setpoint's time
+    const Setpoint& sp = seq.items[t.setpoint_index];
     const Vec3& p = sp.p_WB;
     const double e2_xy = (t.p_WB[0] - p[0]) * (t.p_WB[0] - p[0]) + (t.p_WB[1] - p[1]) * (t.p_WB[1] - p[1]);
     const double e2 = e2_xy + (t.p_WB[2] - p[2]) * (t.p_WB[2] - p[2]);

@@ -111,6 +111,8 @@ void KinematicBackend::Step(double dt) {
       } else {
         s.v_WB_W = {0, 0, 0};
         s.airborne = false;
+        s.mode = VehicleMode::kWheel;  // touched down: on the wheels, stopped
+        have_setpoint_ = false;
       }
       break;
   }
@@ -166,7 +168,9 @@ void VehicleEndpoint::Periodic(double now) {
   }
   const auto boot_ms = static_cast<uint32_t>((now - boot_s_) * 1000);
   const VehicleState st = backend_.State();
-  if (now >= next_heartbeat_s_) {
+  // A change of mode is announced at once (the ground times mode switches by it).
+  if (now >= next_heartbeat_s_ || st.mode != announced_mode_) {
+    announced_mode_ = st.mode;
     next_heartbeat_s_ = now + 1.0 / options_.heartbeat_rate_hz;
     Heartbeat hb;
     hb.type = mav::kTypeGeneric;

@@ -50,6 +50,7 @@ endif()
 if(CAPSULE_BUILD_TESTS)
   add_test(NAME firmware_bridge_cli
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_e2e.sh $<TARGET_FILE:capsule>
-      ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli)
-  set_tests_properties(firmware_bridge_cli PROPERTIES TIMEOUT 120 LABELS firmware_bridge)
+      ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli
+      ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt)
+  set_tests_properties(firmware_bridge_cli PROPERTIES TIMEOUT 300 LABELS firmware_bridge)
 endif()

@@ -6,7 +6,11 @@
 //   thrust = thrust_n / (2 rotors.max_thrust_n)   (normalised collective thrust).
 // Wheel items: SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_BODY_NED with vx = the
 // forward speed and yaw_rate = the yaw rate about the NED down axis (= -yaw rate
-// about z_W); position, accelerations and yaw ignored.
+// about z_W); position, accelerations and yaw ignored. It follows a
+// SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED with the position and yaw only
+// (WheelPositionTargetFor): where the robot should be, for the vehicle's along-track,
+// lateral and heading correction (the onboard would otherwise integrate speed and yaw
+// rate open loop, and a heading error at a mode switch would never be taken out).
 //
 // Mission items: every setpoint is two MISSION_ITEM_INT in a row, three in the air
 // (docs/firmware_bridge.md, "Item encoding"), so that an uploaded sequence carries all
@@ -49,6 +53,8 @@ constexpr uint8_t kIgnoreAttitude = 128;
 
 SetPositionTargetLocalNed PositionTargetFor(const Setpoint& s, uint32_t time_boot_ms,
                                             uint8_t target_system, uint8_t target_component);
+SetPositionTargetLocalNed WheelPositionTargetFor(const Setpoint& s, uint32_t time_boot_ms,
+                                                 uint8_t target_system, uint8_t target_component);
 SetAttitudeTarget AttitudeTargetFor(const Setpoint& s, double max_total_thrust_n,
                                     uint32_t time_boot_ms, uint8_t target_system,
                                     uint8_t target_component);

@@ -7,6 +7,10 @@
 //    of vehicle.h) and wait for its COMMAND_ACK, retrying;
 // 5. send each setpoint at its time t_s (setpoint_messages.h); a change of mode on
 //    the way is requested the same way;
+//    the clock holds (re-sending the setpoint in force) at the take-off's first setpoint
+//    until the vehicle reports air, and at the landing's last until it reports wheel:
+//    the onboard times its lift-off and touch-down itself (control::TrajectoryFollower
+//    does the same with trajectory.json);
 // 6. stop with kLinkLost when no heartbeat came for link_timeout_s, and on an
 //    interrupt request kHold first.
 // Statistics: setpoints sent and acknowledged (echoed back by the vehicle as
@@ -14,7 +18,7 @@
 // a period after their time), send-time jitter (p50, p99, max of send time minus
 // scheduled time), TIMESYNC round trip, and the frames the vehicle's sequence numbers
 // say were lost. Tracking: each LOCAL_POSITION_NED received during the stream is
-// compared with the setpoint in force at its arrival (the last one due by then):
+// compared with the setpoint in force at its arrival (the last one sent), up to the last:
 // tracking_rms_m and tracking_max_m of |p_WB(telemetry) - p_WB(setpoint)|, and by mode
 // (as control::FlyTrajectory counts them): tracking_wheel_rms_m in the plane (x, y) over
 // wheel items while the vehicle reports wheel, tracking_air_rms_m over take-off and air
@@ -43,6 +47,8 @@ struct StreamOptions {
   double command_timeout_s = 0.5;
   int command_retries = 5;
   int timesync_exchanges = 5;
+  bool wait_for_mode_switches = true;   // hold the clock at lift-off and touch-down
+  double mode_switch_timeout_s = 30;
   double progress_period_s = 1;
 };
 
@@ -59,6 +65,7 @@ struct TelemetrySample {
   Vec3 v_WB_W{};
   Vec3 roll_pitch_yaw_ned{};  // ATTITUDE as received
   VehicleMode mode = VehicleMode::kWheel;
+  size_t setpoint_index = 0;  // the setpoint in force (last sent) when it arrived
 };
 
 struct StreamResult {
@@ -74,6 +81,7 @@ struct StreamResult {
   uint64_t frames_lost = 0;     // from the vehicle's sequence numbers
   uint64_t frames_received = 0;
   double duration_s = 0;
+  double mode_wait_s = 0;       // the clock held for lift-off and touch-down
   double tracking_rms_m = 0, tracking_max_m = 0;
   double tracking_wheel_rms_m = 0, tracking_air_rms_m = 0;
   size_t tracking_wheel_samples = 0, tracking_air_samples = 0;

@@ -1,7 +1,8 @@
 // The vehicle side of the bridge: a MAVLink endpoint in front of a vehicle backend.
 //
 // The endpoint speaks for one vehicle (system id, component id): it sends HEARTBEAT
-// (custom_mode = VehicleMode) and SYSTEM_TIME at heartbeat_rate_hz, ATTITUDE and
+// (custom_mode = VehicleMode; at once when the mode changes) and SYSTEM_TIME at
+// heartbeat_rate_hz, ATTITUDE and
 // LOCAL_POSITION_NED at telemetry_rate_hz; answers TIMESYNC; accepts
 // SET_POSITION_TARGET_LOCAL_NED (LOCAL_NED: position/velocity/yaw; BODY_NED: forward
 // speed and yaw rate on wheels) and SET_ATTITUDE_TARGET (attitude, body rates,
@@ -136,6 +137,7 @@ class VehicleEndpoint {
   double last_setpoint_s_ = 0;
   bool engaged_ = false;         // a mode command was accepted: setpoints are followed
   VehicleMode commanded_ = VehicleMode::kWheel;  // the last mode given to the backend
+  VehicleMode announced_mode_ = VehicleMode::kWheel;  // in the last HEARTBEAT
   bool streaming_ = false;       // setpoints have come since the last mode change
   Setpoint setpoint_;
   std::vector<MissionItemInt> mission_;
