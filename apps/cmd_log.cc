@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "capsule/report/time_plot.h"
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/aerial_fit.h"
 #include "capsule/sysid/flight_csv.h"
@@ -253,7 +254,48 @@ sysid::LogSeries ReadLogSeries(const std::string& path) {
   }
 }
 
-void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std::string& out_path, bool json) {
+// Measured against predicted specific force and angular acceleration, one panel an axis.
+void DrawFitPng(const sysid::AerialFitResult& fit, const std::string& log_path, const std::string& png_path) {
+  const sysid::AerialPrediction& pr = fit.prediction;
+  report::TimeFigure figure;
+  // gnuplot's enhanced text reads _ as a subscript; \_ is a plain underscore.
+  const std::size_t slash = log_path.find_last_of('/');
+  std::string name;
+  for (char c : log_path.substr(slash == std::string::npos ? 0 : slash + 1)) {
+    if (c == '_') name += '\\';
+    name += c;
+  }
+  figure.title = "capsule fit: " + name + " (" + fit.model + "), measured and predicted by the fitted model";
+  const char* axis[3] = {"x", "y", "z"};
+  auto column = [](const Eigen::MatrixXd& m, int c) {
+    std::vector<double> v(static_cast<std::size_t>(m.rows()));
+    for (Eigen::Index r = 0; r < m.rows(); ++r) v[static_cast<std::size_t>(r)] = m(r, c);
+    return v;
+  };
+  for (int c = 0; c < 3; ++c) {
+    report::Panel panel;
+    panel.y_label = std::string("f_") + axis[c] + " (m/s^2)";
+    panel.series.push_back({"measured", pr.t_s, column(pr.measured_force_mps2, c)});
+    panel.series.push_back({"predicted", pr.t_s, column(pr.predicted_force_mps2, c)});
+    figure.panels.push_back(panel);
+  }
+  for (int c = 0; c < 3; ++c) {
+    report::Panel panel;
+    panel.y_label = std::string("dw_") + axis[c] + "/dt (rad/s^2)";
+    panel.series.push_back({"measured", pr.t_s, column(pr.measured_angular_accel_rad_s2, c)});
+    panel.series.push_back({"predicted", pr.t_s, column(pr.predicted_angular_accel_rad_s2, c)});
+    figure.panels.push_back(panel);
+  }
+  figure.panel_height_px = 180;
+  try {
+    report::WriteTimeFigurePng(figure, png_path);
+  } catch (const report::PlotError& e) {
+    throw CommandError(kExitFailed, png_path + ": " + e.what());
+  }
+}
+
+void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std::string& out_path,
+         const std::string& png_path, bool json) {
   const robot::Robot prior = robot_opts.Load();
   const sysid::LogSeries log = ReadLogSeries(log_path);
   if (!json) std::cerr << "fitting " << log_path << " ...\n";
@@ -282,6 +324,7 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
     if (entries.front()->identifiable || entries.size() > 1) c << " (1 sigma)";
     comments[key] = c.str();
   }
+  if (!png_path.empty()) DrawFitPng(fit, log_path, png_path);
   if (fit.status == sysid::FitStatus::kConverged) {
     std::ofstream out(out_path);
     if (!out) throw CommandError(kExitBadInput, out_path + ": cannot write the file");
@@ -306,6 +349,8 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
                {"summary", fit.summary},
                {"log", log_path},
                {"out", fit.status == sysid::FitStatus::kConverged ? nlohmann::json(out_path) : nlohmann::json(nullptr)},
+               {"png", png_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(png_path)},
+               {"model", fit.model},
                {"air_time_s", fit.air_time_s},
                {"imu_delay_s", fit.imu_delay_s},
                {"accel_bias_mps2", fit.accel_bias_mps2},
@@ -317,6 +362,7 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
       os << std::setprecision(5) << v;
       return os.str();
     };
+    std::cout << "model: " << fit.model << " (robot file airframe)\n";
     std::cout << std::left << std::setw(32) << "parameter" << std::right << std::setw(12) << "prior" << std::setw(12)
               << "estimate" << std::setw(12) << "1-sigma" << "\n";
     for (const auto& p : fit.parameters) {
@@ -335,22 +381,29 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
               << " rad/s^2\n";
     std::cout << fit.summary << "\n";
     if (fit.status == sysid::FitStatus::kConverged) std::cout << "wrote " << out_path << "\n";
+    if (!png_path.empty()) std::cout << "wrote " << png_path << "\n";
   }
   if (fit.status != sysid::FitStatus::kConverged) throw CommandError(kExitFailed, "the fit did not converge: " + fit.summary);
 }
 
 void AddFitCommand(CLI::App& app) {
   auto* fit = app.add_subcommand(
-      "fit", "Identify the aerial parameters (thrust curve, inertia, H, drag, motor lag) from a flight log");
+      "fit",
+      "Identify the aerial parameters (thrust curve, inertia, H, drag, motor lag) from a flight log; the rotor "
+      "layout is the robot file's airframe (bi-copter or a listed multirotor)");
   auto log_path = std::make_shared<std::string>();
   auto out_path = std::make_shared<std::string>();
+  auto png_path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto robot_opts = std::make_shared<RobotOptions>();
   fit->add_option("--log", *log_path, "A .ulg file or a flight-log CSV (docs/formats.md)")->required();
+  fit->add_option("--png", *png_path, "Draw measured against predicted specific force and angular acceleration");
   robot_opts->AddTo(fit);
   fit->add_option("--out", *out_path, "Fitted robot file to write (YAML)")->required();
   fit->add_flag("--json", *json, "Print the result as one JSON object");
-  fit->callback([log_path, out_path, json, robot_opts] { Fit(*log_path, *robot_opts, *out_path, *json); });
+  fit->callback([log_path, out_path, png_path, json, robot_opts] {
+    Fit(*log_path, *robot_opts, *out_path, *png_path, *json);
+  });
 }
 
 void AddLogCommand(CLI::App& app) {

@@ -115,10 +115,23 @@ TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
     std::ofstream f(prior);
     f << capsule::robot::EmitRobotYaml(capsule::robot::LoadRobot(""));
   }
-  const RunResult r = Capsule("fit --log " + csv + " --robot " + prior + " --out " + out + " --json");
+  const std::string png = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_test.png";
+  std::remove(png.c_str());
+  const RunResult r =
+      Capsule("fit --log " + csv + " --robot " + prior + " --out " + out + " --png " + png + " --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["status"], "converged");
+  EXPECT_EQ(j["model"], "bi-copter");
+  EXPECT_EQ(j["png"], png);
+  {
+    // A PNG: the signature's bytes 1-3 are "PNG".
+    std::ifstream f(png, std::ios::binary);
+    char magic[4] = {};
+    f.read(magic, 4);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  }
+  std::remove(png.c_str());
   bool found = false;
   for (const auto& p : j["parameters"]) {
     EXPECT_TRUE(p.contains("name") && p.contains("prior") && p.contains("estimate") && p.contains("sigma") &&
@@ -140,6 +153,32 @@ TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
   std::remove(csv.c_str());
   std::remove(out.c_str());
   std::remove(prior.c_str());
+}
+
+// The real F450 log with the shipped quadrotor file: the multirotor model runs, reports
+// what the log does not identify, and writes a robot file `capsule robot check` accepts.
+TEST(CapsuleFit, FitsTheRealF450LogWithTheQuadrotorFile) {
+  const char* dir = std::getenv("CAPSULE_SHARED_DATA");
+  if (dir == nullptr) GTEST_SKIP() << "CAPSULE_SHARED_DATA unset";
+  const std::string log = std::string(dir) + "/logs/px4_f450_hops.ulg";
+  if (!std::ifstream(log)) GTEST_SKIP() << log << " missing";
+  const std::string quad = std::string(CAPSULE_SOURCE_DIR) + "/robot/examples/quad_f450.yaml";
+  const std::string out = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_f450.yaml";
+  const RunResult r = Capsule("fit --log " + log + " --robot " + quad + " --out " + out + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["model"], "multirotor (4 rotors)");
+  EXPECT_EQ(j["parameters"].size(), 10u);
+  for (const auto& p : j["parameters"]) {
+    if (p["identifiable"].get<bool>()) {
+      EXPECT_TRUE(p["sigma"].is_number() && p["sigma"].get<double>() > 0) << p.dump();
+    } else {
+      EXPECT_TRUE(p["estimate"].is_null() && p["sigma"].is_null()) << p.dump();
+    }
+  }
+  EXPECT_EQ(Capsule("robot check --json --robot " + out).code, 0);
+  EXPECT_EQ(capsule::robot::LoadRobot(out).airframe.rotors.size(), 4u);
+  std::remove(out.c_str());
 }
 
 TEST(CapsuleFit, AQuadrotorLogIsBadInputForTheBicopterModel) {
