@@ -5,13 +5,17 @@
 //  2. setpoint send-time jitter (|send time - scheduled time|) at 50 and 100 Hz, streaming
 //     to a vehicle endpoint on UDP loopback;
 //  3. the setpoint rate reached over a 57600-baud pseudo-terminal (writes paced at
-//     10 bits a byte, as a pty has no baud rate of its own) against what 57600 baud allows.
-//   bridge_bench [--quick]
+//     10 bits a byte, as a pty has no baud rate of its own) against what 57600 baud allows,
+//     each setpoint as the streamer sends it (wheel: position target + body velocity;
+//     air: position target + attitude target).
+//   bridge_bench [--quick] [--summary FILE]   (--summary appends the headline rows,
+//   area<TAB>quantity<TAB>value<TAB>unit<TAB>target, for bench/run's combined table)
 #include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -143,7 +147,26 @@ fb::StreamResult StreamOnLoopback(double rate_hz, double duration_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  bool quick = false;
+  std::string summary_path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") {
+      quick = true;
+    } else if (a == "--summary" && i + 1 < argc) {
+      summary_path = argv[++i];
+    } else {
+      std::fprintf(stderr, "bridge_bench: unknown argument '%s' (usage: bridge_bench [--quick] [--summary FILE])\n", a.c_str());
+      return 2;
+    }
+  }
+  std::vector<std::string> rows;
+  auto row = [&](const std::string& quantity, double value, const char* format, const std::string& unit,
+                 const std::string& target) {
+    char v[64];
+    std::snprintf(v, sizeof(v), format, value);
+    rows.push_back("bridge\t" + quantity + "\t" + v + "\t" + unit + "\t" + target);
+  };
   const double t = quick ? 0.5 : 2.0;
   std::printf("firmware_bridge benchmarks (%s)\n\n", quick ? "quick" : "full");
 
@@ -151,11 +174,15 @@ int main(int argc, char** argv) {
   std::printf("| codec | unsigned | signed (SHA-256) |\n|---|---|---|\n");
   const double u = CodecThroughput(false, t), s = CodecThroughput(true, t);
   std::printf("| capsule firmware_bridge | %.0f | %.0f |\n", u, s);
+  row("codec encode+decode, 18 messages, unsigned", u, "%.0f", "frames/s", "-");
+  row("codec encode+decode, 18 messages, signed", s, "%.0f", "frames/s", "-");
   double node_fps = 0;
   const std::string why = NodeThroughput(t, &node_fps);
   if (why.empty()) {
     std::printf("| node-mavlink 2.3.0 | %.0f | - |\n", node_fps);
     std::printf("capsule / node-mavlink (unsigned): %.1f x (target: at least 20 x)\n\n", u / node_fps);
+    row("node-mavlink 2.3.0 encode+decode, same messages", node_fps, "%.0f", "frames/s", "-");
+    row("codec speed, capsule / node-mavlink", u / node_fps, "%.1f", "x", ">= 20");
   } else {
     std::printf("| node-mavlink 2.3.0 | %s | - |\n\n", why.c_str());
   }
@@ -167,6 +194,10 @@ int main(int argc, char** argv) {
     const fb::StreamResult r = StreamOnLoopback(rate, quick ? 1.0 : 5.0);
     std::printf("| %.0f | %zu | %zu | %zu | %.3f | %.3f | %.3f |\n", rate, r.sent, r.acknowledged,
                 r.late, r.jitter_p50_s * 1e3, r.jitter_p99_s * 1e3, r.jitter_max_s * 1e3);
+    const std::string at = "setpoint jitter at " + std::to_string(static_cast<int>(rate)) + " Hz (UDP loopback), ";
+    row(at + "p50", r.jitter_p50_s * 1e3, "%.3f", "ms", "-");
+    row(at + "p99", r.jitter_p99_s * 1e3, "%.3f", "ms", "-");
+    row(at + "max", r.jitter_max_s * 1e3, "%.3f", "ms", "-");
   }
 
   std::printf("\n3. setpoints over a 57600-baud pseudo-terminal (8N1: 5760 bytes/s), back to back for %.0f s\n",
@@ -197,7 +228,12 @@ int main(int argc, char** argv) {
         const size_t n = pty.master().Receive(buf, sizeof(buf), 0.05);
         parser.Push(buf, n);
         while (parser.Next(&f)) {
-          if (f.message_id != fb::SetPositionTargetLocalNed::kId) continue;
+          // The last message of each setpoint: the attitude target (air), the body velocity (wheel).
+          if (air ? f.message_id != fb::SetAttitudeTarget::kId
+                  : !(fb::Decode<fb::SetPositionTargetLocalNed>(f) &&
+                      fb::Decode<fb::SetPositionTargetLocalNed>(f)->coordinate_frame == fb::mav::kFrameBodyNed)) {
+            continue;
+          }
           last_s = fb::MonotonicSeconds();
           if (received++ == 0) first_s = last_s;
         }
@@ -208,7 +244,8 @@ int main(int argc, char** argv) {
     uint64_t sent = 0, bytes = 0;
     uint8_t buf[2 * fb::kMaxFrameLength];
     while (fb::MonotonicSeconds() - start < duration) {
-      size_t n = enc.Encode(fb::PositionTargetFor(sp, static_cast<uint32_t>(sent), 1, 1), buf);
+      size_t n = air ? 0 : enc.Encode(fb::WheelPositionTargetFor(sp, static_cast<uint32_t>(sent), 1, 1), buf);
+      n += enc.Encode(fb::PositionTargetFor(sp, static_cast<uint32_t>(sent), 1, 1), buf + n);
       if (air) n += enc.Encode(fb::AttitudeTargetFor(sp, 54, static_cast<uint32_t>(sent), 1, 1), buf + n);
       serial->Send(buf, n);
       bytes += n;
@@ -218,11 +255,22 @@ int main(int argc, char** argv) {
     done = true;
     rx.join();
     const double per = static_cast<double>(bytes) / static_cast<double>(sent);
+    const double reached = static_cast<double>(received.load() - 1) / (last_s - first_s);
     std::printf("| %s | %.0f | %.1f | %.1f | %llu of %llu |\n",
-                air ? "air (position + attitude)" : "wheel (body velocity)", per, 5760.0 / per,
-                static_cast<double>(received.load() - 1) / (last_s - first_s),
-                static_cast<unsigned long long>(received.load()),
+                air ? "air (position + attitude)" : "wheel (position + body velocity)", per, 5760.0 / per,
+                reached, static_cast<unsigned long long>(received.load()),
                 static_cast<unsigned long long>(sent));
+    char allowed[64];
+    std::snprintf(allowed, sizeof(allowed), "%.1f (57600 baud allows)", 5760.0 / per);
+    row(std::string(air ? "air" : "wheel") + " setpoints over a 57600-baud pty", reached, "%.1f", "Hz", allowed);
+  }
+  if (!summary_path.empty()) {
+    std::ofstream out(summary_path, std::ios::app);
+    if (!out) {
+      std::fprintf(stderr, "bridge_bench: --summary: cannot append to '%s'\n", summary_path.c_str());
+      return 2;
+    }
+    for (const std::string& r : rows) out << r << "\n";
   }
   return 0;
 }
