@@ -18,8 +18,10 @@ struct PlanOptions {
   std::string map;
   std::string start, goal;
   std::vector<std::string> quiet;
-  std::string planner = "lattice";
+  std::string planner = planner::kDefaultSamplingPlanner;
   double time_limit_s = 0;
+  std::uint32_t seed = 1;
+  std::uint64_t iterations = 0;
   int air_stride = 0;
   std::string out;
   std::string png;
@@ -58,14 +60,24 @@ void AddPlanCommand(CLI::App& app) {
   cmd->add_option("--start", opts->start, "X,Y (on the highest traversable surface) or X,Y,Z [m, map frame]")->required();
   cmd->add_option("--goal", opts->goal, "X,Y or X,Y,Z [m, map frame]")->required();
   cmd->add_option("--quiet", opts->quiet, "X,Y,Z,LIMIT_DB: an observer where the sound level must stay below the limit (repeatable)");
-  cmd->add_option("--planner", opts->planner, "lattice (the exact reference)");
-  auto* tl = cmd->add_option("--time-limit", opts->time_limit_s, "Stop planning after this many seconds");
+  std::string names;
+  for (const auto& n : planner::SamplingPlannerNames()) names += ", " + n;
+  cmd->add_option("--planner", opts->planner,
+                  "lattice (the exact reference) or an OMPL planner" + names + " (default " +
+                      planner::kDefaultSamplingPlanner + ")");
+  auto* tl = cmd->add_option("--time-limit", opts->time_limit_s,
+                             "Stop planning after this many seconds (OMPL default: " +
+                                 std::to_string(planner::SamplingOptions{}.time_limit_s).substr(0, 3) +
+                                 " s; lattice: none)");
+  cmd->add_option("--seed", opts->seed, "OMPL planners: random seed (reproducible with --iterations)");
+  auto* it = cmd->add_option("--iterations", opts->iterations,
+                             "OMPL planners: stop after this many planner iterations (deterministic with --seed)");
   auto* st = cmd->add_option("--air-stride", opts->air_stride, "Lattice air spacing in voxels (default: about 0.2 m)");
   cmd->add_option("--out", opts->out, "Write the plan as JSON (plan.json schema: docs/planner.md)");
   cmd->add_option("--png", opts->png, "Draw the plan over the map, with a side view, as a PNG");
   cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
   opts->robot.AddTo(cmd);
-  cmd->callback([opts, tl, st] {
+  cmd->callback([opts, tl, st, it] {
     const robot::Robot robot = opts->robot.Load();
     planner::MissionRequest req;
     req.start = ParseNumbers(opts->start, "--start");
@@ -79,6 +91,13 @@ void AddPlanCommand(CLI::App& app) {
     if (tl->count() > 0) {
       if (!(opts->time_limit_s > 0)) throw CommandError(kExitBadInput, "--time-limit must be > 0");
       req.time_limit_s = opts->time_limit_s;
+    }
+    req.sampling.seed = opts->seed;
+    if (it->count() > 0) {
+      if (opts->iterations < 1) throw CommandError(kExitBadInput, "--iterations must be >= 1");
+      req.sampling.iterations = opts->iterations;
+      // An iteration budget without an explicit time limit: let the budget decide.
+      if (tl->count() == 0) req.time_limit_s = 1e9;
     }
     const maps::LoadedMap map = [&] {
       try {
@@ -105,6 +124,10 @@ void AddPlanCommand(CLI::App& app) {
     auto progress = [t0](const planner::SearchProgress& p) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::cerr << "planning: " << s << " s, " << p.expanded << " nodes expanded, cost >= " << p.lower_bound << " J\n";
+    };
+    req.sampling.progress = [](const planner::SamplingProgress& p) {
+      std::cerr << "planning: " << p.time_s << " s, " << p.iterations << " iterations, best cost "
+                << (std::isfinite(p.best_cost) ? std::to_string(p.best_cost) + " J" : std::string("none yet")) << "\n";
     };
     planner::MissionResult r;
     try {
@@ -144,6 +167,11 @@ void AddPlanCommand(CLI::App& app) {
                           {"segments", segs},
                           {"expanded_nodes", r.search.expanded},
                           {"search_memory_bytes", r.search.memory_bytes}};
+      if (r.sampling) {
+        j["iterations"] = r.sampling->iterations;
+        j["search_cost_j"] = r.sampling->cost;
+        if (r.sampling->first_solution_s) j["first_solution_s"] = *r.sampling->first_solution_s;
+      }
       if (r.pure_flight_total) j["pure_flight"] = Cost(*r.pure_flight_total);
       if (r.plan.status != planner::PlanStatus::kSolved) j["tried"] = r.tried;
       PrintJson(j);

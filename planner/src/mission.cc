@@ -172,8 +172,10 @@ std::string MissionResult::Summary() const {
 
 MissionResult MissionPlanner::Run(const MissionRequest& request,
                                   const std::function<void(const SearchProgress&)>& progress) const {
-  if (request.planner != "lattice") {
-    throw MissionInputError("unknown planner '" + request.planner + "' (known: lattice)");
+  if (request.planner != "lattice" && !IsSamplingPlanner(request.planner)) {
+    std::string known;
+    for (const auto& n : SamplingPlannerNames()) known += ", " + n;
+    throw MissionInputError("unknown planner '" + request.planner + "' (known: lattice" + known + ")");
   }
   const auto t0 = std::chrono::steady_clock::now();
   const Lattice lattice(ground_, field_, model_, request.quiet, request.lattice);
@@ -189,6 +191,10 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
       }
     }
   }
+  if (request.planner != "lattice") return RunSampling(request, start, goal);
+  HybridOptions world_options;
+  world_options.max_rise_m = request.lattice.max_rise_m;
+  const HybridWorld world(ground_, field_, model_, request.quiet, world_options);
   SearchOptions so;
   so.progress = progress;
   std::optional<std::chrono::steady_clock::time_point> deadline;
@@ -201,9 +207,7 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
   MissionResult result;
   result.search = ShortestPath(lattice, start.node, goal.node, true, so);
   result.plan = PlanFromPath(lattice, model_, result.search);
-  if (request.shorten && result.plan.status == PlanStatus::kSolved) {
-    ShortenFlights(field_, lattice, model_, request.quiet, &result.plan);
-  }
+  if (request.shorten && result.plan.status == PlanStatus::kSolved) ShortenPlan(world, &result.plan);
   result.plan.planner = request.planner;
   result.plan.map = map_name_;
   result.plan.start_W = start.p_W;
@@ -234,11 +238,164 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
     const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, fo);
     if (r.status == SearchStatus::kSolved) {
       Plan p = PlanFromPath(air_only, model_, r);
-      if (request.shorten) ShortenFlights(field_, air_only, model_, request.quiet, &p);
+      if (request.shorten) ShortenPlan(world, &p);
       result.pure_flight_objective = p.objective;
       result.pure_flight_total = p.total;
       // Shortcutting can make the pure flight cheaper than the shortened hybrid optimum;
       // it is a valid hybrid plan too, so keep the cheaper of the two.
+      if (result.plan.status == PlanStatus::kSolved && p.objective < result.plan.objective) {
+        const double t = result.plan.planning_time_s;
+        p.planner = result.plan.planner;
+        p.map = result.plan.map;
+        p.start_W = result.plan.start_W;
+        p.goal_W = result.plan.goal_W;
+        result.plan = std::move(p);
+        result.plan.planning_time_s = t;
+      }
+    }
+  }
+  return result;
+}
+
+namespace {
+
+// Shortens one wheel segment in place (see ShortenPlan).
+void ShortenWheel(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoints) {
+  const CostModel& model = world.model();
+  const auto& w = *waypoints;
+  if (w.size() < 3) return;
+  std::vector<HybridState> st;
+  for (const auto& p : w) st.push_back({p, Mode::kWheel});
+  for (const auto& s : st) {
+    if (!world.Valid(s)) return;
+  }
+  std::vector<Eigen::Vector3d> out{w.front()};
+  std::vector<MotionPiece> best, trial;
+  std::size_t i = 0;
+  while (i + 1 < w.size()) {
+    std::size_t next = i + 1;
+    best.clear();
+    double old_j = model.Objective(model.Piece(Mode::kWheel, w[i], w[i + 1]));
+    for (std::size_t j = i + 2; j < w.size(); ++j) {
+      old_j += model.Objective(model.Piece(Mode::kWheel, w[j - 1], w[j]));
+      trial.clear();
+      if (!world.Motion(st[i], st[j], &trial)) break;
+      if (model.Objective(model.Segment(Mode::kWheel, trial.front().waypoints)) > old_j) break;
+      next = j;
+      best = trial;
+    }
+    if (best.empty()) {
+      out.push_back(w[next]);
+    } else {
+      const auto& m = best.front().waypoints;
+      out.insert(out.end(), m.begin() + 1, m.end());
+    }
+    i = next;
+  }
+  *waypoints = std::move(out);
+}
+
+void ShortenAir(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoints) {
+  const CostModel& model = world.model();
+  const auto& w = *waypoints;
+  if (w.size() < 3) return;
+  std::vector<Eigen::Vector3d> out{w.front()};
+  std::size_t i = 0;
+  while (i + 1 < w.size()) {
+    std::size_t next = i + 1;
+    for (std::size_t j = w.size() - 1; j > i + 1; --j) {
+      const std::vector<Eigen::Vector3d> old(w.begin() + i, w.begin() + j + 1);
+      if (model.Objective(model.Piece(Mode::kAir, w[i], w[j])) > model.Objective(model.Segment(Mode::kAir, old))) {
+        continue;
+      }
+      if (!world.FlightFree(w[i], w[j])) continue;
+      next = j;
+      break;
+    }
+    out.push_back(w[next]);
+    i = next;
+  }
+  *waypoints = std::move(out);
+}
+
+}  // namespace
+
+void ShortenPlan(const HybridWorld& world, Plan* plan) {
+  if (plan->status != PlanStatus::kSolved) return;
+  for (auto& seg : plan->segments) {
+    if (seg.mode == Mode::kWheel) ShortenWheel(world, &seg.waypoints);
+    if (seg.mode == Mode::kAir) ShortenAir(world, &seg.waypoints);
+  }
+  PriceSegments(world.model(), plan);
+}
+
+Plan PlanFromPieces(const CostModel& model, const std::vector<MotionPiece>& pieces) {
+  Plan plan;
+  plan.status = PlanStatus::kSolved;
+  for (const auto& p : pieces) plan.segments.push_back({p.mode, SegmentCost{}, p.waypoints});
+  if (!plan.segments.empty()) {
+    plan.start_W = plan.segments.front().waypoints.front();
+    plan.goal_W = plan.segments.back().waypoints.back();
+  }
+  PriceSegments(model, &plan);
+  return plan;
+}
+
+MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const Endpoint& start,
+                                          const Endpoint& goal) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  HybridOptions ho;
+  ho.max_rise_m = request.lattice.max_rise_m;
+  const HybridWorld world(ground_, field_, model_, request.quiet, ho);
+  const HybridState s{start.p_W, start.mode};
+  const HybridState g{goal.p_W, goal.mode};
+  for (const auto* e : {&s, &g}) {
+    if (!world.Valid(*e)) {
+      std::ostringstream os;
+      os << (e == &s ? "start" : "goal") << " (" << e->p_W.transpose() << ") is not a valid "
+         << (e->mode == Mode::kWheel ? "rolling" : "flying") << " state (flight needs clearance "
+         << world.robot_radius_m() + world.margin_m() << " m)";
+      throw MissionInputError(os.str());
+    }
+  }
+  SamplingOptions so = request.sampling;
+  so.planner = request.planner;
+  if (request.time_limit_s) so.time_limit_s = *request.time_limit_s;
+  MissionResult result;
+  result.sampling = PlanSampling(world, s, g, so);
+  const SamplingResult& sr = *result.sampling;
+  std::vector<MotionPiece> pieces;
+  if (sr.status == SamplingStatus::kSolved && PathPieces(world, sr.states, &pieces)) {
+    result.plan = PlanFromPieces(model_, pieces);
+    if (request.shorten) ShortenPlan(world, &result.plan);
+  } else {
+    std::ostringstream os;
+    os << "the OMPL planner " << request.planner << " found no path: " << sr.message << " (rolling on traversable "
+       << "surfaces; flying with clearance >= " << world.robot_radius_m() + world.margin_m()
+       << " m; take-off/landing rises <= " << ho.max_rise_m << " m";
+    if (!request.quiet.empty()) os << "; " << request.quiet.size() << " quiet zone(s)";
+    os << ")";
+    result.tried = os.str();
+  }
+  result.plan.planner = request.planner;
+  result.plan.map = map_name_;
+  result.plan.start_W = start.p_W;
+  result.plan.goal_W = goal.p_W;
+  result.plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (request.compare_pure_flight) {
+    HybridOptions fo = ho;
+    fo.roll = false;
+    fo.takeoff_only = {start.p_W, goal.p_W};
+    const HybridWorld air(ground_, field_, model_, request.quiet, fo);
+    SamplingOptions po = so;
+    po.progress = {};
+    const SamplingResult fr = PlanSampling(air, s, g, po);
+    std::vector<MotionPiece> fp;
+    if (fr.status == SamplingStatus::kSolved && PathPieces(air, fr.states, &fp)) {
+      Plan p = PlanFromPieces(model_, fp);
+      if (request.shorten) ShortenPlan(air, &p);
+      result.pure_flight_objective = p.objective;
+      result.pure_flight_total = p.total;
       if (result.plan.status == PlanStatus::kSolved && p.objective < result.plan.objective) {
         const double t = result.plan.planning_time_s;
         p.planner = result.plan.planner;

@@ -2,6 +2,7 @@ capsule_add_gtest(planner_cost_test SOURCES cost_model_test.cc DEPS capsule::pla
 capsule_add_gtest(planner_plan_file_test SOURCES plan_file_test.cc DEPS capsule::planner capsule::robot LABELS planner)
 capsule_add_gtest(planner_lattice_test SOURCES lattice_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
+capsule_add_gtest(planner_hybrid_world_test SOURCES hybrid_world_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 
 # The command line on the shipped maps (apps/cmd_plan.cc): exit codes 0, 2 and 3.
 if(CAPSULE_BUILD_TESTS AND TARGET capsule)
@@ -23,7 +24,7 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
   set_tests_properties(planner_cli_bad_flag PROPERTIES LABELS planner
     PASS_REGULAR_EXPRESSION "--start '1,x': 'x' is not a number")
   add_test(NAME planner_cli_time_limit COMMAND capsule plan --map ${scen}/hills_50.bt --start 5,5 --goal 45,45
-    --time-limit 0.2)
+    --planner lattice --time-limit 0.2)
   set_tests_properties(planner_cli_time_limit PROPERTIES LABELS planner
     PASS_REGULAR_EXPRESSION "hit the time limit")
   add_test(NAME planner_cli_png COMMAND capsule plan --map ${scen}/wall.bt --start 5,2 --goal 25,2

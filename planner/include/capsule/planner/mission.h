@@ -1,6 +1,7 @@
 // A mission: a map, a robot, a start and a goal in, a Plan (plan.h) out. Resolves the
-// endpoints, builds the map models once, runs the chosen planner and prices the
-// result with the cost model.
+// endpoints, builds the map models once, runs the chosen planner (the exact lattice,
+// or an OMPL planner over the hybrid world), shortens the path (ShortenPlan) and
+// prices the result with the cost model.
 //
 // Endpoints (map frame W, metres):
 //   (x, y)     on the highest traversable surface of the column holding (x, y);
@@ -26,8 +27,10 @@
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/voxel_grid.h"
 #include "capsule/planner/cost_model.h"
+#include "capsule/planner/hybrid_world.h"
 #include "capsule/planner/lattice.h"
 #include "capsule/planner/plan.h"
+#include "capsule/planner/sampling_planner.h"
 #include "capsule/robot/robot.h"
 
 namespace capsule::planner {
@@ -43,19 +46,25 @@ struct MissionRequest {
   std::vector<double> start;   // 2 or 3 coordinates [m]
   std::vector<double> goal;    // 2 or 3 coordinates [m]
   std::vector<QuietZone> quiet;
+  // "lattice" or one of SamplingPlannerNames() (an OMPL planner).
   std::string planner = "lattice";
-  std::optional<double> time_limit_s;   // unlimited when empty
+  // Lattice: unlimited when empty. OMPL: sampling.time_limit_s when empty.
+  std::optional<double> time_limit_s;
   LatticeOptions lattice;
+  // OMPL planners: seed, iteration budget, sampling mix, progress (planner and time
+  // limit come from the fields above).
+  SamplingOptions sampling;
   // Also plan a pure flight: take off at the start, fly, land at the goal (rolling only
   // within 1.5 air spacings of them, to reach the air sub-lattice).
   bool compare_pure_flight = true;
-  // Shortcut flight waypoints (ShortenFlights) after the lattice search.
+  // Shorten wheel and flight segments (ShortenPlan) after the search.
   bool shorten = true;
 };
 
 struct MissionResult {
   Plan plan;                       // status solved or no_path
-  SearchResult search;
+  SearchResult search;                      // the lattice search (lattice planner)
+  std::optional<SamplingResult> sampling;   // the OMPL search (OMPL planners)
   std::string tried;               // what was tried (for a no_path outcome)
   std::optional<double> pure_flight_objective;  // J of the best pure flight, when one exists
   std::optional<SegmentCost> pure_flight_total;
@@ -85,6 +94,8 @@ class MissionPlanner {
                     const std::function<void(const SearchProgress&)>& progress = {}) const;
 
  private:
+  MissionResult RunSampling(const MissionRequest& request, const Endpoint& start, const Endpoint& goal) const;
+
   const maps::VoxelGrid& grid_;
   maps::GroundModel ground_;
   maps::DistanceField field_;
@@ -103,5 +114,21 @@ Plan PlanFromPath(const Lattice& lattice, const CostModel& model, const SearchRe
 // Take-off and landing points (the ends of each air segment) stay.
 void ShortenFlights(const maps::DistanceField& field, const Lattice& lattice, const CostModel& model,
                     const std::vector<QuietZone>& quiet, Plan* plan);
+
+// Shortens every wheel and air segment of a plan in the hybrid world (hybrid_world.h):
+//   wheel  from waypoint i, extend j = i + 2, i + 3, ... while the straight rolling
+//          motion w_i -> w_j (following the surface, joined columns, quiet zones) is
+//          valid and costs no more than the waypoints it replaces; replace them by the
+//          motion's waypoints of the last j that passed;
+//   air    from waypoint i, the farthest j whose straight flight keeps clearance R and
+//          the quiet zones (HybridWorld::FlightFree) and costs no more.
+// Segment ends (take-off and landing points, start and goal) stay. Every replacement
+// is valid and costs no more than what it replaces, so the plan's objective never
+// rises; then reprices. Waypoints that are not valid states of the world (a lattice
+// wheel waypoint always is) are left as they are.
+void ShortenPlan(const HybridWorld& world, Plan* plan);
+
+// A Plan from the motion pieces of a path (PathPieces), priced.
+Plan PlanFromPieces(const CostModel& model, const std::vector<MotionPiece>& pieces);
 
 }  // namespace capsule::planner

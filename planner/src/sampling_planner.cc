@@ -1,0 +1,420 @@
+#include "capsule/planner/sampling_planner.h"
+
+#include <ompl/base/OptimizationObjective.h>
+#include <ompl/base/Planner.h>
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateSampler.h>
+#include <ompl/base/spaces/DiscreteStateSpace.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/planners/informedtrees/ABITstar.h>
+#include <ompl/geometric/planners/informedtrees/BITstar.h>
+#include <ompl/geometric/planners/prm/LazyPRMstar.h>
+#include <ompl/geometric/planners/prm/PRMstar.h>
+#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
+#include <ompl/geometric/planners/rrt/RRTsharp.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/geometric/planners/rrt/SORRTstar.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+
+namespace capsule::planner {
+
+const char* const kDefaultSamplingPlanner = "bitstar";
+
+namespace {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+HybridState ToHybrid(const ob::State* s) {
+  const auto* c = s->as<ob::CompoundState>();
+  const auto* p = c->as<ob::RealVectorStateSpace::StateType>(0);
+  const auto* m = c->as<ob::DiscreteStateSpace::StateType>(1);
+  return {Eigen::Vector3d(p->values[0], p->values[1], p->values[2]), m->value == 0 ? Mode::kWheel : Mode::kAir};
+}
+
+void FromHybrid(const HybridState& h, ob::State* s) {
+  auto* c = s->as<ob::CompoundState>();
+  auto* p = c->as<ob::RealVectorStateSpace::StateType>(0);
+  for (int a = 0; a < 3; ++a) p->values[a] = h.p_W[a];
+  c->as<ob::DiscreteStateSpace::StateType>(1)->value = h.mode == Mode::kWheel ? 0 : 1;
+}
+
+class HybridSampler : public ob::StateSampler {
+ public:
+  HybridSampler(const ob::StateSpace* space, const HybridWorld& world, double air_fraction, std::uint32_t seed)
+      : ob::StateSampler(space), world_(world), air_fraction_(air_fraction) {
+    rng_.setLocalSeed(seed);
+    if (world.traversable().empty() || !world.options().roll) air_fraction_ = 1;
+    if (!world.options().fly) air_fraction_ = 0;
+  }
+
+  void sampleUniform(ob::State* state) override {
+    if (rng_.uniform01() < air_fraction_) {
+      const Eigen::Vector3d& lo = world_.lower_m();
+      const Eigen::Vector3d& hi = world_.upper_m();
+      FromHybrid({Eigen::Vector3d(rng_.uniformReal(lo.x(), hi.x()), rng_.uniformReal(lo.y(), hi.y()),
+                                  rng_.uniformReal(lo.z(), hi.z())),
+                  Mode::kAir},
+                 state);
+      return;
+    }
+    const auto& t = world_.traversable();
+    const maps::SurfaceId id = t[rng_.uniformInt(0, static_cast<int>(t.size()) - 1)];
+    const auto col = world_.ground().ColumnOf(id);
+    const double h = world_.ground().resolution_m() / 2;
+    const double x = world_.ground().ColumnX(col[0]) + rng_.uniformReal(-h, h);
+    const double y = world_.ground().ColumnY(col[1]) + rng_.uniformReal(-h, h);
+    FromHybrid(world_.WheelState(id, x, y), state);
+  }
+
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    const HybridState n = ToHybrid(near);
+    Eigen::Vector3d d(rng_.uniformReal(-distance, distance), rng_.uniformReal(-distance, distance),
+                      rng_.uniformReal(-distance, distance));
+    Place(n, d, state);
+  }
+
+  void sampleGaussian(ob::State* state, const ob::State* mean, double std_dev) override {
+    const HybridState n = ToHybrid(mean);
+    Eigen::Vector3d d(rng_.gaussian(0, std_dev), rng_.gaussian(0, std_dev), rng_.gaussian(0, std_dev));
+    Place(n, d, state);
+  }
+
+ private:
+  // The state displaced by d from n, in n's mode (a wheel state on the surface of the
+  // new column nearest in height to n).
+  void Place(const HybridState& n, const Eigen::Vector3d& d, ob::State* state) {
+    if (n.mode == Mode::kAir) {
+      FromHybrid({n.p_W + d, Mode::kAir}, state);
+      return;
+    }
+    const double x = n.p_W.x() + d.x(), y = n.p_W.y() + d.y();
+    std::optional<maps::SurfaceId> best;
+    double best_dz = kInf;
+    for (const maps::SurfaceId id : world_.ground().SurfacesAt(x, y)) {
+      const maps::Surface& s = world_.ground().surface(id);
+      const double dz = std::abs(s.height_m + world_.model().wheel_radius_m() - n.p_W.z());
+      if (s.cell_class == maps::CellClass::kTraversable && dz < best_dz) {
+        best_dz = dz;
+        best = id;
+      }
+    }
+    FromHybrid(best ? world_.WheelState(*best, x, y) : n, state);
+  }
+
+  const HybridWorld& world_;
+  double air_fraction_;
+};
+
+class HybridSpace : public ob::CompoundStateSpace {
+ public:
+  HybridSpace(const HybridWorld& world, double air_fraction, std::uint32_t seed)
+      : world_(world), air_fraction_(air_fraction), seed_(seed) {
+    setName("CapsuleHybrid");
+    auto xyz = std::make_shared<ob::RealVectorStateSpace>(3);
+    ob::RealVectorBounds bounds(3);
+    for (int a = 0; a < 3; ++a) {
+      bounds.setLow(a, world.lower_m()[a]);
+      bounds.setHigh(a, world.upper_m()[a]);
+    }
+    xyz->setBounds(bounds);
+    addSubspace(xyz, 1.0);
+    addSubspace(std::make_shared<ob::DiscreteStateSpace>(0, 1), 1.0);
+    lock();
+  }
+
+  void interpolate(const ob::State* from, const ob::State* to, double t, ob::State* state) const override {
+    FromHybrid(world_.Interpolate(ToHybrid(from), ToHybrid(to), t), state);
+  }
+  bool hasSymmetricInterpolate() const override { return false; }
+
+  ob::StateSamplerPtr allocDefaultStateSampler() const override {
+    return std::make_shared<HybridSampler>(this, world_, air_fraction_, seed_ + samplers_++);
+  }
+
+ private:
+  const HybridWorld& world_;
+  double air_fraction_;
+  std::uint32_t seed_;
+  mutable std::uint32_t samplers_ = 0;
+};
+
+class HybridValidity : public ob::StateValidityChecker {
+ public:
+  HybridValidity(const ob::SpaceInformationPtr& si, const HybridWorld& world)
+      : ob::StateValidityChecker(si), world_(world) {}
+  bool isValid(const ob::State* s) const override { return world_.Valid(ToHybrid(s)); }
+
+ private:
+  const HybridWorld& world_;
+};
+
+class HybridMotions : public ob::MotionValidator {
+ public:
+  HybridMotions(const ob::SpaceInformationPtr& si, const HybridWorld& world) : ob::MotionValidator(si), world_(world) {}
+
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    const bool ok = world_.Motion(ToHybrid(s1), ToHybrid(s2));
+    (ok ? valid_ : invalid_)++;
+    return ok;
+  }
+  // No partial motions: the last valid state is the start.
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    const bool ok = checkMotion(s1, s2);
+    if (!ok) {
+      if (last_valid.first) si_->copyState(last_valid.first, s1);
+      last_valid.second = 0;
+    }
+    return ok;
+  }
+
+ private:
+  const HybridWorld& world_;
+};
+
+class EnergyObjective : public ob::OptimizationObjective {
+ public:
+  EnergyObjective(const ob::SpaceInformationPtr& si, const HybridWorld& world, const HybridState& goal)
+      : ob::OptimizationObjective(si), world_(world), goal_(goal) {
+    description_ = "capsule energy (cost model)";
+    setCostToGoHeuristic(
+        [this](const ob::State* s, const ob::Goal*) { return ob::Cost(world_.LowerBound(ToHybrid(s), goal_)); });
+  }
+  ob::Cost stateCost(const ob::State*) const override { return identityCost(); }
+  ob::Cost motionCost(const ob::State* s1, const ob::State* s2) const override {
+    return ob::Cost(world_.MotionCost(ToHybrid(s1), ToHybrid(s2)));
+  }
+  ob::Cost motionCostHeuristic(const ob::State* s1, const ob::State* s2) const override {
+    return ob::Cost(world_.LowerBound(ToHybrid(s1), ToHybrid(s2)));
+  }
+  bool isSymmetric() const override { return false; }
+
+ private:
+  const HybridWorld& world_;
+  HybridState goal_;
+};
+
+ob::PlannerPtr MakePlanner(const std::string& name, const ob::SpaceInformationPtr& si, double range_m) {
+  if (name == "rrtstar" || name == "informed_rrtstar" || name == "sorrtstar") {
+    std::shared_ptr<og::RRTstar> p;
+    if (name == "rrtstar") p = std::make_shared<og::RRTstar>(si);
+    if (name == "informed_rrtstar") p = std::make_shared<og::InformedRRTstar>(si);
+    if (name == "sorrtstar") p = std::make_shared<og::SORRTstar>(si);
+    if (range_m > 0) p->setRange(range_m);
+    return p;
+  }
+  if (name == "rrtsharp") {
+    auto p = std::make_shared<og::RRTsharp>(si);
+    if (range_m > 0) p->setRange(range_m);
+    return p;
+  }
+  // OMPL reserves the names BITstar/ABITstar for the r-disc variants; these are k-nearest.
+  if (name == "bitstar") return std::make_shared<og::BITstar>(si, "kBITstar");
+  if (name == "abitstar") return std::make_shared<og::ABITstar>(si, "kABITstar");
+  if (name == "prmstar") return std::make_shared<og::PRMstar>(si);
+  if (name == "lazyprmstar") return std::make_shared<og::LazyPRMstar>(si);
+  std::string known;
+  for (const auto& n : SamplingPlannerNames()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown planner '" + name + "' (known: lattice, " + known + ")");
+}
+
+bool Collinear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d u = b - a, v = c - b;
+  const double nu = u.norm(), nv = v.norm();
+  if (nu == 0 || nv == 0) return true;
+  return (u / nu - v / nv).norm() < 1e-9;
+}
+
+void SeedOnce(std::uint32_t seed) {
+  static std::once_flag once;
+  std::call_once(once, [seed] {
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    ompl::RNG::setSeed(seed);
+  });
+}
+
+}  // namespace
+
+std::vector<std::string> SamplingPlannerNames() {
+  return {"bitstar", "abitstar", "rrtstar", "informed_rrtstar", "sorrtstar", "rrtsharp", "prmstar", "lazyprmstar"};
+}
+
+bool IsSamplingPlanner(const std::string& name) {
+  const auto names = SamplingPlannerNames();
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+const char* ToString(SamplingStatus status) {
+  switch (status) {
+    case SamplingStatus::kSolved: return "solved";
+    case SamplingStatus::kNoSolution: return "no_solution";
+    case SamplingStatus::kInvalidPath: return "invalid_path";
+  }
+  return "?";
+}
+
+std::string SamplingResult::Summary() const {
+  std::ostringstream os;
+  os << planner << " " << ToString(status) << ": cost " << cost << " J, " << states.size() << " states, "
+     << iterations << " iterations, " << time_s << " s";
+  if (first_solution_s) os << ", first solution after " << *first_solution_s << " s";
+  if (!message.empty()) os << " (" << message << ")";
+  return os.str();
+}
+
+bool PathPieces(const HybridWorld& world, const std::vector<HybridState>& states, std::vector<MotionPiece>* pieces) {
+  pieces->clear();
+  std::vector<MotionPiece> raw;
+  for (std::size_t k = 0; k + 1 < states.size(); ++k) {
+    raw.clear();
+    if (!world.Motion(states[k], states[k + 1], &raw)) return false;
+    for (auto& p : raw) {
+      const bool run = p.mode == Mode::kWheel || p.mode == Mode::kAir;
+      if (run && !pieces->empty() && pieces->back().mode == p.mode) {
+        auto& w = pieces->back().waypoints;
+        w.insert(w.end(), p.waypoints.begin() + 1, p.waypoints.end());
+      } else {
+        pieces->push_back(std::move(p));
+      }
+    }
+  }
+  for (auto& p : *pieces) {
+    std::vector<Eigen::Vector3d> w{p.waypoints.front()};
+    for (std::size_t k = 1; k < p.waypoints.size(); ++k) {
+      const Eigen::Vector3d& q = p.waypoints[k];
+      if ((q - w.back()).norm() == 0) continue;
+      if (w.size() >= 2 && Collinear(w[w.size() - 2], w.back(), q)) {
+        w.back() = q;
+      } else {
+        w.push_back(q);
+      }
+    }
+    p.waypoints = std::move(w);
+  }
+  return true;
+}
+
+SamplingResult PlanSampling(const HybridWorld& world, const HybridState& start, const HybridState& goal,
+                            const SamplingOptions& options) {
+  SeedOnce(options.seed);
+  SamplingResult result;
+  result.planner = options.planner;
+  if (!IsSamplingPlanner(options.planner)) MakePlanner(options.planner, nullptr, 0);
+  if (!world.Valid(start)) throw std::invalid_argument("the start is not a valid state of the hybrid world");
+  if (!world.Valid(goal)) throw std::invalid_argument("the goal is not a valid state of the hybrid world");
+
+  auto space = std::make_shared<HybridSpace>(world, options.air_fraction, options.seed);
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  si->setStateValidityChecker(std::make_shared<HybridValidity>(si, world));
+  si->setMotionValidator(std::make_shared<HybridMotions>(si, world));
+  si->setup();
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+  ob::ScopedState<> s(space), g(space);
+  FromHybrid(start, s.get());
+  FromHybrid(goal, g.get());
+  pdef->setStartAndGoalStates(s, g, 1e-6);
+  pdef->setOptimizationObjective(std::make_shared<EnergyObjective>(si, world, goal));
+  ob::PlannerPtr planner = MakePlanner(options.planner, si, options.range_m);
+  planner->setProblemDefinition(pdef);
+  planner->setup();
+
+  const auto& props = planner->getPlannerProgressProperties();
+  auto best_prop = props.end();
+  for (auto it = props.begin(); it != props.end(); ++it) {
+    if (it->first.rfind("best cost", 0) == 0) best_prop = it;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  std::mutex mu;
+  std::atomic<std::uint64_t> iterations{0};
+  double best = kInf;
+  double last_poll = -1, last_report = 0;
+  bool stop_hit = false;
+  auto poll = [&](double now) {
+    if (best_prop == props.end()) return;
+    double c = kInf;
+    try {
+      c = std::stod(best_prop->second());
+    } catch (const std::exception&) {
+      return;
+    }
+    if (c < best) {
+      best = c;
+      if (!result.first_solution_s) result.first_solution_s = now;
+      result.history.emplace_back(now, c);
+    }
+  };
+  const ob::PlannerTerminationCondition ptc([&] {
+    const std::uint64_t n = ++iterations;
+    std::lock_guard<std::mutex> lock(mu);
+    const double now = elapsed();
+    if (now - last_poll >= 1e-3) {
+      poll(now);
+      last_poll = now;
+    }
+    if (options.progress && now - last_report >= options.progress_every_s) {
+      options.progress({now, best, n});
+      last_report = now;
+    }
+    if (options.stop_at_cost && best <= *options.stop_at_cost) stop_hit = true;
+    return stop_hit || now >= options.time_limit_s || (options.iterations && n >= *options.iterations);
+  });
+  ob::PlannerStatus status = ob::PlannerStatus::UNKNOWN;
+  try {
+    status = planner->solve(ptc);
+  } catch (const std::exception& e) {
+    result.message = std::string("OMPL: ") + e.what() + "; ";
+  }
+  result.time_s = elapsed();
+  result.iterations = iterations.load();
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    poll(result.time_s);
+  }
+  if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
+    std::ostringstream os;
+    os << result.message << "no exact solution (" << status.asString() << ") after " << result.iterations << " iterations, "
+       << result.time_s << " s";
+    result.message = os.str();
+    return result;
+  }
+  auto* path = pdef->getSolutionPath()->as<og::PathGeometric>();
+  for (const ob::State* st : path->getStates()) result.states.push_back(ToHybrid(st));
+  if (!result.states.empty() && (result.states.back().p_W - goal.p_W).norm() < 1e-5 &&
+      result.states.back().mode == goal.mode) {
+    result.states.back() = goal;
+  }
+  result.states.front() = start;
+  result.cost = 0;
+  for (std::size_t k = 0; k + 1 < result.states.size(); ++k) {
+    if (!world.Motion(result.states[k], result.states[k + 1])) {
+      result.status = SamplingStatus::kInvalidPath;
+      result.message = "motion " + std::to_string(k) + " of the returned path fails the motion check";
+      return result;
+    }
+    result.cost += world.MotionCost(result.states[k], result.states[k + 1]);
+  }
+  result.status = SamplingStatus::kSolved;
+  if (result.history.empty() || result.history.back().second > result.cost) {
+    result.history.emplace_back(result.time_s, result.cost);
+    if (!result.first_solution_s) result.first_solution_s = result.time_s;
+  }
+  return result;
+}
+
+}  // namespace capsule::planner

@@ -1,0 +1,245 @@
+// The hybrid world of the OMPL planner (hybrid_world.h): motion costs against the cost
+// model, the admissible lower bound, the take-off point, surface following, the
+// conservative flight check against brute-force distances to the blocked voxel cubes,
+// path pieces that price exactly, and shortening that never costs more.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "capsule/maps/distance_field.h"
+#include "capsule/maps/ground_model.h"
+#include "capsule/planner/hybrid_world.h"
+#include "capsule/planner/mission.h"
+#include "capsule/planner/sampling_planner.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::planner {
+namespace {
+
+// 6 x 4 m at 0.1 m: ground top z 0, free above to z 2.9; a 1 m high wall x in [3, 3.2)
+// over y in [0, 2) (a gap for y >= 2), and a 0.2 m step x >= 5 (a 0.2 m high plateau).
+maps::VoxelGrid WorldMap() {
+  maps::VoxelGrid g(0.1, {0, 0, -1}, {60, 40, 30});
+  g.FillBox({0, 0, 0}, {60, 40, 1}, maps::Voxel::kOccupied);
+  g.FillBox({0, 0, 1}, {60, 40, 30}, maps::Voxel::kFree);
+  g.FillBox({30, 0, 1}, {32, 20, 11}, maps::Voxel::kOccupied);
+  g.FillBox({50, 0, 1}, {60, 40, 3}, maps::Voxel::kOccupied);
+  return g;
+}
+
+struct Fixture {
+  maps::VoxelGrid grid = WorldMap();
+  robot::Robot robot = robot::LoadRobot("");
+  maps::GroundRules rules = [this] {
+    maps::GroundRules r = maps::FromRobot(robot);
+    r.unknown = maps::UnknownPolicy::kFree;
+    return r;
+  }();
+  maps::GroundModel ground{grid, rules};
+  maps::DistanceField field{grid, maps::UnknownPolicy::kFree};
+  CostModel model{robot};
+  HybridWorld world{ground, field, model, {}, HybridOptions{}};
+
+  HybridState Wheel(double x, double y) const {
+    const auto s = ground.SurfacesAt(x, y);
+    return world.WheelState(s.back(), x, y);
+  }
+};
+
+double SegmentsObjective(const CostModel& m, const std::vector<MotionPiece>& pieces) {
+  double j = 0;
+  for (const auto& p : pieces) j += m.Objective(m.Segment(p.mode, p.waypoints));
+  return j;
+}
+
+TEST(HybridWorld, RollingOnFlatGroundIsTheCostModelOfTheStraightLine) {
+  const Fixture f;
+  const HybridState a = f.Wheel(0.83, 2.51), b = f.Wheel(2.37, 3.12);
+  EXPECT_NEAR(a.p_W.z(), 0.14, 1e-9);  // ground z 0 + wheel radius
+  ASSERT_TRUE(f.world.Valid(a));
+  std::vector<MotionPiece> pieces;
+  ASSERT_TRUE(f.world.Motion(a, b, &pieces));
+  ASSERT_EQ(pieces.size(), 1u);
+  EXPECT_EQ(pieces[0].mode, Mode::kWheel);
+  const double j = f.model.Objective(f.model.Piece(Mode::kWheel, a.p_W, b.p_W));
+  EXPECT_NEAR(f.world.MotionCost(a, b), j, 1e-9);
+  EXPECT_NEAR(j, (b.p_W - a.p_W).norm() * 5.2 / 0.5, 1e-9);  // 10.4 J/m
+  // Into the wall's columns: not a traversable walk.
+  EXPECT_FALSE(f.world.Motion(f.Wheel(2.5, 1.0), {Eigen::Vector3d(3.5, 1.0, 0.14), Mode::kWheel}));
+  EXPECT_FALSE(f.world.Motion(f.Wheel(2.5, 1.0), f.Wheel(3.5, 1.0)));
+}
+
+TEST(HybridWorld, AStepAboveTheRuleIsNeverRolledOverInEitherDirection) {
+  const Fixture f;
+  const HybridState low = f.Wheel(4.2, 3.0), high = f.Wheel(5.6, 3.0);
+  EXPECT_NEAR(high.p_W.z(), 0.2 + 0.14, 1e-6);
+  ASSERT_TRUE(f.world.Valid(low));
+  ASSERT_TRUE(f.world.Valid(high));
+  EXPECT_FALSE(f.world.Motion(low, high));
+  EXPECT_FALSE(f.world.Motion(high, low));
+}
+
+TEST(HybridWorld, TakeoffRisesToTheFirstClearPointAndCostsTheFixedPartPlusTheRise) {
+  const Fixture f;
+  const HybridState a = f.Wheel(1.05, 3.05);
+  const auto t = f.world.TakeoffPoint(a);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_DOUBLE_EQ(t->x(), a.p_W.x());
+  EXPECT_DOUBLE_EQ(t->y(), a.p_W.y());
+  // The first voxel centre with clearance C >= R + r/4 = 0.315 m: at z 0.35,
+  // C = 0.40 - 0.087 = 0.313 (too low); at z 0.45, C = 0.413.
+  EXPECT_NEAR(t->z(), 0.45, 1e-9);
+  const double need = f.world.robot_radius_m() + f.world.margin_m();
+  EXPECT_GE(f.world.Clearance(*t), need);
+  EXPECT_LT(f.world.Clearance(*t - Eigen::Vector3d(0, 0, 0.1)), need);
+  const HybridState q{*t + Eigen::Vector3d(1.0, 0.0, 0.5), Mode::kAir};
+  std::vector<MotionPiece> pieces;
+  ASSERT_TRUE(f.world.Motion(a, q, &pieces));
+  ASSERT_EQ(pieces.size(), 2u);
+  EXPECT_EQ(pieces[0].mode, Mode::kTakeoff);
+  EXPECT_EQ(pieces[1].mode, Mode::kAir);
+  const double rise = t->z() - a.p_W.z();
+  const double m_g = f.model.mass_kg() * robot::kGravity;
+  const double expect = 2 * 5.2 + 1 * 480.6 + rise * 480.6 + m_g * rise / 0.5 +       // take-off
+                        std::sqrt(1.25) * 480.6 + m_g * 0.5 / 0.5;                    // flight
+  // Surface heights are floats: 1e-6 J.
+  EXPECT_NEAR(f.world.MotionCost(a, q), expect, 1e-6);
+  EXPECT_NEAR(SegmentsObjective(f.model, pieces), expect, 1e-6);
+  // Landing: the reverse, flight to T then the descent and the fixed landing part.
+  pieces.clear();
+  ASSERT_TRUE(f.world.Motion(q, a, &pieces));
+  ASSERT_EQ(pieces.size(), 2u);
+  EXPECT_EQ(pieces[1].mode, Mode::kLanding);
+  EXPECT_NEAR(f.world.MotionCost(q, a), std::sqrt(1.25) * 480.6 + 480.6 + rise * 480.6, 1e-6);
+}
+
+// Brute force: the distance from p to the nearest blocked voxel cube of the grid.
+double CubeDistance(const maps::VoxelGrid& g, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  const double r = g.resolution_m();
+  for (int i = 0; i < g.nx(); ++i) {
+    for (int j = 0; j < g.ny(); ++j) {
+      for (int k = 0; k < g.nz(); ++k) {
+        if (g.at(i, j, k) != maps::Voxel::kOccupied) continue;
+        Eigen::Vector3d lo((g.min_index()[0] + i) * r, (g.min_index()[1] + j) * r, (g.min_index()[2] + k) * r);
+        const Eigen::Vector3d q = p.cwiseMax(lo).cwiseMin(lo + Eigen::Vector3d::Constant(r));
+        best = std::min(best, (p - q).norm());
+      }
+    }
+  }
+  return best;
+}
+
+TEST(HybridWorld, FreeFlightsKeepTheClearanceByBruteForce) {
+  const Fixture f;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> ux(0.3, 5.7), uy(0.3, 3.7), uz(0.4, 2.6);
+  int free = 0, blocked = 0;
+  for (int n = 0; n < 60; ++n) {
+    const Eigen::Vector3d a(ux(rng), uy(rng), uz(rng)), b(ux(rng), uy(rng), uz(rng));
+    if (!f.world.FlightFree(a, b)) {
+      ++blocked;
+      continue;
+    }
+    ++free;
+    double d = std::numeric_limits<double>::infinity();
+    for (int s = 0; s <= 200; ++s) d = std::min(d, CubeDistance(f.grid, a + (b - a) * (s / 200.0)));
+    EXPECT_GE(d, f.world.robot_radius_m() - 1e-9) << a.transpose() << " -> " << b.transpose();
+  }
+  EXPECT_GT(free, 5);
+  EXPECT_GT(blocked, 5);
+}
+
+TEST(HybridWorld, LowerBoundNeverExceedsAMotionsCost) {
+  const Fixture f;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(0.3, 5.7), uy(0.3, 3.7), uz(0.5, 2.6), u(0, 1);
+  int checked = 0;
+  for (int n = 0; n < 400; ++n) {
+    auto pick = [&] {
+      if (u(rng) < 0.5) return f.Wheel(ux(rng), uy(rng));
+      return HybridState{Eigen::Vector3d(ux(rng), uy(rng), uz(rng)), Mode::kAir};
+    };
+    const HybridState a = pick(), b = pick();
+    if (!f.world.Valid(a) || !f.world.Valid(b) || !f.world.Motion(a, b)) continue;
+    ++checked;
+    EXPECT_LE(f.world.LowerBound(a, b), f.world.MotionCost(a, b) + 1e-9);
+    // The interpolated state's motion is a prefix: it never costs more than the whole.
+    const HybridState m = f.world.Interpolate(a, b, 0.5);
+    if (f.world.Valid(m) && f.world.Motion(a, m)) {
+      EXPECT_LE(f.world.MotionCost(a, m), f.world.MotionCost(a, b) + 1e-9);
+    }
+  }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(HybridWorld, RampMotionsFollowTheSurfaceAndPathPiecesPriceExactly) {
+  // A 10-voxel-long ramp of one voxel per column, then a platform.
+  maps::VoxelGrid g(0.1, {0, 0, -1}, {60, 30, 30});
+  g.FillBox({0, 0, 0}, {60, 30, 1}, maps::Voxel::kOccupied);
+  g.FillBox({0, 0, 1}, {60, 30, 30}, maps::Voxel::kFree);
+  for (int i = 0; i < 60; ++i) {
+    const int h = std::clamp((i - 20) / 6, 0, 3);  // 10 cm every 0.6 m: ~9.5 degrees
+    if (h > 0) g.FillBox({i, 0, 1}, {i + 1, 30, 1 + h}, maps::Voxel::kOccupied);
+  }
+  const robot::Robot robot = robot::LoadRobot("");
+  maps::GroundRules rules = maps::FromRobot(robot);
+  rules.unknown = maps::UnknownPolicy::kFree;
+  const maps::GroundModel ground(g, rules);
+  const maps::DistanceField field(g, maps::UnknownPolicy::kFree);
+  const CostModel model(robot);
+  const HybridWorld world(ground, field, model, {}, HybridOptions{});
+  auto wheel = [&](double x, double y) { return world.WheelState(ground.SurfacesAt(x, y).back(), x, y); };
+  const HybridState a = wheel(0.55, 1.5), b = wheel(5.55, 1.45);
+  EXPECT_NEAR(b.p_W.z() - a.p_W.z(), 0.3, 1e-6);
+  std::vector<MotionPiece> pieces;
+  ASSERT_TRUE(world.Motion(a, b, &pieces));
+  ASSERT_EQ(pieces.size(), 1u);
+  // Up the surface: the waypoints climb the full 0.3 m, monotonically.
+  const auto& w = pieces[0].waypoints;
+  for (std::size_t k = 1; k < w.size(); ++k) EXPECT_GE(w[k].z(), w[k - 1].z() - 1e-12);
+  const SegmentCost c = model.Segment(Mode::kWheel, w);
+  const double m_g = model.mass_kg() * robot::kGravity;
+  EXPECT_NEAR(c.energy_j - c.length_m * 10.4, m_g * 0.3 / 0.5, 1e-6);  // float heights
+  // The voxel staircase costs length: three 0.1 m steps, each a 45 degree piece.
+  EXPECT_LT(c.length_m, (b.p_W - a.p_W).norm() + 3 * (std::sqrt(0.02) - 0.1) + 1e-9);
+  // A path of three motions: pieces merge, collinear points go, the price is the sum.
+  const HybridState mid = world.Interpolate(a, b, 0.4);
+  ASSERT_TRUE(world.Valid(mid));
+  const HybridState up{world.TakeoffPoint(b).value() + Eigen::Vector3d(-0.5, 0, 0.3), Mode::kAir};
+  const std::vector<HybridState> path{a, mid, b, up, wheel(0.9, 1.0)};
+  std::vector<MotionPiece> merged;
+  ASSERT_TRUE(PathPieces(world, path, &merged));
+  double sum = 0;
+  for (std::size_t k = 0; k + 1 < path.size(); ++k) sum += world.MotionCost(path[k], path[k + 1]);
+  const Plan plan = PlanFromPieces(model, merged);
+  ASSERT_EQ(plan.segments.size(), 4u);  // wheel (three motions merged) takeoff air landing
+  EXPECT_EQ(plan.segments[0].mode, Mode::kWheel);
+  EXPECT_EQ(plan.segments[3].mode, Mode::kLanding);
+  EXPECT_NEAR(plan.objective, sum, 1e-9 * sum);
+  EXPECT_LT(PricingError(model, plan), 1e-12);
+}
+
+TEST(HybridWorld, ShorteningStraightensAZigZagRollAndNeverCostsMore) {
+  const Fixture f;
+  Plan plan;
+  plan.status = PlanStatus::kSolved;
+  std::vector<Eigen::Vector3d> zig;
+  for (int k = 0; k <= 10; ++k) zig.push_back(f.Wheel(0.55 + 0.2 * k, 2.55 + (k % 2 ? 0.2 : 0.0)).p_W);
+  plan.segments.push_back({Mode::kWheel, {}, zig});
+  PriceSegments(f.model, &plan);
+  const double before = plan.objective;
+  ShortenPlan(f.world, &plan);
+  EXPECT_LE(plan.objective, before);
+  // 2.0 m straight instead of 10 pieces of 0.283 m.
+  EXPECT_NEAR(plan.total.length_m, (zig.back() - zig.front()).norm(), 1e-9);
+  EXPECT_EQ(plan.segments[0].waypoints.front(), zig.front());
+  EXPECT_EQ(plan.segments[0].waypoints.back(), zig.back());
+}
+
+}  // namespace
+}  // namespace capsule::planner
