@@ -113,6 +113,31 @@ check "vehicle on the map stops with exit 0" '[ $? -eq 0 ]'
 check "vehicle ended on the wheels near the goal (0.3 m)" \
   'python3 -c "import json,sys,math; v=json.load(open(\"$work/refined_vehicle.json\")); g=json.load(open(\"$work/trajectory.json\"))[\"setpoints\"][\"items\"][-1][\"position_m\"]; d=math.hypot(v[\"x_m\"]-g[0], v[\"y_m\"]-g[1]); print(\"vehicle ended %.3f m from the last setpoint\" % d); sys.exit(0 if d<0.3 and abs(v[\"z_m\"]-g[2])<0.05 else 1)"'
 
+# Ctrl-C while streaming (the refined trajectory, 13 s, to a kinematic vehicle): hold is
+# requested and acknowledged first, exit 1. Then link loss: the vehicle frozen
+# (SIGSTOP) mid-stream, the stream stops after --link-timeout and says so, exit 1.
+start_vehicle kinematic fault_vehicle --start "${first% *}" --heartbeat-rate 5
+f_pid=$vehicle_pid f_port=$vehicle_port
+check "fault vehicle started" '[ -n "$f_port" ]'
+"$capsule" stream $margin --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 --json \
+  >"$work/ctrlc.json" 2>"$work/ctrlc.log" &
+s_pid=$!
+sleep 2.5
+kill -INT $s_pid; wait $s_pid
+check "Ctrl-C: exit 1" '[ $? -eq 1 ]'
+check "Ctrl-C: interrupted, hold acknowledged" \
+  'python3 -c "import json,sys; j=json.load(open(\"$work/ctrlc.json\")); sys.exit(0 if j[\"status\"].startswith(\"interrupted\") and j[\"message\"]==\"hold acknowledged\" and 0<j[\"sent\"]<600 else 1)"'
+"$capsule" stream $margin --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 \
+  --link-timeout 1 --json >"$work/linkloss.json" 2>"$work/linkloss.log" &
+s_pid=$!
+sleep 2.5
+kill -STOP $f_pid
+wait $s_pid
+check "link loss: exit 1" '[ $? -eq 1 ]'
+check "link loss: reported with the setpoint" 'grep -q "\"status\": \"link lost\"" "$work/linkloss.json" && grep -q "no heartbeat for 1 s at setpoint" "$work/linkloss.json"'
+kill -CONT $f_pid; kill -INT $f_pid; wait $f_pid
+check "fault vehicle stops with exit 0" '[ $? -eq 0 ]'
+
 echo "cli: $passed passed, $fail failed"
 echo "$passed passed, $fail failed"
 [ $fail -eq 0 ]
