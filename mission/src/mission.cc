@@ -160,8 +160,15 @@ std::string MissionOutcome::Summary() const {
     }
   }
   if (run) {
-    os << "  tracking: position RMSE air " << std::setprecision(3) << run->air_position_rmse_m << " m, wheel "
-       << run->wheel_position_rmse_m << " m" << (run->crashed ? "; CRASHED" : "")
+    long air_samples = 0;
+    if (refine) {
+      for (size_t i = 0; i < run->segments.size() && i < refine->trajectory.segments.size(); ++i) {
+        if (ocp::IsFlight(refine->trajectory.segments[i].mode)) air_samples += run->segments[i].samples;
+      }
+    }
+    os << "  tracking: position RMSE air "
+       << (air_samples > 0 ? Fixed(run->air_position_rmse_m, 3) + " m" : std::string("- (no flight)")) << ", wheel "
+       << std::setprecision(3) << run->wheel_position_rmse_m << " m" << (run->crashed ? "; CRASHED" : "")
        << (run->completed ? "" : "; did not complete") << "\n";
   }
   const std::pair<const char*, const std::string*> files_list[] = {

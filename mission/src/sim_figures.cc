@@ -37,7 +37,10 @@ report::TimeFigure SimFigureRecorder::Figure(const std::string& title) const {
   f.panels.push_back({"speed (m/s)", {{"|v|", t_, speed_}}});
   f.panels.push_back({"altitude of the COM (m)", {{"z", t_, z_}}});
   f.panels.push_back({"rotor thrust (N)", {{"rotor 1", t_, thrust1_}, {"rotor 2", t_, thrust2_}}});
-  f.panels.push_back({"tilt in the air (deg)", {{"rotor 1", t_, tilt1_}, {"rotor 2", t_, tilt2_}}});
+  // A run that never flew has no tilt to draw (and gnuplot refuses an all-NaN panel).
+  if (std::any_of(tilt1_.begin(), tilt1_.end(), [](double v) { return std::isfinite(v); })) {
+    f.panels.push_back({"tilt in the air (deg)", {{"rotor 1", t_, tilt1_}, {"rotor 2", t_, tilt2_}}});
+  }
   f.panels.push_back({"body pitch (deg)", {{"pitch", t_, pitch_}}});
   f.panels.push_back({"electrical power (W)", {{"power", t_, power_}}, true});
   report::Panel energy{"cumulative energy (J)", {}, false};

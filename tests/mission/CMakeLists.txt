@@ -1,1 +1,11 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MISSION_TEST_CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 capsule_add_gtest(mission_adapters_test SOURCES sim_adapters_test.cc DEPS capsule::mission LABELS mission)
+capsule_add_gtest(mission_report_test SOURCES report_test.cc
+  DEPS capsule::mission PkgConfig::MISSION_TEST_CAIRO OpenSSL::Crypto LABELS mission)
+# Runs the capsule executable on each shipped scenario (one CTest test each).
+capsule_add_gtest(mission_cli_test SOURCES mission_cli_test.cc DEPS nlohmann_json::nlohmann_json LABELS mission)
+if(TARGET mission_cli_test)
+  add_dependencies(mission_cli_test capsule)
+endif()

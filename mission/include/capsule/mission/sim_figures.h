@@ -2,6 +2,7 @@
 // mode), collected from the simulator's log rows. Shared by `simulate --png` and the
 // mission report. Energy by mode is the integral of the battery power over the time spent
 // in each onboard mode (rectangle rule at the log rate); every `every`-th row is kept.
+// The tilt panel is left out of a run that never left the ground.
 #pragma once
 
 #include <array>

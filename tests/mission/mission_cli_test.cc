@@ -1,0 +1,216 @@
+// `capsule mission` end to end on the shipped scenarios (one TEST each, so CTest runs
+// them in parallel): exit code and --json status, every file written, and the energy
+// of the plan, of the refined trajectory and of the simulation against each other.
+//
+// Tolerances, from the runs measured when these tests were written (default robot,
+// seed 1; plan / optimizer / simulated / CSV J):
+//   incline_cliff 1,2 -> 15,2   2303 / 3512 / 3210     wheel segments 139.5/121.4, 39.5/37.4;
+//                               flight (takeoff+air+landing) 2124 / 3353 (1.58 x)
+//   wall 5,2 -> 25,2            381.3 / 320.8 / 346.9  (rolls through the gap)
+//   rough 0.5,2.2 -> 3.5,2.2    40.5 / 35.7 / 56.7     (crosses field A on wheels)
+// - simulation vs optimizer, whole mission: |E_sim - E_pred| <= 15 % E_pred + 3 W x T
+//   (the balance loop's servo work on wheels, which the optimizer's open-loop wheel
+//   model does not spend: +50 % on the incline's wheel segments, +59 % on rough);
+// - plan vs optimizer, each wheel segment: within 25 % (measured 5 to 19 %);
+// - plan vs optimizer, the flight segments together: optimizer 0.8 to 1.8 x the plan
+//   (the planner's cost model prices the take-off, the short hop and the landing 37 %
+//   below the optimizer on the incline, measured 1.58 x);
+// - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
+// - the last logged position within 0.3 m of the plan's goal in the plane.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Scenario {
+  std::string name, map, start, goal;
+  std::vector<std::string> modes;  // the plan's segment modes
+  bool pure_flight_possible, pure_rolling_possible;
+};
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// t_s, power_w and the COM's x, y of every row of the flight-log CSV.
+struct LogSummary {
+  long rows = 0;
+  double energy_j = 0, last_x = 0, last_y = 0, last_t = 0;
+  bool monotonic = true;
+};
+LogSummary ReadLog(const fs::path& p) {
+  std::ifstream f(p);
+  std::string line;
+  std::getline(f, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) head.push_back(c);
+  }
+  auto col = [&head](const std::string& name) {
+    for (size_t i = 0; i < head.size(); ++i) {
+      if (head[i] == name) return static_cast<int>(i);
+    }
+    ADD_FAILURE() << "no column " << name;
+    return 0;
+  };
+  const int it = col("t_s"), ip = col("power_w"), ix = col("x_m"), iy = col("y_m");
+  LogSummary s;
+  bool first = true;
+  while (std::getline(f, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    if (cells.size() != head.size()) {
+      ADD_FAILURE() << p << " row " << s.rows + 2 << ": " << cells.size() << " cells, header has " << head.size();
+      break;
+    }
+    const double t = std::stod(cells[it]);
+    if (!first) {
+      if (t <= s.last_t) s.monotonic = false;
+      s.energy_j += std::stod(cells[ip]) * (t - s.last_t);
+    }
+    first = false;
+    s.last_t = t;
+    s.last_x = std::stod(cells[ix]);
+    s.last_y = std::stod(cells[iy]);
+    ++s.rows;
+  }
+  return s;
+}
+
+void RunAndCheck(const Scenario& sc) {
+  const fs::path dir = fs::path(CAPSULE_BINARY_DIR) / "tests" / "mission" / ("out_" + sc.name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string map = std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/" + sc.map + ".bt";
+  const std::string cmd = std::string(CAPSULE_BINARY_DIR) + "/capsule mission --map " + map + " --start " + sc.start +
+                          " --goal " + sc.goal + " --out " + dir.string() + " --json > " + (dir / "summary.json").string() +
+                          " 2> " + (dir / "progress.txt").string();
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc)) << cmd;
+  ASSERT_EQ(WEXITSTATUS(rc), 0) << cmd << "\n" << ReadText(dir / "progress.txt");
+  const json j = json::parse(ReadText(dir / "summary.json"));
+  EXPECT_EQ(j["status"], "completed");
+  for (const char* f : {"plan.json", "plan.png", "trajectory.json", "simulation.csv", "time_plots.png", "report.html"}) {
+    EXPECT_TRUE(fs::exists(dir / f) && fs::file_size(dir / f) > 0) << f;
+  }
+  // Progress: one line per stage at least.
+  const std::string progress = ReadText(dir / "progress.txt");
+  for (const char* stage : {"plan:", "refine:", "simulate:", "report:"}) {
+    EXPECT_NE(progress.find(stage), std::string::npos) << stage;
+  }
+
+  // plan.json.
+  const json plan = json::parse(ReadText(dir / "plan.json"));
+  EXPECT_EQ(plan["status"], "solved");
+  ASSERT_EQ(plan["segments"].size(), sc.modes.size());
+  for (size_t i = 0; i < sc.modes.size(); ++i) EXPECT_EQ(plan["segments"][i]["mode"], sc.modes[i]) << i;
+  const double plan_j = plan["total"]["energy_j"];
+  EXPECT_NEAR(plan_j, j["plan"]["total"]["energy_j"].get<double>(), 1e-6 * plan_j);
+  EXPECT_EQ(!j["pure_flight"].is_null(), sc.pure_flight_possible);
+  EXPECT_EQ(!j["pure_rolling"].is_null(), sc.pure_rolling_possible);
+  if (sc.pure_flight_possible) {
+    EXPECT_GT(j["pure_flight"]["energy_j"].get<double>(), plan_j);
+    EXPECT_NEAR(j["mission_efficiency_plan"].get<double>(), 1 - plan_j / j["pure_flight"]["energy_j"].get<double>(), 1e-9);
+  }
+
+  // trajectory.json: every segment solved, one per plan segment, same modes.
+  const json traj = json::parse(ReadText(dir / "trajectory.json"));
+  EXPECT_EQ(traj["status"], "solved");
+  ASSERT_EQ(traj["segments"].size(), plan["segments"].size());
+  double wheel_plan = 0, flight_plan = 0, flight_pred = 0;
+  for (size_t i = 0; i < traj["segments"].size(); ++i) {
+    const json& s = traj["segments"][i];
+    EXPECT_EQ(s["mode"], plan["segments"][i]["mode"]) << i;
+    const std::string status = s["solver"]["status"];
+    EXPECT_TRUE(status == "solved" || status == "solved_acceptable") << i << ": " << status;
+    const double planned = plan["segments"][i]["energy_j"], predicted = s["predicted_energy_j"];
+    if (s["mode"] == "wheel") {
+      wheel_plan += planned;
+      EXPECT_NEAR(predicted, planned, 0.25 * planned) << "wheel segment " << i;
+    } else {
+      flight_plan += planned;
+      flight_pred += predicted;
+    }
+  }
+  if (flight_plan > 0) {
+    EXPECT_GE(flight_pred, 0.8 * flight_plan);
+    EXPECT_LE(flight_pred, 1.8 * flight_plan);
+  }
+  const double pred_j = traj["predicted_energy_j"], pred_t = traj["duration_s"];
+
+  // The simulation and its log.
+  const json& sim = j["simulation"];
+  EXPECT_TRUE(sim["completed"].get<bool>());
+  EXPECT_FALSE(sim["crashed"].get<bool>());
+  const double sim_j = sim["energy_j"];
+  EXPECT_NEAR(sim_j, pred_j, 0.15 * pred_j + 3.0 * pred_t) << "simulated vs the optimizer's prediction";
+  const LogSummary log = ReadLog(dir / "simulation.csv");
+  EXPECT_GT(log.rows, 100);
+  EXPECT_TRUE(log.monotonic);
+  EXPECT_NEAR(log.energy_j, sim_j, 0.01 * sim_j) << "the log's energy against the summary";
+  double modes_j = 0;
+  for (const auto& [mode, m] : sim["modes"].items()) modes_j += m["energy_j"].get<double>();
+  EXPECT_NEAR(modes_j, sim_j, 0.01 * sim_j) << "energy by mode adds up";
+  const double gx = plan["goal"][0], gy = plan["goal"][1];
+  EXPECT_LE(std::hypot(log.last_x - gx, log.last_y - gy), 0.3) << "ends at the goal";
+
+  // The report names the outcome and embeds both figures.
+  const std::string html = ReadText(dir / "report.html");
+  EXPECT_NE(html.find("completed"), std::string::npos);
+  size_t images = 0;
+  for (size_t at = html.find("src=\"data:image/png;base64,"); at != std::string::npos;
+       at = html.find("src=\"data:image/png;base64,", at + 1)) {
+    ++images;
+  }
+  EXPECT_EQ(images, 2u);
+  std::printf("%s: plan %.1f J (wheel %.1f, flight %.1f), optimizer %.1f J (flight %.1f), simulated %.1f J, log %.1f J\n",
+              sc.name.c_str(), plan_j, wheel_plan, flight_plan, pred_j, flight_pred, sim_j, log.energy_j);
+}
+
+TEST(MissionCli, InclineCliff) {
+  RunAndCheck({"incline_cliff", "incline_cliff", "1,2", "15,2", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
+}
+
+// Rolls the 37 m round through the gap: flying over never pays with the default powers.
+TEST(MissionCli, Wall) { RunAndCheck({"wall", "wall", "5,2", "25,2", {"wheel"}, true, true}); }
+
+// Across field A (2-3 cm tiles) on wheels; the 0.6 m ceiling leaves no room to fly.
+TEST(MissionCli, Rough) { RunAndCheck({"rough", "rough", "0.5,2.2", "3.5,2.2", {"wheel"}, false, true}); }
+
+TEST(MissionCli, BadInputExitCodes) {
+  const std::string capsule = std::string(CAPSULE_BINARY_DIR) + "/capsule";
+  const std::string map = std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/incline_cliff.bt";
+  const std::string out = (fs::path(CAPSULE_BINARY_DIR) / "tests" / "mission" / "out_bad").string();
+  auto code = [](const std::string& cmd) {
+    const int rc = std::system((cmd + " > /dev/null 2>&1").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  EXPECT_EQ(code(capsule + " mission --map /nonexistent.bt --start 1,2 --goal 3,2 --out " + out), 2);
+  EXPECT_EQ(code(capsule + " mission --map " + map + " --start 40,2 --goal 15,2 --out " + out), 2);
+  EXPECT_EQ(code(capsule + " mission --map " + map + " --start 1,x --goal 15,2 --out " + out), 2);
+  EXPECT_EQ(code(capsule + " mission --map " + map + " --out " + out), 2);
+  EXPECT_EQ(code(capsule + " mission --start 1,2 --goal 15,2 --out " + out), 2);
+  EXPECT_EQ(code(capsule + " mission --map " + map + " --start 1,2 --goal 15,2 --out /dev/null/x"), 2);
+}
+
+}  // namespace
