@@ -1,4 +1,5 @@
 // capsule refine: Ipopt refinement of a plan into a trajectory (wiring of capsule::ocp).
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -9,7 +10,10 @@
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/ground_rules.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/dynamics/power.h"
 #include "capsule/ocp/refine.h"
+#include "capsule/planner/plan_picture.h"
+#include "capsule/report/time_plot.h"
 #include "command.h"
 
 namespace capsule::apps {
@@ -17,7 +21,7 @@ namespace {
 
 struct RefineOptions {
   RobotOptions robot;
-  std::string plan_path, map_path, out_path;
+  std::string plan_path, map_path, out_path, png_path;
   double rate_hz = 50;
   bool json = false;
 };
@@ -28,6 +32,106 @@ nlohmann::json SegmentJson(const ocp::RefinedSegment& s) {
           {"duration_s", s.duration_s}, {"predicted_energy_j", s.predicted_energy_j},
           {"status", ocp::ToString(s.status)}, {"iterations", s.iterations},
           {"solve_time_s", s.solve_time_s}, {"variables", s.variables}, {"constraints", s.constraints}};
+}
+
+// FILE.png -> FILE_time.png
+std::string TimePlotPath(const std::string& png) {
+  const auto dot = png.rfind('.');
+  const auto slash = png.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return png + "_time.png";
+  return png.substr(0, dot) + "_time" + png.substr(dot);
+}
+
+planner::Mode PlannerMode(ocp::SegmentMode m) {
+  switch (m) {
+    case ocp::SegmentMode::kWheel: return planner::Mode::kWheel;
+    case ocp::SegmentMode::kTakeoff: return planner::Mode::kTakeoff;
+    case ocp::SegmentMode::kAir: return planner::Mode::kAir;
+    case ocp::SegmentMode::kLanding: return planner::Mode::kLanding;
+  }
+  return planner::Mode::kWheel;
+}
+
+// The trajectory over the map (the planner's plan picture of the refined path, sampled
+// at 10 Hz) and the time plots of speed, thrust, tilt, pitch, power and energy at the knots.
+void WritePictures(const robot::Robot& robot, const maps::GroundModel& ground, const ocp::Trajectory& t,
+                   const std::string& title, const std::string& png) {
+  planner::Plan picture;
+  picture.status = planner::PlanStatus::kSolved;
+  const std::vector<ocp::Setpoint> sps = ocp::SampleSetpoints(robot, t, 10);
+  for (const auto& seg : t.segments) {
+    planner::PlanSegment ps;
+    ps.mode = PlannerMode(seg.mode);
+    for (const auto& sp : sps) {
+      if (sp.t_s >= seg.t0_s - 1e-9 && sp.t_s <= seg.t0_s + seg.duration_s + 1e-9) ps.waypoints.push_back(sp.position_m);
+    }
+    if (ps.waypoints.size() < 2) continue;
+    picture.segments.push_back(std::move(ps));
+  }
+  if (!picture.segments.empty()) {
+    picture.start_W = picture.segments.front().waypoints.front();
+    picture.goal_W = picture.segments.back().waypoints.back();
+  }
+  planner::RenderPlanPng(ground, picture, title, png);
+
+  const auto aerial = dynamics::AerialParamsFromRobot(robot);
+  const auto wheel = dynamics::WheelParamsFromRobot(robot);
+  const auto power = dynamics::PowerParamsFromRobot(robot);
+  constexpr double kDeg = 180 / M_PI;
+  report::Series speed{"|v|", {}, {}}, thrust1{"F_1", {}, {}}, thrust2{"F_2", {}, {}}, tilt1{"theta_1", {}, {}},
+      tilt2{"theta_2", {}, {}}, pitch{"pitch", {}, {}}, watts{"predicted P", {}, {}}, joules{"predicted E", {}, {}};
+  double energy = 0, last_t = 0, last_p = 0;
+  bool first = true;
+  auto add_power = [&](double t_s, double p_w) {
+    if (!first) energy += 0.5 * (p_w + last_p) * (t_s - last_t);
+    first = false;
+    last_t = t_s, last_p = p_w;
+    watts.t_s.push_back(t_s), watts.y.push_back(p_w);
+    joules.t_s.push_back(t_s), joules.y.push_back(energy);
+  };
+  for (const auto& seg : t.segments) {
+    if (seg.flight) {
+      using I = dynamics::AerialIndex;
+      if (seg.hold_s > 0) {
+        const double hold_w = (seg.predicted_energy_j - ocp::FlightEnergy(robot, *seg.flight)) / seg.hold_s;
+        add_power(seg.t0_s - seg.hold_s, hold_w);
+        add_power(seg.t0_s, hold_w);
+      }
+      for (size_t k = 0; k < seg.flight->x.size(); ++k) {
+        const auto& x = seg.flight->x[k];
+        const double tk = seg.t0_s + seg.flight->t_s[k];
+        speed.t_s.push_back(tk), speed.y.push_back(x.segment<3>(I::kVelocity).norm());
+        thrust1.t_s.push_back(tk), thrust1.y.push_back(x[I::kThrust]);
+        thrust2.t_s.push_back(tk), thrust2.y.push_back(x[I::kThrust + 1]);
+        tilt1.t_s.push_back(tk), tilt1.y.push_back(x[I::kTilt] * kDeg);
+        tilt2.t_s.push_back(tk), tilt2.y.push_back(x[I::kTilt + 1] * kDeg);
+        pitch.t_s.push_back(tk), pitch.y.push_back(dynamics::YawPitchRollFromQuaternion(x.segment<4>(I::kQuaternion))[1] * kDeg);
+        add_power(tk, dynamics::AerialElectricalPower(aerial, power, x));
+      }
+    } else if (seg.wheel) {
+      using I = dynamics::WheelIndex;
+      for (size_t k = 0; k < seg.wheel->x.size(); ++k) {
+        const auto& x = seg.wheel->x[k];
+        const double tk = seg.t0_s + seg.wheel->t_s[k];
+        speed.t_s.push_back(tk), speed.y.push_back(std::abs(x[I::kSpeed]));
+        pitch.t_s.push_back(tk), pitch.y.push_back(x[I::kPitch] * kDeg);
+        add_power(tk, dynamics::WheelElectricalPower(wheel, power, x, seg.wheel->u[k]));
+      }
+    }
+  }
+  report::TimeFigure fig;
+  std::string plain = title;  // gnuplot's enhanced text would subscript after '_'
+  for (char& c : plain) {
+    if (c == '_') c = ' ';
+  }
+  fig.title = plain + ": refined trajectory (knots; take-off hold at its mean power)";
+  fig.panels = {{"speed (m/s)", {speed}},
+                {"rotor thrust (N)", {thrust1, thrust2}},
+                {"rotor tilt (deg)", {tilt1, tilt2}},
+                {"body pitch (deg)", {pitch}},
+                {"power (W)", {watts}},
+                {"energy (J)", {joules}}};
+  report::WriteTimeFigurePng(fig, TimePlotPath(png));
 }
 
 void Run(const RefineOptions& o) {
@@ -83,6 +187,14 @@ void Run(const RefineOptions& o) {
     out << ocp::TrajectoryToJsonText(robot, r.trajectory, o.rate_hz) << "\n";
     if (!out) throw CommandError(kExitFailed, "writing '" + o.out_path + "' failed");
   }
+  if (!o.png_path.empty()) {
+    try {
+      WritePictures(robot, *ground, r.trajectory, o.plan_path, o.png_path);
+    } catch (const std::exception& e) {
+      throw CommandError(kExitFailed, std::string("--png: ") + e.what());
+    }
+    human << "pictures: " << o.png_path << " (over the map), " << TimePlotPath(o.png_path) << " (time plots)\n";
+  }
   if (o.json) {
     nlohmann::json segs = nlohmann::json::array();
     for (const auto& s : r.trajectory.segments) segs.push_back(SegmentJson(s));
@@ -107,6 +219,8 @@ void AddRefineCommand(CLI::App& app) {
   cmd->add_option("--map", o->map_path, "The map the plan was made on (.bt or .ot)")->required();
   cmd->add_option("--out", o->out_path, "Write trajectory.json here (schema: docs/ocp.md)");
   cmd->add_option("--rate", o->rate_hz, "Setpoint stream rate, Hz (default 50)");
+  cmd->add_option("--png", o->png_path,
+                  "Draw the trajectory over the map into FILE and its time plots into FILE_time.png");
   cmd->add_flag("--json", o->json, "Print the summary as one JSON object");
   o->robot.AddTo(cmd);
   cmd->callback([o] { Run(*o); });

@@ -218,6 +218,9 @@ WheelProblem::WheelProblem(const robot::Robot& robot, const WheelSpec& spec, con
       lo[I::kY] = hi[I::kY] = spec.waypoints.back()[1];
     }
     if (k == N) {
+      // At rest: balanced at the rest pitch (zero rates alone left a lean of up to
+      // max_pitch with the pendulum still accelerating).
+      lo[I::kPitch] = hi[I::kPitch] = rest;
       lo[I::kSpeed] = hi[I::kSpeed] = 0;
       lo[I::kYawRate] = hi[I::kYawRate] = 0;
       lo[I::kPitchRate] = hi[I::kPitchRate] = 0;

@@ -10,7 +10,7 @@
 //             corridor: |n_k . (p_k - a_k)| <= corridor half-width, with a_k, n_k the
 //             plan polyline's point and left normal nearest the warm start's knot k
 //   boundary  x_0 fixed (at rest); at x_N the axle position is fixed, speed, yaw rate
-//             and pitch rate zero
+//             and pitch rate zero and the pitch at rest on the slope (balanced)
 //   take-off  (end_rotors_vertical) the segment ends where both rotors stand vertical,
 //             delta_N + alpha_N,i = A_i (a multiple of 2 pi): the rotor turns with its
 //             wheel, so otherwise the onboard transition rolls the robot up to
