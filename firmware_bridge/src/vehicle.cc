@@ -10,6 +10,8 @@
 namespace capsule::firmware_bridge {
 namespace {
 
+constexpr double kPlayModeWaitS = 30;  // longest wait for lift-offs and touch-downs, in all, in a mission
+
 Quat YawQuat(double yaw) { return {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)}; }
 
 }  // namespace
@@ -242,6 +244,30 @@ void VehicleEndpoint::Periodic(double now) {
 void VehicleEndpoint::Play(double now) {
   const std::vector<Setpoint>& sp = play_.items;
   const double t0 = sp.front().t_s;
+  const double since_last = now - last_play_s_;
+  last_play_s_ = now;
+  // The mission's clock holds where the onboard times itself, as the stream's does: after
+  // the take-off's first setpoint until airborne, before the first wheel setpoint after
+  // a landing until on the wheels.
+  if (play_index_ >= 2 && play_index_ < sp.size()) {
+    const size_t i = play_index_;
+    const VehicleMode reported = backend_.State().mode;
+    const bool lift_off = sp[i - 2].mode == SetpointMode::kTransition && sp[i - 1].mode == SetpointMode::kTakeoff &&
+                          reported != VehicleMode::kAir;
+    const bool touch_down = sp[i - 1].mode == SetpointMode::kLanding && sp[i].mode == SetpointMode::kWheel &&
+                            reported != VehicleMode::kWheel;
+    if (lift_off || touch_down) {
+      play_start_s_ += since_last;
+      play_wait_s_ += since_last;
+      if (play_wait_s_ > kPlayModeWaitS) {
+        playing_ = false;
+        commanded_ = VehicleMode::kHold;
+        backend_.SetMode(commanded_);
+        Status(mav::kSeverityError, lift_off ? "mission: no lift-off, holding" : "mission: no touch-down, holding");
+      }
+      return;
+    }
+  }
   while (play_index_ < sp.size() && sp[play_index_].t_s - t0 <= now - play_start_s_) {
     const size_t i = play_index_++;
     const VehicleMode mode = ModeFor(sp[i].mode);
@@ -353,6 +379,8 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
         play_ = std::move(decoded.sequence);
         playing_ = true;
         play_start_s_ = MonotonicSeconds();
+        last_play_s_ = play_start_s_;
+        play_wait_s_ = 0;
         play_index_ = 0;
         streaming_ = false;
         engaged_ = false;

@@ -13,8 +13,8 @@
 // pre-stream does not move the vehicle); serves the mission protocol
 // (upload, download, clear) with timeouts and re-requests; flies an uploaded sequence
 // on MAV_CMD_MISSION_START (decoded as setpoint_messages.h says, refused when it does
-// not decode; each setpoint at its t_s, the mode switched as the setpoints say,
-// holding at the end; a mode command or a streamed setpoint ends it); and when streamed
+// not decode; each setpoint at its t_s, the mode switched as the setpoints say, the
+// clock held for lift-off and touch-down as the streamer holds it, holding at the end; a mode command or a streamed setpoint ends it); and when streamed
 // setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
 // With a signing key it signs what it sends and drops every frame that is unsigned,
 // signed with another key or replayed (signing.h).
@@ -153,6 +153,8 @@ class VehicleEndpoint {
   bool playing_ = false;
   SetpointSequence play_;        // the mission decoded at MISSION_START
   double play_start_s_ = 0;
+  double last_play_s_ = 0;
+  double play_wait_s_ = 0;       // held so far for lift-offs and touch-downs
   size_t play_index_ = 0;
 };
 
