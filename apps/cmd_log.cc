@@ -352,7 +352,8 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
                {"png", png_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(png_path)},
                {"model", fit.model},
                {"air_time_s", fit.air_time_s},
-               {"imu_delay_s", fit.imu_delay_s},
+               {"gyro_delay_s", fit.gyro_delay_s},
+               {"accel_delay_s", fit.accel_delay_s},
                {"accel_bias_mps2", fit.accel_bias_mps2},
                {"parameters", params},
                {"prediction_error", {{"prior", error_json(fit.prior_error)}, {"fitted", error_json(fit.fitted_error)}}}});
@@ -373,7 +374,8 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
         std::cout << "  not identifiable from this log\n";
       }
     }
-    std::cout << "IMU delay " << fit.imu_delay_s * 1e3 << " ms, accelerometer bias (" << fit.accel_bias_mps2[0] << ", "
+    std::cout << "gyro delay " << fit.gyro_delay_s * 1e3 << " ms, accelerometer delay " << fit.accel_delay_s * 1e3
+              << " ms, accelerometer bias (" << fit.accel_bias_mps2[0] << ", "
               << fit.accel_bias_mps2[1] << ", " << fit.accel_bias_mps2[2] << ") m/s^2\n";
     std::cout << "prediction error (RMS): specific force " << Num(fit.prior_error.specific_force_mps2) << " -> "
               << Num(fit.fitted_error.specific_force_mps2) << " m/s^2, angular acceleration "

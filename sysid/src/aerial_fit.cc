@@ -214,49 +214,62 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
   return g;
 }
 
-// The in-air samples with the IMU delayed by d grid samples: the IMU's sample k + d is
-// what it measured at the instant of the commands and servo angles of sample k.
-Prepared Prepare(const Grid& g, const AerialFitOptions& o, int delay, std::size_t stride = 1) {
+// Delays of the gyro and the accelerometer behind the commands, in grid samples (negative:
+// the sensor's samples are stamped early).
+struct Delays {
+  int gyro = 0;
+  int accel = 0;
+};
+
+// The in-air samples with the sensors delayed: the gyro's sample k + d_g and the
+// accelerometer's k + d_a are what they measured at the instant of the commands and servo
+// angles of sample k.
+Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t stride = 1) {
   const AlignedLog& a = g.a;
   Prepared out;
   out.grid = &g;
-  const std::size_t n = a.t_s.size();
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(a.t_s.size());
   const int N = o.derivative_half_width;
   out.dt_s = 1.0 / o.rate_hz;
   double sum_j2 = 0.0;
   for (int j = -N; j <= N; ++j) sum_j2 += j * j;
-  std::vector<char> in_air(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    in_air[k] = a.valid[k] && static_cast<LogMode>(static_cast<int>(a.series.mode.values(static_cast<Eigen::Index>(k), 0))) ==
-                                  LogMode::kAir;
+  std::vector<char> in_air(static_cast<std::size_t>(n));
+  for (std::ptrdiff_t k = 0; k < n; ++k) {
+    in_air[static_cast<std::size_t>(k)] =
+        a.valid[static_cast<std::size_t>(k)] &&
+        static_cast<LogMode>(static_cast<int>(a.series.mode.values(static_cast<Eigen::Index>(k), 0))) == LogMode::kAir;
   }
   // The thrust lag starts from the first command's steady thrust; its error has died out
   // after kLagWarmUp_s (5 tau_m at the search's largest tau_m, 0.2 s).
-  const std::size_t warm_up = static_cast<std::size_t>(std::ceil(kLagWarmUp_s * o.rate_hz));
-  const std::size_t d = static_cast<std::size_t>(delay);
-  const std::size_t halo = static_cast<std::size_t>(N);
-  // Sample k needs the whole derivative window of the IMU, [k - N, k + N + d], in the
-  // air: counted with a prefix sum of in_air.
-  std::vector<std::size_t> prefix(n + 1, 0);
-  for (std::size_t j = 0; j < n; ++j) prefix[j + 1] = prefix[j] + (in_air[j] ? 1 : 0);
-  const std::size_t width = 2 * halo + d + 1;
+  const std::ptrdiff_t warm_up = static_cast<std::ptrdiff_t>(std::ceil(kLagWarmUp_s * o.rate_hz));
+  // Sample k needs the command k, the accelerometer's k + d_a and the gyro's derivative
+  // window [k + d_g - N, k + d_g + N] in the air: all of [k + lo, k + hi], counted with a
+  // prefix sum of in_air.
+  const std::ptrdiff_t lo = std::min({0, delay.gyro - N, delay.accel});
+  const std::ptrdiff_t hi = std::max({0, delay.gyro + N, delay.accel});
+  std::vector<std::size_t> prefix(static_cast<std::size_t>(n) + 1, 0);
+  for (std::ptrdiff_t j = 0; j < n; ++j) {
+    prefix[static_cast<std::size_t>(j) + 1] = prefix[static_cast<std::size_t>(j)] + (in_air[static_cast<std::size_t>(j)] ? 1 : 0);
+  }
+  const std::size_t width = static_cast<std::size_t>(hi - lo + 1);
   std::vector<std::size_t> keep;
   std::size_t seen = 0;
-  for (std::size_t k = std::max(halo, warm_up); k + halo + d < n; ++k) {
-    if (!in_air[k] || prefix[k + halo + d + 1] - prefix[k - halo] != width) continue;
-    if (seen++ % stride == 0) keep.push_back(k);
+  for (std::ptrdiff_t k = std::max(-lo, warm_up); k + hi < n; ++k) {
+    if (prefix[static_cast<std::size_t>(k + hi + 1)] - prefix[static_cast<std::size_t>(k + lo)] != width) continue;
+    if (seen++ % stride == 0) keep.push_back(static_cast<std::size_t>(k));
   }
   out.samples.reserve(keep.size());
   out.index.reserve(keep.size());
   out.basis.reserve(keep.size() * g.rotors * 9);
   for (std::size_t k : keep) {
     Sample s{};
-    const Eigen::Index kk = static_cast<Eigen::Index>(k), ki = static_cast<Eigen::Index>(k + d);
+    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    const Eigen::Index kg = kk + delay.gyro, ka = kk + delay.accel;
     for (int c = 0; c < 3; ++c) {
-      s.f[c] = a.series.accel_mps2.values(ki, c);
-      s.w[c] = a.series.gyro_rad_s.values(ki, c);
+      s.f[c] = a.series.accel_mps2.values(ka, c);
+      s.w[c] = a.series.gyro_rad_s.values(kg, c);
       double acc = 0.0;
-      for (int j = -N; j <= N; ++j) acc += j * a.series.gyro_rad_s.values(ki + j, c);
+      for (int j = -N; j <= N; ++j) acc += j * a.series.gyro_rad_s.values(kg + j, c);
       s.wdot[c] = acc / (sum_j2 * out.dt_s);
     }
     if (g.has_velocity) {
@@ -568,7 +581,7 @@ double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<d
 
 PredictionError EvaluateAerial(const LogSeries& log, const robot::Robot& model, const AerialFitOptions& options) {
   const Grid g = AlignForFit(log, model, options);
-  Prepared p = Prepare(g, options, 0);
+  Prepared p = Prepare(g, options, Delays{});
   ApplyLag(p, model.rotors.time_constant_s);
   Fixed fixed = MakeFixed(p, model);
   return ErrorOf(Evaluate(p, fixed, fixed.prior, MeanForceResidual(p, fixed, fixed.prior)));
@@ -579,7 +592,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   result.fitted = prior;
   const Grid grid = AlignForFit(log, prior, options);
   result.model = grid.airframe.name;
-  Prepared p = Prepare(grid, options, 0);
+  Prepared p = Prepare(grid, options, Delays{});
   result.air_time_s = p.air_time_s;
   if (p.air_time_s < 1.0) {
     result.status = FitStatus::kNotEnoughData;
@@ -605,7 +618,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     if (s.converged) warm = s.z;
     return s.cost / static_cast<double>(prob.residual_blocks());
   };
-  int delay = 0;
+  Delays delay;
   double tau = prior.rotors.time_constant_s;
   // The searches solve on every search_stride-th sample (about max_search_samples of
   // them), the final fit on at most about max_final_samples (beyond that, longer logs
@@ -615,16 +628,24 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   const std::size_t final_stride =
       std::max<std::size_t>(1, p.samples.size() / std::max<std::size_t>(1, options.max_final_samples));
   const int max_delay = static_cast<int>(std::floor(options.max_sensor_delay_s * options.rate_hz + 1e-9));
-  // Golden-section search of the solved cost over log(tau) in [2 ms, 200 ms] at IMU
-  // delay d; returns the cost at the best tau.
-  auto search_tau = [&](int d, double* best_tau) {
-    Prepared q = d == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
-    auto cost = [&](double log_t) { return mean_cost(q, std::exp(log_t)); };
+  const int min_delay = max_delay > 0 ? -1 : 0;
+  auto search_set = [&](Delays d) {
+    return d.gyro == 0 && d.accel == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
+  };
+  // Golden-section search of the solved cost over log(tau) in [2 ms, 200 ms] at delays d
+  // (with `narrow`, within a factor 2 of *best_tau and 4 steps fewer: the best tau moves a
+  // few % from one delay to the next); returns the cost at the best tau.
+  auto search_tau = [&](Delays d, bool narrow, double* best_tau) {
+    Prepared q = search_set(d);
+    std::vector<std::pair<double, double>> tried;  // (log tau, cost)
+    auto cost = [&](double log_t) {
+      const double c = mean_cost(q, std::exp(log_t));
+      tried.emplace_back(log_t, c);
+      return c;
+    };
     double lo = std::log(0.002), hi = std::log(0.2);
     int steps = options.tau_search_steps;
-    if (d > 0) {
-      // The best tau moves little from one delay to the next (a few %): a bracket of a
-      // factor 2 either side of the previous delay's tau, and 4 steps fewer.
+    if (narrow) {
       lo = std::max(lo, std::log(*best_tau) - 0.7);
       hi = std::min(hi, std::log(*best_tau) + 0.7);
       steps = std::max(1, steps - 4);
@@ -647,32 +668,79 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
         c2 = cost(x2);
       }
     }
-    *best_tau = std::exp(0.5 * (lo + hi));
-    return std::min(c1, c2);
+    // The golden section stops at about 1 % of tau, where the cost still differs by as
+    // much as it does between neighbouring delays: one more solve at the vertex of the
+    // parabola through the three best points.
+    std::sort(tried.begin(), tried.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+    double best_x = tried[0].first, best_c = tried[0].second;
+    if (tried.size() >= 3) {
+      const auto [xa, fa] = tried[0];
+      const auto [xb, fb] = tried[1];
+      const auto [xc, fc] = tried[2];
+      const double den = (xa - xb) * (xa - xc) * (xb - xc);
+      const double A = (xc * (fb - fa) + xb * (fa - fc) + xa * (fc - fb)) / den;
+      const double B = (xc * xc * (fa - fb) + xb * xb * (fc - fa) + xa * xa * (fb - fc)) / den;
+      if (A > 0 && std::isfinite(A) && std::isfinite(B)) {
+        const double vertex = -B / (2 * A);
+        if (vertex > std::min({xa, xb, xc}) && vertex < std::max({xa, xb, xc})) {
+          const double c = cost(vertex);
+          if (c < best_c) {
+            best_c = c;
+            best_x = vertex;
+          }
+        }
+      }
+    }
+    *best_tau = std::exp(best_x);
+    return best_c;
   };
-  // Delay and motor lag trade off along a ridge, so they are searched jointly: the best
-  // tau for d = 0, 1, 2, ... while the cost keeps falling (it is unimodal in d).
-  if (options.fit_motor_time_constant) {
+  if (max_delay > 0) {
+    // 1. One delay d for both sensors and the motor lag, searched jointly (they trade off
+    //    along a ridge): the best tau for d = 0, 1, 2, ... while the cost keeps falling.
+    //    Without the lag search, tau stays at its prior.
     double best = 1e300;
     for (int d = 0; d <= max_delay; ++d) {
-      double t = tau;
-      const double c = search_tau(d, &t);
+      double t = tau, c = 0.0;
+      if (options.fit_motor_time_constant) {
+        c = search_tau({d, d}, d > 0, &t);
+      } else {
+        Prepared q = search_set({d, d});
+        c = mean_cost(q, tau);
+      }
       if (c >= best) break;
       best = c;
-      delay = d;
+      delay = {d, d};
       tau = t;
     }
-  } else if (max_delay > 0) {
-    double best = 1e300;
-    for (int d = 0; d <= max_delay; ++d) {
-      Prepared q = d == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
-      const double c = mean_cost(q, tau);
-      if (c >= best) break;
-      best = c;
-      delay = d;
+    // 2. Each sensor's own delay at that tau (a logger may stamp them differently: the
+    //    project's simulator logs the gyro delayed, the accelerometer not), walking from d
+    //    while the cost falls, down to -1 (a sample stamped one step late).
+    for (int* which : {&delay.accel, &delay.gyro}) {
+      const int start = *which;
+      for (int step : {-1, 1}) {
+        if (*which != start) break;  // moved down: up is worse
+        while (*which + step >= min_delay && *which + step <= max_delay) {
+          Delays trial = delay;
+          *(which == &delay.accel ? &trial.accel : &trial.gyro) += step;
+          // Tau follows each trial: at a fixed tau, the ridge hides the better pair.
+          double t = tau, c = 0.0;
+          if (options.fit_motor_time_constant) {
+            c = search_tau(trial, true, &t);
+          } else {
+            Prepared q = search_set(trial);
+            c = mean_cost(q, tau);
+          }
+          if (c >= best) break;
+          best = c;
+          delay = trial;
+          tau = t;
+        }
+      }
     }
+  } else if (options.fit_motor_time_constant) {
+    search_tau(delay, false, &tau);
   }
-  if (delay != 0) p = Prepare(grid, options, delay);
+  if (delay.gyro != 0 || delay.accel != 0) p = Prepare(grid, options, delay);
   double tau_sigma = 0.0;
   bool tau_identifiable = false;
   if (options.fit_motor_time_constant) {
@@ -786,7 +854,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   if (tau_identifiable) result.fitted.rotors.time_constant_s = tau;
   result.parameters.push_back(tp);
   result.accel_bias_mps2 = {s.bias[0], s.bias[1], s.bias[2]};
-  result.imu_delay_s = delay / options.rate_hz;
+  result.gyro_delay_s = delay.gyro / options.rate_hz;
+  result.accel_delay_s = delay.accel / options.rate_hz;
   result.residual_correlation_samples = corr_time;
 
   // Prediction errors on every in-air sample at the delay found, each model with its own
@@ -824,7 +893,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   result.status = s.converged ? FitStatus::kConverged : FitStatus::kNotConverged;
   std::ostringstream os;
   os << grid.airframe.name << " fit on " << pf.samples.size() << " of " << p.samples.size() << " in-air samples ("
-     << p.air_time_s << " s), IMU delay " << result.imu_delay_s * 1e3 << " ms, residual correlation " << corr_time
+     << p.air_time_s << " s), gyro delay " << result.gyro_delay_s * 1e3 << " ms, accelerometer delay "
+     << result.accel_delay_s * 1e3 << " ms, residual correlation " << corr_time
      << " samples: " << s.report
      << (grid.airframe.tilting() && !grid.has_servo ? "; no servo angles in the log, tilt taken as 0" : "")
      << (grid.has_velocity ? "" : "; no velocity, drag held at its prior")

@@ -38,7 +38,8 @@ TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
               << truth_value << (p.identifiable ? "" : " (not identifiable)") << "\n";
     if (p.identifiable) EXPECT_LE(std::abs(p.estimate - truth_value), 3 * p.sigma + 1e-9) << p.key;
   }
-  EXPECT_NEAR(fit.imu_delay_s, 1 / 400.0, 1e-9);
+  EXPECT_NEAR(fit.gyro_delay_s, 1 / 400.0, 1e-9);
+  EXPECT_NEAR(fit.accel_delay_s, 1 / 400.0, 1e-9);
   const auto& fmax = Param(fit, "rotors.max_thrust_n");
   ASSERT_TRUE(fmax.identifiable);
   EXPECT_NEAR(fmax.estimate, truth.rotors.max_thrust_n, 0.02 * truth.rotors.max_thrust_n);

@@ -1,6 +1,8 @@
-// Identification of the bi-copter's aerial parameters from a flight log, by equation error
-// on the aerial model of capsule::dynamics (aerial_model.h), solved with Ceres (automatic
-// differentiation, Huber loss) and with 1-sigma bounds from ceres::Covariance.
+// Identification of the aerial parameters from a flight log, by equation error on the
+// rigid-body model of capsule::dynamics (aerial_model.h) with the rotor layout of the robot
+// file's `airframe` (multirotor.h: the bi-copter, or a generic multirotor of listed fixed or
+// tilting rotors), solved with Ceres (automatic differentiation, Huber loss) and with
+// 1-sigma bounds from ceres::Covariance.
 //
 // The log is aligned on one time base (log_series.h) and only in-air samples are used
 // (mode `air`, valid, away from the window's ends). For each such sample k:
@@ -9,26 +11,32 @@
 //                L_k = L_k-1 + (1 - exp(-dt / tau_m)) (F_ss,k-1 - L_k-1): exact for a
 //                command held over each step; computed as F_max ((1 - k) lag(s_V u) +
 //                k lag(s_V u^2)) since the lag is linear
-//   theta_i,k  = the measured servo angle servo_i_rad (0 when the log has none)
-//   F_B, tau_B = RotorWrench_B(F, theta; D, H, c_x, c_q)                 (aerial_model.h)
-//   r_f,k      = f_meas,k - b_f - (F_B - c_d R_WB^T v_WB_W) / m            (m/s^2, 3)
-//   r_w,k      = w_dot_meas,k - J^-1 (tau_B - w x J w)                     (rad/s^2, 3)
+//   theta_i,k  = the measured servo angle of a tilting rotor (0 when the log has none)
+//   F_B, tau_B = sum_i F_i t_i, sum_i (r_i x F_i t_i - s_i c_q F_i t_i)     (multirotor.h)
+//                with r_i = p_i + (-c_x, 0, H): for the bi-copter RotorWrench_B exactly
+//   r_f,k      = f_meas,k+d_a - b_f - (F_B - c_d R_WB^T v_WB_W) / m        (m/s^2, 3)
+//   r_w,k      = w_dot_meas,k+d_g - J^-1 (tau_B - w x J w)                 (rad/s^2, 3)
 // where f_meas is the accelerometer's specific force, b_f its bias (estimated, a nuisance
-// parameter), and w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
+// parameter), w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
 // (local quadratic fit over 2N+1 samples: w_dot_k = sum_j j w_k+j / (dt sum_j j^2),
-// j = -N..N), which adds no lag. Each residual group is divided by its RMS at the prior
-// (so both weigh alike) and passed through a Huber loss of width 3.
+// j = -N..N), which adds no lag, and d_g, d_a the gyro's and accelerometer's delays behind
+// the commands in grid samples (searched, -1 to max_sensor_delay_s). Each residual group
+// is divided by its RMS at the prior (so both weigh alike) and passed through a Huber loss
+// of width 3. Since the wrench is linear in the two lagged thrust terms of each rotor, it
+// is precomputed per sample as six 3-vectors: the residual costs the same for any rotor
+// count.
 //
 // Estimated: rotors.max_thrust_n (F_max), rotors.thrust_curve_quadratic (k),
 // rotors.drag_torque_coeff_m (c_q), body.inertia_kg_m2[0..2] (J), geometry.rotor_height_m
 // (H), geometry.com_offset_x_m (c_x), body.linear_drag_n_s_m (c_d), and
 // rotors.time_constant_s (tau_m, by golden-section search of the solved cost over
-// [2 ms, 200 ms]). Given: body.mass_kg, geometry.rotor_spacing_m, the battery's nominal
-// voltage and rotors.thrust_voltage_exponent.
+// [2 ms, 200 ms], refined by a parabola). Given: body.mass_kg, the rotor positions and
+// axes, the battery's nominal voltage and rotors.thrust_voltage_exponent.
 //
 // Identifiability: a parameter whose column of the weighted Jacobian is (nearly) zero or
 // which makes the covariance rank-deficient is held at its prior and reported as not
-// identifiable; so is one whose 1-sigma exceeds 30 % of its scale.
+// identifiable; so is one whose 1-sigma exceeds 30 % of its scale (for a multirotor of
+// vertical rotors H makes no torque and is always reported so).
 #pragma once
 
 #include <Eigen/Core>
@@ -45,7 +53,7 @@ struct AerialFitOptions {
   double rate_hz = 400.0;          // alignment rate
   int derivative_half_width = 2;   // N of the gyro derivative
   bool fit_motor_time_constant = true;
-  double max_sensor_delay_s = 0.02;  // IMU delay searched in whole grid samples; 0: none
+  double max_sensor_delay_s = 0.02;  // sensor delays searched in whole grid samples; 0: none
   int max_iterations = 50;
   std::size_t max_search_samples = 4000;   // per solve of the delay / motor-lag search
   std::size_t max_final_samples = 50000;   // in the final solve
@@ -83,7 +91,8 @@ struct AerialFitResult {
   std::string summary;  // one paragraph a person can read (Ceres' brief report included)
   std::vector<FitParameter> parameters;
   std::vector<double> accel_bias_mps2;  // b_f (3)
-  double imu_delay_s = 0.0;             // the IMU delay found (whole grid samples)
+  double gyro_delay_s = 0.0;   // the sensors' delays behind the commands found (whole grid
+  double accel_delay_s = 0.0;  // samples, -1 to max_sensor_delay_s)
   double residual_correlation_samples = 1.0;  // tau_int the variances were scaled by
   robot::Robot fitted;                  // the prior with the identifiable estimates
   PredictionError prior_error;
