@@ -263,17 +263,22 @@ bool HybridWorld::Motion(const HybridState& a, const HybridState& b, std::vector
     const auto sa = SurfaceOf(a);
     const auto sb = SurfaceOf(b);
     if (!sa || !sb) return false;
-    std::vector<Eigen::Vector3d> pts{a.p_W};
-    const Eigen::Vector2d b_xy = b.p_W.head<2>();
-    const Eigen::Vector2d d_xy = b_xy - a.p_W.head<2>();
-    maps::SurfaceId last = *sa;
-    const bool ok = WalkWheel(*sa, a, b_xy, 1.0, &last, [&](maps::SurfaceId s, double t_in, double t_out) {
+    // Walk from the lexicographically smaller end so that a -> b and b -> a agree.
+    const bool swap = std::lexicographical_compare(b.p_W.data(), b.p_W.data() + 3, a.p_W.data(), a.p_W.data() + 3);
+    const HybridState& from = swap ? b : a;
+    const HybridState& to = swap ? a : b;
+    std::vector<Eigen::Vector3d> pts{from.p_W};
+    const Eigen::Vector2d to_xy = to.p_W.head<2>();
+    const Eigen::Vector2d d_xy = to_xy - from.p_W.head<2>();
+    maps::SurfaceId last = swap ? *sb : *sa;
+    const bool ok = WalkWheel(last, from, to_xy, 1.0, &last, [&](maps::SurfaceId s, double t_in, double t_out) {
       if (t_in <= 0 || t_out >= 1) return;
-      const Eigen::Vector2d m = a.p_W.head<2>() + 0.5 * (t_in + t_out) * d_xy;
+      const Eigen::Vector2d m = from.p_W.head<2>() + 0.5 * (t_in + t_out) * d_xy;
       pts.emplace_back(m.x(), m.y(), static_cast<double>(ground_.surface(s).height_m) + model_.wheel_radius_m());
     });
-    if (!ok || !(last == *sb)) return false;
-    pts.push_back(b.p_W);
+    if (!ok || !(last == (swap ? *sa : *sb))) return false;
+    pts.push_back(to.p_W);
+    if (swap) std::reverse(pts.begin(), pts.end());
     if (!quiet_.empty()) {
       for (std::size_t k = 1; k < pts.size(); ++k) {
         if (!QuietPiece(Mode::kWheel, pts[k - 1], pts[k])) return false;
@@ -327,7 +332,10 @@ double HybridWorld::LowerBound(const HybridState& a, const HybridState& b) const
   double fixed = 0;
   if (a.mode == Mode::kWheel && b.mode == Mode::kAir) fixed = model_.Objective(model_.Fixed(Mode::kTakeoff));
   if (a.mode == Mode::kAir && b.mode == Mode::kWheel) fixed = model_.Objective(model_.Fixed(Mode::kLanding));
-  return per_metre * (b.p_W - a.p_W).norm() + fixed;
+  // Every path climbs at least the net rise, at m g / eta in either mode.
+  const double eta = std::max(model_.params().wheel_climb_efficiency, model_.params().air_climb_efficiency);
+  const double climb = model_.mass_kg() * robot::kGravity * std::max(b.p_W.z() - a.p_W.z(), 0.0) / eta;
+  return per_metre * (b.p_W - a.p_W).norm() + fixed + climb;
 }
 
 HybridState HybridWorld::Interpolate(const HybridState& a, const HybridState& b, double t) const {

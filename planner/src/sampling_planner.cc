@@ -39,6 +39,7 @@ namespace ob = ompl::base;
 namespace og = ompl::geometric;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNearGroundM = 3.0;
 
 HybridState ToHybrid(const ob::State* s) {
   const auto* c = s->as<ob::CompoundState>();
@@ -64,16 +65,29 @@ class HybridSampler : public ob::StateSampler {
   }
 
   void sampleUniform(ob::State* state) override {
+    const auto& t = world_.traversable();
     if (rng_.uniform01() < air_fraction_) {
       const Eigen::Vector3d& lo = world_.lower_m();
       const Eigen::Vector3d& hi = world_.upper_m();
+      // Half of the air samples within kNearGroundM above a traversable surface, where
+      // take-offs, landings and hops over obstacles happen; the rest uniform in the box.
+      if (!t.empty() && rng_.uniform01() < 0.5) {
+        const maps::SurfaceId id = t[rng_.uniformInt(0, static_cast<int>(t.size()) - 1)];
+        const auto col = world_.ground().ColumnOf(id);
+        const double h = world_.ground().resolution_m() / 2;
+        const double z = world_.ground().surface(id).height_m + rng_.uniformReal(0, kNearGroundM);
+        FromHybrid({Eigen::Vector3d(world_.ground().ColumnX(col[0]) + rng_.uniformReal(-h, h),
+                                    world_.ground().ColumnY(col[1]) + rng_.uniformReal(-h, h), std::min(z, hi.z())),
+                    Mode::kAir},
+                   state);
+        return;
+      }
       FromHybrid({Eigen::Vector3d(rng_.uniformReal(lo.x(), hi.x()), rng_.uniformReal(lo.y(), hi.y()),
                                   rng_.uniformReal(lo.z(), hi.z())),
                   Mode::kAir},
                  state);
       return;
     }
-    const auto& t = world_.traversable();
     const maps::SurfaceId id = t[rng_.uniformInt(0, static_cast<int>(t.size()) - 1)];
     const auto col = world_.ground().ColumnOf(id);
     const double h = world_.ground().resolution_m() / 2;
@@ -404,7 +418,12 @@ SamplingResult PlanSampling(const HybridWorld& world, const HybridState& start, 
   for (std::size_t k = 0; k + 1 < result.states.size(); ++k) {
     if (!world.Motion(result.states[k], result.states[k + 1])) {
       result.status = SamplingStatus::kInvalidPath;
-      result.message = "motion " + std::to_string(k) + " of the returned path fails the motion check";
+      std::ostringstream os;
+      const HybridState& a = result.states[k];
+      const HybridState& b = result.states[k + 1];
+      os << "motion " << k << " of the returned path, " << ToString(a.mode) << " (" << a.p_W.transpose() << ") -> "
+         << ToString(b.mode) << " (" << b.p_W.transpose() << "), fails the motion check";
+      result.message = os.str();
       return result;
     }
     result.cost += world.MotionCost(result.states[k], result.states[k + 1]);

@@ -32,9 +32,10 @@
 // what PriceSegments() gives its plan.
 //
 // Lower bound (admissible heuristic) of any path a -> b:
-//   h(a, b) = min(wheel, air objective per metre) |a - b| + F,
+//   h(a, b) = min(wheel, air objective per metre) |a - b| + F + m g max(z_b - z_a, 0) / eta,
 // F the fixed take-off part when a rolls and b flies, the fixed landing part when a
-// flies and b rolls, else 0: such a path must contain at least one such transition.
+// flies and b rolls, else 0 (such a path must contain at least one such transition);
+// eta the larger climb efficiency (every path climbs at least the net rise).
 //
 // Thread-safety: const queries are safe from one thread at a time (a lazily filled
 // per-surface cache of joins and take-off heights is shared).

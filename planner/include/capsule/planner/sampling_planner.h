@@ -7,9 +7,10 @@
 //                interpolation of HybridWorld::Interpolate (along the surface, along
 //                the flight after a take-off or before a landing);
 //   sampler      with probability 1 - air_fraction a wheel state: a traversable surface
-//                drawn uniformly, at a uniform (x, y) inside its cell; else an air state
-//                uniform in the box (rejected by the validity checker when too close to
-//                obstacles). sampleUniformNear/Gaussian keep the mode of the near state
+//                drawn uniformly, at a uniform (x, y) inside its cell; else an air state,
+//                half of the time uniform in the box, half of the time up to 3 m above a
+//                random traversable surface, where take-offs, landings and hops happen
+//                (rejected by the validity checker when too close to obstacles). sampleUniformNear/Gaussian keep the mode of the near state
 //                (a wheel state moves to the surface of the new column nearest in height);
 //   validity     HybridWorld::Valid; motions HybridWorld::Motion (a MotionValidator);
 //   objective    an ompl::base::OptimizationObjective whose motion cost is
