@@ -632,10 +632,11 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   auto search_set = [&](Delays d) {
     return d.gyro == 0 && d.accel == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
   };
-  // Golden-section search of the solved cost over log(tau) in [2 ms, 200 ms] at delays d
-  // (with `narrow`, within a factor 2 of *best_tau and 4 steps fewer: the best tau moves a
-  // few % from one delay to the next); returns the cost at the best tau.
-  auto search_tau = [&](Delays d, bool narrow, double* best_tau) {
+  // Golden-section search of the solved cost over log(tau) at delays d; returns the cost
+  // at the best tau. narrow: 0 the whole [2 ms, 200 ms]; 1 a factor 2 either side of
+  // *best_tau and 4 steps fewer (the best tau moves a few % from one delay to the next);
+  // 2 a factor 1.35 and 7 steps fewer (the per-sensor walk).
+  auto search_tau = [&](Delays d, int narrow, double* best_tau) {
     Prepared q = search_set(d);
     std::vector<std::pair<double, double>> tried;  // (log tau, cost)
     auto cost = [&](double log_t) {
@@ -645,10 +646,11 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     };
     double lo = std::log(0.002), hi = std::log(0.2);
     int steps = options.tau_search_steps;
-    if (narrow) {
-      lo = std::max(lo, std::log(*best_tau) - 0.7);
-      hi = std::min(hi, std::log(*best_tau) + 0.7);
-      steps = std::max(1, steps - 4);
+    if (narrow > 0) {
+      const double half = narrow == 1 ? 0.7 : 0.3;
+      lo = std::max(lo, std::log(*best_tau) - half);
+      hi = std::min(hi, std::log(*best_tau) + half);
+      steps = std::max(1, steps - (narrow == 1 ? 4 : 7));
     }
     const double g = (std::sqrt(5.0) - 1.0) / 2.0;
     double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
@@ -702,7 +704,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     for (int d = 0; d <= max_delay; ++d) {
       double t = tau, c = 0.0;
       if (options.fit_motor_time_constant) {
-        c = search_tau({d, d}, d > 0, &t);
+        c = search_tau({d, d}, d > 0 ? 1 : 0, &t);
       } else {
         Prepared q = search_set({d, d});
         c = mean_cost(q, tau);
@@ -725,7 +727,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
           // Tau follows each trial: at a fixed tau, the ridge hides the better pair.
           double t = tau, c = 0.0;
           if (options.fit_motor_time_constant) {
-            c = search_tau(trial, true, &t);
+            c = search_tau(trial, 2, &t);
           } else {
             Prepared q = search_set(trial);
             c = mean_cost(q, tau);
@@ -738,7 +740,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
       }
     }
   } else if (options.fit_motor_time_constant) {
-    search_tau(delay, false, &tau);
+    search_tau(delay, 0, &tau);
   }
   if (delay.gyro != 0 || delay.accel != 0) p = Prepare(grid, options, delay);
   double tau_sigma = 0.0;
