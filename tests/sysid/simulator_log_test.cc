@@ -77,9 +77,10 @@ TEST(SimulatorLog, FitRecoversTheTruthFromTheSimulatorsOwnLog) {
     const double truth_value = robot::GetParameter(truth, p.key);
     std::cout << p.key << " prior " << p.prior << " estimate " << p.estimate << " sigma " << p.sigma << " true "
               << truth_value << (p.identifiable ? "" : " (not identifiable)") << "\n";
-    // tau_m: the simulator's battery voltage reaches the log a step after the thrust it
-    // scaled (its sag follows the current), a timing the fit does not model; measured
-    // 0.6 % (3.3 sigma) low, so it is held to 1 % here instead of 3 sigma.
+    // tau_m: measured 0.6 % (3.3 sigma) low. The logged battery voltage (its sag follows
+    // the current, so the command) is the one after the step it scaled the thrust in, a
+    // timing the fit does not model: with battery.internal_resistance_ohm = 0 the same
+    // run gives 0.25 % (1.3 sigma). So tau_m is held to 1 % here instead of 3 sigma.
     if (p.key == "rotors.time_constant_s") {
       EXPECT_NEAR(p.estimate, truth_value, 0.01 * truth_value);
     } else if (p.identifiable) {
