@@ -333,7 +333,7 @@ FlightProblem::FlightProblem(const robot::Robot& robot, const FlightSpec& spec, 
       "attitude", AttitudeTilt{std::cos(s.max_attitude_tilt_rad)}, v, 1, N));
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<SpeedSquared, NX, NU>>(
       "speed", SpeedSquared{s.max_air_speed_mps}, v, 1, N - 1));
-  problem_.AddConstraints(std::make_unique<Clearance>(obstacles, v, clearance_));
+  if (!obstacles.empty()) problem_.AddConstraints(std::make_unique<Clearance>(obstacles, v, clearance_));
 
   const dynamics::PowerParams<double> power = dynamics::PowerParamsFromRobot(robot);
   problem_.AddCost(std::make_unique<internal::IntegratedPower<RotorPower, NX, NU>>(RotorPower{params, power.IdlePower()}, v));

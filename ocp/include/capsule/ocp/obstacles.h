@@ -30,6 +30,9 @@ class Obstacles {
     return 0.5 * (H + H.transpose());
   }
   static constexpr double kHessianStepM = 1e-4;
+  // True when there is nothing to keep clear of: the flight problem then has no
+  // clearance rows at all.
+  virtual bool empty() const { return false; }
 };
 
 class MapObstacles : public Obstacles {
@@ -51,6 +54,7 @@ class NoObstacles : public Obstacles {
     return 1e3;
   }
   Eigen::Matrix3d DistanceHessian(const Eigen::Vector3d&) const override { return Eigen::Matrix3d::Zero(); }
+  bool empty() const override { return true; }
 };
 
 }  // namespace capsule::ocp
