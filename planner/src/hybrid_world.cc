@@ -55,10 +55,10 @@ HybridWorld::HybridWorld(const maps::GroundModel& ground, const maps::DistanceFi
   }
   const std::size_t n = ground.surface_count();
   joins_.reset(new std::atomic<std::uint16_t>[n]);
-  rise_.reset(new std::atomic<float>[n]);
+  rise_.reset(new std::atomic<double>[n]);
   for (std::size_t k = 0; k < n; ++k) {
     joins_[k].store(0, std::memory_order_relaxed);
-    rise_[k].store(std::numeric_limits<float>::quiet_NaN(), std::memory_order_relaxed);
+    rise_[k].store(std::numeric_limits<double>::quiet_NaN(), std::memory_order_relaxed);
   }
 }
 
@@ -195,7 +195,7 @@ bool HybridWorld::WalkWheel(maps::SurfaceId sa, const HybridState& a, const Eige
 }
 
 double HybridWorld::TakeoffRise(maps::SurfaceId id) const {
-  const float cached = rise_[id.value].load(std::memory_order_relaxed);
+  const double cached = rise_[id.value].load(std::memory_order_relaxed);
   if (!std::isnan(cached)) return cached;
   double rise = -1;
   const auto col = ground_.ColumnOf(id);
@@ -214,7 +214,7 @@ double HybridWorld::TakeoffRise(maps::SurfaceId id) const {
       break;
     }
   }
-  rise_[id.value].store(static_cast<float>(rise), std::memory_order_relaxed);
+  rise_[id.value].store(rise, std::memory_order_relaxed);
   return rise;
 }
 

@@ -147,8 +147,9 @@ class HybridWorld {
   std::vector<maps::SurfaceId> traversable_;
   // Per surface: bit 8 computed, bits 0..7 joined forward to neighbour d (kDirs order).
   std::unique_ptr<std::atomic<std::uint16_t>[]> joins_;
-  // Per surface: take-off rise [m]; NaN not computed yet, < 0 none.
-  std::unique_ptr<std::atomic<float>[]> rise_;
+  // Per surface: take-off rise [m]; NaN not computed yet, < 0 none. A double, so a
+  // cached answer is the computed one bit for bit.
+  std::unique_ptr<std::atomic<double>[]> rise_;
 };
 
 }  // namespace capsule::planner
