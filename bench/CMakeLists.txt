@@ -19,7 +19,7 @@ target_link_libraries(sim_bench PRIVATE capsule::control)
 find_package(octomap REQUIRED)
 find_package(dynamicEDT3D REQUIRED)
 target_link_libraries(maps_bench PRIVATE dynamicedt3d octomap octomath)
-# planner: lattice reference time, nodes and memory per scenario and on 200 m hills; hybrid vs pure-flight energy.
+# planner: OMPL vs the lattice optimum (first solution, within 2 %, ratio after 1/2/5 s), lattice time and memory, planner comparison, hybrid vs pure flight; shipped maps and 200 m hills.
 add_executable(planner_bench planner_bench.cc)
 target_link_libraries(planner_bench PRIVATE capsule::planner capsule::maps capsule::robot)
 target_compile_definitions(planner_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

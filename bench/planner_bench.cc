@@ -1,23 +1,42 @@
-// planner_bench: the lattice reference planner on the shipped scenarios and a 200 m
-// hills map (generated, seed 7): its time, nodes and memory, and the hybrid plan's
-// energy against the best pure flight (take off at the start, fly, land at the goal).
-// One core; wall times in s. The OMPL planner is not built yet (docs/planner.md).
+// planner_bench: the OMPL planner against the exact lattice reference on the shipped
+// scenarios and a 200 m hills map (generated, seed 7), one core, wall seconds.
+//
+// Table 1, per map: the lattice's search time, nodes and memory and its optimum J*
+// (the lattice search cost, before shortening); the default OMPL planner run for
+// --seconds (default 5): time to its first solution, time until its best cost is
+// within 2 % of J*, best cost / J* after 1 s and at the end; the hybrid plan's energy
+// (after shortening) against the best pure flight found by plain OMPL over the air
+// alone (same planner and time, rolling only to leave the start and reach the goal).
+// Table 2: every OMPL planner for --compare-seconds (default 2) on the shipped maps:
+// best cost / J* and time to the first solution, to choose the default.
+//
+// Usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE]
+//   --quick  skips the 200 m map and table 2 (a smoke run).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "capsule/maps/map_file.h"
 #include "capsule/maps/scenarios.h"
 #include "capsule/planner/mission.h"
+#include "capsule/planner/sampling_planner.h"
 #include "capsule/robot/robot_file.h"
 
 namespace {
 
+using capsule::planner::MissionPlanner;
+using capsule::planner::MissionRequest;
+using capsule::planner::MissionResult;
+
 struct Case {
-  std::string map;
+  std::string name;
   std::vector<double> start, goal;
 };
 
@@ -25,30 +44,95 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void Run(const std::string& name, const capsule::maps::VoxelGrid& grid, const Case& c, double setup_s) {
-  using namespace capsule;
-  const auto t0 = std::chrono::steady_clock::now();
-  const planner::MissionPlanner mp(grid, robot::LoadRobot(""), name);
-  const double models_s = Seconds(t0) + setup_s;
-  planner::MissionRequest req;
+// Best cost of a history at time t (+inf before the first solution).
+double BestAt(const std::vector<std::pair<double, double>>& h, double t) {
+  double best = INFINITY;
+  for (const auto& [time, cost] : h) {
+    if (time <= t) best = std::min(best, cost);
+  }
+  return best;
+}
+
+std::optional<double> TimeTo(const std::vector<std::pair<double, double>>& h, double cost) {
+  for (const auto& [time, c] : h) {
+    if (c <= cost) return time;
+  }
+  return std::nullopt;
+}
+
+std::string Fmt(std::optional<double> v, const char* f = "%.3f") {
+  if (!v || !std::isfinite(*v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, f, *v);
+  return b;
+}
+
+MissionRequest Request(const Case& c, double resolution_m) {
+  MissionRequest req;
   req.start = c.start;
   req.goal = c.goal;
-  req.lattice.air_stride = std::max(1, static_cast<int>(std::lround(0.2 / grid.resolution_m())));
-  const planner::MissionResult r = mp.Run(req);
-  std::printf("| %-14s | %8.2f | %8.3f | %8zu | %7.1f | %-7s | %8.1f | %8.1f | %13.2f |\n", name.c_str(), models_s,
-              r.search.time_s, r.search.expanded, r.search.memory_bytes / (1024.0 * 1024.0),
-              r.plan.status == planner::PlanStatus::kSolved ? "solved" : "no path", r.plan.total.energy_j,
-              r.pure_flight_total ? r.pure_flight_total->energy_j : 0.0,
-              r.pure_flight_total ? r.pure_flight_total->energy_j / r.plan.total.energy_j : 0.0);
-  std::string modes;
-  for (const auto& s : r.plan.segments) modes += std::string(modes.empty() ? "" : " ") + planner::ToString(s.mode);
-  std::printf("|   modes: %s\n", modes.c_str());
+  req.lattice.air_stride = std::max(1, static_cast<int>(std::lround(0.2 / resolution_m)));
+  return req;
+}
+
+struct Row {
+  std::string name;
+  double lattice_s = 0, lattice_mib = 0, optimum = 0;
+  std::size_t expanded = 0;
+  double first_s = NAN, at1 = NAN, at2 = NAN, at_end = NAN, hybrid_j = NAN, flight_j = NAN;
+  std::optional<double> within2;
+};
+
+Row RunCase(const MissionPlanner& mp, const Case& c, double resolution_m, double seconds) {
+  using namespace capsule::planner;
+  Row row;
+  row.name = c.name;
+  MissionRequest lat = Request(c, resolution_m);
+  lat.planner = "lattice";
+  lat.compare_pure_flight = false;
+  const MissionResult lr = mp.Run(lat);
+  row.lattice_s = lr.search.time_s;
+  row.lattice_mib = lr.search.memory_bytes / (1024.0 * 1024.0);
+  row.expanded = lr.search.expanded;
+  row.optimum = lr.search.cost;
+  MissionRequest om = Request(c, resolution_m);
+  om.planner = kDefaultSamplingPlanner;
+  om.time_limit_s = seconds;
+  const MissionResult r = mp.Run(om);
+  if (r.sampling && r.sampling->first_solution_s) row.first_s = *r.sampling->first_solution_s;
+  if (r.sampling) {
+    row.within2 = TimeTo(r.sampling->history, 1.02 * row.optimum);
+    row.at1 = BestAt(r.sampling->history, 1.0) / row.optimum;
+    row.at2 = BestAt(r.sampling->history, 2.0) / row.optimum;
+    row.at_end = BestAt(r.sampling->history, seconds + 1) / row.optimum;
+  }
+  if (r.plan.status == PlanStatus::kSolved) row.hybrid_j = r.plan.total.energy_j;
+  if (r.pure_flight_total) row.flight_j = r.pure_flight_total->energy_j;
+  return row;
 }
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
   using namespace capsule;
+  bool quick = false;
+  double seconds = 5, compare_seconds = 2;
+  std::string summary;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") {
+      quick = true;
+    } else if (a == "--seconds" && i + 1 < argc) {
+      seconds = std::atof(argv[++i]);
+    } else if (a == "--compare-seconds" && i + 1 < argc) {
+      compare_seconds = std::atof(argv[++i]);
+    } else if (a == "--summary" && i + 1 < argc) {
+      summary = argv[++i];
+    } else {
+      std::fprintf(stderr, "usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE]\n");
+      return 2;
+    }
+  }
   const std::string dir = std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/";
   const std::vector<Case> cases = {{"incline_cliff", {1, 2}, {15, 2}},
                                    {"wall", {5, 2}, {25, 2}},
@@ -56,18 +140,102 @@ int main() {
                                    {"building", {2, 8}, {10, 8}},
                                    {"canyon", {1, 8}, {39, 8}},
                                    {"hills_50", {5, 5}, {45, 45}}};
-  std::printf("planner_bench: lattice reference, one core; models = ground model + distance field build\n");
-  std::printf("| map            | models s | search s | expanded | mem MiB | status | hybrid J | flight J | flight/hybrid |\n");
+  const robot::Robot robot = robot::LoadRobot("");
+  std::printf("planner_bench: one core, wall seconds; J* = lattice optimum (search cost); OMPL = %s for %.0f s\n",
+              planner::kDefaultSamplingPlanner, seconds);
+  std::printf("| map           | models s | lattice s | expanded | mem MiB |    J* J | OMPL first s | to 2%% s "
+              "| J/J* 1 s | J/J* 2 s | J/J* end | hybrid J | flight J | flight/hybrid |\n");
+  std::vector<Row> rows;
+  struct Loaded {
+    std::unique_ptr<maps::LoadedMap> map;
+    std::unique_ptr<planner::MissionPlanner> mp;
+  };
+  std::vector<Loaded> loaded;
+  auto print = [&](const Row& w, double models_s) {
+    std::printf("| %-13s | %8.2f | %9.3f | %8zu | %7.1f | %7.1f | %12s | %7s | %8s | %8s | %8s | %8.1f | %8s | %13s |\n",
+                w.name.c_str(), models_s, w.lattice_s, w.expanded, w.lattice_mib, w.optimum, Fmt(w.first_s).c_str(),
+                Fmt(w.within2, "%.2f").c_str(), Fmt(w.at1).c_str(), Fmt(w.at2).c_str(), Fmt(w.at_end).c_str(), w.hybrid_j,
+                Fmt(w.flight_j, "%.1f").c_str(), Fmt(w.flight_j / w.hybrid_j, "%.2f").c_str());
+    std::fflush(stdout);
+  };
   for (const Case& c : cases) {
     const auto t0 = std::chrono::steady_clock::now();
-    const maps::LoadedMap m = maps::LoadMap(dir + c.map + ".bt");
-    Run(c.map, m.grid, c, Seconds(t0));
+    Loaded l;
+    l.map = std::make_unique<maps::LoadedMap>(maps::LoadMap(dir + c.name + ".bt"));
+    l.mp = std::make_unique<planner::MissionPlanner>(l.map->grid, robot, c.name);
+    const double models_s = Seconds(t0);
+    rows.push_back(RunCase(*l.mp, c, l.map->info.resolution_m, seconds));
+    print(rows.back(), models_s);
+    loaded.push_back(std::move(l));
   }
-  maps::ScenarioOptions o;
-  o.size_m = 200;
-  o.seed = 7;
-  const auto t0 = std::chrono::steady_clock::now();
-  const maps::VoxelGrid hills = maps::MakeScenario("hills", o);
-  Run("hills_200", hills, {"hills_200", {10, 10}, {190, 190}}, Seconds(t0));
+  if (!quick) {
+    maps::ScenarioOptions o;
+    o.size_m = 200;
+    o.seed = 7;
+    const auto t0 = std::chrono::steady_clock::now();
+    const maps::VoxelGrid hills = maps::MakeScenario("hills", o);
+    const planner::MissionPlanner mp(hills, robot, "hills_200");
+    const double models_s = Seconds(t0);
+    rows.push_back(RunCase(mp, {"hills_200", {10, 10}, {190, 190}}, hills.resolution_m(), seconds));
+    print(rows.back(), models_s);
+  }
+  std::printf("(J/J* < 1: the continuous space beats the lattice's discretisation; flight = plain OMPL over the "
+              "air alone; '-': none within the time)\n");
+
+  if (!quick) {
+    std::printf("\nplanner comparison: best J / J* after %.0f s (first solution s), seed 1\n", compare_seconds);
+    std::printf("| planner          |");
+    for (const Case& c : cases) std::printf(" %-15s |", c.name.c_str());
+    std::printf(" mean J/J* |\n");
+    for (const std::string& name : planner::SamplingPlannerNames()) {
+      std::printf("| %-16s |", name.c_str());
+      double sum = 0;
+      int n = 0;
+      for (std::size_t k = 0; k < cases.size(); ++k) {
+        MissionRequest req = Request(cases[k], loaded[k].map->info.resolution_m);
+        req.planner = name;
+        req.time_limit_s = compare_seconds;
+        req.compare_pure_flight = false;
+        req.shorten = false;
+        const MissionResult r = loaded[k].mp->Run(req);
+        const double ratio = r.sampling && r.sampling->status == planner::SamplingStatus::kSolved
+                                 ? r.sampling->cost / rows[k].optimum
+                                 : INFINITY;
+        const std::optional<double> first = r.sampling ? r.sampling->first_solution_s : std::nullopt;
+        std::printf(" %6s (%6s) |", Fmt(ratio).c_str(), Fmt(first).c_str());
+        std::fflush(stdout);
+        sum += ratio;
+        ++n;
+      }
+      std::printf(" %9s |\n", Fmt(sum / n).c_str());
+    }
+  }
+
+  if (!summary.empty()) {
+    FILE* f = std::fopen(summary.c_str(), "a");
+    if (!f) {
+      std::fprintf(stderr, "planner_bench: cannot append to %s\n", summary.c_str());
+      return 1;
+    }
+    // Headline rows: every map's final ratio; the 200 m map's full set (the target).
+    for (const Row& w : rows) {
+      if (w.name != "hills_200") {
+        std::fprintf(f, "planner\t%s OMPL cost / lattice optimum after %.0f s\t%s\t-\t-\n", w.name.c_str(), seconds,
+                     Fmt(w.at_end).c_str());
+        continue;
+      }
+      std::fprintf(f, "planner\thills_200 lattice search time\t%.1f\ts\t-\n", w.lattice_s);
+      std::fprintf(f, "planner\thills_200 lattice search memory\t%.1f\tMiB\t-\n", w.lattice_mib);
+      std::fprintf(f, "planner\thills_200 OMPL first solution\t%s\ts\t-\n", Fmt(w.first_s).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL to within 2%% of lattice\t%s\ts\t-\n", Fmt(w.within2).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 1 s\t%s\t-\t-\n", Fmt(w.at1).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 2 s\t%s\t-\t<= 1.01\n", Fmt(w.at2).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL cost / lattice after %.0f s\t%s\t-\t-\n", seconds,
+                   Fmt(w.at_end).c_str());
+      std::fprintf(f, "planner\thills_200 pure flight / hybrid energy\t%s\t-\t-\n",
+                   Fmt(w.flight_j / w.hybrid_j, "%.1f").c_str());
+    }
+    std::fclose(f);
+  }
   return 0;
 }
