@@ -3,6 +3,10 @@
 // Each size runs in its own child process, so that the peak resident memory reported
 // (getrusage of the child) is that map's alone. The map is generated and written to a
 // temporary .bt by another child first (not timed). Single-threaded throughout.
+// Usage: maps_bench [--quick] [--summary FILE] [size_m ...]
+//   --quick: 50 and 100 m only; --summary FILE appends, per size, the ground-model and
+//   distance-field times and the peak memory as area<TAB>quantity<TAB>value<TAB>unit<TAB>
+//   target rows for bench/run's combined table (targets: the issue's, for 200 m).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -10,6 +14,7 @@
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -116,9 +121,29 @@ double InChild(Job&& job, Row* row) {
 
 int main(int argc, char** argv) {
   std::vector<double> sizes{50, 100, 200};
-  if (argc > 1) {
-    sizes.clear();
-    for (int a = 1; a < argc; ++a) sizes.push_back(std::atof(argv[a]));
+  std::vector<double> given;
+  std::string summary;
+  for (int a = 1; a < argc; ++a) {
+    if (std::strcmp(argv[a], "--summary") == 0 && a + 1 < argc) {
+      summary = argv[++a];
+    } else if (std::strcmp(argv[a], "--quick") == 0) {
+      sizes = {50, 100};
+    } else if (std::atof(argv[a]) > 0) {
+      given.push_back(std::atof(argv[a]));
+    } else {
+      std::fprintf(stderr, "maps_bench: unknown argument '%s' (usage: maps_bench [--quick] [--summary FILE] [size_m ...])\n",
+                   argv[a]);
+      return 2;
+    }
+  }
+  if (!given.empty()) sizes = given;
+  std::FILE* summary_file = nullptr;
+  if (!summary.empty()) {
+    summary_file = std::fopen(summary.c_str(), "a");
+    if (summary_file == nullptr) {
+      std::fprintf(stderr, "maps_bench: cannot append to %s\n", summary.c_str());
+      return 1;
+    }
   }
   const double r = 0.1;
   std::printf("maps_bench: hills at %.2f m, one core; CPU times in s, peak resident memory in MiB\n", r);
@@ -159,6 +184,16 @@ int main(int argc, char** argv) {
     std::printf("| %.0f | %lld | %lld | %.1f | %.2f | %.2f | %.2f | %.0f |\n", size, row.surfaces, row.voxels,
                 row.file_mb, row.load_s, row.ground_s, row.edt_s, peak);
     std::fflush(stdout);
+    if (summary_file != nullptr) {
+      const bool big = size >= 200;
+      std::fprintf(summary_file, "maps\thills %.0f m at 0.1 m: ground model (CPU)\t%.2f\ts\t%s\n", size, row.ground_s,
+                   big ? "< 10" : "-");
+      std::fprintf(summary_file, "maps\thills %.0f m at 0.1 m: distance field (CPU)\t%.2f\ts\t%s\n", size, row.edt_s,
+                   big ? "< 10" : "-");
+      std::fprintf(summary_file, "maps\thills %.0f m at 0.1 m: peak memory\t%.0f\tMiB\t%s\n", size, peak,
+                   big ? "< 4096" : "-");
+      std::fflush(summary_file);
+    }
   }
   // dynamicEDT3D on the small maps only (it keeps ~30 bytes a voxel and propagates
   // from every obstacle cell; clamped at 5 m here).
@@ -191,5 +226,6 @@ int main(int argc, char** argv) {
     std::printf("| %.0f | %lld | %.2f | %.2f | %.0f | %.3f (%lld) |\n", size, theirs.voxels, theirs.edt_s, ours.edt_s,
                 peak, theirs.max_diff_m, theirs.compared);
   }
+  if (summary_file != nullptr) std::fclose(summary_file);
   return 0;
 }

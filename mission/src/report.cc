@@ -198,7 +198,8 @@ std::string ReportHtml(const MissionOutcome& o) {
   os << "<h2>The simulated flight over time</h2>\n";
   os << Figure(o.files.time_plots_png, "time plots of the closed-loop flight",
                "The refined trajectory flown by the onboard controllers (400 Hz) in the closed-loop simulator. "
-               "Panels, top to bottom: speed of the centre of mass; its altitude; the two rotor thrusts; the rotor "
+               "Panels, top to bottom: the onboard mode manager's state (0 wheel, 1 transition, 2 takeoff, 3 air, "
+               "4 landing); speed of the centre of mass; its altitude; the two rotor thrusts; the rotor "
                "tilts (in the air only: on the ground the servos drive the wheels); body pitch; electrical power "
                "(log scale: about 5 W rolling, about 480 W flying); cumulative energy in each onboard mode.");
 

@@ -28,12 +28,30 @@ void SimFigureRecorder::Add(const control::LogRow& row) {
   tilt2_.push_back(in_air ? dynamics::WrapAngle(row.servo_rad[1]) * kRadToDeg : kNaN);
   pitch_.push_back(dynamics::YawPitchRollFromQuaternion(row.q_WB)[1] * kRadToDeg);
   power_.push_back(std::max(row.power_w, 1e-3));
+  mode_.push_back(mode);
   for (int m = 0; m < control::kModeCount; ++m) energy_series_[m].push_back(energy_[m]);
 }
 
 report::TimeFigure SimFigureRecorder::Figure(const std::string& title) const {
   report::TimeFigure f;
   f.title = title;
+  // One series a mode, at the mode's index while in it, so that the legend names them.
+  report::Panel modes{"onboard mode", {}, false};
+  for (int m = 0; m < control::kModeCount; ++m) {
+    std::vector<double> y(mode_.size(), kNaN);
+    bool any = false;
+    for (size_t i = 0; i < mode_.size(); ++i) {
+      if (static_cast<int>(mode_[i]) == m) {
+        y[i] = m;
+        any = true;
+      }
+    }
+    if (any) modes.series.push_back({std::to_string(m) + " " + control::ModeName(static_cast<control::Mode>(m)), t_, y});
+  }
+  // Two isolated points (no line between them, no key entry) keep the modes off the
+  // panel's borders: gnuplot autoscales to them.
+  if (!t_.empty()) modes.series.push_back({"", {t_.front(), t_.front(), t_.back()}, {-0.5, kNaN, control::kModeCount - 0.5}});
+  f.panels.push_back(modes);
   f.panels.push_back({"speed (m/s)", {{"|v|", t_, speed_}}});
   f.panels.push_back({"altitude of the COM (m)", {{"z", t_, z_}}});
   f.panels.push_back({"rotor thrust (N)", {{"rotor 1", t_, thrust1_}, {"rotor 2", t_, thrust2_}}});

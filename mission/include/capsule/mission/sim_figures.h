@@ -1,4 +1,4 @@
-// Time plots of a closed-loop run (speed, altitude, thrust, tilt, pitch, power, energy by
+// Time plots of a closed-loop run (onboard mode, speed, altitude, thrust, tilt, pitch, power, energy by
 // mode), collected from the simulator's log rows. Shared by `simulate --png` and the
 // mission report. Energy by mode is the integral of the battery power over the time spent
 // in each onboard mode (rectangle rule at the log rate); every `every`-th row is kept.
@@ -24,7 +24,7 @@ class SimFigureRecorder {
  private:
   int every_;
   long count_ = 0;
-  std::vector<double> t_, speed_, z_, thrust1_, thrust2_, tilt1_, tilt2_, pitch_, power_;
+  std::vector<double> t_, mode_, speed_, z_, thrust1_, thrust2_, tilt1_, tilt2_, pitch_, power_;
   std::array<double, control::kModeCount> energy_{};
   std::array<std::vector<double>, control::kModeCount> energy_series_;
   double last_t_ = 0;
