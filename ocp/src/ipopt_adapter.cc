@@ -208,6 +208,9 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   if (!exact) opt->SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
   opt->SetStringValue("mu_strategy", options.adaptive_mu ? "adaptive" : "monotone");
   opt->SetStringValue("linear_solver", "mumps");
+  if (options.negative_curvature_tolerance > 0) {
+    opt->SetNumericValue("neg_curv_test_tol", options.negative_curvature_tolerance);
+  }
   opt->SetStringValue("sb", "yes");  // no banner
 
   SolveResult result;

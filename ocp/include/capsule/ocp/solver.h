@@ -25,6 +25,9 @@ const char* ToString(HessianMode m);
 struct SolverOptions {
   HessianMode hessian = HessianMode::kExact;
   bool adaptive_mu = false;              // Ipopt mu_strategy adaptive (else monotone)
+  // Ipopt neg_curv_test_tol: accept a step of positive curvature despite a wrong inertia
+  // instead of regularising the Hessian (0 = Ipopt's default, off); docs/ocp.md, "Solver".
+  double negative_curvature_tolerance = 1e-8;
   double tolerance = 1e-3;               // Ipopt tol (scaled NLP error; docs/ocp.md, "Solver")
   double constraint_tolerance = 1e-6;    // Ipopt constr_viol_tol (absolute, unscaled)
   double acceptable_tolerance = 1e-2;    // Ipopt acceptable_tol
