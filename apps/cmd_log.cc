@@ -298,6 +298,13 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
          const std::string& png_path, bool json) {
   const robot::Robot prior = robot_opts.Load();
   const sysid::LogSeries log = ReadLogSeries(log_path);
+  // Unwritable outputs are bad input, found before the fit rather than after it.
+  for (const std::string* path : {&out_path, &png_path}) {
+    if (path->empty()) continue;
+    const bool existed = static_cast<bool>(std::ifstream(*path));
+    if (!std::ofstream(*path, std::ios::app)) throw CommandError(kExitBadInput, *path + ": cannot write the file");
+    if (!existed) std::remove(path->c_str());
+  }
   if (!json) std::cerr << "fitting " << log_path << " ...\n";
   sysid::AerialFitResult fit;
   try {

@@ -189,6 +189,11 @@ TEST(CapsuleFit, AQuadrotorLogIsBadInputForTheBicopterModel) {
   }
   const RunResult r = Capsule("fit --log " + path + " --out /tmp/never.yaml");
   EXPECT_EQ(r.code, 2);
+  // An unwritable picture is bad input, named before the fit.
+  // (stderr into the captured output; the '#' comments out Capsule()'s own redirection.)
+  const RunResult png = Capsule("fit --log " + path + " --out /tmp/never.yaml --png /nonexistent_dir/fit.png 2>&1 #");
+  EXPECT_EQ(png.code, 2);
+  EXPECT_NE(png.out.find("/nonexistent_dir/fit.png: cannot write the file"), std::string::npos) << png.out;
   std::remove(path.c_str());
 }
 
