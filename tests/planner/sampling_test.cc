@@ -197,5 +197,26 @@ TEST(Sampling, UnknownPlannerAndEveryNameWork) {
   }
 }
 
+TEST(Sampling, SameSeedAndIterationBudgetGiveTheSamePlan) {
+  const maps::LoadedMap map = Shipped("incline_cliff");
+  const MissionPlanner mp(map.grid, robot::LoadRobot(""), "incline_cliff");
+  MissionRequest req = Request({1, 2}, {15, 2}, map.info.resolution_m);
+  req.sampling.iterations = 8000;
+  req.sampling.seed = 7;
+  const MissionResult a = mp.Run(req), b = mp.Run(req);
+  ASSERT_EQ(a.plan.status, PlanStatus::kSolved) << a.tried;
+  ASSERT_EQ(b.plan.status, PlanStatus::kSolved) << b.tried;
+  EXPECT_EQ(a.sampling->iterations, b.sampling->iterations);
+  EXPECT_EQ(a.sampling->cost, b.sampling->cost);
+  ASSERT_EQ(a.sampling->states.size(), b.sampling->states.size());
+  for (std::size_t k = 0; k < a.sampling->states.size(); ++k) {
+    EXPECT_EQ(a.sampling->states[k].p_W, b.sampling->states[k].p_W) << k;
+  }
+  req.sampling.seed = 8;
+  const MissionResult c = mp.Run(req);
+  ASSERT_EQ(c.plan.status, PlanStatus::kSolved) << c.tried;
+  EXPECT_NE(a.sampling->cost, c.sampling->cost);  // another sample sequence
+}
+
 }  // namespace
 }  // namespace capsule::planner
