@@ -36,7 +36,9 @@ TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
     const double truth_value = robot::GetParameter(truth, p.key);
     std::cout << p.key << " prior " << p.prior << " estimate " << p.estimate << " sigma " << p.sigma << " true "
               << truth_value << (p.identifiable ? "" : " (not identifiable)") << "\n";
-    if (p.identifiable) EXPECT_LE(std::abs(p.estimate - truth_value), 3 * p.sigma + 1e-9) << p.key;
+    if (p.identifiable) {
+      EXPECT_LE(std::abs(p.estimate - truth_value), 3 * p.sigma + 1e-9) << p.key;
+    }
   }
   EXPECT_NEAR(fit.gyro_delay_s, 1 / 400.0, 1e-9);
   EXPECT_NEAR(fit.accel_delay_s, 1 / 400.0, 1e-9);
