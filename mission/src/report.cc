@@ -79,7 +79,7 @@ std::string Figure(const std::string& png_path, const std::string& alt, const st
 }
 
 const char* kStyle = R"(
-body { font-family: sans-serif; margin: 1.5em auto; max-width: 1150px; color: #222; line-height: 1.4; }
+body { font-family: sans-serif; margin: 1.5em auto; padding: 0 1em; max-width: 1150px; color: #222; line-height: 1.4; }
 h1 { font-size: 1.6em; margin-bottom: 0.2em; }
 h2 { font-size: 1.25em; margin-top: 1.6em; border-bottom: 1px solid #ccc; }
 .sub { color: #555; margin-top: 0; }
@@ -90,7 +90,7 @@ th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; }
 th { background: #f0f0f0; text-align: left; }
 td.n { text-align: right; font-variant-numeric: tabular-nums; }
 figure { margin: 1em 0; }
-figure img { max-width: 100%; border: 1px solid #ddd; }
+figure img { max-width: 100%; box-sizing: border-box; border: 1px solid #ddd; }
 figcaption { color: #444; font-size: 0.92em; margin-top: 0.3em; }
 .note { color: #555; font-size: 0.92em; }
 .missing { color: #b22; }
@@ -147,7 +147,7 @@ std::string ReportHtml(const MissionOutcome& o) {
         rows.push_back({"pure flight: take off at the start, fly, land at the goal (cost model)", Num(f.energy_j, 1),
                         Num(f.duration_s, 1), Num(f.length_m, 2), Num(f.energy_j / t.energy_j, 2)});
       } else {
-        rows.push_back({"pure flight", "not possible", dash, dash, dash});
+        rows.push_back({"pure flight: no room to fly from start to goal", "not possible", dash, dash, dash});
       }
       if (o.pure_rolling_checked) {
         if (o.pure_rolling) {
@@ -155,7 +155,7 @@ std::string ReportHtml(const MissionOutcome& o) {
                           Num(o.pure_rolling->duration_s, 1), Num(o.pure_rolling->length_m, 2),
                           Num(o.pure_rolling->energy_j / t.energy_j, 2)});
         } else {
-          rows.push_back({"pure rolling", "not possible (no path on wheels alone)", dash, dash, dash});
+          rows.push_back({"pure rolling: no path on wheels alone", "not possible", dash, dash, dash});
         }
       }
     }
