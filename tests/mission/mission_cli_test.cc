@@ -8,13 +8,16 @@
 //                               flight (takeoff+air+landing) 2124 / 3353 (1.58 x)
 //   wall 5,2 -> 25,2            381.3 / 320.8 / 346.9  (rolls through the gap)
 //   rough 0.5,2.2 -> 3.5,2.2    40.5 / 35.7 / 56.7     (crosses field A on wheels)
+//   building 2,8 -> 10,8        5043 / 4091 / 3937     flight 4968 / 4023 (0.81 x)
+//   canyon 1,8 -> 39,8          3517 / 4926 / 5123     flight 3102 / 4554 (1.47 x)
+//   hills_50 5,5 -> 45,45       617 / 634 / 655        (rolls 58 m)
 // - simulation vs optimizer, whole mission: |E_sim - E_pred| <= 15 % E_pred + 3 W x T
 //   (the balance loop's servo work on wheels, which the optimizer's open-loop wheel
 //   model does not spend: +50 % on the incline's wheel segments, +59 % on rough);
 // - plan vs optimizer, each wheel segment: within 25 % (measured 5 to 19 %);
-// - plan vs optimizer, the flight segments together: optimizer 0.8 to 1.8 x the plan
-//   (the planner's cost model prices the take-off, the short hop and the landing 37 %
-//   below the optimizer on the incline, measured 1.58 x);
+// - plan vs optimizer, the flight segments together: optimizer 0.7 to 1.8 x the plan
+//   (measured 0.81 x on building's 6.4 m climb to 1.58 x on the incline's short hop:
+//   the planner's cost model and the optimizer price flight differently);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
 // - the last logged position within 0.3 m of the plan's goal in the plane.
 #include <gtest/gtest.h>
@@ -153,7 +156,7 @@ void RunAndCheck(const Scenario& sc) {
     }
   }
   if (flight_plan > 0) {
-    EXPECT_GE(flight_pred, 0.8 * flight_plan);
+    EXPECT_GE(flight_pred, 0.7 * flight_plan);
     EXPECT_LE(flight_pred, 1.8 * flight_plan);
   }
   const double pred_j = traj["predicted_energy_j"], pred_t = traj["duration_s"];
@@ -196,6 +199,20 @@ TEST(MissionCli, Wall) { RunAndCheck({"wall", "wall", "5,2", "25,2", {"wheel"}, 
 
 // Across field A (2-3 cm tiles) on wheels; the 0.6 m ceiling leaves no room to fly.
 TEST(MissionCli, Rough) { RunAndCheck({"rough", "rough", "0.5,2.2", "3.5,2.2", {"wheel"}, false, true}); }
+
+// (10, 8) without z is the highest surface there, the roof at z 6.3: rolls to the west
+// wall, flies up it onto the roof and rolls on; no rolling path reaches the roof.
+TEST(MissionCli, Building) {
+  RunAndCheck({"building", "building", "2,8", "10,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
+}
+
+// Along the canyon floor, a hop over the obstacle near x 19, on along the floor.
+TEST(MissionCli, Canyon) {
+  RunAndCheck({"canyon", "canyon", "1,8", "39,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
+}
+
+// 58 m across the 50 m hills on wheels (flying would cost 47 x more).
+TEST(MissionCli, Hills50) { RunAndCheck({"hills_50", "hills_50", "5,5", "45,45", {"wheel"}, true, true}); }
 
 TEST(MissionCli, BadInputExitCodes) {
   const std::string capsule = std::string(CAPSULE_BINARY_DIR) + "/capsule";
