@@ -100,7 +100,9 @@ Margins CheckEveryLimit(const robot::Robot& robot, const OcpSettings& s, const S
         EXPECT_LE(std::abs(x[AerialIndex::kVelocity + 2]), s.max_climb_mps + 1e-5);
         EXPECT_LE(x.segment<3>(AerialIndex::kRate).cwiseAbs().maxCoeff(), s.max_body_rate_rad_s + 1e-5);
         const double qx = x[AerialIndex::kQuaternion + 1], qy = x[AerialIndex::kQuaternion + 2];
-        if (i > 0) EXPECT_GE(1 - 2 * (qx * qx + qy * qy), std::cos(s.max_attitude_tilt_rad) - 1e-5);
+        if (i > 0) {
+          EXPECT_GE(1 - 2 * (qx * qx + qy * qy), std::cos(s.max_attitude_tilt_rad) - 1e-5);
+        }
         if (seg.mode == SegmentMode::kAir) {
           m.clearance_knots_m = std::min(m.clearance_knots_m, sc.field.SmoothDistance(x.segment<3>(0), &g) - s.clearance_m);
         }

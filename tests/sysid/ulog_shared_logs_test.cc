@@ -56,7 +56,9 @@ TEST_P(EveryLog, ParsesCompletelyAndConsistently) {
     for (std::size_t i = 1; i < t.count(); ++i) {
       ASSERT_GE(t.timestamps_us()[i], t.timestamps_us()[i - 1]) << "sample " << i;
     }
-    if (t.count() >= 2) EXPECT_LE(t.timestamps_us().back(), log.last_time_us());
+    if (t.count() >= 2) {
+      EXPECT_LE(t.timestamps_us().back(), log.last_time_us());
+    }
     // The timestamp field and the timestamps agree.
     const UlogField& ts = t.Field("timestamp");
     EXPECT_EQ(t.Value(t.count() - 1, ts), static_cast<double>(t.timestamps_us().back()));
