@@ -37,6 +37,13 @@ extern "C" void OnMissionSignal(int) { g_mission_interrupted = true; }
 
 // The shipped map: relative to the working folder (a clone's root), else to the
 // executable's folder's parent (build/capsule in a clone).
+// "X,Y" or "X,Y,Z" [m]; CommandError(kExitBadInput) for a bad item or count.
+std::vector<double> ParseCoordinates(const std::string& text, const std::string& flag) {
+  std::vector<double> v = ParseNumberList(text, flag);
+  if (v.size() != 2 && v.size() != 3) throw CommandError(kExitBadInput, flag + " '" + text + "': give X,Y or X,Y,Z");
+  return v;
+}
+
 std::string DefaultMap() {
   const std::filesystem::path rel(mission::kDefaultMapRelativePath);
   if (std::filesystem::exists(rel)) return rel.string();
@@ -189,12 +196,8 @@ void Run(const MissionCli& cli) {
   } else {
     if (cli.start.empty() || cli.goal.empty()) throw CommandError(kExitBadInput, "--map needs --start and --goal");
     config.map_path = cli.map;
-    try {
-      config.start = mission::ParseCoordinates(cli.start, "--start");
-      config.goal = mission::ParseCoordinates(cli.goal, "--goal");
-    } catch (const std::invalid_argument& e) {
-      throw CommandError(kExitBadInput, e.what());
-    }
+    config.start = ParseCoordinates(cli.start, "--start");
+    config.goal = ParseCoordinates(cli.goal, "--goal");
   }
   config.planner = cli.planner;
   if (cli.time_limit_s > 0) config.planner_time_limit_s = cli.time_limit_s;

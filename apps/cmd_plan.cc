@@ -29,25 +29,6 @@ struct PlanOptions {
   RobotOptions robot;
 };
 
-std::vector<double> ParseNumbers(const std::string& text, const std::string& flag) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(x)) {
-      throw CommandError(kExitBadInput, flag + " '" + text + "': '" + item + "' is not a number");
-    }
-    v.push_back(x);
-  }
-  return v;
-}
 
 nlohmann::json Cost(const planner::SegmentCost& c) {
   return {{"energy_j", c.energy_j}, {"duration_s", c.duration_s}, {"length_m", c.length_m}};
@@ -80,10 +61,10 @@ void AddPlanCommand(CLI::App& app) {
   cmd->callback([opts, tl, st, it] {
     const robot::Robot robot = opts->robot.Load();
     planner::MissionRequest req;
-    req.start = ParseNumbers(opts->start, "--start");
-    req.goal = ParseNumbers(opts->goal, "--goal");
+    req.start = ParseNumberList(opts->start, "--start");
+    req.goal = ParseNumberList(opts->goal, "--goal");
     for (const auto& q : opts->quiet) {
-      const auto v = ParseNumbers(q, "--quiet");
+      const auto v = ParseNumberList(q, "--quiet");
       if (v.size() != 4) throw CommandError(kExitBadInput, "--quiet '" + q + "': give X,Y,Z,LIMIT_DB");
       req.quiet.push_back({Eigen::Vector3d(v[0], v[1], v[2]), v[3]});
     }

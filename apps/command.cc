@@ -1,7 +1,9 @@
 #include "command.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
+#include <sstream>
 #include <utility>
 
 #include "capsule/robot/robot_file.h"
@@ -35,6 +37,26 @@ void PrintJson(const nlohmann::json& summary) { std::cout << summary.dump(2) << 
 
 CommandRegistration::CommandRegistration(int order, CommandAdder adder) {
   Registry().emplace_back(order, adder);
+}
+
+std::vector<double> ParseNumberList(const std::string& text, const std::string& flag) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(x)) {
+      throw CommandError(kExitBadInput, flag + " '" + text + "': '" + item + "' is not a number");
+    }
+    v.push_back(x);
+  }
+  return v;
 }
 
 void AddRegisteredCommands(CLI::App& app) {

@@ -43,6 +43,10 @@ struct RobotOptions {
 // Prints `summary` as one JSON object on stdout (the --json contract).
 void PrintJson(const nlohmann::json& summary);
 
+// A flag's comma-separated numbers ("1,2.5,-3"); throws CommandError(kExitBadInput)
+// naming the flag and the item that is not a finite number.
+std::vector<double> ParseNumberList(const std::string& text, const std::string& flag);
+
 // Each command file registers a function that adds its subcommand(s) to the app.
 using CommandAdder = void (*)(CLI::App& app);
 struct CommandRegistration {

@@ -62,27 +62,6 @@ const char* ToString(MissionStatus status) {
   return "unknown";
 }
 
-std::vector<double> ParseCoordinates(const std::string& text, const std::string& what) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(x)) {
-      throw std::invalid_argument(what + " '" + text + "': '" + item + "' is not a number");
-    }
-    v.push_back(x);
-  }
-  if (v.size() != 2 && v.size() != 3) throw std::invalid_argument(what + " '" + text + "': give X,Y or X,Y,Z");
-  return v;
-}
-
 double MissionOutcome::PlanEnergyJ() const {
   return plan && plan->plan.status == planner::PlanStatus::kSolved ? plan->plan.total.energy_j : 0.0;
 }

@@ -103,10 +103,6 @@ constexpr const char* kDefaultMapRelativePath = "maps/scenarios/incline_cliff.bt
 inline std::vector<double> DefaultStart() { return {1.0, 2.0}; }
 inline std::vector<double> DefaultGoal() { return {15.0, 2.0}; }
 
-// "X,Y" or "X,Y,Z" [m] into numbers; throws std::invalid_argument naming `what` and the
-// item that is not a number, or a wrong count.
-std::vector<double> ParseCoordinates(const std::string& text, const std::string& what);
-
 // One line a stage, as it starts or ends ("plan: ...", "refine: segment 1 ...").
 using MissionProgress = std::function<void(const std::string& line)>;
 
