@@ -28,6 +28,21 @@ bool Collinear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::
   return (u / nu - v / nv).norm() < 1e-9;
 }
 
+// Records the (shortened) pure flight `p` as the comparison. Shortcutting can make it
+// cheaper than the shortened hybrid plan; it is a valid hybrid plan too, so the cheaper
+// of the two becomes the plan (keeping the hybrid run's planner, map, ends and time).
+void ComparePureFlight(Plan p, MissionResult* result) {
+  result->pure_flight_objective = p.objective;
+  result->pure_flight_total = p.total;
+  if (result->plan.status != PlanStatus::kSolved || p.objective >= result->plan.objective) return;
+  p.planner = result->plan.planner;
+  p.map = result->plan.map;
+  p.start_W = result->plan.start_W;
+  p.goal_W = result->plan.goal_W;
+  p.planning_time_s = result->plan.planning_time_s;
+  result->plan = std::move(p);
+}
+
 }  // namespace
 
 MissionPlanner::MissionPlanner(const maps::VoxelGrid& grid, const robot::Robot& robot, std::string map_name)
@@ -239,19 +254,7 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
     if (r.status == SearchStatus::kSolved) {
       Plan p = PlanFromPath(air_only, model_, r);
       if (request.shorten) ShortenPlan(world, &p);
-      result.pure_flight_objective = p.objective;
-      result.pure_flight_total = p.total;
-      // Shortcutting can make the pure flight cheaper than the shortened hybrid optimum;
-      // it is a valid hybrid plan too, so keep the cheaper of the two.
-      if (result.plan.status == PlanStatus::kSolved && p.objective < result.plan.objective) {
-        const double t = result.plan.planning_time_s;
-        p.planner = result.plan.planner;
-        p.map = result.plan.map;
-        p.start_W = result.plan.start_W;
-        p.goal_W = result.plan.goal_W;
-        result.plan = std::move(p);
-        result.plan.planning_time_s = t;
-      }
+      ComparePureFlight(std::move(p), &result);
     }
   }
   return result;
@@ -394,17 +397,7 @@ MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const E
     if (fr.status == SamplingStatus::kSolved && PathPieces(air, fr.states, &fp)) {
       Plan p = PlanFromPieces(model_, fp);
       if (request.shorten) ShortenPlan(air, &p);
-      result.pure_flight_objective = p.objective;
-      result.pure_flight_total = p.total;
-      if (result.plan.status == PlanStatus::kSolved && p.objective < result.plan.objective) {
-        const double t = result.plan.planning_time_s;
-        p.planner = result.plan.planner;
-        p.map = result.plan.map;
-        p.start_W = result.plan.start_W;
-        p.goal_W = result.plan.goal_W;
-        result.plan = std::move(p);
-        result.plan.planning_time_s = t;
-      }
+      ComparePureFlight(std::move(p), &result);
     }
   }
   return result;
