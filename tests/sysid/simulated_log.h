@@ -4,6 +4,7 @@
 // flight-log CSV (docs/formats.md).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -27,6 +28,57 @@ struct SimOptions {
   double excitation = 1.0;
 };
 
+// The small flight controller both simulated logs are flown by: attitude and height
+// wobbles of several frequencies (amplitude scaled by `excitation`, random phases),
+// tracked by PD laws. Command() gives the body torque [N m] and collective force [N].
+class ExcitationFlight {
+ public:
+  ExcitationFlight(double excitation, std::mt19937& rng) : e_(excitation) {
+    for (double& ph : phase_) ph = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
+  }
+  void Command(double t, const Eigen::Matrix3d& R, const Eigen::Vector3d& w, double z, double vz,
+               const Eigen::Vector3d& J, double mass_kg, double gravity_mps2, Eigen::Vector3d* torque,
+               double* force) const {
+    const double roll_ref = e_ * (0.25 * std::sin(2 * M_PI * 0.9 * t + phase_[0]) + 0.1 * std::sin(2 * M_PI * 2.7 * t + phase_[1]));
+    const double pitch_ref = e_ * (0.25 * std::sin(2 * M_PI * 0.7 * t + phase_[2]) + 0.1 * std::sin(2 * M_PI * 2.3 * t + phase_[3]));
+    const double yaw_rate_ref = e_ * 1.5 * std::sin(2 * M_PI * 0.35 * t + phase_[4]);
+    const double z_ref = 1.5 + e_ * 0.4 * std::sin(2 * M_PI * 0.45 * t + phase_[5]);
+    const double roll = std::atan2(R(2, 1), R(2, 2));
+    const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+    *torque = Eigen::Vector3d(J[0] * (60 * (roll_ref - roll) - 12 * w[0]), J[1] * (60 * (pitch_ref - pitch) - 12 * w[1]),
+                              J[2] * (8 * (yaw_rate_ref - w[2])));
+    const double az = 4 * (z_ref - z) - 3 * vz;
+    *force = mass_kg * (gravity_mps2 + az) / std::max(0.5, R(2, 2));
+  }
+
+ private:
+  double e_;
+  double phase_[6];
+};
+
+// ICM20608-like IMU: gyro noise 0.008 deg/s/sqrt(Hz), accelerometer 100 ug/sqrt(Hz) over
+// a 200 Hz band, constant biases, and one sample of delay (Measure returns the previous
+// sample's reading).
+class SimulatedImu {
+ public:
+  void Measure(const Eigen::Vector3d& w_B, const Eigen::Vector3d& f_B, std::mt19937& rng,
+               std::normal_distribution<double>& gauss, Eigen::Vector3d* gyro, Eigen::Vector3d* accel) {
+    *gyro = last_gyro_;
+    *accel = last_accel_;
+    for (int c = 0; c < 3; ++c) {
+      last_gyro_[c] = w_B[c] + kGyroBias[c] + kGyroSigma * gauss(rng);
+      last_accel_[c] = f_B[c] + kAccelBias[c] + kAccelSigma * gauss(rng);
+    }
+  }
+
+ private:
+  const double kGyroSigma = 0.008 * M_PI / 180 * std::sqrt(200.0);
+  const double kAccelSigma = 100e-6 * 9.81 * std::sqrt(200.0);
+  const double kGyroBias[3] = {0.01, -0.006, 0.004};
+  const double kAccelBias[3] = {0.08, -0.05, 0.12};
+  Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero(), last_accel_ = Eigen::Vector3d(0, 0, 9.81);
+};
+
 // Flies `truth` for duration_s and logs what a simulator's CSV would hold.
 inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   using I = AerialIndex;
@@ -36,40 +88,22 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   const std::size_t n = static_cast<std::size_t>(o.duration_s * rate);
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  // ICM20608: gyro noise 0.008 deg/s/sqrt(Hz), accelerometer 100 ug/sqrt(Hz); 200 Hz band.
-  const double gyro_sigma = 0.008 * M_PI / 180 * std::sqrt(200.0);
-  const double accel_sigma = 100e-6 * 9.81 * std::sqrt(200.0);
-  const double gyro_bias[3] = {0.01, -0.006, 0.004};
-  const double accel_bias[3] = {0.08, -0.05, 0.12};
   const double voltage = truth.battery.nominal_voltage_v;
   dynamics::AerialState<double> x = dynamics::HoverState(p, {0, 0, 1.5});
   LogSeries log;
   log.source = "simulated";
   Eigen::MatrixXd gyro(n, 3), acc(n, 3), q(n, 4), vel(n, 3), motor(n, 2), servo(n, 2), bat(n, 1), mode(n, 1);
   std::vector<double> t_s(n);
-  Eigen::Vector3d last_gyro = Eigen::Vector3d::Zero(), last_acc(0, 0, 9.81);  // one sample of delay
-  double phase[6];
-  for (double& ph : phase) ph = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
+  SimulatedImu imu;
+  const ExcitationFlight flight(o.excitation, rng);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = k * dt;
-    // References: attitude and height wobbles of several frequencies.
-    const double e = o.excitation;
-    const double roll_ref = e * (0.25 * std::sin(2 * M_PI * 0.9 * t + phase[0]) + 0.1 * std::sin(2 * M_PI * 2.7 * t + phase[1]));
-    const double pitch_ref = e * (0.25 * std::sin(2 * M_PI * 0.7 * t + phase[2]) + 0.1 * std::sin(2 * M_PI * 2.3 * t + phase[3]));
-    const double yaw_rate_ref = e * 1.5 * std::sin(2 * M_PI * 0.35 * t + phase[4]);
-    const double z_ref = 1.5 + e * 0.4 * std::sin(2 * M_PI * 0.45 * t + phase[5]);
     const Eigen::Vector4d qk = x.segment<4>(I::kQuaternion);
     const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(qk);
-    const double roll = std::atan2(R(2, 1), R(2, 2));
-    const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
     const Eigen::Vector3d w = x.segment<3>(I::kRate);
-    const Eigen::Vector3d J = p.inertia_kg_m2;
     dynamics::Wrench wr;
-    wr.torque_n_m = Eigen::Vector3d(J[0] * (60 * (roll_ref - roll) - 12 * w[0]),
-                                    J[1] * (60 * (pitch_ref - pitch) - 12 * w[1]),
-                                    J[2] * (8 * (yaw_rate_ref - w[2])));
-    const double az = 4 * (z_ref - x[I::kPosition + 2]) - 3 * x[I::kVelocity + 2];
-    wr.force_n = p.mass_kg * (p.gravity_mps2 + az) / std::max(0.5, R(2, 2));
+    flight.Command(t, R, w, x[I::kPosition + 2], x[I::kVelocity + 2], p.inertia_kg_m2, p.mass_kg, p.gravity_mps2,
+                   &wr.torque_n_m, &wr.force_n);
     const auto alloc = dynamics::MixerAllocate(mix, wr);
     dynamics::AerialInput<double> u;
     for (int i = 0; i < 2; ++i) {
@@ -79,15 +113,10 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
     // Log the state before the step with the command applied during it.
     const Eigen::Vector3d f = dynamics::AerialSpecificForce_B(p, x);
     Eigen::Vector3d g_meas, a_meas;
-    for (int c = 0; c < 3; ++c) {
-      g_meas[c] = w[c] + gyro_bias[c] + gyro_sigma * gauss(rng);
-      a_meas[c] = f[c] + accel_bias[c] + accel_sigma * gauss(rng);
-    }
+    imu.Measure(w, f, rng, gauss, &g_meas, &a_meas);
     t_s[k] = t;
-    gyro.row(k) = last_gyro.transpose();
-    acc.row(k) = last_acc.transpose();
-    last_gyro = g_meas;
-    last_acc = a_meas;
+    gyro.row(k) = g_meas.transpose();
+    acc.row(k) = a_meas.transpose();
     q.row(k) = qk.transpose();
     vel.row(k) = x.segment<3>(I::kVelocity).transpose();
     motor.row(k) << u[0], u[1];
@@ -101,20 +130,14 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
       x.segment<4>(I::kQuaternion).normalize();
     }
   }
-  auto series = [&](const Eigen::MatrixXd& v) {
-    TimeSeries s;
-    s.t_s = t_s;
-    s.values = v;
-    return s;
-  };
-  log.gyro_rad_s = series(gyro);
-  log.accel_mps2 = series(acc);
-  log.attitude_wxyz = series(q);
-  log.velocity_mps = series(vel);
-  log.motor_cmd = series(motor);
-  log.servo_rad = series(servo);
-  log.battery_v = series(bat);
-  log.mode = series(mode);
+  log.gyro_rad_s = TimeSeries{t_s, gyro};
+  log.accel_mps2 = TimeSeries{t_s, acc};
+  log.attitude_wxyz = TimeSeries{t_s, q};
+  log.velocity_mps = TimeSeries{t_s, vel};
+  log.motor_cmd = TimeSeries{t_s, motor};
+  log.servo_rad = TimeSeries{t_s, servo};
+  log.battery_v = TimeSeries{t_s, bat};
+  log.mode = TimeSeries{t_s, mode};
   return log;
 }
 
@@ -177,10 +200,6 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
   const std::size_t n = static_cast<std::size_t>(o.duration_s * rate);
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  const double gyro_sigma = 0.008 * M_PI / 180 * std::sqrt(200.0);
-  const double accel_sigma = 100e-6 * 9.81 * std::sqrt(200.0);
-  const double gyro_bias[3] = {0.01, -0.006, 0.004};
-  const double accel_bias[3] = {0.08, -0.05, 0.12};
   State x = State::Zero(kF + static_cast<Eigen::Index>(nr));
   x[2] = 1.5;
   x[6] = 1.0;
@@ -191,26 +210,17 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
   Eigen::MatrixXd gyro(n, 3), acc(n, 3), qs(n, 4), vel(n, 3), motor(n, static_cast<Eigen::Index>(nr)), bat(n, 1),
       mode(n, 1);
   std::vector<double> t_s(n);
-  Eigen::Vector3d last_gyro = Eigen::Vector3d::Zero(), last_acc(0, 0, 9.81);
-  double phase[6];
-  for (double& ph : phase) ph = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
+  SimulatedImu imu;
+  const ExcitationFlight flight(o.excitation, rng);
   Eigen::VectorXd u(static_cast<Eigen::Index>(nr));
   for (std::size_t k = 0; k < n; ++k) {
     const double t = k * dt;
-    const double e = o.excitation;
-    const double roll_ref = e * (0.25 * std::sin(2 * M_PI * 0.9 * t + phase[0]) + 0.1 * std::sin(2 * M_PI * 2.7 * t + phase[1]));
-    const double pitch_ref = e * (0.25 * std::sin(2 * M_PI * 0.7 * t + phase[2]) + 0.1 * std::sin(2 * M_PI * 2.3 * t + phase[3]));
-    const double yaw_rate_ref = e * 1.5 * std::sin(2 * M_PI * 0.35 * t + phase[4]);
-    const double z_ref = 1.5 + e * 0.4 * std::sin(2 * M_PI * 0.45 * t + phase[5]);
     const Eigen::Vector4d qk = x.segment<4>(6);
     const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(qk);
-    const double roll = std::atan2(R(2, 1), R(2, 2));
-    const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
     const Eigen::Vector3d w = x.segment<3>(10);
-    const Eigen::Vector3d torque(J[0] * (60 * (roll_ref - roll) - 12 * w[0]), J[1] * (60 * (pitch_ref - pitch) - 12 * w[1]),
-                                 J[2] * (8 * (yaw_rate_ref - w[2])));
-    const double az = 4 * (z_ref - x[2]) - 3 * x[5];
-    const double force = m * (g + az) / std::max(0.5, R(2, 2));
+    Eigen::Vector3d torque;
+    double force = 0;
+    flight.Command(t, R, w, x[2], x[5], J, m, g, &torque, &force);
     const Eigen::VectorXd F = B_pinv * Eigen::Vector4d(force, torque[0], torque[1], torque[2]);
     for (std::size_t i = 0; i < nr; ++i) {
       const Eigen::Index ii = static_cast<Eigen::Index>(i);
@@ -220,15 +230,10 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
     wrench(x.segment(kF, static_cast<Eigen::Index>(nr)), &f_B, &tau_B);
     const Eigen::Vector3d f = (f_B - c_d * R.transpose() * Eigen::Vector3d(x.segment<3>(3))) / m;
     Eigen::Vector3d g_meas, a_meas;
-    for (int c = 0; c < 3; ++c) {
-      g_meas[c] = w[c] + gyro_bias[c] + gyro_sigma * gauss(rng);
-      a_meas[c] = f[c] + accel_bias[c] + accel_sigma * gauss(rng);
-    }
+    imu.Measure(w, f, rng, gauss, &g_meas, &a_meas);
     t_s[k] = t;
-    gyro.row(k) = last_gyro.transpose();
-    acc.row(k) = last_acc.transpose();
-    last_gyro = g_meas;
-    last_acc = a_meas;
+    gyro.row(k) = g_meas.transpose();
+    acc.row(k) = a_meas.transpose();
     qs.row(k) = qk.transpose();
     vel.row(k) = x.segment<3>(3).transpose();
     motor.row(k) = u.transpose();
@@ -239,19 +244,13 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
       x.segment<4>(6).normalize();
     }
   }
-  auto series = [&](const Eigen::MatrixXd& v) {
-    TimeSeries s;
-    s.t_s = t_s;
-    s.values = v;
-    return s;
-  };
-  log.gyro_rad_s = series(gyro);
-  log.accel_mps2 = series(acc);
-  log.attitude_wxyz = series(qs);
-  log.velocity_mps = series(vel);
-  log.motor_cmd = series(motor);
-  log.battery_v = series(bat);
-  log.mode = series(mode);
+  log.gyro_rad_s = TimeSeries{t_s, gyro};
+  log.accel_mps2 = TimeSeries{t_s, acc};
+  log.attitude_wxyz = TimeSeries{t_s, qs};
+  log.velocity_mps = TimeSeries{t_s, vel};
+  log.motor_cmd = TimeSeries{t_s, motor};
+  log.battery_v = TimeSeries{t_s, bat};
+  log.mode = TimeSeries{t_s, mode};
   return log;
 }
 
