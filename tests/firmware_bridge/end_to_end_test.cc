@@ -5,6 +5,7 @@
 #include <cmath>
 #include <thread>
 
+#include "capsule/firmware_bridge/crc.h"
 #include "capsule/firmware_bridge/mission_client.h"
 #include "capsule/firmware_bridge/setpoint_messages.h"
 #include "capsule/firmware_bridge/streamer.h"
@@ -402,16 +403,27 @@ TEST(SigningTest, SignedVehicleRefusesForgedAndReplayedCommands) {
   // Replaying the earlier command: refused, the vehicle stays in hold.
   udp->Send(to_transition.data(), to_transition.size());
   EXPECT_FALSE(acked(listener, 0.3));
-  // A frame whose payload was altered after signing: refused.
+  // A frame whose payload was altered after signing, its checksum made valid again:
+  // only the signature can tell, and it refuses it. (Without the new checksum the frame
+  // would fail its CRC and the parser would resynchronise inside the signature's
+  // random bytes, which can count a spurious frame.)
   auto altered = enc.Encode(set_mode(VehicleMode::kTransition));
+  const size_t payload_length = altered[1];
   altered[kHeaderLengthV2 + 4] ^= 0x01;
+  const uint16_t crc = CrcAccumulate(InfoOf<CommandLong>().crc_extra,
+                                     CrcAccumulate(altered.data() + 1,
+                                                   kHeaderLengthV2 - 1 + payload_length,
+                                                   kCrcInit));
+  altered[kHeaderLengthV2 + payload_length] = static_cast<uint8_t>(crc & 0xFF);
+  altered[kHeaderLengthV2 + payload_length + 1] = static_cast<uint8_t>(crc >> 8);
   udp->Send(altered.data(), altered.size());
   EXPECT_FALSE(acked(listener, 0.3));
   vehicle.Stop();
   EXPECT_EQ(vehicle.state().mode, VehicleMode::kHold);
   const VehicleStats st = vehicle.endpoint().stats();
+  EXPECT_EQ(st.link.crc_errors, 0u);
   EXPECT_EQ(st.link.unsigned_rejected, 1u);
-  EXPECT_EQ(st.link.bad_signatures, 1u);
+  EXPECT_EQ(st.link.bad_signatures, 2u);
   EXPECT_EQ(st.link.replays, 1u);
   EXPECT_EQ(st.commands, 2u);
   (void)kPi;
