@@ -18,8 +18,10 @@ packages=(
   libcairo2-dev gnuplot-nox
   chromium
   clang libclang-rt-14-dev
+  python3 ca-certificates
 )
-# node and npm run the interoperability tests against an independent MAVLink
+# python3 reads the JSON the CLI end-to-end test checks; ca-certificates lets npm
+# fetch over HTTPS. node and npm run the interoperability tests against an independent MAVLink
 # implementation; a machine that already has them (any packaging) keeps its own.
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
