@@ -46,10 +46,16 @@ void AddPlanCommand(CLI::App& app) {
   cmd->add_option("--planner", opts->planner,
                   "lattice (the exact reference) or an OMPL planner" + names + " (default " +
                       planner::kDefaultSamplingPlanner + ")");
-  auto* tl = cmd->add_option("--time-limit", opts->time_limit_s,
-                             "Stop planning after this many seconds (OMPL default: " +
-                                 std::to_string(planner::SamplingOptions{}.time_limit_s).substr(0, 3) +
-                                 " s; lattice: none)");
+  const planner::MissionRequest defaults;
+  auto* tl = cmd->add_option(
+      "--time-limit", opts->time_limit_s,
+      "Stop planning after this many seconds in all (OMPL default: " +
+          std::to_string(planner::SamplingOptions{}.time_limit_s).substr(0, 3) + " s, of which " +
+          std::to_string(static_cast<int>(std::lround(100 * (1 - defaults.pure_flight_share)))) +
+          " % for the mission (the last " +
+          std::to_string(static_cast<int>(std::lround(100 * defaults.sampling.refine_share))) +
+          " % of that bending its wheel runs) and the rest for the pure-flight comparison; lattice: none, "
+          "else one deadline for both searches)");
   cmd->add_option("--seed", opts->seed, "OMPL planners: random seed (reproducible with --iterations)");
   auto* it = cmd->add_option("--iterations", opts->iterations,
                              "OMPL planners: stop after this many planner iterations (deterministic with --seed)");
@@ -141,6 +147,7 @@ void AddPlanCommand(CLI::App& app) {
       nlohmann::json j = {{"status", planner::ToString(r.plan.status)},
                           {"planner", r.plan.planner},
                           {"planning_time_s", r.plan.planning_time_s},
+                          {"pure_flight_time_s", r.plan.pure_flight_time_s},
                           {"start_m", {r.plan.start_W.x(), r.plan.start_W.y(), r.plan.start_W.z()}},
                           {"goal_m", {r.plan.goal_W.x(), r.plan.goal_W.y(), r.plan.goal_W.z()}},
                           {"total", Cost(r.plan.total)},
@@ -152,6 +159,8 @@ void AddPlanCommand(CLI::App& app) {
         j["iterations"] = r.sampling->iterations;
         j["search_cost_j"] = r.sampling->cost;
         if (r.sampling->first_solution_s) j["first_solution_s"] = *r.sampling->first_solution_s;
+        j["refine_time_s"] = r.sampling->refine_s;
+        if (r.sampling->search_cost) j["search_cost_before_refine_j"] = *r.sampling->search_cost;
       }
       if (r.pure_flight_total) j["pure_flight"] = Cost(*r.pure_flight_total);
       if (r.plan.status != planner::PlanStatus::kSolved) j["tried"] = r.tried;

@@ -2,16 +2,20 @@
 // scenarios and a 200 m hills map (generated, seed 7), one core, wall seconds.
 //
 // Table 1, per map: the lattice's search time, nodes and memory and its optimum J*
-// (the lattice search cost, before shortening); the default OMPL planner run for
-// --seconds (default 5): time to its first solution, time until its best cost is
-// within 2 % of J*, best cost / J* after 1 s and at the end; the hybrid plan's energy
-// (after shortening) against the best pure flight found by plain OMPL over the air
-// alone (same planner and time, rolling only to leave the start and reach the goal).
+// (the lattice search cost, before shortening); the default OMPL planner (search, then
+// the wheel-run refinement, then ShortenPlan) with a time limit of 1 s and 2 s: its
+// final plan objective / J*; the search alone (refine_share 0) for 2 s; and a run of
+// --seconds (default 5) for the mission (plus a third as long for the pure-flight
+// comparison): time to its first solution, time until its best cost is within 2 % of
+// J*, final plan / J*, and the hybrid plan's energy against the best pure flight found
+// by plain OMPL over the air alone (rolling only to leave the start and reach the goal).
 // Table 2: every OMPL planner for --compare-seconds (default 2) on the shipped maps:
 // best cost / J* and time to the first solution, to choose the default.
 //
-// Usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE]
-//   --quick  skips the 200 m map and table 2 (a smoke run).
+// Usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE] [--only MAP] [--save DIR]
+//   --quick  skips the 200 m map and table 2 (a smoke run);
+//   --only   runs one map of table 1 (e.g. hills_200) and no table 2;
+//   --save   writes each map's lattice and OMPL plans to DIR/MAP_lattice.json, DIR/MAP_ompl.json.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -44,15 +48,6 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Best cost of a history at time t (+inf before the first solution).
-double BestAt(const std::vector<std::pair<double, double>>& h, double t) {
-  double best = INFINITY;
-  for (const auto& [time, cost] : h) {
-    if (time <= t) best = std::min(best, cost);
-  }
-  return best;
-}
-
 std::optional<double> TimeTo(const std::vector<std::pair<double, double>>& h, double cost) {
   for (const auto& [time, c] : h) {
     if (c <= cost) return time;
@@ -79,9 +74,24 @@ struct Row {
   std::string name;
   double lattice_s = 0, lattice_mib = 0, optimum = 0;
   std::size_t expanded = 0;
-  double first_s = NAN, at1 = NAN, at2 = NAN, at_end = NAN, hybrid_j = NAN, flight_j = NAN;
+  double first_s = NAN, at1 = NAN, at2 = NAN, at2_search = NAN, at_end = NAN, hybrid_j = NAN, flight_j = NAN;
   std::optional<double> within2;
 };
+
+// Where --save writes each case's lattice and OMPL plans (plan.json), when given.
+std::string g_save_dir;
+
+// The OMPL default with a time limit of `seconds` for the mission (refinement included).
+MissionResult RunOmpl(const MissionPlanner& mp, const Case& c, double resolution_m, double seconds,
+                      bool refine = true, bool flight = false) {
+  MissionRequest om = Request(c, resolution_m);
+  om.planner = capsule::planner::kDefaultSamplingPlanner;
+  if (!refine) om.sampling.refine_share = 0;
+  om.compare_pure_flight = flight;
+  // With the comparison the limit covers both; give the mission `seconds` of it.
+  om.time_limit_s = flight ? seconds / (1 - om.pure_flight_share) : seconds;
+  return mp.Run(om);
+}
 
 Row RunCase(const MissionPlanner& mp, const Case& c, double resolution_m, double seconds) {
   using namespace capsule::planner;
@@ -95,19 +105,24 @@ Row RunCase(const MissionPlanner& mp, const Case& c, double resolution_m, double
   row.lattice_mib = lr.search.memory_bytes / (1024.0 * 1024.0);
   row.expanded = lr.search.expanded;
   row.optimum = lr.search.cost;
-  MissionRequest om = Request(c, resolution_m);
-  om.planner = kDefaultSamplingPlanner;
-  om.time_limit_s = seconds;
-  const MissionResult r = mp.Run(om);
+  // Final plan objective (search, refinement, ShortenPlan) / J* after 1 s and 2 s, and
+  // the search alone (no refinement) after 2 s.
+  auto ratio = [&](const MissionResult& r) {
+    return r.plan.status == PlanStatus::kSolved ? r.plan.objective / row.optimum : INFINITY;
+  };
+  row.at1 = ratio(RunOmpl(mp, c, resolution_m, 1.0));
+  row.at2 = ratio(RunOmpl(mp, c, resolution_m, 2.0));
+  row.at2_search = ratio(RunOmpl(mp, c, resolution_m, 2.0, false));
+  const MissionResult r = RunOmpl(mp, c, resolution_m, seconds, true, true);
+  row.at_end = ratio(r);
   if (r.sampling && r.sampling->first_solution_s) row.first_s = *r.sampling->first_solution_s;
-  if (r.sampling) {
-    row.within2 = TimeTo(r.sampling->history, 1.02 * row.optimum);
-    row.at1 = BestAt(r.sampling->history, 1.0) / row.optimum;
-    row.at2 = BestAt(r.sampling->history, 2.0) / row.optimum;
-    row.at_end = BestAt(r.sampling->history, seconds + 1) / row.optimum;
-  }
+  if (r.sampling) row.within2 = TimeTo(r.sampling->history, 1.02 * row.optimum);
   if (r.plan.status == PlanStatus::kSolved) row.hybrid_j = r.plan.total.energy_j;
   if (r.pure_flight_total) row.flight_j = r.pure_flight_total->energy_j;
+  if (!g_save_dir.empty()) {
+    WritePlanFile(lr.plan, g_save_dir + "/" + c.name + "_lattice.json");
+    WritePlanFile(r.plan, g_save_dir + "/" + c.name + "_ompl.json");
+  }
   return row;
 }
 
@@ -117,7 +132,7 @@ int main(int argc, char** argv) {
   using namespace capsule;
   bool quick = false;
   double seconds = 5, compare_seconds = 2;
-  std::string summary;
+  std::string summary, only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
@@ -128,8 +143,12 @@ int main(int argc, char** argv) {
       compare_seconds = std::atof(argv[++i]);
     } else if (a == "--summary" && i + 1 < argc) {
       summary = argv[++i];
+    } else if (a == "--only" && i + 1 < argc) {
+      only = argv[++i];
+    } else if (a == "--save" && i + 1 < argc) {
+      g_save_dir = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE]\n");
+      std::fprintf(stderr, "usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE] [--only MAP] [--save DIR]\n");
       return 2;
     }
   }
@@ -144,7 +163,7 @@ int main(int argc, char** argv) {
   std::printf("planner_bench: one core, wall seconds; J* = lattice optimum (search cost); OMPL = %s for %.0f s\n",
               planner::kDefaultSamplingPlanner, seconds);
   std::printf("| map           | models s | lattice s | expanded | mem MiB |    J* J | OMPL first s | to 2%% s "
-              "| J/J* 1 s | J/J* 2 s | J/J* end | hybrid J | flight J | flight/hybrid |\n");
+              "| J/J* 1 s | J/J* 2 s | search only 2 s | J/J* end | hybrid J | flight J | flight/hybrid |\n");
   std::vector<Row> rows;
   struct Loaded {
     std::unique_ptr<maps::LoadedMap> map;
@@ -152,13 +171,15 @@ int main(int argc, char** argv) {
   };
   std::vector<Loaded> loaded;
   auto print = [&](const Row& w, double models_s) {
-    std::printf("| %-13s | %8.2f | %9.3f | %8zu | %7.1f | %7.1f | %12s | %7s | %8s | %8s | %8s | %8.1f | %8s | %13s |\n",
+    std::printf("| %-13s | %8.2f | %9.3f | %8zu | %7.1f | %7.1f | %12s | %7s | %8s | %8s | %15s | %8s | %8.1f | %8s | %13s |\n",
                 w.name.c_str(), models_s, w.lattice_s, w.expanded, w.lattice_mib, w.optimum, Fmt(w.first_s).c_str(),
-                Fmt(w.within2, "%.2f").c_str(), Fmt(w.at1).c_str(), Fmt(w.at2).c_str(), Fmt(w.at_end).c_str(), w.hybrid_j,
+                Fmt(w.within2, "%.2f").c_str(), Fmt(w.at1).c_str(), Fmt(w.at2).c_str(), Fmt(w.at2_search).c_str(),
+                Fmt(w.at_end).c_str(), w.hybrid_j,
                 Fmt(w.flight_j, "%.1f").c_str(), Fmt(w.flight_j / w.hybrid_j, "%.2f").c_str());
     std::fflush(stdout);
   };
   for (const Case& c : cases) {
+    if (!only.empty() && c.name != only) continue;
     const auto t0 = std::chrono::steady_clock::now();
     Loaded l;
     l.map = std::make_unique<maps::LoadedMap>(maps::LoadMap(dir + c.name + ".bt"));
@@ -168,7 +189,7 @@ int main(int argc, char** argv) {
     print(rows.back(), models_s);
     loaded.push_back(std::move(l));
   }
-  if (!quick) {
+  if (!quick && (only.empty() || only == "hills_200")) {
     maps::ScenarioOptions o;
     o.size_m = 200;
     o.seed = 7;
@@ -179,10 +200,10 @@ int main(int argc, char** argv) {
     rows.push_back(RunCase(mp, {"hills_200", {10, 10}, {190, 190}}, hills.resolution_m(), seconds));
     print(rows.back(), models_s);
   }
-  std::printf("(J/J* < 1: the continuous space beats the lattice's discretisation; flight = plain OMPL over the "
-              "air alone; '-': none within the time)\n");
+  std::printf("(J/J* = final plan objective / lattice optimum; J/J* < 1: the continuous space beats the lattice's "
+              "discretisation; flight = plain OMPL over the air alone; '-': none within the time)\n");
 
-  if (!quick) {
+  if (!quick && only.empty()) {
     std::printf("\nplanner comparison: best J / J* after %.0f s (first solution s), seed 1\n", compare_seconds);
     std::printf("| planner          |");
     for (const Case& c : cases) std::printf(" %-15s |", c.name.c_str());
@@ -230,6 +251,8 @@ int main(int argc, char** argv) {
       std::fprintf(f, "planner\thills_200 OMPL to within 2%% of lattice\t%s\ts\t-\n", Fmt(w.within2).c_str());
       std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 1 s\t%s\t-\t-\n", Fmt(w.at1).c_str());
       std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 2 s\t%s\t-\t<= 1.01\n", Fmt(w.at2).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL search alone (no refinement) after 2 s\t%s\t-\t-\n",
+                   Fmt(w.at2_search).c_str());
       std::fprintf(f, "planner\thills_200 OMPL cost / lattice after %.0f s\t%s\t-\t-\n", seconds,
                    Fmt(w.at_end).c_str());
       std::fprintf(f, "planner\thills_200 pure flight / hybrid energy\t%s\t-\t-\n",

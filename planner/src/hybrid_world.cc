@@ -49,9 +49,12 @@ HybridWorld::HybridWorld(const maps::GroundModel& ground, const maps::DistanceFi
     upper_m_[a] = (field.min_index()[a] + field.size()[a]) * r_;
   }
   for (std::uint32_t v = 0; v < ground.surface_count(); ++v) {
-    if (ground.surface(maps::SurfaceId{v}).cell_class == maps::CellClass::kTraversable) {
-      traversable_.push_back(maps::SurfaceId{v});
-    }
+    const maps::SurfaceId id{v};
+    if (ground.surface(id).cell_class != maps::CellClass::kTraversable) continue;
+    traversable_.push_back(id);
+    const auto c = ground.ColumnOf(id);
+    const int inside = (c[0] > 0 && c[0] + 1 < ground.nx() ? 3 : 2) * (c[1] > 0 && c[1] + 1 < ground.ny() ? 3 : 2) - 1;
+    if (ground.Neighbours(id).count < inside) edges_.push_back(id);
   }
   const std::size_t n = ground.surface_count();
   joins_.reset(new std::atomic<std::uint16_t>[n]);
@@ -358,6 +361,154 @@ HybridState HybridWorld::Interpolate(const HybridState& a, const HybridState& b,
     return {a.p_W + t * (to - a.p_W), Mode::kAir};
   }
   return {a.p_W + t * (b.p_W - a.p_W), Mode::kAir};
+}
+
+namespace {
+
+// The objective of the rolling motion a -> b, or nothing when it is invalid.
+std::optional<double> RollCost(const HybridWorld& world, const HybridState& a, const HybridState& b,
+                               std::vector<MotionPiece>* scratch) {
+  scratch->clear();
+  if (!world.Motion(a, b, scratch)) return std::nullopt;
+  return world.model().Objective(world.model().Segment(Mode::kWheel, scratch->front().waypoints));
+}
+
+// The wheel state at the centre of the column holding (x, y), on its traversable
+// surface nearest in height to z, if any. (Centres: a point on a column boundary would
+// belong to one column while a walk ending there stops in the other.)
+std::optional<HybridState> WheelAt(const HybridWorld& world, double x, double y, double z) {
+  std::optional<HybridState> best;
+  double best_dz = kInf;
+  const auto col = world.ground().ColumnAt(x, y);
+  if (!col) return best;
+  const double cx = world.ground().ColumnX((*col)[0]), cy = world.ground().ColumnY((*col)[1]);
+  for (const maps::SurfaceId id : world.ground().SurfacesAt(cx, cy)) {
+    if (world.ground().surface(id).cell_class != maps::CellClass::kTraversable) continue;
+    const HybridState s = world.WheelState(id, cx, cy);
+    if (std::abs(s.p_W.z() - z) < best_dz) {
+      best_dz = std::abs(s.p_W.z() - z);
+      best = s;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+std::uint64_t RefineWheelRuns(const HybridWorld& world, std::vector<HybridState>* path,
+                              const WheelRefineOptions& options, const std::function<bool()>& stop) {
+  std::uint64_t used = 0;
+  auto out_of_budget = [&] { return used >= options.max_evaluations || (stop && stop()); };
+  std::vector<MotionPiece> scratch;
+  std::vector<HybridState> result;
+  std::size_t k = 0;
+  const std::vector<HybridState>& in = *path;
+  while (k < in.size()) {
+    // The run in[k .. e] of wheel states.
+    std::size_t e = k;
+    while (e + 1 < in.size() && in[k].mode == Mode::kWheel && in[e + 1].mode == Mode::kWheel) ++e;
+    if (e == k) {
+      result.push_back(in[k++]);
+      continue;
+    }
+    std::vector<HybridState> nodes(in.begin() + k, in.begin() + e + 1);
+    std::vector<double> cost;  // cost[i]: nodes[i] -> nodes[i + 1]
+    for (double spacing = options.spacing_m; spacing >= options.min_spacing_m * (1 - 1e-9) && !out_of_budget();
+         spacing /= 2) {
+      // Resample: split every motion longer than the spacing at equal fractions, where
+      // every piece is a valid motion (a split point on a column corner can make the
+      // walk pass the other side of it; such a motion stays whole).
+      std::vector<HybridState> dense{nodes.front()};
+      std::vector<double> dense_cost;
+      std::vector<HybridState> split;
+      std::vector<double> split_cost;
+      for (std::size_t i = 0; i + 1 < nodes.size(); ++i) {
+        const double length = (nodes[i + 1].p_W - nodes[i].p_W).head<2>().norm();
+        const int parts = std::max(1, static_cast<int>(std::ceil(length / spacing)));
+        split.clear();
+        split_cost.clear();
+        bool ok = true;
+        for (int q = 1; ok && q <= parts; ++q) {
+          std::optional<HybridState> m = nodes[i + 1];
+          if (q < parts) {
+            const HybridState t = world.Interpolate(nodes[i], nodes[i + 1], static_cast<double>(q) / parts);
+            m = WheelAt(world, t.p_W.x(), t.p_W.y(), t.p_W.z());
+          }
+          const auto c = m && world.Valid(*m)
+                             ? RollCost(world, split.empty() ? nodes[i] : split.back(), *m, &scratch)
+                             : std::nullopt;
+          ++used;
+          if (!c) ok = false;
+          if (m) split.push_back(*m);
+          split_cost.push_back(c.value_or(kInf));
+        }
+        if (!ok) {
+          split = {nodes[i + 1]};
+          const auto c = RollCost(world, nodes[i], nodes[i + 1], &scratch);
+          ++used;
+          split_cost = {c.value_or(kInf)};
+        }
+        dense.insert(dense.end(), split.begin(), split.end());
+        dense_cost.insert(dense_cost.end(), split_cost.begin(), split_cost.end());
+      }
+      nodes = std::move(dense);
+      cost = std::move(dense_cost);
+      for (double delta = spacing / 2; delta >= options.min_delta_m * (1 - 1e-9) && !out_of_budget(); delta /= 2) {
+        bool improved = true;
+        while (improved && !out_of_budget()) {
+          improved = false;
+          for (std::size_t i = 1; i + 1 < nodes.size() && !out_of_budget(); ++i) {
+            Eigen::Vector2d chord = (nodes[i + 1].p_W - nodes[i - 1].p_W).head<2>();
+            if (chord.norm() < 1e-9) continue;
+            chord.normalize();
+            const Eigen::Vector2d side(-chord.y(), chord.x());
+            const Eigen::Vector2d moves[6] = {side, -side, (side + chord) / std::sqrt(2.0), (chord - side) / std::sqrt(2.0),
+                                              -(side + chord) / std::sqrt(2.0), (side - chord) / std::sqrt(2.0)};
+            for (const Eigen::Vector2d& move : moves) {
+              const Eigen::Vector2d xy = nodes[i].p_W.head<2>() + delta * move;
+              const auto cand = WheelAt(world, xy.x(), xy.y(), nodes[i].p_W.z());
+              if (!cand || !world.Valid(*cand)) continue;
+              const auto c0 = RollCost(world, nodes[i - 1], *cand, &scratch);
+              ++used;
+              if (!c0 || *c0 >= cost[i - 1] + cost[i]) continue;
+              const auto c1 = RollCost(world, *cand, nodes[i + 1], &scratch);
+              ++used;
+              if (!c1 || *c0 + *c1 >= cost[i - 1] + cost[i] - 1e-9) continue;
+              nodes[i] = *cand;
+              cost[i - 1] = *c0;
+              cost[i] = *c1;
+              improved = true;
+              break;
+            }
+          }
+        }
+      }
+    }
+    // Drop a node when the straight motion past it costs no more than the way through it
+    // (`along`: the cost from the last kept node to nodes[i] through the dropped ones).
+    if (cost.size() + 1 != nodes.size()) {
+      result.insert(result.end(), nodes.begin(), nodes.end());
+      k = e + 1;
+      continue;
+    }
+    std::vector<HybridState> kept{nodes.front()};
+    double along = cost[0];
+    for (std::size_t i = 1; i + 1 < nodes.size(); ++i) {
+      const auto direct = RollCost(world, kept.back(), nodes[i + 1], &scratch);
+      ++used;
+      if (direct && *direct <= along + cost[i]) {
+        along = *direct;
+      } else {
+        kept.push_back(nodes[i]);
+        along = cost[i];
+      }
+    }
+    if (nodes.size() > 1) kept.push_back(nodes.back());
+    result.insert(result.end(), kept.begin(), kept.end());
+    k = e + 1;
+  }
+  *path = std::move(result);
+  return used;
 }
 
 }  // namespace capsule::planner

@@ -1,5 +1,6 @@
 #include "capsule/planner/mission.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -40,6 +41,7 @@ void ComparePureFlight(Plan p, MissionResult* result) {
   p.start_W = result->plan.start_W;
   p.goal_W = result->plan.goal_W;
   p.planning_time_s = result->plan.planning_time_s;
+  p.pure_flight_time_s = result->plan.pure_flight_time_s;
   result->plan = std::move(p);
 }
 
@@ -166,7 +168,9 @@ std::string MissionResult::Summary() const {
     os << "no path: " << tried << "\n";
     return os.str();
   }
-  os << "plan (" << plan.planner << ", " << plan.planning_time_s << " s): " << plan.segments.size() << " segments, "
+  os << "plan (" << plan.planner << ", " << plan.planning_time_s << " s";
+  if (plan.pure_flight_time_s > 0) os << " + " << plan.pure_flight_time_s << " s for the pure-flight comparison";
+  os << "): " << plan.segments.size() << " segments, "
      << plan.total.energy_j << " J, " << plan.total.duration_s << " s, " << plan.total.length_m << " m\n";
   for (const auto& s : plan.segments) {
     os << "  " << ToString(s.mode) << ": " << s.cost.energy_j << " J, " << s.cost.duration_s << " s, "
@@ -250,7 +254,9 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
       fo.progress_every = 20000;
       fo.stop = so.stop;
     }
+    const auto tf = std::chrono::steady_clock::now();
     const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, fo);
+    result.plan.pure_flight_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
     if (r.status == SearchStatus::kSolved) {
       Plan p = PlanFromPath(air_only, model_, r);
       if (request.shorten) ShortenPlan(world, &p);
@@ -364,6 +370,10 @@ MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const E
   SamplingOptions so = request.sampling;
   so.planner = request.planner;
   if (request.time_limit_s) so.time_limit_s = *request.time_limit_s;
+  // One time limit for both searches (an iteration budget applies to each).
+  const double flight_share = request.compare_pure_flight ? std::clamp(request.pure_flight_share, 0.0, 0.9) : 0.0;
+  const double total_s = so.time_limit_s;
+  so.time_limit_s = total_s * (1 - flight_share);
   MissionResult result;
   result.sampling = PlanSampling(world, s, g, so);
   const SamplingResult& sr = *result.sampling;
@@ -392,7 +402,10 @@ MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const E
     const HybridWorld air(ground_, field_, model_, request.quiet, fo);
     SamplingOptions po = so;
     po.progress = {};
+    po.time_limit_s = std::max(0.0, total_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const auto tf = std::chrono::steady_clock::now();
     const SamplingResult fr = PlanSampling(air, s, g, po);
+    result.plan.pure_flight_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
     std::vector<MotionPiece> fp;
     if (fr.status == SamplingStatus::kSolved && PathPieces(air, fr.states, &fp)) {
       Plan p = PlanFromPieces(model_, fp);

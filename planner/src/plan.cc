@@ -84,6 +84,7 @@ std::string PlanToJsonText(const Plan& plan) {
   nlohmann::json j = {{"status", ToString(plan.status)},
                       {"planner", plan.planner},
                       {"planning_time_s", plan.planning_time_s},
+                      {"pure_flight_time_s", plan.pure_flight_time_s},
                       {"map", plan.map},
                       {"start", Point(plan.start_W)},
                       {"goal", Point(plan.goal_W)},
@@ -117,6 +118,7 @@ Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
   if (!planner.is_string()) Fail(origin, "'planner' is not a string");
   plan.planner = planner.get<std::string>();
   plan.planning_time_s = Number(j, "planning_time_s", "", origin);
+  if (j.contains("pure_flight_time_s")) plan.pure_flight_time_s = Number(j, "pure_flight_time_s", "", origin);
   if (j.contains("map") && j["map"].is_string()) plan.map = j["map"].get<std::string>();
   plan.start_W = ReadPoint(Key(j, "start", "", origin), "'start' ", origin);
   plan.goal_W = ReadPoint(Key(j, "goal", "", origin), "'goal' ", origin);

@@ -57,14 +57,25 @@ void FromHybrid(const HybridState& h, ob::State* s) {
 
 class HybridSampler : public ob::StateSampler {
  public:
-  HybridSampler(const ob::StateSpace* space, const HybridWorld& world, double air_fraction, std::uint32_t seed)
-      : ob::StateSampler(space), world_(world), air_fraction_(air_fraction) {
+  HybridSampler(const ob::StateSpace* space, const HybridWorld& world, double air_fraction, double edge_fraction,
+                std::uint32_t seed)
+      : ob::StateSampler(space), world_(world), air_fraction_(air_fraction), edge_fraction_(edge_fraction) {
     rng_.setLocalSeed(seed);
     if (world.traversable().empty() || !world.options().roll) air_fraction_ = 1;
     if (!world.options().fly) air_fraction_ = 0;
+    if (world.edges().empty() || !world.options().roll || !world.options().fly) edge_fraction_ = 0;
   }
 
   void sampleUniform(ob::State* state) override {
+    if (pending_) {
+      FromHybrid(*pending_, state);
+      pending_.reset();
+      return;
+    }
+    if (edge_fraction_ > 0 && rng_.uniform01() < edge_fraction_) {
+      SampleEdgePair(state);
+      return;
+    }
     const auto& t = world_.traversable();
     if (rng_.uniform01() < air_fraction_) {
       const Eigen::Vector3d& lo = world_.lower_m();
@@ -110,6 +121,27 @@ class HybridSampler : public ob::StateSampler {
   }
 
  private:
+  // A take-off/landing pair at an edge (HybridWorld::edges): a wheel state on an edge
+  // cell now and, at the next call, the air state at its take-off point T, half of the
+  // time raised by up to max_rise_m (a climb straight up beside a step or boulder).
+  // A take-off or landing there is then a vertical rise or descent plus a straight
+  // flight, which independent samples almost never line up.
+  void SampleEdgePair(ob::State* state) {
+    const auto& e = world_.edges();
+    const maps::SurfaceId id = e[rng_.uniformInt(0, static_cast<int>(e.size()) - 1)];
+    const auto col = world_.ground().ColumnOf(id);
+    const double h = world_.ground().resolution_m() / 2;
+    const HybridState w = world_.WheelState(id, world_.ground().ColumnX(col[0]) + rng_.uniformReal(-h, h),
+                                            world_.ground().ColumnY(col[1]) + rng_.uniformReal(-h, h));
+    if (const auto t = world_.TakeoffPoint(w)) {
+      Eigen::Vector3d a = *t;
+      if (rng_.uniform01() < 0.5) a.z() = std::min(a.z() + rng_.uniformReal(0, world_.options().max_rise_m),
+                                                   world_.upper_m().z());
+      pending_ = HybridState{a, Mode::kAir};
+    }
+    FromHybrid(w, state);
+  }
+
   // The state displaced by d from n, in n's mode (a wheel state on the surface of the
   // new column nearest in height to n).
   void Place(const HybridState& n, const Eigen::Vector3d& d, ob::State* state) {
@@ -133,12 +165,14 @@ class HybridSampler : public ob::StateSampler {
 
   const HybridWorld& world_;
   double air_fraction_;
+  double edge_fraction_;
+  std::optional<HybridState> pending_;  // the air half of an edge pair
 };
 
 class HybridSpace : public ob::CompoundStateSpace {
  public:
-  HybridSpace(const HybridWorld& world, double air_fraction, std::uint32_t seed)
-      : world_(world), air_fraction_(air_fraction), seed_(seed) {
+  HybridSpace(const HybridWorld& world, double air_fraction, double edge_fraction, std::uint32_t seed)
+      : world_(world), air_fraction_(air_fraction), edge_fraction_(edge_fraction), seed_(seed) {
     setName("CapsuleHybrid");
     auto xyz = std::make_shared<ob::RealVectorStateSpace>(3);
     ob::RealVectorBounds bounds(3);
@@ -158,12 +192,13 @@ class HybridSpace : public ob::CompoundStateSpace {
   bool hasSymmetricInterpolate() const override { return false; }
 
   ob::StateSamplerPtr allocDefaultStateSampler() const override {
-    return std::make_shared<HybridSampler>(this, world_, air_fraction_, seed_ + samplers_++);
+    return std::make_shared<HybridSampler>(this, world_, air_fraction_, edge_fraction_, seed_ + samplers_++);
   }
 
  private:
   const HybridWorld& world_;
   double air_fraction_;
+  double edge_fraction_;
   std::uint32_t seed_;
   mutable std::uint32_t samplers_ = 0;
 };
@@ -332,7 +367,7 @@ SamplingResult PlanSampling(const HybridWorld& world, const HybridState& start, 
   if (!world.Valid(start)) throw std::invalid_argument("the start is not a valid state of the hybrid world");
   if (!world.Valid(goal)) throw std::invalid_argument("the goal is not a valid state of the hybrid world");
 
-  auto space = std::make_shared<HybridSpace>(world, options.air_fraction, options.seed);
+  auto space = std::make_shared<HybridSpace>(world, options.air_fraction, options.edge_fraction, options.seed);
   auto si = std::make_shared<ob::SpaceInformation>(space);
   si->setStateValidityChecker(std::make_shared<HybridValidity>(si, world));
   si->setMotionValidator(std::make_shared<HybridMotions>(si, world));
@@ -342,10 +377,28 @@ SamplingResult PlanSampling(const HybridWorld& world, const HybridState& start, 
   FromHybrid(start, s.get());
   FromHybrid(goal, g.get());
   pdef->setStartAndGoalStates(s, g, 1e-6);
-  pdef->setOptimizationObjective(std::make_shared<EnergyObjective>(si, world, goal));
+  auto objective = std::make_shared<EnergyObjective>(si, world, goal);
+  pdef->setOptimizationObjective(objective);
   ob::PlannerPtr planner = MakePlanner(options.planner, si, options.range_m);
+  for (const auto& [key, value] : options.planner_params) {
+    if (!planner->params().setParam(key, value)) {
+      std::vector<std::string> names;
+      planner->params().getParamNames(names);
+      std::string known;
+      for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+      throw std::invalid_argument("planner " + options.planner + ": cannot set parameter '" + key + "' to '" + value +
+                                  "' (parameters: " + known + ")");
+    }
+  }
   planner->setProblemDefinition(pdef);
   planner->setup();
+  // The search's share of the budget; the rest refines its path (refine_share).
+  const double share = std::clamp(options.refine_share, 0.0, 0.9);
+  const double search_time_s = options.time_limit_s * (1 - share);
+  std::optional<std::uint64_t> search_iterations;
+  if (options.iterations) {
+    search_iterations = std::max<std::uint64_t>(1, std::llround(*options.iterations * (1 - share)));
+  }
 
   const auto& props = planner->getPlannerProgressProperties();
   auto best_prop = props.end();
@@ -386,7 +439,7 @@ SamplingResult PlanSampling(const HybridWorld& world, const HybridState& start, 
       last_report = now;
     }
     if (options.stop_at_cost && best <= *options.stop_at_cost) stop_hit = true;
-    return stop_hit || now >= options.time_limit_s || (options.iterations && n >= *options.iterations);
+    return stop_hit || now >= search_time_s || (search_iterations && n >= *search_iterations);
   });
   ob::PlannerStatus status = ob::PlannerStatus::UNKNOWN;
   try {
@@ -427,6 +480,31 @@ SamplingResult PlanSampling(const HybridWorld& world, const HybridState& start, 
       return result;
     }
     result.cost += world.MotionCost(result.states[k], result.states[k + 1]);
+  }
+  if (share > 0 && !stop_hit) {
+    // The rest of the budget bends the wheel runs (RefineWheelRuns, hybrid_world.h).
+    WheelRefineOptions ro;
+    if (options.iterations) ro.max_evaluations = std::max<std::uint64_t>(1, std::llround(*options.iterations * share));
+    if (result.history.empty() || result.history.back().second > result.cost) {
+      result.history.emplace_back(result.time_s, result.cost);
+    }
+    std::vector<HybridState> refined = result.states;
+    result.refine_evaluations =
+        RefineWheelRuns(world, &refined, ro, [&] { return elapsed() >= options.time_limit_s; });
+    double cost = 0;
+    bool valid = true;
+    for (std::size_t k = 0; valid && k + 1 < refined.size(); ++k) {
+      valid = world.Motion(refined[k], refined[k + 1]);
+      cost += world.MotionCost(refined[k], refined[k + 1]);
+    }
+    result.refine_s = elapsed() - result.time_s;
+    result.time_s = elapsed();
+    if (valid && cost < result.cost) {
+      result.search_cost = result.cost;
+      result.states = std::move(refined);
+      result.cost = cost;
+      result.history.emplace_back(result.time_s, cost);
+    }
   }
   result.status = SamplingStatus::kSolved;
   if (result.history.empty() || result.history.back().second > result.cost) {

@@ -45,6 +45,8 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -93,6 +95,10 @@ class HybridWorld {
   const Eigen::Vector3d& upper_m() const { return upper_m_; }
   // The traversable surfaces (where wheel states are sampled).
   const std::vector<maps::SurfaceId>& traversable() const { return traversable_; }
+  // The traversable surfaces at an edge: not joined by the ground model to some
+  // neighbouring column inside the map (cliff lips and feet, steps, obstacle sides),
+  // where the cheapest take-offs and landings lie (the sampler favours them).
+  const std::vector<maps::SurfaceId>& edges() const { return edges_; }
 
   // The lower bound C(p) on the distance to a blocked voxel cube [m] (-inf outside the box).
   double Clearance(const Eigen::Vector3d& p_W) const;
@@ -145,11 +151,34 @@ class HybridWorld {
   double half_diag_m_;       // r sqrt(3) / 2
   Eigen::Vector3d lower_m_, upper_m_;
   std::vector<maps::SurfaceId> traversable_;
+  std::vector<maps::SurfaceId> edges_;
   // Per surface: bit 8 computed, bits 0..7 joined forward to neighbour d (kDirs order).
   std::unique_ptr<std::atomic<std::uint16_t>[]> joins_;
   // Per surface: take-off rise [m]; NaN not computed yet, < 0 none. A double, so a
   // cached answer is the computed one bit for bit.
   std::unique_ptr<std::atomic<double>[]> rise_;
 };
+
+// Local refinement of a path's wheel runs (maximal runs of consecutive wheel states;
+// their first and last states stay): the run is resampled into nodes every
+// `spacing_m` along its motions, then each interior node is moved (in x, y, relative
+// to the chord of its two neighbours, onto the centre of the new column and its
+// surface nearest in height) by delta, and kept where the two rolling motions to its
+// neighbours are valid and cost less in total; the moves tried are sideways and
+// diagonal (+-45 degrees forward and back), so nodes also slide along the path. Delta
+// halves from spacing / 2 down to `min_delta_m` (each level until no move helps);
+// then the spacing halves and it repeats, down to `min_spacing_m`. On a
+// hill map this bends a straight roll round hill tops (less climb for a little more
+// length). Every accepted move is a valid motion of lower cost, so the path's objective
+// only falls. Stops when `stop()` says so or after `max_evaluations` motion
+// evaluations; returns the number used.
+struct WheelRefineOptions {
+  double spacing_m = 32.0;
+  double min_spacing_m = 1.0;
+  double min_delta_m = 0.1;
+  std::uint64_t max_evaluations = std::numeric_limits<std::uint64_t>::max();
+};
+std::uint64_t RefineWheelRuns(const HybridWorld& world, std::vector<HybridState>* path,
+                              const WheelRefineOptions& options, const std::function<bool()>& stop = {});
 
 }  // namespace capsule::planner

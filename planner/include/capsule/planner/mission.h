@@ -55,8 +55,12 @@ struct MissionRequest {
   // limit come from the fields above).
   SamplingOptions sampling;
   // Also plan a pure flight: take off at the start, fly, land at the goal (rolling only
-  // within 1.5 air spacings of them, to reach the air sub-lattice).
+  // within 1.5 air spacings of them, to reach the air sub-lattice). A time limit then
+  // covers both: an OMPL planner gets (1 - pure_flight_share) of it for the mission and
+  // the pure flight the rest; the lattice searches share one deadline (the pure flight
+  // gets what the mission search left).
   bool compare_pure_flight = true;
+  double pure_flight_share = 0.25;
   // Shorten wheel and flight segments (ShortenPlan) after the search.
   bool shorten = true;
 };

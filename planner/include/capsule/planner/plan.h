@@ -4,7 +4,9 @@
 // plan.json (one object, keys in SI units):
 //   status            "solved" | "no_path"
 //   planner           name of the planner that made it ("lattice", "rrtstar", ...)
-//   planning_time_s   wall time of the planning itself
+//   planning_time_s   wall time of the planning itself (the planner's share of a time limit)
+//   pure_flight_time_s  wall time of the pure-flight comparison (0 when not run; optional
+//                     when read)
 //   map               the map file it was planned on
 //   start, goal       [x, y, z] robot centre in W [m]
 //   objective         J = energy + time_weight x duration (+0 with no noise term)
@@ -39,6 +41,7 @@ struct Plan {
   PlanStatus status = PlanStatus::kNoPath;
   std::string planner;
   double planning_time_s = 0;
+  double pure_flight_time_s = 0;
   std::string map;
   Eigen::Vector3d start_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();

@@ -32,6 +32,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -60,9 +61,19 @@ struct SamplingOptions {
   std::optional<std::uint64_t> iterations;   // iteration budget (deterministic runs)
   std::uint32_t seed = 1;
   double air_fraction = 0.5;                 // share of uniform samples in the air
+  // Share of sampler draws that are an edge pair (a wheel state on an edge cell and the
+  // air state above its take-off point; see the sampler above). 0 on maps without edges.
+  double edge_fraction = 0.2;
   double range_m = 0;                        // RRT-family extension range; 0: OMPL's default
   // Stop as soon as the best cost is at most this (e.g. within 2 % of a known optimum).
   std::optional<double> stop_at_cost;
+  // Share of the budget (time, or iterations) given to bending the wheel runs of the
+  // planner's path (RefineWheelRuns, hybrid_world.h) after the search; 0: none. With an
+  // iteration budget N the search gets N (1 - share) planner iterations and the
+  // refinement N share motion evaluations.
+  double refine_share = 0.25;
+  // OMPL planner parameters by name (ompl::base::ParamSet, e.g. samples_per_batch=500).
+  std::map<std::string, std::string> planner_params;
   std::function<void(const SamplingProgress&)> progress;
   double progress_every_s = 0.5;
 };
@@ -74,7 +85,10 @@ struct SamplingResult {
   SamplingStatus status = SamplingStatus::kNoSolution;
   std::vector<HybridState> states;          // start .. goal
   double cost = 0;                          // objective J of the path (MotionCost sum)
-  double time_s = 0;                        // wall time of the solve
+  double time_s = 0;                        // wall time of the solve (search + refinement)
+  std::optional<double> search_cost;        // J of the search's path, when the refinement improved it
+  double refine_s = 0;                      // wall time of the refinement
+  std::uint64_t refine_evaluations = 0;     // motion evaluations of the refinement
   std::optional<double> first_solution_s;   // when the first solution appeared
   std::uint64_t iterations = 0;
   // (time [s], best cost [J]) at every improvement seen.
