@@ -52,9 +52,24 @@ HybridWorld::HybridWorld(const maps::GroundModel& ground, const maps::DistanceFi
     const maps::SurfaceId id{v};
     if (ground.surface(id).cell_class != maps::CellClass::kTraversable) continue;
     traversable_.push_back(id);
+    // An edge: some neighbouring column is not joined, not counting columns whose
+    // footprint reaches past the map border (not traversable for that reason alone).
     const auto c = ground.ColumnOf(id);
-    const int inside = (c[0] > 0 && c[0] + 1 < ground.nx() ? 3 : 2) * (c[1] > 0 && c[1] + 1 < ground.ny() ? 3 : 2) - 1;
-    if (ground.Neighbours(id).count < inside) edges_.push_back(id);
+    const maps::NeighbourList nl = ground.Neighbours(id);
+    const int border = static_cast<int>(std::ceil(robot_radius_m_ / r_)) + 1;
+    for (int d = 0; d < 8; ++d) {
+      const int i = c[0] + kDirs[d][0], j = c[1] + kDirs[d][1];
+      if (i < border || j < border || i >= ground.nx() - border || j >= ground.ny() - border) continue;
+      bool joined = false;
+      for (int e = 0; e < nl.count; ++e) {
+        const auto t = ground.ColumnOf(nl.edges[e].to);
+        joined = joined || (t[0] == i && t[1] == j);
+      }
+      if (!joined) {
+        edges_.push_back(id);
+        break;
+      }
+    }
   }
   const std::size_t n = ground.surface_count();
   joins_.reset(new std::atomic<std::uint16_t>[n]);

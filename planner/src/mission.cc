@@ -402,6 +402,7 @@ MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const E
     const HybridWorld air(ground_, field_, model_, request.quiet, fo);
     SamplingOptions po = so;
     po.progress = {};
+    po.refine_share = 0;  // no wheel runs to bend in a pure flight
     po.time_limit_s = std::max(0.0, total_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     const auto tf = std::chrono::steady_clock::now();
     const SamplingResult fr = PlanSampling(air, s, g, po);

@@ -123,7 +123,9 @@ class HybridSampler : public ob::StateSampler {
  private:
   // A take-off/landing pair at an edge (HybridWorld::edges): a wheel state on an edge
   // cell now and, at the next call, the air state at its take-off point T, half of the
-  // time raised by up to max_rise_m (a climb straight up beside a step or boulder).
+  // time raised by up to kNearGroundM (a climb straight up beside a step or boulder);
+  // with no take-off point there (beside a wall), a point up to kNearGroundM above the
+  // cell (the validity checker rejects it when too close).
   // A take-off or landing there is then a vertical rise or descent plus a straight
   // flight, which independent samples almost never line up.
   void SampleEdgePair(ob::State* state) {
@@ -133,12 +135,12 @@ class HybridSampler : public ob::StateSampler {
     const double h = world_.ground().resolution_m() / 2;
     const HybridState w = world_.WheelState(id, world_.ground().ColumnX(col[0]) + rng_.uniformReal(-h, h),
                                             world_.ground().ColumnY(col[1]) + rng_.uniformReal(-h, h));
-    if (const auto t = world_.TakeoffPoint(w)) {
-      Eigen::Vector3d a = *t;
-      if (rng_.uniform01() < 0.5) a.z() = std::min(a.z() + rng_.uniformReal(0, world_.options().max_rise_m),
-                                                   world_.upper_m().z());
-      pending_ = HybridState{a, Mode::kAir};
-    }
+    // Beside a wall there is no take-off point; the air above the cell still serves a
+    // flight over the wall.
+    const auto t = world_.TakeoffPoint(w);
+    Eigen::Vector3d a = t.value_or(w.p_W);
+    if (!t || rng_.uniform01() < 0.5) a.z() = std::min(a.z() + rng_.uniformReal(0, kNearGroundM), world_.upper_m().z());
+    pending_ = HybridState{a, Mode::kAir};
     FromHybrid(w, state);
   }
 
@@ -273,8 +275,21 @@ ob::PlannerPtr MakePlanner(const std::string& name, const ob::SpaceInformationPt
     return p;
   }
   // OMPL reserves the names BITstar/ABITstar for the r-disc variants; these are k-nearest.
-  if (name == "bitstar") return std::make_shared<og::BITstar>(si, "kBITstar");
-  if (name == "abitstar") return std::make_shared<og::ABITstar>(si, "kABITstar");
+  // Rewire factor 2 (OMPL's default 1.1): the edge-pair samples crowd the cells at
+  // edges, whose k nearest neighbours would then all be crowd members; twice the
+  // neighbours keep the crowd joined to the rest (measured: incline_cliff J/J* over 8
+  // seeds, 40000 iterations, mean 1.069 -> 0.914, worst 1.332 -> 0.948; canyon over 6
+  // seeds mean 1.440 -> 0.993; factor 3 was worse on canyon, 1.103).
+  if (name == "bitstar") {
+    auto p = std::make_shared<og::BITstar>(si, "kBITstar");
+    p->setRewireFactor(2.0);
+    return p;
+  }
+  if (name == "abitstar") {
+    auto p = std::make_shared<og::ABITstar>(si, "kABITstar");
+    p->setRewireFactor(2.0);
+    return p;
+  }
   if (name == "prmstar") return std::make_shared<og::PRMstar>(si);
   if (name == "lazyprmstar") return std::make_shared<og::LazyPRMstar>(si);
   std::string known;

@@ -4,6 +4,7 @@ capsule_add_gtest(planner_lattice_test SOURCES lattice_test.cc DEPS capsule::pla
 capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_hybrid_world_test SOURCES hybrid_world_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_sampling_test SOURCES sampling_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
+capsule_add_gtest(planner_scenario_test SOURCES scenario_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 
 # The command line on the shipped maps (apps/cmd_plan.cc): exit codes 0, 2 and 3.
 if(CAPSULE_BUILD_TESTS AND TARGET capsule)

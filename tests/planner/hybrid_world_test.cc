@@ -5,13 +5,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "capsule/maps/distance_field.h"
 #include "capsule/maps/ground_model.h"
+#include "capsule/maps/map_file.h"
 #include "capsule/planner/hybrid_world.h"
 #include "capsule/planner/mission.h"
 #include "capsule/planner/sampling_planner.h"
@@ -239,6 +242,74 @@ TEST(HybridWorld, ShorteningStraightensAZigZagRollAndNeverCostsMore) {
   EXPECT_NEAR(plan.total.length_m, (zig.back() - zig.front()).norm(), 1e-9);
   EXPECT_EQ(plan.segments[0].waypoints.front(), zig.front());
   EXPECT_EQ(plan.segments[0].waypoints.back(), zig.back());
+}
+
+}  // namespace
+}  // namespace capsule::planner
+
+namespace capsule::planner {
+namespace {
+
+TEST(HybridWorld, EdgesAreTheTraversableCellsBesideTheWallAndTheStep) {
+  const Fixture f;
+  ASSERT_FALSE(f.world.edges().empty());
+  bool foot = false, lip = false;
+  for (const maps::SurfaceId id : f.world.edges()) {
+    const maps::Surface& s = f.ground.surface(id);
+    EXPECT_EQ(s.cell_class, maps::CellClass::kTraversable);
+    const Eigen::Vector3d p = f.ground.PointOf(id);
+    // Within 1 m of the wall (x 3 .. 3.2, y < 2) or of the step at x 5; never by the
+    // map border alone.
+    const bool by_wall = p.x() > 2.0 && p.x() < 4.2 && p.y() < 3.0;
+    const bool by_step = std::abs(p.x() - 5.0) < 1.0;
+    EXPECT_TRUE(by_wall || by_step) << p.transpose();
+    if (by_step && p.x() < 5.0 && std::abs(p.z()) < 0.05) foot = true;
+    if (by_step && p.x() > 5.0 && std::abs(p.z() - 0.2) < 0.05) lip = true;
+  }
+  EXPECT_TRUE(foot);
+  EXPECT_TRUE(lip);
+}
+
+// The shipped 50 m hills: the straight roll corner to corner, bent by RefineWheelRuns.
+TEST(HybridWorld, RefineWheelRunsBendsAStraightRollOverHillsAndNeverCostsMore) {
+  const maps::LoadedMap map = maps::LoadMap(std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/hills_50.bt");
+  const robot::Robot robot = robot::LoadRobot("");
+  const MissionPlanner mp(map.grid, robot, "hills_50");
+  const HybridWorld world(mp.ground(), mp.field(), mp.model(), {}, HybridOptions{});
+  auto at = [&](double x, double y) {
+    const auto col = mp.ground().ColumnAt(x, y);
+    const double cx = mp.ground().ColumnX((*col)[0]), cy = mp.ground().ColumnY((*col)[1]);
+    return world.WheelState(mp.ground().SurfacesAt(cx, cy).back(), cx, cy);
+  };
+  const std::vector<HybridState> straight{at(5, 5), at(45, 45)};
+  ASSERT_TRUE(world.Motion(straight[0], straight[1]));
+  auto cost = [&](const std::vector<HybridState>& p) {
+    double c = 0;
+    for (std::size_t k = 0; k + 1 < p.size(); ++k) {
+      EXPECT_TRUE(world.Motion(p[k], p[k + 1])) << k;
+      c += world.MotionCost(p[k], p[k + 1]);
+    }
+    return c;
+  };
+  const double before = cost(straight);
+  std::vector<HybridState> bent = straight;
+  WheelRefineOptions options;
+  options.max_evaluations = 20000;
+  const std::uint64_t used = RefineWheelRuns(world, &bent, options);
+  // The budget stops the moves; the final pruning pass adds one evaluation per node.
+  EXPECT_LE(used, options.max_evaluations + 100);
+  const double after = cost(bent);
+  EXPECT_EQ(bent.front().p_W, straight.front().p_W);
+  EXPECT_EQ(bent.back().p_W, straight.back().p_W);
+  EXPECT_GT(bent.size(), 2u);
+  // Measured 628.35 -> 620.04 J (-1.3 %; the lattice optimum is 618.1 J).
+  EXPECT_LT(after, 0.99 * before) << before << " -> " << after;
+  std::printf("straight roll %.1f J, bent %.1f J (%zu states, %llu evaluations)\n", before, after, bent.size(),
+              static_cast<unsigned long long>(used));
+  // A path of one state, or one with no wheel run, is left as it is.
+  std::vector<HybridState> one{straight[0]};
+  RefineWheelRuns(world, &one, options);
+  EXPECT_EQ(one.size(), 1u);
 }
 
 }  // namespace

@@ -170,8 +170,9 @@ class HybridWorld {
 // then the spacing halves and it repeats, down to `min_spacing_m`. On a
 // hill map this bends a straight roll round hill tops (less climb for a little more
 // length). Every accepted move is a valid motion of lower cost, so the path's objective
-// only falls. Stops when `stop()` says so or after `max_evaluations` motion
-// evaluations; returns the number used.
+// only falls. The moves stop when `stop()` says so or after `max_evaluations` motion
+// evaluations; a last pass then drops every node whose neighbours join at no extra
+// cost (one evaluation per node). Returns the number of evaluations used.
 struct WheelRefineOptions {
   double spacing_m = 32.0;
   double min_spacing_m = 1.0;
