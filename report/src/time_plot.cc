@@ -1,9 +1,13 @@
 #include "capsule/report/time_plot.h"
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -80,18 +84,35 @@ void WriteTimeFigurePng(const TimeFigure& figure, const std::string& png_path) {
     }
     gp << "unset multiplot\n";
   }
-  const char* program = std::getenv("CAPSULE_GNUPLOT");
-  const std::string command = std::string(program && *program ? program : "gnuplot") + " " + Quoted(script.path()) +
-                              " 2>&1";
+  const char* env = std::getenv("CAPSULE_GNUPLOT");
+  const std::string program = env && *env ? env : "gnuplot";
+  const std::string command = program + " " + Quoted(script.path()) + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) throw PlotError("cannot run gnuplot");
+  if (!pipe) throw PlotError("cannot start a shell to run " + program + ": " + std::strerror(errno));
   std::string output;
   char buf[256];
   while (fgets(buf, sizeof buf, pipe)) output += buf;
   const int status = pclose(pipe);
-  if (status != 0) {
-    throw PlotError("gnuplot failed drawing " + png_path + (output.empty() ? "" : ": " + output.substr(0, 300)) +
-                    " (install Debian's gnuplot-nox)");
+  const std::string said = output.empty() ? "" : ": " + output.substr(0, 300);
+  // The shell answers 127 for a program it cannot find and 126 for one it cannot run.
+  if (status == -1) throw PlotError("could not wait for " + program + ": " + std::strerror(errno));
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
+    throw PlotError("'" + program + "' was not found, so " + png_path +
+                    " was not drawn (install Debian's gnuplot-nox, or name the program in CAPSULE_GNUPLOT)");
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 126) {
+    throw PlotError("'" + program + "' cannot be run (not executable?), so " + png_path + " was not drawn" + said);
+  }
+  if (WIFSIGNALED(status)) {
+    throw PlotError(program + " was killed by signal " + std::to_string(WTERMSIG(status)) + " drawing " + png_path + said);
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw PlotError(program + " failed drawing " + png_path + " (exit status " +
+                    std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) + ")" + said);
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(png_path, ec) || std::filesystem::file_size(png_path, ec) == 0) {
+    throw PlotError(program + " ran but wrote no picture to " + png_path + said);
   }
 }
 

@@ -1,5 +1,7 @@
 #include "capsule/report/time_plot.h"
 
+#include <sys/stat.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -49,9 +51,35 @@ TEST(TimePlot, MissingGnuplotIsAClearError) {
     WriteTimeFigurePng(SineFigure(), ::testing::TempDir() + "/never.png");
     FAIL() << "no error";
   } catch (const PlotError& e) {
-    EXPECT_NE(std::string(e.what()).find("gnuplot"), std::string::npos);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'/nonexistent/gnuplot' was not found"), std::string::npos) << what;
+    EXPECT_NE(what.find("install Debian's gnuplot-nox"), std::string::npos) << what;
   }
   unsetenv("CAPSULE_GNUPLOT");
+}
+
+// A gnuplot that runs and fails says what it printed and its exit status, and does not
+// suggest installing gnuplot.
+TEST(TimePlot, FailingGnuplotSaysWhatWentWrong) {
+  const std::string fake = ::testing::TempDir() + "/failing_gnuplot.sh";
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\necho \"line 3: unknown terminal type\"\nexit 3\n";
+  }
+  ASSERT_EQ(chmod(fake.c_str(), 0755), 0);
+  setenv("CAPSULE_GNUPLOT", fake.c_str(), 1);
+  try {
+    WriteTimeFigurePng(SineFigure(), ::testing::TempDir() + "/never.png");
+    FAIL() << "no error";
+  } catch (const PlotError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("failed drawing"), std::string::npos) << what;
+    EXPECT_NE(what.find("exit status 3"), std::string::npos) << what;
+    EXPECT_NE(what.find("unknown terminal type"), std::string::npos) << what;
+    EXPECT_EQ(what.find("install"), std::string::npos) << what;
+  }
+  unsetenv("CAPSULE_GNUPLOT");
+  std::remove(fake.c_str());
 }
 
 }  // namespace
