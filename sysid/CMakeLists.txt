@@ -29,6 +29,9 @@ capsule_add_module(sysid
   SOURCES
     src/aerial_fit.cc
     src/multirotor.cc
+    src/wheel_fit.cc
+    src/servo_fit.cc
+    src/robot_fit.cc
   PUBLIC_DEPS
     capsule::logs
     capsule::robot

@@ -49,7 +49,7 @@ Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const In
   pose_ = ComputePose();
   last_v_W_ = pose_.v_com_W;
   // Fill the delay line with the initial measurement.
-  const OnboardInputs first = Measure();
+  const Sample first = MeasureSample();
   std::fill(delay_line_.begin(), delay_line_.end(), first);
 }
 
@@ -147,6 +147,19 @@ OnboardInputs Simulator::Measure() {
     in.wheel.servo_rate_rad_s = dynamics::ServoRelativeSpeed(wheel_, x_ground_);
   }
   return in;
+}
+
+Simulator::Sample Simulator::MeasureSample() {
+  Sample s;
+  s.inputs = Measure();
+  Vec3<double> f_B;
+  if (airborne_) {
+    f_B = dynamics::AerialSpecificForce_B(aerial_, x_air_);
+  } else {
+    f_B = pose_.R_WB.transpose() * ((pose_.v_com_W - last_v_W_) / dt_s_ + Vec3<double>(0, 0, robot::kGravity));
+  }
+  s.accel_B = f_B + accel_bias_ + Noise(robot_.sim.accel_noise_mps2);
+  return s;
 }
 
 void Simulator::IntegrateGround(const ActuatorCommand& cmd, double dt) {
@@ -253,17 +266,16 @@ void Simulator::UpdateBattery(double power_w, double dt) {
   battery_v_ = 0.5 * (v_oc + std::sqrt(disc));
   const double current = power_w / battery_v_;
   battery_charge_ah_ -= current * dt / 3600;
-  row_.battery_v = battery_v_;
   row_.battery_a = current;
 }
 
 SimEvent Simulator::Step(const Reference& ref) {
   // Measurements, delayed through the ring buffer.
-  delay_line_[delay_head_] = Measure();
+  delay_line_[delay_head_] = MeasureSample();
   delay_head_ = (delay_head_ + 1) % delay_line_.size();
-  const OnboardInputs& in = delay_line_[delay_head_];
+  const Sample& measured = delay_line_[delay_head_];
   // The contact switch is not delayed.
-  OnboardInputs inputs = in;
+  OnboardInputs inputs = measured.inputs;
   inputs.ground_contact = !airborne_;
   const ActuatorCommand cmd = onboard_.Update(ref, inputs);
 
@@ -290,6 +302,7 @@ SimEvent Simulator::Step(const Reference& ref) {
     }
   }
   t_s_ += dt_s_;
+  last_v_W_ = pose_.v_com_W;
   pose_ = ComputePose();
 
   const double power = PlantPower(cmd);
@@ -299,28 +312,22 @@ SimEvent Simulator::Step(const Reference& ref) {
   totals_[static_cast<int>(mode)].energy_j += power * dt_s_;
 
   // The log row: what the robot's own logger would record.
-  const Vec3<double> v_W = pose_.v_com_W;
-  const Mat3<double> R = pose_.R_WB;
-  Vec3<double> specific_force_B;
-  if (airborne_) {
-    specific_force_B = dynamics::AerialSpecificForce_B(aerial_, x_air_);
-  } else {
-    specific_force_B = R.transpose() * ((v_W - last_v_W_) / dt_s_ + Vec3<double>(0, 0, robot::kGravity));
-  }
-  last_v_W_ = v_W;
   row_.t_s = t_s_;
   row_.mode = mode;
   row_.gyro_B = inputs.nav.w_B;
-  row_.accel_B = specific_force_B + accel_bias_ + Noise(robot_.sim.accel_noise_mps2);
-  row_.q_WB = pose_.q_WB;
-  row_.p_W = pose_.com_W;
-  row_.v_W = v_W;
+  row_.accel_B = measured.accel_B;
+  row_.battery_v = measured.inputs.nav.battery_v;  // the voltage reading, sampled with the IMU
+  // The navigation estimate the controllers used (truth, sampled with the IMU).
+  row_.q_WB = inputs.nav.q_WB;
+  row_.p_W = inputs.nav.p_W;
+  row_.v_W = inputs.nav.v_W;
   row_.motor_cmd = cmd.motor_cmd;
   row_.thrust_n = airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kThrust)) : thrust_ground_;
   row_.servo_cmd_rad = cmd.servo_mode == ServoMode::kPosition ? cmd.servo_cmd : Vec2<double>::Zero();
   row_.wheel_cmd_rad_s = cmd.servo_mode == ServoMode::kSpeed ? cmd.servo_cmd : Vec2<double>::Zero();
-  row_.servo_rad = ServoAngles();
-  row_.servo_rate_rad_s = airborne_ ? Vec2<double>::Zero() : dynamics::ServoRelativeSpeed(wheel_, x_ground_);
+  // The servos' angle and speed readings, sampled with the IMU (what the controller used).
+  row_.servo_rad = measured.inputs.wheel.servo_angle_rad;
+  row_.servo_rate_rad_s = measured.inputs.wheel.servo_rate_rad_s;
   row_.power_w = power;
   return event;
 }

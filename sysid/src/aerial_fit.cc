@@ -22,11 +22,12 @@ namespace {
 using dynamics::Vec3;
 
 // The estimated parameters, in the order of the residual's parameter blocks.
-enum Param { kMaxThrust, kQuadratic, kDragTorque, kJx, kJy, kJz, kHeight, kComX, kDrag, kParamCount };
+enum Param { kMaxThrust, kQuadratic, kDragTorque, kJx, kJy, kJz, kHeight, kComX, kDrag, kMass, kParamCount };
 constexpr const char* kKeys[kParamCount] = {
     "rotors.max_thrust_n",     "rotors.thrust_curve_quadratic", "rotors.drag_torque_coeff_m",
     "body.inertia_kg_m2[0]",   "body.inertia_kg_m2[1]",         "body.inertia_kg_m2[2]",
-    "geometry.rotor_height_m", "geometry.com_offset_x_m",       "body.linear_drag_n_s_m"};
+    "geometry.rotor_height_m", "geometry.com_offset_x_m",       "body.linear_drag_n_s_m",
+    "body.mass_kg"};
 constexpr const char* kTimeConstantKey = "rotors.time_constant_s";
 // Relative sigma above which an estimate is not reported as a number.
 constexpr double kMaxRelativeSigma = 0.3;
@@ -41,6 +42,7 @@ struct Sample {
   double wdot[3];    // differentiated gyro
   double w[3];       // gyro
   double v_B[3];     // R_WB^T v_WB_W (zero without a velocity signal)
+  double payload_kg; // the known payload changes up to this sample, summed
   // The wrench is linear in the lagged thrust terms: with F_i = F_max ((1 - k) l1_i + k l2_i)
   // (l1_i, l2_i the lags of s_V u_i and s_V u_i^2), F_B = F_max ((1 - k) a1 + k a2), and
   // tau_B = F_max ((1 - k) m1 + k m2) + d x F_B - c_q F_max ((1 - k) s1 + k s2), where
@@ -66,7 +68,7 @@ struct AerialResidual {
 
   template <class T>
   bool operator()(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
-                  const T* cx, const T* cd, const T* bias, T* r) const {
+                  const T* cx, const T* cd, const T* mass, const T* bias, T* r) const {
     const T f_max = Value(kMaxThrust, fmax);
     const T k = Value(kQuadratic, kq);
     const T w1 = f_max * (T(1) - k), w2 = f_max * k;
@@ -79,7 +81,7 @@ struct AerialResidual {
     }
     const Vec3<T> torque_B = rotor_torque + d.cross(force_B) - Value(kDragTorque, cq) * drag_torque;
     const T drag = Value(kDrag, cd);
-    const T m(fixed_->mass_kg);
+    const T m = Value(kMass, mass) + T(s_->payload_kg);
     for (int a = 0; a < 3; ++a) {
       r[a] = (T(s_->f[a]) - bias[a] - (force_B[a] - drag * T(s_->v_B[a])) / m) / T(fixed_->sigma_f);
     }
@@ -93,7 +95,7 @@ struct AerialResidual {
   }
 
   static ceres::CostFunction* Create(const Sample* s, const Fixed* fixed) {
-    return new ceres::AutoDiffCostFunction<AerialResidual, 6, 1, 1, 1, 1, 1, 1, 1, 1, 1, 3>(
+    return new ceres::AutoDiffCostFunction<AerialResidual, 6, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 3>(
         new AerialResidual(s, fixed));
   }
 
@@ -109,9 +111,10 @@ struct Grid {
   bool has_velocity = false;
   bool has_servo = false;
   bool has_voltage = false;
-  // s_V u_i and s_V u_i^2 of every rotor on the whole grid (the lag runs over all of it):
-  // row k holds 2 N values.
+  // u_i and u_i^2 of every rotor on the whole grid (the lag runs over all of it): row k
+  // holds 2 N values; and the voltage factor s_V = (V / V_nom)^e of each grid point.
   std::vector<double> thrust_terms;
+  std::vector<double> voltage_scale;
   std::size_t rotors = 0;
   std::vector<std::string> notes;  // for the summary
 };
@@ -123,6 +126,9 @@ struct Prepared {
   double air_time_s = 0.0;
   const Grid* grid = nullptr;
   std::vector<std::size_t> index;  // grid index of each sample's commands
+  // The battery voltage is a sensor reading sampled with the IMU: the command of grid
+  // point k is scaled by the voltage of k + voltage_shift (the gyro's delay).
+  int voltage_shift = 0;
   // Per sample and rotor: t_i, p_i x t_i, s_i t_i (9 values).
   std::vector<double> basis;
 };
@@ -201,14 +207,15 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
   const double e = robot.rotors.thrust_voltage_exponent;
   const double v_nom = robot.battery.nominal_voltage_v;
   g.thrust_terms.resize(n * 2 * g.rotors);
+  g.voltage_scale.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Index kk = static_cast<Eigen::Index>(k);
     const double v = g.has_voltage ? g.a.series.battery_v.values(kk, 0) : v_nom;
-    const double sv = e == 0.0 ? 1.0 : std::pow(v / v_nom, e);
+    g.voltage_scale[k] = e == 0.0 ? 1.0 : std::pow(v / v_nom, e);
     for (std::size_t i = 0; i < g.rotors; ++i) {
       const double u = g.a.series.motor_cmd.values(kk, static_cast<Eigen::Index>(i));
-      g.thrust_terms[(k * g.rotors + i) * 2] = sv * u;
-      g.thrust_terms[(k * g.rotors + i) * 2 + 1] = sv * u * u;
+      g.thrust_terms[(k * g.rotors + i) * 2] = u;
+      g.thrust_terms[(k * g.rotors + i) * 2 + 1] = u * u;
     }
   }
   return g;
@@ -224,10 +231,14 @@ struct Delays {
 // The in-air samples with the sensors delayed: the gyro's sample k + d_g and the
 // accelerometer's k + d_a are what they measured at the instant of the commands and servo
 // angles of sample k.
-Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t stride = 1) {
+// With stride > 1, the samples k kept are those with (k + anchor) % stride == 0: a search
+// that compares delays anchors on a sensor's delay, so that every candidate sees the same
+// samples of that sensor (its noise), not a shifted subset.
+Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t stride = 1, int anchor = 0) {
   const AlignedLog& a = g.a;
   Prepared out;
   out.grid = &g;
+  out.voltage_shift = delay.gyro;
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(a.t_s.size());
   const int N = o.derivative_half_width;
   out.dt_s = 1.0 / o.rate_hz;
@@ -256,7 +267,9 @@ Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::si
   std::size_t seen = 0;
   for (std::ptrdiff_t k = std::max(-lo, warm_up); k + hi < n; ++k) {
     if (prefix[static_cast<std::size_t>(k + hi + 1)] - prefix[static_cast<std::size_t>(k + lo)] != width) continue;
-    if (seen++ % stride == 0) keep.push_back(static_cast<std::size_t>(k));
+    ++seen;
+    const std::ptrdiff_t st = static_cast<std::ptrdiff_t>(stride);
+    if (((k + anchor) % st + st) % st == 0) keep.push_back(static_cast<std::size_t>(k));
   }
   out.samples.reserve(keep.size());
   out.index.reserve(keep.size());
@@ -268,19 +281,27 @@ Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::si
     for (int c = 0; c < 3; ++c) {
       s.f[c] = a.series.accel_mps2.values(ka, c);
       s.w[c] = a.series.gyro_rad_s.values(kg, c);
+    }
+    s.payload_kg = 0.0;
+    for (const PayloadChange& change : o.payload_changes) {
+      if (a.t_s[static_cast<std::size_t>(ka)] >= change.t_s) s.payload_kg += change.mass_kg;
+    }
+    for (int c = 0; c < 3; ++c) {
       double acc = 0.0;
       for (int j = -N; j <= N; ++j) acc += j * a.series.gyro_rad_s.values(kg + j, c);
       s.wdot[c] = acc / (sum_j2 * out.dt_s);
     }
     if (g.has_velocity) {
-      const dynamics::Vec4<double> q = a.series.attitude_wxyz.values.row(kk).transpose();
-      const Vec3<double> v_W = a.series.velocity_mps.values.row(kk).transpose();
+      // The navigation estimate, like the servo angle below, is taken as sampled with the IMU.
+      const dynamics::Vec4<double> q = a.series.attitude_wxyz.values.row(ka).transpose();
+      const Vec3<double> v_W = a.series.velocity_mps.values.row(ka).transpose();
       const Vec3<double> v_B = dynamics::RotationFromQuaternion(q).transpose() * v_W;
       for (int c = 0; c < 3; ++c) s.v_B[c] = v_B[c];
     }
     for (std::size_t i = 0; i < g.rotors; ++i) {
       const RotorLayout& r = g.airframe.rotors[i];
-      const double theta = (r.servo >= 0 && g.has_servo) ? a.series.servo_rad.values(kk, r.servo) : 0.0;
+      // The servo angle is a sensor reading sampled with the IMU: taken at the gyro's index.
+      const double theta = (r.servo >= 0 && g.has_servo) ? a.series.servo_rad.values(kg, r.servo) : 0.0;
       const Eigen::Vector3d t = ThrustDirection(r, theta);
       const Eigen::Vector3d m = r.position_m.cross(t);
       for (int c = 0; c < 3; ++c) {
@@ -303,6 +324,7 @@ Prepared Subsample(const Prepared& p, std::size_t stride) {
   q.dt_s = p.dt_s;
   q.air_time_s = p.air_time_s;
   q.grid = p.grid;
+  q.voltage_shift = p.voltage_shift;
   const std::size_t nr = p.grid->rotors * 9;
   for (std::size_t k = 0; k < p.samples.size(); k += stride) {
     q.samples.push_back(p.samples[k]);
@@ -320,12 +342,19 @@ void ApplyLag(Prepared& p, double tau_s) {
   const std::size_t nt = 2 * g.rotors;
   const std::size_t n = g.thrust_terms.size() / std::max<std::size_t>(nt, 1);
   const double alpha = 1.0 - std::exp(-p.dt_s / tau_s);
-  std::vector<double> lag(g.thrust_terms.begin(), g.thrust_terms.begin() + static_cast<std::ptrdiff_t>(nt));
+  auto scale = [&](std::size_t k) {
+    const std::ptrdiff_t j = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(k) + p.voltage_shift, 0,
+                                                        static_cast<std::ptrdiff_t>(n) - 1);
+    return g.voltage_scale[static_cast<std::size_t>(j)];
+  };
+  std::vector<double> lag(nt);
+  for (std::size_t c = 0; c < nt; ++c) lag[c] = scale(0) * g.thrust_terms[c];
   std::size_t next = 0;
   for (std::size_t k = 0; k < n && next < p.index.size(); ++k) {
     if (k > 0) {
       const double* prev = &g.thrust_terms[(k - 1) * nt];
-      for (std::size_t c = 0; c < nt; ++c) lag[c] += alpha * (prev[c] - lag[c]);
+      const double sv = scale(k - 1);
+      for (std::size_t c = 0; c < nt; ++c) lag[c] += alpha * (sv * prev[c] - lag[c]);
     }
     while (next < p.index.size() && p.index[next] == k) {
       Sample& s = p.samples[next];
@@ -357,7 +386,7 @@ std::array<double, kParamCount> PriorValues(const robot::Robot& r) {
 
 // Typical magnitudes: the unit of the normalised unknowns z_j.
 std::array<double, kParamCount> Scales(const robot::Robot& r, const std::array<double, kParamCount>& prior) {
-  const double floor[kParamCount] = {1.0, 0.1, 0.005, 1e-3, 1e-3, 1e-3, 0.01, 0.01, 0.05};
+  const double floor[kParamCount] = {1.0, 0.1, 0.005, 1e-3, 1e-3, 1e-3, 0.01, 0.01, 0.05, 0.1};
   std::array<double, kParamCount> s{};
   for (int j = 0; j < kParamCount; ++j) s[j] = std::max(std::abs(prior[j]), floor[j]);
   (void)r;
@@ -380,7 +409,7 @@ Residuals Evaluate(const Prepared& p, const Fixed& fixed_in, const std::array<do
   const double zero = 0.0;
   for (std::size_t k = 0; k < p.samples.size(); ++k) {
     AerialResidual res(&p.samples[k], &fixed);
-    res(&zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, bias.data(), out.r[k].data());
+    res(&zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, bias.data(), out.r[k].data());
   }
   return out;
 }
@@ -442,14 +471,14 @@ class Problem {
     loss_ = std::make_unique<ceres::HuberLoss>(3.0);
     for (const Sample& sample : p.samples) {
       problem_->AddResidualBlock(AerialResidual::Create(&sample, &fixed_), loss_.get(), &z_[0], &z_[1], &z_[2],
-                                 &z_[3], &z_[4], &z_[5], &z_[6], &z_[7], &z_[8], bias_.data());
+                                 &z_[3], &z_[4], &z_[5], &z_[6], &z_[7], &z_[8], &z_[9], bias_.data());
       ++residual_blocks_;
     }
     for (int j = 0; j < kParamCount; ++j) {
       if (!free_[j]) problem_->SetParameterBlockConstant(&z_[j]);
     }
     // Inertias and the thrust scale stay positive.
-    for (int j : {kMaxThrust, kJx, kJy, kJz}) {
+    for (int j : {kMaxThrust, kJx, kJy, kJz, kMass}) {
       if (free_[j]) problem_->SetParameterLowerBound(&z_[j], 0, -0.9);
     }
   }
@@ -517,6 +546,9 @@ class Problem {
   }
 
   std::size_t residual_blocks() const { return residual_blocks_; }
+
+  // Holds the accelerometer bias (a solve on the angular acceleration alone).
+  void HoldBias() { problem_->SetParameterBlockConstant(bias_.data()); }
 
   // Puts the unknowns at a solution (found on another sample set).
   void SetState(const std::array<double, kParamCount>& z, const std::array<double, 3>& bias) {
@@ -590,6 +622,16 @@ PredictionError EvaluateAerial(const LogSeries& log, const robot::Robot& model, 
 AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const AerialFitOptions& options) {
   AerialFitResult result;
   result.fitted = prior;
+  double carried = prior.body.mass_kg;
+  for (const PayloadChange& change : options.payload_changes) {
+    carried += change.mass_kg;
+    if (!std::isfinite(change.t_s) || !std::isfinite(change.mass_kg) || carried <= 0.0) {
+      std::ostringstream os;
+      os << "payload change at " << change.t_s << " s of " << change.mass_kg << " kg: "
+         << (carried <= 0.0 ? "leaves no mass (the robot file's is " + Num(prior.body.mass_kg) + " kg)" : "not a number");
+      throw std::invalid_argument(os.str());
+    }
+  }
   const Grid grid = AlignForFit(log, prior, options);
   result.model = grid.airframe.name;
   Prepared p = Prepare(grid, options, Delays{});
@@ -603,6 +645,8 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   }
   std::vector<bool> free(kParamCount, true);
   if (!grid.has_velocity) free[kDrag] = false;  // drag needs the velocity
+  // The mass only with a known payload change (else it is F_max's scale).
+  if (options.payload_changes.empty()) free[kMass] = false;
 
   // One normalisation for every candidate: the residual RMS at the prior.
   ApplyLag(p, prior.rotors.time_constant_s);
@@ -610,10 +654,23 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   // Each search solve starts where the previous one ended: neighbouring (d, tau) have
   // nearly the same optimum, so a solve takes 1-3 iterations instead of 5-10.
   std::array<double, kParamCount> warm{};
-  // Mean solved cost per sample of a prepared log at motor time constant tau.
+  // Mean solved cost per sample of a prepared log at motor time constant tau, of both
+  // residual groups or of one (the other divided by a huge sigma, the unknowns only it
+  // sees held): the per-sensor delay walk compares one sensor's residuals only.
+  enum Group { kBoth, kForce, kTorque };
+  Fixed fixed_force = fixed_prior, fixed_torque = fixed_prior;
+  fixed_force.sigma_w = 1e12;
+  fixed_torque.sigma_f = 1e12;
+  std::vector<bool> free_force = free, free_torque = free;
+  for (int j : {kDragTorque, kJx, kJy, kJz, kHeight, kComX}) free_force[j] = false;
+  free_torque[kDrag] = false;
+  free_torque[kMass] = false;
+  Group group = kBoth;
   auto mean_cost = [&](Prepared& q, double tau_s) {
     ApplyLag(q, tau_s);
-    Problem prob(q, fixed_prior, free, &warm);
+    const Fixed& f = group == kForce ? fixed_force : group == kTorque ? fixed_torque : fixed_prior;
+    Problem prob(q, f, group == kForce ? free_force : group == kTorque ? free_torque : free, &warm);
+    if (group == kTorque) prob.HoldBias();
     const Solve s = prob.Run(20);
     if (s.converged) warm = s.z;
     return s.cost / static_cast<double>(prob.residual_blocks());
@@ -629,8 +686,10 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
       std::max<std::size_t>(1, p.samples.size() / std::max<std::size_t>(1, options.max_final_samples));
   const int max_delay = static_cast<int>(std::floor(options.max_sensor_delay_s * options.rate_hz + 1e-9));
   const int min_delay = max_delay > 0 ? -1 : 0;
+  // The samples of a search solve, anchored on the accelerometer's delay (the gyro's in
+  // the gyro walk).
   auto search_set = [&](Delays d) {
-    return d.gyro == 0 && d.accel == 0 ? Subsample(p, search_stride) : Prepare(grid, options, d, search_stride);
+    return Prepare(grid, options, d, search_stride, group == kTorque ? d.gyro : d.accel);
   };
   // Golden-section search of the solved cost over log(tau) at delays d; returns the cost
   // at the best tau. narrow: 0 the whole [2 ms, 200 ms]; 1 a factor 2 either side of
@@ -699,46 +758,53 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   if (max_delay > 0) {
     // 1. One delay d for both sensors and the motor lag, searched jointly (they trade off
     //    along a ridge): the best tau for d = 0, 1, 2, ... while the cost keeps falling.
-    //    Without the lag search, tau stays at its prior.
+    //    Without the lag search, tau stays at its prior. The ridge is flat: on the project
+    //    simulator's log the specific force's RMS differs by 0.03 % between the true delay
+    //    (one sample, tau_m exact) and one sample less (tau_m +7 %), so each candidate is
+    //    solved on the same sensor samples (anchored), not a shifted subset whose noise
+    //    differs by more than that.
     double best = 1e300;
+    group = kBoth;
+    auto cost_at = [&](Delays d, int narrow, double* t) {
+      if (options.fit_motor_time_constant) return search_tau(d, narrow, t);
+      Prepared q = search_set(d);
+      return mean_cost(q, *t);
+    };
     for (int d = 0; d <= max_delay; ++d) {
-      double t = tau, c = 0.0;
-      if (options.fit_motor_time_constant) {
-        c = search_tau({d, d}, d > 0 ? 1 : 0, &t);
-      } else {
-        Prepared q = search_set({d, d});
-        c = mean_cost(q, tau);
-      }
+      double t = tau;
+      const double c = cost_at({d, d}, d > 0 ? 1 : 0, &t);
       if (c >= best) break;
       best = c;
       delay = {d, d};
       tau = t;
     }
-    // 2. Each sensor's own delay at that tau (a logger may stamp them differently: the
-    //    project's simulator logs the gyro delayed, the accelerometer not), walking from d
-    //    while the cost falls, down to -1 (a sample stamped one step late).
+    const Delays stage_one = delay;
+    // 2. Each sensor's own delay (a logger may stamp them differently), judged by its own
+    //    residual group on its own fixed samples, walking from d while the cost falls, down
+    //    to -1 (a sample stamped one step late); tau is re-searched near the first stage's
+    //    at each trial (at a fixed tau, the ridge hides the better pair).
     for (int* which : {&delay.accel, &delay.gyro}) {
+      group = which == &delay.accel ? kForce : kTorque;
+      double group_tau = tau;
+      double group_best = cost_at(delay, 2, &group_tau);
       const int start = *which;
       for (int step : {-1, 1}) {
         if (*which != start) break;  // moved down: up is worse
         while (*which + step >= min_delay && *which + step <= max_delay) {
           Delays trial = delay;
           *(which == &delay.accel ? &trial.accel : &trial.gyro) += step;
-          // Tau follows each trial: at a fixed tau, the ridge hides the better pair.
-          double t = tau, c = 0.0;
-          if (options.fit_motor_time_constant) {
-            c = search_tau(trial, 2, &t);
-          } else {
-            Prepared q = search_set(trial);
-            c = mean_cost(q, tau);
-          }
-          if (c >= best) break;
-          best = c;
+          double t = group_tau;
+          const double c = cost_at(trial, 2, &t);
+          if (c >= group_best) break;
+          group_best = c;
           delay = trial;
-          tau = t;
+          group_tau = t;
         }
       }
     }
+    group = kBoth;
+    // Moved in the walk: tau again with both groups at the final delays.
+    if (delay.gyro != stage_one.gyro || delay.accel != stage_one.accel) cost_at(delay, 2, &tau);
   } else if (options.fit_motor_time_constant) {
     search_tau(delay, 0, &tau);
   }
@@ -838,6 +904,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
 
   const auto values = ValuesOf(fixed, s.z);
   for (int j = 0; j < kParamCount; ++j) {
+    if (j == kMass && options.payload_changes.empty()) continue;  // given, not a fit result
     FitParameter fp;
     fp.key = kKeys[j];
     fp.prior = fixed.prior[j];
@@ -863,7 +930,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   // Prediction errors on every in-air sample at the delay found, each model with its own
   // motor lag and the mean accelerometer bias.
   std::array<double, kParamCount> fitted_values{};
-  for (int j = 0; j < kParamCount; ++j) fitted_values[j] = result.parameters[static_cast<std::size_t>(j)].estimate;
+  for (int j = 0; j < kParamCount; ++j) fitted_values[j] = free[j] ? values[j] : fixed.prior[j];
   ApplyLag(p, prior.rotors.time_constant_s);
   result.prior_error = ErrorOf(Evaluate(p, fixed, fixed.prior, MeanForceResidual(p, fixed, fixed.prior)));
   ApplyLag(p, result.fitted.rotors.time_constant_s);

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "capsule/robot/robot_file.h"
+#include "fit_check.h"
 #include "simulated_log.h"
 
 namespace capsule::sysid {
@@ -17,12 +18,7 @@ using testing::SimOptions;
 using testing::Simulate;
 using testing::Truth;
 
-const FitParameter& Param(const AerialFitResult& r, const std::string& key) {
-  for (const auto& p : r.parameters) {
-    if (p.key == key) return p;
-  }
-  throw std::out_of_range(key);
-}
+using testing::Param;
 
 TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
   const robot::Robot prior = robot::LoadRobot("");
@@ -30,35 +26,15 @@ TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
   const LogSeries log = Simulate(truth, {});
   const AerialFitResult fit = FitAerial(log, prior);
   ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
-  std::cout << fit.summary << "\n";
-  // Every identifiable parameter: the true value inside the reported 3-sigma.
-  for (const auto& p : fit.parameters) {
-    const double truth_value = robot::GetParameter(truth, p.key);
-    std::cout << p.key << " prior " << p.prior << " estimate " << p.estimate << " sigma " << p.sigma << " true "
-              << truth_value << (p.identifiable ? "" : " (not identifiable)") << "\n";
-    if (p.identifiable) {
-      EXPECT_LE(std::abs(p.estimate - truth_value), 3 * p.sigma + 1e-9) << p.key;
-    }
-  }
+  testing::ExpectTruthInside3Sigma(fit, truth);
   EXPECT_NEAR(fit.gyro_delay_s, 1 / 400.0, 1e-9);
   EXPECT_NEAR(fit.accel_delay_s, 1 / 400.0, 1e-9);
   const auto& fmax = Param(fit, "rotors.max_thrust_n");
-  ASSERT_TRUE(fmax.identifiable);
-  EXPECT_NEAR(fmax.estimate, truth.rotors.max_thrust_n, 0.02 * truth.rotors.max_thrust_n);
-  EXPECT_NEAR(fmax.estimate, truth.rotors.max_thrust_n, 3 * fmax.sigma);
-  for (int a : {0, 2}) {
-    const auto& j = Param(fit, "body.inertia_kg_m2[" + std::to_string(a) + "]");
-    ASSERT_TRUE(j.identifiable) << j.key;
-    EXPECT_NEAR(j.estimate, truth.body.inertia_kg_m2[a], 0.05 * truth.body.inertia_kg_m2[a]) << j.key;
-    EXPECT_NEAR(j.estimate, truth.body.inertia_kg_m2[a], 3 * j.sigma) << j.key;
-  }
-  const auto& h = Param(fit, "geometry.rotor_height_m");
-  ASSERT_TRUE(h.identifiable);
-  EXPECT_NEAR(h.estimate, truth.geometry.rotor_height_m, 0.1 * std::abs(truth.geometry.rotor_height_m));
-  EXPECT_NEAR(Param(fit, "rotors.drag_torque_coeff_m").estimate, truth.rotors.drag_torque_coeff_m,
-              0.05 * truth.rotors.drag_torque_coeff_m);
-  EXPECT_NEAR(Param(fit, "rotors.time_constant_s").estimate, truth.rotors.time_constant_s,
-              0.05 * truth.rotors.time_constant_s);
+  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  for (int a : {0, 2}) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
+  testing::ExpectWithin(fit, truth, "geometry.rotor_height_m", 0.1);
+  testing::ExpectWithin(fit, truth, "rotors.drag_torque_coeff_m", 0.05);
+  testing::ExpectWithin(fit, truth, "rotors.time_constant_s", 0.05);
   // The fitted robot file carries the estimates.
   EXPECT_NEAR(fit.fitted.rotors.max_thrust_n, fmax.estimate, 1e-12);
   EXPECT_NO_THROW(robot::Validate(fit.fitted, "fitted"));
@@ -66,11 +42,7 @@ TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
   SimOptions other;
   other.seed = 7;
   other.duration_s = 20.0;
-  const LogSeries held_out = Simulate(truth, other);
-  const PredictionError before = EvaluateAerial(held_out, prior);
-  const PredictionError after = EvaluateAerial(held_out, fit.fitted);
-  EXPECT_LT(after.angular_accel_rad_s2, before.angular_accel_rad_s2);
-  EXPECT_LT(after.specific_force_mps2, before.specific_force_mps2);
+  testing::ExpectHeldOutPredictedBetter(Simulate(truth, other), prior, fit.fitted);
 }
 
 // Hovering without excitation: one operating point cannot separate F_max from the curve's
@@ -92,6 +64,33 @@ TEST(AerialFit, ReportsUnexcitedParametersAsNotIdentifiable) {
   }
   EXPECT_GE(not_identifiable, 1u) << fit.summary;
   EXPECT_FALSE(Param(fit, "rotors.max_thrust_n").identifiable && Param(fit, "rotors.thrust_curve_quadratic").identifiable);
+}
+
+// A known payload change (0.3 kg picked up half way) makes the mass identifiable: the same
+// thrust accelerates 1.8 kg, then 2.1 kg. The prior mass is 11 % low.
+TEST(AerialFit, EstimatesTheMassFromAKnownPayloadChange) {
+  robot::Robot prior = robot::LoadRobot("");
+  prior.body.mass_kg = 1.6;
+  const robot::Robot truth = Truth();
+  SimOptions o;
+  o.duration_s = 30.0;
+  o.payload_t_s = 15.0;
+  o.payload_kg = 0.3;
+  AerialFitOptions fo;
+  fo.payload_changes = {{15.0, 0.3}};
+  const AerialFitResult fit = FitAerial(Simulate(truth, o), prior, fo);
+  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  testing::ExpectTruthInside3Sigma(fit, truth);
+  testing::ExpectWithin(fit, truth, "body.mass_kg", 0.02);
+  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  EXPECT_NEAR(fit.fitted.body.mass_kg, Param(fit, "body.mass_kg").estimate, 1e-12);
+  // Without the change the mass is given, and not in the list.
+  const AerialFitResult given = FitAerial(Simulate(truth, {5.0}), prior);
+  ASSERT_EQ(given.status, FitStatus::kConverged) << given.summary;
+  EXPECT_THROW(Param(given, "body.mass_kg"), std::out_of_range);
+  // A change that leaves no mass is refused.
+  fo.payload_changes = {{1.0, -2.0}};
+  EXPECT_THROW(FitAerial(Simulate(truth, {2.0}), prior, fo), std::invalid_argument);
 }
 
 TEST(AerialFit, NeedsTimeInTheAir) {

@@ -15,17 +15,13 @@
 #include "capsule/sysid/aerial_fit.h"
 #include "capsule/sysid/px4_log_series.h"
 #include "capsule/sysid/ulog.h"
+#include "fit_check.h"
 #include "simulated_log.h"
 
 namespace capsule::sysid {
 namespace {
 
-const FitParameter& Param(const AerialFitResult& r, const std::string& key) {
-  for (const auto& p : r.parameters) {
-    if (p.key == key) return p;
-  }
-  throw std::out_of_range(key);
-}
+using testing::Param;
 
 TEST(Multirotor, BicopterLayoutGivesTheDynamicsModelsWrench) {
   robot::Robot r = robot::LoadRobot("");
@@ -106,26 +102,12 @@ TEST(Multirotor, FitsASimulatedQuadrotorLog) {
   const LogSeries log = testing::SimulateMultirotor(truth, o);
   const AerialFitResult fit = FitAerial(log, prior);
   ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
-  std::cout << fit.summary << "\n";
   EXPECT_EQ(fit.model, "multirotor (4 rotors)");
-  for (const auto& p : fit.parameters) {
-    const double truth_value = robot::GetParameter(truth, p.key);
-    std::cout << p.key << " prior " << p.prior << " estimate " << p.estimate << " sigma " << p.sigma << " true "
-              << truth_value << (p.identifiable ? "" : " (not identifiable)") << "\n";
-    if (p.identifiable) {
-      EXPECT_LE(std::abs(p.estimate - truth_value), 3 * p.sigma + 1e-9) << p.key;
-    }
-  }
+  testing::ExpectTruthInside3Sigma(fit, truth);
   EXPECT_NEAR(fit.gyro_delay_s, 1 / 400.0, 1e-9);
   EXPECT_NEAR(fit.accel_delay_s, 1 / 400.0, 1e-9);
-  const auto& fmax = Param(fit, "rotors.max_thrust_n");
-  ASSERT_TRUE(fmax.identifiable);
-  EXPECT_NEAR(fmax.estimate, truth.rotors.max_thrust_n, 0.02 * truth.rotors.max_thrust_n);
-  for (int a = 0; a < 3; ++a) {
-    const auto& j = Param(fit, "body.inertia_kg_m2[" + std::to_string(a) + "]");
-    ASSERT_TRUE(j.identifiable) << j.key;
-    EXPECT_NEAR(j.estimate, truth.body.inertia_kg_m2[a], 0.05 * truth.body.inertia_kg_m2[a]) << j.key;
-  }
+  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  for (int a = 0; a < 3; ++a) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
   EXPECT_NEAR(Param(fit, "geometry.com_offset_x_m").estimate, 0.01, 0.002);
   // Vertical rotors: their height above the COM makes no torque, so it is not a number.
   EXPECT_FALSE(Param(fit, "geometry.rotor_height_m").identifiable);
@@ -133,11 +115,7 @@ TEST(Multirotor, FitsASimulatedQuadrotorLog) {
   testing::SimOptions other;
   other.seed = 11;
   other.duration_s = 15.0;
-  const LogSeries held_out = testing::SimulateMultirotor(truth, other);
-  const PredictionError before = EvaluateAerial(held_out, prior);
-  const PredictionError after = EvaluateAerial(held_out, fit.fitted);
-  EXPECT_LT(after.angular_accel_rad_s2, 0.7 * before.angular_accel_rad_s2);
-  EXPECT_LT(after.specific_force_mps2, before.specific_force_mps2);
+  testing::ExpectHeldOutPredictedBetter(testing::SimulateMultirotor(truth, other), prior, fit.fitted, 0.7);
 }
 
 TEST(Multirotor, BicopterModelRefusesAQuadLog) {

@@ -26,6 +26,8 @@ struct SimOptions {
   double duration_s = 40.0;
   unsigned seed = 1;
   double excitation = 1.0;
+  double payload_t_s = 1e300;  // at this time the mass grows by payload_kg
+  double payload_kg = 0.0;
 };
 
 // The small flight controller both simulated logs are flown by: attitude and height
@@ -58,7 +60,7 @@ class ExcitationFlight {
 
 // ICM20608-like IMU: gyro noise 0.008 deg/s/sqrt(Hz), accelerometer 100 ug/sqrt(Hz) over
 // a 200 Hz band, constant biases, and one sample of delay (Measure returns the previous
-// sample's reading).
+// sample's reading); the servo angles are read with it (the same delay).
 class SimulatedImu {
  public:
   void Measure(const Eigen::Vector3d& w_B, const Eigen::Vector3d& f_B, std::mt19937& rng,
@@ -82,7 +84,7 @@ class SimulatedImu {
 // Flies `truth` for duration_s and logs what a simulator's CSV would hold.
 inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   using I = AerialIndex;
-  const auto p = dynamics::AerialParamsFromRobot(truth);
+  auto p = dynamics::AerialParamsFromRobot(truth);
   const auto mix = dynamics::MixerGeometryFromRobot(truth);
   const double rate = 400.0, dt = 1.0 / rate;
   const std::size_t n = static_cast<std::size_t>(o.duration_s * rate);
@@ -96,8 +98,10 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   std::vector<double> t_s(n);
   SimulatedImu imu;
   const ExcitationFlight flight(o.excitation, rng);
+  Eigen::Vector2d last_servo(x[I::kTilt], x[I::kTilt + 1]);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = k * dt;
+    if (t >= o.payload_t_s) p.mass_kg = truth.body.mass_kg + o.payload_kg;  // a point mass at the COM
     const Eigen::Vector4d qk = x.segment<4>(I::kQuaternion);
     const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(qk);
     const Eigen::Vector3d w = x.segment<3>(I::kRate);
@@ -120,7 +124,8 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
     q.row(k) = qk.transpose();
     vel.row(k) = x.segment<3>(I::kVelocity).transpose();
     motor.row(k) << u[0], u[1];
-    servo.row(k) << x[I::kTilt], x[I::kTilt + 1];
+    servo.row(k) = last_servo.transpose();  // the servo reading, sampled with the IMU
+    last_servo << x[I::kTilt], x[I::kTilt + 1];
     bat(k, 0) = voltage;
     mode(k, 0) = static_cast<double>(LogMode::kAir);
     for (int sub = 0; sub < 4; ++sub) {

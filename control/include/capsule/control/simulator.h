@@ -10,9 +10,13 @@
 // speed (ground), position mode tracks a tilt with a first-order lag and rate limit.
 //
 // Sensors: gyro and accelerometer with white noise and a constant bias drawn per run
-// (robot file `sim:`), all measurements delayed by sim.sensor_delay_s. The estimator is
-// not simulated: attitude, position and velocity reach the controllers as truth plus the
-// IMU's noise on the rates; this isolates control from estimation.
+// (robot file `sim:`), both sampled at the start of a control step and delayed by
+// sim.sensor_delay_s (so the log row of step k, stamped at its end t_k, holds the IMU
+// sample of t_k - dt - sensor_delay_s for both). The accelerometer measures the specific
+// force f_B = R_WB^T (a_W + g e_z): in the air the model's (aerial_model.h), on the
+// ground the COM's mean acceleration over the previous step, (v_k - v_k-1) / dt. The
+// estimator is not simulated: attitude, position and velocity reach the controllers as
+// truth plus the IMU's noise on the rates; this isolates control from estimation.
 //
 // Battery: open-circuit voltage linear in charge between battery.empty_voltage_v and
 // battery.full_voltage_v, internal resistance; it feeds the thrust curve.
@@ -147,9 +151,15 @@ class Simulator {
   std::normal_distribution<double> normal_{0.0, 1.0};
   Vec3<double> gyro_bias_ = Vec3<double>::Zero();
   Vec3<double> accel_bias_ = Vec3<double>::Zero();
-  std::vector<OnboardInputs> delay_line_;
+  // What the sensors measured at one instant: the controllers' inputs and the specific force.
+  struct Sample {
+    OnboardInputs inputs;
+    Vec3<double> accel_B = Vec3<double>::Zero();
+  };
+  Sample MeasureSample();
+  std::vector<Sample> delay_line_;
   size_t delay_head_ = 0;
-  Vec3<double> last_v_W_ = Vec3<double>::Zero();
+  Vec3<double> last_v_W_ = Vec3<double>::Zero();  // COM velocity one step before pose_
 
   Pose pose_;
   LogRow row_;

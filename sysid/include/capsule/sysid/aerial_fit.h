@@ -20,7 +20,9 @@
 // parameter), w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
 // (local quadratic fit over 2N+1 samples: w_dot_k = sum_j j w_k+j / (dt sum_j j^2),
 // j = -N..N), which adds no lag, and d_g, d_a the gyro's and accelerometer's delays behind
-// the commands in grid samples (searched, -1 to max_sensor_delay_s). Each residual group
+// the commands in grid samples (searched, -1 to max_sensor_delay_s). The other readings
+// are taken as sampled with the IMU: the servo angle and the battery voltage at k + d_g,
+// the attitude and velocity of the drag term at k + d_a. Each residual group
 // is divided by its RMS at the prior (so both weigh alike) and passed through a Huber loss
 // of width 3. Since the wrench is linear in the two lagged thrust terms of each rotor, it
 // is precomputed per sample as six 3-vectors: the residual costs the same for any rotor
@@ -30,8 +32,10 @@
 // rotors.drag_torque_coeff_m (c_q), body.inertia_kg_m2[0..2] (J), geometry.rotor_height_m
 // (H), geometry.com_offset_x_m (c_x), body.linear_drag_n_s_m (c_d), and
 // rotors.time_constant_s (tau_m, by golden-section search of the solved cost over
-// [2 ms, 200 ms], refined by a parabola). Given: body.mass_kg, the rotor positions and
-// axes, the battery's nominal voltage and rotors.thrust_voltage_exponent.
+// [2 ms, 200 ms], refined by a parabola), and body.mass_kg m when the options list known
+// payload changes (the force residual's mass is m + the payload changes up to the sample;
+// without one, m only scales F_max and is given). Given: the rotor positions and axes, the
+// battery's nominal voltage and rotors.thrust_voltage_exponent.
 //
 // Identifiability: a parameter whose column of the weighted Jacobian is (nearly) zero or
 // which makes the covariance rank-deficient is held at its prior and reported as not
@@ -49,6 +53,14 @@
 
 namespace capsule::sysid {
 
+// A known change of the carried mass at t_s (s since the log's start, as LogSeries
+// times): mass_kg added (negative: dropped). The payload is taken as a point mass at the
+// centre of mass (the inertia and the COM do not change).
+struct PayloadChange {
+  double t_s = 0.0;
+  double mass_kg = 0.0;
+};
+
 struct AerialFitOptions {
   double rate_hz = 400.0;          // alignment rate
   int derivative_half_width = 2;   // N of the gyro derivative
@@ -59,6 +71,8 @@ struct AerialFitOptions {
   std::size_t max_final_samples = 50000;   // in the final solve
   std::size_t max_covariance_samples = 12000;  // of those, in the rank check and covariance
   int tau_search_steps = 11;               // golden-section steps over log tau_m
+  // With at least one, body.mass_kg (the mass before the first change) is estimated.
+  std::vector<PayloadChange> payload_changes;
 };
 
 // Measured and predicted signals of the fitted model on the in-air samples (at most

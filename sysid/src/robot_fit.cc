@@ -1,0 +1,78 @@
+#include "capsule/sysid/robot_fit.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::sysid {
+
+RobotFitResult FitRobot(const LogSeries& log, const robot::Robot& prior, const RobotFitOptions& options) {
+  RobotFitResult r;
+  r.fitted = prior;
+  std::string aerial_error;
+  try {
+    r.aerial = FitAerial(log, prior, options.aerial);
+    r.aerial_ran = r.aerial.status != FitStatus::kNotEnoughData;
+  } catch (const std::invalid_argument& e) {
+    aerial_error = e.what();
+    r.aerial.summary = e.what();
+  }
+  try {
+    r.wheel = FitWheel(log, prior, options.wheel);
+    r.wheel_ran = r.wheel.status != FitStatus::kNotEnoughData;
+  } catch (const std::invalid_argument& e) {
+    r.wheel.summary = e.what();
+  }
+  r.servo = FitServo(log, prior, options.servo);
+  r.servo_ran = r.servo.status != FitStatus::kNotEnoughData;
+  r.summary = "aerial: " + r.aerial.summary + "\nwheel: " + r.wheel.summary + "\nservo: " + r.servo.summary;
+  if (!r.aerial_ran && !r.wheel_ran && !r.servo_ran) {
+    // A log the aerial model cannot read at all is bad input, not a short log.
+    if (!aerial_error.empty()) throw std::invalid_argument(aerial_error + " (wheel fit: " + r.wheel.summary + ")");
+    r.status = FitStatus::kNotEnoughData;
+    return r;
+  }
+  bool converged = true;
+  if (r.aerial_ran) {
+    converged = converged && r.aerial.status == FitStatus::kConverged;
+    r.fitted = r.aerial.fitted;
+    for (const auto& p : r.aerial.parameters) r.parameters.push_back({p, "air"});
+  }
+  if (r.wheel_ran) {
+    converged = converged && r.wheel.status == FitStatus::kConverged;
+    for (const auto& w : r.wheel.parameters) {
+      SourcedParameter* same = nullptr;
+      for (auto& s : r.parameters) {
+        if (s.parameter.key == w.key) same = &s;
+      }
+      if (same == nullptr) {
+        r.parameters.push_back({w, "wheel"});
+        if (w.identifiable) robot::SetParameter(r.fitted, w.key, w.estimate);
+        continue;
+      }
+      FitParameter& a = same->parameter;
+      if (!w.identifiable) continue;
+      if (!a.identifiable) {
+        a = w;
+        same->source = "wheel";
+      } else {
+        const double wa = 1.0 / (a.sigma * a.sigma), ww = 1.0 / (w.sigma * w.sigma);
+        a.estimate = (wa * a.estimate + ww * w.estimate) / (wa + ww);
+        a.sigma = 1.0 / std::sqrt(wa + ww);
+        same->source = "air+wheel";
+      }
+      robot::SetParameter(r.fitted, a.key, a.estimate);
+    }
+  }
+  if (r.servo_ran) {
+    r.parameters.push_back({r.servo.time_constant, "servo"});
+    if (r.servo.time_constant.identifiable) {
+      robot::SetParameter(r.fitted, r.servo.time_constant.key, r.servo.time_constant.estimate);
+    }
+  }
+  r.status = converged ? FitStatus::kConverged : FitStatus::kNotConverged;
+  return r;
+}
+
+}  // namespace capsule::sysid
