@@ -4,8 +4,10 @@
 // the wall time on the shared machine is printed beside it). Prints a table; `--summary FILE` appends one tab-separated row per headline figure
 // (area, quantity, value, unit, target) for bench/run's combined table.
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "capsule/ocp/flight.h"
 #include "capsule/ocp/solver.h"
@@ -26,12 +28,31 @@ struct Case {
 
 int main(int argc, char** argv) {
   using namespace capsule;
-  std::string summary;
+  std::string summary, ipopt_options, only;
+  bool exact_only = false;
+  int repeats = 1;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--summary") == 0 && i + 1 < argc) {
       summary = argv[++i];
+    } else if (std::strcmp(argv[i], "--ipopt") == 0 && i + 1 < argc) {
+      ipopt_options = argv[++i];
+    } else if (std::strcmp(argv[i], "--case") == 0 && i + 1 < argc) {
+      only = argv[++i];
+      if (only != "flight" && only != "wheel") {
+        std::fprintf(stderr, "ocp_bench: --case must be flight or wheel, not '%s'\n", only.c_str());
+        return 2;
+      }
+    } else if (std::strcmp(argv[i], "--exact-only") == 0) {
+      exact_only = true;
+    } else if (std::strcmp(argv[i], "--repeat") == 0 && i + 1 < argc) {
+      repeats = std::atoi(argv[++i]);
+      if (repeats < 1 || repeats > 100) {
+        std::fprintf(stderr, "ocp_bench: --repeat must be in [1, 100]\n");
+        return 2;
+      }
     } else {
-      std::fprintf(stderr, "usage: ocp_bench [--summary FILE]\n");
+      std::fprintf(stderr,
+                   "usage: ocp_bench [--summary FILE] [--case flight|wheel] [--exact-only] [--repeat N] [--ipopt \"name value; ...\"]\n");
       return 2;
     }
   }
@@ -62,10 +83,18 @@ int main(int argc, char** argv) {
   std::printf("%-26s %-15s %9s %11s %8s %8s %6s %8s %8s %9s  %s\n", "problem", "hessian", "variables",
               "constraints", "jac_nnz", "hess_nnz", "iter", "cpu_s", "wall_s", "cost_j", "status");
   for (const Case& c : cases) {
+    if (!only.empty() && c.name.rfind(only, 0) != 0) continue;
     for (HessianMode mode : {HessianMode::kExact, HessianMode::kLimitedMemory}) {
+      if (exact_only && mode != HessianMode::kExact) continue;
       ocp::SolverOptions options = s.solver;
       options.hessian = mode;
-      const ocp::SolveResult r = ocp::Solve(*c.problem, options);
+      options.ipopt_options = ipopt_options;
+      // The fastest of the repeats (the machine is shared; the iterations are the same).
+      ocp::SolveResult r = ocp::Solve(*c.problem, options);
+      for (int rep = 1; rep < repeats; ++rep) {
+        ocp::SolveResult again = ocp::Solve(*c.problem, options);
+        if (again.cpu_time_s < r.cpu_time_s) r = std::move(again);
+      }
       std::printf("%-26s %-15s %9d %11d %8d %8d %6d %8.3f %8.3f %9.1f  %s\n", c.name.c_str(), ocp::ToString(mode),
                   c.problem->num_variables(), c.problem->num_constraints(), c.problem->num_jacobian_nonzeros(),
                   mode == HessianMode::kExact ? c.problem->num_hessian_nonzeros() : 0, r.iterations, r.cpu_time_s,

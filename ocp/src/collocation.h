@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -33,6 +34,29 @@ struct KnotVariables {
   int ZCol(const Layout& l, int k, int i) const { return i < NX ? XCol(l, k, i) : UCol(l, k, i - NX); }
   int TCol(const Layout& l) const { return l.Offset(duration); }
 };
+
+// The knots of z (FlightKnots, WheelKnots): t_k = T k / N, x_k, u_k.
+template <int NX, int NU, class Knots>
+void DecodeKnots(const Layout& layout, const KnotVariables<NX, NU>& v, const Eigen::VectorXd& z, Knots* out) {
+  const VariableView view(layout, z.data());
+  out->duration_s = view(v.duration)[0];
+  const auto X = view(v.x), U = view(v.u);
+  for (int k = 0; k <= v.intervals; ++k) {
+    out->t_s.push_back(out->duration_s * k / v.intervals);
+    out->x.push_back(X.template segment<NX>(k * NX));
+    out->u.push_back(U.template segment<NU>(k * NU));
+  }
+}
+
+// integral of power(x_k, u_k) (W) over the knots by the trapezoid rule (J).
+template <class Knots, class Power>
+double TrapezoidEnergy(const Knots& knots, Power power) {
+  double e = 0;
+  for (size_t k = 0; k + 1 < knots.x.size(); ++k) {
+    e += 0.5 * (power(knots.x[k], knots.u[k]) + power(knots.x[k + 1], knots.u[k + 1])) * (knots.t_s[k + 1] - knots.t_s[k]);
+  }
+  return e;
+}
 
 // f(x_k, u_k) and its Jacobian d f / d [x_k; u_k] with Jets.
 template <class Model>
@@ -82,12 +106,26 @@ void AddBlock(const Jet2<K>* y, const double* w, int rows, double scale, double*
   }
 }
 
+// A model may compute sum_i mu_i d2 f_i / dz_s dz_t itself, cheaper than one nested-Jet
+// pass over all its nonlinear inputs: void WeightedHessian(const double* z, int knot,
+// const double* mu, Eigen::Matrix<double, K, K>* H) const (both triangles).
+template <class Model, class = void>
+struct HasWeightedHessian : std::false_type {};
+template <class Model>
+struct HasWeightedHessian<Model, std::void_t<decltype(&Model::WeightedHessian)>> : std::true_type {};
+
 // x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0 for k = 0..N-1.
 //
 // Hessian: f(z_k) enters the Lagrangian as -h/2 mu_k^T f(z_k), mu_k = lambda_{k-1} +
 // lambda_k (the defects of the intervals on either side), so per knot the block over the
 // model's nonlinear inputs is -h/2 sum_i mu_i d2 f_i and the row of T (h = T/N) is
 // -1/(2N) mu^T df/dz_k; d2/dT2 = 0.
+//
+// Sparsity: each row declares the whole z_k and z_{k+1} (21 + 21 entries in flight),
+// though only 87 of the 357 entries of df/dz + I are structurally nonzero there.
+// Declaring only those (found by probing with Jets) made MUMPS 4.6 x (AMD ordering) and
+// 1.4 x (AMF) more work on the bench's flight and wheel problems: its ordering and
+// pivoting do better on the full blocks (callgrind, docs/ocp.md "Solver").
 template <class Model>
 class TrapezoidDefects : public ConstraintSet {
  public:
@@ -176,12 +214,20 @@ class TrapezoidDefects : public ConstraintSet {
       }
       for (int i = 0; i < NX; ++i) zk[i] = X[k * NX + i];
       for (int j = 0; j < NU; ++j) zk[NX + j] = U[k * NU + j];
-      SeedSecondOrder<K, NZ>(zk, vars, z2);
-      for (int i = 0; i < NX; ++i) x2[i] = z2[i];
-      for (int j = 0; j < NU; ++j) u2[j] = z2[NX + j];
-      const Eigen::Matrix<Jet2<K>, NX, 1> f2 = model_(x2, u2, k);
-      AddBlock<K>(f2.data(), mu, NX, -h / 2, values + n);
-      n += K * (K + 1) / 2;
+      if constexpr (HasWeightedHessian<Model>::value) {
+        Eigen::Matrix<double, K, K> H;
+        model_.WeightedHessian(zk, k, mu, &H);
+        for (int a = 0; a < K; ++a) {
+          for (int b = 0; b <= a; ++b) values[n++] += -h / 2 * H(a, b);
+        }
+      } else {
+        SeedSecondOrder<K, NZ>(zk, vars, z2);
+        for (int i = 0; i < NX; ++i) x2[i] = z2[i];
+        for (int j = 0; j < NU; ++j) u2[j] = z2[NX + j];
+        const Eigen::Matrix<Jet2<K>, NX, 1> f2 = model_(x2, u2, k);
+        AddBlock<K>(f2.data(), mu, NX, -h / 2, values + n);
+        n += K * (K + 1) / 2;
+      }
       EvaluateModel(model_, zk, zk + NX, k, &f, &J);
       const Eigen::Map<const Eigen::Matrix<double, NX, 1>> m(mu);
       const Eigen::Matrix<double, 1, NZ> t_row = -(m.transpose() * J) / (2.0 * v_.intervals);
@@ -287,6 +333,13 @@ class KnotConstraints : public ConstraintSet {
   std::vector<int> depends_;
 };
 
+// A power function may compute d2 P / dz2 over its HessianVariables() itself:
+// void PowerHessian(const double* z, int knot, Eigen::Matrix<double, K, K>* H) const.
+template <class Fn, class = void>
+struct HasPowerHessian : std::false_type {};
+template <class Fn>
+struct HasPowerHessian<Fn, std::void_t<decltype(&Fn::PowerHessian)>> : std::true_type {};
+
 // integral of P(x, u) dt by the trapezoid rule: h sum_k w_k P_k, w = 1/2 at the ends.
 // Fn: template operator()(z array, knot) -> scalar power (W); kHessianVars and
 // HessianVariables(), the inputs P is nonlinear in. Hessian per knot: h w_k d2 P over
@@ -342,12 +395,20 @@ class IntegratedPower : public CostTerm {
     for (int k = 0; k <= v_.intervals; ++k) {
       double zk[NZ];
       Gather(z, k, zk);
-      Jet2<K> z2[NZ];
-      SeedSecondOrder<K, NZ>(zk, vars, z2);
-      const Jet2<K> p2 = fn_(z2, k);
-      const double one = 1.0;
-      AddBlock<K>(&p2, &one, 1, factor * h * Weight(k), values + n);
-      n += K * (K + 1) / 2;
+      if constexpr (HasPowerHessian<Fn>::value) {
+        Eigen::Matrix<double, K, K> H;
+        fn_.PowerHessian(zk, k, &H);
+        for (int a = 0; a < K; ++a) {
+          for (int b = 0; b <= a; ++b) values[n++] += factor * h * Weight(k) * H(a, b);
+        }
+      } else {
+        Jet2<K> z2[NZ];
+        SeedSecondOrder<K, NZ>(zk, vars, z2);
+        const Jet2<K> p2 = fn_(z2, k);
+        const double one = 1.0;
+        AddBlock<K>(&p2, &one, 1, factor * h * Weight(k), values + n);
+        n += K * (K + 1) / 2;
+      }
       Jet zj[NZ];
       for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i], i);
       const Jet p = fn_(zj, k);

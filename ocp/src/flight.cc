@@ -46,6 +46,79 @@ struct AerialModel {
     }
     return dx;
   }
+
+  // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, K x K, both triangles),
+  // term by term: each term of the model depends on a few of the 13 inputs (velocity
+  // rows R(q) F_B(F, theta) / m; rate rows tau_B(F, theta) / J and -(w x Jw) / J;
+  // quaternion rows q (x) (0, w) / 2, bilinear; thrust rows the thrust curve of u), so
+  // each is differentiated over its own inputs: Jet2<8>, <7>, <3>, <1> instead of one
+  // Jet2<13> over the whole model (the same equations as dynamics::AerialDerivative, the
+  // same pieces of it; ocp_jacobian_test checks the result against finite differences).
+  void WeightedHessian(const double* z, int, const double* mu, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
+    using I = AerialIndex;
+    using dynamics::Vec2;
+    using dynamics::Vec3;
+    using dynamics::Vec4;
+    H->setZero();
+    // Positions of the inputs in HessianVariables(): q 0-3, w 4-6, F 7-8, theta 9-10, u 11-12.
+    auto add = [&](const auto& y, double weight, const auto& local) {
+      const int n = static_cast<int>(local.size());
+      for (int a = 0; a < n; ++a) {
+        for (int b = 0; b < n; ++b) (*H)(local[a], local[b]) += weight * y.v[a].v[b];
+      }
+    };
+    {
+      using J = internal::Jet2<8>;
+      const std::array<int, 8> vars = {I::kQuaternion, I::kQuaternion + 1, I::kQuaternion + 2, I::kQuaternion + 3,
+                                       I::kThrust, I::kThrust + 1, I::kTilt, I::kTilt + 1};
+      const std::array<int, 8> local = {0, 1, 2, 3, 7, 8, 9, 10};
+      J zz[NX + NU];
+      internal::SeedSecondOrder<8, NX + NU>(z, vars, zz);
+      const dynamics::AerialParams<J> p = params.Cast<J>();
+      Vec3<J> force_B, torque_B;
+      dynamics::RotorWrench_B(p, Vec2<J>(zz[I::kThrust], zz[I::kThrust + 1]), Vec2<J>(zz[I::kTilt], zz[I::kTilt + 1]),
+                              &force_B, &torque_B);
+      const Vec3<J> a = dynamics::RotationFromQuaternion(
+                            Vec4<J>(zz[I::kQuaternion], zz[I::kQuaternion + 1], zz[I::kQuaternion + 2], zz[I::kQuaternion + 3])) *
+                        force_B;
+      for (int i = 0; i < 3; ++i) {
+        add(a[i], mu[I::kVelocity + i] / params.mass_kg, local);
+        add(torque_B[i], mu[I::kRate + i] / params.inertia_kg_m2[i], local);
+      }
+    }
+    {
+      using J = internal::Jet2<7>;
+      const std::array<int, 7> vars = {I::kQuaternion, I::kQuaternion + 1, I::kQuaternion + 2, I::kQuaternion + 3,
+                                       I::kRate, I::kRate + 1, I::kRate + 2};
+      const std::array<int, 7> local = {0, 1, 2, 3, 4, 5, 6};
+      J zz[NX + NU];
+      internal::SeedSecondOrder<7, NX + NU>(z, vars, zz);
+      const Vec4<J> q_dot = dynamics::QuaternionDerivative(
+          Vec4<J>(zz[I::kQuaternion], zz[I::kQuaternion + 1], zz[I::kQuaternion + 2], zz[I::kQuaternion + 3]),
+          Vec3<J>(zz[I::kRate], zz[I::kRate + 1], zz[I::kRate + 2]));
+      for (int i = 0; i < 4; ++i) add(q_dot[i], mu[I::kQuaternion + i], local);
+    }
+    {
+      using J = internal::Jet2<3>;
+      const std::array<int, 3> vars = {I::kRate, I::kRate + 1, I::kRate + 2};
+      const std::array<int, 3> local = {4, 5, 6};
+      J zz[NX + NU];
+      internal::SeedSecondOrder<3, NX + NU>(z, vars, zz);
+      const Vec3<J> w(zz[I::kRate], zz[I::kRate + 1], zz[I::kRate + 2]);
+      const Vec3<J> inertia = params.Cast<J>().inertia_kg_m2;
+      const Vec3<J> gyro = w.cross(Vec3<J>(inertia.cwiseProduct(w)));
+      for (int i = 0; i < 3; ++i) add(gyro[i], -mu[I::kRate + i] / params.inertia_kg_m2[i], local);
+    }
+    for (int i = 0; i < 2; ++i) {
+      using J = internal::Jet2<1>;
+      const std::array<int, 1> vars = {NX + I::kMotorCommand + i};
+      const std::array<int, 1> local = {11 + i};
+      J zz[NX + NU];
+      internal::SeedSecondOrder<1, NX + NU>(z, vars, zz);
+      const J thrust = dynamics::SteadyThrust(params.rotor.Cast<J>(), zz[NX + I::kMotorCommand + i], J(voltage_v));
+      add(thrust, mu[I::kThrust + i] / params.rotor.time_constant_s, local);
+    }
+  }
 };
 
 struct ServoRate {
@@ -67,19 +140,34 @@ struct ServoRate {
   std::string RowName(int r) const { return r == 0 ? "servo 1 rate" : "servo 2 rate"; }
 };
 
+// Tilt of z_B from vertical within the limit, for the attitude the quaternion stands for
+// whatever its norm (the knots' q drift from unit length by up to 1 %, and the setpoint
+// stream normalises): cos(tilt) = (w^2 + z^2 - x^2 - y^2) / |q|^2 >= c, i.e.
+// (1 - c)(w^2 + z^2) - (1 + c)(x^2 + y^2) >= 0. c is the cosine of the limit minus
+// kTiltKnotMarginRad: between knots the stream's normalised linear interpolation follows
+// the geodesic, whose tilt bulges past the knots' (0.09 degrees past a 30 degree limit
+// on an OMPL plan with the limit at the knots alone).
+constexpr double kTiltKnotMarginRad = 0.25 * M_PI / 180;
+
 struct AttitudeTilt {
   static constexpr int kRows = 1;
-  static constexpr int kHessianVars = 2;
-  std::array<int, 2> HessianVariables() const { return {AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2}; }
+  static constexpr int kHessianVars = 4;
+  std::array<int, 4> HessianVariables() const {
+    return {AerialIndex::kQuaternion, AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2,
+            AerialIndex::kQuaternion + 3};
+  }
   double cos_limit;
-  std::vector<int> Depends() const { return {AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2}; }
+  std::vector<int> Depends() const {
+    return {AerialIndex::kQuaternion, AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2,
+            AerialIndex::kQuaternion + 3};
+  }
   template <class T>
   void operator()(const T* z, int, T* out) const {
-    const T qx = z[AerialIndex::kQuaternion + 1], qy = z[AerialIndex::kQuaternion + 2];
-    out[0] = T(1) - T(2) * (qx * qx + qy * qy);
+    const T* q = z + AerialIndex::kQuaternion;
+    out[0] = T(1 - cos_limit) * (q[0] * q[0] + q[3] * q[3]) - T(1 + cos_limit) * (q[1] * q[1] + q[2] * q[2]);
   }
   void Bounds(int, int, double* lo, double* hi) const {
-    *lo = cos_limit;
+    *lo = 0;
     *hi = kInf;
   }
   std::string RowName(int) const { return "attitude tilt"; }
@@ -120,6 +208,50 @@ struct RotorPower {
   T operator()(const T* z, int) const {
     const Eigen::Matrix<T, NX, 1> x = Eigen::Map<const Eigen::Matrix<T, NX, 1>>(z);
     return T(idle_w) + dynamics::AerialRotorPower<T>(params.Cast<T>(), x);
+  }
+  // d2 P / dz2 over HessianVariables() (H, both triangles) by the chain rule through each
+  // rotor's two arguments, P = sum_i g(F_i, a_i) with the axial inflow
+  // a_i = t_B(theta_i) . R(q)^T v (as dynamics::AerialRotorPower):
+  //   H = g_a d2a + g_aa da da^T + g_Fa (e_F da^T + da e_F^T) + g_FF e_F e_F^T,
+  // a_i over (v, q, theta_i) with Jet2<8>, g over (F, a) with Jet2<2>: cheaper than one
+  // Jet2<11> pass (ocp_jacobian_test checks it against finite differences).
+  void PowerHessian(const double* z, int, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
+    using I = AerialIndex;
+    using dynamics::Vec3;
+    using dynamics::Vec4;
+    H->setZero();
+    for (int i = 0; i < 2; ++i) {
+      using J = internal::Jet2<8>;
+      // Positions in HessianVariables(): v 0-2, q 3-6, F 7-8, theta 9-10.
+      const std::array<int, 8> vars = {I::kVelocity, I::kVelocity + 1, I::kVelocity + 2, I::kQuaternion,
+                                       I::kQuaternion + 1, I::kQuaternion + 2, I::kQuaternion + 3, I::kTilt + i};
+      const std::array<int, 8> local = {0, 1, 2, 3, 4, 5, 6, 9 + i};
+      const int f_local = 7 + i;
+      J zz[NX + NU];
+      internal::SeedSecondOrder<8, NX + NU>(z, vars, zz);
+      const Vec3<J> v_B =
+          dynamics::RotationFromQuaternion(Vec4<J>(zz[I::kQuaternion], zz[I::kQuaternion + 1], zz[I::kQuaternion + 2],
+                                                   zz[I::kQuaternion + 3]))
+              .transpose() *
+          Vec3<J>(zz[I::kVelocity], zz[I::kVelocity + 1], zz[I::kVelocity + 2]);
+      using std::cos;
+      using std::sin;
+      const J th = zz[I::kTilt + i];
+      const J a = v_B[0] * sin(th) + v_B[2] * cos(th);
+      using G = internal::Jet2<2>;
+      const std::array<int, 2> gvars = {0, 1};
+      const double fa[2] = {z[I::kThrust + i], a.a.a};
+      G ga[2];
+      internal::SeedSecondOrder<2, 2>(fa, gvars, ga);
+      const G g = dynamics::RotorElectricalPower<G>(params.rotor.Cast<G>(), ga[0], ga[1]);
+      const double g_a = g.a.v[1], g_ff = g.v[0].v[0], g_fa = g.v[0].v[1], g_aa = g.v[1].v[1];
+      for (int s = 0; s < 8; ++s) {
+        for (int t = 0; t < 8; ++t) (*H)(local[s], local[t]) += g_a * a.v[s].v[t] + g_aa * a.a.v[s] * a.a.v[t];
+        (*H)(local[s], f_local) += g_fa * a.a.v[s];
+        (*H)(f_local, local[s]) += g_fa * a.a.v[s];
+      }
+      (*H)(f_local, f_local) += g_ff;
+    }
   }
 };
 
@@ -330,7 +462,7 @@ FlightProblem::FlightProblem(const robot::Robot& robot, const FlightSpec& spec, 
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<ServoRate, NX, NU>>(
       "servo rate", ServoRate{params.servo_time_constant_s, params.servo_rate_limit_rad_s}, v, 0, N));
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<AttitudeTilt, NX, NU>>(
-      "attitude", AttitudeTilt{std::cos(s.max_attitude_tilt_rad)}, v, 1, N));
+      "attitude", AttitudeTilt{std::cos(s.max_attitude_tilt_rad - kTiltKnotMarginRad)}, v, 1, N));
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<SpeedSquared, NX, NU>>(
       "speed", SpeedSquared{s.max_air_speed_mps}, v, 1, N - 1));
   if (!obstacles.empty()) problem_.AddConstraints(std::make_unique<Clearance>(obstacles, v, clearance_));
@@ -344,28 +476,17 @@ FlightProblem::FlightProblem(const robot::Robot& robot, const FlightSpec& spec, 
 }
 
 FlightKnots FlightProblem::Decode(const Eigen::VectorXd& z) const {
-  const VariableView view(problem_.layout(), z.data());
   FlightKnots out;
-  out.duration_s = view(duration_)[0];
-  const auto X = view(x_), U = view(u_);
-  for (int k = 0; k < knots_; ++k) {
-    out.t_s.push_back(out.duration_s * k / (knots_ - 1));
-    out.x.push_back(X.segment<NX>(k * NX));
-    out.u.push_back(U.segment<NU>(k * NU));
-  }
+  internal::DecodeKnots(problem_.layout(), Vars{x_, u_, duration_, knots_ - 1}, z, &out);
   return out;
 }
 
 double FlightEnergy(const robot::Robot& robot, const FlightKnots& knots) {
   const dynamics::AerialParams<double> params = dynamics::AerialParamsFromRobot(robot);
   const dynamics::PowerParams<double> power = dynamics::PowerParamsFromRobot(robot);
-  double e = 0;
-  for (size_t k = 0; k + 1 < knots.x.size(); ++k) {
-    const double p0 = dynamics::AerialElectricalPower(params, power, knots.x[k]);
-    const double p1 = dynamics::AerialElectricalPower(params, power, knots.x[k + 1]);
-    e += 0.5 * (p0 + p1) * (knots.t_s[k + 1] - knots.t_s[k]);
-  }
-  return e;
+  return internal::TrapezoidEnergy(knots, [&](const auto& x, const auto&) {
+    return dynamics::AerialElectricalPower(params, power, x);
+  });
 }
 
 }  // namespace capsule::ocp

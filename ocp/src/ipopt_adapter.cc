@@ -2,6 +2,7 @@
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -208,10 +209,24 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   if (!exact) opt->SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
   opt->SetStringValue("mu_strategy", options.adaptive_mu ? "adaptive" : "monotone");
   opt->SetStringValue("linear_solver", "mumps");
+  opt->SetIntegerValue("mumps_pivot_order", options.mumps_pivot_order);
+  opt->SetIntegerValue("min_refinement_steps", options.min_refinement_steps);
   if (options.negative_curvature_tolerance > 0) {
     opt->SetNumericValue("neg_curv_test_tol", options.negative_curvature_tolerance);
   }
   opt->SetStringValue("sb", "yes");  // no banner
+  if (!options.ipopt_options.empty()) {
+    std::string text = options.ipopt_options;
+    std::replace(text.begin(), text.end(), ';', '\n');
+    std::istringstream in(text);
+    if (!opt->ReadFromStream(*app->Jnlst(), in)) {
+      SolveResult bad;
+      bad.ipopt_status = "Invalid_Option";
+      bad.z.resize(problem.num_variables());
+      problem.InitialGuess(bad.z.data());
+      return bad;
+    }
+  }
 
   SolveResult result;
   const auto start = std::chrono::steady_clock::now();

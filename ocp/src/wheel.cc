@@ -264,29 +264,18 @@ WheelProblem::WheelProblem(const robot::Robot& robot, const WheelSpec& spec, con
 }
 
 WheelKnots WheelProblem::Decode(const Eigen::VectorXd& z) const {
-  const VariableView view(problem_.layout(), z.data());
   WheelKnots out;
-  out.duration_s = view(duration_)[0];
   out.slope_rad = slope_;
-  const auto X = view(x_), U = view(u_);
-  for (int k = 0; k < knots_; ++k) {
-    out.t_s.push_back(out.duration_s * k / (knots_ - 1));
-    out.x.push_back(X.segment<NX>(k * NX));
-    out.u.push_back(U.segment<NU>(k * NU));
-  }
+  internal::DecodeKnots(problem_.layout(), Vars{x_, u_, duration_, knots_ - 1}, z, &out);
   return out;
 }
 
 double WheelEnergy(const robot::Robot& robot, const WheelKnots& knots) {
   const auto params = dynamics::WheelParamsFromRobot(robot);
   const auto power = dynamics::PowerParamsFromRobot(robot);
-  double e = 0;
-  for (size_t k = 0; k + 1 < knots.x.size(); ++k) {
-    const double p0 = dynamics::WheelElectricalPower(params, power, knots.x[k], knots.u[k]);
-    const double p1 = dynamics::WheelElectricalPower(params, power, knots.x[k + 1], knots.u[k + 1]);
-    e += 0.5 * (p0 + p1) * (knots.t_s[k + 1] - knots.t_s[k]);
-  }
-  return e;
+  return internal::TrapezoidEnergy(knots, [&](const auto& x, const auto& u) {
+    return dynamics::WheelElectricalPower(params, power, x, u);
+  });
 }
 
 }  // namespace capsule::ocp

@@ -23,6 +23,7 @@ using dynamics::AerialIndex;
 using dynamics::WheelIndex;
 
 constexpr double kResampleHz = 200;
+constexpr int kOmplIterations = 3000;
 
 struct Scenario {
   maps::LoadedMap map;
@@ -34,13 +35,17 @@ struct Scenario {
         ground(map.grid, maps::FromRobot(robot)) {}
 };
 
-// The lattice's plan from start to goal, handed over as plan.json text.
+// The planner's plan from start to goal, handed over as plan.json text: the lattice, or
+// an OMPL planner with a fixed seed and iteration budget (the same plan on every run).
 PlanInput PlannerPlan(const Scenario& sc, const robot::Robot& planner_robot, const std::string& name,
-                      std::vector<double> start, std::vector<double> goal) {
+                      std::vector<double> start, std::vector<double> goal, const std::string& planner = "lattice") {
   const planner::MissionPlanner mp(sc.map.grid, planner_robot, name);
   planner::MissionRequest req;
   req.start = std::move(start);
   req.goal = std::move(goal);
+  req.planner = planner;
+  req.sampling.iterations = kOmplIterations;
+  req.sampling.seed = 1;
   req.lattice.air_stride = std::max(1, static_cast<int>(std::lround(0.2 / sc.map.info.resolution_m)));
   req.compare_pure_flight = false;
   const planner::MissionResult r = mp.Run(req);
@@ -99,9 +104,10 @@ Margins CheckEveryLimit(const robot::Robot& robot, const OcpSettings& s, const S
         EXPECT_LE(x.segment<3>(AerialIndex::kVelocity).norm(), s.max_air_speed_mps + 1e-4);
         EXPECT_LE(std::abs(x[AerialIndex::kVelocity + 2]), s.max_climb_mps + 1e-5);
         EXPECT_LE(x.segment<3>(AerialIndex::kRate).cwiseAbs().maxCoeff(), s.max_body_rate_rad_s + 1e-5);
-        const double qx = x[AerialIndex::kQuaternion + 1], qy = x[AerialIndex::kQuaternion + 2];
+        // The tilt of the attitude q stands for (normalised).
+        const Eigen::Vector4d q = x.segment<4>(AerialIndex::kQuaternion).normalized();
         if (i > 0) {
-          EXPECT_GE(1 - 2 * (qx * qx + qy * qy), std::cos(s.max_attitude_tilt_rad) - 1e-5);
+          EXPECT_GE(1 - 2 * (q[1] * q[1] + q[2] * q[2]), std::cos(s.max_attitude_tilt_rad) - 1e-5);
         }
         if (seg.mode == SegmentMode::kAir) {
           m.clearance_knots_m = std::min(m.clearance_knots_m, sc.field.SmoothDistance(x.segment<3>(0), &g) - s.clearance_m);
@@ -199,6 +205,31 @@ TEST(OcpPlannerPlans, WallLatticePlanOverTheWallRefined) {
     for (const auto& p : seg.waypoints) top = std::max(top, p[2]);
   }
   EXPECT_GT(top, 2.5);  // the plan crosses the 2.5 m wall
+  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
+  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  CheckEveryLimit(robot, s, sc, r.trajectory);
+}
+
+// The same two maps with plans of the default OMPL planner (capsule plan's default).
+TEST(OcpPlannerPlans, InclineCliffOmplPlanRefined) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  const OcpSettings s = SettingsFromRobot(robot);
+  const Scenario sc("incline_cliff", robot);
+  const PlanInput plan =
+      PlannerPlan(sc, robot, "incline_cliff", {1, 2}, {15, 2}, planner::kDefaultSamplingPlanner);
+  ASSERT_GE(plan.segments.size(), 3u);
+  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
+  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  CheckEveryLimit(robot, s, sc, r.trajectory);
+}
+
+TEST(OcpPlannerPlans, WallOmplPlanRefined) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  const OcpSettings s = SettingsFromRobot(robot);
+  const Scenario sc("wall", robot);
+  const PlanInput plan = PlannerPlan(sc, robot::LoadRobot("", {"planning.air_power_w=20"}), "wall", {13, 1},
+                                     {15.5, 1}, planner::kDefaultSamplingPlanner);
+  ASSERT_GE(plan.segments.size(), 1u);
   const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
   ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
   CheckEveryLimit(robot, s, sc, r.trajectory);

@@ -39,7 +39,9 @@ void CheckTrajectory(const robot::Robot& robot, const OcpSettings& s, const maps
       const auto& k = *seg.flight;
       const Eigen::Vector3d start = CentreOfAerial(robot, k.x.front());
       // After wheels the join is in the plane (the wheel state has no height).
-      if (last_end) EXPECT_LT((start - *last_end).head(last_was_wheel ? 2 : 3).norm(), 0.02) << "join before segment " << seg.index;
+      if (last_end) {
+        EXPECT_LT((start - *last_end).head(last_was_wheel ? 2 : 3).norm(), 0.02) << "join before segment " << seg.index;
+      }
       last_was_wheel = false;
       for (size_t i = 0; i < k.x.size(); ++i) {
         const auto& x = k.x[i];
@@ -67,7 +69,9 @@ void CheckTrajectory(const robot::Robot& robot, const OcpSettings& s, const maps
     } else {
       const auto& k = *seg.wheel;
       const Eigen::Vector2d start(k.x.front()[WheelIndex::kX], k.x.front()[WheelIndex::kY]);
-      if (last_end) EXPECT_LT((start - last_end->head<2>()).norm(), 0.02) << "join before segment " << seg.index;
+      if (last_end) {
+        EXPECT_LT((start - last_end->head<2>()).norm(), 0.02) << "join before segment " << seg.index;
+      }
       for (size_t i = 0; i < k.x.size(); ++i) {
         const auto& x = k.x[i];
         EXPECT_LE(std::abs(x[WheelIndex::kSpeed]), s.max_wheel_speed_mps + 1e-5);
@@ -80,15 +84,25 @@ void CheckTrajectory(const robot::Robot& robot, const OcpSettings& s, const maps
   }
 }
 
-TEST(OcpRefine, InclineCliffPlan) {
+// tests/ocp/plans/<plan>.json refined on maps/scenarios/<map>.bt with the default robot:
+// every segment solved (five of them), every limit checked.
+RefineResult RefineAndCheck(const std::string& map_name, const std::string& plan_name) {
   const robot::Robot& robot = testing::DefaultRobot();
   const OcpSettings s = SettingsFromRobot(robot);
-  const MapData m("incline_cliff", robot);
-  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/incline_cliff.json");
-  const RefineResult r = RefinePlan(robot, plan, {&m.field, &m.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  const MapData m(map_name, robot);
+  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/" + plan_name + ".json");
+  RefineResult r = RefinePlan(robot, plan, {&m.field, &m.ground}, s);
+  EXPECT_FALSE(r.failure.has_value()) << r.failure->message;
+  EXPECT_EQ(r.trajectory.segments.size(), 5u);
+  if (!r.failure) CheckTrajectory(robot, s, m.field, r.trajectory);
+  return r;
+}
+
+TEST(OcpRefine, InclineCliffPlan) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  const RefineResult r = RefineAndCheck("incline_cliff", "incline_cliff");
+  ASSERT_FALSE(r.failure.has_value());
   ASSERT_EQ(r.trajectory.segments.size(), 5u);
-  CheckTrajectory(robot, s, m.field, r.trajectory);
   // The incline's slope reached the wheel problem: about 10 degrees in the middle of the climb.
   const auto& w = *r.trajectory.segments[0].wheel;
   double max_slope = 0;
@@ -106,14 +120,10 @@ TEST(OcpRefine, InclineCliffPlan) {
 }
 
 TEST(OcpRefine, WallPlanOverTheWall) {
-  const robot::Robot& robot = testing::DefaultRobot();
-  const OcpSettings s = SettingsFromRobot(robot);
-  const MapData m("wall", robot);
-  const PlanInput plan = ReadPlan(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/wall_over.json");
-  const RefineResult r = RefinePlan(robot, plan, {&m.field, &m.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  const OcpSettings s = SettingsFromRobot(testing::DefaultRobot());
+  const RefineResult r = RefineAndCheck("wall", "wall_over");
+  ASSERT_FALSE(r.failure.has_value());
   ASSERT_EQ(r.trajectory.segments.size(), 5u);
-  CheckTrajectory(robot, s, m.field, r.trajectory);
   // The cruise crosses the wall (x 14.0 .. 14.4, 2.5 m high) above it.
   const auto& air = *r.trajectory.segments[2].flight;
   bool crossed = false;
@@ -134,20 +144,24 @@ TEST(OcpRefine, TooLittleThrustFailsNamingTheLimit) {
   EXPECT_NE(r.failure->message.find("cannot fly"), std::string::npos) << r.failure->message;
 }
 
+// The message of the PlanReadError that plan.json text raises ("" when it is accepted).
+std::string PlanError(const std::string& text) {
+  try {
+    PlanFromJsonText(text, "x.json");
+  } catch (const PlanReadError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(OcpRefine, BadPlanFilesSayWhatIsWrong) {
   EXPECT_THROW(PlanFromJsonText("{", "x.json"), PlanReadError);
-  try {
-    PlanFromJsonText(R"({"status":"solved","segments":[{"mode":"swim","energy_j":1,"duration_s":1,"length_m":1,"waypoints":[[0,0,0],[1,0,0]]}]})", "x.json");
-    FAIL();
-  } catch (const PlanReadError& e) {
-    EXPECT_NE(std::string(e.what()).find("segment 0: mode 'swim'"), std::string::npos) << e.what();
-  }
-  try {
-    PlanFromJsonText(R"({"status":"solved","segments":[{"mode":"air","energy_j":1,"duration_s":1,"length_m":1,"waypoints":[[0,0]]}]})", "x.json");
-    FAIL();
-  } catch (const PlanReadError& e) {
-    EXPECT_NE(std::string(e.what()).find("waypoints"), std::string::npos) << e.what();
-  }
+  const std::string swim = PlanError(
+      R"({"status":"solved","segments":[{"mode":"swim","energy_j":1,"duration_s":1,"length_m":1,"waypoints":[[0,0,0],[1,0,0]]}]})");
+  EXPECT_NE(swim.find("segment 0: mode 'swim'"), std::string::npos) << swim;
+  const std::string flat = PlanError(
+      R"({"status":"solved","segments":[{"mode":"air","energy_j":1,"duration_s":1,"length_m":1,"waypoints":[[0,0]]}]})");
+  EXPECT_NE(flat.find("waypoints"), std::string::npos) << flat;
 }
 
 }  // namespace

@@ -35,7 +35,15 @@ struct SolverOptions {
   int max_iterations = 1000;             // Ipopt max_iter
   double max_cpu_time_s = 60;            // Ipopt max_cpu_time
   int lbfgs_memory = 20;                 // limited_memory_max_history
+  // Linear algebra (docs/ocp.md, "Solver"): MUMPS' fill-reducing ordering, 0 = AMD
+  // (Ipopt's default 7 lets MUMPS choose; it took AMF, 23 % more work here), and no
+  // iterative refinement of a solve whose residual is already small (Ipopt's default 1).
+  int mumps_pivot_order = 0;             // Ipopt mumps_pivot_order
+  int min_refinement_steps = 0;          // Ipopt min_refinement_steps
   int print_level = 0;                   // Ipopt print_level (0 quiet .. 12)
+  // More Ipopt options as in an ipopt.opt file ("name value" per line or ';'-separated),
+  // read after the ones above (so they override them); for experiments (bench/ocp_bench).
+  std::string ipopt_options;
 };
 
 enum class SolveStatus {
