@@ -17,13 +17,15 @@
 #include "capsule/firmware_bridge/vehicle.h"
 #include "command.h"
 
-// The closed-loop simulator of capsule::control, when this build links it (apps/
-// CMakeLists.txt); without it only the kinematic backend exists.
-#if __has_include("capsule/control/simulator.h")
-#include "capsule/control/simulator.h"
+// The simulated vehicle (mission::SimulatedVehicle, capsule::control's closed-loop
+// simulator), when this build links it (apps/CMakeLists.txt); without it only the
+// kinematic backend exists.
+#if __has_include("capsule/mission/simulated_vehicle.h")
+#include "capsule/control/terrain.h"
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/mission/sim_adapters.h"
+#include "capsule/mission/simulated_vehicle.h"
 #define CAPSULE_BRIDGE_HAS_SIMULATOR 1
 #else
 #define CAPSULE_BRIDGE_HAS_SIMULATOR 0
@@ -33,166 +35,6 @@ namespace capsule::apps {
 namespace {
 
 namespace fb = capsule::firmware_bridge;
-
-#if CAPSULE_BRIDGE_HAS_SIMULATOR
-// capsule::control's closed-loop simulator (the paper's controllers around the plant) on
-// flat ground at z = 0 or on a map's ground (`--map`: the highest surface of each
-// column, as `capsule simulate --trajectory` flies), behind the bridge's backend
-// interface. Each streamed setpoint becomes the onboard references the way
-// control::TrajectoryFollower makes them from trajectory.json, except that the stream's
-// clock is the ground's (no waiting for the onboard's mode switches):
-//   wheel: the setpoint's forward speed and yaw rate, corrected towards its position
-//     and heading with the follower's law (e = setpoint - axle in the setpoint's
-//     heading frame, along e_s and lateral e_l, heading error e_psi):
-//       forward_speed = v + clamp(0.4 e_s, +-0.15 m/s), within +-0.8 m/s,
-//       yaw_rate = w + 2 e_psi + 2 e_l sign(v)
-//     (no speed lead: the vehicle does not know the setpoints to come);
-//   transition: the air reference (the mode manager brakes, turns the rotors vertical,
-//     spins up and lifts off by itself), its climb target kClimbM above where the
-//     mode began until the first air setpoint;
-//   air: the setpoint's centre moved to the COM with its attitude (p + R (-x_c, 0, H)
-//     reversed, as the follower does), its velocity, the acceleration between the last
-//     two setpoints, yaw and the attitude feed-forward (q_WB, thrust, w_WB_B);
-//   land: the wheel reference (the mode manager descends at
-//     control.mode.landing_descent_mps and touches down); hold: zero speed on the
-//     ground, the hold point in the air.
-// The reported position is the robot's centre, the axle midpoint (trajectory.json's
-// position_m in every mode).
-class SimulatorBackend : public fb::VehicleBackend {
- public:
-  static constexpr double kClimbM = 0.1;  // lift-off clearance above the hold point
-
-  // `terrain` must outlive the backend.
-  SimulatorBackend(const robot::Robot& robot, const control::Terrain& terrain, const fb::Vec3& p0, double yaw0_rad)
-      : robot_(robot), sim_(robot, terrain, Initial(p0, yaw0_rad)) {
-    hold_ = sim_.ComPosition_W();
-  }
-  void Step(double dt_s) override {
-    pending_s_ += dt_s;
-    while (pending_s_ >= sim_.dt_s()) {
-      sim_.Step(Ref());
-      pending_s_ -= sim_.dt_s();
-    }
-  }
-  void Track(const fb::Setpoint& s) override {
-    // Acceleration feed-forward from the velocity change between distinct setpoints
-    // (an air setpoint comes as two messages, applied one after the other).
-    const double now = sim_.time_s();
-    if (have_setpoint_ && s.v_WB_W != setpoint_.v_WB_W && now > velocity_time_s_) {
-      for (int k = 0; k < 3; ++k) accel_[k] = (s.v_WB_W[k] - setpoint_.v_WB_W[k]) / (now - velocity_time_s_);
-      velocity_time_s_ = now;
-    }
-    if (!have_setpoint_) velocity_time_s_ = now;
-    setpoint_ = s;
-    have_setpoint_ = true;
-  }
-  bool SetMode(fb::VehicleMode mode) override {
-    if (sim_.crashed()) return false;
-    mode_ = mode;
-    hold_ = sim_.ComPosition_W();
-    have_setpoint_ = false;
-    accel_ = {0, 0, 0};
-    return true;
-  }
-  fb::VehicleState State() const override {
-    fb::VehicleState st;
-    switch (sim_.mode()) {
-      case control::Mode::kWheel: st.mode = fb::VehicleMode::kWheel; break;
-      case control::Mode::kTransition:
-      case control::Mode::kTakeoff: st.mode = fb::VehicleMode::kTransition; break;  // still on the wheels
-      case control::Mode::kAir: st.mode = fb::VehicleMode::kAir; break;
-      case control::Mode::kLanding: st.mode = fb::VehicleMode::kLand; break;
-    }
-    // Hold is a reference, not an onboard mode: report what was asked.
-    if (mode_ == fb::VehicleMode::kHold) st.mode = fb::VehicleMode::kHold;
-    const auto p = sim_.CentrePosition_W(), v = sim_.ComVelocity_W(), w = sim_.BodyRate_B();
-    const auto q = sim_.Attitude_WB();
-    st.p_WB = {p[0], p[1], p[2]};
-    st.v_WB_W = {v[0], v[1], v[2]};
-    st.q_WB = {q[0], q[1], q[2], q[3]};
-    st.w_WB_B = {w[0], w[1], w[2]};
-    st.airborne = sim_.airborne();
-    return st;
-  }
-  std::string Name() const override { return "closed-loop simulator (capsule::control)"; }
-  bool crashed() const { return sim_.crashed(); }
-
- private:
-  using V3 = control::Vec3<double>;
-  static control::InitialState Initial(const fb::Vec3& p0, double yaw0_rad) {
-    control::InitialState init;
-    init.mode = control::Mode::kWheel;
-    init.p_W = V3(p0[0], p0[1], p0[2]);
-    init.yaw_rad = yaw0_rad;
-    return init;
-  }
-  // The setpoint's centre (axle midpoint) moved to the COM with its attitude.
-  V3 ComOf(const fb::Setpoint& s) const {
-    const control::Vec4<double> q(s.q_WB[0], s.q_WB[1], s.q_WB[2], s.q_WB[3]);
-    const auto R = dynamics::RotationFromQuaternion(q.normalized());
-    const V3 centre_from_com(-robot_.geometry.com_offset_x_m, 0, robot_.geometry.rotor_height_m);
-    return V3(s.p_WB[0], s.p_WB[1], s.p_WB[2]) - R * centre_from_com;
-  }
-  // The follower's gains (control/trajectory_follower.h).
-  static constexpr double kAlongGain = 0.4, kMaxCorrectionMps = 0.15, kHeadingGain = 2.0;
-  static constexpr double kLateralGain = 2.0, kMaxSpeedMps = 0.8;
-  void WheelReference(control::Reference* ref) const {
-    const double c = std::cos(setpoint_.yaw_rad), s = std::sin(setpoint_.yaw_rad);
-    const auto centre = sim_.CentrePosition_W();
-    const double ex = setpoint_.p_WB[0] - centre[0], ey = setpoint_.p_WB[1] - centre[1];
-    const double along = c * ex + s * ey, lateral = c * ey - s * ex;
-    const double yaw = dynamics::YawPitchRollFromQuaternion(sim_.Attitude_WB())[0];
-    const double heading_error = dynamics::WrapAngle(setpoint_.yaw_rad - yaw);
-    const double direction = setpoint_.forward_speed_mps >= 0 ? 1.0 : -1.0;
-    const double correction = std::clamp(kAlongGain * along, -kMaxCorrectionMps, kMaxCorrectionMps);
-    ref->forward_speed_mps = std::clamp(setpoint_.forward_speed_mps + correction, -kMaxSpeedMps, kMaxSpeedMps);
-    ref->yaw_rate_rad_s = setpoint_.yaw_rate_rad_s + kHeadingGain * heading_error + kLateralGain * lateral * direction;
-  }
-  control::Reference Ref() const {
-    control::Reference ref;
-    const bool air_setpoint = have_setpoint_ && mode_ == fb::VehicleMode::kAir;
-    switch (mode_) {
-      case fb::VehicleMode::kWheel:
-        ref.locomotion = control::Locomotion::kWheel;
-        if (have_setpoint_) WheelReference(&ref);
-        break;
-      case fb::VehicleMode::kTransition:
-      case fb::VehicleMode::kAir:
-        ref.locomotion = control::Locomotion::kAir;
-        if (air_setpoint) {
-          ref.air.p_W = ComOf(setpoint_);
-          ref.air.v_W = V3(setpoint_.v_WB_W[0], setpoint_.v_WB_W[1], setpoint_.v_WB_W[2]);
-          ref.air.a_W = V3(accel_[0], accel_[1], accel_[2]);
-          ref.air.yaw_rad = setpoint_.yaw_rad;
-          const control::Vec4<double> q(setpoint_.q_WB[0], setpoint_.q_WB[1], setpoint_.q_WB[2], setpoint_.q_WB[3]);
-          ref.air.attitude = control::AttitudeFeedForward{
-              q.normalized(), setpoint_.thrust_n, V3(setpoint_.w_WB_B[0], setpoint_.w_WB_B[1], setpoint_.w_WB_B[2])};
-        } else {
-          ref.air.p_W = sim_.airborne() ? hold_ : V3(hold_[0], hold_[1], hold_[2] + kClimbM);
-        }
-        break;
-      case fb::VehicleMode::kHold:
-        ref.locomotion = sim_.airborne() ? control::Locomotion::kAir : control::Locomotion::kWheel;
-        ref.air.p_W = hold_;
-        break;
-      case fb::VehicleMode::kLand:
-        ref.locomotion = control::Locomotion::kWheel;
-        break;
-    }
-    return ref;
-  }
-
-  robot::Robot robot_;
-  control::Simulator sim_;
-  fb::VehicleMode mode_ = fb::VehicleMode::kWheel;
-  fb::Setpoint setpoint_;
-  bool have_setpoint_ = false;
-  fb::Vec3 accel_{};
-  double velocity_time_s_ = 0;
-  V3 hold_;
-  double pending_s_ = 0;
-};
-#endif
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void OnSignal(int) { g_interrupted = true; }
@@ -433,7 +275,7 @@ void RunVehicle(const VehicleCli& cli) {
       map_terrain.emplace(*ground);
       terrain = &*map_terrain;
     }
-    owned = std::make_unique<SimulatorBackend>(r, *terrain, p0, cli.yaw_rad);
+    owned = std::make_unique<mission::SimulatedVehicle>(r, *terrain, p0, cli.yaw_rad);
 #else
     throw CommandError(kExitBadInput, "--backend simulator: this build has no capsule::control simulator");
 #endif
@@ -451,7 +293,8 @@ void RunVehicle(const VehicleCli& cli) {
     PrintJson({{"backend", backend.Name()}, {"mode", fb::ToString(s.mode)},
                {"x_m", s.p_WB[0]}, {"y_m", s.p_WB[1]}, {"z_m", s.p_WB[2]},
                {"setpoints", st.setpoints}, {"commands", st.commands},
-               {"missions_received", st.missions_received}, {"mission_items", endpoint.mission().size()},
+               {"missions_received", st.missions_received}, {"missions_flown", st.missions_flown},
+               {"mission_items", endpoint.mission().size()},
                {"failsafes", st.failsafes}, {"frames_received", st.link.frames},
                {"unsigned_rejected", st.link.unsigned_rejected},
                {"bad_signatures", st.link.bad_signatures}, {"replays", st.link.replays},

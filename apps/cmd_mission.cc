@@ -1,5 +1,6 @@
 // capsule mission: map to flown mission in one command (wiring of capsule::mission,
-// docs/mission.md); optionally streams the trajectory to a vehicle (firmware_bridge).
+// docs/mission.md); optionally uploads the trajectory to a vehicle and watches it fly
+// (firmware_bridge).
 #include <unistd.h>
 
 #include <atomic>
@@ -9,6 +10,8 @@
 #include <memory>
 
 #include "capsule/firmware_bridge/link.h"
+#include "capsule/firmware_bridge/mission_client.h"
+#include "capsule/firmware_bridge/setpoint_messages.h"
 #include "capsule/firmware_bridge/setpoints.h"
 #include "capsule/firmware_bridge/streamer.h"
 #include "capsule/firmware_bridge/transport.h"
@@ -139,7 +142,8 @@ ExitCode CodeOf(mission::MissionStatus s) {
   }
 }
 
-// --upload udp:HOST:PORT: streams trajectory.json's setpoints as `capsule stream` does.
+// --upload udp:HOST:PORT: uploads trajectory.json's setpoints as a mission (as
+// `capsule upload` does), verifies it, starts it and watches the vehicle fly it.
 nlohmann::json Upload(const robot::Robot& robot, const std::string& target, const std::string& trajectory,
                       std::ostream& human) {
   const std::string prefix = "udp:";
@@ -169,17 +173,55 @@ nlohmann::json Upload(const robot::Robot& robot, const std::string& target, cons
     throw CommandError(kExitBadInput, std::string("--upload: ") + e.what());
   }
   fb::Link link(*transport, 255, 190);
-  human << "upload: streaming " << seq.items.size() << " setpoints at " << seq.rate_hz << " Hz to " << target << "\n";
+  // The whole sequence as a mission, then started: the vehicle then knows the setpoints
+  // to come, which its wheel balance loop needs (a stream gives it none; docs/mission.md).
+  fb::MissionOptions mission_options = fb::MissionOptionsFrom(robot);
+  std::vector<fb::MissionItemInt> items;
+  try {
+    items = fb::MissionItemsFor(seq, mission_options.target_system, mission_options.target_component);
+  } catch (const std::length_error& e) {
+    throw CommandError(kExitFailed, "upload: " + trajectory + ": " + e.what());
+  }
+  human << "upload: " << seq.items.size() << " setpoints as " << items.size() << " mission items to " << target << "\n";
+  nlohmann::json j;
+  const fb::MissionResult up = fb::UploadAndVerify(link, items, mission_options);
+  human << "upload: " << up.Summary() << "\n";
+  j["items"] = up.items;
+  j["retransmissions"] = up.retransmissions;
+  j["mismatches"] = up.mismatches;
+  if (up.status != fb::MissionStatus::kVerified) {
+    j["status"] = std::string("upload ") + fb::ToString(up.status);
+    j["message"] = up.Summary();
+    return j;
+  }
+  const fb::MissionResult start = fb::StartMission(link, mission_options);
+  if (start.status != fb::MissionStatus::kStarted) {
+    j["status"] = std::string("mission start ") + fb::ToString(start.status);
+    j["message"] = start.Summary();
+    return j;
+  }
+  human << "upload: verified and started; the vehicle flies it (" << seq.items.back().t_s << " s of setpoints)\n";
   g_mission_interrupted = false;
   std::signal(SIGINT, OnMissionSignal);
   std::signal(SIGTERM, OnMissionSignal);
-  const fb::StreamResult res = fb::StreamSetpoints(link, seq, limits, options, g_mission_interrupted,
-                                                   [&human](const std::string& line) { human << "upload: " << line << "\n"; });
-  human << "upload: " << res.Summary() << "\n";
-  nlohmann::json j = {{"status", fb::ToString(res.status)},      {"message", res.message},
-                      {"sent", res.sent},                        {"acknowledged", res.acknowledged},
-                      {"tracking_rms_m", res.tracking_rms_m},    {"tracking_air_rms_m", res.tracking_air_rms_m},
-                      {"tracking_wheel_rms_m", res.tracking_wheel_rms_m}, {"duration_s", res.duration_s}};
+  const fb::WatchResult w = fb::WatchMission(link, seq, options, g_mission_interrupted,
+                                             [&human](const std::string& line) { human << "upload: " << line << "\n"; });
+  human << "upload: " << w.Summary() << "\n";
+  j["status"] = fb::ToString(w.status);
+  j["message"] = w.message;
+  j["duration_s"] = w.duration_s;
+  j["mode_wait_s"] = w.mode_wait_s;
+  j["telemetry_samples"] = w.telemetry.size();
+  j["tracking_rms_m"] = w.tracking.rms_m;
+  j["tracking_max_m"] = w.tracking.max_m;
+  j["tracking_air_rms_m"] = w.tracking.air_rms_m;
+  j["tracking_air_samples"] = w.tracking.air_samples;
+  j["tracking_wheel_rms_m"] = w.tracking.wheel_rms_m;
+  j["tracking_wheel_samples"] = w.tracking.wheel_samples;
+  if (!w.telemetry.empty()) {
+    const fb::Vec3& p = w.telemetry.back().p_WB;
+    j["end_m"] = {p[0], p[1], p[2]};
+  }
   return j;
 }
 
@@ -214,7 +256,7 @@ void Run(const MissionCli& cli) {
   }
   if (cli.json) PrintJson(j);
   if (o.status != mission::MissionStatus::kCompleted) throw CommandError(CodeOf(o.status), o.message);
-  if (j.contains("upload") && j["upload"]["status"] != "completed") {
+  if (j.contains("upload") && j["upload"]["status"] != fb::ToString(fb::WatchStatus::kFlown)) {
     throw CommandError(kExitFailed, "upload: " + j["upload"]["status"].get<std::string>());
   }
 }
@@ -234,7 +276,7 @@ void AddMissionCommand(CLI::App& app) {
   cmd->add_option("--rate", cli->rate_hz, "Setpoint rate of trajectory.json, Hz")->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   cmd->add_option("--seed", cli->seed, "Seed of the simulated sensor noise");
-  cmd->add_option("--upload", cli->upload, "udp:HOST:PORT: then stream the trajectory to a vehicle (capsule vehicle)");
+  cmd->add_option("--upload", cli->upload, "udp:HOST:PORT: then upload the trajectory to a vehicle (capsule vehicle), start it and watch it fly");
   cmd->add_flag("--json", cli->json, "Print the summary as one JSON object (progress and summary text to stderr)");
   cli->robot.AddTo(cmd);
   cmd->callback([cli] { Run(*cli); });

@@ -88,6 +88,8 @@ class Session {
       }
     } else if (auto a = Decode<Attitude>(f)) {
       attitude_ = {a->roll, a->pitch, a->yaw};
+    } else if (auto st = Decode<StatusText>(f)) {
+      status_texts_.emplace_back(st->severity, st->Text());
     }
   }
 
@@ -147,9 +149,38 @@ class Session {
   size_t in_force_ = 0;  // index of the setpoint last sent
   double t0_ = 0;
   Vec3 attitude_{};
+  std::vector<std::pair<uint8_t, std::string>> status_texts_;  // severity, text
 };
 
 }  // namespace
+
+Tracking TrackingOf(const SetpointSequence& seq, const std::vector<TelemetrySample>& telemetry) {
+  Tracking tr;
+  double sum2 = 0, wheel2 = 0, air2 = 0;
+  for (const TelemetrySample& t : telemetry) {
+    if (t.setpoint_index + 1 >= seq.items.size()) break;  // after the last setpoint's time
+    const Setpoint& sp = seq.items[t.setpoint_index];
+    const Vec3& p = sp.p_WB;
+    const double e2_xy = (t.p_WB[0] - p[0]) * (t.p_WB[0] - p[0]) + (t.p_WB[1] - p[1]) * (t.p_WB[1] - p[1]);
+    const double e2 = e2_xy + (t.p_WB[2] - p[2]) * (t.p_WB[2] - p[2]);
+    sum2 += e2;
+    tr.max_m = std::max(tr.max_m, std::sqrt(e2));
+    ++tr.samples;
+    if (sp.mode == SetpointMode::kWheel && t.mode == VehicleMode::kWheel) {
+      wheel2 += e2_xy;
+      ++tr.wheel_samples;
+    }
+    if ((sp.mode == SetpointMode::kTakeoff || sp.mode == SetpointMode::kAir) && t.mode == VehicleMode::kAir) {
+      air2 += e2;
+      ++tr.air_samples;
+    }
+  }
+  auto rms = [](double s2, size_t count) { return count ? std::sqrt(s2 / static_cast<double>(count)) : 0.0; };
+  tr.rms_m = rms(sum2, tr.samples);
+  tr.wheel_rms_m = rms(wheel2, tr.wheel_samples);
+  tr.air_rms_m = rms(air2, tr.air_samples);
+  return tr;
+}
 
 StreamOptions StreamOptionsFrom(const robot::Robot& robot) {
   StreamOptions o;
@@ -421,32 +452,132 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     r.jitter_p99_s = Percentile(abs_late, 0.99);
     r.jitter_max_s = *std::max_element(abs_late.begin(), abs_late.end());
   }
-  // Tracking: telemetry against the setpoint in force when it arrived.
-  double sum2 = 0, wheel2 = 0, air2 = 0;
-  size_t n = 0;
-  for (const TelemetrySample& t : r.telemetry) {
-    if (t.setpoint_index + 1 >= seq.items.size()) break;  // after the last setpoint's time
-    const Setpoint& sp = seq.items[t.setpoint_index];
-    const Vec3& p = sp.p_WB;
-    const double e2_xy = (t.p_WB[0] - p[0]) * (t.p_WB[0] - p[0]) + (t.p_WB[1] - p[1]) * (t.p_WB[1] - p[1]);
-    const double e2 = e2_xy + (t.p_WB[2] - p[2]) * (t.p_WB[2] - p[2]);
-    sum2 += e2;
-    r.tracking_max_m = std::max(r.tracking_max_m, std::sqrt(e2));
-    ++n;
-    if (sp.mode == SetpointMode::kWheel && t.mode == VehicleMode::kWheel) {
-      wheel2 += e2_xy;
-      ++r.tracking_wheel_samples;
+  const Tracking tr = TrackingOf(seq, r.telemetry);
+  r.tracking_rms_m = tr.rms_m;
+  r.tracking_max_m = tr.max_m;
+  r.tracking_wheel_rms_m = tr.wheel_rms_m;
+  r.tracking_air_rms_m = tr.air_rms_m;
+  r.tracking_wheel_samples = tr.wheel_samples;
+  r.tracking_air_samples = tr.air_samples;
+  return finish(status, message);
+}
+
+const char* ToString(WatchStatus status) {
+  switch (status) {
+    case WatchStatus::kFlown: return "flown";
+    case WatchStatus::kFailed: return "failed";
+    case WatchStatus::kLinkLost: return "link lost";
+    case WatchStatus::kTimedOut: return "timed out";
+    case WatchStatus::kInterrupted: return "interrupted (hold requested)";
+  }
+  return "unknown";
+}
+
+std::string WatchResult::Summary() const {
+  std::ostringstream s;
+  s << ToString(status);
+  if (!message.empty()) s << " (" << message << ")";
+  s << ": " << duration_s << " s, waited " << mode_wait_s << " s for lift-off/touch-down, "
+    << telemetry.size() << " telemetry samples, tracking rms " << tracking.rms_m << " m max " << tracking.max_m
+    << " m (wheel " << tracking.wheel_rms_m << " m over " << tracking.wheel_samples << " samples, air "
+    << tracking.air_rms_m << " m over " << tracking.air_samples << ")";
+  return s.str();
+}
+
+WatchResult WatchMission(Link& link, const SetpointSequence& seq, const StreamOptions& o,
+                         const std::atomic<bool>& interrupt, const ProgressFn& progress) {
+  WatchResult w;
+  StreamResult scratch;
+  Session s(link, o, &scratch);
+  const double start = s.now();
+  s.last_heartbeat_ = start;
+  s.have_heartbeat_ = true;  // the mission start was just acknowledged
+  s.recording_ = true;
+  s.t0_ = start;
+  if (seq.items.empty()) {
+    w.status = WatchStatus::kFlown;
+    return w;
+  }
+  const double t_first = seq.items.front().t_s;
+  const double span = seq.items.back().t_s - t_first;
+  double next_progress = start + o.progress_period_s;
+  double last = start;
+  size_t index = 0;
+  bool holding = false;
+  while (true) {
+    s.Receive(0.005);
+    s.SendHeartbeatIfDue();
+    const double now = s.now();
+    const double dt = now - last;
+    last = now;
+    // The mission's clock, held where the vehicle times a mode switch itself.
+    if (holding) {
+      const bool lift_off = seq.items[index].mode == SetpointMode::kTakeoff;
+      if ((lift_off && s.mode_ == VehicleMode::kAir) || (!lift_off && s.mode_ == VehicleMode::kWheel)) {
+        holding = false;
+      } else {
+        s.t0_ += dt;
+        w.mode_wait_s += dt;
+      }
     }
-    if ((sp.mode == SetpointMode::kTakeoff || sp.mode == SetpointMode::kAir) && t.mode == VehicleMode::kAir) {
-      air2 += e2;
-      ++r.tracking_air_samples;
+    while (!holding && index + 1 < seq.items.size() && seq.items[index + 1].t_s - t_first <= now - s.t0_) {
+      const SetpointMode here = seq.items[index].mode, next = seq.items[index + 1].mode;
+      ++index;
+      if (here == SetpointMode::kTransition && next == SetpointMode::kTakeoff && s.mode_ != VehicleMode::kAir) {
+        holding = true;  // at the take-off's first setpoint
+      } else if (here == SetpointMode::kLanding && next == SetpointMode::kWheel && s.mode_ != VehicleMode::kWheel) {
+        --index;  // at the landing's last setpoint
+        holding = true;
+      }
+    }
+    s.in_force_ = index;
+    for (const auto& [severity, text] : s.status_texts_) {
+      if (text.rfind("mission flown", 0) == 0) {
+        w.status = WatchStatus::kFlown;
+        w.message = text;
+      } else if (severity <= mav::kSeverityError && text.rfind("mission", 0) == 0) {
+        w.status = WatchStatus::kFailed;
+        w.message = text;
+      }
+    }
+    s.status_texts_.clear();
+    if (!w.message.empty()) break;
+    if (interrupt.load()) {
+      w.status = WatchStatus::kInterrupted;
+      s.command_attempts_ = 0;
+      s.SendMode(VehicleMode::kHold);
+      const double end = s.now() + o.command_timeout_s * (o.command_retries + 1);
+      while (!s.command_answered_ && s.now() < end) {
+        s.RetryModeIfDue(VehicleMode::kHold);
+        s.Receive(0.01);
+      }
+      w.message = s.command_answered_ ? "hold acknowledged" : "hold not acknowledged";
+      break;
+    }
+    if (s.link_lost()) {
+      w.status = WatchStatus::kLinkLost;
+      std::ostringstream m;
+      m << "no heartbeat for " << o.config.link_timeout_s << " s at setpoint " << index;
+      w.message = m.str();
+      break;
+    }
+    if (now - start > span + o.mode_switch_timeout_s) {
+      w.status = WatchStatus::kTimedOut;
+      w.message = "the vehicle did not finish the mission";
+      break;
+    }
+    if (progress && now >= next_progress) {
+      next_progress += o.progress_period_s;
+      std::ostringstream line;
+      line << "t " << seq.items[index].t_s << " / " << seq.items.back().t_s << " s, mode " << ToString(s.mode_)
+           << ", telemetry " << scratch.telemetry.size();
+      progress(line.str());
     }
   }
-  auto rms = [](double s2, size_t count) { return count ? std::sqrt(s2 / static_cast<double>(count)) : 0.0; };
-  r.tracking_rms_m = rms(sum2, n);
-  r.tracking_wheel_rms_m = rms(wheel2, r.tracking_wheel_samples);
-  r.tracking_air_rms_m = rms(air2, r.tracking_air_samples);
-  return finish(status, message);
+  w.duration_s = s.now() - start;
+  w.telemetry = std::move(scratch.telemetry);
+  w.tracking = TrackingOf(seq, w.telemetry);
+  return w;
 }
 
 }  // namespace capsule::firmware_bridge

@@ -11,6 +11,7 @@ namespace capsule::firmware_bridge {
 namespace {
 
 constexpr double kPlayModeWaitS = 30;  // longest wait for lift-offs and touch-downs, in all, in a mission
+constexpr double kMaxCatchUpS = 0.5;   // backend time made up after a stall (the simulator: ~1 ms of CPU)
 
 Quat YawQuat(double yaw) { return {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)}; }
 
@@ -161,9 +162,10 @@ void VehicleEndpoint::Run(const std::atomic<bool>& stop, double duration_s) {
 }
 
 void VehicleEndpoint::Periodic(double now) {
-  // Backend steps at a fixed rate, catching up at most 0.1 s.
+  // Backend steps at a fixed rate, catching up at most kMaxCatchUpS after a stall (a
+  // busy machine), so that the vehicle keeps pace with the ground's clock.
   const double step = 1.0 / options_.step_rate_hz;
-  if (now - last_step_s_ > 0.1) last_step_s_ = now - 0.1;
+  if (now - last_step_s_ > kMaxCatchUpS) last_step_s_ = now - kMaxCatchUpS;
   while (last_step_s_ + step <= now) {
     backend_.Step(step);
     last_step_s_ += step;
@@ -242,33 +244,59 @@ void VehicleEndpoint::Periodic(double now) {
 }
 
 void VehicleEndpoint::Play(double now) {
+  if (backend_flies_) {
+    const SequenceFlight f = backend_.SequenceProgress();
+    if (f.status == SequenceStatus::kFlying) return;
+    playing_ = false;
+    commanded_ = backend_.State().mode;
+    if (f.status == SequenceStatus::kFlown) {
+      ++stats_.missions_flown;
+      Status(mav::kSeverityInfo, "mission flown: holding");
+    } else {
+      Status(mav::kSeverityError, "mission: " + (f.message.empty() ? std::string("ended") : f.message));
+    }
+    return;
+  }
   const std::vector<Setpoint>& sp = play_.items;
+  const size_t n = sp.size();
   const double t0 = sp.front().t_s;
   const double since_last = now - last_play_s_;
   last_play_s_ = now;
-  // The mission's clock holds where the onboard times itself, as the stream's does: after
-  // the take-off's first setpoint until airborne, before the first wheel setpoint after
-  // a landing until on the wheels.
-  if (play_index_ >= 2 && play_index_ < sp.size()) {
-    const size_t i = play_index_;
+  // The mission's clock holds where the onboard times itself, as the stream's does:
+  // after the take-off's first setpoint until airborne, before the first wheel setpoint
+  // after a landing until on the wheels. Checked before every setpoint, so that a late
+  // call (a busy machine) that finds several setpoints due cannot run past a switch.
+  auto must_wait = [&](size_t i) {
     const VehicleMode reported = backend_.State().mode;
-    const bool lift_off = sp[i - 2].mode == SetpointMode::kTransition && sp[i - 1].mode == SetpointMode::kTakeoff &&
-                          reported != VehicleMode::kAir;
-    const bool touch_down = sp[i - 1].mode == SetpointMode::kLanding && sp[i].mode == SetpointMode::kWheel &&
-                            reported != VehicleMode::kWheel;
-    if (lift_off || touch_down) {
-      play_start_s_ += since_last;
+    const bool lift_off = i >= 2 && sp[i - 2].mode == SetpointMode::kTransition &&
+                          sp[i - 1].mode == SetpointMode::kTakeoff && reported != VehicleMode::kAir;
+    const bool touch_down = i >= 1 && sp[i - 1].mode == SetpointMode::kLanding &&
+                            sp[i].mode == SetpointMode::kWheel && reported != VehicleMode::kWheel;
+    return lift_off || touch_down;
+  };
+  if (play_waiting_) {
+    if (must_wait(play_index_)) {
       play_wait_s_ += since_last;
       if (play_wait_s_ > kPlayModeWaitS) {
         playing_ = false;
         commanded_ = VehicleMode::kHold;
         backend_.SetMode(commanded_);
-        Status(mav::kSeverityError, lift_off ? "mission: no lift-off, holding" : "mission: no touch-down, holding");
+        Status(mav::kSeverityError, sp[play_index_].mode == SetpointMode::kWheel
+                                        ? "mission: no touch-down, holding"
+                                        : "mission: no lift-off, holding");
       }
       return;
     }
+    play_waiting_ = false;  // the clock runs on from the setpoint it held before
+  } else {
+    play_clock_s_ += since_last;
   }
-  while (play_index_ < sp.size() && sp[play_index_].t_s - t0 <= now - play_start_s_) {
+  while (play_index_ < n && sp[play_index_].t_s - t0 <= play_clock_s_) {
+    if (must_wait(play_index_)) {
+      play_waiting_ = true;
+      play_clock_s_ = sp[play_index_].t_s - t0;  // due as soon as the wait ends
+      return;
+    }
     const size_t i = play_index_++;
     const VehicleMode mode = ModeFor(sp[i].mode);
     if (commanded_ != mode) {
@@ -285,9 +313,8 @@ void VehicleEndpoint::Play(double now) {
     backend_.Track(sp[i]);
   }
   // The last setpoint holds for one interval, like every other, before the hold.
-  const size_t n = sp.size();
   const double last_interval = n > 1 ? sp[n - 1].t_s - sp[n - 2].t_s : 0.0;
-  if (play_index_ >= n && now - play_start_s_ >= sp[n - 1].t_s - t0 + last_interval) {
+  if (play_index_ >= n && play_clock_s_ >= sp[n - 1].t_s - t0 + last_interval) {
     playing_ = false;
     ++stats_.missions_flown;
     commanded_ = VehicleMode::kHold;
@@ -306,6 +333,7 @@ void VehicleEndpoint::Handle(const Frame& frame, double now) {
     if (m->target_system != options_.system_id || !accepts_setpoints) return;
     if (follow) playing_ = false;
     ApplyPositionTarget(*m, &setpoint_);
+    setpoint_.t_s = 1e-3 * m->time_boot_ms;
     setpoint_.mode = mode == VehicleMode::kAir           ? SetpointMode::kAir
                      : mode == VehicleMode::kLand       ? SetpointMode::kLanding
                      : mode == VehicleMode::kTransition ? SetpointMode::kTransition
@@ -328,6 +356,7 @@ void VehicleEndpoint::Handle(const Frame& frame, double now) {
   } else if (auto a = Decode<SetAttitudeTarget>(frame)) {
     if (a->target_system != options_.system_id || !accepts_setpoints) return;
     ApplyAttitudeTarget(*a, options_.max_total_thrust_n, &setpoint_);
+    setpoint_.t_s = 1e-3 * a->time_boot_ms;
     if (follow) {
       backend_.Track(setpoint_);
       last_setpoint_s_ = now;
@@ -378,9 +407,11 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
       if (!playing_) {  // a retransmitted start does not restart it
         play_ = std::move(decoded.sequence);
         playing_ = true;
-        play_start_s_ = MonotonicSeconds();
-        last_play_s_ = play_start_s_;
+        backend_flies_ = backend_.FlySequence(play_);
+        last_play_s_ = MonotonicSeconds();
+        play_clock_s_ = 0;
         play_wait_s_ = 0;
+        play_waiting_ = false;
         play_index_ = 0;
         streaming_ = false;
         engaged_ = false;

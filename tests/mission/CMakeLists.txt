@@ -9,3 +9,11 @@ capsule_add_gtest(mission_cli_test SOURCES mission_cli_test.cc DEPS nlohmann_jso
 if(TARGET mission_cli_test)
   add_dependencies(mission_cli_test capsule)
 endif()
+capsule_add_gtest(mission_simulated_vehicle_test SOURCES simulated_vehicle_test.cc DEPS capsule::mission LABELS mission)
+# capsule vehicle --map + capsule mission --upload on loopback (the default mission, ~45 s).
+if(CAPSULE_BUILD_TESTS)
+  add_test(NAME mission_vehicle_upload
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vehicle_mission.sh $<TARGET_FILE:capsule>
+      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/vehicle_upload)
+  set_tests_properties(mission_vehicle_upload PROPERTIES TIMEOUT 300 LABELS mission)
+endif()

@@ -91,6 +91,39 @@ struct StreamResult {
 
 using ProgressFn = std::function<void(const std::string& line)>;
 
+// Tracking of telemetry against the setpoint in force when it arrived (samples after
+// the last setpoint's time left out): rms and max distance over everything; on the
+// wheels in the plane over wheel setpoints while the vehicle reports wheel; in the air
+// over take-off and air setpoints while it reports air (as capsule simulate counts).
+struct Tracking {
+  double rms_m = 0, max_m = 0;
+  double wheel_rms_m = 0, air_rms_m = 0;
+  size_t samples = 0, wheel_samples = 0, air_samples = 0;
+};
+Tracking TrackingOf(const SetpointSequence& sequence, const std::vector<TelemetrySample>& telemetry);
+
+// Watching a vehicle fly its uploaded sequence after MAV_CMD_MISSION_START was
+// acknowledged: records LOCAL_POSITION_NED against the setpoint in force on the
+// mission's clock, which the vehicle holds for lift-off (at the take-off's first
+// setpoint, until HEARTBEAT says air) and touch-down (at the landing's last, until it
+// says wheel) as the stream's clock holds; ends when the vehicle says "mission flown"
+// (STATUSTEXT), says the mission failed (a STATUSTEXT of severity error), the link is
+// lost, `interrupt` is set (a hold is requested first) or the sequence's duration plus
+// mode_switch_timeout_s has passed.
+enum class WatchStatus { kFlown, kFailed, kLinkLost, kTimedOut, kInterrupted };
+const char* ToString(WatchStatus status);
+struct WatchResult {
+  WatchStatus status = WatchStatus::kTimedOut;
+  std::string message;          // the vehicle's STATUSTEXT, or what stopped the watch
+  double duration_s = 0;
+  double mode_wait_s = 0;       // the mission's clock held for lift-off and touch-down
+  Tracking tracking;
+  std::vector<TelemetrySample> telemetry;
+  std::string Summary() const;
+};
+WatchResult WatchMission(Link& link, const SetpointSequence& sequence, const StreamOptions& options,
+                         const std::atomic<bool>& interrupt, const ProgressFn& progress);
+
 StreamResult StreamSetpoints(Link& link, const SetpointSequence& sequence,
                              const SetpointLimits& limits, const StreamOptions& options,
                              const std::atomic<bool>& interrupt, const ProgressFn& progress);

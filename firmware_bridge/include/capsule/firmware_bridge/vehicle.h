@@ -21,7 +21,8 @@
 //
 // The backend is an interface so that the endpoint does not depend on the simulator:
 // KinematicBackend (below) follows setpoints exactly; the closed-loop simulator of
-// capsule::control is wired in by apps/.
+// capsule::control is mission::SimulatedVehicle (mission/simulated_vehicle.h), which
+// flies an uploaded sequence by itself on the simulator's clock (FlySequence).
 #pragma once
 
 #include <atomic>
@@ -52,16 +53,33 @@ struct VehicleState {
   bool airborne = false;
 };
 
+// A backend's own flight of a whole sequence (VehicleBackend::FlySequence).
+enum class SequenceStatus { kIdle, kFlying, kFlown, kFailed };
+struct SequenceFlight {
+  SequenceStatus status = SequenceStatus::kIdle;
+  std::string message;  // why it failed
+};
+
 class VehicleBackend {
  public:
   virtual ~VehicleBackend() = default;
   virtual void Step(double dt_s) = 0;
-  // The latest setpoint (map frame W, body frame B) for the current mode.
+  // The latest setpoint (map frame W, body frame B) for the current mode. t_s is the
+  // sender's time of the setpoint (SET_POSITION_TARGET_LOCAL_NED.time_boot_ms), s.
   virtual void Track(const Setpoint& setpoint) = 0;
   // Switches mode; false when the backend refuses (the command is then denied).
   virtual bool SetMode(VehicleMode mode) = 0;
   virtual VehicleState State() const = 0;
   virtual std::string Name() const = 0;
+  // MAV_CMD_MISSION_START: a backend that flies a sequence by itself (on its own clock,
+  // holding it for lift-off and touch-down, holding at the end) takes it and returns
+  // true, then reports through SequenceProgress(); Track and SetMode end that flight.
+  // false: the endpoint plays the sequence setpoint by setpoint on its clock.
+  virtual bool FlySequence(const SetpointSequence& sequence) {
+    (void)sequence;
+    return false;
+  }
+  virtual SequenceFlight SequenceProgress() const { return {}; }
 };
 
 // Not a simulator: a vehicle that is exactly where its setpoints say. In the air it
@@ -151,10 +169,12 @@ class VehicleEndpoint {
   uint8_t peer_system_ = 0, peer_component_ = 0;
   // Flying the uploaded sequence.
   bool playing_ = false;
+  bool backend_flies_ = false;   // the backend's FlySequence took it
   SetpointSequence play_;        // the mission decoded at MISSION_START
-  double play_start_s_ = 0;
+  double play_clock_s_ = 0;      // mission time since the first setpoint, held for mode switches
   double last_play_s_ = 0;
   double play_wait_s_ = 0;       // held so far for lift-offs and touch-downs
+  bool play_waiting_ = false;    // holding the clock before play_index_
   size_t play_index_ = 0;
 };
 

@@ -1,0 +1,228 @@
+#include "capsule/mission/simulated_vehicle.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace capsule::mission {
+namespace {
+
+namespace fb = capsule::firmware_bridge;
+using V3 = control::Vec3<double>;
+
+constexpr double kMinPeriodS = 0.005, kMaxPeriodS = 0.1, kDefaultPeriodS = 0.02;
+
+V3 ToV3(const fb::Vec3& v) { return V3(v[0], v[1], v[2]); }
+
+control::TrajectoryMode ModeOf(fb::SetpointMode m) {
+  switch (m) {
+    case fb::SetpointMode::kWheel: return control::TrajectoryMode::kWheel;
+    case fb::SetpointMode::kTransition: return control::TrajectoryMode::kTransition;
+    case fb::SetpointMode::kTakeoff: return control::TrajectoryMode::kTakeoff;
+    case fb::SetpointMode::kAir: return control::TrajectoryMode::kAir;
+    case fb::SetpointMode::kLanding: return control::TrajectoryMode::kLanding;
+  }
+  return control::TrajectoryMode::kWheel;
+}
+
+bool IsWheelItem(fb::SetpointMode m) { return m == fb::SetpointMode::kWheel || m == fb::SetpointMode::kTransition; }
+
+}  // namespace
+
+control::TrajectorySetpoint FollowerSetpointOf(const fb::Setpoint& s) {
+  control::TrajectorySetpoint c;
+  c.t_s = s.t_s;
+  c.mode = ModeOf(s.mode);
+  c.position_m = ToV3(s.p_WB);
+  // Wheel messages carry no velocity: the forward speed along the heading.
+  c.velocity_mps = IsWheelItem(s.mode) ? V3(s.forward_speed_mps * V3(std::cos(s.yaw_rad), std::sin(s.yaw_rad), 0))
+                                       : ToV3(s.v_WB_W);
+  c.yaw_rad = s.yaw_rad;
+  c.forward_speed_mps = s.forward_speed_mps;
+  c.yaw_rate_rad_s = s.yaw_rate_rad_s;
+  c.attitude_wxyz = s.mode == fb::SetpointMode::kTransition
+                        ? control::Vec4<double>(std::cos(s.yaw_rad / 2), 0, 0, std::sin(s.yaw_rad / 2))
+                        : control::Vec4<double>(s.q_WB[0], s.q_WB[1], s.q_WB[2], s.q_WB[3]);
+  c.thrust_n = s.thrust_n;
+  c.body_rates_rad_s = ToV3(s.w_WB_B);
+  return c;
+}
+
+std::vector<control::TrajectorySetpoint> StreamPrediction(const fb::Setpoint& now,
+                                                          const std::optional<fb::Setpoint>& before,
+                                                          double horizon_s) {
+  double h = kDefaultPeriodS;
+  bool rates = false;
+  if (before && before->mode == now.mode && now.t_s > before->t_s) {
+    h = std::clamp(now.t_s - before->t_s, kMinPeriodS, kMaxPeriodS);
+    rates = true;
+  }
+  control::TrajectorySetpoint item = FollowerSetpointOf(now);
+  item.t_s = 0;
+  std::vector<control::TrajectorySetpoint> out{item};
+  const V3 accel = rates ? V3((ToV3(now.v_WB_W) - ToV3(before->v_WB_W)) / h) : V3::Zero();
+  const V3 p0 = item.position_m, v0 = item.velocity_mps;
+  const int steps = static_cast<int>(std::ceil(horizon_s / h - 1e-9));
+  for (int k = 1; k <= steps; ++k) {
+    const control::TrajectorySetpoint last = out.back();
+    const double t = k * h;
+    item.t_s = t;
+    if (IsWheelItem(now.mode)) {
+      item.position_m = last.position_m + last.forward_speed_mps * h *
+                                              V3(std::cos(last.yaw_rad), std::sin(last.yaw_rad), 0);
+      item.yaw_rad = now.yaw_rad + now.yaw_rate_rad_s * t;
+      item.velocity_mps = item.forward_speed_mps * V3(std::cos(item.yaw_rad), std::sin(item.yaw_rad), 0);
+    } else {
+      item.velocity_mps = v0 + accel * t;
+      item.position_m = p0 + v0 * t + 0.5 * accel * t * t;
+    }
+    out.push_back(item);
+  }
+  return out;
+}
+
+SimulatedVehicle::SimulatedVehicle(const robot::Robot& robot, const control::Terrain& terrain,
+                                   const fb::Vec3& p0_WB, double yaw0_rad, unsigned seed)
+    : robot_(robot),
+      sim_(robot, terrain,
+           [&] {
+             control::InitialState init;
+             init.mode = control::Mode::kWheel;
+             init.p_W = ToV3(p0_WB);
+             init.yaw_rad = yaw0_rad;
+             return init;
+           }(),
+           seed) {
+  hold_ = sim_.ComPosition_W();
+}
+
+control::FollowerState SimulatedVehicle::FollowerStateNow() const {
+  control::FollowerState st;
+  st.onboard_mode = sim_.mode();
+  st.centre_W = sim_.CentrePosition_W();
+  st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim_.Attitude_WB())[0];
+  return st;
+}
+
+void SimulatedVehicle::EndSequence(fb::SequenceStatus status, const std::string& message) {
+  sequence_.reset();
+  flight_ = {status, message};
+  mode_ = fb::VehicleMode::kHold;
+  hold_ = sim_.ComPosition_W();
+  current_.reset();
+  previous_.reset();
+  stream_.reset();
+}
+
+control::Reference SimulatedVehicle::Reference() {
+  const double dt = sim_.dt_s();
+  if (sequence_) {
+    const control::FollowerOutput out = sequence_->Update(dt, FollowerStateNow());
+    if (!out.clock_running) sequence_wait_s_ += dt;
+    if (out.finished) sequence_after_end_s_ += dt;
+    control::Reference ref = out.reference;
+    if (sequence_wait_s_ > kMaxModeWaitS) {
+      EndSequence(fb::SequenceStatus::kFailed, "the onboard did not lift off or touch down within 30 s, holding");
+    } else if (out.finished && sequence_after_end_s_ >= sequence_last_interval_s_) {
+      // The last setpoint held for one interval, like every other, then the hold.
+      EndSequence(fb::SequenceStatus::kFlown, "");
+    } else {
+      return ref;
+    }
+  }
+  if (stream_ && mode_ != fb::VehicleMode::kHold) return stream_->Update(dt, FollowerStateNow()).reference;
+  control::Reference ref;
+  switch (mode_) {
+    case fb::VehicleMode::kWheel:
+    case fb::VehicleMode::kLand:
+      ref.locomotion = control::Locomotion::kWheel;
+      break;
+    case fb::VehicleMode::kTransition:
+    case fb::VehicleMode::kAir:
+      ref.locomotion = control::Locomotion::kAir;
+      ref.air.p_W = sim_.airborne() ? hold_ : V3(hold_[0], hold_[1], hold_[2] + kClimbM);
+      break;
+    case fb::VehicleMode::kHold:
+      ref.locomotion = sim_.airborne() ? control::Locomotion::kAir : control::Locomotion::kWheel;
+      ref.air.p_W = hold_;
+      break;
+  }
+  return ref;
+}
+
+void SimulatedVehicle::Step(double dt_s) {
+  pending_s_ += dt_s;
+  // A little slack so that rounding in the sum does not put a step off.
+  while (pending_s_ >= sim_.dt_s() * (1 - 1e-6) && !sim_.crashed()) {
+    sim_.Step(Reference());
+    if (log_) log_(sim_.last_row());
+    pending_s_ -= sim_.dt_s();
+  }
+}
+
+void SimulatedVehicle::Track(const fb::Setpoint& s) {
+  if (sequence_) EndSequence(fb::SequenceStatus::kIdle, "");
+  if (mode_ == fb::VehicleMode::kHold) return;
+  // A setpoint comes as two or three messages with one time stamp: the one before is
+  // the last setpoint of an earlier time stamp.
+  if (current_ && s.t_s > current_->t_s) previous_ = current_;
+  current_ = s;
+  // The commanded mode says what the setpoint is for (the endpoint labels it with the
+  // onboard's mode, which follows the command only after braking or spinning up).
+  switch (mode_) {
+    case fb::VehicleMode::kWheel: current_->mode = fb::SetpointMode::kWheel; break;
+    case fb::VehicleMode::kTransition: current_->mode = fb::SetpointMode::kTransition; break;
+    case fb::VehicleMode::kAir: current_->mode = fb::SetpointMode::kAir; break;
+    case fb::VehicleMode::kLand: current_->mode = fb::SetpointMode::kLanding; break;
+    case fb::VehicleMode::kHold: break;
+  }
+  stream_.emplace(robot_, StreamPrediction(*current_, previous_, kPredictionS));
+}
+
+bool SimulatedVehicle::SetMode(fb::VehicleMode mode) {
+  if (sim_.crashed()) return false;
+  if (sequence_) EndSequence(fb::SequenceStatus::kIdle, "");
+  mode_ = mode;
+  hold_ = sim_.ComPosition_W();
+  current_.reset();
+  previous_.reset();
+  stream_.reset();
+  return true;
+}
+
+bool SimulatedVehicle::FlySequence(const fb::SetpointSequence& sequence) {
+  if (sim_.crashed() || sequence.items.empty()) return false;
+  std::vector<control::TrajectorySetpoint> items;
+  items.reserve(sequence.items.size());
+  for (const fb::Setpoint& s : sequence.items) items.push_back(FollowerSetpointOf(s));
+  const size_t n = items.size();
+  SetMode(fb::ModeFor(sequence.items.front().mode));
+  sequence_.emplace(robot_, std::move(items));
+  sequence_wait_s_ = 0;
+  sequence_after_end_s_ = 0;
+  sequence_last_interval_s_ = n > 1 ? sequence.items[n - 1].t_s - sequence.items[n - 2].t_s : 0.0;
+  flight_ = {fb::SequenceStatus::kFlying, ""};
+  return true;
+}
+
+fb::VehicleState SimulatedVehicle::State() const {
+  fb::VehicleState st;
+  switch (sim_.mode()) {
+    case control::Mode::kWheel: st.mode = fb::VehicleMode::kWheel; break;
+    case control::Mode::kTransition:
+    case control::Mode::kTakeoff: st.mode = fb::VehicleMode::kTransition; break;  // still on the wheels
+    case control::Mode::kAir: st.mode = fb::VehicleMode::kAir; break;
+    case control::Mode::kLanding: st.mode = fb::VehicleMode::kLand; break;
+  }
+  // Hold is a reference, not an onboard mode: report what was asked.
+  if (mode_ == fb::VehicleMode::kHold && !sequence_) st.mode = fb::VehicleMode::kHold;
+  const auto p = sim_.CentrePosition_W(), v = sim_.ComVelocity_W(), w = sim_.BodyRate_B();
+  const auto q = sim_.Attitude_WB();
+  st.p_WB = {p[0], p[1], p[2]};
+  st.v_WB_W = {v[0], v[1], v[2]};
+  st.q_WB = {q[0], q[1], q[2], q[3]};
+  st.w_WB_B = {w[0], w[1], w[2]};
+  st.airborne = sim_.airborne();
+  return st;
+}
+
+}  // namespace capsule::mission

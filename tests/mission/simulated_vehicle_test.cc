@@ -1,0 +1,232 @@
+// mission/simulated_vehicle.h: the bridge's simulated vehicle flies the refined default
+// mission (incline_cliff: the 10 degree climb, take-off, the flight over the cliff,
+// landing, rolling on) like `capsule simulate --trajectory` does, both when the
+// setpoints are streamed to it and when the sequence is uploaded and started. Runs on
+// the simulator's clock (no sockets, no wall clock): the stream below is the streamer's
+// protocol (firmware_bridge/streamer.h) replayed in simulated time, each setpoint as
+// the messages it travels in, applied the way the vehicle endpoint applies them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "capsule/firmware_bridge/setpoint_messages.h"
+#include "capsule/maps/map_file.h"
+#include "capsule/mission/mission.h"
+#include "capsule/mission/sim_adapters.h"
+#include "capsule/mission/simulated_vehicle.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::mission {
+namespace {
+
+namespace fb = capsule::firmware_bridge;
+namespace fs = std::filesystem;
+
+constexpr double kStepS = 0.0025;  // the vehicle endpoint's backend step (400 Hz)
+
+struct Flight {
+  double wheel_rms_m = 0, air_rms_m = 0, max_m = 0;
+  long wheel_samples = 0, air_samples = 0;
+  double max_speed_mps = 0;
+  fb::VehicleState end;
+  bool crashed = false, done = false;
+};
+
+// Tracking as the streamer counts it: against the setpoint in force, on wheels in the
+// plane over wheel setpoints in mode wheel, in the air over take-off and air setpoints in
+// mode air; max over the whole run.
+struct Tally {
+  double wheel2 = 0, air2 = 0;
+  Flight f;
+  void Add(const fb::Setpoint& sp, const fb::VehicleState& st) {
+    const double ex = st.p_WB[0] - sp.p_WB[0], ey = st.p_WB[1] - sp.p_WB[1], ez = st.p_WB[2] - sp.p_WB[2];
+    f.max_m = std::max(f.max_m, std::sqrt(ex * ex + ey * ey + ez * ez));
+    f.max_speed_mps = std::max(f.max_speed_mps, std::hypot(st.v_WB_W[0], st.v_WB_W[1]));
+    if (sp.mode == fb::SetpointMode::kWheel && st.mode == fb::VehicleMode::kWheel) {
+      wheel2 += ex * ex + ey * ey;
+      ++f.wheel_samples;
+    }
+    if ((sp.mode == fb::SetpointMode::kTakeoff || sp.mode == fb::SetpointMode::kAir) &&
+        st.mode == fb::VehicleMode::kAir) {
+      air2 += ex * ex + ey * ey + ez * ez;
+      ++f.air_samples;
+    }
+  }
+  Flight Done(const fb::VehicleState& end) {
+    f.wheel_rms_m = f.wheel_samples ? std::sqrt(wheel2 / f.wheel_samples) : 0;
+    f.air_rms_m = f.air_samples ? std::sqrt(air2 / f.air_samples) : 0;
+    f.end = end;
+    return f;
+  }
+};
+
+// The streamer's protocol on the simulator's clock: a mode command where the mode
+// changes, each setpoint at its time as the messages it travels in, the clock held at
+// the take-off's first setpoint until the vehicle reports air and at the landing's last
+// until it reports wheel (30 s at most).
+Flight Stream(SimulatedVehicle& v, const fb::SetpointSequence& seq, double max_thrust_n) {
+  Tally tally;
+  fb::Setpoint held;  // what the endpoint keeps between messages
+  double stream_t = 0;
+  fb::VehicleMode wanted = fb::ModeFor(seq.items.front().mode);
+  v.SetMode(wanted);
+  auto send = [&](const fb::Setpoint& sp) {
+    const uint32_t ms = static_cast<uint32_t>(std::lround(stream_t * 1000)) + 1;
+    const fb::VehicleMode mode = v.State().mode;
+    const fb::SetpointMode as = mode == fb::VehicleMode::kAir          ? fb::SetpointMode::kAir
+                                : mode == fb::VehicleMode::kLand       ? fb::SetpointMode::kLanding
+                                : mode == fb::VehicleMode::kTransition ? fb::SetpointMode::kTransition
+                                                                       : fb::SetpointMode::kWheel;
+    auto apply_position = [&](const fb::SetPositionTargetLocalNed& m) {
+      fb::ApplyPositionTarget(m, &held);
+      held.t_s = 1e-3 * m.time_boot_ms;
+      held.mode = as;
+      v.Track(held);
+    };
+    if (!fb::IsAirMode(sp.mode)) apply_position(fb::WheelPositionTargetFor(sp, ms, 1, 1));
+    apply_position(fb::PositionTargetFor(sp, ms, 1, 1));
+    if (fb::IsAirMode(sp.mode)) {
+      fb::ApplyAttitudeTarget(fb::AttitudeTargetFor(sp, max_thrust_n, ms, 1, 1), max_thrust_n, &held);
+      held.t_s = 1e-3 * ms;
+      v.Track(held);
+    }
+  };
+  auto run = [&](double dt, const fb::Setpoint& in_force) {
+    for (double t = 0; t < dt - 1e-9; t += kStepS) {
+      v.Step(kStepS);
+      stream_t += kStepS;
+    }
+    tally.Add(in_force, v.State());
+  };
+  const double period = 1 / seq.rate_hz;
+  for (size_t i = 0; i < seq.items.size(); ++i) {
+    const fb::Setpoint& sp = seq.items[i];
+    const fb::SetpointMode before = i > 0 ? seq.items[i - 1].mode : sp.mode;
+    if (before == fb::SetpointMode::kLanding && sp.mode == fb::SetpointMode::kWheel) {
+      for (double w = 0; v.State().mode != fb::VehicleMode::kWheel && w < 30; w += period) {
+        send(seq.items[i - 1]);
+        run(period, seq.items[i - 1]);
+      }
+    }
+    const fb::VehicleMode mode = fb::ModeFor(sp.mode);
+    if (mode != wanted) {
+      wanted = mode;
+      v.SetMode(mode);
+    }
+    if (before == fb::SetpointMode::kTransition && sp.mode == fb::SetpointMode::kTakeoff) {
+      for (double w = 0; v.State().mode != fb::VehicleMode::kAir && w < 30; w += period) {
+        send(sp);
+        run(period, sp);
+      }
+    }
+    send(sp);
+    run(i + 1 < seq.items.size() ? seq.items[i + 1].t_s - sp.t_s : period, sp);
+  }
+  // The stream has ended: the endpoint's setpoint timeout (1 s) holds the vehicle.
+  for (double t = 0; t < 1.0; t += kStepS) v.Step(kStepS);
+  v.SetMode(fb::VehicleMode::kHold);
+  for (double t = 0; t < 2.0; t += kStepS) v.Step(kStepS);
+  Flight f = tally.Done(v.State());
+  f.crashed = v.simulator().crashed();
+  f.done = true;
+  return f;
+}
+
+struct Mission {
+  robot::Robot robot = robot::LoadRobot("");
+  MissionOutcome outcome;
+  fb::SetpointSequence sequence;
+  std::optional<maps::LoadedMap> map;
+  std::optional<maps::GroundModel> ground;
+  std::optional<MapTerrain> terrain;
+};
+
+// A mission on incline_cliff from `start` to `goal` (planned, refined and simulated by
+// RunMission; no report), its trajectory and the map's ground.
+std::unique_ptr<Mission> RunOn(const std::vector<double>& start, const std::vector<double>& goal,
+                               const std::string& tag) {
+  auto m = std::make_unique<Mission>();
+  MissionConfig c;
+  c.map_path = std::string(CAPSULE_SOURCE_DIR) + "/" + kDefaultMapRelativePath;
+  c.start = start;
+  c.goal = goal;
+  c.out_dir = (fs::path(CAPSULE_BINARY_DIR) / "tests" / "mission" / ("out_simulated_vehicle_" + tag)).string();
+  c.write_report = false;
+  m->outcome = RunMission(m->robot, c);
+  if (m->outcome.status == MissionStatus::kCompleted) {
+    m->sequence = fb::ReadTrajectoryFile(m->outcome.files.trajectory_json);
+    m->map.emplace(maps::LoadMap(c.map_path));
+    m->ground.emplace(m->map->grid, maps::FromRobot(m->robot));
+    m->terrain.emplace(*m->ground);
+  }
+  return m;
+}
+
+TEST(SimulatedVehicle, StreamedCliffFlightTracksLikeTheSimulation) {
+  const auto mp = RunOn({9.8, 2.0}, {13.0, 2.0}, "stream");
+  const Mission& m = *mp;
+  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
+  const fb::Setpoint& first = m.sequence.items.front();
+  SimulatedVehicle v(m.robot, *m.terrain, first.p_WB, first.yaw_rad);
+  const Flight f = Stream(v, m.sequence, 2 * m.robot.rotors.max_thrust_n);
+  const fb::Vec3& goal = m.sequence.items.back().p_WB;
+  std::cout << "[ stream ] wheel " << f.wheel_rms_m << " m (" << f.wheel_samples << "), air " << f.air_rms_m
+            << " m (" << f.air_samples << "), max " << f.max_m << " m, top speed " << f.max_speed_mps
+            << " m/s, end (" << f.end.p_WB[0] << ", " << f.end.p_WB[1] << ", " << f.end.p_WB[2] << ") "
+            << fb::ToString(f.end.mode) << "; simulate: wheel " << m.outcome.run->wheel_position_rmse_m << ", air "
+            << m.outcome.run->air_position_rmse_m << "\n";
+  EXPECT_FALSE(f.crashed);
+  EXPECT_LT(f.wheel_rms_m, 0.12);
+  EXPECT_LT(f.air_rms_m, 0.12);
+  EXPECT_LT(std::hypot(f.end.p_WB[0] - goal[0], f.end.p_WB[1] - goal[1]), 0.2);
+}
+
+// The uploaded sequence is flown by control::TrajectoryFollower on the simulator's
+// clock: the very flight of control::FlyTrajectory (the mission's simulate stage) from
+// the same setpoints, step for step, then a hold at the end.
+TEST(SimulatedVehicle, UploadedDefaultMissionFliesLikeTheSimulation) {
+  const auto mp = RunOn(DefaultStart(), DefaultGoal(), "upload");
+  const Mission& m = *mp;
+  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
+  const fb::Setpoint& first = m.sequence.items.front();
+  SimulatedVehicle v(m.robot, *m.terrain, first.p_WB, first.yaw_rad);
+  // The sequence as the vehicle decodes it from its mission items.
+  const fb::MissionDecode decoded = fb::DecodeMission(fb::MissionItemsFor(m.sequence, 1, 1));
+  ASSERT_EQ(decoded.status, fb::MissionDecodeStatus::kOk) << decoded.message;
+  std::vector<control::Vec3<double>> flown, simulated;
+  v.SetLog([&](const control::LogRow& row) { flown.push_back(row.p_W); });
+  ASSERT_TRUE(v.FlySequence(decoded.sequence));
+  double t = 0;
+  const double limit = 2 * (m.sequence.items.back().t_s - first.t_s) + 60;
+  bool flew = false;
+  while (v.SequenceProgress().status == fb::SequenceStatus::kFlying && t < limit) {
+    v.Step(kStepS);
+    t += kStepS;
+    flew = flew || v.State().mode == fb::VehicleMode::kAir;
+  }
+  const fb::VehicleState end = v.State();
+  const fb::Vec3& goal = m.sequence.items.back().p_WB;
+  std::vector<control::TrajectorySetpoint> items;
+  for (const fb::Setpoint& s : decoded.sequence.items) items.push_back(FollowerSetpointOf(s));
+  control::FlyTrajectory(m.robot, *m.terrain, items, 1, 1,
+                         [&](const control::LogRow& row) { simulated.push_back(row.p_W); });
+  double worst = 0;
+  const size_t n = std::min(flown.size(), simulated.size());
+  for (size_t k = 0; k < n; ++k) worst = std::max(worst, (flown[k] - simulated[k]).norm());
+  std::cout << "[ upload ] flown in " << t << " s, end (" << end.p_WB[0] << ", " << end.p_WB[1] << ", "
+            << end.p_WB[2] << ") " << fb::ToString(end.mode) << ", " << n
+            << " steps compared with FlyTrajectory: largest COM difference " << worst << " m\n";
+  EXPECT_EQ(v.SequenceProgress().status, fb::SequenceStatus::kFlown) << v.SequenceProgress().message;
+  EXPECT_FALSE(v.simulator().crashed());
+  EXPECT_TRUE(flew);
+  EXPECT_EQ(end.mode, fb::VehicleMode::kHold);
+  EXPECT_LT(std::hypot(end.p_WB[0] - goal[0], end.p_WB[1] - goal[1]), 0.2);
+  EXPECT_GT(n, 0.9 * t / kStepS);
+  EXPECT_LT(worst, 1e-9) << "the same follower on the same simulator";
+}
+
+}  // namespace
+}  // namespace capsule::mission
