@@ -52,24 +52,6 @@ HybridWorld::HybridWorld(const maps::GroundModel& ground, const maps::DistanceFi
     const maps::SurfaceId id{v};
     if (ground.surface(id).cell_class != maps::CellClass::kTraversable) continue;
     traversable_.push_back(id);
-    // An edge: some neighbouring column is not joined, not counting columns whose
-    // footprint reaches past the map border (not traversable for that reason alone).
-    const auto c = ground.ColumnOf(id);
-    const maps::NeighbourList nl = ground.Neighbours(id);
-    const int border = static_cast<int>(std::ceil(robot_radius_m_ / r_)) + 1;
-    for (int d = 0; d < 8; ++d) {
-      const int i = c[0] + kDirs[d][0], j = c[1] + kDirs[d][1];
-      if (i < border || j < border || i >= ground.nx() - border || j >= ground.ny() - border) continue;
-      bool joined = false;
-      for (int e = 0; e < nl.count; ++e) {
-        const auto t = ground.ColumnOf(nl.edges[e].to);
-        joined = joined || (t[0] == i && t[1] == j);
-      }
-      if (!joined) {
-        edges_.push_back(id);
-        break;
-      }
-    }
   }
   const std::size_t n = ground.surface_count();
   joins_.reset(new std::atomic<std::uint16_t>[n]);
@@ -78,6 +60,36 @@ HybridWorld::HybridWorld(const maps::GroundModel& ground, const maps::DistanceFi
     joins_[k].store(0, std::memory_order_relaxed);
     rise_[k].store(std::numeric_limits<double>::quiet_NaN(), std::memory_order_relaxed);
   }
+}
+
+const std::vector<maps::SurfaceId>& HybridWorld::edges() const {
+  if (edges_done_) return edges_;
+  // An edge: some neighbouring column holds no traversable surface within the step
+  // threshold (+ one voxel for the slope) of this one's height; columns whose
+  // footprint reaches past the map border (not traversable for that reason alone) do
+  // not count. Heights and classes only, so it stays cheap on a 200 m map.
+  const int border = static_cast<int>(std::ceil(robot_radius_m_ / r_)) + 1;
+  const double tol = ground_.step_threshold_m() + r_;
+  for (const maps::SurfaceId id : traversable_) {
+    const auto c = ground_.ColumnOf(id);
+    const double h = ground_.surface(id).height_m;
+    for (int d = 0; d < 8; ++d) {
+      const int i = c[0] + kDirs[d][0], j = c[1] + kDirs[d][1];
+      if (i < border || j < border || i >= ground_.nx() - border || j >= ground_.ny() - border) continue;
+      bool joined = false;
+      const maps::SurfaceId first = ground_.FirstSurface(i, j);
+      for (int q = 0; q < ground_.SurfaceCount(i, j) && !joined; ++q) {
+        const maps::Surface& n = ground_.surface(maps::SurfaceId{first.value + static_cast<std::uint32_t>(q)});
+        joined = n.cell_class == maps::CellClass::kTraversable && std::abs(n.height_m - h) <= tol;
+      }
+      if (!joined) {
+        edges_.push_back(id);
+        break;
+      }
+    }
+  }
+  edges_done_ = true;
+  return edges_;
 }
 
 double HybridWorld::Clearance(const Eigen::Vector3d& p_W) const {

@@ -63,7 +63,7 @@ class HybridSampler : public ob::StateSampler {
     rng_.setLocalSeed(seed);
     if (world.traversable().empty() || !world.options().roll) air_fraction_ = 1;
     if (!world.options().fly) air_fraction_ = 0;
-    if (world.edges().empty() || !world.options().roll || !world.options().fly) edge_fraction_ = 0;
+    if (!world.options().roll || !world.options().fly || edge_fraction_ <= 0 || world.edges().empty()) edge_fraction_ = 0;
   }
 
   void sampleUniform(ob::State* state) override {

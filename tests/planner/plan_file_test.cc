@@ -16,6 +16,7 @@ Plan Example(const CostModel& m) {
   p.status = PlanStatus::kSolved;
   p.planner = "lattice";
   p.planning_time_s = 0.25;
+  p.pure_flight_time_s = 0.125;
   p.map = "x.bt";
   p.start_W = {1, 2, 0.14};
   p.goal_W = {5, 2, 0.14};
@@ -41,6 +42,14 @@ TEST(PlanFile, RoundTripAndPricing) {
   ASSERT_EQ(q.segments.size(), 5u);
   EXPECT_EQ(q.status, PlanStatus::kSolved);
   EXPECT_EQ(q.planner, "lattice");
+  EXPECT_EQ(q.planning_time_s, 0.25);
+  EXPECT_EQ(q.pure_flight_time_s, 0.125);
+  // Files written before the key existed still read (0: not run).
+  std::string old_text = PlanToJsonText(p);
+  const std::string key = " \"pure_flight_time_s\": 0.125,\n";
+  ASSERT_NE(old_text.find(key), std::string::npos) << old_text.substr(0, 300);
+  old_text.erase(old_text.find(key), key.size());
+  EXPECT_EQ(PlanFromJsonText(old_text, "old.json").pure_flight_time_s, 0.0);
   EXPECT_EQ(q.segments[1].mode, Mode::kTakeoff);
   EXPECT_EQ(q.segments[3].mode, Mode::kLanding);
   EXPECT_NEAR(q.total.energy_j, p.total.energy_j, 1e-9);

@@ -95,10 +95,11 @@ class HybridWorld {
   const Eigen::Vector3d& upper_m() const { return upper_m_; }
   // The traversable surfaces (where wheel states are sampled).
   const std::vector<maps::SurfaceId>& traversable() const { return traversable_; }
-  // The traversable surfaces at an edge: not joined by the ground model to some
-  // neighbouring column inside the map (cliff lips and feet, steps, obstacle sides),
-  // where the cheapest take-offs and landings lie (the sampler favours them).
-  const std::vector<maps::SurfaceId>& edges() const { return edges_; }
+  // The traversable surfaces at an edge: a neighbouring column inside the map holds no
+  // traversable surface near their height (cliff lips and feet, steps, obstacle
+  // sides), where the cheapest take-offs and landings lie (the sampler favours them).
+  // Found on the first call.
+  const std::vector<maps::SurfaceId>& edges() const;
 
   // The lower bound C(p) on the distance to a blocked voxel cube [m] (-inf outside the box).
   double Clearance(const Eigen::Vector3d& p_W) const;
@@ -151,7 +152,8 @@ class HybridWorld {
   double half_diag_m_;       // r sqrt(3) / 2
   Eigen::Vector3d lower_m_, upper_m_;
   std::vector<maps::SurfaceId> traversable_;
-  std::vector<maps::SurfaceId> edges_;
+  mutable std::vector<maps::SurfaceId> edges_;
+  mutable bool edges_done_ = false;
   // Per surface: bit 8 computed, bits 0..7 joined forward to neighbour d (kDirs order).
   std::unique_ptr<std::atomic<std::uint16_t>[]> joins_;
   // Per surface: take-off rise [m]; NaN not computed yet, < 0 none. A double, so a
