@@ -166,9 +166,12 @@ void VehicleEndpoint::Periodic(double now) {
   // busy machine), so that the vehicle keeps pace with the ground's clock.
   const double step = 1.0 / options_.step_rate_hz;
   if (now - last_step_s_ > kMaxCatchUpS) last_step_s_ = now - kMaxCatchUpS;
+  // An uploaded sequence is played on the steps' clock, so that a late call replays
+  // the timeline as it would have run.
   while (last_step_s_ + step <= now) {
-    backend_.Step(step);
     last_step_s_ += step;
+    if (playing_) Play(last_step_s_);
+    backend_.Step(step);
   }
   const auto boot_ms = static_cast<uint32_t>((now - boot_s_) * 1000);
   const VehicleState st = backend_.State();
@@ -211,7 +214,6 @@ void VehicleEndpoint::Periodic(double now) {
     l.vx = static_cast<float>(v[0]); l.vy = static_cast<float>(v[1]); l.vz = static_cast<float>(v[2]);
     link_.Send(l);
   }
-  if (playing_) Play(now);
   // Setpoints stopped: hold on the ground, land in the air.
   if (streaming_ && now - last_setpoint_s_ > options_.setpoint_timeout_s) {
     streaming_ = false;
@@ -408,7 +410,7 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
         play_ = std::move(decoded.sequence);
         playing_ = true;
         backend_flies_ = backend_.FlySequence(play_);
-        last_play_s_ = MonotonicSeconds();
+        last_play_s_ = last_step_s_;  // Play runs on the steps' clock
         play_clock_s_ = 0;
         play_wait_s_ = 0;
         play_waiting_ = false;

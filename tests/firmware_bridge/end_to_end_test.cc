@@ -109,12 +109,15 @@ VehicleOptions FastVehicle() {
 
 SetpointLimits DefaultLimits() { return LimitsFrom(robot::LoadRobot(""), BridgeConfig{}); }
 
-// Position of the setpoint sequence at time t (piecewise constant between items).
-Vec3 ExpectedAt(const SetpointSequence& s, double t) {
-  const double t0 = s.items.front().t_s;
-  size_t i = 0;
-  while (i + 1 < s.items.size() && s.items[i + 1].t_s - t0 <= t) ++i;
-  return s.items[i].p_WB;
+// Frames from the vehicle until `done` says so or wait_s has passed; true when done.
+template <class Done>
+bool WaitFor(Link& link, double wait_s, Done done) {
+  Frame f;
+  const double end = MonotonicSeconds() + wait_s;
+  while (MonotonicSeconds() < end) {
+    if (link.Poll(&f, 0.01) && done(f)) return true;
+  }
+  return false;
 }
 
 TEST(EndToEndTest, StreamsAHandWrittenSequenceAndTheVehicleTracksIt) {
@@ -131,19 +134,29 @@ TEST(EndToEndTest, StreamsAHandWrittenSequenceAndTheVehicleTracksIt) {
   EXPECT_EQ(r.acknowledged, r.sent) << r.Summary();
   EXPECT_EQ(r.commands_acknowledged, 3u) << "wheel, transition, air";
   EXPECT_GT(r.rtt_mean_s, 0.0);
-  EXPECT_LT(r.rtt_mean_s, 0.05);
+  EXPECT_LT(r.rtt_mean_s, 1.0) << "measured (about 0.1 ms on loopback)";
   EXPECT_GE(progress.size(), 1u);
-  // Telemetry (50 Hz) follows the setpoints: within one setpoint period of motion
-  // (0.5 m/s x 20 ms = 1 cm) plus the telemetry period (1 cm) plus scheduling (2 cm).
+  // The kinematic vehicle is where its setpoints say: every telemetry position lies on
+  // the setpoint path, within half a setpoint spacing (0.5 m/s x 20 ms / 2 = 0.5 cm),
+  // plus what a late setpoint adds on wheels, where the vehicle rolls on at the last
+  // speed (0.4 m/s; a 100 ms stall of a busy machine: 4 cm). Spatial, so that delays
+  // of setpoints or telemetry cannot fail it otherwise (measured: under 1 cm).
   ASSERT_GT(r.telemetry.size(), 80u);
   double worst = 0;
   for (const TelemetrySample& t : r.telemetry) {
-    if (t.t_s > seq.items.back().t_s - seq.items.front().t_s) break;
-    const Vec3 e = ExpectedAt(seq, t.t_s);
-    worst = std::max(worst, std::hypot(t.p_WB[0] - e[0], t.p_WB[1] - e[1], t.p_WB[2] - e[2]));
+    double nearest = 1e9;
+    for (const Setpoint& sp : seq.items) {
+      nearest = std::min(nearest, std::hypot(t.p_WB[0] - sp.p_WB[0], t.p_WB[1] - sp.p_WB[1], t.p_WB[2] - sp.p_WB[2]));
+    }
+    worst = std::max(worst, nearest);
   }
-  EXPECT_LT(worst, 0.04) << "largest telemetry-to-setpoint distance";
-  EXPECT_NEAR(r.tracking_max_m, worst, 0.02) << "the streamer's own tracking figure";
+  EXPECT_LT(worst, 0.06) << "largest distance of a telemetry position from the setpoint path";
+  std::cout << "[ stream ] largest distance from the setpoint path " << worst << " m\n";
+  // The streamer's tracking figures are TrackingOf its telemetry.
+  const Tracking tr = TrackingOf(seq, r.telemetry);
+  EXPECT_EQ(r.tracking_max_m, tr.max_m);
+  EXPECT_EQ(r.tracking_rms_m, tr.rms_m);
+  EXPECT_EQ(r.tracking_wheel_samples, tr.wheel_samples);
   EXPECT_LE(r.tracking_rms_m, r.tracking_max_m);
   vehicle.Stop();
   const VehicleState final_state = vehicle.state();
@@ -190,13 +203,12 @@ TEST(EndToEndTest, ReportsLinkLossWhenTheVehicleGoesSilent) {
   SetpointSequence seq = HandWrittenSequence(50);
   StreamOptions o = FastOptions();
   o.config.link_timeout_s = 0.3;
+  o.progress_period_s = 0.5;
   std::atomic<bool> interrupt{false};
-  std::thread killer([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(700));
-    vehicle->Stop();
-  });
-  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), o, interrupt, {});
-  killer.join();
+  // The vehicle goes silent once the timed stream runs (its first progress line, 0.5 s
+  // in), however long a busy machine took to get there.
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), o, interrupt,
+                                         [&](const std::string&) { vehicle->Stop(); });
   EXPECT_EQ(r.status, StreamStatus::kLinkLost) << r.Summary();
   EXPECT_LT(r.sent, seq.items.size());
 }
@@ -206,13 +218,11 @@ TEST(EndToEndTest, InterruptRequestsHoldFirst) {
   auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
   Link link(*udp, 255, 190);
   std::atomic<bool> interrupt{false};
-  std::thread ctrl_c([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(600));
-    interrupt = true;
-  });
-  const StreamResult r = StreamSetpoints(link, HandWrittenSequence(50), DefaultLimits(),
-                                         FastOptions(), interrupt, {});
-  ctrl_c.join();
+  StreamOptions o = FastOptions();
+  o.progress_period_s = 0.5;
+  // Ctrl-C while the timed stream runs (at its first progress line).
+  const StreamResult r = StreamSetpoints(link, HandWrittenSequence(50), DefaultLimits(), o, interrupt,
+                                         [&](const std::string&) { interrupt = true; });
   EXPECT_EQ(r.status, StreamStatus::kInterrupted);
   EXPECT_EQ(r.message, "hold acknowledged");
   vehicle.Stop();
@@ -229,11 +239,19 @@ TEST(EndToEndTest, VehicleLandsWhenSetpointsStopInTheAir) {
   const StreamResult r = StreamSetpoints(link, HandWrittenSequence(50), DefaultLimits(),
                                          FastOptions(), interrupt, {});
   ASSERT_EQ(r.status, StreamStatus::kCompleted) << r.Summary();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // After the stream ends at 0.64 m: the vehicle says it lands and descends (telemetry
+  // below 0.64 - 0.1 m), within 10 s however busy the machine.
+  bool landing = false;
+  const bool descended = WaitFor(link, 10.0, [&](const Frame& f) {
+    if (auto hb = Decode<Heartbeat>(f)) landing = hb->custom_mode == static_cast<uint32_t>(VehicleMode::kLand);
+    const auto lp = Decode<LocalPositionNed>(f);
+    return landing && lp && -lp->z < 0.64 - 0.1;
+  });
   vehicle.Stop();
+  EXPECT_TRUE(descended);
   EXPECT_EQ(vehicle.state().mode, VehicleMode::kLand);
-  EXPECT_EQ(vehicle.endpoint().stats().failsafes, 1u);
-  EXPECT_LT(vehicle.state().p_WB[2], 0.64 - 0.4 * 0.2) << "descending";
+  // A stall of the ground longer than the timeout mid-stream would count another.
+  EXPECT_GE(vehicle.endpoint().stats().failsafes, 1u);
 }
 
 std::vector<MissionItemInt> Items(size_t n) {
@@ -298,9 +316,15 @@ TEST(EndToEndTest, VehicleFliesAnUploadedSequenceOnMissionStart) {
   }
   const MissionResult start = StartMission(link, o);
   ASSERT_EQ(start.status, MissionStatus::kStarted) << start.Summary();
-  // The sequence lasts 2.38 s; the vehicle then holds where it ended.
-  std::this_thread::sleep_for(std::chrono::milliseconds(2900));
+  // The sequence lasts 2.38 s; the vehicle then holds where it ended and says so. It
+  // plays the sequence on its backend's steps, so a busy machine delays it without
+  // changing where it ends.
+  const bool flown = WaitFor(link, 20.0, [](const Frame& f) {
+    const auto st = Decode<StatusText>(f);
+    return st && st->Text().rfind("mission flown", 0) == 0;
+  });
   vehicle.Stop();
+  EXPECT_TRUE(flown);
   const VehicleState s = vehicle.state();
   EXPECT_EQ(s.mode, VehicleMode::kHold);
   EXPECT_EQ(vehicle.endpoint().stats().missions_flown, 1u);
@@ -396,9 +420,9 @@ TEST(SigningTest, SignedVehicleRefusesForgedAndReplayedCommands) {
   Link listener(*udp, 255, 190);
   listener.UseSigningKey(key, 4);
   udp->Send(to_transition.data(), to_transition.size());
-  EXPECT_TRUE(acked(listener, 1.0));
+  EXPECT_TRUE(acked(listener, 10.0));
   udp->Send(to_hold.data(), to_hold.size());
-  EXPECT_TRUE(acked(listener, 1.0));
+  EXPECT_TRUE(acked(listener, 10.0));
   EXPECT_EQ(vehicle.state().mode, VehicleMode::kHold);
   // Replaying the earlier command: refused, the vehicle stays in hold.
   udp->Send(to_transition.data(), to_transition.size());

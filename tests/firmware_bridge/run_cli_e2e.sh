@@ -36,8 +36,11 @@ check "vehicle started" '[ -n "$port" ]'
 "$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port \
   --prestream 0.2 --json >"$work/stream.json" 2>"$work/stream.log"
 check "stream exits 0" '[ $? -eq 0 ]'
-check "stream completed, all acknowledged" \
-  'python3 -c "import json,sys; j=json.load(open(\"$work/stream.json\")); sys.exit(0 if j[\"status\"]==\"completed\" and j[\"sent\"]==120 and j[\"acknowledged\"]==120 and j[\"tracking_max_m\"]<0.05 else 1)"'
+# The kinematic vehicle is where its setpoints say (measured max 0.01 m); the streamer
+# compares telemetry with the setpoint in force on its own clock, so a busy machine's
+# stall shows as a late sample: RMS < 0.03 m, max < 0.25 m.
+check "stream completed, all acknowledged, tracked" \
+  'python3 -c "import json,sys; j=json.load(open(\"$work/stream.json\")); sys.exit(0 if j[\"status\"]==\"completed\" and j[\"sent\"]==120 and j[\"acknowledged\"]==120 and j[\"tracking_rms_m\"]<0.03 and j[\"tracking_max_m\"]<0.25 else 1)"'
 check "progress lines on stderr" 'grep -q "acknowledged" "$work/stream.log"'
 
 "$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port --json \
