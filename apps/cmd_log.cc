@@ -1,6 +1,7 @@
 // The sysid commands. capsule log: summarise a flight log (PX4 ULog or the flight-log CSV)
 // and export a ULog topic as CSV. capsule fit: identify the robot's aerial parameters from
 // a log and write the fitted robot file. The work is in sysid/; this file wires and prints.
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -9,6 +10,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "capsule/report/time_plot.h"
 #include "capsule/robot/robot_file.h"
@@ -16,6 +18,7 @@
 #include "capsule/sysid/flight_csv.h"
 #include "capsule/sysid/log_series.h"
 #include "capsule/sysid/px4_log_series.h"
+#include "capsule/sysid/robot_fit.h"
 #include "capsule/sysid/ulog.h"
 #include "command.h"
 
@@ -295,7 +298,7 @@ void DrawFitPng(const sysid::AerialFitResult& fit, const std::string& log_path, 
 }
 
 void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std::string& out_path,
-         const std::string& png_path, bool json) {
+         const std::string& png_path, bool json, const sysid::RobotFitOptions& options) {
   const robot::Robot prior = robot_opts.Load();
   const sysid::LogSeries log = ReadLogSeries(log_path);
   // Unwritable outputs are bad input, found before the fit rather than after it.
@@ -306,16 +309,19 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
     if (!existed) std::remove(path->c_str());
   }
   if (!json) std::cerr << "fitting " << log_path << " ...\n";
-  sysid::AerialFitResult fit;
+  sysid::RobotFitResult all;
   try {
-    fit = sysid::FitAerial(log, prior);
+    all = sysid::FitRobot(log, prior, options);
   } catch (const std::invalid_argument& e) {
     throw CommandError(kExitBadInput, e.what());
   }
-  if (fit.status == sysid::FitStatus::kNotEnoughData) throw CommandError(kExitFailed, fit.summary);
+  if (all.status == sysid::FitStatus::kNotEnoughData) throw CommandError(kExitFailed, all.summary);
+  const sysid::AerialFitResult& fit = all.aerial;
   // One comment a key; an array key (body.inertia_kg_m2[i]) lists its entries' sigmas.
   std::map<std::string, std::vector<const sysid::FitParameter*>> by_key;
-  for (const auto& p : fit.parameters) by_key[p.key.substr(0, p.key.find('['))].push_back(&p);
+  for (const auto& sp : all.parameters) {
+    by_key[sp.parameter.key.substr(0, sp.parameter.key.find('['))].push_back(&sp.parameter);
+  }
   std::map<std::string, std::string> comments;
   for (const auto& [key, entries] : by_key) {
     std::ostringstream c;
@@ -331,11 +337,14 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
     if (entries.front()->identifiable || entries.size() > 1) c << " (1 sigma)";
     comments[key] = c.str();
   }
-  if (!png_path.empty()) DrawFitPng(fit, log_path, png_path);
-  if (fit.status == sysid::FitStatus::kConverged) {
+  // The picture shows the aerial fit's signals; a log without an in-air fit has none.
+  const bool draw = !png_path.empty() && all.aerial_ran;
+  if (draw) DrawFitPng(fit, log_path, png_path);
+  const bool converged = all.status == sysid::FitStatus::kConverged;
+  if (converged) {
     std::ofstream out(out_path);
     if (!out) throw CommandError(kExitBadInput, out_path + ": cannot write the file");
-    out << robot::EmitRobotYaml(fit.fitted, comments);
+    out << robot::EmitRobotYaml(all.fitted, comments);
     if (!out) throw CommandError(kExitFailed, out_path + ": write failed");
   }
   auto error_json = [](const sysid::PredictionError& e) {
@@ -345,18 +354,26 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
   };
   if (json) {
     nlohmann::json params = nlohmann::json::array();
-    for (const auto& p : fit.parameters) {
+    for (const auto& sp : all.parameters) {
+      const sysid::FitParameter& p = sp.parameter;
       params.push_back({{"name", p.key},
                         {"prior", p.prior},
                         {"estimate", p.identifiable ? nlohmann::json(p.estimate) : nlohmann::json(nullptr)},
                         {"sigma", p.identifiable ? nlohmann::json(p.sigma) : nlohmann::json(nullptr)},
-                        {"identifiable", p.identifiable}});
+                        {"identifiable", p.identifiable},
+                        {"source", sp.source}});
     }
-    PrintJson({{"status", fit.status == sysid::FitStatus::kConverged ? "converged" : "not_converged"},
-               {"summary", fit.summary},
+    PrintJson({{"status", converged ? "converged" : "not_converged"},
+               {"summary", all.summary},
                {"log", log_path},
-               {"out", fit.status == sysid::FitStatus::kConverged ? nlohmann::json(out_path) : nlohmann::json(nullptr)},
-               {"png", png_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(png_path)},
+               {"out", converged ? nlohmann::json(out_path) : nlohmann::json(nullptr)},
+               {"png", draw ? nlohmann::json(png_path) : nlohmann::json(nullptr)},
+               {"wheel", {{"ran", all.wheel_ran},
+                          {"windows", all.wheel.windows},
+                          {"wheel_time_s", all.wheel.wheel_time_s},
+                          {"momentum_rms_n_s", {{"prior", all.wheel.prior_rms_n_s}, {"fitted", all.wheel.fitted_rms_n_s}}}}},
+               {"servo", {{"ran", all.servo_ran}, {"delay_s", all.servo.delay_s}, {"steps", all.servo.steps}}},
+               {"aerial_ran", all.aerial_ran},
                {"model", fit.model},
                {"air_time_s", fit.air_time_s},
                {"gyro_delay_s", fit.gyro_delay_s},
@@ -372,34 +389,36 @@ void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std:
     };
     std::cout << "model: " << fit.model << " (robot file airframe)\n";
     std::cout << std::left << std::setw(32) << "parameter" << std::right << std::setw(12) << "prior" << std::setw(12)
-              << "estimate" << std::setw(12) << "1-sigma" << "\n";
-    for (const auto& p : fit.parameters) {
+              << "estimate" << std::setw(12) << "1-sigma" << "  from\n";
+    for (const auto& sp : all.parameters) {
+      const sysid::FitParameter& p = sp.parameter;
       std::cout << std::left << std::setw(32) << p.key << std::right << std::setw(12) << cell(p.prior);
       if (p.identifiable) {
-        std::cout << std::setw(12) << cell(p.estimate) << std::setw(12) << cell(p.sigma) << "\n";
+        std::cout << std::setw(12) << cell(p.estimate) << std::setw(12) << cell(p.sigma) << "  " << sp.source << "\n";
       } else {
-        std::cout << "  not identifiable from this log\n";
+        std::cout << "  not identifiable from this log (" << sp.source << ")\n";
       }
     }
-    std::cout << "gyro delay " << fit.gyro_delay_s * 1e3 << " ms, accelerometer delay " << fit.accel_delay_s * 1e3
+    if (all.aerial_ran) std::cout << "gyro delay " << fit.gyro_delay_s * 1e3 << " ms, accelerometer delay " << fit.accel_delay_s * 1e3
               << " ms, accelerometer bias (" << fit.accel_bias_mps2[0] << ", "
               << fit.accel_bias_mps2[1] << ", " << fit.accel_bias_mps2[2] << ") m/s^2\n";
-    std::cout << "prediction error (RMS): specific force " << Num(fit.prior_error.specific_force_mps2) << " -> "
+    if (all.aerial_ran) std::cout << "prediction error (RMS): specific force " << Num(fit.prior_error.specific_force_mps2) << " -> "
               << Num(fit.fitted_error.specific_force_mps2) << " m/s^2, angular acceleration "
               << Num(fit.prior_error.angular_accel_rad_s2) << " -> " << Num(fit.fitted_error.angular_accel_rad_s2)
               << " rad/s^2\n";
-    std::cout << fit.summary << "\n";
-    if (fit.status == sysid::FitStatus::kConverged) std::cout << "wrote " << out_path << "\n";
-    if (!png_path.empty()) std::cout << "wrote " << png_path << "\n";
+    std::cout << all.summary << "\n";
+    if (converged) std::cout << "wrote " << out_path << "\n";
+    if (draw) std::cout << "wrote " << png_path << "\n";
   }
-  if (fit.status != sysid::FitStatus::kConverged) throw CommandError(kExitFailed, "the fit did not converge: " + fit.summary);
+  if (!png_path.empty() && !draw) std::cerr << "no in-air fit, so no picture: " << png_path << " not written\n";
+  if (!converged) throw CommandError(kExitFailed, "the fit did not converge: " + all.summary);
 }
 
 void AddFitCommand(CLI::App& app) {
   auto* fit = app.add_subcommand(
       "fit",
-      "Identify the aerial parameters (thrust curve, inertia, H, drag, motor lag) from a flight log; the rotor "
-      "layout is the robot file's airframe (bi-copter or a listed multirotor)");
+      "Identify the robot's parameters from a log: aerial (thrust curve, inertia, H, drag, motor lag; the rotor "
+      "layout is the robot file's airframe), wheel mode (COM height, rolling resistance) and the servo time constant");
   auto log_path = std::make_shared<std::string>();
   auto out_path = std::make_shared<std::string>();
   auto png_path = std::make_shared<std::string>();
@@ -410,8 +429,33 @@ void AddFitCommand(CLI::App& app) {
   robot_opts->AddTo(fit);
   fit->add_option("--out", *out_path, "Fitted robot file to write (YAML)")->required();
   fit->add_flag("--json", *json, "Print the result as one JSON object");
-  fit->callback([log_path, out_path, png_path, json, robot_opts] {
-    Fit(*log_path, *robot_opts, *out_path, *png_path, *json);
+  auto payloads = std::make_shared<std::vector<std::string>>();
+  fit->add_option("--payload-change", *payloads,
+                  "T_S:KG: KG picked up (negative: dropped) at T_S s after the log's start; repeatable. With one, "
+                  "the mass (before the first change) is estimated");
+  fit->callback([log_path, out_path, png_path, json, robot_opts, payloads] {
+    sysid::RobotFitOptions options;
+    for (const std::string& text : *payloads) {
+      const std::size_t colon = text.find(':');
+      sysid::PayloadChange change;
+      std::size_t used_t = 0, used_m = 0;
+      bool ok = colon != std::string::npos;
+      try {
+        if (ok) {
+          change.t_s = std::stod(text.substr(0, colon), &used_t);
+          change.mass_kg = std::stod(text.substr(colon + 1), &used_m);
+          ok = used_t == colon && used_m == text.size() - colon - 1 && std::isfinite(change.t_s) &&
+               std::isfinite(change.mass_kg) && change.t_s >= 0;
+        }
+      } catch (const std::exception&) {
+        ok = false;
+      }
+      if (!ok) {
+        throw CommandError(kExitBadInput, "--payload-change '" + text + "': expected T_S:KG with T_S >= 0 (e.g. 12.5:0.3)");
+      }
+      options.aerial.payload_changes.push_back(change);
+    }
+    Fit(*log_path, *robot_opts, *out_path, *png_path, *json, options);
   });
 }
 

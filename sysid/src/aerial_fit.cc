@@ -31,6 +31,8 @@ constexpr const char* kKeys[kParamCount] = {
 constexpr const char* kTimeConstantKey = "rotors.time_constant_s";
 // Relative sigma above which an estimate is not reported as a number.
 constexpr double kMaxRelativeSigma = 0.3;
+// The least span of the in-air battery voltage (max / min - 1) for its thrust exponent.
+constexpr double kMinVoltageSpread = 0.03;
 // Samples this long after the start of the log are left out (the thrust lag's start).
 constexpr double kLagWarmUp_s = 1.0;
 // At most this many samples of measured and predicted signals are kept for plots.
@@ -115,6 +117,7 @@ struct Grid {
   // holds 2 N values; and the voltage factor s_V = (V / V_nom)^e of each grid point.
   std::vector<double> thrust_terms;
   std::vector<double> voltage_scale;
+  double nominal_voltage_v = 1.0;
   std::size_t rotors = 0;
   std::vector<std::string> notes;  // for the summary
 };
@@ -146,6 +149,16 @@ void RequireSignal(const LogSeries& log, const TimeSeries& s, const char* name, 
     throw std::invalid_argument(log.source + ": the " + model + " model needs " + std::to_string(dims) +
                                 " columns of " + name + "; the log has " + std::to_string(s.dims()) +
                                 " (airframe: in the robot file)");
+  }
+}
+
+// s_V = (V / V_nom)^e on the whole grid (1 without a voltage signal).
+void SetVoltageExponent(Grid& g, double e) {
+  const std::size_t n = g.a.t_s.size();
+  g.voltage_scale.assign(n, 1.0);
+  if (!g.has_voltage || e == 0.0) return;
+  for (std::size_t k = 0; k < n; ++k) {
+    g.voltage_scale[k] = std::pow(g.a.series.battery_v.values(static_cast<Eigen::Index>(k), 0) / g.nominal_voltage_v, e);
   }
 }
 
@@ -204,14 +217,11 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
   }
   g.a = AlignLog(used, align);
   const std::size_t n = g.a.t_s.size();
-  const double e = robot.rotors.thrust_voltage_exponent;
-  const double v_nom = robot.battery.nominal_voltage_v;
+  g.nominal_voltage_v = robot.battery.nominal_voltage_v;
+  SetVoltageExponent(g, robot.rotors.thrust_voltage_exponent);
   g.thrust_terms.resize(n * 2 * g.rotors);
-  g.voltage_scale.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Index kk = static_cast<Eigen::Index>(k);
-    const double v = g.has_voltage ? g.a.series.battery_v.values(kk, 0) : v_nom;
-    g.voltage_scale[k] = e == 0.0 ? 1.0 : std::pow(v / v_nom, e);
     for (std::size_t i = 0; i < g.rotors; ++i) {
       const double u = g.a.series.motor_cmd.values(kk, static_cast<Eigen::Index>(i));
       g.thrust_terms[(k * g.rotors + i) * 2] = u;
@@ -632,7 +642,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
       throw std::invalid_argument(os.str());
     }
   }
-  const Grid grid = AlignForFit(log, prior, options);
+  Grid grid = AlignForFit(log, prior, options);
   result.model = grid.airframe.name;
   Prepared p = Prepare(grid, options, Delays{});
   result.air_time_s = p.air_time_s;
@@ -809,6 +819,69 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     search_tau(delay, 0, &tau);
   }
   if (delay.gyro != 0 || delay.accel != 0) p = Prepare(grid, options, delay);
+  // The battery-voltage exponent e of the thrust curve: the re-solved cost over e in
+  // [0, 4] (golden section, 12 steps), then sigma^2 = s^2 / C'' from the profile at e and
+  // e +- 0.1 (with one Newton step), as for tau below. Only when the in-air voltage spans
+  // at least kMinVoltageSpread: the sag under load alone follows the command, which the
+  // curve's shape k also explains.
+  const double prior_exponent = prior.rotors.thrust_voltage_exponent;
+  double exponent = prior_exponent, exponent_sigma = 0.0;
+  bool exponent_identifiable = false;
+  std::string exponent_note;
+  if (options.fit_voltage_exponent && grid.has_voltage) {
+    double v_min = 1e300, v_max = 0.0;
+    for (std::size_t k : p.index) {
+      const double v = grid.a.series.battery_v.values(static_cast<Eigen::Index>(k), 0);
+      v_min = std::min(v_min, v);
+      v_max = std::max(v_max, v);
+    }
+    const double spread = v_max / v_min - 1.0;
+    if (spread >= kMinVoltageSpread) {
+      Prepared q = Subsample(p, std::max<std::size_t>(1, search_stride / 4));
+      auto cost_e = [&](double e) {
+        SetVoltageExponent(grid, e);
+        return mean_cost(q, tau);
+      };
+      const double g = (std::sqrt(5.0) - 1.0) / 2.0;
+      double lo = 0.0, hi = 4.0;
+      double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+      double c1 = cost_e(x1), c2 = cost_e(x2);
+      for (int it = 0; it < 12; ++it) {
+        if (c1 < c2) {
+          hi = x2;
+          x2 = x1;
+          c2 = c1;
+          x1 = hi - g * (hi - lo);
+          c1 = cost_e(x1);
+        } else {
+          lo = x1;
+          x1 = x2;
+          c1 = c2;
+          x2 = lo + g * (hi - lo);
+          c2 = cost_e(x2);
+        }
+      }
+      double e = c1 < c2 ? x1 : x2;
+      const double h = 0.1;
+      const double n_samples = static_cast<double>(q.samples.size());
+      const double cm = cost_e(e - h), cp = cost_e(e + h), c0 = cost_e(e);
+      const double curvature = (cp - 2 * c0 + cm) / (h * h) * n_samples;
+      const double s2 = 2.0 * c0 * n_samples / (6.0 * n_samples - kParamCount - 5);
+      if (curvature > 0 && std::isfinite(curvature)) {
+        const double step = -0.5 * h * (cp - cm) / (cp - 2 * c0 + cm);
+        if (std::abs(step) <= 2 * h) e += step;
+        exponent_sigma = std::sqrt(s2 / curvature);
+        exponent_identifiable = exponent_sigma < kMaxRelativeSigma * std::max(std::abs(e), 1.0) && e > 0.01 && e < 3.99;
+      }
+      if (exponent_identifiable) exponent = e;
+    } else {
+      exponent_note = "battery voltage spans " + Num(100 * spread) + " % in the air (under " +
+                      Num(100 * kMinVoltageSpread) + " %): voltage exponent held";
+    }
+    SetVoltageExponent(grid, exponent);
+  } else if (!grid.has_voltage) {
+    exponent_note = "no battery voltage: voltage exponent held";
+  }
   double tau_sigma = 0.0;
   bool tau_identifiable = false;
   if (options.fit_motor_time_constant) {
@@ -922,6 +995,16 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   tp.sigma = tau_identifiable ? tau_sigma * std::sqrt(corr_time) : 0.0;
   if (tau_identifiable) result.fitted.rotors.time_constant_s = tau;
   result.parameters.push_back(tp);
+  if (options.fit_voltage_exponent) {
+    FitParameter ep;
+    ep.key = "rotors.thrust_voltage_exponent";
+    ep.prior = prior_exponent;
+    ep.identifiable = exponent_identifiable;
+    ep.estimate = exponent;
+    ep.sigma = exponent_identifiable ? exponent_sigma * std::sqrt(corr_time) : 0.0;
+    if (exponent_identifiable) result.fitted.rotors.thrust_voltage_exponent = exponent;
+    result.parameters.push_back(ep);
+  }
   result.accel_bias_mps2 = {s.bias[0], s.bias[1], s.bias[2]};
   result.gyro_delay_s = delay.gyro / options.rate_hz;
   result.accel_delay_s = delay.accel / options.rate_hz;
@@ -931,8 +1014,10 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   // motor lag and the mean accelerometer bias.
   std::array<double, kParamCount> fitted_values{};
   for (int j = 0; j < kParamCount; ++j) fitted_values[j] = free[j] ? values[j] : fixed.prior[j];
+  SetVoltageExponent(grid, prior_exponent);
   ApplyLag(p, prior.rotors.time_constant_s);
   result.prior_error = ErrorOf(Evaluate(p, fixed, fixed.prior, MeanForceResidual(p, fixed, fixed.prior)));
+  SetVoltageExponent(grid, exponent);
   ApplyLag(p, result.fitted.rotors.time_constant_s);
   const std::array<double, 3> bias = MeanForceResidual(p, fixed, fitted_values);
   const Residuals fitted_residuals = Evaluate(p, fixed, fitted_values, bias);
@@ -969,6 +1054,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
      << (grid.has_velocity ? "" : "; no velocity, drag held at its prior")
      << (grid.has_voltage ? "" : "; no battery voltage, nominal voltage used");
   for (const auto& note : grid.notes) os << "; " << note;
+  if (!exponent_note.empty()) os << "; " << exponent_note;
   result.summary = os.str();
   return result;
 }

@@ -135,7 +135,7 @@ TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
   bool found = false;
   for (const auto& p : j["parameters"]) {
     EXPECT_TRUE(p.contains("name") && p.contains("prior") && p.contains("estimate") && p.contains("sigma") &&
-                p.contains("identifiable"));
+                p.contains("identifiable") && p.contains("source"));
     if (p["name"] == "rotors.max_thrust_n") {
       found = true;
       ASSERT_TRUE(p["identifiable"].get<bool>());
@@ -194,6 +194,10 @@ TEST(CapsuleFit, AQuadrotorLogIsBadInputForTheBicopterModel) {
   const RunResult png = Capsule("fit --log " + path + " --out /tmp/never.yaml --png /nonexistent_dir/fit.png 2>&1 #");
   EXPECT_EQ(png.code, 2);
   EXPECT_NE(png.out.find("/nonexistent_dir/fit.png: cannot write the file"), std::string::npos) << png.out;
+  // A payload change that is not T_S:KG is bad input, named.
+  const RunResult payload = Capsule("fit --log " + path + " --out /tmp/never.yaml --payload-change 12kg 2>&1 #");
+  EXPECT_EQ(payload.code, 2);
+  EXPECT_NE(payload.out.find("--payload-change '12kg': expected T_S:KG"), std::string::npos) << payload.out;
   std::remove(path.c_str());
 }
 

@@ -12,6 +12,7 @@
 
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/flight_csv.h"
+#include "capsule/sysid/aerial_fit.h"
 #include "capsule/sysid/servo_fit.h"
 #include "simulator_logs.h"
 
@@ -52,6 +53,34 @@ TEST(ServoFit, RecoversTheTiltServoTimeConstantFromAFlight) {
   LogSeries no_servo = log;
   no_servo.servo_cmd_rad = TimeSeries{};
   EXPECT_EQ(FitServo(no_servo, robot::LoadRobot("")).status, FitStatus::kNotEnoughData);
+}
+
+// A small battery discharges in the flight (25.2 V to about 22 V): the thrust's voltage
+// exponent (true 1.6, prior 2) becomes identifiable.
+TEST(VoltageExponent, IdentifiedFromAFlightOnADischargingBattery) {
+  robot::Robot truth = robot::LoadRobot("");
+  testing::SetIcm20608(&truth);
+  truth.rotors.thrust_voltage_exponent = 1.6;
+  truth.battery.capacity_ah = 0.25;
+  robot::Robot prior = robot::LoadRobot("");
+  prior.battery.capacity_ah = 0.25;
+  const LogSeries log = ReadAndRemove(testing::FlyAndLog(truth, 30.0, 1, "voltage_exponent_test.csv"));
+  const AerialFitResult fit = FitAerial(log, prior);
+  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  std::cout << fit.summary << "\n";
+  for (const auto& p : fit.parameters) {
+    std::cout << p.key << " estimate " << p.estimate << " sigma " << p.sigma << " true "
+              << robot::GetParameter(truth, p.key) << (p.identifiable ? "" : " (not identifiable)") << "\n";
+  }
+  const FitParameter* e = nullptr;
+  for (const auto& p : fit.parameters) {
+    if (p.key == "rotors.thrust_voltage_exponent") e = &p;
+  }
+  ASSERT_NE(e, nullptr);
+  ASSERT_TRUE(e->identifiable) << fit.summary;
+  EXPECT_NEAR(e->estimate, 1.6, 0.05 * 1.6);
+  EXPECT_LE(std::abs(e->estimate - 1.6), 3 * e->sigma);
+  EXPECT_DOUBLE_EQ(fit.fitted.rotors.thrust_voltage_exponent, e->estimate);
 }
 
 // Appends `b` to `a`, b's times shifted to start gap_s after a's end (a gap: no sample

@@ -34,8 +34,10 @@
 // rotors.time_constant_s (tau_m, by golden-section search of the solved cost over
 // [2 ms, 200 ms], refined by a parabola), and body.mass_kg m when the options list known
 // payload changes (the force residual's mass is m + the payload changes up to the sample;
-// without one, m only scales F_max and is given). Given: the rotor positions and axes, the
-// battery's nominal voltage and rotors.thrust_voltage_exponent.
+// without one, m only scales F_max and is given), and rotors.thrust_voltage_exponent e
+// (golden section of the re-solved cost over [0, 4]) when the in-air battery voltage spans
+// at least 3 % (the sag under load alone follows the command, which k explains as well).
+// Given: the rotor positions and axes, the battery's nominal voltage.
 //
 // Identifiability: a parameter whose column of the weighted Jacobian is (nearly) zero or
 // which makes the covariance rank-deficient is held at its prior and reported as not
@@ -65,6 +67,8 @@ struct AerialFitOptions {
   double rate_hz = 400.0;          // alignment rate
   int derivative_half_width = 2;   // N of the gyro derivative
   bool fit_motor_time_constant = true;
+  // rotors.thrust_voltage_exponent, when the in-air battery voltage spans at least 3 %.
+  bool fit_voltage_exponent = true;
   double max_sensor_delay_s = 0.02;  // sensor delays searched in whole grid samples; 0: none
   int max_iterations = 50;
   std::size_t max_search_samples = 4000;   // per solve of the delay / motor-lag search
