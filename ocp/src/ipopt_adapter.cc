@@ -208,6 +208,7 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   opt->SetStringValue("hessian_approximation", exact ? "exact" : "limited-memory");
   if (!exact) opt->SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
   opt->SetStringValue("mu_strategy", options.adaptive_mu ? "adaptive" : "monotone");
+  opt->SetNumericValue("mu_init", options.mu_init);
   opt->SetStringValue("linear_solver", "mumps");
   opt->SetIntegerValue("mumps_pivot_order", options.mumps_pivot_order);
   opt->SetIntegerValue("min_refinement_steps", options.min_refinement_steps);

@@ -210,6 +210,20 @@ TEST(OcpPlannerPlans, WallLatticePlanOverTheWallRefined) {
   CheckEveryLimit(robot, s, sc, r.trajectory);
 }
 
+// From the incline's top over the cliff edge (the firmware bridge's end-to-end plan):
+// with the tilt bounded at the knots alone the stream between them reached 30.09
+// degrees against 30.
+TEST(OcpPlannerPlans, CliffEdgeLatticePlanTiltBetweenKnots) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  const OcpSettings s = SettingsFromRobot(robot);
+  const Scenario sc("incline_cliff", robot);
+  const PlanInput plan = PlannerPlan(sc, robot, "incline_cliff", {9.8, 2}, {13, 2});
+  ASSERT_GE(plan.segments.size(), 3u);
+  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
+  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  CheckEveryLimit(robot, s, sc, r.trajectory);
+}
+
 // The same two maps with plans of the default OMPL planner (capsule plan's default).
 TEST(OcpPlannerPlans, InclineCliffOmplPlanRefined) {
   const robot::Robot& robot = testing::DefaultRobot();

@@ -25,6 +25,7 @@ const char* ToString(HessianMode m);
 struct SolverOptions {
   HessianMode hessian = HessianMode::kExact;
   bool adaptive_mu = false;              // Ipopt mu_strategy adaptive (else monotone)
+  double mu_init = 0.1;                  // Ipopt mu_init (1e-3: fewer wheel iterations, docs/ocp.md "Solver")
   // Ipopt neg_curv_test_tol: accept a step of positive curvature despite a wrong inertia
   // instead of regularising the Hessian (0 = Ipopt's default, off); docs/ocp.md, "Solver".
   double negative_curvature_tolerance = 1e-8;
