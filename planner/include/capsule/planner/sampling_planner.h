@@ -6,20 +6,30 @@
 //                weight 1) and Discrete{0 wheel, 1 air} (weight 1 m), with the
 //                interpolation of HybridWorld::Interpolate (along the surface, along
 //                the flight after a take-off or before a landing);
-//   sampler      with probability 1 - air_fraction a wheel state: a traversable surface
-//                drawn uniformly, at a uniform (x, y) inside its cell; else an air state,
-//                half of the time uniform in the box, half of the time up to 3 m above a
-//                random traversable surface, where take-offs, landings and hops happen
-//                (rejected by the validity checker when too close to obstacles). sampleUniformNear/Gaussian keep the mode of the near state
-//                (a wheel state moves to the surface of the new column nearest in height);
+//   sampler      with probability edge_fraction an edge pair: a wheel state on an edge
+//                cell (HybridWorld::edges: cliff lips and feet, steps, obstacle sides)
+//                and, at the next draw, the air state at its take-off point (half of
+//                the time raised by up to 3 m; beside a wall, a point up to 3 m above the
+//                cell); else with probability 1 - air_fraction a wheel state: a
+//                traversable surface drawn uniformly, at a uniform (x, y) inside its
+//                cell; else an air state, half of the time uniform in the box, half of
+//                the time up to 3 m above a random traversable surface, where take-offs,
+//                landings and hops happen (rejected by the validity checker when too
+//                close to obstacles). sampleUniformNear/Gaussian keep the mode of the
+//                near state (a wheel state moves to the surface of the new column
+//                nearest in height);
+//   planner      BIT* and ABIT* with rewire factor 2 (the edge pairs crowd the edge
+//                cells; twice the neighbours keep the crowd linked to the rest);
 //   validity     HybridWorld::Valid; motions HybridWorld::Motion (a MotionValidator);
 //   objective    an ompl::base::OptimizationObjective whose motion cost is
 //                HybridWorld::MotionCost (the cost model), not symmetric, with
 //                HybridWorld::LowerBound as motion-cost heuristic and cost-to-go (so
 //                informed planners reject samples that cannot improve the solution);
 //   goal         the goal state (threshold 1e-6 in the space's distance).
-// The path is then re-checked motion by motion (in its own direction) and turned into
-// plan pieces; an invalid one is a failure, never returned.
+// The search runs for (1 - refine_share) of the budget; the path is then re-checked
+// motion by motion (in its own direction), its wheel runs are bent by RefineWheelRuns
+// (hybrid_world.h) for the rest of the budget (kept when valid and cheaper), and it is
+// turned into plan pieces; an invalid path is a failure, never returned.
 //
 // Determinism: RNG::setSeed(seed) on the first planning in a process and a local seed
 // for the sampler; with an `iterations` budget (planner loop iterations, counted where
