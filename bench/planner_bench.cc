@@ -5,7 +5,7 @@
 // (the lattice search cost, before shortening); the default OMPL planner (search, then
 // the wheel-run refinement, then ShortenPlan) with a time limit of 1 s and 2 s: its
 // final plan objective / J*; the search alone (refine_share 0) for 2 s; and a run of
-// --seconds (default 5) for the mission (plus a third as long for the pure-flight
+// --seconds (default 5) for the mission (and as long again for the pure-flight
 // comparison): time to its first solution, time until its best cost is within 2 % of
 // J*, final plan / J*, and the hybrid plan's energy against the best pure flight found
 // by plain OMPL over the air alone (rolling only to leave the start and reach the goal).
@@ -88,8 +88,9 @@ MissionResult RunOmpl(const MissionPlanner& mp, const Case& c, double resolution
   om.planner = capsule::planner::kDefaultSamplingPlanner;
   if (!refine) om.sampling.refine_share = 0;
   om.compare_pure_flight = flight;
-  // With the comparison the limit covers both; give the mission `seconds` of it.
-  om.time_limit_s = flight ? seconds / (1 - om.pure_flight_share) : seconds;
+  // With the comparison the limit covers both: `seconds` each.
+  om.pure_flight_share = 0.5;
+  om.time_limit_s = flight ? 2 * seconds : seconds;
   return mp.Run(om);
 }
 
