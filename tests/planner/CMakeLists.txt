@@ -29,6 +29,12 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
     --planner lattice --time-limit 0.2)
   set_tests_properties(planner_cli_time_limit PROPERTIES LABELS planner
     PASS_REGULAR_EXPRESSION "hit the time limit")
+  # One time limit covers the mission and the pure-flight comparison; --json says how
+  # long each took.
+  add_test(NAME planner_cli_time_split COMMAND capsule plan --map ${scen}/incline_cliff.bt --start 1,2 --goal 15,2
+    --time-limit 0.5 --json)
+  set_tests_properties(planner_cli_time_split PROPERTIES LABELS planner
+    PASS_REGULAR_EXPRESSION "\"pure_flight_time_s\": [0-9]")
   add_test(NAME planner_cli_png COMMAND capsule plan --map ${scen}/wall.bt --start 5,2 --goal 25,2
     --png ${CMAKE_CURRENT_BINARY_DIR}/wall_plan.png)
   set_tests_properties(planner_cli_png PROPERTIES LABELS planner)
