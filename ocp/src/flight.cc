@@ -143,10 +143,10 @@ struct ServoRate {
 // Tilt of z_B from vertical within the limit, for the attitude the quaternion stands for
 // whatever its norm (the knots' q drift from unit length by up to 1 %, and the setpoint
 // stream normalises): cos(tilt) = (w^2 + z^2 - x^2 - y^2) / |q|^2 >= c, i.e.
-// (1 - c)(w^2 + z^2) - (1 + c)(x^2 + y^2) >= 0. c is the cosine of the limit minus
+// (1 - c)(w^2 + z^2) - (1 + c)(x^2 + y^2) >= 0 (bounding 1 - 2(x^2 + y^2) instead let
+// the stream reach 30.09 degrees against 30). c is the cosine of the limit minus
 // kTiltKnotMarginRad: between knots the stream's normalised linear interpolation follows
-// the geodesic, whose tilt bulges past the knots' (0.09 degrees past a 30 degree limit
-// on an OMPL plan with the limit at the knots alone).
+// the geodesic, whose tilt can bulge past the knots' (docs/ocp.md, tests).
 constexpr double kTiltKnotMarginRad = 0.25 * M_PI / 180;
 
 struct AttitudeTilt {
