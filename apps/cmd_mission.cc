@@ -120,6 +120,7 @@ nlohmann::json OutcomeJson(const mission::MissionOutcome& o) {
                        {"energy_j", o.run->energy_j},
                        {"modes", modes},
                        {"position_rmse_m", {{"air", o.run->air_position_rmse_m}, {"wheel", o.run->wheel_position_rmse_m}}},
+                       {"position_error_max_m", o.tracking_max_m},
                        {"segments", segs}};
     if (const auto e = o.PowerEfficiency()) j["comprehensive_efficiency"] = *e;
   }
@@ -128,7 +129,8 @@ nlohmann::json OutcomeJson(const mission::MissionOutcome& o) {
   j["stage_wall_time"] = stages;
   j["files"] = {{"plan", o.files.plan_json},         {"plan_png", o.files.plan_png},
                 {"trajectory", o.files.trajectory_json}, {"log", o.files.log_csv},
-                {"time_plots_png", o.files.time_plots_png}, {"report", o.files.report_html}};
+                {"time_plots_png", o.files.time_plots_png}, {"tracking_png", o.files.tracking_png},
+                {"report", o.files.report_html}};
   return j;
 }
 

@@ -148,12 +148,14 @@ std::string MissionOutcome::Summary() const {
     os << "  tracking: position RMSE air "
        << (air_samples > 0 ? Fixed(run->air_position_rmse_m, 3) + " m" : std::string("- (no flight)")) << ", wheel "
        << std::setprecision(3) << run->wheel_position_rmse_m << " m" << (run->crashed ? "; CRASHED" : "")
-       << (run->completed ? "" : "; did not complete") << "\n";
+       << (run->completed ? "" : "; did not complete") << " (largest " << std::setprecision(3) << tracking_max_m
+       << " m)\n";
   }
   const std::pair<const char*, const std::string*> files_list[] = {
       {"plan", &files.plan_json},           {"plan picture", &files.plan_png},
       {"trajectory", &files.trajectory_json}, {"simulation log", &files.log_csv},
-      {"time plots", &files.time_plots_png}, {"report", &files.report_html}};
+      {"time plots", &files.time_plots_png}, {"tracking error", &files.tracking_png},
+      {"report", &files.report_html}};
   bool any_file = false;
   for (const auto& [name, path] : files_list) {
     if (path->empty()) continue;
@@ -306,6 +308,7 @@ MissionOutcome RunMission(const robot::Robot& robot, const MissionConfig& config
   }
   say("simulate: " + std::to_string(setpoints.size()) + " setpoints in the closed loop (400 Hz onboard controllers)");
   SimFigureRecorder figures;
+  TrackingRecorder tracking(robot, setpoints);
   double last_t = 0;
   bool first = true;
   const MapTerrain terrain(mp->ground());
@@ -313,6 +316,7 @@ MissionOutcome RunMission(const robot::Robot& robot, const MissionConfig& config
                                    [&](const control::LogRow& row) {
                                      writer->Write(row);
                                      figures.Add(row);
+                                     tracking.Add(row);
                                      auto& m = out.sim_modes[static_cast<int>(row.mode)];
                                      const double dt = first ? 0.0 : row.t_s - last_t;
                                      m.time_s += dt;
@@ -328,6 +332,8 @@ MissionOutcome RunMission(const robot::Robot& robot, const MissionConfig& config
   // Report (also for a failed flight: the report shows what went wrong).
   t0 = Clock::now();
   out.time_figure = figures.Figure("closed-loop flight of the refined trajectory (" + robot.name + ")");
+  out.tracking_figure = tracking.Figure("tracking error of the closed-loop flight (" + robot.name + ")");
+  out.tracking_max_m = tracking.max_error_m();
   out.status = MissionStatus::kCompleted;
   if (out.run->crashed || !out.run->completed) {
     out.status = MissionStatus::kSimulationFailed;
@@ -337,6 +343,10 @@ MissionOutcome RunMission(const robot::Robot& robot, const MissionConfig& config
     try {
       report::WriteTimeFigurePng(*out.time_figure, in_dir("time_plots.png"));
       out.files.time_plots_png = in_dir("time_plots.png");
+      report::TimeFigure tf_small = *out.tracking_figure;
+      tf_small.panel_height_px = 200;
+      report::WriteTimeFigurePng(tf_small, in_dir("tracking_error.png"));
+      out.files.tracking_png = in_dir("tracking_error.png");
     } catch (const report::PlotError& e) {
       out.stages.push_back({"report", Since(t0)});
       return fail(MissionStatus::kReportFailed, e.what());

@@ -245,7 +245,35 @@ std::string ReportHtml(const MissionOutcome& o) {
       stats.push_back({"lattice nodes reached", std::to_string(o.plan->search.reached)});
       stats.push_back({"search memory (estimate)", Num(o.plan->search.memory_bytes / 1048576.0, 1) + " MiB"});
     }
+    std::vector<std::vector<std::string>> history;
+    if (o.plan->sampling) {
+      const planner::SamplingResult& r = *o.plan->sampling;
+      const double limit = o.config.planner_time_limit_s.value_or(planner::SamplingOptions{}.time_limit_s);
+      stats.push_back({"OMPL planner", Escape(r.planner) + " (" + planner::ToString(r.status) + ")"});
+      stats.push_back({"time limit (the mission and the pure-flight comparison together)",
+                       Num(limit, 2) + " s" + (o.config.planner_time_limit_s ? "" : " (default)")});
+      stats.push_back({"time used by the OMPL solve (search and refinement, wall)",
+                       Num(r.time_s, 3) + " s, of which refinement " + Num(r.refine_s, 3) + " s"});
+      stats.push_back({"first solution after",
+                       r.first_solution_s ? Num(*r.first_solution_s, 3) + " s" : std::string("none")});
+      if (r.search_cost) stats.push_back({"objective J of the search's path", Num(*r.search_cost, 1)});
+      stats.push_back({"objective J after the refinement of wheel runs", Num(r.cost, 1)});
+      stats.push_back({"iterations", std::to_string(r.iterations)});
+      stats.push_back({"refinement: motions evaluated", std::to_string(r.refine_evaluations)});
+      // Best cost over time, at most 10 of the improvements (the first and the last kept).
+      const size_t n = r.history.size();
+      for (size_t k = 0; k < n && k < 10; ++k) {
+        const size_t i = n <= 10 ? k : (k * (n - 1)) / 9;
+        history.push_back({Num(r.history[i].first, 3), Num(r.history[i].second, 1)});
+      }
+    }
     os << Table({"planner statistic", "value"}, stats);
+    if (!history.empty()) {
+      os << "<p>Best objective J over the OMPL search (" << o.plan->sampling->history.size() << " improvements):</p>"
+         << Table({"time (s)", "best J"}, history);
+    }
+    os << "<p class=\"note\">J is the planner's objective: energy plus a time weight times duration (docs/planner.md). "
+          "The plan's J above also counts the shortening of its segments after the search.</p>\n";
   }
 
   // Optimizer.
@@ -282,6 +310,15 @@ std::string ReportHtml(const MissionOutcome& o) {
     os << Table({"segment", "position RMSE (m)", "samples", "planned (J)", "predicted (J)", "simulated (J)",
                  "simulated vs predicted"},
                 rows);
+    os << Figure(o.files.tracking_png, "tracking error over time",
+                 "Top: distance of the robot centre (axle midpoint, from the onboard's pose estimate in the log) from "
+                 "the setpoint in force, by what is being "
+                 "flown: wheel setpoints while rolling (in the ground plane, as the RMSE counts it), take-off and "
+                 "air setpoints while flying (3-D), and the stretches the onboard flies by its own laws (transition, "
+                 "spin-up, landing descent: 3-D, not in the RMSE). Largest counted error: " +
+                     Num(o.tracking_max_m, 3) +
+                     " m. Bottom: the follower's trajectory clock against simulation time; where it is flat, the "
+                     "clock waits for the onboard to lift off or touch down.");
     os << "<p class=\"note\">Position error: the axle midpoint against the setpoint's, in the air over take-off and "
           "cruise setpoints while the onboard flies (the landing descent is the onboard's own law, so it has no "
           "samples), on wheels in the ground plane. Energy: the simulated battery's, per segment of the setpoint "
@@ -299,7 +336,8 @@ std::string ReportHtml(const MissionOutcome& o) {
         {"plan picture", &o.files.plan_png},
         {"trajectory (trajectory.json, docs/ocp.md)", &o.files.trajectory_json},
         {"simulation log (flight-log CSV, docs/formats.md)", &o.files.log_csv},
-        {"time plots", &o.files.time_plots_png}};
+        {"time plots", &o.files.time_plots_png},
+        {"tracking error plot", &o.files.tracking_png}};
     std::vector<std::vector<std::string>> frows;
     for (const auto& [what, path] : files) {
       if (!path->empty()) frows.push_back({what, "<code>" + Escape(std::filesystem::path(*path).filename().string()) + "</code>"});

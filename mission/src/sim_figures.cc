@@ -70,4 +70,59 @@ report::TimeFigure SimFigureRecorder::Figure(const std::string& title) const {
   return f;
 }
 
+TrackingRecorder::TrackingRecorder(const robot::Robot& robot, const std::vector<control::TrajectorySetpoint>& setpoints,
+                                   int every)
+    : robot_(robot), follower_(robot, setpoints), dt_s_(1.0 / robot.sim.control_rate_hz), every_(every) {
+  // FlyTrajectory's first update, before the first step (its clock does not move then).
+  control::FollowerState st;
+  st.onboard_mode = setpoints.front().mode == control::TrajectoryMode::kWheel ? control::Mode::kWheel : control::Mode::kAir;
+  const control::FollowerOutput out = follower_.Update(dt_s_, st);
+  in_force_ = out.setpoint;
+  clock_running_ = out.clock_running;
+}
+
+void TrackingRecorder::Add(const control::LogRow& row) {
+  const dynamics::Mat3<double> R = dynamics::RotationFromQuaternion(row.q_WB.normalized());
+  const control::Vec3<double> centre =
+      row.p_W - R * control::Vec3<double>(robot_.geometry.com_offset_x_m, 0, -robot_.geometry.rotor_height_m);
+  const control::TrajectorySetpoint& sp = *in_force_;
+  const control::Vec3<double> e = centre - sp.position_m;
+  const bool wheel = clock_running_ && sp.mode == control::TrajectoryMode::kWheel && row.mode == control::Mode::kWheel;
+  const bool air = clock_running_ &&
+                   (sp.mode == control::TrajectoryMode::kTakeoff || sp.mode == control::TrajectoryMode::kAir) &&
+                   row.mode == control::Mode::kAir;
+  const double error = wheel ? e.head<2>().norm() : e.norm();
+  if (wheel || air) max_error_m_ = std::max(max_error_m_, error);
+  if (wheel) wheel2_ += error * error, ++wheel_n_;
+  if (air) air2_ += error * error, ++air_n_;
+  if (count_++ % every_ == 0) {
+    t_.push_back(row.t_s);
+    clock_.push_back(follower_.clock_s());
+    wheel_.push_back(wheel ? error : kNaN);
+    air_.push_back(air ? error : kNaN);
+    other_.push_back(wheel || air ? kNaN : error);
+  }
+  // The setpoint for the next step, from the state after this one (as the flight does).
+  control::FollowerState st;
+  st.onboard_mode = row.mode;
+  st.centre_W = centre;
+  st.yaw_rad = dynamics::YawPitchRollFromQuaternion(row.q_WB)[0];
+  const control::FollowerOutput out = follower_.Update(dt_s_, st);
+  in_force_ = out.setpoint;
+  clock_running_ = out.clock_running;
+}
+
+report::TimeFigure TrackingRecorder::Figure(const std::string& title) const {
+  report::TimeFigure f;
+  f.title = title;
+  report::Panel error{"position error (m)", {}, false};
+  auto any = [](const std::vector<double>& v) { return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }); };
+  if (any(wheel_)) error.series.push_back({"wheel setpoints, rolling (in the plane)", t_, wheel_});
+  if (any(air_)) error.series.push_back({"take-off and air setpoints, flying", t_, air_});
+  if (any(other_)) error.series.push_back({"transition, spin-up, landing (the onboard's own laws)", t_, other_});
+  f.panels.push_back(error);
+  f.panels.push_back({"trajectory clock (s)", {{"follower's clock (flat: held for lift-off / touch-down)", t_, clock_}}});
+  return f;
+}
+
 }  // namespace capsule::mission

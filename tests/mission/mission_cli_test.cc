@@ -113,7 +113,8 @@ void RunAndCheck(const Scenario& sc) {
   ASSERT_EQ(WEXITSTATUS(rc), 0) << cmd << "\n" << ReadText(dir / "progress.txt");
   const json j = json::parse(ReadText(dir / "summary.json"));
   EXPECT_EQ(j["status"], "completed");
-  for (const char* f : {"plan.json", "plan.png", "trajectory.json", "simulation.csv", "time_plots.png", "report.html"}) {
+  for (const char* f : {"plan.json", "plan.png", "trajectory.json", "simulation.csv", "time_plots.png",
+                        "tracking_error.png", "report.html"}) {
     EXPECT_TRUE(fs::exists(dir / f) && fs::file_size(dir / f) > 0) << f;
   }
   // Progress: one line per stage at least.
@@ -166,6 +167,12 @@ void RunAndCheck(const Scenario& sc) {
   EXPECT_TRUE(sim["completed"].get<bool>());
   EXPECT_FALSE(sim["crashed"].get<bool>());
   const double sim_j = sim["energy_j"];
+  // The tracking-error plot's largest counted error bounds both RMSEs (the same samples:
+  // its follower beside the flight keeps the flight's clock).
+  const double max_err = sim["position_error_max_m"];
+  EXPECT_GE(max_err + 1e-9, sim["position_rmse_m"]["air"].get<double>());
+  EXPECT_GE(max_err + 1e-9, sim["position_rmse_m"]["wheel"].get<double>());
+  EXPECT_LT(max_err, 1.0);
   EXPECT_NEAR(sim_j, pred_j, 0.15 * pred_j + 3.0 * pred_t) << "simulated vs the optimizer's prediction";
   const LogSummary log = ReadLog(dir / "simulation.csv");
   EXPECT_GT(log.rows, 100);
@@ -177,7 +184,7 @@ void RunAndCheck(const Scenario& sc) {
   const double gx = plan["goal"][0], gy = plan["goal"][1];
   EXPECT_LE(std::hypot(log.last_x - gx, log.last_y - gy), 0.3) << "ends at the goal";
 
-  // The report names the outcome and embeds both figures.
+  // The report names the outcome and embeds its three figures.
   const std::string html = ReadText(dir / "report.html");
   EXPECT_NE(html.find("completed"), std::string::npos);
   size_t images = 0;
@@ -185,7 +192,7 @@ void RunAndCheck(const Scenario& sc) {
        at = html.find("src=\"data:image/png;base64,", at + 1)) {
     ++images;
   }
-  EXPECT_EQ(images, 2u);
+  EXPECT_EQ(images, 3u);
   std::printf("%s: plan %.1f J (wheel %.1f, flight %.1f), optimizer %.1f J (flight %.1f), simulated %.1f J, log %.1f J\n",
               sc.name.c_str(), plan_j, wheel_plan, flight_plan, pred_j, flight_pred, sim_j, log.energy_j);
 }

@@ -177,7 +177,7 @@ TEST(Report, IsSelfContainedAndItsFiguresDecode) {
     cairo_surface_destroy(s);
     ++images;
   }
-  EXPECT_EQ(images, 2);  // the plan picture and the time plots
+  EXPECT_EQ(images, 3);  // the plan picture, the time plots, the tracking error
   for (const char* heading : {"Summary", "The path", "The simulated flight over time", "Simulated energy by onboard mode",
                               "Plan and planner", "Optimizer (Ipopt) per segment",
                               "Simulated tracking and energy per segment"}) {

@@ -16,6 +16,7 @@
 #include "capsule/maps/map_file.h"
 #include "capsule/mission/mission.h"
 #include "capsule/mission/sim_adapters.h"
+#include "capsule/mission/sim_figures.h"
 #include "capsule/mission/simulated_vehicle.h"
 #include "capsule/robot/robot_file.h"
 
@@ -226,6 +227,30 @@ TEST(SimulatedVehicle, UploadedDefaultMissionFliesLikeTheSimulation) {
   EXPECT_LT(std::hypot(end.p_WB[0] - goal[0], end.p_WB[1] - goal[1]), 0.2);
   EXPECT_GT(n, 0.9 * t / kStepS);
   EXPECT_LT(worst, 1e-9) << "the same follower on the same simulator";
+}
+
+// The tracking-error plot's follower, stepped beside FlyTrajectory's, keeps its clock,
+// so it counts the same samples; its errors come from the log's pose, the navigation
+// estimate, so its RMSEs are the flight's within the estimate's error (measured
+// 0.0529 / 0.0539 m on wheels, 0.0366 / 0.0356 m in the air; bound 0.01 m).
+TEST(TrackingRecorder, ReproducesTheFlightsRmse) {
+  const auto mp = RunOn({9.8, 2.0}, {13.0, 2.0}, "recorder");
+  const Mission& m = *mp;
+  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
+  std::vector<control::TrajectorySetpoint> items;
+  for (const fb::Setpoint& s : m.sequence.items) items.push_back(FollowerSetpointOf(s));
+  TrackingRecorder rec(m.robot, items);
+  const control::TrajectoryRun run =
+      control::FlyTrajectory(m.robot, *m.terrain, items, 1, 1, [&](const control::LogRow& row) { rec.Add(row); });
+  std::cout << "[ recorder ] wheel " << rec.wheel_rmse_m() << " / " << run.wheel_position_rmse_m << " m, air "
+            << rec.air_rmse_m() << " / " << run.air_position_rmse_m << " m, largest " << rec.max_error_m() << " m\n";
+  EXPECT_NEAR(rec.wheel_rmse_m(), run.wheel_position_rmse_m, 0.01);
+  EXPECT_NEAR(rec.air_rmse_m(), run.air_position_rmse_m, 0.01);
+  EXPECT_GT(run.air_position_rmse_m, 0.0);
+  EXPECT_GE(rec.max_error_m(), std::max(rec.air_rmse_m(), rec.wheel_rmse_m()));
+  const report::TimeFigure f = rec.Figure("t");
+  ASSERT_EQ(f.panels.size(), 2u);
+  EXPECT_EQ(f.panels[0].series.size(), 3u) << "wheel, air, the onboard's own stretches";
 }
 
 }  // namespace

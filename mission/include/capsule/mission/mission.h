@@ -61,7 +61,7 @@ const char* ToString(MissionStatus status);
 
 // Paths of what was written (empty when not written).
 struct MissionFiles {
-  std::string plan_json, plan_png, trajectory_json, log_csv, time_plots_png, report_html;
+  std::string plan_json, plan_png, trajectory_json, log_csv, time_plots_png, tracking_png, report_html;
 };
 
 struct StageTime {
@@ -84,6 +84,8 @@ struct MissionOutcome {
   MissionFiles files;
   std::vector<StageTime> stages;
   std::optional<report::TimeFigure> time_figure;
+  std::optional<report::TimeFigure> tracking_figure;   // error over time (TrackingRecorder)
+  double tracking_max_m = 0;                             // largest error counted by the RMSEs
 
   double PlanEnergyJ() const;                 // 0 without a plan
   double SimulatedEnergyJ() const;            // 0 without a run
@@ -108,7 +110,7 @@ using MissionProgress = std::function<void(const std::string& line)>;
 
 // Runs the stages in order, stopping at the first that fails; writes into
 // config.out_dir (created when missing): plan.json, plan.png, trajectory.json,
-// simulation.csv, time_plots.png and report.html (report.h).
+// simulation.csv, time_plots.png, tracking_error.png and report.html (report.h).
 MissionOutcome RunMission(const robot::Robot& robot, const MissionConfig& config,
                           const MissionProgress& progress = nullptr);
 
