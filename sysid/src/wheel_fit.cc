@@ -20,12 +20,16 @@ constexpr const char* kHeightKey = "geometry.rotor_height_m";
 constexpr const char* kRollingKey = "wheels.rolling_resistance";
 constexpr double kMaxRelativeSigma = 0.3;
 constexpr double kSpeedScale = 0.01;  // m/s, of wheel_model.h's tanh
+constexpr double kMinSlopeRun_m = 0.05;  // a window's slope needs this much rolling
+constexpr double kFlatRise_m = 0.002;   // below it, with less rolling, the window is flat
 
 // One sample of a window: what the momentum and the right-hand side need.
 struct WheelSample {
   double pitch;       // delta, rad
   double pitch_rate;  // delta_dot, rad/s
   double speed;       // s_dot, m/s
+  double com_z;       // the COM's height, m, and R_WB's (2, 0) and (2, 2): the axle is at
+  double r20, r22;    // com_z - r20 c_x - r22 (-H)
 };
 
 // The robot values the fit holds.
@@ -54,8 +58,10 @@ void SplitBody(const WheelConstants& c, const T& rotor_height, T* body_mass, T* 
 
 struct WindowResidual {
   WindowResidual(const std::vector<WheelSample>* samples, std::size_t begin, std::size_t end, double dt,
-                 const WheelConstants* c, std::array<double, 2> prior, std::array<double, 2> scale, double sigma)
-      : s_(samples), begin_(begin), end_(end), dt_(dt), c_(c), prior_(prior), scale_(scale), sigma_(sigma) {}
+                 const WheelConstants* c, std::array<double, 2> prior, std::array<double, 2> scale, double sigma,
+                 double slope_rad)
+      : s_(samples), begin_(begin), end_(end), dt_(dt), c_(c), prior_(prior), scale_(scale), sigma_(sigma),
+        beta_(slope_rad) {}
 
   template <class T>
   bool operator()(const T* z_height, const T* z_rolling, T* r) const {
@@ -70,13 +76,14 @@ struct WindowResidual {
     const T m11 = T(c_->mass_kg + 2 * c_->wheel_inertia_kg_m2 / (rw * rw));
     const T ml = M_b * l;
     const T m22 = I_b + ml * l;
+    const double sb = std::sin(beta_), cb = std::cos(beta_);
     auto momentum = [&](const WheelSample& s) {
-      const T m12 = ml * cos(T(s.pitch) + delta_0);
+      const T m12 = ml * cos(T(s.pitch + beta_) + delta_0);
       return (m11 + m12 / rw) * s.speed + (m12 + m22 / rw) * s.pitch_rate;
     };
     auto rhs = [&](const WheelSample& s) {
-      return -C * c_->mass_kg * g * tanh(T(s.speed / kSpeedScale)) +
-             ml * sin(T(s.pitch) + delta_0) * (g - s.speed * s.pitch_rate) / rw;
+      return -C * (c_->mass_kg * g * cb) * tanh(T(s.speed / kSpeedScale)) - T(c_->mass_kg * g * sb) +
+             ml * (g * sin(T(s.pitch) + delta_0) - sin(T(s.pitch + beta_) + delta_0) * (s.speed * s.pitch_rate)) / rw;
     };
     const std::vector<WheelSample>& v = *s_;
     T integral(0.0);
@@ -96,6 +103,7 @@ struct WindowResidual {
   const WheelConstants* c_;
   std::array<double, 2> prior_, scale_;
   double sigma_;
+  double beta_;  // the window's slope along the heading, uphill positive
 };
 
 void Require(const LogSeries& log, const TimeSeries& s, const char* name, int dims) {
@@ -123,6 +131,8 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
   used.attitude_wxyz = log.attitude_wxyz;
   used.servo_rate_rad_s = log.servo_rate_rad_s;
   used.motor_cmd = log.motor_cmd;
+  used.position_m = log.position_m;
+  const bool has_position = !log.position_m.empty() && log.position_m.dims() >= 3;
   AlignOptions align;
   align.rate_hz = options.rate_hz;
   align.max_gap_s = 5.0 / options.rate_hz;
@@ -152,6 +162,13 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
     s.pitch_rate = a.series.gyro_rad_s.values(kk, 1);
     s.speed = r_wheel * (0.5 * (a.series.servo_rate_rad_s.values(kk, 0) + a.series.servo_rate_rad_s.values(kk, 1)) +
                          s.pitch_rate);
+    s.com_z = s.r20 = s.r22 = 0.0;
+    if (has_position) {
+      const dynamics::Mat3<double> R = dynamics::RotationFromQuaternion<double>(q);
+      s.com_z = a.series.position_m.values(kk, 2);
+      s.r20 = R(2, 0);
+      s.r22 = R(2, 2);
+    }
   }
   const std::size_t width = std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(options.window_s * options.rate_hz)));
   std::vector<std::pair<std::size_t, std::size_t>> windows;
@@ -171,6 +188,69 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
       k = bad + 1;
     }
   }
+
+  // Each window's slope from the axle's rise over the distance rolled, sin(beta) = dz / ds
+  // (beta constant within it), the axle placed with H (the prior's, then the estimate's);
+  // a window that rises without rolling far is left out.
+  const std::vector<std::pair<std::size_t, std::size_t>> all_windows = windows;
+  std::vector<double> slopes;
+  std::size_t unknown_slope = 0;
+  double max_slope = 0.0;
+  auto place_windows = [&](double rotor_height_m) {
+    const double cx = prior.geometry.com_offset_x_m;
+    auto axle_z = [&](const WheelSample& w) { return w.com_z - w.r20 * cx + w.r22 * rotor_height_m; };
+    windows.clear();
+    slopes.clear();
+    unknown_slope = 0;
+    max_slope = 0.0;
+    auto rolled = [&](std::size_t b, std::size_t e) {
+      double ds = 0.0;
+      for (std::size_t k = b; k < e; ++k) ds += 0.5 * dt * (samples[k].speed + samples[k + 1].speed);
+      return ds;
+    };
+    for (const auto& [b0, e0] : all_windows) {
+      // The span the slope is taken over: the window, widened by a window's width each side
+      // (within usable samples, up to 2 s) until it has rolled kMinSlopeRun_m.
+      std::size_t b = b0, e = e0;
+      double ds = rolled(b, e);
+      const std::size_t max_widen = static_cast<std::size_t>(std::lround(2.0 / dt));
+      while (std::abs(ds) < kMinSlopeRun_m && e - b < max_widen) {
+        const std::size_t step = e0 - b0;
+        bool grew = false;
+        if (b >= step && usable[b - step]) {
+          std::size_t nb = b - step;
+          bool ok = true;
+          for (std::size_t k = nb; k < b; ++k) ok = ok && usable[k];
+          if (ok) {
+            b = nb;
+            grew = true;
+          }
+        }
+        if (e + step < n) {
+          bool ok = true;
+          for (std::size_t k = e + 1; k <= e + step; ++k) ok = ok && usable[k];
+          if (ok) {
+            e += step;
+            grew = true;
+          }
+        }
+        if (!grew) break;
+        ds = rolled(b, e);
+      }
+      const double dz = axle_z(samples[e]) - axle_z(samples[b]);
+      double beta = 0.0;
+      if (std::abs(ds) >= kMinSlopeRun_m) {
+        beta = std::asin(std::clamp(dz / ds, -0.9, 0.9));
+      } else if (std::abs(dz) > kFlatRise_m) {
+        ++unknown_slope;
+        continue;
+      }
+      windows.emplace_back(b0, e0);
+      slopes.push_back(beta);
+      max_slope = std::max(max_slope, std::abs(beta));
+    }
+  };
+  place_windows(prior.geometry.rotor_height_m);
 
   WheelFitResult result;
   result.fitted = prior;
@@ -195,8 +275,9 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
   // The residual RMS at the prior normalises the residuals (the Huber width is in it).
   auto evaluate = [&](const std::array<double, 2>& z) {
     double sum = 0.0;
-    for (const auto& [b, e] : windows) {
-      WindowResidual w(&samples, b, e, dt, &c, prior_values, scale, 1.0);
+    for (std::size_t i = 0; i < windows.size(); ++i) {
+      const auto [b, e] = windows[i];
+      WindowResidual w(&samples, b, e, dt, &c, prior_values, scale, 1.0, slopes[i]);
       double r = 0.0;
       w(&z[0], &z[1], &r);
       sum += r * r;
@@ -210,59 +291,69 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
   std::array<bool, 2> free = {true, true};
   ceres::Solver::Summary solver_summary;
   std::array<double, 2> var = {0.0, 0.0};
-  for (int pass = 0; pass < 3; ++pass) {
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-    ceres::HuberLoss loss(3.0);
-    for (const auto& [b, e] : windows) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<WindowResidual, 1, 1, 1>(
-                                   new WindowResidual(&samples, b, e, dt, &c, prior_values, scale, sigma)),
-                               &loss, &z[0], &z[1]);
+  // With positions, a second round places the axle with the estimated H for the slopes.
+  for (int round = 0; round < (has_position ? 2 : 1); ++round) {
+    if (round == 1) {
+      if (!free[0]) break;
+      place_windows(prior_values[0] + scale[0] * z[0]);
     }
-    for (int j = 0; j < 2; ++j) {
-      if (!free[j]) {
-        z[j] = 0.0;
-        problem.SetParameterBlockConstant(&z[j]);
+    for (int pass = 0; pass < 3; ++pass) {
+      ceres::Problem::Options po;
+      po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      ceres::Problem problem(po);
+      ceres::HuberLoss loss(3.0);
+      for (std::size_t i = 0; i < windows.size(); ++i) {
+        const auto [b, e] = windows[i];
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<WindowResidual, 1, 1, 1>(
+                                     new WindowResidual(&samples, b, e, dt, &c, prior_values, scale, sigma, slopes[i])),
+                                 &loss, &z[0], &z[1]);
       }
-    }
-    // The COM stays above the axle (h > 0 keeps l > 0), the resistance non-negative.
-    if (free[0]) problem.SetParameterUpperBound(&z[0], 0, (-1e-3 - prior_values[0]) / scale[0]);
-    if (free[1]) problem.SetParameterLowerBound(&z[1], 0, -prior_values[1] / scale[1]);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options.max_iterations;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
-    ceres::Solve(so, &problem, &solver_summary);
-    // 1-sigma: (J^T J)^-1 times the residual variance s^2 = 2 C / (n - p).
-    std::vector<std::pair<const double*, const double*>> blocks;
-    for (int j = 0; j < 2; ++j) {
-      if (free[j]) blocks.emplace_back(&z[j], &z[j]);
-    }
-    bool changed = false;
-    if (blocks.empty()) break;
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.min_reciprocal_condition_number = 1e-14;
-    ceres::Covariance cov(co);
-    const bool cov_ok = cov.Compute(blocks, &problem);
-    const double dof = static_cast<double>(windows.size()) - static_cast<double>(blocks.size());
-    const double s2 = dof > 0 ? 2.0 * solver_summary.final_cost / dof : 0.0;
-    for (int j = 0; j < 2; ++j) {
-      if (!free[j]) continue;
-      double v = 0.0;
-      if (cov_ok) cov.GetCovarianceBlock(&z[j], &z[j], &v);
-      var[j] = v * s2;
-      const double value = prior_values[j] + scale[j] * z[j];
-      const double sd = scale[j] * std::sqrt(std::max(var[j], 0.0));
-      if (!cov_ok || !(sd < kMaxRelativeSigma * std::max(std::abs(value), 0.1 * scale[j]))) {
-        free[j] = false;
-        changed = true;
+      for (int j = 0; j < 2; ++j) {
+        if (!free[j]) {
+          z[j] = 0.0;
+          problem.SetParameterBlockConstant(&z[j]);
+        }
       }
+      // The COM stays above the axle (h > 0 keeps l > 0), the resistance non-negative.
+      if (free[0]) problem.SetParameterUpperBound(&z[0], 0, (-1e-3 - prior_values[0]) / scale[0]);
+      if (free[1]) problem.SetParameterLowerBound(&z[1], 0, -prior_values[1] / scale[1]);
+      ceres::Solver::Options so;
+      so.linear_solver_type = ceres::DENSE_QR;
+      so.max_num_iterations = options.max_iterations;
+      so.num_threads = 1;
+      so.logging_type = ceres::SILENT;
+      ceres::Solve(so, &problem, &solver_summary);
+      // 1-sigma: (J^T J)^-1 times the residual variance s^2 = 2 C / (n - p).
+      std::vector<std::pair<const double*, const double*>> blocks;
+      for (int j = 0; j < 2; ++j) {
+        if (free[j]) blocks.emplace_back(&z[j], &z[j]);
+      }
+      bool changed = false;
+      if (blocks.empty()) break;
+      ceres::Covariance::Options co;
+      co.algorithm_type = ceres::DENSE_SVD;
+      co.min_reciprocal_condition_number = 1e-14;
+      ceres::Covariance cov(co);
+      const bool cov_ok = cov.Compute(blocks, &problem);
+      const double dof = static_cast<double>(windows.size()) - static_cast<double>(blocks.size());
+      const double s2 = dof > 0 ? 2.0 * solver_summary.final_cost / dof : 0.0;
+      for (int j = 0; j < 2; ++j) {
+        if (!free[j]) continue;
+        double v = 0.0;
+        if (cov_ok) cov.GetCovarianceBlock(&z[j], &z[j], &v);
+        var[j] = v * s2;
+        const double value = prior_values[j] + scale[j] * z[j];
+        const double sd = scale[j] * std::sqrt(std::max(var[j], 0.0));
+        if (!cov_ok || !(sd < kMaxRelativeSigma * std::max(std::abs(value), 0.1 * scale[j]))) {
+          free[j] = false;
+          changed = true;
+        }
+      }
+      if (!changed) break;
     }
-    if (!changed) break;
   }
+  result.windows = windows.size();
+  result.wheel_time_s = static_cast<double>(windows.size() * width) * dt;
   result.status = solver_summary.termination_type == ceres::CONVERGENCE ? FitStatus::kConverged : FitStatus::kNotConverged;
   for (int j = 0; j < 2; ++j) {
     FitParameter p;
@@ -277,7 +368,12 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
   result.fitted_rms_n_s = evaluate({free[0] ? z[0] : 0.0, free[1] ? z[1] : 0.0});
   summary << "wheel fit on " << windows.size() << " windows of " << width * dt << " s (" << result.wheel_time_s
           << " s in wheel mode, rotors off), momentum residual RMS " << result.prior_rms_n_s << " -> "
-          << result.fitted_rms_n_s << " N s; flat ground assumed: " << solver_summary.BriefReport();
+          << result.fitted_rms_n_s << " N s; "
+          << (has_position ? "slopes from the axle's rise, up to " + std::to_string(max_slope * 180 / M_PI).substr(0, 4) +
+                                 " deg" + (unknown_slope ? ", " + std::to_string(unknown_slope) +
+                                                              " windows rising without rolling left out" : "")
+                           : std::string("no position in the log: flat ground assumed"))
+          << ": " << solver_summary.BriefReport();
   result.summary = summary.str();
   return result;
 }

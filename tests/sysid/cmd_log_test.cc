@@ -168,7 +168,7 @@ TEST(CapsuleFit, FitsTheRealF450LogWithTheQuadrotorFile) {
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["model"], "multirotor (4 rotors)");
-  EXPECT_EQ(j["parameters"].size(), 10u);
+  EXPECT_EQ(j["parameters"].size(), 11u);  // the aerial ten and the voltage exponent (no wheel or servo data)
   for (const auto& p : j["parameters"]) {
     if (p["identifiable"].get<bool>()) {
       EXPECT_TRUE(p["sigma"].is_number() && p["sigma"].get<double>() > 0) << p.dump();

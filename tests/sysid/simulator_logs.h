@@ -26,9 +26,9 @@ inline void SetIcm20608(robot::Robot* r) {
 // the CSV log to CAPSULE_BINARY_DIR/name; returns the path.
 template <class RefAt>
 std::string SimulateToCsv(const robot::Robot& truth, const control::InitialState& init, double duration_s,
-                          unsigned seed, const std::string& name, RefAt ref_at) {
+                          unsigned seed, const std::string& name, RefAt ref_at,
+                          const control::ProfileTerrain& ground = control::FlatTerrain()) {
   const std::string path = std::string(CAPSULE_BINARY_DIR) + "/" + name;
-  const control::ProfileTerrain ground = control::FlatTerrain();
   control::Simulator sim(truth, ground, init, seed);
   control::CsvLogWriter writer(path);
   control::Reference ref;
@@ -65,6 +65,24 @@ inline std::string RollAndLog(const robot::Robot& truth, double duration_s, unsi
     ref->forward_speed_mps = 0.35 * std::sin(2 * M_PI * 0.12 * t + ph) + 0.15 * std::sin(2 * M_PI * 0.41 * t + 2 * ph);
     ref->yaw_rate_rad_s = 0.3 * std::sin(2 * M_PI * 0.07 * t + 3 * ph);
   });
+}
+
+// On a long ramp of slope `grade` (dz/dx) along x, in wheel mode, up and down it at
+// varying speed without turning.
+inline std::string RollOnRampAndLog(const robot::Robot& truth, double grade, double duration_s, unsigned seed,
+                                    const std::string& name) {
+  control::InitialState init;
+  init.mode = control::Mode::kWheel;
+  const double ph = 0.9 * seed;
+  const control::ProfileTerrain ramp({{-100.0, -100.0 * grade}, {100.0, 100.0 * grade}});
+  return SimulateToCsv(
+      truth, init, duration_s, seed, name,
+      [ph](double t, control::Reference* ref) {
+        ref->locomotion = control::Locomotion::kWheel;
+        ref->forward_speed_mps = 0.35 * std::sin(2 * M_PI * 0.12 * t + ph) + 0.15 * std::sin(2 * M_PI * 0.41 * t + 2 * ph);
+        ref->yaw_rate_rad_s = 0.0;
+      },
+      ramp);
 }
 
 }  // namespace capsule::sysid::testing

@@ -55,6 +55,26 @@ TEST(WheelFit, RecoversComHeightAndRollingResistanceFromTheSimulatorsLog) {
   EXPECT_NO_THROW(robot::Validate(fit.fitted, "fitted"));
 }
 
+// On a 5.7 degree ramp: the slope's M g sin(beta) is 5 times the rolling resistance; the
+// fit takes each window's slope from the axle's rise over the distance rolled.
+TEST(WheelFit, TakesTheSlopeFromTheLogOnARamp) {
+  const robot::Robot truth = WheelTruth();
+  const std::string path = testing::RollOnRampAndLog(truth, 0.1, 30.0, 2, "wheel_fit_ramp_test.csv");
+  const WheelFitResult fit = FitWheel(ReadFlightCsv(path).series, robot::LoadRobot(""));
+  std::remove(path.c_str());
+  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  std::cout << fit.summary << "\n";
+  for (const auto& p : fit.parameters) {
+    const double t = robot::GetParameter(truth, p.key);
+    std::cout << p.key << " estimate " << p.estimate << " sigma " << p.sigma << " true " << t << "\n";
+    ASSERT_TRUE(p.identifiable) << p.key;
+    EXPECT_LE(std::abs(p.estimate - t), 3 * p.sigma) << p.key;
+  }
+  EXPECT_NEAR(Param(fit, "geometry.rotor_height_m").estimate, -0.072, 0.03 * 0.072);
+  EXPECT_NEAR(Param(fit, "wheels.rolling_resistance").estimate, 0.03, 0.1 * 0.03);
+  EXPECT_NE(fit.summary.find("slopes from the axle's rise, up to 5.7"), std::string::npos) << fit.summary;
+}
+
 TEST(WheelFit, AnAerialLogHasNoWheelWindows) {
   LogSeries log;
   log.source = "air.csv";

@@ -9,9 +9,9 @@
 // equally and oppositely). With the generalised momenta
 //   p_s = m11 s_dot + m12 delta_dot,   p_delta = m12 s_dot + m22 delta_dot,
 //   m11 = M + 2 I_w / r^2,  m12 = M_b l cos(delta'),  m22 = I_b + M_b l^2,  delta' = delta + delta_0,
-// on flat ground with the rotors off:
-//   d/dt (p_s + p_delta / r) = -C_rr M g tanh(s_dot / 0.01 m/s)
-//                              + M_b l sin(delta') (g - s_dot delta_dot) / r.
+// with the rotors off, on a slope beta (m12 = M_b l cos(delta' + beta) then):
+//   d/dt (p_s + p_delta / r) = -C_rr M g cos(beta) tanh(s_dot / 0.01 m/s) - M g sin(beta)
+//                              + M_b l [g sin(delta') - sin(delta' + beta) s_dot delta_dot] / r.
 // Integrated over a window [t_a, t_b] (no differentiation of noisy signals):
 //   r_w = [P(t_b) - P(t_a)] - integral of the right-hand side (trapezoid on the log's grid)
 // in N s, P = p_s + p_delta / r. M_b, l, delta_0 and I_b follow from the robot file's
@@ -26,8 +26,11 @@
 // Windows are selected automatically: runs of mode `wheel` without gaps, with every motor
 // command 0 for at least settle_s (the rotor thrust has died out), cut into disjoint
 // windows of window_s (one grid sample between neighbours, so no two share an endpoint's
-// noise). Flat ground is assumed: a slope adds M g sin(beta), which the fit cannot tell
-// from rolling resistance on one slope.
+// noise). Each window's slope, taken as constant in it, is the axle's rise over the
+// distance rolled, sin(beta) = dz_axle / ds (the axle from the logged COM position and
+// attitude, placed with H: the prior's, then again with the estimate), over the window
+// widened until it has rolled 5 cm (at most 2 s); a window that rises over 2 mm without
+// rolling that far is left out. Without a position signal the ground is taken as flat.
 #pragma once
 
 #include <cstddef>
