@@ -249,7 +249,7 @@ std::string ReportHtml(const MissionOutcome& o) {
     if (o.plan->sampling) {
       const planner::SamplingResult& r = *o.plan->sampling;
       const double limit = o.config.planner_time_limit_s.value_or(planner::SamplingOptions{}.time_limit_s);
-      stats.push_back({"OMPL planner", Escape(r.planner) + " (" + planner::ToString(r.status) + ")"});
+      stats.push_back({"OMPL outcome", planner::ToString(r.status)});
       stats.push_back({"time limit (the mission and the pure-flight comparison together)",
                        Num(limit, 2) + " s" + (o.config.planner_time_limit_s ? "" : " (default)")});
       stats.push_back({"time used by the OMPL solve (search and refinement, wall)",
@@ -313,12 +313,14 @@ std::string ReportHtml(const MissionOutcome& o) {
     os << Figure(o.files.tracking_png, "tracking error over time",
                  "Top: distance of the robot centre (axle midpoint, from the onboard's pose estimate in the log) from "
                  "the setpoint in force, by what is being "
-                 "flown: wheel setpoints while rolling (in the ground plane, as the RMSE counts it), take-off and "
-                 "air setpoints while flying (3-D), and the stretches the onboard flies by its own laws (transition, "
-                 "spin-up, landing descent: 3-D, not in the RMSE). Largest counted error: " +
+                 "flown: <i>rolling</i>, wheel setpoints on the wheels (in the ground plane, as the RMSE counts it); "
+                 "<i>flying</i>, take-off and air setpoints in the air (3-D); <i>onboard's own</i>, the stretches "
+                 "the onboard flies by its own laws (transition, spin-up, landing descent: 3-D, not in the RMSE). "
+                 "Largest counted error: " +
                      Num(o.tracking_max_m, 3) +
-                     " m. Bottom: the follower's trajectory clock against simulation time; where it is flat, the "
-                     "clock waits for the onboard to lift off or touch down.");
+                     " m. Bottom: how long the trajectory clock tau has waited so far, simulation time t minus tau: "
+                     "it steps up while the clock waits for the onboard to lift off and to touch down, and after the "
+                     "last setpoint (the flight goes on for 1 s).");
     os << "<p class=\"note\">Position error: the axle midpoint against the setpoint's, in the air over take-off and "
           "cruise setpoints while the onboard flies (the landing descent is the onboard's own law, so it has no "
           "samples), on wheels in the ground plane. Energy: the simulated battery's, per segment of the setpoint "

@@ -97,7 +97,7 @@ void TrackingRecorder::Add(const control::LogRow& row) {
   if (air) air2_ += error * error, ++air_n_;
   if (count_++ % every_ == 0) {
     t_.push_back(row.t_s);
-    clock_.push_back(follower_.clock_s());
+    clock_.push_back(row.t_s - follower_.clock_s());
     wheel_.push_back(wheel ? error : kNaN);
     air_.push_back(air ? error : kNaN);
     other_.push_back(wheel || air ? kNaN : error);
@@ -117,11 +117,11 @@ report::TimeFigure TrackingRecorder::Figure(const std::string& title) const {
   f.title = title;
   report::Panel error{"position error (m)", {}, false};
   auto any = [](const std::vector<double>& v) { return std::any_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }); };
-  if (any(wheel_)) error.series.push_back({"wheel setpoints, rolling (in the plane)", t_, wheel_});
-  if (any(air_)) error.series.push_back({"take-off and air setpoints, flying", t_, air_});
-  if (any(other_)) error.series.push_back({"transition, spin-up, landing (the onboard's own laws)", t_, other_});
+  if (any(wheel_)) error.series.push_back({"rolling (plane)", t_, wheel_});
+  if (any(air_)) error.series.push_back({"flying", t_, air_});
+  if (any(other_)) error.series.push_back({"onboard's own", t_, other_});
   f.panels.push_back(error);
-  f.panels.push_back({"trajectory clock (s)", {{"follower's clock (flat: held for lift-off / touch-down)", t_, clock_}}});
+  f.panels.push_back({"clock held (s)", {{"t - tau", t_, clock_}}});
   return f;
 }
 

@@ -46,8 +46,8 @@ class SimFigureRecorder {
 //   take-off and air setpoints in onboard mode air: in 3-D, as the RMSE counts;
 //   everything else (the onboard's own transition, spin-up and landing): in 3-D, drawn
 //   apart, as no RMSE counts it.
-// The figure: the error (m) in those three series, and the follower's clock against the
-// simulation time (flat where it holds for lift-off and touch-down).
+// The figure: the error (m) in those three series, and how long the follower's clock tau
+// has held so far, t - tau (steps up while it waits for lift-off and touch-down).
 class TrackingRecorder {
  public:
   TrackingRecorder(const robot::Robot& robot, const std::vector<control::TrajectorySetpoint>& setpoints, int every = 8);
