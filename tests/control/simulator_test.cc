@@ -55,8 +55,12 @@ TEST(Simulator, CliffMissionRunsThroughEveryMode) {
   EXPECT_TRUE(lifted);
   EXPECT_TRUE(landed);
   for (const auto& [k, v] : r.metrics) {
-    if (k == "final_x_m") EXPECT_GT(v, 8.5);  // landed beyond the cliff and rolled on
-    if (k == "air_position_rmse_m") EXPECT_LT(v, 0.10);
+    if (k == "final_x_m") {
+      EXPECT_GT(v, 8.5);  // landed beyond the cliff and rolled on
+    }
+    if (k == "air_position_rmse_m") {
+      EXPECT_LT(v, 0.10);
+    }
   }
 }
 

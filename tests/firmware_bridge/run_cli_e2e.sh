@@ -94,11 +94,10 @@ first=$(python3 -c "import json; s=json.load(open('$work/trajectory.json'))['set
 start_vehicle simulator refined_vehicle --map "$map" --start "${first% *}" --yaw "${first#* }" --heartbeat-rate 2
 ref_pid=$vehicle_pid ref_port=$vehicle_port
 check "vehicle on the map started" '[ -n "$ref_port" ]'
-# ocp bounds the tilt at its knots; the 50 Hz setpoints between them have been seen up
-# to 0.09 deg over control.aerial.max_tilt_deg (30), which the bridge refuses: the
-# ground side is given 1 deg more (the vehicle keeps the robot file's limits).
-margin="--set control.aerial.max_tilt_deg=31"
-"$capsule" stream $margin --trajectory "$work/trajectory.json" --udp 127.0.0.1:$ref_port --json \
+# The ground side checks every setpoint against the robot file's limits as they are
+# (ocp keeps the normalised tilt 0.25 deg inside control.aerial.max_tilt_deg at its knots,
+# so the 50 Hz setpoints between them stay inside it too).
+"$capsule" stream --trajectory "$work/trajectory.json" --udp 127.0.0.1:$ref_port --json \
   --telemetry-csv "$work/refined_telemetry.csv" >"$work/refined_stream.json" 2>"$work/refined_stream.log"
 check "refined stream exits 0" '[ $? -eq 0 ]'
 # Bounds (measured 0.028 m in the air, 0.049 m on wheels, 0.29 m at most; capsule
@@ -106,7 +105,7 @@ check "refined stream exits 0" '[ $? -eq 0 ]'
 # < 0.15 m, never more than 0.6 m off, every setpoint acknowledged, 5 mode commands.
 check "refined: completed, all acknowledged, tracked (air < 0.30 m, wheel < 0.15 m RMS, max < 0.6 m)" \
   'python3 -c "import json,sys; j=json.load(open(\"$work/refined_stream.json\")); print(\"refined trajectory tracking: air %.3f m (%d samples), wheel %.3f m (%d), max %.3f m, waited %.2f s\" % (j[\"tracking_air_rms_m\"], j[\"tracking_air_samples\"], j[\"tracking_wheel_rms_m\"], j[\"tracking_wheel_samples\"], j[\"tracking_max_m\"], j[\"mode_wait_s\"])); sys.exit(0 if j[\"status\"]==\"completed\" and j[\"acknowledged\"]==j[\"sent\"] and j[\"commands_acknowledged\"]==5 and j[\"tracking_air_samples\"]>20 and j[\"tracking_air_rms_m\"]<0.30 and j[\"tracking_wheel_samples\"]>100 and j[\"tracking_wheel_rms_m\"]<0.15 and j[\"tracking_max_m\"]<0.6 else 1)"'
-"$capsule" upload $margin --trajectory "$work/trajectory.json" --udp 127.0.0.1:$ref_port --json \
+"$capsule" upload --trajectory "$work/trajectory.json" --udp 127.0.0.1:$ref_port --json \
   >"$work/refined_upload.json" 2>"$work/refined_upload.log"
 check "refined upload exits 0" '[ $? -eq 0 ]'
 check "refined upload: every item read back identical" \
@@ -122,7 +121,7 @@ check "vehicle ended on the wheels near the goal (0.3 m)" \
 start_vehicle kinematic fault_vehicle --start "${first% *}" --heartbeat-rate 5
 f_pid=$vehicle_pid f_port=$vehicle_port
 check "fault vehicle started" '[ -n "$f_port" ]'
-"$capsule" stream $margin --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 --json \
+"$capsule" stream --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 --json \
   >"$work/ctrlc.json" 2>"$work/ctrlc.log" &
 s_pid=$!
 sleep 2.5
@@ -130,7 +129,7 @@ kill -INT $s_pid; wait $s_pid
 check "Ctrl-C: exit 1" '[ $? -eq 1 ]'
 check "Ctrl-C: interrupted, hold acknowledged" \
   'python3 -c "import json,sys; j=json.load(open(\"$work/ctrlc.json\")); sys.exit(0 if j[\"status\"].startswith(\"interrupted\") and j[\"message\"]==\"hold acknowledged\" and 0<j[\"sent\"]<600 else 1)"'
-"$capsule" stream $margin --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 \
+"$capsule" stream --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 \
   --link-timeout 1 --json >"$work/linkloss.json" 2>"$work/linkloss.log" &
 s_pid=$!
 sleep 2.5
