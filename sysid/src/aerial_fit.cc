@@ -619,6 +619,31 @@ double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<d
   return worst;
 }
 
+// Golden-section search for the minimum of a unimodal cost on [lo, hi]: `steps`
+// shrinkings of the bracket by the golden ratio; returns the better inner point.
+template <class Cost>
+double GoldenSectionMinimum(Cost& cost, double lo, double hi, int steps) {
+  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
+  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+  double c1 = cost(x1), c2 = cost(x2);
+  for (int it = 0; it < steps; ++it) {
+    if (c1 < c2) {
+      hi = x2;
+      x2 = x1;
+      c2 = c1;
+      x1 = hi - g * (hi - lo);
+      c1 = cost(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      c1 = c2;
+      x2 = lo + g * (hi - lo);
+      c2 = cost(x2);
+    }
+  }
+  return c1 < c2 ? x1 : x2;
+}
+
 }  // namespace
 
 PredictionError EvaluateAerial(const LogSeries& log, const robot::Robot& model, const AerialFitOptions& options) {
@@ -721,24 +746,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
       hi = std::min(hi, std::log(*best_tau) + half);
       steps = std::max(1, steps - (narrow == 1 ? 4 : 7));
     }
-    const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-    double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-    double c1 = cost(x1), c2 = cost(x2);
-    for (int it = 0; it < steps; ++it) {
-      if (c1 < c2) {
-        hi = x2;
-        x2 = x1;
-        c2 = c1;
-        x1 = hi - g * (hi - lo);
-        c1 = cost(x1);
-      } else {
-        lo = x1;
-        x1 = x2;
-        c1 = c2;
-        x2 = lo + g * (hi - lo);
-        c2 = cost(x2);
-      }
-    }
+    GoldenSectionMinimum(cost, lo, hi, steps);  // the best points are in `tried`
     // The golden section stops at about 1 % of tau, where the cost still differs by as
     // much as it does between neighbouring delays: one more solve at the vertex of the
     // parabola through the three best points.
@@ -842,26 +850,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
         SetVoltageExponent(grid, e);
         return mean_cost(q, tau);
       };
-      const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-      double lo = 0.0, hi = 4.0;
-      double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-      double c1 = cost_e(x1), c2 = cost_e(x2);
-      for (int it = 0; it < 12; ++it) {
-        if (c1 < c2) {
-          hi = x2;
-          x2 = x1;
-          c2 = c1;
-          x1 = hi - g * (hi - lo);
-          c1 = cost_e(x1);
-        } else {
-          lo = x1;
-          x1 = x2;
-          c1 = c2;
-          x2 = lo + g * (hi - lo);
-          c2 = cost_e(x2);
-        }
-      }
-      double e = c1 < c2 ? x1 : x2;
+      double e = GoldenSectionMinimum(cost_e, 0.0, 4.0, 12);
       const double h = 0.1;
       const double n_samples = static_cast<double>(q.samples.size());
       const double cm = cost_e(e - h), cp = cost_e(e + h), c0 = cost_e(e);
