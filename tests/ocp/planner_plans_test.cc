@@ -180,15 +180,21 @@ Margins CheckEveryLimit(const robot::Robot& robot, const OcpSettings& s, const S
   return m;
 }
 
+// Refines the plan on the scenario's map and checks every limit of the trajectory.
+void RefineAndCheckEveryLimit(const robot::Robot& robot, const OcpSettings& s, const Scenario& sc,
+                              const PlanInput& plan) {
+  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
+  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
+  CheckEveryLimit(robot, s, sc, r.trajectory);
+}
+
 TEST(OcpPlannerPlans, InclineCliffLatticePlanRefined) {
   const robot::Robot& robot = testing::DefaultRobot();
   const OcpSettings s = SettingsFromRobot(robot);
   const Scenario sc("incline_cliff", robot);
   const PlanInput plan = PlannerPlan(sc, robot, "incline_cliff", {1, 2}, {15, 2});
   ASSERT_GE(plan.segments.size(), 3u);
-  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
-  CheckEveryLimit(robot, s, sc, r.trajectory);
+  RefineAndCheckEveryLimit(robot, s, sc, plan);
 }
 
 // Over the wall: with the default robot the lattice rolls through the gap, so the plan is
@@ -205,9 +211,7 @@ TEST(OcpPlannerPlans, WallLatticePlanOverTheWallRefined) {
     for (const auto& p : seg.waypoints) top = std::max(top, p[2]);
   }
   EXPECT_GT(top, 2.5);  // the plan crosses the 2.5 m wall
-  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
-  CheckEveryLimit(robot, s, sc, r.trajectory);
+  RefineAndCheckEveryLimit(robot, s, sc, plan);
 }
 
 // From the incline's top over the cliff edge (the firmware bridge's end-to-end plan):
@@ -219,9 +223,7 @@ TEST(OcpPlannerPlans, CliffEdgeLatticePlanTiltBetweenKnots) {
   const Scenario sc("incline_cliff", robot);
   const PlanInput plan = PlannerPlan(sc, robot, "incline_cliff", {9.8, 2}, {13, 2});
   ASSERT_GE(plan.segments.size(), 3u);
-  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
-  CheckEveryLimit(robot, s, sc, r.trajectory);
+  RefineAndCheckEveryLimit(robot, s, sc, plan);
 }
 
 // The same two maps with plans of the default OMPL planner (capsule plan's default).
@@ -232,9 +234,7 @@ TEST(OcpPlannerPlans, InclineCliffOmplPlanRefined) {
   const PlanInput plan =
       PlannerPlan(sc, robot, "incline_cliff", {1, 2}, {15, 2}, planner::kDefaultSamplingPlanner);
   ASSERT_GE(plan.segments.size(), 3u);
-  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
-  CheckEveryLimit(robot, s, sc, r.trajectory);
+  RefineAndCheckEveryLimit(robot, s, sc, plan);
 }
 
 TEST(OcpPlannerPlans, WallOmplPlanRefined) {
@@ -244,9 +244,7 @@ TEST(OcpPlannerPlans, WallOmplPlanRefined) {
   const PlanInput plan = PlannerPlan(sc, robot::LoadRobot("", {"planning.air_power_w=20"}), "wall", {13, 1},
                                      {15.5, 1}, planner::kDefaultSamplingPlanner);
   ASSERT_GE(plan.segments.size(), 1u);
-  const RefineResult r = RefinePlan(robot, plan, {&sc.field, &sc.ground}, s);
-  ASSERT_FALSE(r.failure.has_value()) << r.failure->message;
-  CheckEveryLimit(robot, s, sc, r.trajectory);
+  RefineAndCheckEveryLimit(robot, s, sc, plan);
 }
 
 }  // namespace
