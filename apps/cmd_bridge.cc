@@ -164,12 +164,12 @@ void RunStream(const StreamCli& cli) {
                {"rtt_max_s", res.rtt_max_s}, {"commands_sent", res.commands_sent},
                {"commands_acknowledged", res.commands_acknowledged},
                {"frames_lost", res.frames_lost}, {"frames_received", res.frames_received},
-               {"telemetry_samples", res.telemetry.size()}, {"tracking_rms_m", res.tracking_rms_m},
-               {"tracking_max_m", res.tracking_max_m}, {"mode_wait_s", res.mode_wait_s},
-               {"tracking_wheel_rms_m", res.tracking_wheel_rms_m},
-               {"tracking_wheel_samples", res.tracking_wheel_samples},
-               {"tracking_air_rms_m", res.tracking_air_rms_m},
-               {"tracking_air_samples", res.tracking_air_samples}, {"duration_s", res.duration_s}});
+               {"telemetry_samples", res.telemetry.size()}, {"tracking_rms_m", res.tracking.rms_m},
+               {"tracking_max_m", res.tracking.max_m}, {"mode_wait_s", res.mode_wait_s},
+               {"tracking_wheel_rms_m", res.tracking.wheel_rms_m},
+               {"tracking_wheel_samples", res.tracking.wheel_samples},
+               {"tracking_air_rms_m", res.tracking.air_rms_m},
+               {"tracking_air_samples", res.tracking.air_samples}, {"duration_s", res.duration_s}});
   } else {
     std::cout << res.Summary() << "\n";
   }

@@ -154,6 +154,13 @@ class Session {
 
 }  // namespace
 
+std::string TrackingSummary(const Tracking& t) {
+  std::ostringstream s;
+  s << "tracking rms " << t.rms_m << " m max " << t.max_m << " m (wheel " << t.wheel_rms_m << " m over "
+    << t.wheel_samples << " samples, air " << t.air_rms_m << " m over " << t.air_samples << ")";
+  return s.str();
+}
+
 Tracking TrackingOf(const SetpointSequence& seq, const std::vector<TelemetrySample>& telemetry) {
   Tracking tr;
   double sum2 = 0, wheel2 = 0, air2 = 0;
@@ -214,9 +221,7 @@ std::string StreamResult::Summary() const {
     << " ms, round trip " << rtt_mean_s * 1e3 << " ms (max " << rtt_max_s * 1e3
     << " ms), commands " << commands_acknowledged << "/" << commands_sent
     << " acknowledged, waited " << mode_wait_s << " s for lift-off/touch-down, vehicle frames lost " << frames_lost << " of " << frames_received + frames_lost
-    << ", tracking rms " << tracking_rms_m << " m max " << tracking_max_m << " m (wheel "
-    << tracking_wheel_rms_m << " m over " << tracking_wheel_samples << " samples, air "
-    << tracking_air_rms_m << " m over " << tracking_air_samples << ")";
+    << ", " << TrackingSummary(tracking);
   return s.str();
 }
 
@@ -452,13 +457,7 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     r.jitter_p99_s = Percentile(abs_late, 0.99);
     r.jitter_max_s = *std::max_element(abs_late.begin(), abs_late.end());
   }
-  const Tracking tr = TrackingOf(seq, r.telemetry);
-  r.tracking_rms_m = tr.rms_m;
-  r.tracking_max_m = tr.max_m;
-  r.tracking_wheel_rms_m = tr.wheel_rms_m;
-  r.tracking_air_rms_m = tr.air_rms_m;
-  r.tracking_wheel_samples = tr.wheel_samples;
-  r.tracking_air_samples = tr.air_samples;
+  r.tracking = TrackingOf(seq, r.telemetry);
   return finish(status, message);
 }
 
@@ -478,9 +477,7 @@ std::string WatchResult::Summary() const {
   s << ToString(status);
   if (!message.empty()) s << " (" << message << ")";
   s << ": " << duration_s << " s, waited " << mode_wait_s << " s for lift-off/touch-down, "
-    << telemetry.size() << " telemetry samples, tracking rms " << tracking.rms_m << " m max " << tracking.max_m
-    << " m (wheel " << tracking.wheel_rms_m << " m over " << tracking.wheel_samples << " samples, air "
-    << tracking.air_rms_m << " m over " << tracking.air_samples << ")";
+    << telemetry.size() << " telemetry samples, " << TrackingSummary(tracking);
   return s.str();
 }
 

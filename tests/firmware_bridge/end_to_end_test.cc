@@ -154,10 +154,10 @@ TEST(EndToEndTest, StreamsAHandWrittenSequenceAndTheVehicleTracksIt) {
   std::cout << "[ stream ] largest distance from the setpoint path " << worst << " m\n";
   // The streamer's tracking figures are TrackingOf its telemetry.
   const Tracking tr = TrackingOf(seq, r.telemetry);
-  EXPECT_EQ(r.tracking_max_m, tr.max_m);
-  EXPECT_EQ(r.tracking_rms_m, tr.rms_m);
-  EXPECT_EQ(r.tracking_wheel_samples, tr.wheel_samples);
-  EXPECT_LE(r.tracking_rms_m, r.tracking_max_m);
+  EXPECT_EQ(r.tracking.max_m, tr.max_m);
+  EXPECT_EQ(r.tracking.rms_m, tr.rms_m);
+  EXPECT_EQ(r.tracking.wheel_samples, tr.wheel_samples);
+  EXPECT_LE(r.tracking.rms_m, r.tracking.max_m);
   vehicle.Stop();
   const VehicleState final_state = vehicle.state();
   EXPECT_NEAR(final_state.p_WB[2], seq.items.back().p_WB[2], 0.02);

@@ -19,9 +19,9 @@
 // scheduled time), TIMESYNC round trip, and the frames the vehicle's sequence numbers
 // say were lost. Tracking: each LOCAL_POSITION_NED received during the stream is
 // compared with the setpoint in force at its arrival (the last one sent), up to the last:
-// tracking_rms_m and tracking_max_m of |p_WB(telemetry) - p_WB(setpoint)|, and by mode
-// (as control::FlyTrajectory counts them): tracking_wheel_rms_m in the plane (x, y) over
-// wheel items while the vehicle reports wheel, tracking_air_rms_m over take-off and air
+// tracking.rms_m and tracking.max_m of |p_WB(telemetry) - p_WB(setpoint)|, and by mode
+// (as control::FlyTrajectory counts them): tracking.wheel_rms_m in the plane (x, y) over
+// wheel items while the vehicle reports wheel, tracking.air_rms_m over take-off and air
 // items while it reports air (the transition and the landing, which the onboard flies by
 // itself, are in the overall figure only).
 #pragma once
@@ -68,6 +68,19 @@ struct TelemetrySample {
   size_t setpoint_index = 0;  // the setpoint in force (last sent) when it arrived
 };
 
+// Tracking of telemetry against the setpoint in force when it arrived (samples after
+// the last setpoint's time left out): rms and max distance over everything; on the
+// wheels in the plane over wheel setpoints while the vehicle reports wheel; in the air
+// over take-off and air setpoints while it reports air (as capsule simulate counts).
+struct Tracking {
+  double rms_m = 0, max_m = 0;
+  double wheel_rms_m = 0, air_rms_m = 0;
+  size_t samples = 0, wheel_samples = 0, air_samples = 0;
+};
+Tracking TrackingOf(const SetpointSequence& sequence, const std::vector<TelemetrySample>& telemetry);
+// "tracking rms R m max M m (wheel W m over N samples, air A m over N)"
+std::string TrackingSummary(const Tracking& tracking);
+
 struct StreamResult {
   StreamStatus status = StreamStatus::kCompleted;
   std::string message;          // what stopped it, or the limit report
@@ -82,25 +95,12 @@ struct StreamResult {
   uint64_t frames_received = 0;
   double duration_s = 0;
   double mode_wait_s = 0;       // the clock held for lift-off and touch-down
-  double tracking_rms_m = 0, tracking_max_m = 0;
-  double tracking_wheel_rms_m = 0, tracking_air_rms_m = 0;
-  size_t tracking_wheel_samples = 0, tracking_air_samples = 0;
+  Tracking tracking;  // TrackingOf(the sequence, telemetry)
   std::vector<TelemetrySample> telemetry;
   std::string Summary() const;
 };
 
 using ProgressFn = std::function<void(const std::string& line)>;
-
-// Tracking of telemetry against the setpoint in force when it arrived (samples after
-// the last setpoint's time left out): rms and max distance over everything; on the
-// wheels in the plane over wheel setpoints while the vehicle reports wheel; in the air
-// over take-off and air setpoints while it reports air (as capsule simulate counts).
-struct Tracking {
-  double rms_m = 0, max_m = 0;
-  double wheel_rms_m = 0, air_rms_m = 0;
-  size_t samples = 0, wheel_samples = 0, air_samples = 0;
-};
-Tracking TrackingOf(const SetpointSequence& sequence, const std::vector<TelemetrySample>& telemetry);
 
 // Watching a vehicle fly its uploaded sequence after MAV_CMD_MISSION_START was
 // acknowledged: records LOCAL_POSITION_NED against the setpoint in force on the
