@@ -214,8 +214,10 @@ void RunUpload(const UploadCli& cli) {
             << transport->Describe() << "\n";
   const fb::MissionResult res = fb::UploadAndVerify(link, items, options);
   std::string started = "not asked";
+  fb::MissionResult start;
   if (res.status == fb::MissionStatus::kVerified && cli.start) {
-    started = fb::ToString(fb::StartMission(link, options).status);
+    start = fb::StartMission(link, options);
+    started = fb::ToString(start.status);
   }
   if (cli.json) {
     PrintJson({{"status", fb::ToString(res.status)}, {"setpoints", seq.items.size()}, {"items", res.items},
@@ -226,7 +228,7 @@ void RunUpload(const UploadCli& cli) {
   }
   if (res.status != fb::MissionStatus::kVerified) throw CommandError(kExitFailed, res.Summary());
   if (cli.start && started != fb::ToString(fb::MissionStatus::kStarted)) {
-    throw CommandError(kExitFailed, "mission start " + started);
+    throw CommandError(kExitFailed, "mission start " + start.Summary());
   }
 }
 

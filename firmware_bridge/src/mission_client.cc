@@ -33,7 +33,8 @@ std::string MissionResult::Summary() const {
   if (status == MissionStatus::kMismatch) {
     s << ", " << mismatches << " items differ (first: " << first_mismatch << ")";
   }
-  if (status == MissionStatus::kRejected) s << ", MAV_MISSION_RESULT " << int(vehicle_result);
+  if (status == MissionStatus::kRejected) s << ", result " << int(vehicle_result);
+  if (!vehicle_text.empty()) s << ", vehicle says \"" << vehicle_text << "\"";
   return s.str();
 }
 
@@ -180,6 +181,9 @@ MissionResult StartMission(Link& link, const MissionOptions& o) {
       const double left = deadline - MonotonicSeconds();
       if (left <= 0 || !link.Poll(&f, left)) break;
       if (f.system_id != o.target_system) continue;
+      if (auto text = Decode<StatusText>(f); text && text->severity <= mav::kSeverityError) {
+        r.vehicle_text = text->Text();
+      }
       if (auto ack = Decode<CommandAck>(f); ack && ack->command == mav::kCmdMissionStart) {
         r.status = ack->result == mav::kResultAccepted ? MissionStatus::kStarted : MissionStatus::kRejected;
         r.vehicle_result = ack->result;

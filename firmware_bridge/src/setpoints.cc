@@ -229,7 +229,7 @@ LimitReport CheckLimits(const SetpointSequence& sequence, const SetpointLimits& 
         add(i, w.str());
         w.str("");
       }
-      const double jump = Norm({s.p_WB[0] - p.p_WB[0], s.p_WB[1] - p.p_WB[1], s.p_WB[2] - p.p_WB[2]});
+      const double jump = Distance(s.p_WB, p.p_WB);
       if (jump > limits.max_setpoint_jump_m) {
         w << "jump of " << jump << " m from the previous setpoint above " << limits.max_setpoint_jump_m << " m";
         add(i, w.str());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <thread>
 
 #include "capsule/firmware_bridge/setpoint_messages.h"
@@ -46,6 +48,7 @@ VehicleOptions VehicleOptionsFrom(const robot::Robot& robot) {
   o.telemetry_rate_hz = robot.bridge.telemetry_rate_hz;
   o.setpoint_timeout_s = robot.bridge.setpoint_timeout_s;
   o.mission_timeout_s = robot.bridge.mission_timeout_s;
+  o.max_start_offset_m = robot.bridge.max_setpoint_jump_m;
   return o;
 }
 
@@ -404,6 +407,13 @@ void VehicleEndpoint::HandleCommand(const CommandLong& c, const Frame& frame) {
     } else if (!playing_ && (decoded.status != MissionDecodeStatus::kOk || decoded.sequence.items.empty())) {
       ack.result = mav::kResultDenied;
       Status(mav::kSeverityError, "mission start refused: " + decoded.message);
+    } else if (const double offset = playing_ ? 0 : Distance(backend_.State().p_WB, decoded.sequence.items[0].p_WB);
+               offset > options_.max_start_offset_m) {
+      ack.result = mav::kResultDenied;
+      std::ostringstream why;  // STATUSTEXT holds 50 characters
+      why << std::fixed << std::setprecision(2) << "start refused: " << offset << " m from setpoint 0 (max "
+          << options_.max_start_offset_m << ")";
+      Status(mav::kSeverityError, why.str());
     } else {
       ack.result = mav::kResultAccepted;
       if (!playing_) {  // a retransmitted start does not restart it

@@ -335,6 +335,26 @@ TEST(EndToEndTest, VehicleFliesAnUploadedSequenceOnMissionStart) {
   EXPECT_NEAR(s.p_WB[2], end[2], 1e-3);
 }
 
+// The same sequence 2 m away from where the vehicle stands (0, 0, 0.14): the start is
+// refused, the vehicle says why and does not move.
+TEST(EndToEndTest, VehicleRefusesAMissionStartFarFromTheFirstSetpoint) {
+  VehicleThread vehicle(FastVehicle());
+  auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
+  Link link(*udp, 255, 190);
+  SetpointSequence seq = HandWrittenSequence(50);
+  for (Setpoint& s : seq.items) s.p_WB[0] += 2.0;
+  MissionOptions o;
+  o.timeout_s = 0.05;
+  ASSERT_EQ(UploadAndVerify(link, MissionItemsFor(seq, 1, 1), o).status, MissionStatus::kVerified);
+  const MissionResult start = StartMission(link, o);
+  EXPECT_EQ(start.status, MissionStatus::kRejected) << start.Summary();
+  EXPECT_EQ(start.vehicle_text, "start refused: 2.00 m from setpoint 0 (max 0.50)");
+  EXPECT_NE(start.Summary().find("start refused: 2.00 m"), std::string::npos) << start.Summary();
+  vehicle.Stop();
+  EXPECT_EQ(vehicle.endpoint().stats().missions_flown, 0u);
+  EXPECT_NEAR(vehicle.state().p_WB[0], 0.0, 1e-9);
+}
+
 TEST(FaultTest, UploadOf1000ItemsAt20PercentLossCompletesAndReadsBackIdentical) {
   VehicleThread vehicle(FastVehicle(), 120);
   testing::LossyRelay relay(vehicle.port(), {0.2, 0.05, 0.05}, 42);

@@ -47,10 +47,13 @@ check "progress lines on stderr" 'grep -q "acknowledged" "$work/stream.log"'
   >"$work/upload.json" 2>"$work/upload.log"
 check "upload exits 0" '[ $? -eq 0 ]'
 check "upload verified" 'grep -q "\"status\": \"verified\"" "$work/upload.json"'
+# After the stream the vehicle stands where the sequence ended, 0.58 m from its first
+# setpoint: it refuses to start the mission there and says why (bridge.max_setpoint_jump_m).
 "$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port --start \
-  >"$work/upload_start.txt" 2>&1
-check "upload --start exits 0" '[ $? -eq 0 ]'
-check "upload --start: started" 'grep -q "mission start: started" "$work/upload_start.txt"'
+  >"$work/upload_far.txt" 2>&1
+check "upload --start away from the first setpoint: exit 1" '[ $? -eq 1 ]'
+check "upload --start away from the first setpoint: the vehicle's reason" \
+  'grep -q "vehicle says \"start refused: 0.5[0-9] m from setpoint 0 (max 0.50)\"" "$work/upload_far.txt"'
 
 sed 's/"thrust_n": 17.65/"thrust_n": 99.0/' "$data/hand_written_trajectory.json" >"$work/too_much_thrust.json"
 "$capsule" stream --trajectory "$work/too_much_thrust.json" --udp 127.0.0.1:$port 2>"$work/limits.log"
@@ -60,6 +63,15 @@ check "limits: the setpoint is named" 'grep -q "setpoint 70 (t = 1.4 s): thrust_
 kill -INT $pid; wait $pid
 check "vehicle stops on Ctrl-C with exit 0" '[ $? -eq 0 ]'
 check "vehicle reports the uploaded items (120 setpoints: 290 items)" 'grep -q "\"mission_items\": 290" "$work/vehicle.json"'
+
+# A vehicle standing at the first setpoint starts the mission it was given.
+start_vehicle kinematic start_vehicle
+start_pid=$vehicle_pid
+"$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$vehicle_port --start \
+  >"$work/upload_start.txt" 2>&1
+check "upload --start exits 0" '[ $? -eq 0 ]'
+check "upload --start: started" 'grep -q "mission start: started" "$work/upload_start.txt"'
+kill -INT $start_pid; wait $start_pid
 
 # The same stream against the closed-loop simulator (the paper's controllers): its
 # telemetry must follow the setpoints. The onboard take-off moves the robot for a moment

@@ -13,11 +13,16 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 
 namespace capsule::firmware_bridge {
 
 using Vec3 = std::array<double, 3>;
 using Quat = std::array<double, 4>;  // w, x, y, z
+
+inline double Distance(const Vec3& a, const Vec3& b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
 
 inline Vec3 WorldToNed(const Vec3& v_W) { return {v_W[0], -v_W[1], -v_W[2]}; }
 inline Vec3 NedToWorld(const Vec3& v_NED) { return {v_NED[0], -v_NED[1], -v_NED[2]}; }

@@ -38,7 +38,8 @@ struct MissionResult {
   size_t retransmissions = 0;
   size_t mismatches = 0;
   size_t first_mismatch = 0;  // item index, when mismatches > 0
-  uint8_t vehicle_result = 0; // MAV_MISSION_RESULT of a rejection
+  uint8_t vehicle_result = 0; // MAV_MISSION_RESULT (or MAV_RESULT) of a rejection
+  std::string vehicle_text;   // the vehicle's STATUSTEXT (error or worse) while waiting
   double duration_s = 0;
   std::string Summary() const;
 };
@@ -54,7 +55,8 @@ MissionResult UploadAndVerify(Link& link, const std::vector<MissionItemInt>& ite
                               const MissionOptions& options);
 
 // Asks the vehicle to fly its mission (COMMAND_LONG MAV_CMD_MISSION_START) and waits for
-// the COMMAND_ACK, retrying. kStarted when accepted.
+// the COMMAND_ACK, retrying. kStarted when accepted; kRejected with the vehicle's
+// reason in vehicle_text when it sent one (e.g. standing too far from the first setpoint).
 MissionResult StartMission(Link& link, const MissionOptions& options);
 
 }  // namespace capsule::firmware_bridge

@@ -13,7 +13,8 @@
 // pre-stream does not move the vehicle); serves the mission protocol
 // (upload, download, clear) with timeouts and re-requests; flies an uploaded sequence
 // on MAV_CMD_MISSION_START (decoded as setpoint_messages.h says, refused when it does
-// not decode; each setpoint at its t_s, the mode switched as the setpoints say, the
+// not decode or the vehicle stands more than max_start_offset_m from its first
+// setpoint, with a STATUSTEXT saying why; each setpoint at its t_s, the mode switched as the setpoints say, the
 // clock held for lift-off and touch-down as the streamer holds it, holding at the end; a mode command or a streamed setpoint ends it); and when streamed
 // setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
 // With a signing key it signs what it sends and drops every frame that is unsigned,
@@ -115,6 +116,10 @@ struct VehicleOptions {
   double mission_timeout_s = 0.25;  // re-request a mission item after this long
   int mission_retries = 20;
   size_t max_mission_items = 65535;
+  // MAV_CMD_MISSION_START is refused when the vehicle stands farther than this from the
+  // sequence's first setpoint (as PX4's MIS_DIST_1WP refuses a distant first waypoint):
+  // the controllers would otherwise meet one setpoint jump of that size.
+  double max_start_offset_m = 0.5;
   std::optional<SigningKey> signing_key;
 };
 
