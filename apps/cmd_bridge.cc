@@ -16,6 +16,7 @@
 #include "capsule/firmware_bridge/transport.h"
 #include "capsule/firmware_bridge/vehicle.h"
 #include "command.h"
+#include "tracking_json.h"
 
 // The simulated vehicle (mission::SimulatedVehicle, capsule::control's closed-loop
 // simulator), when this build links it (apps/CMakeLists.txt); without it only the
@@ -157,19 +158,17 @@ void RunStream(const StreamCli& cli) {
     }
   }
   if (cli.json) {
-    PrintJson({{"status", fb::ToString(res.status)}, {"message", res.message},
-               {"sent", res.sent}, {"acknowledged", res.acknowledged}, {"late", res.late},
-               {"jitter_p50_s", res.jitter_p50_s}, {"jitter_p99_s", res.jitter_p99_s},
-               {"jitter_max_s", res.jitter_max_s}, {"rtt_mean_s", res.rtt_mean_s},
-               {"rtt_max_s", res.rtt_max_s}, {"commands_sent", res.commands_sent},
-               {"commands_acknowledged", res.commands_acknowledged},
-               {"frames_lost", res.frames_lost}, {"frames_received", res.frames_received},
-               {"telemetry_samples", res.telemetry.size()}, {"tracking_rms_m", res.tracking.rms_m},
-               {"tracking_max_m", res.tracking.max_m}, {"mode_wait_s", res.mode_wait_s},
-               {"tracking_wheel_rms_m", res.tracking.wheel_rms_m},
-               {"tracking_wheel_samples", res.tracking.wheel_samples},
-               {"tracking_air_rms_m", res.tracking.air_rms_m},
-               {"tracking_air_samples", res.tracking.air_samples}, {"duration_s", res.duration_s}});
+    nlohmann::json j = {{"status", fb::ToString(res.status)}, {"message", res.message},
+                        {"sent", res.sent}, {"acknowledged", res.acknowledged}, {"late", res.late},
+                        {"jitter_p50_s", res.jitter_p50_s}, {"jitter_p99_s", res.jitter_p99_s},
+                        {"jitter_max_s", res.jitter_max_s}, {"rtt_mean_s", res.rtt_mean_s},
+                        {"rtt_max_s", res.rtt_max_s}, {"commands_sent", res.commands_sent},
+                        {"commands_acknowledged", res.commands_acknowledged},
+                        {"frames_lost", res.frames_lost}, {"frames_received", res.frames_received},
+                        {"telemetry_samples", res.telemetry.size()}, {"mode_wait_s", res.mode_wait_s},
+                        {"duration_s", res.duration_s}};
+    AddTrackingJson(res.tracking, j);
+    PrintJson(j);
   } else {
     std::cout << res.Summary() << "\n";
   }

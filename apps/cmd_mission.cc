@@ -17,6 +17,7 @@
 #include "capsule/firmware_bridge/transport.h"
 #include "capsule/mission/mission.h"
 #include "command.h"
+#include "tracking_json.h"
 
 namespace capsule::apps {
 namespace {
@@ -214,12 +215,7 @@ nlohmann::json Upload(const robot::Robot& robot, const std::string& target, cons
   j["duration_s"] = w.duration_s;
   j["mode_wait_s"] = w.mode_wait_s;
   j["telemetry_samples"] = w.telemetry.size();
-  j["tracking_rms_m"] = w.tracking.rms_m;
-  j["tracking_max_m"] = w.tracking.max_m;
-  j["tracking_air_rms_m"] = w.tracking.air_rms_m;
-  j["tracking_air_samples"] = w.tracking.air_samples;
-  j["tracking_wheel_rms_m"] = w.tracking.wheel_rms_m;
-  j["tracking_wheel_samples"] = w.tracking.wheel_samples;
+  AddTrackingJson(w.tracking, j);
   if (!w.telemetry.empty()) {
     const fb::Vec3& p = w.telemetry.back().p_WB;
     j["end_m"] = {p[0], p[1], p[2]};
