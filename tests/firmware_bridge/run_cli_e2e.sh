@@ -9,27 +9,17 @@
 set -u
 capsule=$1 data=$2 work=$3 map=$4
 mkdir -p "$work"
-fail=0 passed=0
-check() { if eval "$2"; then passed=$((passed + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi; }
+source "$(dirname "$0")/../cli_helpers.sh"
 
-# start_vehicle BACKEND NAME: runs `capsule vehicle` in the background on a port the OS
-# picks, writing NAME.json / NAME.log; sets vehicle_pid and vehicle_port (empty if it
-# did not start within 5 s).
-start_vehicle() {
+# run_vehicle BACKEND NAME ARGS...: `capsule vehicle` on a port the OS picks, for at most
+# 60 s, writing NAME.json / NAME.log; sets vehicle_pid and vehicle_port.
+run_vehicle() {
   local backend=$1 name=$2
   shift 2
-  "$capsule" vehicle --udp 127.0.0.1:0 --backend "$backend" --duration 60 --json "$@" \
-    >"$work/$name.json" 2>"$work/$name.log" &
-  vehicle_pid=$!
-  vehicle_port=""
-  for _ in $(seq 1 100); do
-    vehicle_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/$name.log")
-    [ -n "$vehicle_port" ] && break
-    sleep 0.05
-  done
+  start_vehicle "$capsule" "$work/$name.log" --backend "$backend" --duration 60 --json "$@" >"$work/$name.json"
 }
 
-start_vehicle kinematic vehicle
+run_vehicle kinematic vehicle
 pid=$vehicle_pid port=$vehicle_port
 check "vehicle started" '[ -n "$port" ]'
 
@@ -47,14 +37,6 @@ check "progress lines on stderr" 'grep -q "acknowledged" "$work/stream.log"'
   >"$work/upload.json" 2>"$work/upload.log"
 check "upload exits 0" '[ $? -eq 0 ]'
 check "upload verified" 'grep -q "\"status\": \"verified\"" "$work/upload.json"'
-# After the stream the vehicle stands where the sequence ended, 0.58 m from its first
-# setpoint: it refuses to start the mission there and says why (bridge.max_setpoint_jump_m).
-"$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$port --start \
-  >"$work/upload_far.txt" 2>&1
-check "upload --start away from the first setpoint: exit 1" '[ $? -eq 1 ]'
-check "upload --start away from the first setpoint: the vehicle's reason" \
-  'grep -q "vehicle says \"start refused: 0.5[0-9] m from setpoint 0 (max 0.50)\"" "$work/upload_far.txt"'
-
 sed 's/"thrust_n": 17.65/"thrust_n": 99.0/' "$data/hand_written_trajectory.json" >"$work/too_much_thrust.json"
 "$capsule" stream --trajectory "$work/too_much_thrust.json" --udp 127.0.0.1:$port 2>"$work/limits.log"
 check "limits: exit 2" '[ $? -eq 2 ]'
@@ -64,19 +46,28 @@ kill -INT $pid; wait $pid
 check "vehicle stops on Ctrl-C with exit 0" '[ $? -eq 0 ]'
 check "vehicle reports the uploaded items (120 setpoints: 290 items)" 'grep -q "\"mission_items\": 290" "$work/vehicle.json"'
 
-# A vehicle standing at the first setpoint starts the mission it was given.
-start_vehicle kinematic start_vehicle
+# A vehicle standing at the first setpoint (0, 0, 0.14) starts the mission it was given;
+# one standing 2 m away refuses and says why (bridge.max_setpoint_jump_m).
+run_vehicle kinematic start_vehicle
 start_pid=$vehicle_pid
 "$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$vehicle_port --start \
   >"$work/upload_start.txt" 2>&1
 check "upload --start exits 0" '[ $? -eq 0 ]'
 check "upload --start: started" 'grep -q "mission start: started" "$work/upload_start.txt"'
 kill -INT $start_pid; wait $start_pid
+run_vehicle kinematic far_vehicle --start 2,0,0.14
+far_pid=$vehicle_pid
+"$capsule" upload --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$vehicle_port --start \
+  >"$work/upload_far.txt" 2>&1
+check "upload --start away from the first setpoint: exit 1" '[ $? -eq 1 ]'
+check "upload --start away from the first setpoint: the vehicle's reason" \
+  'grep -q "vehicle says \"start refused: 2.00 m from setpoint 0 (max 0.50)\"" "$work/upload_far.txt"'
+kill -INT $far_pid; wait $far_pid
 
 # The same stream against the closed-loop simulator (the paper's controllers): its
 # telemetry must follow the setpoints. The onboard take-off moves the robot for a moment
 # (docs/firmware_bridge.md), hence the looser bound than the kinematic backend's 5 cm.
-start_vehicle simulator sim_vehicle
+run_vehicle simulator sim_vehicle
 sim_pid=$vehicle_pid sim_port=$vehicle_port
 check "simulated vehicle started" '[ -n "$sim_port" ]'
 "$capsule" stream --trajectory "$data/hand_written_trajectory.json" --udp 127.0.0.1:$sim_port \
@@ -103,7 +94,7 @@ check "refine exits 0" '[ $? -eq 0 ]'
 check "refined: wheel, transition, take-off, air, landing, wheel" \
   'python3 -c "import json,sys; m=[s[\"mode\"] for s in json.load(open(\"$work/trajectory.json\"))[\"setpoints\"][\"items\"]]; r=[x for i,x in enumerate(m) if i==0 or m[i-1]!=x]; sys.exit(0 if r==[\"wheel\",\"transition\",\"takeoff\",\"air\",\"landing\",\"wheel\"] else 1)"'
 first=$(python3 -c "import json; s=json.load(open('$work/trajectory.json'))['setpoints']['items'][0]; print('%.6f,%.6f,%.6f %.6f' % (*s['position_m'], s['yaw_rad']))")
-start_vehicle simulator refined_vehicle --map "$map" --start "${first% *}" --yaw "${first#* }" --heartbeat-rate 2
+run_vehicle simulator refined_vehicle --map "$map" --start "${first% *}" --yaw "${first#* }" --heartbeat-rate 2
 ref_pid=$vehicle_pid ref_port=$vehicle_port
 check "vehicle on the map started" '[ -n "$ref_port" ]'
 # The ground side checks every setpoint against the robot file's limits as they are
@@ -130,7 +121,7 @@ check "vehicle ended on the wheels near the goal (0.3 m)" \
 # Ctrl-C while streaming (the refined trajectory, 13 s, to a kinematic vehicle): hold is
 # requested and acknowledged first, exit 1. Then link loss: the vehicle frozen
 # (SIGSTOP) mid-stream, the stream stops after --link-timeout and says so, exit 1.
-start_vehicle kinematic fault_vehicle --start "${first% *}" --heartbeat-rate 5
+run_vehicle kinematic fault_vehicle --start "${first% *}" --heartbeat-rate 5
 f_pid=$vehicle_pid f_port=$vehicle_port
 check "fault vehicle started" '[ -n "$f_port" ]'
 "$capsule" stream --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 --json \

@@ -9,19 +9,12 @@ set -u
 capsule=$1 src=$2 work=$3
 rm -rf "$work"; mkdir -p "$work"
 cd "$src"
-fail=0 passed=0
-check() { if eval "$2"; then passed=$((passed + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi; }
+source "$src/tests/cli_helpers.sh"
 
 # The default mission starts at (1, 2) snapped to the lattice cell centre (1.025, 2.025).
-"$capsule" vehicle --udp 127.0.0.1:0 --map maps/scenarios/incline_cliff.bt --start 1.025,2.025,0.14 \
-  --duration 240 --json >"$work/vehicle.json" 2>"$work/vehicle.log" &
-vehicle_pid=$!
-port=""
-for _ in $(seq 1 200); do
-  port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/vehicle.log")
-  [ -n "$port" ] && break
-  sleep 0.05
-done
+start_vehicle "$capsule" "$work/vehicle.log" --map maps/scenarios/incline_cliff.bt --start 1.025,2.025,0.14 \
+  --duration 240 --json >"$work/vehicle.json"
+port=$vehicle_port
 check "vehicle started" '[ -n "$port" ]'
 
 "$capsule" mission --out "$work/mission" --upload udp:127.0.0.1:$port --json >"$work/mission.json" 2>"$work/mission.log"

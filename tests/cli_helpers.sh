@@ -1,0 +1,22 @@
+# Shell helpers of the CTest command-line drivers (sourced, not run):
+#   check NAME EXPR            counts EXPR's outcome in passed/fail, prints NAME if it failed
+#   start_vehicle CAPSULE LOG ARGS...
+#                              runs `CAPSULE vehicle --udp 127.0.0.1:0 ARGS...` in the
+#                              background (stdout to the caller's redirection of this
+#                              function, stderr to LOG) and sets vehicle_pid and
+#                              vehicle_port (empty when it did not listen within 10 s)
+fail=0 passed=0
+check() { if eval "$2"; then passed=$((passed + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi; }
+
+start_vehicle() {
+  local capsule=$1 log=$2
+  shift 2
+  "$capsule" vehicle --udp 127.0.0.1:0 "$@" 2>"$log" &
+  vehicle_pid=$!
+  vehicle_port=""
+  for _ in $(seq 1 200); do
+    vehicle_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$log")
+    [ -n "$vehicle_port" ] && break
+    sleep 0.05
+  done
+}
