@@ -297,16 +297,34 @@ bool HybridWorld::Motion(const HybridState& a, const HybridState& b, std::vector
     const bool swap = std::lexicographical_compare(b.p_W.data(), b.p_W.data() + 3, a.p_W.data(), a.p_W.data() + 3);
     const HybridState& from = swap ? b : a;
     const HybridState& to = swap ? a : b;
-    std::vector<Eigen::Vector3d> pts{from.p_W};
     const Eigen::Vector2d to_xy = to.p_W.head<2>();
     const Eigen::Vector2d d_xy = to_xy - from.p_W.head<2>();
     maps::SurfaceId last = swap ? *sb : *sa;
-    const bool ok = WalkWheel(last, from, to_xy, 1.0, &last, [&](maps::SurfaceId s, double t_in, double t_out) {
-      if (t_in <= 0 || t_out >= 1) return;
-      const Eigen::Vector2d m = from.p_W.head<2>() + 0.5 * (t_in + t_out) * d_xy;
-      pts.emplace_back(m.x(), m.y(), static_cast<double>(ground_.surface(s).height_m) + model_.wheel_radius_m());
-    });
+    // Validity: every column the line crosses, joined step by step.
+    struct Crossed {
+      maps::SurfaceId s;
+      double t_out;
+    };
+    std::vector<Crossed> crossed;
+    const bool ok = WalkWheel(last, from, to_xy, 1.0, &last,
+                              [&](maps::SurfaceId s, double, double t_out) { crossed.push_back({s, t_out}); });
     if (!ok || !(last == (swap ? *sa : *sb))) return false;
+    // Waypoints: the line at the centre of every column along its major axis, at the
+    // height of the column it crosses there (the lattice's 8-connected steps).
+    std::vector<Eigen::Vector3d> pts{from.p_W};
+    const int axis = std::abs(d_xy.x()) >= std::abs(d_xy.y()) ? 0 : 1;
+    if (d_xy[axis] != 0) {
+      const int i0 = ground_.ColumnOf(crossed.front().s)[axis], i1 = ground_.ColumnOf(crossed.back().s)[axis];
+      const int step = d_xy[axis] > 0 ? 1 : -1;
+      std::size_t q = 0;
+      for (int i = i0 + step; (i1 - i) * step > 0; i += step) {
+        const double c = axis == 0 ? ground_.ColumnX(i) : ground_.ColumnY(i);
+        const double t = (c - from.p_W[axis]) / d_xy[axis];
+        while (q + 1 < crossed.size() && crossed[q].t_out < t) ++q;
+        const Eigen::Vector2d m = from.p_W.head<2>() + t * d_xy;
+        pts.emplace_back(m.x(), m.y(), static_cast<double>(ground_.surface(crossed[q].s).height_m) + model_.wheel_radius_m());
+      }
+    }
     pts.push_back(to.p_W);
     if (swap) std::reverse(pts.begin(), pts.end());
     if (!quiet_.empty()) {
@@ -373,10 +391,15 @@ HybridState HybridWorld::Interpolate(const HybridState& a, const HybridState& b,
   if (t >= 1) return b;
   if (a.mode == Mode::kWheel && b.mode == Mode::kWheel) {
     const Eigen::Vector2d xy = a.p_W.head<2>() + t * (b.p_W - a.p_W).head<2>();
-    const auto sa = SurfaceOf(a);
-    if (!sa) return {Eigen::Vector3d(xy.x(), xy.y(), a.p_W.z()), Mode::kWheel};
-    maps::SurfaceId last = *sa;
-    WalkWheel(*sa, a, b.p_W.head<2>(), t, &last, [](maps::SurfaceId, double, double) {});
+    // Walk from the lexicographically smaller end (as Motion does), so that
+    // Interpolate(a, b, t) and Interpolate(b, a, 1 - t) reach the same surface.
+    const bool swap = std::lexicographical_compare(b.p_W.data(), b.p_W.data() + 3, a.p_W.data(), a.p_W.data() + 3);
+    const HybridState& from = swap ? b : a;
+    const HybridState& to = swap ? a : b;
+    const auto sf = SurfaceOf(from);
+    if (!sf) return {Eigen::Vector3d(xy.x(), xy.y(), a.p_W.z()), Mode::kWheel};
+    maps::SurfaceId last = *sf;
+    WalkWheel(*sf, from, to.p_W.head<2>(), swap ? 1 - t : t, &last, [](maps::SurfaceId, double, double) {});
     return WheelState(last, xy.x(), xy.y());
   }
   if (a.mode == Mode::kWheel) {

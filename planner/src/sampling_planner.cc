@@ -191,7 +191,9 @@ class HybridSpace : public ob::CompoundStateSpace {
   void interpolate(const ob::State* from, const ob::State* to, double t, ob::State* state) const override {
     FromHybrid(world_.Interpolate(ToHybrid(from), ToHybrid(to), t), state);
   }
-  bool hasSymmetricInterpolate() const override { return false; }
+  // The geometry of a motion is the same both ways (HybridWorld::Interpolate); only
+  // its cost is not (EnergyObjective::isSymmetric).
+  bool hasSymmetricInterpolate() const override { return true; }
 
   ob::StateSamplerPtr allocDefaultStateSampler() const override {
     return std::make_shared<HybridSampler>(this, world_, air_fraction_, edge_fraction_, seed_ + samplers_++);

@@ -16,8 +16,12 @@
 //   wheel -> wheel  rolls along the straight line in (x, y), following the surface: the
 //          line's columns (a grid walk) must each be joined to the previous one by the
 //          ground model, in both directions, and the walk must end on b's surface. Its
-//          waypoints are a, the midpoint of the line's chord through every column in
-//          between at that column's height + wheel_radius_m, and b;
+//          waypoints are a, the line's point at the centre of every column in between
+//          along its major axis (|dx| >= |dy|: x, else y), at the height + wheel_radius_m
+//          of the column the walk crosses there, and b: one height per column step, as
+//          the lattice's 8-connected edges (a column the line only clips near a corner
+//          is checked but not priced: on a voxelised slope such slivers are quantisation
+//          noise, a one-voxel rise and fall that a diagonal lattice edge steps over);
 //   wheel -> air    take-off at a: the vertical rise from a to T(a), the lowest voxel
 //          height above a whose point is a valid air state (at most max_rise_m up, every
 //          voxel of the rise with D >= min(R, height above the surface) - r, the rule
@@ -36,6 +40,9 @@
 // F the fixed take-off part when a rolls and b flies, the fixed landing part when a
 // flies and b rolls, else 0 (such a path must contain at least one such transition);
 // eta the larger climb efficiency (every path climbs at least the net rise).
+//
+// Interpolation is symmetric (the wheel walk starts from the lexicographically smaller
+// end, as Motion does): Interpolate(a, b, t) = Interpolate(b, a, 1 - t).
 //
 // Thread-safety: const queries are safe from one thread at a time (a lazily filled
 // per-surface cache of joins and take-off heights is shared).
