@@ -170,9 +170,11 @@ class TrapezoidDefects : public ConstraintSet {
     Eigen::Matrix<double, NX, 1> f0, f1;
     Eigen::Matrix<double, NX, NZ> J0, J1;
     EvaluateModel(model_, X.data(), U.data(), 0, &f0, &J0);
+    Remember(z, 0, J0);
     int n = 0;
     for (int k = 0; k < v_.intervals; ++k) {
       EvaluateModel(model_, X.data() + (k + 1) * NX, U.data() + (k + 1) * NU, k + 1, &f1, &J1);
+      Remember(z, k + 1, J1);
       for (int i = 0; i < NX; ++i) {
         for (int c = 0; c < NZ; ++c) values[n++] = -h / 2 * J0(i, c) - (c == i ? 1.0 : 0.0);
         for (int c = 0; c < NZ; ++c) values[n++] = -h / 2 * J1(i, c) + (c == i ? 1.0 : 0.0);
@@ -228,7 +230,7 @@ class TrapezoidDefects : public ConstraintSet {
         AddBlock<K>(f2.data(), mu, NX, -h / 2, values + n);
         n += K * (K + 1) / 2;
       }
-      EvaluateModel(model_, zk, zk + NX, k, &f, &J);
+      if (!Recall(zk, k, &J)) EvaluateModel(model_, zk, zk + NX, k, &f, &J);
       const Eigen::Map<const Eigen::Matrix<double, NX, 1>> m(mu);
       const Eigen::Matrix<double, 1, NZ> t_row = -(m.transpose() * J) / (2.0 * v_.intervals);
       for (int c = 0; c < NZ; ++c) values[n++] += t_row[c];
@@ -236,9 +238,29 @@ class TrapezoidDefects : public ConstraintSet {
   }
 
  private:
+  // df/dz_k of the last Jacobian() call with the z_k it was taken at: Ipopt asks for the
+  // Hessian at the point of the last Jacobian, whose duration row needs df/dz_k again.
+  void Remember(const VariableView& z, int k, const Eigen::Matrix<double, NX, NZ>& J) const {
+    if (cache_z_.empty()) {
+      cache_z_.resize(static_cast<size_t>(v_.intervals + 1) * NZ);
+      cache_J_.resize(v_.intervals + 1);
+    }
+    const auto X = z(v_.x), U = z(v_.u);
+    double* zk = cache_z_.data() + static_cast<size_t>(k) * NZ;
+    for (int i = 0; i < NX; ++i) zk[i] = X[k * NX + i];
+    for (int j = 0; j < NU; ++j) zk[NX + j] = U[k * NU + j];
+    cache_J_[k] = J;
+  }
+  bool Recall(const double* zk, int k, Eigen::Matrix<double, NX, NZ>* J) const {
+    if (cache_z_.empty() || !std::equal(zk, zk + NZ, cache_z_.data() + static_cast<size_t>(k) * NZ)) return false;
+    *J = cache_J_[k];
+    return true;
+  }
   Model model_;
   KnotVariables<NX, NU> v_;
   std::vector<std::string> names_;
+  mutable std::vector<double> cache_z_;
+  mutable std::vector<Eigen::Matrix<double, NX, NZ>> cache_J_;
 };
 
 // Per-knot path constraints lo_k <= c(x_k, u_k) <= hi_k, for the knots in [first, last].
@@ -372,6 +394,7 @@ class IntegratedPower : public CostTerm {
       const Jet p = fn_(zj, k);
       sum += Weight(k) * p.a;
       for (int c = 0; c < NZ; ++c) grad[v_.ZCol(l, k, c)] += h * Weight(k) * p.v[c];
+      Remember(zk, k, p.v);
     }
     grad[v_.TCol(l)] += sum / v_.intervals;
   }
@@ -409,14 +432,34 @@ class IntegratedPower : public CostTerm {
         AddBlock<K>(&p2, &one, 1, factor * h * Weight(k), values + n);
         n += K * (K + 1) / 2;
       }
-      Jet zj[NZ];
-      for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i], i);
-      const Jet p = fn_(zj, k);
-      for (int c = 0; c < NZ; ++c) values[n++] += factor * Weight(k) / v_.intervals * p.v[c];
+      Eigen::Matrix<double, NZ, 1> dp;
+      if (!Recall(zk, k, &dp)) {
+        Jet zj[NZ];
+        for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i], i);
+        dp = fn_(zj, k).v;
+      }
+      for (int c = 0; c < NZ; ++c) values[n++] += factor * Weight(k) / v_.intervals * dp[c];
     }
   }
 
  private:
+  // dP/dz_k of the last gradient with the z_k it was taken at (the duration's Hessian row
+  // needs it again at the same point).
+  void Remember(const double* zk, int k, const Eigen::Matrix<double, NZ, 1>& dp) const {
+    if (cache_z_.empty()) {
+      cache_z_.resize(static_cast<size_t>(v_.intervals + 1) * NZ);
+      cache_dp_.resize(v_.intervals + 1);
+    }
+    std::copy(zk, zk + NZ, cache_z_.data() + static_cast<size_t>(k) * NZ);
+    cache_dp_[k] = dp;
+  }
+  bool Recall(const double* zk, int k, Eigen::Matrix<double, NZ, 1>* dp) const {
+    if (cache_z_.empty() || !std::equal(zk, zk + NZ, cache_z_.data() + static_cast<size_t>(k) * NZ)) return false;
+    *dp = cache_dp_[k];
+    return true;
+  }
+  mutable std::vector<double> cache_z_;
+  mutable std::vector<Eigen::Matrix<double, NZ, 1>> cache_dp_;
   double Weight(int k) const { return k == 0 || k == v_.intervals ? 0.5 : 1.0; }
   void Gather(const VariableView& z, int k, double* zk) const {
     const auto X = z(v_.x), U = z(v_.u);

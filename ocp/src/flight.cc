@@ -22,6 +22,30 @@ const std::vector<std::string>& StateNames() {
   return names;
 }
 
+// R(q) of dynamics::RotationFromQuaternion (quadratic in q, unnormalised q allowed) with
+// its derivatives dR/dq_s and (constant) d2R/dq_s dq_u, from one Jet2<4> pass.
+struct RotationDerivatives {
+  explicit RotationDerivatives(const double* q) {
+    using J = internal::Jet2<4>;
+    const std::array<int, 4> vars = {0, 1, 2, 3};
+    J qq[4];
+    internal::SeedSecondOrder<4, 4>(q, vars, qq);
+    const dynamics::Mat3<J> G = dynamics::RotationFromQuaternion(dynamics::Vec4<J>(qq[0], qq[1], qq[2], qq[3]));
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        R(r, c) = G(r, c).a.a;
+        for (int s = 0; s < 4; ++s) {
+          d[s](r, c) = G(r, c).a.v[s];
+          for (int u = 0; u < 4; ++u) dd[s][u](r, c) = G(r, c).v[s].v[u];
+        }
+      }
+    }
+  }
+  Eigen::Matrix3d R;
+  std::array<Eigen::Matrix3d, 4> d;
+  std::array<std::array<Eigen::Matrix3d, 4>, 4> dd;
+};
+
 // f(x, u) of the aerial model with the servo's rate clamp replaced by its unclamped,
 // smooth law (the clamp is a separate constraint, ServoRate).
 struct AerialModel {
@@ -48,75 +72,69 @@ struct AerialModel {
   }
 
   // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, K x K, both triangles),
-  // term by term: each term of the model depends on a few of the 13 inputs (velocity
-  // rows R(q) F_B(F, theta) / m; rate rows tau_B(F, theta) / J and -(w x Jw) / J;
-  // quaternion rows q (x) (0, w) / 2, bilinear; thrust rows the thrust curve of u), so
-  // each is differentiated over its own inputs: Jet2<8>, <7>, <3>, <1> instead of one
-  // Jet2<13> over the whole model (the same equations as dynamics::AerialDerivative, the
-  // same pieces of it; ocp_jacobian_test checks the result against finite differences).
+  // in closed form term by term (the same equations as dynamics::AerialDerivative):
+  //   velocity and rate rows  phi = sum_i F_i gamma_i,  gamma_i = (R(q)^T a + m_i) . t(theta_i)
+  //     with a = mu_v / m, b = mu_w / J (elementwise), m_i = b x r_i + s_i c_d b (the rotor
+  //     torque r_i x f + s_i c_d f dotted with b), t(theta) = (sin theta, 0, cos theta):
+  //     d2/dF_i dtheta_i = gamma_i', d2/dtheta_i^2 = -F_i gamma_i,
+  //     d2/dF_i dq = dR/dq t_i . a, d2/dtheta_i dq = F_i dR/dq t_i' . a,
+  //     d2/dq2 = a^T d2R/dq2 F_B (R(q) is quadratic in q: its derivatives from one Jet2<4>);
+  //   gyroscopic term -b . (w x J w): constant, bilinear in pairs of rates;
+  //   quaternion rows mu_q . q (x) (0, w) / 2: constant, bilinear in (q, w);
+  //   thrust rows mu_F / tau_F d2 SteadyThrust / du2 (a Jet2<1> per rotor).
+  // Session 3 used nested Jets over (q, F, theta) and (q, w): 302 M of the bench flight's
+  // 1 822 M instructions; ocp_jacobian_test checks this against finite differences.
   void WeightedHessian(const double* z, int, const double* mu, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
     using I = AerialIndex;
-    using dynamics::Vec2;
-    using dynamics::Vec3;
-    using dynamics::Vec4;
     H->setZero();
     // Positions of the inputs in HessianVariables(): q 0-3, w 4-6, F 7-8, theta 9-10, u 11-12.
-    auto add = [&](const auto& y, double weight, const auto& local) {
-      const int n = static_cast<int>(local.size());
-      for (int a = 0; a < n; ++a) {
-        for (int b = 0; b < n; ++b) (*H)(local[a], local[b]) += weight * y.v[a].v[b];
-      }
+    auto sym = [H](int r, int c, double v) {
+      (*H)(r, c) += v;
+      if (r != c) (*H)(c, r) += v;
     };
-    {
-      using J = internal::Jet2<8>;
-      const std::array<int, 8> vars = {I::kQuaternion, I::kQuaternion + 1, I::kQuaternion + 2, I::kQuaternion + 3,
-                                       I::kThrust, I::kThrust + 1, I::kTilt, I::kTilt + 1};
-      const std::array<int, 8> local = {0, 1, 2, 3, 7, 8, 9, 10};
-      J zz[NX + NU];
-      internal::SeedSecondOrder<8, NX + NU>(z, vars, zz);
-      const dynamics::AerialParams<J> p = params.Cast<J>();
-      Vec3<J> force_B, torque_B;
-      dynamics::RotorWrench_B(p, Vec2<J>(zz[I::kThrust], zz[I::kThrust + 1]), Vec2<J>(zz[I::kTilt], zz[I::kTilt + 1]),
-                              &force_B, &torque_B);
-      const Vec3<J> a = dynamics::RotationFromQuaternion(
-                            Vec4<J>(zz[I::kQuaternion], zz[I::kQuaternion + 1], zz[I::kQuaternion + 2], zz[I::kQuaternion + 3])) *
-                        force_B;
-      for (int i = 0; i < 3; ++i) {
-        add(a[i], mu[I::kVelocity + i] / params.mass_kg, local);
-        add(torque_B[i], mu[I::kRate + i] / params.inertia_kg_m2[i], local);
+    const RotationDerivatives rot(z + I::kQuaternion);
+    const Eigen::Vector3d a = Eigen::Map<const Eigen::Vector3d>(mu + I::kVelocity) / params.mass_kg;
+    const Eigen::Vector3d b = Eigen::Map<const Eigen::Vector3d>(mu + I::kRate).cwiseQuotient(params.inertia_kg_m2);
+    const Eigen::Vector3d g = rot.R.transpose() * a;
+    Eigen::Vector3d force_B = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 2; ++i) {
+      const double F = z[I::kThrust + i], th = z[I::kTilt + i];
+      const Eigen::Vector3d t(std::sin(th), 0, std::cos(th)), tp(std::cos(th), 0, -std::sin(th));
+      const Eigen::Vector3d m = b.cross(dynamics::RotorPosition_B(params, i)) +
+                                (i == 0 ? -1.0 : 1.0) * params.rotor.drag_torque_coeff_m * b;
+      const double gamma = (g + m).dot(t), gamma_p = (g + m).dot(tp);
+      sym(7 + i, 9 + i, gamma_p);
+      sym(9 + i, 9 + i, -F * gamma);
+      for (int s = 0; s < 4; ++s) {
+        const Eigen::Vector3d dg = rot.d[s].transpose() * a;
+        sym(7 + i, s, dg.dot(t));
+        sym(9 + i, s, F * dg.dot(tp));
       }
+      force_B += F * t;
     }
-    {
-      using J = internal::Jet2<7>;
-      const std::array<int, 7> vars = {I::kQuaternion, I::kQuaternion + 1, I::kQuaternion + 2, I::kQuaternion + 3,
-                                       I::kRate, I::kRate + 1, I::kRate + 2};
-      const std::array<int, 7> local = {0, 1, 2, 3, 4, 5, 6};
-      J zz[NX + NU];
-      internal::SeedSecondOrder<7, NX + NU>(z, vars, zz);
-      const Vec4<J> q_dot = dynamics::QuaternionDerivative(
-          Vec4<J>(zz[I::kQuaternion], zz[I::kQuaternion + 1], zz[I::kQuaternion + 2], zz[I::kQuaternion + 3]),
-          Vec3<J>(zz[I::kRate], zz[I::kRate + 1], zz[I::kRate + 2]));
-      for (int i = 0; i < 4; ++i) add(q_dot[i], mu[I::kQuaternion + i], local);
+    for (int s = 0; s < 4; ++s) {
+      for (int u = 0; u <= s; ++u) sym(s, u, a.dot(rot.dd[s][u] * force_B));
     }
-    {
-      using J = internal::Jet2<3>;
-      const std::array<int, 3> vars = {I::kRate, I::kRate + 1, I::kRate + 2};
-      const std::array<int, 3> local = {4, 5, 6};
-      J zz[NX + NU];
-      internal::SeedSecondOrder<3, NX + NU>(z, vars, zz);
-      const Vec3<J> w(zz[I::kRate], zz[I::kRate + 1], zz[I::kRate + 2]);
-      const Vec3<J> inertia = params.Cast<J>().inertia_kg_m2;
-      const Vec3<J> gyro = w.cross(Vec3<J>(inertia.cwiseProduct(w)));
-      for (int i = 0; i < 3; ++i) add(gyro[i], -mu[I::kRate + i] / params.inertia_kg_m2[i], local);
+    const Eigen::Vector3d& J = params.inertia_kg_m2;
+    sym(5, 6, -b[0] * (J[2] - J[1]));
+    sym(4, 6, -b[1] * (J[0] - J[2]));
+    sym(4, 5, -b[2] * (J[1] - J[0]));
+    const dynamics::Vec4<double> mu_q = Eigen::Map<const Eigen::Vector4d>(mu + I::kQuaternion);
+    for (int s = 0; s < 4; ++s) {
+      for (int j = 0; j < 3; ++j) {
+        dynamics::Vec4<double> e_q = dynamics::Vec4<double>::Zero(), e_w = dynamics::Vec4<double>::Zero();
+        e_q[s] = 1;
+        e_w[1 + j] = 1;
+        sym(s, 4 + j, 0.5 * mu_q.dot(dynamics::QuaternionProduct<double>(e_q, e_w)));
+      }
     }
     for (int i = 0; i < 2; ++i) {
-      using J = internal::Jet2<1>;
+      using J1 = internal::Jet2<1>;
       const std::array<int, 1> vars = {NX + I::kMotorCommand + i};
-      const std::array<int, 1> local = {11 + i};
-      J zz[NX + NU];
+      J1 zz[NX + NU];
       internal::SeedSecondOrder<1, NX + NU>(z, vars, zz);
-      const J thrust = dynamics::SteadyThrust(params.rotor.Cast<J>(), zz[NX + I::kMotorCommand + i], J(voltage_v));
-      add(thrust, mu[I::kThrust + i] / params.rotor.time_constant_s, local);
+      const J1 thrust = dynamics::SteadyThrust(params.rotor.Cast<J1>(), zz[NX + I::kMotorCommand + i], J1(voltage_v));
+      (*H)(11 + i, 11 + i) += mu[I::kThrust + i] / params.rotor.time_constant_s * thrust.v[0].v[0];
     }
   }
 };
@@ -211,44 +229,49 @@ struct RotorPower {
   }
   // d2 P / dz2 over HessianVariables() (H, both triangles) by the chain rule through each
   // rotor's two arguments, P = sum_i g(F_i, a_i) with the axial inflow
-  // a_i = t_B(theta_i) . R(q)^T v (as dynamics::AerialRotorPower):
+  // a_i = t(theta_i) . R(q)^T v = v^T R(q) t(theta_i) (as dynamics::AerialRotorPower):
   //   H = g_a d2a + g_aa da da^T + g_Fa (e_F da^T + da e_F^T) + g_FF e_F e_F^T,
-  // a_i over (v, q, theta_i) with Jet2<8>, g over (F, a) with Jet2<2>: cheaper than one
-  // Jet2<11> pass (ocp_jacobian_test checks it against finite differences).
+  // a_i in closed form over (v, q, theta_i) (da/dv = R t, da/dq = v^T dR/dq t,
+  // da/dtheta = v^T R t'; d2a: v-q dR/dq t, v-theta R t', q-q v^T d2R/dq2 t,
+  // q-theta v^T dR/dq t', theta-theta -a), g over (F, a) with Jet2<2>
+  // (ocp_jacobian_test checks it against finite differences).
   void PowerHessian(const double* z, int, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
     using I = AerialIndex;
-    using dynamics::Vec3;
-    using dynamics::Vec4;
     H->setZero();
+    const RotationDerivatives rot(z + I::kQuaternion);
+    const Eigen::Vector3d v = Eigen::Map<const Eigen::Vector3d>(z + I::kVelocity);
     for (int i = 0; i < 2; ++i) {
-      using J = internal::Jet2<8>;
       // Positions in HessianVariables(): v 0-2, q 3-6, F 7-8, theta 9-10.
-      const std::array<int, 8> vars = {I::kVelocity, I::kVelocity + 1, I::kVelocity + 2, I::kQuaternion,
-                                       I::kQuaternion + 1, I::kQuaternion + 2, I::kQuaternion + 3, I::kTilt + i};
       const std::array<int, 8> local = {0, 1, 2, 3, 4, 5, 6, 9 + i};
       const int f_local = 7 + i;
-      J zz[NX + NU];
-      internal::SeedSecondOrder<8, NX + NU>(z, vars, zz);
-      const Vec3<J> v_B =
-          dynamics::RotationFromQuaternion(Vec4<J>(zz[I::kQuaternion], zz[I::kQuaternion + 1], zz[I::kQuaternion + 2],
-                                                   zz[I::kQuaternion + 3]))
-              .transpose() *
-          Vec3<J>(zz[I::kVelocity], zz[I::kVelocity + 1], zz[I::kVelocity + 2]);
-      using std::cos;
-      using std::sin;
-      const J th = zz[I::kTilt + i];
-      const J a = v_B[0] * sin(th) + v_B[2] * cos(th);
+      const double th = z[I::kTilt + i];
+      const Eigen::Vector3d t(std::sin(th), 0, std::cos(th)), tp(std::cos(th), 0, -std::sin(th));
+      const Eigen::Vector3d Rt = rot.R * t, Rtp = rot.R * tp;
+      Eigen::Matrix<double, 8, 1> da;
+      Eigen::Matrix<double, 8, 8> d2a = Eigen::Matrix<double, 8, 8>::Zero();
+      da.head<3>() = Rt;
+      for (int s = 0; s < 4; ++s) {
+        const Eigen::Vector3d dRt = rot.d[s] * t;
+        da[3 + s] = v.dot(dRt);
+        for (int j = 0; j < 3; ++j) d2a(j, 3 + s) = d2a(3 + s, j) = dRt[j];
+        d2a(3 + s, 7) = d2a(7, 3 + s) = v.dot(rot.d[s] * tp);
+        for (int u = 0; u < 4; ++u) d2a(3 + s, 3 + u) = v.dot(rot.dd[s][u] * t);
+      }
+      const double a = v.dot(Rt);
+      da[7] = v.dot(Rtp);
+      for (int j = 0; j < 3; ++j) d2a(j, 7) = d2a(7, j) = Rtp[j];
+      d2a(7, 7) = -a;
       using G = internal::Jet2<2>;
       const std::array<int, 2> gvars = {0, 1};
-      const double fa[2] = {z[I::kThrust + i], a.a.a};
+      const double fa[2] = {z[I::kThrust + i], a};
       G ga[2];
       internal::SeedSecondOrder<2, 2>(fa, gvars, ga);
       const G g = dynamics::RotorElectricalPower<G>(params.rotor.Cast<G>(), ga[0], ga[1]);
       const double g_a = g.a.v[1], g_ff = g.v[0].v[0], g_fa = g.v[0].v[1], g_aa = g.v[1].v[1];
       for (int s = 0; s < 8; ++s) {
-        for (int t = 0; t < 8; ++t) (*H)(local[s], local[t]) += g_a * a.v[s].v[t] + g_aa * a.a.v[s] * a.a.v[t];
-        (*H)(local[s], f_local) += g_fa * a.a.v[s];
-        (*H)(f_local, local[s]) += g_fa * a.a.v[s];
+        for (int t2 = 0; t2 < 8; ++t2) (*H)(local[s], local[t2]) += g_a * d2a(s, t2) + g_aa * da[s] * da[t2];
+        (*H)(local[s], f_local) += g_fa * da[s];
+        (*H)(f_local, local[s]) += g_fa * da[s];
       }
       (*H)(f_local, f_local) += g_ff;
     }

@@ -150,7 +150,11 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
   }
   double clock = 0;
   double yaw = 0;
-  std::optional<dynamics::AerialState<double>> last_air;
+  // The state the last flight segment ended in (valid while in the air). A value and a
+  // flag rather than std::optional: GCC's -Wmaybe-uninitialized misfires on the optional
+  // of a fixed-size Eigen vector.
+  dynamics::AerialState<double> last_air = dynamics::AerialState<double>::Zero();
+  bool in_air = false;
   std::optional<Eigen::Vector2d> wheel_end;  // where the last wheel segment stopped
   {
     const auto& w = plan.segments.front().waypoints;
@@ -165,7 +169,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
     seg.plan_waypoints = in.waypoints;
     SolveResult solved;
     if (in.mode == SegmentMode::kWheel) {
-      last_air.reset();
+      in_air = false;
       WheelSpec spec;
       for (const auto& p : in.waypoints) spec.waypoints.emplace_back(p[0], p[1]);
       spec.start_yaw_rad = yaw;
@@ -201,15 +205,16 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       wheel_end = Eigen::Vector2d(seg.wheel->x.back()[WheelIndex::kX], seg.wheel->x.back()[WheelIndex::kY]);
     } else {
       FlightSpec spec;
-      if (!last_air) {
+      if (!in_air) {
         dynamics::AerialState<double> x0 = dynamics::HoverState(aerial, Eigen::Vector3d::Zero(), yaw);
         // Where the wheels stopped (a take-off stop may lie a little before the plan's point).
         Eigen::Vector3d centre = in.waypoints.front();
         if (wheel_end) centre.head<2>() = *wheel_end;
         x0.segment<3>(AerialIndex::kPosition) = centre + ComOffset(robot, x0.segment<4>(AerialIndex::kQuaternion));
         last_air = x0;
+        in_air = true;
       }
-      spec.start = *last_air;
+      spec.start = last_air;
       const Eigen::Vector3d com_offset = ComOffset(robot, dynamics::QuaternionFromYawPitchRoll(yaw, 0, 0));
       spec.waypoints.push_back(spec.start.segment<3>(AerialIndex::kPosition));
       // A take-off climbs from where the wheels stopped: its path moves with the stop.
@@ -242,8 +247,8 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
                                                      robot.planning.takeoff_spinup_s * hover_w
                                                : 0.0);
       last_air = seg.flight->x.back();
-      yaw = dynamics::YawPitchRollFromQuaternion(last_air->segment<4>(AerialIndex::kQuaternion))[0];
-      if (in.mode == SegmentMode::kLanding) last_air.reset();
+      yaw = dynamics::YawPitchRollFromQuaternion(last_air.segment<4>(AerialIndex::kQuaternion))[0];
+      if (in.mode == SegmentMode::kLanding) in_air = false;
     }
     seg.t0_s = clock + seg.hold_s;
     seg.status = solved.status;
