@@ -198,6 +198,7 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   auto opt = app->Options();
   opt->SetNumericValue("tol", options.tolerance);
   opt->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
+  opt->SetNumericValue("compl_inf_tol", options.complementarity_tolerance);
   opt->SetNumericValue("acceptable_tol", options.acceptable_tolerance);
   opt->SetNumericValue("acceptable_constr_viol_tol", 10 * options.constraint_tolerance);
   opt->SetIntegerValue("acceptable_iter", options.acceptable_iterations);
@@ -212,6 +213,8 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   opt->SetStringValue("linear_solver", "mumps");
   opt->SetIntegerValue("mumps_pivot_order", options.mumps_pivot_order);
   opt->SetIntegerValue("min_refinement_steps", options.min_refinement_steps);
+  opt->SetIntegerValue("mumps_scaling", options.mumps_scaling);
+  opt->SetIntegerValue("mumps_permuting_scaling", options.mumps_permuting_scaling);
   if (options.negative_curvature_tolerance > 0) {
     opt->SetNumericValue("neg_curv_test_tol", options.negative_curvature_tolerance);
   }

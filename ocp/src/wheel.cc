@@ -37,6 +37,85 @@ struct WheelModel {
     env.slope_rad = T(slope_rad[k]);
     return dynamics::WheelDerivative<T>(params.Cast<T>(), x, u, env);
   }
+
+  // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, both triangles), term by
+  // term (the equations of dynamics::WheelDerivative with the rotors off):
+  //   x, y rows s_dot cos(beta) (cos psi, sin psi): closed form in (psi, s_dot);
+  //   yaw, pitch, servo and yaw-rate rows: linear in the state and in the servo torques,
+  //   which are piecewise linear (clamps): no second derivative;
+  //   speed and pitch-rate rows: functions of y = (delta, s_dot, delta_dot, tau_1 + tau_2)
+  //   only (the yaw rate cancels in the torque sum), so H += A^T H_y A with
+  //   A = dy/dz (the torque sum's row from a Jet over ServoTorque, clamps included) and
+  //   H_y from one Jet2<4> pass over SpeedAndPitchRates: cheaper than a Jet2<7> pass over
+  //   the whole model (ocp_jacobian_test checks the result against finite differences).
+  void WeightedHessian(const double* z, int k, const double* mu, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
+    using I = WheelIndex;
+    H->setZero();
+    // Positions in HessianVariables(): psi 0, delta 1, s_dot 2, psi_dot 3, delta_dot 4, u 5-6.
+    const double beta = slope_rad[k], psi = z[I::kYaw], speed = z[I::kSpeed];
+    const double cb = std::cos(beta), c = std::cos(psi), sn = std::sin(psi);
+    (*H)(0, 0) += -speed * cb * (mu[I::kX] * c + mu[I::kY] * sn);
+    const double psi_s = cb * (-mu[I::kX] * sn + mu[I::kY] * c);
+    (*H)(0, 2) += psi_s;
+    (*H)(2, 0) += psi_s;
+
+    using Jet = ceres::Jet<double, kHessianVars>;
+    const auto vars = HessianVariables();
+    Eigen::Matrix<Jet, NX, 1> xj;
+    Eigen::Matrix<Jet, NU, 1> uj;
+    for (int i = 0; i < NX; ++i) xj[i] = Jet(z[i]);
+    for (int j = 0; j < NU; ++j) uj[j] = Jet(z[NX + j]);
+    for (int a = 0; a < kHessianVars; ++a) {
+      if (vars[a] < NX) {
+        xj[vars[a]].v[a] = 1;
+      } else {
+        uj[vars[a] - NX].v[a] = 1;
+      }
+    }
+    const dynamics::Vec2<Jet> tau = dynamics::ServoTorque<Jet>(params.Cast<Jet>(), xj, uj);
+    const Jet tau_sum = tau[0] + tau[1];
+    Eigen::Matrix<double, 4, kHessianVars> A = Eigen::Matrix<double, 4, kHessianVars>::Zero();
+    A(0, 1) = A(1, 2) = A(2, 4) = 1;
+    A.row(3) = tau_sum.v.transpose();
+
+    using J2 = internal::Jet2<4>;
+    const std::array<int, 4> yvars = {0, 1, 2, 3};
+    const double y0[4] = {z[I::kPitch], speed, z[I::kPitchRate], tau_sum.a};
+    J2 y[4];
+    internal::SeedSecondOrder<4, 4>(y0, yvars, y);
+    J2 speed_dot, pitch_acc;
+    SpeedAndPitchRates<J2>(params.Cast<J2>(), J2(beta), y[0], y[1], y[2], y[3], &speed_dot, &pitch_acc);
+    Eigen::Matrix4d Hy;
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) Hy(a, b) = mu[I::kSpeed] * speed_dot.v[a].v[b] + mu[I::kPitchRate] * pitch_acc.v[a].v[b];
+    }
+    *H += A.transpose() * Hy * A;
+  }
+
+  // The speed and pitch-rate rows of dynamics::WheelDerivative (rotors off) as functions
+  // of pitch delta, speed s_dot, pitch rate delta_dot and the servo torque sum.
+  template <class T>
+  static void SpeedAndPitchRates(const dynamics::WheelParams<T>& p, const T& beta, const T& delta, const T& speed,
+                                 const T& pitch_rate, const T& tau_sum, T* speed_dot, T* pitch_acc) {
+    using std::cos;
+    using std::sin;
+    using std::tanh;
+    const T pitch = delta + p.body_com_angle_rad;
+    T normal = p.total_mass_kg * p.gravity_mps2 * cos(beta);
+    if (normal < T(0)) normal = T(0);
+    const T rolling = p.rolling_resistance * normal * tanh(speed / T(0.01));
+    const T ml = p.body_mass_kg * p.body_com_distance_m;
+    const T r = p.wheel_radius_m;
+    const T m11 = p.total_mass_kg + T(2) * p.wheel_inertia_kg_m2 / (r * r);
+    const T m12 = ml * cos(pitch + beta);
+    const T m22 = p.body_pitch_inertia_kg_m2 + ml * p.body_com_distance_m;
+    const T b1 = tau_sum / r + ml * sin(pitch + beta) * pitch_rate * pitch_rate -
+                 p.total_mass_kg * p.gravity_mps2 * sin(beta) - rolling;
+    const T b2 = -tau_sum + ml * p.gravity_mps2 * sin(pitch);
+    const T det = m11 * m22 - m12 * m12;
+    *speed_dot = (m22 * b1 - m12 * b2) / det;
+    *pitch_acc = (m11 * b2 - m12 * b1) / det;
+  }
 };
 
 struct ServoTorqueLimit {

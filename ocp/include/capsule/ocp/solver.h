@@ -31,6 +31,12 @@ struct SolverOptions {
   double negative_curvature_tolerance = 1e-8;
   double tolerance = 1e-3;               // Ipopt tol (scaled NLP error; docs/ocp.md, "Solver")
   double constraint_tolerance = 1e-6;    // Ipopt constr_viol_tol (absolute, unscaled)
+  // Ipopt compl_inf_tol (absolute; Ipopt's default 1e-4): the slack-multiplier products
+  // at the returned point bound how far its cost can be from the optimum's; 1e-2 stops
+  // 2-3 iterations sooner with the cost within 0.1 J of 2738 J (docs/ocp.md, "Solver").
+  // Limits are unaffected: interior-point iterates keep every bound, and constr_viol_tol
+  // holds the constraint rows.
+  double complementarity_tolerance = 1e-2;
   double acceptable_tolerance = 1e-2;    // Ipopt acceptable_tol
   int acceptable_iterations = 5;         // Ipopt acceptable_iter
   int max_iterations = 1000;             // Ipopt max_iter
@@ -41,6 +47,10 @@ struct SolverOptions {
   // iterative refinement of a solve whose residual is already small (Ipopt's default 1).
   int mumps_pivot_order = 0;             // Ipopt mumps_pivot_order
   int min_refinement_steps = 0;          // Ipopt min_refinement_steps
+  // MUMPS' own scaling (ICNTL(8); Ipopt's default 77 = MUMPS chooses) and permuting
+  // scaling (ICNTL(6); default 7): 0 = none, 8 % fewer instructions, same iterations.
+  int mumps_scaling = 0;                 // Ipopt mumps_scaling
+  int mumps_permuting_scaling = 0;       // Ipopt mumps_permuting_scaling
   int print_level = 0;                   // Ipopt print_level (0 quiet .. 12)
   // More Ipopt options as in an ipopt.opt file ("name value" per line or ';'-separated),
   // read after the ones above (so they override them); for experiments (bench/ocp_bench).
