@@ -4,21 +4,25 @@
 // Table 1, per map: the lattice's search time, nodes and memory and its optimum J*
 // (the lattice search cost, before shortening); the default OMPL planner (search, then
 // the wheel-run refinement, then ShortenPlan) with a time limit of 1 s and 2 s: its
-// final plan objective / J*; the search alone (refine_share 0) for 2 s; and a run of
+// final plan objective / J* (the 2 s run repeated for --seeds seeds, default 3: mean and
+// worst); the search alone (refine_share 0) for 2 s; and a run of
 // --seconds (default 5) for the mission (and as long again for the pure-flight
-// comparison): time to its first solution, time until its best cost is within 2 % of
-// J*, final plan / J*, and the hybrid plan's energy against the best pure flight found
-// by plain OMPL over the air alone (rolling only to leave the start and reach the goal).
+// comparison): time to its first solution, the earliest time a seed-1 run's best cost
+// (search, then refinement) was within 2 % of J*, final plan / J*, and the hybrid
+// plan's energy against the best pure flight found by plain OMPL over the air alone
+// (rolling only to leave the start and reach the goal).
 // Table 2: every OMPL planner for --compare-seconds (default 2) on the shipped maps:
 // best cost / J* and time to the first solution, to choose the default.
 //
-// Usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE] [--only MAP] [--save DIR]
+// Usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--seeds N] [--summary FILE] [--only MAP]
+//                      [--save DIR]
 //   --quick  skips the 200 m map and table 2 (a smoke run);
 //   --only   runs one map of table 1 (e.g. hills_200) and no table 2;
 //   --save   writes each map's lattice and OMPL plans to DIR/MAP_lattice.json, DIR/MAP_ompl.json.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -74,18 +78,22 @@ struct Row {
   std::string name;
   double lattice_s = 0, lattice_mib = 0, optimum = 0;
   std::size_t expanded = 0;
-  double first_s = NAN, at1 = NAN, at2 = NAN, at2_search = NAN, at_end = NAN, hybrid_j = NAN, flight_j = NAN;
+  double first_s = NAN, at1 = NAN, at2 = NAN, at2_worst = NAN, at2_search = NAN, at_end = NAN, hybrid_j = NAN,
+         flight_j = NAN;
   std::optional<double> within2;
 };
 
 // Where --save writes each case's lattice and OMPL plans (plan.json), when given.
 std::string g_save_dir;
+// Seeds of the 2 s run (--seeds).
+int g_seeds = 3;
 
 // The OMPL default with a time limit of `seconds` for the mission (refinement included).
 MissionResult RunOmpl(const MissionPlanner& mp, const Case& c, double resolution_m, double seconds,
-                      bool refine = true, bool flight = false) {
+                      bool refine = true, bool flight = false, std::uint32_t seed = 1) {
   MissionRequest om = Request(c, resolution_m);
   om.planner = capsule::planner::kDefaultSamplingPlanner;
+  om.sampling.seed = seed;
   if (!refine) om.sampling.refine_share = 0;
   om.compare_pure_flight = flight;
   // With the comparison the limit covers both: `seconds` each.
@@ -111,13 +119,30 @@ Row RunCase(const MissionPlanner& mp, const Case& c, double resolution_m, double
   auto ratio = [&](const MissionResult& r) {
     return r.plan.status == PlanStatus::kSolved ? r.plan.objective / row.optimum : INFINITY;
   };
-  row.at1 = ratio(RunOmpl(mp, c, resolution_m, 1.0));
-  row.at2 = ratio(RunOmpl(mp, c, resolution_m, 2.0));
+  // Time to within 2 %: the earliest over the seed-1 runs (the 1 s run's refinement
+  // starts at 0.75 s, the 5 s run's at 3.75 s).
+  auto note_within2 = [&](const MissionResult& r) {
+    if (!r.sampling) return;
+    const auto t = TimeTo(r.sampling->history, 1.02 * row.optimum);
+    if (t && (!row.within2 || *t < *row.within2)) row.within2 = t;
+  };
+  const MissionResult r1 = RunOmpl(mp, c, resolution_m, 1.0);
+  note_within2(r1);
+  row.at1 = ratio(r1);
+  double sum = 0;
+  row.at2_worst = 0;
+  for (int seed = 1; seed <= g_seeds; ++seed) {
+    const MissionResult r2 = RunOmpl(mp, c, resolution_m, 2.0, true, false, seed);
+    if (seed == 1) note_within2(r2);
+    sum += ratio(r2);
+    row.at2_worst = std::max(row.at2_worst, ratio(r2));
+  }
+  row.at2 = sum / g_seeds;
   row.at2_search = ratio(RunOmpl(mp, c, resolution_m, 2.0, false));
   const MissionResult r = RunOmpl(mp, c, resolution_m, seconds, true, true);
   row.at_end = ratio(r);
   if (r.sampling && r.sampling->first_solution_s) row.first_s = *r.sampling->first_solution_s;
-  if (r.sampling) row.within2 = TimeTo(r.sampling->history, 1.02 * row.optimum);
+  note_within2(r);
   if (r.plan.status == PlanStatus::kSolved) row.hybrid_j = r.plan.total.energy_j;
   if (r.pure_flight_total) row.flight_j = r.pure_flight_total->energy_j;
   if (!g_save_dir.empty()) {
@@ -142,6 +167,8 @@ int main(int argc, char** argv) {
       seconds = std::atof(argv[++i]);
     } else if (a == "--compare-seconds" && i + 1 < argc) {
       compare_seconds = std::atof(argv[++i]);
+    } else if (a == "--seeds" && i + 1 < argc) {
+      g_seeds = std::max(1, std::atoi(argv[++i]));
     } else if (a == "--summary" && i + 1 < argc) {
       summary = argv[++i];
     } else if (a == "--only" && i + 1 < argc) {
@@ -149,7 +176,9 @@ int main(int argc, char** argv) {
     } else if (a == "--save" && i + 1 < argc) {
       g_save_dir = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--summary FILE] [--only MAP] [--save DIR]\n");
+      std::fprintf(stderr,
+                   "usage: planner_bench [--quick] [--seconds S] [--compare-seconds S] [--seeds N] [--summary FILE] "
+                   "[--only MAP] [--save DIR]\n");
       return 2;
     }
   }
@@ -161,10 +190,11 @@ int main(int argc, char** argv) {
                                    {"canyon", {1, 8}, {39, 8}},
                                    {"hills_50", {5, 5}, {45, 45}}};
   const robot::Robot robot = robot::LoadRobot("");
-  std::printf("planner_bench: one core, wall seconds; J* = lattice optimum (search cost); OMPL = %s for %.0f s\n",
-              planner::kDefaultSamplingPlanner, seconds);
+  std::printf("planner_bench: one core, wall seconds; J* = lattice optimum (search cost); OMPL = %s for %.0f s; "
+              "2 s: mean and worst of seeds 1..%d\n",
+              planner::kDefaultSamplingPlanner, seconds, g_seeds);
   std::printf("| map           | models s | lattice s | expanded | mem MiB |    J* J | OMPL first s | to 2%% s "
-              "| J/J* 1 s | J/J* 2 s | search only 2 s | J/J* end | hybrid J | flight J | flight/hybrid |\n");
+              "| J/J* 1 s | J/J* 2 s | worst 2 s | search only 2 s | J/J* end | hybrid J | flight J | flight/hybrid |\n");
   std::vector<Row> rows;
   struct Loaded {
     std::unique_ptr<maps::LoadedMap> map;
@@ -172,9 +202,10 @@ int main(int argc, char** argv) {
   };
   std::vector<Loaded> loaded;
   auto print = [&](const Row& w, double models_s) {
-    std::printf("| %-13s | %8.2f | %9.3f | %8zu | %7.1f | %7.1f | %12s | %7s | %8s | %8s | %15s | %8s | %8.1f | %8s | %13s |\n",
+    std::printf("| %-13s | %8.2f | %9.3f | %8zu | %7.1f | %7.1f | %12s | %7s | %8s | %8s | %9s | %15s | %8s | %8.1f | %8s | %13s |\n",
                 w.name.c_str(), models_s, w.lattice_s, w.expanded, w.lattice_mib, w.optimum, Fmt(w.first_s).c_str(),
-                Fmt(w.within2, "%.2f").c_str(), Fmt(w.at1).c_str(), Fmt(w.at2).c_str(), Fmt(w.at2_search).c_str(),
+                Fmt(w.within2, "%.2f").c_str(), Fmt(w.at1).c_str(), Fmt(w.at2).c_str(), Fmt(w.at2_worst).c_str(),
+                Fmt(w.at2_search).c_str(),
                 Fmt(w.at_end).c_str(), w.hybrid_j,
                 Fmt(w.flight_j, "%.1f").c_str(), Fmt(w.flight_j / w.hybrid_j, "%.2f").c_str());
     std::fflush(stdout);
@@ -251,7 +282,10 @@ int main(int argc, char** argv) {
       std::fprintf(f, "planner\thills_200 OMPL first solution\t%s\ts\t-\n", Fmt(w.first_s).c_str());
       std::fprintf(f, "planner\thills_200 OMPL to within 2%% of lattice\t%s\ts\t-\n", Fmt(w.within2).c_str());
       std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 1 s\t%s\t-\t-\n", Fmt(w.at1).c_str());
-      std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 2 s\t%s\t-\t<= 1.01\n", Fmt(w.at2).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 2 s, mean of %d seeds\t%s\t-\t<= 1.01\n", g_seeds,
+                   Fmt(w.at2).c_str());
+      std::fprintf(f, "planner\thills_200 OMPL cost / lattice after 2 s, worst of %d seeds\t%s\t-\t<= 1.01\n", g_seeds,
+                   Fmt(w.at2_worst).c_str());
       std::fprintf(f, "planner\thills_200 OMPL search alone (no refinement) after 2 s\t%s\t-\t-\n",
                    Fmt(w.at2_search).c_str());
       std::fprintf(f, "planner\thills_200 OMPL cost / lattice after %.0f s\t%s\t-\t-\n", seconds,

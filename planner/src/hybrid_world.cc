@@ -443,6 +443,98 @@ std::optional<HybridState> WheelAt(const HybridWorld& world, double x, double y,
   return best;
 }
 
+// The corridor stage of RefineWheelRuns (hybrid_world.h): the cheapest chain of
+// rolling motions through stations along the run, each station a line of candidates
+// across the run. Replaces `nodes` (first and last kept) and `cost` when it finds a
+// cheaper chain; false when it did not finish within the budget or found none.
+bool CorridorRun(const HybridWorld& world, const WheelRefineOptions& options, std::vector<HybridState>* nodes,
+                 std::vector<double>* cost, std::uint64_t* used, const std::function<bool()>& out_of_budget,
+                 std::vector<MotionPiece>* scratch) {
+  // The run as a polyline in W (its motions' waypoints) and its arc length in (x, y).
+  std::vector<Eigen::Vector3d> line{nodes->front().p_W};
+  double run_cost = 0;
+  for (std::size_t i = 0; i + 1 < nodes->size(); ++i) {
+    const auto c = RollCost(world, (*nodes)[i], (*nodes)[i + 1], scratch);
+    ++*used;
+    if (!c) return false;
+    run_cost += *c;
+    const auto& w = scratch->front().waypoints;
+    line.insert(line.end(), w.begin() + 1, w.end());
+  }
+  std::vector<double> arc{0};
+  for (std::size_t k = 1; k < line.size(); ++k) arc.push_back(arc.back() + (line[k] - line[k - 1]).head<2>().norm());
+  const double length = arc.back();
+  const int stations = static_cast<int>(std::ceil(length / options.corridor_station_m));
+  if (stations < 2) return false;
+  auto point_at = [&](double s) {
+    s = std::clamp(s, 0.0, length);
+    const std::size_t k = std::min<std::size_t>(
+        std::upper_bound(arc.begin(), arc.end(), s) - arc.begin(), arc.size() - 1);
+    if (k == 0) return line.front();
+    const double span = arc[k] - arc[k - 1];
+    const double f = span > 0 ? (s - arc[k - 1]) / span : 1.0;
+    return Eigen::Vector3d(line[k - 1] + f * (line[k] - line[k - 1]));
+  };
+  const int half = static_cast<int>(std::floor(options.corridor_half_width_m / options.corridor_offset_step_m));
+  const int width = 2 * half + 1;
+  const int shift = std::max(1, static_cast<int>(std::floor(options.corridor_max_shift_m / options.corridor_offset_step_m)));
+  const double step = length / stations;
+  // cand[m * width + o]: the wheel state at offset (o - half) x offset_step from station m.
+  std::vector<std::optional<HybridState>> cand(static_cast<std::size_t>(stations + 1) * width);
+  cand[half] = nodes->front();
+  cand[static_cast<std::size_t>(stations) * width + half] = nodes->back();
+  for (int m = 1; m < stations; ++m) {
+    const Eigen::Vector3d p = point_at(m * step);
+    Eigen::Vector2d t = (point_at(m * step + step) - point_at(m * step - step)).head<2>();
+    if (t.norm() < 1e-9) continue;
+    t.normalize();
+    const Eigen::Vector2d n(-t.y(), t.x());
+    for (int o = 0; o < width; ++o) {
+      const Eigen::Vector2d xy = p.head<2>() + (o - half) * options.corridor_offset_step_m * n;
+      const auto c = WheelAt(world, xy.x(), xy.y(), p.z());
+      if (c && world.Valid(*c)) cand[static_cast<std::size_t>(m) * width + o] = c;
+    }
+  }
+  std::vector<double> best(cand.size(), kInf);
+  std::vector<int> from(cand.size(), -1);
+  best[half] = 0;
+  for (int m = 1; m <= stations; ++m) {
+    if (out_of_budget()) return false;
+    for (int o = 0; o < width; ++o) {
+      const std::size_t here = static_cast<std::size_t>(m) * width + o;
+      if (!cand[here]) continue;
+      for (int q = std::max(0, o - shift); q <= std::min(width - 1, o + shift); ++q) {
+        const std::size_t there = static_cast<std::size_t>(m - 1) * width + q;
+        if (!cand[there] || !std::isfinite(best[there])) continue;
+        // The admissible bound skips motions that cannot beat the best way here so far.
+        if (best[there] + world.LowerBound(*cand[there], *cand[here]) >= best[here]) continue;
+        const auto c = RollCost(world, *cand[there], *cand[here], scratch);
+        ++*used;
+        if (c && best[there] + *c < best[here]) {
+          best[here] = best[there] + *c;
+          from[here] = q;
+        }
+      }
+    }
+  }
+  const std::size_t end = static_cast<std::size_t>(stations) * width + half;
+  if (!(best[end] < run_cost - 1e-9)) return false;
+  std::vector<HybridState> chain;
+  std::vector<double> chain_cost;
+  for (int m = stations, o = half; m > 0; o = from[static_cast<std::size_t>(m) * width + o], --m) {
+    const std::size_t here = static_cast<std::size_t>(m) * width + o;
+    const std::size_t there = static_cast<std::size_t>(m - 1) * width + from[here];
+    chain.push_back(*cand[here]);
+    chain_cost.push_back(best[here] - best[there]);
+  }
+  chain.push_back(nodes->front());
+  std::reverse(chain.begin(), chain.end());
+  std::reverse(chain_cost.begin(), chain_cost.end());
+  *nodes = std::move(chain);
+  *cost = std::move(chain_cost);
+  return true;
+}
+
 }  // namespace
 
 std::uint64_t RefineWheelRuns(const HybridWorld& world, std::vector<HybridState>* path,
@@ -463,7 +555,12 @@ std::uint64_t RefineWheelRuns(const HybridWorld& world, std::vector<HybridState>
     }
     std::vector<HybridState> nodes(in.begin() + k, in.begin() + e + 1);
     std::vector<double> cost;  // cost[i]: nodes[i] -> nodes[i + 1]
-    for (double spacing = options.spacing_m; spacing >= options.min_spacing_m * (1 - 1e-9) && !out_of_budget();
+    double first_spacing = options.spacing_m;
+    if (options.corridor_half_width_m > 0 &&
+        CorridorRun(world, options, &nodes, &cost, &used, out_of_budget, &scratch)) {
+      first_spacing = std::min(first_spacing, options.corridor_station_m);
+    }
+    for (double spacing = first_spacing; spacing >= options.min_spacing_m * (1 - 1e-9) && !out_of_budget();
          spacing /= 2) {
       // Resample: split every motion longer than the spacing at equal fractions, where
       // every piece is a valid motion (a split point on a column corner can make the

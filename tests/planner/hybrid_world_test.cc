@@ -1,7 +1,8 @@
 // The hybrid world of the OMPL planner (hybrid_world.h): motion costs against the cost
 // model, the admissible lower bound, the take-off point, surface following, the
 // conservative flight check against brute-force distances to the blocked voxel cubes,
-// path pieces that price exactly, and shortening that never costs more.
+// path pieces that price exactly, a roll's climb over a voxelised slope, symmetric
+// interpolation, and shortening that never costs more.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -227,6 +228,71 @@ TEST(HybridWorld, RampMotionsFollowTheSurfaceAndPathPiecesPriceExactly) {
   EXPECT_LT(PricingError(model, plan), 1e-12);
 }
 
+TEST(HybridWorld, ARollAcrossAVoxelisedSlopePaysOnlyItsNetRise) {
+  // A plane rising 0.1 m every 8 columns of i + j (about 10 degrees along x = y),
+  // voxelised. A line nearly along a contour (direction (34, -33) columns) clips the
+  // columns either side of a contour step near their corners; walked column by column
+  // its heights would rise and fall by a voxel again and again. One height per column
+  // step along the major axis (as an 8-connected lattice edge) is monotone here, so
+  // the climb priced is the net rise, exactly.
+  maps::VoxelGrid g(0.1, {0, 0, -1}, {60, 60, 30});
+  g.FillBox({0, 0, 0}, {60, 60, 1}, maps::Voxel::kOccupied);
+  g.FillBox({0, 0, 1}, {60, 60, 30}, maps::Voxel::kFree);
+  for (int i = 0; i < 60; ++i) {
+    for (int j = 0; j < 60; ++j) {
+      const int h = (i + j) / 8;
+      if (h > 0) g.FillBox({i, j, 1}, {i + 1, j + 1, 1 + h}, maps::Voxel::kOccupied);
+    }
+  }
+  const robot::Robot robot = robot::LoadRobot("");
+  maps::GroundRules rules = maps::FromRobot(robot);
+  rules.unknown = maps::UnknownPolicy::kFree;
+  const maps::GroundModel ground(g, rules);
+  const maps::DistanceField field(g, maps::UnknownPolicy::kFree);
+  const CostModel model(robot);
+  const HybridWorld world(ground, field, model, {}, HybridOptions{});
+  auto wheel = [&](double x, double y) { return world.WheelState(ground.SurfacesAt(x, y).back(), x, y); };
+  const HybridState a = wheel(1.15, 4.45), b = wheel(4.55, 1.15);
+  EXPECT_NEAR(b.p_W.z() - a.p_W.z(), 0.1, 1e-6);  // i + j 55 -> 56: one contour step
+  const double m_g = model.mass_kg() * robot::kGravity;
+  for (const auto& [p, q] : {std::pair{a, b}, std::pair{b, a}}) {
+    std::vector<MotionPiece> pieces;
+    ASSERT_TRUE(world.Motion(p, q, &pieces));
+    ASSERT_EQ(pieces.size(), 1u);
+    const auto& w = pieces[0].waypoints;
+    EXPECT_EQ(w.size(), 35u);  // the ends + one per column step in x between them
+    double climb = 0;
+    for (std::size_t k = 1; k < w.size(); ++k) climb += std::max(w[k].z() - w[k - 1].z(), 0.0);
+    EXPECT_NEAR(climb, std::max(q.p_W.z() - p.p_W.z(), 0.0), 1e-6);
+    const SegmentCost c = model.Segment(Mode::kWheel, w);
+    EXPECT_NEAR(c.energy_j - c.length_m * 10.4, m_g * climb / 0.5, 1e-6);
+  }
+}
+
+TEST(HybridWorld, InterpolationIsSymmetric) {
+  // OMPL's RRT* family asks for it (HybridSpace declares it): the state a fraction t
+  // along a -> b is the state 1 - t along b -> a, on the same surface, in every mode pair.
+  const Fixture f;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(0.3, 5.7), uy(0.3, 3.7), uz(0.5, 2.6), u(0, 1);
+  int checked = 0;
+  for (int n = 0; n < 400; ++n) {
+    auto pick = [&] {
+      if (u(rng) < 0.5) return f.Wheel(ux(rng), uy(rng));
+      return HybridState{Eigen::Vector3d(ux(rng), uy(rng), uz(rng)), Mode::kAir};
+    };
+    const HybridState a = pick(), b = pick();
+    if (!f.world.Valid(a) || !f.world.Valid(b) || !f.world.Motion(a, b)) continue;
+    ++checked;
+    for (const double t : {0.0, 0.25, 0.5, 0.9, 1.0}) {
+      const HybridState m = f.world.Interpolate(a, b, t), n = f.world.Interpolate(b, a, 1 - t);
+      EXPECT_EQ(m.mode, n.mode);
+      EXPECT_LT((m.p_W - n.p_W).norm(), 1e-9) << t << ": " << m.p_W.transpose() << " vs " << n.p_W.transpose();
+    }
+  }
+  EXPECT_GT(checked, 50);
+}
+
 TEST(HybridWorld, ShorteningStraightensAZigZagRollAndNeverCostsMore) {
   const Fixture f;
   Plan plan;
@@ -302,10 +368,20 @@ TEST(HybridWorld, RefineWheelRunsBendsAStraightRollOverHillsAndNeverCostsMore) {
   EXPECT_EQ(bent.front().p_W, straight.front().p_W);
   EXPECT_EQ(bent.back().p_W, straight.back().p_W);
   EXPECT_GT(bent.size(), 2u);
-  // Measured 628.35 -> 620.04 J (-1.3 %; the lattice optimum is 618.1 J).
+  // Measured 628.35 -> 617.7 J (-1.7 %; the lattice optimum is 618.1 J).
   EXPECT_LT(after, 0.99 * before) << before << " -> " << after;
   std::printf("straight roll %.1f J, bent %.1f J (%zu states, %llu evaluations)\n", before, after, bent.size(),
               static_cast<unsigned long long>(used));
+  // The corridor stage alone (no local stage): valid motions, cheaper, the ends kept.
+  WheelRefineOptions corridor_only = options;
+  corridor_only.min_spacing_m = 1e9;
+  std::vector<HybridState> chain = straight;
+  RefineWheelRuns(world, &chain, corridor_only);
+  const double chained = cost(chain);
+  EXPECT_EQ(chain.front().p_W, straight.front().p_W);
+  EXPECT_EQ(chain.back().p_W, straight.back().p_W);
+  EXPECT_LT(chained, 0.99 * before) << before << " -> " << chained;
+  std::printf("corridor stage alone: %.1f J (%zu states)\n", chained, chain.size());
   // A path of one state, or one with no wheel run, is left as it is.
   std::vector<HybridState> one{straight[0]};
   RefineWheelRuns(world, &one, options);
