@@ -3,6 +3,8 @@
 // Solve time as CPU time of this process (Ipopt and sequential MUMPS run on one core;
 // the wall time on the shared machine is printed beside it). Prints a table; `--summary FILE` appends one tab-separated row per headline figure
 // (area, quantity, value, unit, target) for bench/run's combined table.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -22,6 +24,7 @@ struct Case {
   std::string name;
   const capsule::ocp::Problem* problem;
   const char* target;
+  bool exact_only;  // the comparison row: L-BFGS is shown on the refine-sized problem
 };
 
 }  // namespace
@@ -67,14 +70,22 @@ int main(int argc, char** argv) {
   const ocp::NoObstacles open_air;
   const ocp::FlightProblem fp(robot, fspec, s, open_air);
 
+  // The wheel segment with as many knots as capsule refine gives it (4 a second of the
+  // nominal 100 s, at most OcpSettings::max_wheel_knots = 100: 1 s apart), and with
+  // session 3's 200 intervals for comparison.
   ocp::WheelSpec wspec;
   wspec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(50, 0)};
   wspec.nominal_duration_s = 100;
-  wspec.knots = 201;
+  wspec.knots = std::min(static_cast<int>(std::lround(wspec.nominal_duration_s * s.wheel_knots_per_second)) + 1,
+                         s.max_wheel_knots);
   const ocp::WheelProblem wp(robot, wspec, s);
+  wspec.knots = 201;
+  const ocp::WheelProblem wp200(robot, wspec, s);
+  const std::string wheel_name = "wheel 50 m / " + std::to_string(wp.knots()) + " knots";
 
-  const Case cases[] = {{"flight 10 s / 100 knots", &fp.problem(), "< 0.1"},
-                        {"wheel 50 m / 200 knots", &wp.problem(), "< 0.05"}};
+  const Case cases[] = {{"flight 10 s / 100 knots", &fp.problem(), "< 0.1", false},
+                        {wheel_name, &wp.problem(), "< 0.05", false},
+                        {"wheel 50 m / 200 knots", &wp200.problem(), "-", true}};
   std::FILE* out = summary.empty() ? nullptr : std::fopen(summary.c_str(), "a");
   if (!summary.empty() && out == nullptr) {
     std::fprintf(stderr, "ocp_bench: cannot append to %s\n", summary.c_str());
@@ -85,7 +96,7 @@ int main(int argc, char** argv) {
   for (const Case& c : cases) {
     if (!only.empty() && c.name.rfind(only, 0) != 0) continue;
     for (HessianMode mode : {HessianMode::kExact, HessianMode::kLimitedMemory}) {
-      if (exact_only && mode != HessianMode::kExact) continue;
+      if ((exact_only || c.exact_only) && mode != HessianMode::kExact) continue;
       ocp::SolverOptions options = s.solver;
       options.hessian = mode;
       options.ipopt_options = ipopt_options;

@@ -175,7 +175,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       spec.start_yaw_rad = yaw;
       const double length = in.length_m > 0 ? in.length_m : (in.waypoints.back() - in.waypoints.front()).norm();
       spec.nominal_duration_s = std::max({1.0, in.duration_s, length / robot.planning.wheel_speed_mps});
-      spec.knots = KnotCount(spec.nominal_duration_s, s.wheel_knots_per_second, s);
+      spec.knots = std::min(KnotCount(spec.nominal_duration_s, s.wheel_knots_per_second, s), s.max_wheel_knots);
       spec.end_rotors_vertical = i + 1 < plan.segments.size() && plan.segments[i + 1].mode == SegmentMode::kTakeoff;
       if (inputs.ground) {
         const maps::GroundModel& g = *inputs.ground;

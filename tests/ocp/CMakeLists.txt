@@ -20,3 +20,4 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
   set_tests_properties(ocp_cli_refine_bad_rate PROPERTIES LABELS ocp
     PASS_REGULAR_EXPRESSION "--rate must be in")
 endif()
+capsule_add_gtest(ocp_wheel_knots_test SOURCES wheel_knots_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)

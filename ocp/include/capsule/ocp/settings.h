@@ -13,6 +13,12 @@ struct OcpSettings {
   double wheel_knots_per_second = 4;     // wheels (slower motion, stiffer solve)
   int min_knots = 10;
   int max_knots = 200;
+  // A wheel segment has at most 100 knots (1 s apart on the bench's 50 m roll): in the
+  // closed loop 100 knots track a 50 m roll as 200 do (wheel RMSE 0.0125 / 0.0132 m,
+  // energy +3.6 % / +3.6 % of the prediction; 50 knots 0.0137 m, 25 knots 0.028 m:
+  // ocp_wheel_knots_test, docs/ocp.md) and solve in half the time. Segments shorter
+  // than 25 s are not affected.
+  int max_wheel_knots = 100;
   // Flight.
   double max_air_speed_mps = 2.0;        // |v_WB_W|; twice the planner's cruise speed
   double max_attitude_tilt_rad = 0;      // angle of z_B from vertical: control.aerial.max_tilt_deg
