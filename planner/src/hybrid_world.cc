@@ -150,12 +150,16 @@ std::uint16_t HybridWorld::ForwardJoins(maps::SurfaceId id) const {
   std::uint16_t m = joins_[id.value].load(std::memory_order_relaxed);
   if (m & kComputed) return m;
   m = kComputed;
-  const auto c = ground_.ColumnOf(id);
-  const maps::NeighbourList nl = ground_.Neighbours(id);
-  for (int e = 0; e < nl.count; ++e) {
-    const auto t = ground_.ColumnOf(nl.edges[e].to);
-    const int d = DirIndex(t[0] - c[0], t[1] - c[1]);
-    if (d >= 0) m |= static_cast<std::uint16_t>(1u << d);
+  // GroundModel::Neighbours' join rule (a traversable surface at a step within the
+  // threshold, from a traversable one) from NeighbourSteps, which skips the edges'
+  // grades (an atan each): the first walk over a 200 m map fills ~10^6 of these.
+  if (ground_.surface(id).cell_class == maps::CellClass::kTraversable) {
+    for (const maps::NeighbourStep& step : ground_.NeighbourSteps(id)) {
+      if (!step.to || ground_.surface(*step.to).cell_class != maps::CellClass::kTraversable) continue;
+      if (step.step_m > ground_.step_threshold_m()) continue;
+      const int d = DirIndex(step.di, step.dj);
+      if (d >= 0) m |= static_cast<std::uint16_t>(1u << d);
+    }
   }
   joins_[id.value].store(m, std::memory_order_relaxed);
   return m;
