@@ -21,6 +21,7 @@ namespace {
 using capsule::ocp::HessianMode;
 
 struct Case {
+  std::string key;  // --case
   std::string name;
   const capsule::ocp::Problem* problem;
   const char* target;
@@ -41,8 +42,8 @@ int main(int argc, char** argv) {
       ipopt_options = argv[++i];
     } else if (std::strcmp(argv[i], "--case") == 0 && i + 1 < argc) {
       only = argv[++i];
-      if (only != "flight" && only != "wheel") {
-        std::fprintf(stderr, "ocp_bench: --case must be flight or wheel, not '%s'\n", only.c_str());
+      if (only != "flight" && only != "wheel" && only != "wheel200") {
+        std::fprintf(stderr, "ocp_bench: --case must be flight, wheel or wheel200, not '%s'\n", only.c_str());
         return 2;
       }
     } else if (std::strcmp(argv[i], "--exact-only") == 0) {
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
       }
     } else {
       std::fprintf(stderr,
-                   "usage: ocp_bench [--summary FILE] [--case flight|wheel] [--exact-only] [--repeat N] [--ipopt \"name value; ...\"]\n");
+                   "usage: ocp_bench [--summary FILE] [--case flight|wheel|wheel200] [--exact-only] [--repeat N] [--ipopt \"name value; ...\"]\n");
       return 2;
     }
   }
@@ -83,9 +84,9 @@ int main(int argc, char** argv) {
   const ocp::WheelProblem wp200(robot, wspec, s);
   const std::string wheel_name = "wheel 50 m / " + std::to_string(wp.knots()) + " knots";
 
-  const Case cases[] = {{"flight 10 s / 100 knots", &fp.problem(), "< 0.1", false},
-                        {wheel_name, &wp.problem(), "< 0.05", false},
-                        {"wheel 50 m / 200 knots", &wp200.problem(), "-", true}};
+  const Case cases[] = {{"flight", "flight 10 s / 100 knots", &fp.problem(), "< 0.1", false},
+                        {"wheel", wheel_name, &wp.problem(), "< 0.05", false},
+                        {"wheel200", "wheel 50 m / 200 knots", &wp200.problem(), "-", true}};
   std::FILE* out = summary.empty() ? nullptr : std::fopen(summary.c_str(), "a");
   if (!summary.empty() && out == nullptr) {
     std::fprintf(stderr, "ocp_bench: cannot append to %s\n", summary.c_str());
@@ -94,7 +95,7 @@ int main(int argc, char** argv) {
   std::printf("%-26s %-15s %9s %11s %8s %8s %6s %8s %8s %9s  %s\n", "problem", "hessian", "variables",
               "constraints", "jac_nnz", "hess_nnz", "iter", "cpu_s", "wall_s", "cost_j", "status");
   for (const Case& c : cases) {
-    if (!only.empty() && c.name.rfind(only, 0) != 0) continue;
+    if (!only.empty() && c.key != only) continue;
     for (HessianMode mode : {HessianMode::kExact, HessianMode::kLimitedMemory}) {
       if ((exact_only || c.exact_only) && mode != HessianMode::kExact) continue;
       ocp::SolverOptions options = s.solver;

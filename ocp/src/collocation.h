@@ -58,7 +58,14 @@ double TrapezoidEnergy(const Knots& knots, Power power) {
   return e;
 }
 
-// f(x_k, u_k) and its Jacobian d f / d [x_k; u_k] with Jets.
+// A model may compute f and df/d[x; u] itself, cheaper than a Jet pass:
+// void Jacobian(const double* z, int knot, f*, J*) const.
+template <class Model, class = void>
+struct HasJacobian : std::false_type {};
+template <class Model>
+struct HasJacobian<Model, std::void_t<decltype(&Model::Jacobian)>> : std::true_type {};
+
+// f(x_k, u_k) and its Jacobian d f / d [x_k; u_k] (the model's own, or with Jets).
 template <class Model>
 void EvaluateModel(const Model& model, const double* x, const double* u, int k,
                    Eigen::Matrix<double, Model::kStates, 1>* f,
@@ -68,6 +75,17 @@ void EvaluateModel(const Model& model, const double* x, const double* u, int k,
     const Eigen::Matrix<double, NX, 1> xs = Eigen::Map<const Eigen::Matrix<double, NX, 1>>(x);
     const Eigen::Matrix<double, NU, 1> us = Eigen::Map<const Eigen::Matrix<double, NU, 1>>(u);
     *f = model(xs, us, k);
+    return;
+  }
+  if constexpr (HasJacobian<Model>::value) {
+    if (u == x + NX) {
+      model.Jacobian(x, k, f, jacobian);
+      return;
+    }
+    double z[NX + NU];
+    std::copy(x, x + NX, z);
+    std::copy(u, u + NU, z + NX);
+    model.Jacobian(z, k, f, jacobian);
     return;
   }
   using Jet = ceres::Jet<double, NX + NU>;
@@ -381,20 +399,27 @@ class IntegratedPower : public CostTerm {
     }
     return z(v_.duration)[0] / v_.intervals * sum;
   }
+  // P depends on its HessianVariables() only (the power of the rotors and of the servos
+  // has no linear term), so the gradient seeds those alone; ocp_jacobian_test checks it.
   void AddGradient(const VariableView& z, Eigen::Ref<Eigen::VectorXd> grad) const override {
-    using Jet = ceres::Jet<double, NZ>;
+    constexpr int K = Fn::kHessianVars;
+    using Jet = ceres::Jet<double, K>;
     const Layout& l = z.layout();
     const double h = z(v_.duration)[0] / v_.intervals;
+    const auto vars = fn_.HessianVariables();
     double sum = 0;
     for (int k = 0; k <= v_.intervals; ++k) {
       double zk[NZ];
       Gather(z, k, zk);
       Jet zj[NZ];
-      for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i], i);
+      for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i]);
+      for (int s = 0; s < K; ++s) zj[vars[s]].v[s] = 1;
       const Jet p = fn_(zj, k);
       sum += Weight(k) * p.a;
-      for (int c = 0; c < NZ; ++c) grad[v_.ZCol(l, k, c)] += h * Weight(k) * p.v[c];
-      Remember(zk, k, p.v);
+      Eigen::Matrix<double, NZ, 1> dp = Eigen::Matrix<double, NZ, 1>::Zero();
+      for (int s = 0; s < K; ++s) dp[vars[s]] = p.v[s];
+      for (int c = 0; c < NZ; ++c) grad[v_.ZCol(l, k, c)] += h * Weight(k) * dp[c];
+      Remember(zk, k, dp);
     }
     grad[v_.TCol(l)] += sum / v_.intervals;
   }
@@ -411,7 +436,6 @@ class IntegratedPower : public CostTerm {
   }
   void Hessian(const VariableView& z, double factor, double* values) const override {
     constexpr int K = Fn::kHessianVars;
-    using Jet = ceres::Jet<double, NZ>;
     const double h = z(v_.duration)[0] / v_.intervals;
     const auto vars = fn_.HessianVariables();
     int n = 0;
@@ -434,9 +458,12 @@ class IntegratedPower : public CostTerm {
       }
       Eigen::Matrix<double, NZ, 1> dp;
       if (!Recall(zk, k, &dp)) {
-        Jet zj[NZ];
-        for (int i = 0; i < NZ; ++i) zj[i] = Jet(zk[i], i);
-        dp = fn_(zj, k).v;
+        ceres::Jet<double, K> zj[NZ];
+        for (int i = 0; i < NZ; ++i) zj[i] = ceres::Jet<double, K>(zk[i]);
+        for (int s = 0; s < K; ++s) zj[vars[s]].v[s] = 1;
+        const ceres::Jet<double, K> p = fn_(zj, k);
+        dp.setZero();
+        for (int s = 0; s < K; ++s) dp[vars[s]] = p.v[s];
       }
       for (int c = 0; c < NZ; ++c) values[n++] += factor * Weight(k) / v_.intervals * dp[c];
     }

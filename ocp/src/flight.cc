@@ -23,27 +23,34 @@ const std::vector<std::string>& StateNames() {
 }
 
 // R(q) of dynamics::RotationFromQuaternion (quadratic in q, unnormalised q allowed) with
-// its derivatives dR/dq_s and (constant) d2R/dq_s dq_u, from one Jet2<4> pass.
+// its derivatives dR/dq_s = sum_u q_u d2R/dq_s dq_u and the constant second derivatives,
+// by polarisation of the quadratic part Q(q) = R(q) - R(0):
+// d2R/dq_s dq_u = Q(e_s + e_u) - Q(e_s) - Q(e_u) (s != u), 2 Q(e_s) (s = u).
 struct RotationDerivatives {
   explicit RotationDerivatives(const double* q) {
-    using J = internal::Jet2<4>;
-    const std::array<int, 4> vars = {0, 1, 2, 3};
-    J qq[4];
-    internal::SeedSecondOrder<4, 4>(q, vars, qq);
-    const dynamics::Mat3<J> G = dynamics::RotationFromQuaternion(dynamics::Vec4<J>(qq[0], qq[1], qq[2], qq[3]));
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        R(r, c) = G(r, c).a.a;
-        for (int s = 0; s < 4; ++s) {
-          d[s](r, c) = G(r, c).a.v[s];
-          for (int u = 0; u < 4; ++u) dd[s][u](r, c) = G(r, c).v[s].v[u];
+    static const std::array<std::array<Eigen::Matrix3d, 4>, 4> kSecond = [] {
+      using dynamics::Vec4;
+      const Eigen::Matrix3d R0 = dynamics::RotationFromQuaternion<double>(Vec4<double>::Zero());
+      auto Q = [&R0](const Vec4<double>& e) { return Eigen::Matrix3d(dynamics::RotationFromQuaternion<double>(e) - R0); };
+      std::array<std::array<Eigen::Matrix3d, 4>, 4> dd;
+      for (int s = 0; s < 4; ++s) {
+        for (int u = 0; u < 4; ++u) {
+          const Vec4<double> es = Vec4<double>::Unit(s), eu = Vec4<double>::Unit(u);
+          dd[s][u] = s == u ? Eigen::Matrix3d(2 * Q(es)) : Eigen::Matrix3d(Q(es + eu) - Q(es) - Q(eu));
         }
       }
+      return dd;
+    }();
+    R = dynamics::RotationFromQuaternion<double>(dynamics::Vec4<double>(q[0], q[1], q[2], q[3]));
+    for (int s = 0; s < 4; ++s) {
+      d[s].setZero();
+      for (int u = 0; u < 4; ++u) d[s] += q[u] * kSecond[s][u];
     }
+    dd = &kSecond;
   }
   Eigen::Matrix3d R;
   std::array<Eigen::Matrix3d, 4> d;
-  std::array<std::array<Eigen::Matrix3d, 4>, 4> dd;
+  const std::array<std::array<Eigen::Matrix3d, 4>, 4>* dd;
 };
 
 // f(x, u) of the aerial model with the servo's rate clamp replaced by its unclamped,
@@ -69,6 +76,66 @@ struct AerialModel {
       dx[AerialIndex::kTilt + i] = (u[AerialIndex::kTiltCommand + i] - x[AerialIndex::kTilt + i]) / p.servo_time_constant_s;
     }
     return dx;
+  }
+
+  // f(z) and df/dz (z = [x; u]) in closed form, the equations of
+  // dynamics::AerialDerivative differentiated by hand (ocp_jacobian_test checks them
+  // against finite differences); a Jet<double, 21> pass was 49 M of the bench flight's
+  // 1 004 M instructions:
+  //   dp/dt = v;  dv/dt = (R(q) F_B - c_d v) / m - g:  d/dq_s dR/dq_s F_B / m,
+  //     d/dF_i R t_i / m, d/dtheta_i F_i R t_i' / m;
+  //   dq/dt = q (x) (0, w) / 2: bilinear;
+  //   dw/dt = (sum_i F_i M_i t_i - w x J w) / J with M_i f = r_i x f + s_i c_d f;
+  //   dF_i/dt = (SteadyThrust(u_i) - F_i) / tau_F;  dtheta_i/dt = (theta_cmd_i - theta_i) / tau_s.
+  void Jacobian(const double* z, int, Eigen::Matrix<double, NX, 1>* f, Eigen::Matrix<double, NX, NX + NU>* J) const {
+    using I = AerialIndex;
+    *f = (*this)(Eigen::Matrix<double, NX, 1>(Eigen::Map<const Eigen::Matrix<double, NX, 1>>(z)),
+                 Eigen::Matrix<double, NU, 1>(Eigen::Map<const Eigen::Matrix<double, NU, 1>>(z + NX)), 0);
+    J->setZero();
+    const double m = params.mass_kg;
+    const Eigen::Vector3d& inertia = params.inertia_kg_m2;
+    for (int i = 0; i < 3; ++i) {
+      (*J)(I::kPosition + i, I::kVelocity + i) = 1;
+      (*J)(I::kVelocity + i, I::kVelocity + i) = -params.linear_drag_n_s_m / m;
+    }
+    const RotationDerivatives rot(z + I::kQuaternion);
+    Eigen::Vector3d force_B = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 2; ++i) {
+      const double F = z[I::kThrust + i], th = z[I::kTilt + i];
+      const Eigen::Vector3d t(std::sin(th), 0, std::cos(th)), tp(std::cos(th), 0, -std::sin(th));
+      force_B += F * t;
+      const Eigen::Vector3d r = dynamics::RotorPosition_B(params, i);
+      const double spin = (i == 0 ? -1.0 : 1.0) * params.rotor.drag_torque_coeff_m;
+      const Eigen::Vector3d torque_t = r.cross(t) + spin * t, torque_tp = r.cross(tp) + spin * tp;
+      J->block<3, 1>(I::kVelocity, I::kThrust + i) = rot.R * t / m;
+      J->block<3, 1>(I::kVelocity, I::kTilt + i) = F * rot.R * tp / m;
+      J->block<3, 1>(I::kRate, I::kThrust + i) = torque_t.cwiseQuotient(inertia);
+      J->block<3, 1>(I::kRate, I::kTilt + i) = (F * torque_tp).cwiseQuotient(inertia);
+      (*J)(I::kThrust + i, I::kThrust + i) = -1 / params.rotor.time_constant_s;
+      (*J)(I::kTilt + i, I::kTilt + i) = -1 / params.servo_time_constant_s;
+      (*J)(I::kTilt + i, NX + I::kTiltCommand + i) = 1 / params.servo_time_constant_s;
+      using J1 = ceres::Jet<double, 1>;
+      const J1 thrust = dynamics::SteadyThrust(params.rotor.Cast<J1>(), J1(z[NX + I::kMotorCommand + i], 0), J1(voltage_v));
+      (*J)(I::kThrust + i, NX + I::kMotorCommand + i) = thrust.v[0] / params.rotor.time_constant_s;
+    }
+    for (int s = 0; s < 4; ++s) J->block<3, 1>(I::kVelocity, I::kQuaternion + s) = rot.d[s] * force_B / m;
+    const dynamics::Vec4<double> q = Eigen::Map<const Eigen::Vector4d>(z + I::kQuaternion);
+    const dynamics::Vec4<double> w(0, z[I::kRate], z[I::kRate + 1], z[I::kRate + 2]);
+    for (int s = 0; s < 4; ++s) {
+      J->block<4, 1>(I::kQuaternion, I::kQuaternion + s) = 0.5 * dynamics::QuaternionProduct<double>(dynamics::Vec4<double>::Unit(s), w);
+    }
+    for (int j = 0; j < 3; ++j) {
+      J->block<4, 1>(I::kQuaternion, I::kRate + j) = 0.5 * dynamics::QuaternionProduct<double>(q, dynamics::Vec4<double>::Unit(1 + j));
+    }
+    // d(w x J w)/dw, row by row: ((J_z - J_y) w_y w_z, (J_x - J_z) w_x w_z, (J_y - J_x) w_x w_y).
+    const double wx = w[1], wy = w[2], wz = w[3];
+    const double cx = inertia[2] - inertia[1], cy = inertia[0] - inertia[2], cz = inertia[1] - inertia[0];
+    (*J)(I::kRate, I::kRate + 1) = -cx * wz / inertia[0];
+    (*J)(I::kRate, I::kRate + 2) = -cx * wy / inertia[0];
+    (*J)(I::kRate + 1, I::kRate) = -cy * wz / inertia[1];
+    (*J)(I::kRate + 1, I::kRate + 2) = -cy * wx / inertia[1];
+    (*J)(I::kRate + 2, I::kRate) = -cz * wy / inertia[2];
+    (*J)(I::kRate + 2, I::kRate + 1) = -cz * wx / inertia[2];
   }
 
   // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, K x K, both triangles),
@@ -113,7 +180,7 @@ struct AerialModel {
       force_B += F * t;
     }
     for (int s = 0; s < 4; ++s) {
-      for (int u = 0; u <= s; ++u) sym(s, u, a.dot(rot.dd[s][u] * force_B));
+      for (int u = 0; u <= s; ++u) sym(s, u, a.dot((*rot.dd)[s][u] * force_B));
     }
     const Eigen::Vector3d& J = params.inertia_kg_m2;
     sym(5, 6, -b[0] * (J[2] - J[1]));
@@ -255,7 +322,7 @@ struct RotorPower {
         da[3 + s] = v.dot(dRt);
         for (int j = 0; j < 3; ++j) d2a(j, 3 + s) = d2a(3 + s, j) = dRt[j];
         d2a(3 + s, 7) = d2a(7, 3 + s) = v.dot(rot.d[s] * tp);
-        for (int u = 0; u < 4; ++u) d2a(3 + s, 3 + u) = v.dot(rot.dd[s][u] * t);
+        for (int u = 0; u < 4; ++u) d2a(3 + s, 3 + u) = v.dot((*rot.dd)[s][u] * t);
       }
       const double a = v.dot(Rt);
       da[7] = v.dot(Rtp);

@@ -59,15 +59,17 @@ TEST(OcpWheelKnots, FiftyMetresAtOneSecondKnotsTrackLikeHalfSecondKnots) {
   for (const Flown* f : {&fine, &coarse}) {
     EXPECT_TRUE(f->run.completed);
     EXPECT_FALSE(f->run.crashed);
-    // Measured 0.0132 m (200 knots) and 0.0125 m (100): the wheel bound is 0.05 m.
-    EXPECT_LT(f->run.wheel_position_rmse_m, 0.03);
-    // Measured +3.6 % for both: the bound is 10 %.
-    EXPECT_NEAR(f->run.energy_j / f->predicted_j, 1.0, 0.06);
+    // The wheel bound. Measured 0.0132 / 0.0125 m (200 / 100 knots) with the
+    // session-3 follower, 0.0037 / 0.0043 m with the control engineer's session-4 one.
+    EXPECT_LT(f->run.wheel_position_rmse_m, 0.05);
   }
-  // The coarser knots track as well as the finer ones, and predict within 2 % of their
-  // energy (measured 459.5 J against 454.3 J, +1.1 %: the optimum of the coarser
-  // discretisation is a little slower).
+  // What this test is for: the coarser knots are flown as well as the finer ones.
+  // Energy against the prediction: +3.6 % / +3.6 % (session-3 follower), +9.0 % / +8.9 %
+  // (session 4's); its absolute bound is the follower's business (ocp_follow_test).
   EXPECT_NEAR(coarse.run.wheel_position_rmse_m, fine.run.wheel_position_rmse_m, 0.005);
+  EXPECT_NEAR(coarse.run.energy_j / coarse.predicted_j, fine.run.energy_j / fine.predicted_j, 0.02);
+  // And predict within 2 % of their energy (measured 459.5 J against 454.3 J, +1.1 %:
+  // the optimum of the coarser discretisation is a little slower).
   EXPECT_NEAR(coarse.predicted_j / fine.predicted_j, 1.0, 0.02);
 }
 
