@@ -5,6 +5,7 @@ capsule_add_gtest(ocp_wheel_test SOURCES wheel_test.cc DEPS capsule::ocp LABELS 
 capsule_add_gtest(ocp_refine_test SOURCES refine_test.cc DEPS capsule::ocp nlohmann_json::nlohmann_json LABELS ocp)
 capsule_add_gtest(ocp_follow_test SOURCES follow_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)
 capsule_add_gtest(ocp_planner_plans_test SOURCES planner_plans_test.cc DEPS capsule::ocp capsule::planner capsule::maps capsule::robot LABELS ocp)
+capsule_add_gtest(ocp_wheel_knots_test SOURCES wheel_knots_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)
 
 # capsule refine on the command line: the pictures are written, bad input exits non-zero.
 if(CAPSULE_BUILD_TESTS AND TARGET capsule)
@@ -20,4 +21,3 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
   set_tests_properties(ocp_cli_refine_bad_rate PROPERTIES LABELS ocp
     PASS_REGULAR_EXPRESSION "--rate must be in")
 endif()
-capsule_add_gtest(ocp_wheel_knots_test SOURCES wheel_knots_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)
