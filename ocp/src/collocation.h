@@ -2,7 +2,9 @@
 // trapezoidal defects of a model, per-knot path constraints, the integrated power cost,
 // the time cost and the input-rate regularisation. Each is a ConstraintSet or CostTerm
 // with its own sparsity and Jacobian; derivatives are Ceres Jets over templated functors,
-// second derivatives nested Jets (second_order.h) over each functor's nonlinear inputs.
+// second derivatives nested Jets (second_order.h) over each functor's nonlinear inputs,
+// unless a model brings its own (Jacobian, WeightedHessian, PowerHessian: closed forms
+// in flight.cc and wheel.cc, checked by ocp_jacobian_test).
 //
 // Variables: states X = [x_0; ...; x_N] (knot-major, NX each), inputs U = [u_0; ...; u_N]
 // (NU each), the duration T (one). h = T / N.
@@ -142,8 +144,10 @@ struct HasWeightedHessian<Model, std::void_t<decltype(&Model::WeightedHessian)>>
 // Sparsity: each row declares the whole z_k and z_{k+1} (21 + 21 entries in flight),
 // though only 87 of the 357 entries of df/dz + I are structurally nonzero there.
 // Declaring only those (found by probing with Jets) made MUMPS 4.6 x (AMD ordering) and
-// 1.4 x (AMF) more work on the bench's flight and wheel problems: its ordering and
-// pivoting do better on the full blocks (callgrind, docs/ocp.md "Solver").
+// 1.4 x (AMF) more work on the bench's flight and wheel problems (session 4, AMD: the
+// whole solve 1.65 x and 1.27 x; partly sparse rows or columns 1.01-1.16 x): its
+// ordering and pivoting do better on the full blocks, where each knot's zero-diagonal
+// position entries share a front with the rows that pivot them (docs/ocp.md "Solver").
 template <class Model>
 class TrapezoidDefects : public ConstraintSet {
  public:
