@@ -75,7 +75,7 @@ ActuatorCommand OnboardController::Update(const Reference& ref, const OnboardInp
         vertical &= std::abs(in.wheel.pitch_rad + dynamics::WrapAngle(in.wheel.servo_angle_rad[i])) < tol;
       }
       transition_done_s_ = vertical ? transition_done_s_ + dt_s_ : 0;
-      if (transition_done_s_ >= robot_.control.transition.done_hold_s) Enter(Mode::kTakeoff, in);
+      if (transition_done_s_ >= robot_.control.transition.done_hold_s && !ref.hold_takeoff) Enter(Mode::kTakeoff, in);
       break;
     }
     case Mode::kTakeoff:
@@ -95,7 +95,7 @@ ActuatorCommand OnboardController::Update(const Reference& ref, const OnboardInp
     case Mode::kWheel: {
       const bool braking = ref.locomotion == Locomotion::kAir;
       cmd.servo_cmd = wheel_.Terrestrial(braking ? 0.0 : ref.forward_speed_mps, braking ? 0.0 : ref.yaw_rate_rad_s,
-                                         in.wheel);
+                                         in.wheel, braking ? WheelFeedForward{} : ref.wheel_feed_forward);
       return cmd;
     }
     case Mode::kTransition:

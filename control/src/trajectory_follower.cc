@@ -7,11 +7,12 @@
 namespace capsule::control {
 namespace {
 
-constexpr double kAlongGain = 0.4;    // 1/s
+constexpr double kAlongGain = 0.8;    // 1/s
 constexpr double kMaxCorrectionMps = 0.15;  // the along-track correction's share of the speed command
 constexpr double kHeadingGain = 2.0;  // 1/s
 constexpr double kLateralGain = 2.0;  // rad/(m s)
-constexpr double kSpeedLeadS = 0.15;  // the speed feed-forward is read this far ahead (the balance cascade's lag)
+constexpr double kFeedForwardLeadS = 0.15;  // the lean and rolling fed forward are read this far ahead
+constexpr double kSlopeWindowM = 0.6;       // travel over which the setpoints' heights give the slope
 constexpr double kMaxSpeedMps = 0.8;  // forward speed command, under the servos' 0.98 m/s
 
 bool IsAirItem(TrajectoryMode m) { return m == TrajectoryMode::kTakeoff || m == TrajectoryMode::kAir || m == TrajectoryMode::kLanding; }
@@ -19,10 +20,45 @@ bool IsAirItem(TrajectoryMode m) { return m == TrajectoryMode::kTakeoff || m == 
 }  // namespace
 
 TrajectoryFollower::TrajectoryFollower(const robot::Robot& robot, std::vector<TrajectorySetpoint> setpoints)
-    : robot_(robot), setpoints_(std::move(setpoints)) {
+    : robot_(robot), wheel_(dynamics::WheelParamsFromRobot(robot)), setpoints_(std::move(setpoints)) {
   if (setpoints_.empty()) throw std::invalid_argument("trajectory follower: no setpoints");
   for (size_t i = 1; i < setpoints_.size(); ++i) {
     if (!(setpoints_[i].t_s > setpoints_[i - 1].t_s)) throw std::invalid_argument("trajectory follower: setpoint times must increase");
+  }
+  // The start of the take-off each transition setpoint leads to.
+  takeoff_start_s_.assign(setpoints_.size(), setpoints_.back().t_s);
+  for (size_t k = setpoints_.size(); k-- > 0;) {
+    if (setpoints_[k].mode == TrajectoryMode::kTakeoff) {
+      takeoff_start_s_[k] = setpoints_[k].t_s;
+    } else if (k + 1 < setpoints_.size()) {
+      takeoff_start_s_[k] = takeoff_start_s_[k + 1];
+    }
+  }
+  // The slope under each wheel setpoint from the setpoints' heights: the rise over
+  // kSlopeWindowM of travel centred on it, within its run of wheel setpoints (at rest
+  // or crawling, the window reaches further in time).
+  slope_.assign(setpoints_.size(), 0.0);
+  size_t begin = 0;
+  while (begin < setpoints_.size()) {
+    if (setpoints_[begin].mode != TrajectoryMode::kWheel) {
+      ++begin;
+      continue;
+    }
+    size_t end = begin;
+    while (end < setpoints_.size() && setpoints_[end].mode == TrajectoryMode::kWheel) ++end;
+    std::vector<double> arc(end - begin, 0.0);
+    for (size_t k = begin + 1; k < end; ++k) {
+      arc[k - begin] = arc[k - begin - 1] + (setpoints_[k].position_m - setpoints_[k - 1].position_m).head<2>().norm();
+    }
+    for (size_t k = begin; k < end; ++k) {
+      const double s0 = arc[k - begin];
+      const size_t a = begin + static_cast<size_t>(std::lower_bound(arc.begin(), arc.end(), s0 - kSlopeWindowM / 2) - arc.begin());
+      size_t b = begin + static_cast<size_t>(std::lower_bound(arc.begin(), arc.end(), s0 + kSlopeWindowM / 2) - arc.begin());
+      b = std::min(b, end - 1);
+      const double run = arc[b - begin] - arc[a - begin];
+      if (run > 0.05) slope_[k] = std::atan((setpoints_[b].position_m[2] - setpoints_[a].position_m[2]) / run);
+    }
+    begin = end;
   }
 }
 
@@ -30,6 +66,20 @@ size_t TrajectoryFollower::IndexAt(double tau) const {
   const auto it = std::upper_bound(setpoints_.begin(), setpoints_.end(), tau,
                                    [](double t, const TrajectorySetpoint& s) { return t < s.t_s; });
   return it == setpoints_.begin() ? 0 : static_cast<size_t>(it - setpoints_.begin()) - 1;
+}
+
+WheelFeedForward TrajectoryFollower::FeedForwardAt(double tau) const {
+  const size_t i = IndexAt(tau + kFeedForwardLeadS);
+  const TrajectorySetpoint& sp = setpoints_[i];
+  if (sp.mode != TrajectoryMode::kWheel) return {};
+  auto speed = [&](size_t k) { return setpoints_[k].mode == TrajectoryMode::kWheel ? setpoints_[k].forward_speed_mps : 0.0; };
+  const size_t a = i > 0 ? i - 1 : i, b = std::min(i + 1, setpoints_.size() - 1);
+  const double accel = b > a ? (speed(b) - speed(a)) / (setpoints_[b].t_s - setpoints_[a].t_s) : 0.0;
+  // The lean relative to standing on flat ground: the cascade's integrators hold that one.
+  WheelFeedForward ff;
+  ff.pitch_rad = BalancePitch(wheel_, slope_[i], accel, sp.forward_speed_mps) - BalancePitch(wheel_, 0, 0, 0);
+  ff.wheel_speed_rad_s = sp.forward_speed_mps / wheel_.wheel_radius_m;
+  return ff;
 }
 
 FollowerOutput TrajectoryFollower::Update(double dt_s, const FollowerState& state) {
@@ -67,14 +117,19 @@ FollowerOutput TrajectoryFollower::Update(double dt_s, const FollowerState& stat
     const double heading_error = dynamics::WrapAngle(sp.yaw_rad - state.yaw_rad);
     const double direction = sp.forward_speed_mps >= 0 ? 1.0 : -1.0;
     const double correction = std::clamp(kAlongGain * along, -kMaxCorrectionMps, kMaxCorrectionMps);
-    const TrajectorySetpoint& ahead = setpoints_[IndexAt(tau_s_ + kSpeedLeadS)];
-    const double v_ff = ahead.mode == TrajectoryMode::kWheel ? ahead.forward_speed_mps : 0.0;
-    ref.forward_speed_mps = std::clamp(v_ff + correction, -kMaxSpeedMps, kMaxSpeedMps);
+    ref.forward_speed_mps = std::clamp(sp.forward_speed_mps + correction, -kMaxSpeedMps, kMaxSpeedMps);
     ref.yaw_rate_rad_s = sp.yaw_rate_rad_s + kHeadingGain * heading_error + kLateralGain * lateral * direction;
+    ref.wheel_feed_forward = FeedForwardAt(tau_s_);
     return out;
   }
   // Transition, take-off, air, landing: the aerial reference of the setpoint.
   ref.locomotion = sp.mode == TrajectoryMode::kLanding ? Locomotion::kWheel : Locomotion::kAir;
+  // The trajectory's hold before a take-off is planning.takeoff_align_s at idle, then
+  // planning.takeoff_spinup_s at hover power: an onboard that has aligned sooner waits
+  // aligned on the ground until the spin-up's share of the hold begins.
+  if (sp.mode == TrajectoryMode::kTransition) {
+    ref.hold_takeoff = tau_s_ < takeoff_start_s_[i] - robot_.planning.takeoff_spinup_s;
+  }
   const Vec4<double> q = sp.attitude_wxyz.normalized();
   const dynamics::Mat3<double> R = dynamics::RotationFromQuaternion(q);
   const Vec3<double> com_offset = -(R * Vec3<double>(-robot_.geometry.com_offset_x_m, 0, robot_.geometry.rotor_height_m));

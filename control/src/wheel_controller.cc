@@ -9,6 +9,24 @@ double ForwardSpeedFromEncoders(const WheelMeasurement& m, double wheel_radius_m
   return wheel_radius_m * (0.5 * (m.servo_rate_rad_s[0] + m.servo_rate_rad_s[1]) + m.pitch_rate_rad_s);
 }
 
+double BalancePitch(const dynamics::WheelParams<double>& p, double slope_rad, double accel_mps2, double speed_mps) {
+  const double g = p.gravity_mps2, r = p.wheel_radius_m, ml = p.body_mass_kg * p.body_com_distance_m;
+  const double m_eff = p.total_mass_kg + 2 * p.wheel_inertia_kg_m2 / (r * r);
+  const double rolling = p.rolling_resistance * p.total_mass_kg * g * std::cos(slope_rad) * std::tanh(speed_mps / 0.01);
+  const double rhs = r * (m_eff * accel_mps2 + p.total_mass_kg * g * std::sin(slope_rad) + rolling);
+  const double limit = 80 * M_PI / 180;
+  double d = std::asin(std::clamp(rhs / (ml * g), -1.0, 1.0));
+  for (int k = 0; k < 20; ++k) {
+    const double f = ml * (g * std::sin(d) - std::cos(d + slope_rad) * accel_mps2) - rhs;
+    const double df = ml * (g * std::cos(d) + std::sin(d + slope_rad) * accel_mps2);
+    if (std::abs(df) < 1e-12) break;
+    const double step = f / df;
+    d = std::clamp(d - step, -limit, limit);
+    if (std::abs(step) < 1e-12) break;
+  }
+  return d - p.body_com_angle_rad;
+}
+
 WheelController::WheelController(const robot::Robot& robot, double dt_s)
     : terrestrial_(robot.control.terrestrial),
       transition_(robot.control.transition),
@@ -25,13 +43,14 @@ void WheelController::Reset() {
 }
 
 Vec2<double> WheelController::Terrestrial(double forward_speed_mps, double yaw_rate_rad_s,
-                                          const WheelMeasurement& m) {
+                                          const WheelMeasurement& m, const WheelFeedForward& feed_forward) {
   position_integral_ = 0;  // a transition starts from wherever the wheels are
   transition_speed_ = forward_speed_mps;
-  return Cascade(forward_speed_mps, yaw_rate_rad_s, m);
+  return Cascade(forward_speed_mps, yaw_rate_rad_s, m, feed_forward);
 }
 
-Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m) {
+Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m,
+                                      const WheelFeedForward& feed_forward) {
   const auto& g = terrestrial_;
   const double max_ref = g.max_pitch_ref_deg * M_PI / 180;
   const double v = ForwardSpeedFromEncoders(m, wheel_radius_m_);
@@ -41,11 +60,12 @@ Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_
     const double limit = max_ref / std::abs(g.velocity_i_rad_per_m);
     velocity_integral_ = std::clamp(velocity_integral_, -limit, limit);
   }
-  pitch_reference_ = std::clamp(g.velocity_gain_rad_per_mps * v_error + g.velocity_i_rad_per_m * velocity_integral_,
+  pitch_reference_ = std::clamp(feed_forward.pitch_rad + g.velocity_gain_rad_per_mps * v_error +
+                                    g.velocity_i_rad_per_m * velocity_integral_,
                                 -max_ref, max_ref);
   const double e = m.pitch_rad - pitch_reference_;
   pitch_integral_ += e * dt_s_;
-  const double base = g.pitch_p * e + g.pitch_i * pitch_integral_ + g.pitch_d * m.pitch_rate_rad_s;
+  const double base = feed_forward.wheel_speed_rad_s + g.pitch_p * e + g.pitch_i * pitch_integral_ + g.pitch_d * m.pitch_rate_rad_s;
   const double steer = track_m_ / (2 * wheel_radius_m_) * yaw_rate_rad_s +
                        g.yaw_rate_gain * (yaw_rate_rad_s - m.yaw_rate_rad_s);
   return Vec2<double>(base - steer, base + steer);
@@ -70,7 +90,7 @@ Vec2<double> WheelController::Transition(const WheelMeasurement& m) {
   const double speed = transition_speed_;
   // (alpha_2_dot - alpha_1_dot) / 2 = d / (2 r) yaw_rate drives the difference down.
   const double yaw_rate = -2 * wheel_radius_m_ / track_m_ * g.differential_p_1_s * half_difference;
-  return Cascade(speed, yaw_rate, m);
+  return Cascade(speed, yaw_rate, m, {});
 }
 
 }  // namespace capsule::control

@@ -9,7 +9,8 @@
 //
 // wheel:      terrestrial cascade on the reference's forward speed and yaw rate; when air
 //             is wanted it first brakes to a stop.
-// transition: balance + wheel-position controllers bring both rotors vertical.
+// transition: balance + wheel-position controllers bring both rotors vertical; it waits
+//             there (aligned, balancing) while the reference holds the take-off.
 // takeoff:    rotors vertical (their thrust passes through the axle, so it exerts no
 //             pitch torque), the wheels keep balancing while the thrust ramps to 130 % of
 //             the weight over control.mode.spinup_s; the aerial cascade takes over at
@@ -41,7 +42,9 @@ struct Reference {
   Locomotion locomotion = Locomotion::kWheel;
   double forward_speed_mps = 0;   // wheel
   double yaw_rate_rad_s = 0;      // wheel
+  WheelFeedForward wheel_feed_forward;  // wheel: a planned lean and rolling (zeros: none)
   AerialReference air;            // air (and the climb target of a take-off)
+  bool hold_takeoff = false;      // air wanted, but stay aligned in transition until released
 };
 
 // How each servo is driven: its speed (wheel mode) or its angle (tilt, in the air).

@@ -3,9 +3,12 @@
 //
 // Trajectory clock tau: runs with the simulation time, except at the two mode switches
 // the onboard mode manager times itself:
-//   take-off: at the first "transition" setpoint the reference asks for air; tau holds
-//     at the take-off's first setpoint until the onboard reaches `air` (brake,
-//     transition, spin-up, lift-off), then runs on from there;
+//   take-off: at the first "transition" setpoint the reference asks for air. The
+//     trajectory holds planning.takeoff_align_s (idle) + planning.takeoff_spinup_s
+//     (hover power) before the take-off's motion: the reference holds the take-off
+//     (hold_takeoff) until the spin-up's share begins, so an onboard that aligned sooner
+//     waits aligned on the ground; tau holds at the take-off's first setpoint until the
+//     onboard reaches `air` (transition, spin-up, lift-off), then runs on from there;
 //   landing: at the first "landing" setpoint the reference asks for wheels (the onboard
 //     descends at control.mode.landing_descent_mps); tau holds at the landing's last
 //     setpoint until the onboard is back in `wheel`.
@@ -13,12 +16,18 @@
 // setpoints), yaw and the attitude feed-forward (q_WB, collective thrust, w_WB_B).
 // Wheel references, with e the position error of the axle in the setpoint's heading
 // frame (along e_s, lateral e_l) and e_psi the heading error:
-//   forward_speed = v_ff(tau + 0.15 s) + clamp(k_s e_s, +-0.15 m/s),
+//   forward_speed = v(tau) + clamp(k_s e_s, +-0.15 m/s),
 //   yaw_rate      = w_ff + k_psi e_psi + k_l e_l sign(v)
-// (k_s = 0.4 1/s, k_psi = 2 1/s, k_l = 2 rad/(m s)), the speed command within +-0.8 m/s
-// (under the servos' 7 rad/s x 0.14 m). The balance loop is non-minimum-phase (the
-// wheels roll back first), so a stiffer along-track gain (0.8, 1.5 1/s tried) tips it
-// over; the lead on v_ff makes up for the cascade's lag (docs/ocp.md).
+// (k_s = 0.8 1/s, k_psi = 2 1/s, k_l = 2 rad/(m s)), the speed command within +-0.8 m/s
+// (under the servos' 7 rad/s x 0.14 m), and the planned motion fed forward into the
+// balance cascade (wheel_controller.h), read at tau' = tau + 0.15 s:
+//   pitch       = BalancePitch(beta(tau'), a(tau'), v(tau')) - BalancePitch(0, 0, 0),
+//   wheel speed = v(tau') / r,
+// a the finite difference of v between setpoints, beta the slope along the heading from
+// the rise of the setpoints' heights over 0.6 m of travel (the trajectory alone: an
+// uploaded vehicle flies the same follower). Without it the cascade had to build every lean (28 degrees on a 10-degree
+// incline) and every wheel speed from its speed error: the robot fell 0.09 m behind on
+// entering the incline and ran 0.09 m ahead leaving it (docs/ocp.md, "Closed loop").
 #pragma once
 
 #include <functional>
@@ -73,9 +82,13 @@ class TrajectoryFollower {
 
  private:
   size_t IndexAt(double tau) const;
+  WheelFeedForward FeedForwardAt(double tau) const;
 
   robot::Robot robot_;
+  dynamics::WheelParams<double> wheel_;
   std::vector<TrajectorySetpoint> setpoints_;
+  std::vector<double> slope_;
+  std::vector<double> takeoff_start_s_;  // the next take-off setpoint's time, s  // rad, uphill along the heading, from the setpoints' heights
   double tau_s_ = 0;
   bool started_ = false;
 };

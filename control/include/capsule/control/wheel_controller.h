@@ -30,6 +30,7 @@
 #pragma once
 
 #include "capsule/dynamics/math.h"
+#include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot.h"
 
 namespace capsule::control {
@@ -48,18 +49,36 @@ struct WheelMeasurement {
 // Forward speed on the surface from the encoders and the gyro: r (mean alpha_dot + delta_dot).
 double ForwardSpeedFromEncoders(const WheelMeasurement& m, double wheel_radius_m);
 
+// A planned motion fed forward into the terrestrial cascade (zeros: the plain cascade).
+//   pitch_rad:         added to the velocity loop's pitch reference (the lean the motion needs)
+//   wheel_speed_rad_s: added to the pitch loop's wheel speed command (the rolling it needs)
+struct WheelFeedForward {
+  double pitch_rad = 0;
+  double wheel_speed_rad_s = 0;
+};
+
+// The pitch delta (rad) at which the body rides steadily (delta_ddot = delta_dot = 0)
+// while the axle accelerates at accel_mps2 along slope_rad at speed_mps, from the two
+// Lagrange equations of wheel_model.h with the servo torque eliminated:
+//   M_b l (g sin delta' - cos(delta' + beta) a) = r (M_eff a + M g sin beta + F_rr),
+//   delta' = delta + delta_0, M_eff = M + 2 I_w / r^2, F_rr = C_rr M g cos beta tanh(v / 0.01).
+// Solved by Newton's method; clamped to +-80 degrees of delta' if no balance exists.
+double BalancePitch(const dynamics::WheelParams<double>& p, double slope_rad, double accel_mps2, double speed_mps);
+
 class WheelController {
  public:
   WheelController(const robot::Robot& robot, double dt_s);
 
-  Vec2<double> Terrestrial(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m);
+  Vec2<double> Terrestrial(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m,
+                           const WheelFeedForward& feed_forward = {});
   Vec2<double> Transition(const WheelMeasurement& m);
 
   void Reset();
   double pitch_reference_rad() const { return pitch_reference_; }
 
  private:
-  Vec2<double> Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m);
+  Vec2<double> Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m,
+                       const WheelFeedForward& feed_forward);
 
   robot::TerrestrialControl terrestrial_;
   robot::TransitionControl transition_;

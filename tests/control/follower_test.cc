@@ -1,0 +1,121 @@
+// Following a planned motion: the wheel feed-forward's balance pitch against the wheel
+// model, a rest-to-rest run up a 10-degree ramp tracked by the follower, and the
+// take-off held aligned on the ground.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "capsule/control/simulator.h"
+#include "capsule/control/trajectory_follower.h"
+#include "capsule/control/wheel_controller.h"
+#include "capsule/dynamics/wheel_model.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::control {
+namespace {
+
+using WI = dynamics::WheelIndex;
+constexpr double kDeg = M_PI / 180;
+
+const robot::Robot& Robot() {
+  static const robot::Robot r = robot::LoadRobot("");
+  return r;
+}
+
+// At BalancePitch the wheel model rides steadily: with the servo torque that moves the
+// axle at a, the model's own accelerations are a along the surface and 0 in pitch.
+TEST(WheelFeedForward, BalancePitchIsWhereTheWheelModelRidesSteadily) {
+  const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(Robot());
+  const double r = p.wheel_radius_m, m_eff = p.total_mass_kg + 2 * p.wheel_inertia_kg_m2 / (r * r);
+  for (double slope_deg : {-10.0, 0.0, 5.0, 10.5}) {
+    for (double accel : {-0.5, 0.0, 0.8}) {
+      const double slope = slope_deg * kDeg, speed = 0.5;
+      const double pitch = BalancePitch(p, slope, accel, speed);
+      dynamics::WheelState<double> x = dynamics::WheelState<double>::Zero();
+      x[WI::kPitch] = pitch;
+      x[WI::kSpeed] = speed;
+      const double rolling = p.rolling_resistance * p.total_mass_kg * p.gravity_mps2 * std::cos(slope) * std::tanh(speed / 0.01);
+      const double torque = r * (m_eff * accel + p.total_mass_kg * p.gravity_mps2 * std::sin(slope) + rolling) / 2;
+      ASSERT_LT(std::abs(torque), p.servo_torque_limit_n_m);
+      const dynamics::Vec2<double> rel = dynamics::ServoRelativeSpeed(p, x);
+      const dynamics::WheelInput<double> u = rel + dynamics::Vec2<double>::Constant(torque / p.servo_gain_n_m_s);
+      dynamics::WheelEnvironment<double> env;
+      env.slope_rad = slope;
+      const dynamics::WheelState<double> dx = dynamics::WheelDerivative(p, x, u, env);
+      EXPECT_NEAR(dx[WI::kSpeed], accel, 1e-9) << slope_deg << " deg, " << accel << " m/s^2";
+      EXPECT_NEAR(dx[WI::kPitchRate], 0, 1e-9) << slope_deg << " deg, " << accel << " m/s^2";
+    }
+  }
+  std::printf("balance pitch at rest on 10.5 degrees: %.1f deg (flat %.1f deg)\n",
+              BalancePitch(p, 10.5 * kDeg, 0, 0) / kDeg, BalancePitch(p, 0, 0, 0) / kDeg);
+}
+
+// A ramp 2 m long at 10 degrees between two flats.
+ProfileTerrain Ramp() {
+  const double rise = 2 * std::tan(10 * kDeg);
+  return ProfileTerrain({{0.0, 0.0}, {3.0, 0.0}, {5.0, rise}, {12.0, rise}});
+}
+
+// Rest to rest over 8 m along x at up to 0.6 m/s (accelerations in 1.5 s, smooth), at
+// 50 Hz, on `terrain`: what ocp's wheel segments look like.
+std::vector<TrajectorySetpoint> RampRun(const Terrain& terrain) {
+  const double v = 0.6, ramp_s = 1.5, length = 8.0;
+  const double cruise_s = (length - v * ramp_s) / v, total = 2 * ramp_s + cruise_s;
+  std::vector<TrajectorySetpoint> out;
+  double x = 1.0;
+  for (int k = 0; k * 0.02 <= total + 1e-9; ++k) {
+    const double t = k * 0.02;
+    double speed = v;
+    if (t < ramp_s) speed = v * 0.5 * (1 - std::cos(M_PI * t / ramp_s));
+    if (t > total - ramp_s) speed = v * 0.5 * (1 - std::cos(M_PI * (total - t) / ramp_s));
+    if (k > 0) x += 0.5 * (speed + out.back().forward_speed_mps) * 0.02;
+    TrajectorySetpoint sp;
+    sp.t_s = t;
+    sp.position_m = Vec3<double>(x, 0, terrain.Height(x, 0) + Robot().geometry.wheel_radius_m);
+    sp.velocity_mps = Vec3<double>(speed, 0, 0);
+    sp.forward_speed_mps = speed;
+    out.push_back(sp);
+  }
+  return out;
+}
+
+TEST(TrajectoryFollower, TracksARestToRestRunUpATenDegreeRamp) {
+  const ProfileTerrain ramp = Ramp();
+  const std::vector<TrajectorySetpoint> sps = RampRun(ramp);
+  const TrajectoryRun run = FlyTrajectory(Robot(), ramp, sps, 1, 1);
+  std::printf("10-degree ramp, rest to rest: wheel RMSE %.4f m\n", run.wheel_position_rmse_m);
+  EXPECT_TRUE(run.completed);
+  EXPECT_FALSE(run.crashed);
+  // Measured 0.004-0.006 m; the balance cascade alone (no feed-forward) fell 0.09 m behind
+  // on the hand-written incline_cliff plan.
+  EXPECT_LT(run.wheel_position_rmse_m, 0.02);
+}
+
+TEST(OnboardController, HoldsTheTakeOffAlignedOnTheGroundUntilReleased) {
+  const ProfileTerrain ground = FlatTerrain();
+  Simulator sim(Robot(), ground, InitialState{});
+  Reference ref;
+  ref.locomotion = Locomotion::kAir;
+  ref.air.p_W = Vec3<double>(0, 0, 1.0);
+  ref.hold_takeoff = true;
+  for (int k = 0; k < 1600; ++k) sim.Step(ref);  // 4 s
+  EXPECT_EQ(sim.mode(), Mode::kTransition);
+  EXPECT_FALSE(sim.airborne());
+  const Vec2<double> a = sim.ServoAngles();
+  EXPECT_LT(std::abs(sim.Pitch() + dynamics::WrapAngle(a[0])), 2 * kDeg);
+  EXPECT_LT(std::abs(sim.Pitch() + dynamics::WrapAngle(a[1])), 2 * kDeg);
+  ref.hold_takeoff = false;
+  double airborne_after = -1;
+  for (int k = 0; k < 400 && airborne_after < 0; ++k) {
+    sim.Step(ref);
+    if (sim.mode() == Mode::kAir) airborne_after = (k + 1) * sim.dt_s();
+  }
+  std::printf("take-off released after 4 s aligned: in the air %.3f s later\n", airborne_after);
+  EXPECT_GE(airborne_after, 0);
+  EXPECT_LT(airborne_after, 0.5);
+}
+
+}  // namespace
+}  // namespace capsule::control
