@@ -12,7 +12,7 @@ constexpr double kMaxCorrectionMps = 0.15;  // the along-track correction's shar
 constexpr double kHeadingGain = 2.0;  // 1/s
 constexpr double kLateralGain = 2.0;  // rad/(m s)
 constexpr double kFeedForwardLeadS = 0.15;  // the lean and rolling fed forward are read this far ahead
-constexpr double kSlopeWindowM = 0.6;       // travel over which the setpoints' heights give the slope
+constexpr double kSlopeWindowM = 1.0;       // travel over which the setpoints' heights give the slope
 constexpr double kMaxSpeedMps = 0.8;  // forward speed command, under the servos' 0.98 m/s
 
 bool IsAirItem(TrajectoryMode m) { return m == TrajectoryMode::kTakeoff || m == TrajectoryMode::kAir || m == TrajectoryMode::kLanding; }
@@ -34,9 +34,9 @@ TrajectoryFollower::TrajectoryFollower(const robot::Robot& robot, std::vector<Tr
       takeoff_start_s_[k] = takeoff_start_s_[k + 1];
     }
   }
-  // The slope under each wheel setpoint from the setpoints' heights: the rise over
-  // kSlopeWindowM of travel centred on it, within its run of wheel setpoints (at rest
-  // or crawling, the window reaches further in time).
+  // The slope under each wheel setpoint from the setpoints' heights: the line fitted to
+  // them over kSlopeWindowM of travel centred on it, within its run of wheel setpoints
+  // (at rest or crawling, the window reaches further in time).
   slope_.assign(setpoints_.size(), 0.0);
   size_t begin = 0;
   while (begin < setpoints_.size()) {
@@ -50,13 +50,22 @@ TrajectoryFollower::TrajectoryFollower(const robot::Robot& robot, std::vector<Tr
     for (size_t k = begin + 1; k < end; ++k) {
       arc[k - begin] = arc[k - begin - 1] + (setpoints_[k].position_m - setpoints_[k - 1].position_m).head<2>().norm();
     }
-    for (size_t k = begin; k < end; ++k) {
-      const double s0 = arc[k - begin];
-      const size_t a = begin + static_cast<size_t>(std::lower_bound(arc.begin(), arc.end(), s0 - kSlopeWindowM / 2) - arc.begin());
-      size_t b = begin + static_cast<size_t>(std::lower_bound(arc.begin(), arc.end(), s0 + kSlopeWindowM / 2) - arc.begin());
-      b = std::min(b, end - 1);
-      const double run = arc[b - begin] - arc[a - begin];
-      if (run > 0.05) slope_[k] = std::atan((setpoints_[b].position_m[2] - setpoints_[a].position_m[2]) / run);
+    // Least squares over the window: the heights of grid-made plans rise in steps.
+    const size_t n = end - begin;
+    std::vector<double> sum_s(n + 1, 0.0), sum_z(n + 1, 0.0), sum_ss(n + 1, 0.0), sum_sz(n + 1, 0.0);
+    for (size_t k = 0; k < n; ++k) {
+      const double sk = arc[k], zk = setpoints_[begin + k].position_m[2];
+      sum_s[k + 1] = sum_s[k] + sk, sum_z[k + 1] = sum_z[k] + zk;
+      sum_ss[k + 1] = sum_ss[k] + sk * sk, sum_sz[k + 1] = sum_sz[k] + sk * zk;
+    }
+    for (size_t k = 0; k < n; ++k) {
+      const size_t a = static_cast<size_t>(std::lower_bound(arc.begin(), arc.end(), arc[k] - kSlopeWindowM / 2) - arc.begin());
+      const size_t b = static_cast<size_t>(std::upper_bound(arc.begin(), arc.end(), arc[k] + kSlopeWindowM / 2) - arc.begin());
+      const double m = static_cast<double>(b - a);
+      const double mean_s = (sum_s[b] - sum_s[a]) / m, mean_z = (sum_z[b] - sum_z[a]) / m;
+      const double var = (sum_ss[b] - sum_ss[a]) / m - mean_s * mean_s;
+      const double cov = (sum_sz[b] - sum_sz[a]) / m - mean_s * mean_z;
+      if (arc[b - 1] - arc[a] > 0.05 && var > 0) slope_[begin + k] = std::atan(cov / var);
     }
     begin = end;
   }

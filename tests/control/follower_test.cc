@@ -88,7 +88,7 @@ TEST(TrajectoryFollower, TracksARestToRestRunUpATenDegreeRamp) {
   std::printf("10-degree ramp, rest to rest: wheel RMSE %.4f m\n", run.wheel_position_rmse_m);
   EXPECT_TRUE(run.completed);
   EXPECT_FALSE(run.crashed);
-  // Measured 0.004-0.006 m; the balance cascade alone (no feed-forward) fell 0.09 m behind
+  // Measured 0.012 m; the balance cascade alone (no feed-forward) fell 0.09 m behind
   // on the hand-written incline_cliff plan.
   EXPECT_LT(run.wheel_position_rmse_m, 0.02);
 }

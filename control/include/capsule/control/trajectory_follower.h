@@ -23,9 +23,11 @@
 // balance cascade (wheel_controller.h), read at tau' = tau + 0.15 s:
 //   pitch       = BalancePitch(beta(tau'), a(tau'), v(tau')) - BalancePitch(0, 0, 0),
 //   wheel speed = v(tau') / r,
-// a the finite difference of v between setpoints, beta the slope along the heading from
-// the rise of the setpoints' heights over 0.6 m of travel (the trajectory alone: an
-// uploaded vehicle flies the same follower). Without it the cascade had to build every lean (28 degrees on a 10-degree
+// a the finite difference of v between setpoints, beta the slope along the heading: the
+// least-squares line through the setpoints' heights over 1 m of travel (the trajectory
+// alone, so an uploaded vehicle flies the same follower; a grid-made plan's heights rise
+// in 0.05 m steps, and the two end points of a 0.6 m window gave a lean that jumped:
+// +58 J on the lattice plan's first wheel segment). Without it the cascade had to build every lean (28 degrees on a 10-degree
 // incline) and every wheel speed from its speed error: the robot fell 0.09 m behind on
 // entering the incline and ran 0.09 m ahead leaving it (docs/ocp.md, "Closed loop").
 #pragma once
