@@ -22,25 +22,27 @@ check "capsule mission --upload exits 0" '[ $? -eq 0 ]'
 kill -INT $vehicle_pid; wait $vehicle_pid
 check "vehicle stops with exit 0" '[ $? -eq 0 ]'
 
-# Bounds (measured 0.062 m on wheels over 1458 samples, 0.052 m in the air over 104,
-# 0.27 m at most; capsule simulate on the same trajectory: 0.064 / 0.039 m): wheel RMS
-# < 0.2 m, air RMS < 0.25 m, max < 1 m (a busy machine delays telemetry and steps), the
-# mission verified item by item, flown to its end.
-check "uploaded, verified, flown and tracked (wheel < 0.2 m, air < 0.25 m RMS, max < 1 m)" \
+# Bounds (measured 0.006-0.007 m on wheels over 1656 samples, 0.029-0.031 m in the air
+# over 104, 0.29-0.30 m at most, three copies at once; capsule simulate on the same
+# trajectory: 0.007 / 0.038 m): wheel RMS < 0.05 m (the issue's), air RMS < 0.25 m,
+# max < 1 m (a busy machine delays telemetry and steps), the mission verified item by
+# item, flown to its end.
+check "uploaded, verified, flown and tracked (wheel < 0.05 m, air < 0.25 m RMS, max < 1 m)" \
   'python3 -c "
 import json, sys
 u = json.load(open(\"$work/mission.json\"))[\"upload\"]
 print(\"vehicle mission: %s, wheel %.3f m (%d samples), air %.3f m (%d), max %.3f m, waited %.2f s\" % (u[\"status\"], u[\"tracking_wheel_rms_m\"], u[\"tracking_wheel_samples\"], u[\"tracking_air_rms_m\"], u[\"tracking_air_samples\"], u[\"tracking_max_m\"], u[\"mode_wait_s\"]))
-ok = u[\"status\"] == \"flown\" and u[\"mismatches\"] == 0 and u[\"tracking_wheel_samples\"] > 1000 and u[\"tracking_wheel_rms_m\"] < 0.2 and u[\"tracking_air_samples\"] > 50 and u[\"tracking_air_rms_m\"] < 0.25 and u[\"tracking_max_m\"] < 1.0
+ok = u[\"status\"] == \"flown\" and u[\"mismatches\"] == 0 and u[\"tracking_wheel_samples\"] > 1000 and u[\"tracking_wheel_rms_m\"] < 0.05 and u[\"tracking_air_samples\"] > 50 and u[\"tracking_air_rms_m\"] < 0.25 and u[\"tracking_max_m\"] < 1.0
 sys.exit(0 if ok else 1)"'
-check "vehicle ended holding on the wheels at the goal (0.3 m)" \
+# Measured 0.000-0.001 m from the last setpoint (three copies at once).
+check "vehicle ended holding on the wheels at the goal (0.1 m)" \
   'python3 -c "
 import json, math, sys
 v = json.load(open(\"$work/vehicle.json\"))
 g = json.load(open(\"$work/mission/trajectory.json\"))[\"setpoints\"][\"items\"][-1][\"position_m\"]
 d = math.hypot(v[\"x_m\"] - g[0], v[\"y_m\"] - g[1])
 print(\"vehicle ended %.3f m from the last setpoint, mode %s, %d mission flown\" % (d, v[\"mode\"], v.get(\"missions_flown\", -1)))
-sys.exit(0 if d < 0.3 and abs(v[\"z_m\"] - g[2]) < 0.05 and v[\"mode\"] == \"hold\" and v.get(\"missions_flown\") == 1 else 1)"'
+sys.exit(0 if d < 0.1 and abs(v[\"z_m\"] - g[2]) < 0.05 and v[\"mode\"] == \"hold\" and v.get(\"missions_flown\") == 1 else 1)"'
 
 echo "vehicle mission: $passed passed, $fail failed"
 [ $fail -eq 0 ]
