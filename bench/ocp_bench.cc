@@ -1,7 +1,10 @@
 // ocp: solve time, iterations and problem size of a 10 s flight segment at 100 knots and
 // a 50 m wheel segment, with the exact Hessian and with Ipopt's limited-memory BFGS.
 // Solve time as CPU time of this process (Ipopt and sequential MUMPS run on one core;
-// the wall time on the shared machine is printed beside it). Prints a table; `--summary FILE` appends one tab-separated row per headline figure
+// the wall time on the shared machine is printed beside it). Each exact-Hessian problem
+// is solved --repeat times (default 5): the table gives the first (cold: the process's
+// first allocations of MUMPS's and Ipopt's memory) and the median, and the median is the
+// headline; L-BFGS is solved once (seconds, where the cold start does not show). Prints a table; `--summary FILE` appends one tab-separated row per headline figure
 // (area, quantity, value, unit, target) for bench/run's combined table.
 #include <algorithm>
 #include <cmath>
@@ -10,6 +13,7 @@
 #include <cstring>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "capsule/ocp/flight.h"
 #include "capsule/ocp/solver.h"
@@ -34,7 +38,7 @@ int main(int argc, char** argv) {
   using namespace capsule;
   std::string summary, ipopt_options, only;
   bool exact_only = false;
-  int repeats = 1;
+  int repeats = 5;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--summary") == 0 && i + 1 < argc) {
       summary = argv[++i];
@@ -92,8 +96,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ocp_bench: cannot append to %s\n", summary.c_str());
     return 1;
   }
-  std::printf("%-26s %-15s %9s %11s %8s %8s %6s %8s %8s %9s  %s\n", "problem", "hessian", "variables",
-              "constraints", "jac_nnz", "hess_nnz", "iter", "cpu_s", "wall_s", "cost_j", "status");
+  std::printf("%-26s %-15s %9s %11s %8s %8s %6s %9s %10s %8s %9s  %s\n", "problem", "hessian", "variables",
+              "constraints", "jac_nnz", "hess_nnz", "iter", "cpu_first", "cpu_median", "wall_s", "cost_j", "status");
   for (const Case& c : cases) {
     if (!only.empty() && c.key != only) continue;
     for (HessianMode mode : {HessianMode::kExact, HessianMode::kLimitedMemory}) {
@@ -101,19 +105,23 @@ int main(int argc, char** argv) {
       ocp::SolverOptions options = s.solver;
       options.hessian = mode;
       options.ipopt_options = ipopt_options;
-      // The fastest of the repeats (the machine is shared; the iterations are the same).
-      ocp::SolveResult r = ocp::Solve(*c.problem, options);
-      for (int rep = 1; rep < repeats; ++rep) {
-        ocp::SolveResult again = ocp::Solve(*c.problem, options);
-        if (again.cpu_time_s < r.cpu_time_s) r = std::move(again);
-      }
-      std::printf("%-26s %-15s %9d %11d %8d %8d %6d %8.3f %8.3f %9.1f  %s\n", c.name.c_str(), ocp::ToString(mode),
+      // The same problem from the same start: the iterations are the same, the times
+      // vary with the shared machine's load.
+      const int n = mode == HessianMode::kExact ? repeats : 1;
+      std::vector<ocp::SolveResult> runs;
+      for (int rep = 0; rep < n; ++rep) runs.push_back(ocp::Solve(*c.problem, options));
+      const double cpu_first_s = runs.front().cpu_time_s;
+      std::sort(runs.begin(), runs.end(),
+                [](const ocp::SolveResult& a, const ocp::SolveResult& b) { return a.cpu_time_s < b.cpu_time_s; });
+      const ocp::SolveResult& r = runs[runs.size() / 2];
+      std::printf("%-26s %-15s %9d %11d %8d %8d %6d %9.3f %10.3f %8.3f %9.1f  %s\n", c.name.c_str(), ocp::ToString(mode),
                   c.problem->num_variables(), c.problem->num_constraints(), c.problem->num_jacobian_nonzeros(),
-                  mode == HessianMode::kExact ? c.problem->num_hessian_nonzeros() : 0, r.iterations, r.cpu_time_s,
-                  r.solve_time_s, r.cost, ocp::ToString(r.status));
+                  mode == HessianMode::kExact ? c.problem->num_hessian_nonzeros() : 0, r.iterations, cpu_first_s,
+                  r.cpu_time_s, r.solve_time_s, r.cost, ocp::ToString(r.status));
       if (out != nullptr) {
-        std::fprintf(out, "ocp\t%s, %s Hessian, CPU (%d iterations, %s)\t%.3f\ts\t%s\n", c.name.c_str(),
-                     ocp::ToString(mode), r.iterations, ocp::ToString(r.status), r.cpu_time_s, c.target);
+        std::fprintf(out, "ocp\t%s, %s Hessian, CPU%s (%d iterations, %s)\t%.3f\ts\t%s\n", c.name.c_str(),
+                     ocp::ToString(mode), n > 1 ? (", median of " + std::to_string(n)).c_str() : "", r.iterations,
+                     ocp::ToString(r.status), r.cpu_time_s, c.target);
       }
     }
   }
