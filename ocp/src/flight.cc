@@ -522,6 +522,10 @@ FlightProblem::FlightProblem(const robot::Robot& robot, const FlightSpec& spec, 
       hi[I::kVelocity + 2] = spec.end_vz_max_mps;
       lo.segment<3>(I::kRate).setZero();
       hi.segment<3>(I::kRate).setZero();
+      if (spec.end_level) {
+        lo.segment<2>(I::kQuaternion + 1).setZero();
+        hi.segment<2>(I::kQuaternion + 1).setZero();
+      }
       X.initial.segment<3>(I::kPosition + k * NX) = spec.waypoints.back();
       X.initial.segment<3>(I::kVelocity + k * NX) = Eigen::Vector3d(0, 0, 0.5 * (spec.end_vz_min_mps + spec.end_vz_max_mps));
     }

@@ -226,6 +226,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       spec.nominal_duration_s = std::max(1.5, length / speed);
       spec.knots = KnotCount(spec.nominal_duration_s, s.knots_per_second, s);
       spec.clearance_from_plan = in.mode != SegmentMode::kAir;
+      spec.end_level = i + 1 < plan.segments.size() && plan.segments[i + 1].mode == SegmentMode::kLanding;
       if (in.mode == SegmentMode::kLanding) {
         spec.end_vz_min_mps = -s.max_touchdown_speed_mps;
         spec.max_descent_mps = s.max_touchdown_speed_mps;  // the onboard landing law's descent

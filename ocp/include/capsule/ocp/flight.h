@@ -16,7 +16,7 @@
 //                setpoint stream); servo rate as above.
 //   boundary     x_0 fixed (the segment's start state); at x_N the position is fixed,
 //                horizontal velocity and body rates zero, v_z in a window (zero, or a
-//                touch-down speed range for a landing)
+//                touch-down speed range for a landing), and with end_level q_x = q_y = 0
 //   objective    h sum_k' P(x_k) (trapezoid) + time_weight T + regularisation
 //                w_u sum |u_{k+1} - u_k|^2, with P = dynamics::AerialElectricalPower
 //
@@ -55,6 +55,10 @@ struct FlightSpec {
   // there the required clearance at a knot is lowered to what the plan's own path has
   // (minus 2 cm). Cruise segments keep the full clearance.
   bool clearance_from_plan = false;
+  // The last knot level (q_x = q_y = 0, any yaw) besides at rest: the segment hands over
+  // a hover. Set before a landing, which otherwise starts from the braking attitude of
+  // the cruise's stop and swings back the way it came.
+  bool end_level = false;
 };
 
 // The solution at the knots.
