@@ -97,24 +97,10 @@ struct WheelModel {
   template <class T>
   static void SpeedAndPitchRates(const dynamics::WheelParams<T>& p, const T& beta, const T& delta, const T& speed,
                                  const T& pitch_rate, const T& tau_sum, T* speed_dot, T* pitch_acc) {
-    using std::cos;
-    using std::sin;
-    using std::tanh;
-    const T pitch = delta + p.body_com_angle_rad;
-    T normal = p.total_mass_kg * p.gravity_mps2 * cos(beta);
-    if (normal < T(0)) normal = T(0);
-    const T rolling = p.rolling_resistance * normal * tanh(speed / T(0.01));
-    const T ml = p.body_mass_kg * p.body_com_distance_m;
-    const T r = p.wheel_radius_m;
-    const T m11 = p.total_mass_kg + T(2) * p.wheel_inertia_kg_m2 / (r * r);
-    const T m12 = ml * cos(pitch + beta);
-    const T m22 = p.body_pitch_inertia_kg_m2 + ml * p.body_com_distance_m;
-    const T b1 = tau_sum / r + ml * sin(pitch + beta) * pitch_rate * pitch_rate -
-                 p.total_mass_kg * p.gravity_mps2 * sin(beta) - rolling;
-    const T b2 = -tau_sum + ml * p.gravity_mps2 * sin(pitch);
-    const T det = m11 * m22 - m12 * m12;
-    *speed_dot = (m22 * b1 - m12 * b2) / det;
-    *pitch_acc = (m11 * b2 - m12 * b1) / det;
+    const dynamics::Vec2<T> acc =
+        dynamics::WheelAccelerations(p, beta, delta, speed, pitch_rate, tau_sum, dynamics::Vec2<T>(T(0), T(0)));
+    *speed_dot = acc[0];
+    *pitch_acc = acc[1];
   }
 };
 

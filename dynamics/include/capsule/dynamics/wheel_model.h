@@ -139,23 +139,21 @@ T WheelNormalForce(const WheelParams<T>& p, const WheelState<T>& x, const WheelE
   return p.total_mass_kg * p.gravity_mps2 * cos(env.slope_rad) - ThrustOnSurface(x, env)[1];
 }
 
-// x_dot = f(x, u; environment).
+// The two Lagrange equations solved for the accelerations: (axle acceleration along
+// the surface s_ddot, body pitch acceleration delta_ddot), m/s^2 and rad/s^2, from the
+// pitch delta, speed s_dot, pitch rate delta_dot, the sum of both servo torques and the
+// rotors' force (along, normal) to the surface, N (zero with the rotors off):
+//   [m11 m12; m12 m22] [s_ddot; delta_ddot] = [b1; b2]  (the header's equations).
 template <class T>
-WheelState<T> WheelDerivative(const WheelParams<T>& p, const WheelState<T>& x, const WheelInput<T>& u,
-                              const WheelEnvironment<T>& env) {
-  using I = WheelIndex;
+Vec2<T> WheelAccelerations(const WheelParams<T>& p, const T& beta, const T& delta, const T& speed,
+                           const T& pitch_rate, const T& tau_sum, const Vec2<T>& thrust_on_surface) {
   using std::cos;
   using std::sin;
   using std::tanh;
-  const T beta = env.slope_rad;
-  const T pitch = x[I::kPitch] + p.body_com_angle_rad;  // delta'
-  const T pitch_rate = x[I::kPitchRate];
-  const Vec2<T> tau = ServoTorque(p, x, u);
-  const T tau_sum = tau[0] + tau[1];
-  const Vec2<T> thrust = ThrustOnSurface(x, env);
-  T normal = p.total_mass_kg * p.gravity_mps2 * cos(beta) - thrust[1];
+  const T pitch = delta + p.body_com_angle_rad;  // delta'
+  T normal = p.total_mass_kg * p.gravity_mps2 * cos(beta) - thrust_on_surface[1];
   if (normal < T(0)) normal = T(0);
-  const T rolling = p.rolling_resistance * normal * tanh(x[I::kSpeed] / T(0.01));
+  const T rolling = p.rolling_resistance * normal * tanh(speed / T(0.01));
   const T ml = p.body_mass_kg * p.body_com_distance_m;
   const T r = p.wheel_radius_m;
 
@@ -163,20 +161,35 @@ WheelState<T> WheelDerivative(const WheelParams<T>& p, const WheelState<T>& x, c
   const T m12 = ml * cos(pitch + beta);
   const T m22 = p.body_pitch_inertia_kg_m2 + ml * p.body_com_distance_m;
   const T b1 = tau_sum / r + ml * sin(pitch + beta) * pitch_rate * pitch_rate -
-               p.total_mass_kg * p.gravity_mps2 * sin(beta) - rolling + thrust[0];
+               p.total_mass_kg * p.gravity_mps2 * sin(beta) - rolling + thrust_on_surface[0];
   const T b2 = -tau_sum + ml * p.gravity_mps2 * sin(pitch);
   const T det = m11 * m22 - m12 * m12;
+  return Vec2<T>((m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det);
+}
+
+// x_dot = f(x, u; environment).
+template <class T>
+WheelState<T> WheelDerivative(const WheelParams<T>& p, const WheelState<T>& x, const WheelInput<T>& u,
+                              const WheelEnvironment<T>& env) {
+  using I = WheelIndex;
+  using std::cos;
+  using std::sin;
+  const T beta = env.slope_rad;
+  const Vec2<T> tau = ServoTorque(p, x, u);
+  const Vec2<T> acc = WheelAccelerations(p, beta, x[I::kPitch], x[I::kSpeed], x[I::kPitchRate], T(tau[0] + tau[1]),
+                                         ThrustOnSurface(x, env));
+  const T r = p.wheel_radius_m;
 
   WheelState<T> dx;
   dx[I::kX] = x[I::kSpeed] * cos(beta) * cos(x[I::kYaw]);
   dx[I::kY] = x[I::kSpeed] * cos(beta) * sin(x[I::kYaw]);
   dx[I::kYaw] = x[I::kYawRate];
-  dx[I::kPitch] = pitch_rate;
+  dx[I::kPitch] = x[I::kPitchRate];
   dx.template segment<2>(I::kServo) = ServoRelativeSpeed(p, x);
-  dx[I::kSpeed] = (m22 * b1 - m12 * b2) / det;
+  dx[I::kSpeed] = acc[0];
   dx[I::kYawRate] = (p.track_m / (T(2) * r) * (tau[1] - tau[0]) - p.yaw_damping_n_m_s * x[I::kYawRate]) /
                     p.yaw_inertia_kg_m2;
-  dx[I::kPitchRate] = (m11 * b2 - m12 * b1) / det;
+  dx[I::kPitchRate] = acc[1];
   return dx;
 }
 
