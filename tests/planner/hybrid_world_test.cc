@@ -52,6 +52,26 @@ struct Fixture {
     const auto s = ground.SurfacesAt(x, y);
     return world.WheelState(s.back(), x, y);
   }
+
+  // Calls check(a, b) for each valid motion among 400 random pairs of states (half on
+  // the ground, half in the air); returns how many there were.
+  template <class Check>
+  int ForRandomValidMotions(unsigned seed, Check check) const {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> ux(0.3, 5.7), uy(0.3, 3.7), uz(0.5, 2.6), u(0, 1);
+    auto pick = [&] {
+      if (u(rng) < 0.5) return Wheel(ux(rng), uy(rng));
+      return HybridState{Eigen::Vector3d(ux(rng), uy(rng), uz(rng)), Mode::kAir};
+    };
+    int checked = 0;
+    for (int n = 0; n < 400; ++n) {
+      const HybridState a = pick(), b = pick();
+      if (!world.Valid(a) || !world.Valid(b) || !world.Motion(a, b)) continue;
+      ++checked;
+      check(a, b);
+    }
+    return checked;
+  }
 };
 
 double SegmentsObjective(const CostModel& m, const std::vector<MotionPiece>& pieces) {
@@ -160,24 +180,14 @@ TEST(HybridWorld, FreeFlightsKeepTheClearanceByBruteForce) {
 
 TEST(HybridWorld, LowerBoundNeverExceedsAMotionsCost) {
   const Fixture f;
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> ux(0.3, 5.7), uy(0.3, 3.7), uz(0.5, 2.6), u(0, 1);
-  int checked = 0;
-  for (int n = 0; n < 400; ++n) {
-    auto pick = [&] {
-      if (u(rng) < 0.5) return f.Wheel(ux(rng), uy(rng));
-      return HybridState{Eigen::Vector3d(ux(rng), uy(rng), uz(rng)), Mode::kAir};
-    };
-    const HybridState a = pick(), b = pick();
-    if (!f.world.Valid(a) || !f.world.Valid(b) || !f.world.Motion(a, b)) continue;
-    ++checked;
+  const int checked = f.ForRandomValidMotions(5, [&](const HybridState& a, const HybridState& b) {
     EXPECT_LE(f.world.LowerBound(a, b), f.world.MotionCost(a, b) + 1e-9);
     // The interpolated state's motion is a prefix: it never costs more than the whole.
     const HybridState m = f.world.Interpolate(a, b, 0.5);
     if (f.world.Valid(m) && f.world.Motion(a, m)) {
       EXPECT_LE(f.world.MotionCost(a, m), f.world.MotionCost(a, b) + 1e-9);
     }
-  }
+  });
   EXPECT_GT(checked, 50);
 }
 
@@ -273,23 +283,13 @@ TEST(HybridWorld, InterpolationIsSymmetric) {
   // OMPL's RRT* family asks for it (HybridSpace declares it): the state a fraction t
   // along a -> b is the state 1 - t along b -> a, on the same surface, in every mode pair.
   const Fixture f;
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> ux(0.3, 5.7), uy(0.3, 3.7), uz(0.5, 2.6), u(0, 1);
-  int checked = 0;
-  for (int n = 0; n < 400; ++n) {
-    auto pick = [&] {
-      if (u(rng) < 0.5) return f.Wheel(ux(rng), uy(rng));
-      return HybridState{Eigen::Vector3d(ux(rng), uy(rng), uz(rng)), Mode::kAir};
-    };
-    const HybridState a = pick(), b = pick();
-    if (!f.world.Valid(a) || !f.world.Valid(b) || !f.world.Motion(a, b)) continue;
-    ++checked;
+  const int checked = f.ForRandomValidMotions(11, [&](const HybridState& a, const HybridState& b) {
     for (const double t : {0.0, 0.25, 0.5, 0.9, 1.0}) {
       const HybridState m = f.world.Interpolate(a, b, t), n = f.world.Interpolate(b, a, 1 - t);
       EXPECT_EQ(m.mode, n.mode);
       EXPECT_LT((m.p_W - n.p_W).norm(), 1e-9) << t << ": " << m.p_W.transpose() << " vs " << n.p_W.transpose();
     }
-  }
+  });
   EXPECT_GT(checked, 50);
 }
 
