@@ -34,7 +34,7 @@ std::string MissionResult::Summary() const {
     s << ", " << mismatches << " items differ (first: " << first_mismatch << ")";
   }
   if (status == MissionStatus::kRejected) s << ", result " << int(vehicle_result);
-  if (!vehicle_text.empty()) s << ", vehicle says \"" << vehicle_text << "\"";
+  if (status == MissionStatus::kRejected && !vehicle_text.empty()) s << ", vehicle says \"" << vehicle_text << "\"";
   return s.str();
 }
 
