@@ -27,9 +27,10 @@
 // least-squares line through the setpoints' heights over 1 m of travel (the trajectory
 // alone, so an uploaded vehicle flies the same follower; a grid-made plan's heights rise
 // in 0.05 m steps, and the two end points of a 0.6 m window gave a lean that jumped:
-// +58 J on the lattice plan's first wheel segment). Without it the cascade had to build every lean (28 degrees on a 10-degree
-// incline) and every wheel speed from its speed error: the robot fell 0.09 m behind on
-// entering the incline and ran 0.09 m ahead leaving it (docs/ocp.md, "Closed loop").
+// +58 J on the lattice plan's first wheel segment). Without it the cascade had to build
+// every lean (28 degrees on a 10-degree incline) and every wheel speed from its speed
+// error: the robot fell 0.09 m behind on entering the incline and ran 0.09 m ahead
+// leaving it (docs/control.md).
 #pragma once
 
 #include <functional>
@@ -89,8 +90,8 @@ class TrajectoryFollower {
   robot::Robot robot_;
   dynamics::WheelParams<double> wheel_;
   std::vector<TrajectorySetpoint> setpoints_;
-  std::vector<double> slope_;
-  std::vector<double> takeoff_start_s_;  // the next take-off setpoint's time, s  // rad, uphill along the heading, from the setpoints' heights
+  std::vector<double> slope_;            // rad, uphill along the heading, from the setpoints' heights
+  std::vector<double> takeoff_start_s_;  // the next take-off setpoint's time, s
   double tau_s_ = 0;
   bool started_ = false;
 };
