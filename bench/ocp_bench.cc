@@ -4,7 +4,8 @@
 // the wall time on the shared machine is printed beside it). Each exact-Hessian problem
 // is solved --repeat times (default 5): the table gives the first (cold: the process's
 // first allocations of MUMPS's and Ipopt's memory) and the median, and the median is the
-// headline; L-BFGS is solved once (seconds, where the cold start does not show). Prints a table; `--summary FILE` appends one tab-separated row per headline figure
+// headline; L-BFGS is solved once (seconds, where the cold start does not show).
+// Prints a table; `--summary FILE` appends one tab-separated row per headline figure
 // (area, quantity, value, unit, target) for bench/run's combined table.
 #include <algorithm>
 #include <cmath>

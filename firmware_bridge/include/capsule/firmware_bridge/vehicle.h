@@ -14,9 +14,11 @@
 // (upload, download, clear) with timeouts and re-requests; flies an uploaded sequence
 // on MAV_CMD_MISSION_START (decoded as setpoint_messages.h says, refused when it does
 // not decode or the vehicle stands more than max_start_offset_m from its first
-// setpoint, with a STATUSTEXT saying why; each setpoint at its t_s, the mode switched as the setpoints say, the
-// clock held for lift-off and touch-down as the streamer holds it, holding at the end; a mode command or a streamed setpoint ends it); and when streamed
-// setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the air).
+// setpoint, with a STATUSTEXT saying why; each setpoint at its t_s, the mode switched as
+// the setpoints say, the clock held for lift-off and touch-down as the streamer holds
+// it, holding at the end; a mode command or a streamed setpoint ends it); and when
+// streamed setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the
+// air).
 // With a signing key it signs what it sends and drops every frame that is unsigned,
 // signed with another key or replayed (signing.h).
 //
