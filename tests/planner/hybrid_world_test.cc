@@ -11,6 +11,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capsule/maps/distance_field.h"
@@ -36,7 +37,9 @@ maps::VoxelGrid WorldMap() {
 }
 
 struct Fixture {
-  maps::VoxelGrid grid = WorldMap();
+  explicit Fixture(maps::VoxelGrid g = WorldMap()) : grid(std::move(g)) {}
+
+  maps::VoxelGrid grid;
   robot::Robot robot = robot::LoadRobot("");
   maps::GroundRules rules = [this] {
     maps::GroundRules r = maps::FromRobot(robot);
@@ -200,14 +203,10 @@ TEST(HybridWorld, RampMotionsFollowTheSurfaceAndPathPiecesPriceExactly) {
     const int h = std::clamp((i - 20) / 6, 0, 3);  // 10 cm every 0.6 m: ~9.5 degrees
     if (h > 0) g.FillBox({i, 0, 1}, {i + 1, 30, 1 + h}, maps::Voxel::kOccupied);
   }
-  const robot::Robot robot = robot::LoadRobot("");
-  maps::GroundRules rules = maps::FromRobot(robot);
-  rules.unknown = maps::UnknownPolicy::kFree;
-  const maps::GroundModel ground(g, rules);
-  const maps::DistanceField field(g, maps::UnknownPolicy::kFree);
-  const CostModel model(robot);
-  const HybridWorld world(ground, field, model, {}, HybridOptions{});
-  auto wheel = [&](double x, double y) { return world.WheelState(ground.SurfacesAt(x, y).back(), x, y); };
+  const Fixture f(std::move(g));
+  const HybridWorld& world = f.world;
+  const CostModel& model = f.model;
+  auto wheel = [&](double x, double y) { return f.Wheel(x, y); };
   const HybridState a = wheel(0.55, 1.5), b = wheel(5.55, 1.45);
   EXPECT_NEAR(b.p_W.z() - a.p_W.z(), 0.3, 1e-6);
   std::vector<MotionPiece> pieces;
@@ -254,14 +253,10 @@ TEST(HybridWorld, ARollAcrossAVoxelisedSlopePaysOnlyItsNetRise) {
       if (h > 0) g.FillBox({i, j, 1}, {i + 1, j + 1, 1 + h}, maps::Voxel::kOccupied);
     }
   }
-  const robot::Robot robot = robot::LoadRobot("");
-  maps::GroundRules rules = maps::FromRobot(robot);
-  rules.unknown = maps::UnknownPolicy::kFree;
-  const maps::GroundModel ground(g, rules);
-  const maps::DistanceField field(g, maps::UnknownPolicy::kFree);
-  const CostModel model(robot);
-  const HybridWorld world(ground, field, model, {}, HybridOptions{});
-  auto wheel = [&](double x, double y) { return world.WheelState(ground.SurfacesAt(x, y).back(), x, y); };
+  const Fixture f(std::move(g));
+  const HybridWorld& world = f.world;
+  const CostModel& model = f.model;
+  auto wheel = [&](double x, double y) { return f.Wheel(x, y); };
   const HybridState a = wheel(1.15, 4.45), b = wheel(4.55, 1.15);
   EXPECT_NEAR(b.p_W.z() - a.p_W.z(), 0.1, 1e-6);  // i + j 55 -> 56: one contour step
   const double m_g = model.mass_kg() * robot::kGravity;
