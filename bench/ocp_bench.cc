@@ -82,8 +82,7 @@ int main(int argc, char** argv) {
   ocp::WheelSpec wspec;
   wspec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(50, 0)};
   wspec.nominal_duration_s = 100;
-  wspec.knots = std::min(static_cast<int>(std::lround(wspec.nominal_duration_s * s.wheel_knots_per_second)) + 1,
-                         s.max_wheel_knots);
+  wspec.knots = ocp::WheelKnotCount(s, wspec.nominal_duration_s);
   const ocp::WheelProblem wp(robot, wspec, s);
   wspec.knots = 201;
   const ocp::WheelProblem wp200(robot, wspec, s);

@@ -36,10 +36,6 @@ Eigen::Vector3d ComOffset(const robot::Robot& r, const Eigen::Vector4d& q) {
            Eigen::Vector3d(-r.geometry.com_offset_x_m, 0, r.geometry.rotor_height_m));
 }
 
-int KnotCount(double duration_s, double per_second, const OcpSettings& s) {
-  return std::clamp(static_cast<int>(std::lround(duration_s * per_second)) + 1, s.min_knots, s.max_knots);
-}
-
 // Arc-length-nearest height of the plan's polyline under (x, y).
 double PlanHeightAt(const std::vector<Eigen::Vector3d>& pts, double x, double y) {
   double best = 1e300, z = pts.front()[2];
@@ -175,7 +171,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       spec.start_yaw_rad = yaw;
       const double length = in.length_m > 0 ? in.length_m : (in.waypoints.back() - in.waypoints.front()).norm();
       spec.nominal_duration_s = std::max({1.0, in.duration_s, length / robot.planning.wheel_speed_mps});
-      spec.knots = std::min(KnotCount(spec.nominal_duration_s, s.wheel_knots_per_second, s), s.max_wheel_knots);
+      spec.knots = WheelKnotCount(s, spec.nominal_duration_s);
       spec.end_rotors_vertical = i + 1 < plan.segments.size() && plan.segments[i + 1].mode == SegmentMode::kTakeoff;
       if (inputs.ground) {
         const maps::GroundModel& g = *inputs.ground;
@@ -224,7 +220,7 @@ RefineResult RefinePlan(const robot::Robot& robot, const PlanInput& plan, const 
       const double length = (in.waypoints.back() - in.waypoints.front()).norm();
       const double speed = in.mode == SegmentMode::kAir ? robot.planning.air_speed_mps : 0.4;
       spec.nominal_duration_s = std::max(1.5, length / speed);
-      spec.knots = KnotCount(spec.nominal_duration_s, s.knots_per_second, s);
+      spec.knots = FlightKnotCount(s, spec.nominal_duration_s);
       spec.clearance_from_plan = in.mode != SegmentMode::kAir;
       spec.end_level = i + 1 < plan.segments.size() && plan.segments[i + 1].mode == SegmentMode::kLanding;
       if (in.mode == SegmentMode::kLanding) {

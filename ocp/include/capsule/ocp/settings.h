@@ -45,4 +45,10 @@ struct OcpSettings {
 
 OcpSettings SettingsFromRobot(const robot::Robot& robot);
 
+// Knots of a flight or wheel segment whose warm start lasts nominal_duration_s: the
+// knots per second above, clamped to [min_knots, max_knots] (wheels: at most
+// max_wheel_knots).
+int FlightKnotCount(const OcpSettings& s, double nominal_duration_s);
+int WheelKnotCount(const OcpSettings& s, double nominal_duration_s);
+
 }  // namespace capsule::ocp
