@@ -148,6 +148,32 @@ struct HasWeightedHessian<Model, std::void_t<decltype(&Model::WeightedHessian)>>
 // whole solve 1.65 x and 1.27 x; partly sparse rows or columns 0.99-1.24 x): its
 // ordering and pivoting do better on the full blocks, where each knot's zero-diagonal
 // position entries share a front with the rows that pivot them (docs/ocp.md "Solver").
+// A per-knot value (a model Jacobian, a power gradient) kept with the z_k = [x_k; u_k]
+// it was computed at: Ipopt asks for the Hessian at the point of the last Jacobian or
+// gradient, whose duration row needs the same per-knot derivative again.
+template <int NZ, class Value>
+class KnotCache {
+ public:
+  void Store(const double* zk, int k, int knots, const Value& value) {
+    if (z_.empty()) {
+      z_.resize(static_cast<size_t>(knots) * NZ);
+      values_.resize(knots);
+    }
+    std::copy(zk, zk + NZ, z_.data() + static_cast<size_t>(k) * NZ);
+    values_[k] = value;
+  }
+  // The value kept for knot k if it was computed at this very zk.
+  bool Find(const double* zk, int k, Value* value) const {
+    if (z_.empty() || !std::equal(zk, zk + NZ, z_.data() + static_cast<size_t>(k) * NZ)) return false;
+    *value = values_[k];
+    return true;
+  }
+
+ private:
+  std::vector<double> z_;
+  std::vector<Value> values_;
+};
+
 template <class Model>
 class TrapezoidDefects : public ConstraintSet {
  public:
@@ -260,29 +286,19 @@ class TrapezoidDefects : public ConstraintSet {
   }
 
  private:
-  // df/dz_k of the last Jacobian() call with the z_k it was taken at: Ipopt asks for the
-  // Hessian at the point of the last Jacobian, whose duration row needs df/dz_k again.
+  // df/dz_k of the last Jacobian() call, kept for the duration's Hessian row.
   void Remember(const VariableView& z, int k, const Eigen::Matrix<double, NX, NZ>& J) const {
-    if (cache_z_.empty()) {
-      cache_z_.resize(static_cast<size_t>(v_.intervals + 1) * NZ);
-      cache_J_.resize(v_.intervals + 1);
-    }
     const auto X = z(v_.x), U = z(v_.u);
-    double* zk = cache_z_.data() + static_cast<size_t>(k) * NZ;
+    double zk[NZ];
     for (int i = 0; i < NX; ++i) zk[i] = X[k * NX + i];
     for (int j = 0; j < NU; ++j) zk[NX + j] = U[k * NU + j];
-    cache_J_[k] = J;
+    jacobians_.Store(zk, k, v_.intervals + 1, J);
   }
-  bool Recall(const double* zk, int k, Eigen::Matrix<double, NX, NZ>* J) const {
-    if (cache_z_.empty() || !std::equal(zk, zk + NZ, cache_z_.data() + static_cast<size_t>(k) * NZ)) return false;
-    *J = cache_J_[k];
-    return true;
-  }
+  bool Recall(const double* zk, int k, Eigen::Matrix<double, NX, NZ>* J) const { return jacobians_.Find(zk, k, J); }
   Model model_;
   KnotVariables<NX, NU> v_;
   std::vector<std::string> names_;
-  mutable std::vector<double> cache_z_;
-  mutable std::vector<Eigen::Matrix<double, NX, NZ>> cache_J_;
+  mutable KnotCache<NZ, Eigen::Matrix<double, NX, NZ>> jacobians_;
 };
 
 // Per-knot path constraints lo_k <= c(x_k, u_k) <= hi_k, for the knots in [first, last].
@@ -474,23 +490,12 @@ class IntegratedPower : public CostTerm {
   }
 
  private:
-  // dP/dz_k of the last gradient with the z_k it was taken at (the duration's Hessian row
-  // needs it again at the same point).
+  // dP/dz_k of the last gradient, kept for the duration's Hessian row.
   void Remember(const double* zk, int k, const Eigen::Matrix<double, NZ, 1>& dp) const {
-    if (cache_z_.empty()) {
-      cache_z_.resize(static_cast<size_t>(v_.intervals + 1) * NZ);
-      cache_dp_.resize(v_.intervals + 1);
-    }
-    std::copy(zk, zk + NZ, cache_z_.data() + static_cast<size_t>(k) * NZ);
-    cache_dp_[k] = dp;
+    gradients_.Store(zk, k, v_.intervals + 1, dp);
   }
-  bool Recall(const double* zk, int k, Eigen::Matrix<double, NZ, 1>* dp) const {
-    if (cache_z_.empty() || !std::equal(zk, zk + NZ, cache_z_.data() + static_cast<size_t>(k) * NZ)) return false;
-    *dp = cache_dp_[k];
-    return true;
-  }
-  mutable std::vector<double> cache_z_;
-  mutable std::vector<Eigen::Matrix<double, NZ, 1>> cache_dp_;
+  bool Recall(const double* zk, int k, Eigen::Matrix<double, NZ, 1>* dp) const { return gradients_.Find(zk, k, dp); }
+  mutable KnotCache<NZ, Eigen::Matrix<double, NZ, 1>> gradients_;
   double Weight(int k) const { return k == 0 || k == v_.intervals ? 0.5 : 1.0; }
   void Gather(const VariableView& z, int k, double* zk) const {
     const auto X = z(v_.x), U = z(v_.u);
