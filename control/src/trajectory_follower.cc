@@ -37,7 +37,7 @@ TrajectoryFollower::TrajectoryFollower(const robot::Robot& robot, std::vector<Tr
   // The slope under each wheel setpoint from the setpoints' heights: the line fitted to
   // them over kSlopeWindowM of travel centred on it, within its run of wheel setpoints
   // (at rest or crawling, the window reaches further in time).
-  slope_.assign(setpoints_.size(), 0.0);
+  std::vector<double> slope(setpoints_.size(), 0.0);
   size_t begin = 0;
   while (begin < setpoints_.size()) {
     if (setpoints_[begin].mode != TrajectoryMode::kWheel) {
@@ -65,9 +65,21 @@ TrajectoryFollower::TrajectoryFollower(const robot::Robot& robot, std::vector<Tr
       const double mean_s = (sum_s[b] - sum_s[a]) / m, mean_z = (sum_z[b] - sum_z[a]) / m;
       const double var = (sum_ss[b] - sum_ss[a]) / m - mean_s * mean_s;
       const double cov = (sum_sz[b] - sum_sz[a]) / m - mean_s * mean_z;
-      if (arc[b - 1] - arc[a] > 0.05 && var > 0) slope_[begin + k] = std::atan(cov / var);
+      if (arc[b - 1] - arc[a] > 0.05 && var > 0) slope[begin + k] = std::atan(cov / var);
     }
     begin = end;
+  }
+  // The lean each wheel setpoint asks for (its slope, the acceleration between its
+  // neighbours, its speed), relative to standing on flat ground, which the cascade's
+  // integrators hold already: computed here once, not at every control step.
+  auto speed = [&](size_t k) { return setpoints_[k].mode == TrajectoryMode::kWheel ? setpoints_[k].forward_speed_mps : 0.0; };
+  const double flat = BalancePitch(wheel_, 0, 0, 0);
+  lean_rad_.assign(setpoints_.size(), 0.0);
+  for (size_t i = 0; i < setpoints_.size(); ++i) {
+    if (setpoints_[i].mode != TrajectoryMode::kWheel) continue;
+    const size_t a = i > 0 ? i - 1 : i, b = std::min(i + 1, setpoints_.size() - 1);
+    const double accel = b > a ? (speed(b) - speed(a)) / (setpoints_[b].t_s - setpoints_[a].t_s) : 0.0;
+    lean_rad_[i] = BalancePitch(wheel_, slope[i], accel, setpoints_[i].forward_speed_mps) - flat;
   }
 }
 
@@ -81,12 +93,8 @@ WheelFeedForward TrajectoryFollower::FeedForwardAt(double tau) const {
   const size_t i = IndexAt(tau + kFeedForwardLeadS);
   const TrajectorySetpoint& sp = setpoints_[i];
   if (sp.mode != TrajectoryMode::kWheel) return {};
-  auto speed = [&](size_t k) { return setpoints_[k].mode == TrajectoryMode::kWheel ? setpoints_[k].forward_speed_mps : 0.0; };
-  const size_t a = i > 0 ? i - 1 : i, b = std::min(i + 1, setpoints_.size() - 1);
-  const double accel = b > a ? (speed(b) - speed(a)) / (setpoints_[b].t_s - setpoints_[a].t_s) : 0.0;
-  // The lean relative to standing on flat ground: the cascade's integrators hold that one.
   WheelFeedForward ff;
-  ff.pitch_rad = BalancePitch(wheel_, slope_[i], accel, sp.forward_speed_mps) - BalancePitch(wheel_, 0, 0, 0);
+  ff.pitch_rad = lean_rad_[i];
   ff.wheel_speed_rad_s = sp.forward_speed_mps / wheel_.wheel_radius_m;
   return ff;
 }

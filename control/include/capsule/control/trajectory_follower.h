@@ -90,7 +90,7 @@ class TrajectoryFollower {
   robot::Robot robot_;
   dynamics::WheelParams<double> wheel_;
   std::vector<TrajectorySetpoint> setpoints_;
-  std::vector<double> slope_;            // rad, uphill along the heading, from the setpoints' heights
+  std::vector<double> lean_rad_;         // each wheel setpoint's planned lean (the feed-forward's pitch)
   std::vector<double> takeoff_start_s_;  // the next take-off setpoint's time, s
   double tau_s_ = 0;
   bool started_ = false;
