@@ -6,6 +6,7 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -301,7 +302,7 @@ void RunVehicle(const VehicleCli& cli) {
                {"bad_signatures", st.link.bad_signatures}, {"replays", st.link.replays},
                {"frames_lost", st.link.lost}});
   } else {
-    std::cout << "vehicle stopped in mode " << fb::ToString(s.mode) << " at (" << s.p_WB[0] << ", "
+    std::cout << std::fixed << std::setprecision(3) << "vehicle stopped in mode " << fb::ToString(s.mode) << " at (" << s.p_WB[0] << ", "
               << s.p_WB[1] << ", " << s.p_WB[2] << ") m; " << st.setpoints << " setpoints, "
               << st.commands << " commands, " << endpoint.mission().size() << " mission items, "
               << st.failsafes << " failsafes; link: " << st.link.Summary() << "\n";

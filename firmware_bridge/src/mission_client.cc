@@ -1,6 +1,7 @@
 #include "capsule/firmware_bridge/mission_client.h"
 
 #include <algorithm>
+#include <iomanip>
 #include <sstream>
 
 #include "capsule/firmware_bridge/setpoint_messages.h"
@@ -29,7 +30,7 @@ const char* ToString(MissionStatus status) {
 std::string MissionResult::Summary() const {
   std::ostringstream s;
   s << ToString(status) << ": " << items << " items, " << retransmissions
-    << " retransmissions, " << duration_s << " s";
+    << " retransmissions, " << std::fixed << std::setprecision(3) << duration_s << " s";
   if (status == MissionStatus::kMismatch) {
     s << ", " << mismatches << " items differ (first: " << first_mismatch << ")";
   }

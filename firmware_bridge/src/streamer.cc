@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -156,6 +157,7 @@ class Session {
 
 std::string TrackingSummary(const Tracking& t) {
   std::ostringstream s;
+  s << std::fixed << std::setprecision(3);  // millimetres
   s << "tracking rms " << t.rms_m << " m max " << t.max_m << " m (wheel " << t.wheel_rms_m << " m over "
     << t.wheel_samples << " samples, air " << t.air_rms_m << " m over " << t.air_samples << ")";
   return s.str();
@@ -214,9 +216,10 @@ std::string StreamResult::Summary() const {
   std::ostringstream s;
   s << ToString(status);
   if (!message.empty()) s << " (" << message << ")";
-  s << ": sent " << sent << ", acknowledged " << acknowledged << " ("
+  s << std::fixed << std::setprecision(3);  // milliseconds and seconds
+  s << ": sent " << sent << ", acknowledged " << acknowledged << " (" << std::setprecision(1)
     << (sent ? 100.0 * static_cast<double>(sent - std::min(sent, acknowledged)) / static_cast<double>(sent) : 0.0)
-    << " % unacknowledged), late " << late << ", jitter p50 " << jitter_p50_s * 1e3
+    << std::setprecision(3) << " % unacknowledged), late " << late << ", jitter p50 " << jitter_p50_s * 1e3
     << " ms p99 " << jitter_p99_s * 1e3 << " ms max " << jitter_max_s * 1e3
     << " ms, round trip " << rtt_mean_s * 1e3 << " ms (max " << rtt_max_s * 1e3
     << " ms), commands " << commands_acknowledged << "/" << commands_sent
@@ -367,9 +370,9 @@ StreamResult StreamSetpoints(Link& link, const SetpointSequence& seq, const Setp
     r.mode_wait_s += held;
     s.t0_ += held;
     next_progress += held;
-    if (progress && held > 0) {
+    if (progress && held >= 0.01) {  // shorter waits are the loop's own latency
       std::ostringstream line;
-      line << "waited " << held << " s for the vehicle to " << what;
+      line << std::fixed << std::setprecision(2) << "waited " << held << " s for the vehicle to " << what;
       progress(line.str());
     }
     return true;
@@ -476,6 +479,7 @@ std::string WatchResult::Summary() const {
   std::ostringstream s;
   s << ToString(status);
   if (!message.empty()) s << " (" << message << ")";
+  s << std::fixed << std::setprecision(3);
   s << ": " << duration_s << " s, waited " << mode_wait_s << " s for lift-off/touch-down, "
     << telemetry.size() << " telemetry samples, " << TrackingSummary(tracking);
   return s.str();
