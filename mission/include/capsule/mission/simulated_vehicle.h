@@ -20,9 +20,9 @@
 //     speed is not extrapolated: at the speed knots of a refined trajectory its finite
 //     difference is a poor guess of the follower's 0.15 s speed lead, and with it the
 //     balance loop ran away after a landing (tests/mission/simulated_vehicle_test.cc).
-//     Without that preview the wheels track the incline climb of the default mission
-//     badly (metres): upload the sequence for that (FlySequence, `capsule mission
-//     --upload`). A stream that stops leaves the last predicted item in force (the
+//     Without that preview the wheels track the default mission's incline climb to
+//     0.033 m RMS streamed against 0.007 m uploaded (docs/firmware_bridge.md): upload
+//     whole missions (FlySequence, `capsule mission --upload`). A stream that stops leaves the last predicted item in force (the
 //     endpoint's setpoint timeout then holds or lands).
 // Without a setpoint in the current mode: wheel stands still; transition climbs to
 // kClimbM above the COM where the mode began (the onboard brakes, turns the rotors
