@@ -230,7 +230,7 @@ void Simulator::ToAir() {
   airborne_ = true;
 }
 
-void Simulator::ToGround(const WheelContact& contact) {
+SimEvent Simulator::ToGround(const WheelContact& contact) {
   const Vec4<double> q = x_air_.segment<4>(AI::kQuaternion);
   const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(q);
   const Mat3<double> R = dynamics::RotationFromQuaternion<double>(q);
@@ -244,31 +244,32 @@ void Simulator::ToGround(const WheelContact& contact) {
   const Vec3<double> normal(-std::sin(beta) * std::cos(yaw), -std::sin(beta) * std::sin(yaw), std::cos(beta));
   touchdown_speed_mps_ = std::abs(v_axle.dot(normal));
   const double limit = robot_.control.mode.max_touchdown_speed_mps;
+  SimEvent event = SimEvent::kTouchDown;
+  const bool was_crashed = crashed_;
   if (fell_) {
     const double height = fall_from_[2] - contact.ground_z_m;
-    event_reason_ = Format("%s %.2f m off an edge at (%.2f, %.2f): touch-down %.2f m/s",
-                           touchdown_speed_mps_ > limit ? "fell" : "dropped", height, fall_from_[0], fall_from_[1],
-                           touchdown_speed_mps_);
+    if (height < kEdgeBounceM && touchdown_speed_mps_ <= limit) {
+      // Back on the same edge (a sampled envelope's facet): the fall goes on, not an event.
+      fall_pending_ = true;
+      event = SimEvent::kNone;
+    } else {
+      event_reason_ = Format("%s %.2f m off an edge at (%.2f, %.2f): touch-down %.2f m/s",
+                             touchdown_speed_mps_ > limit ? "fell" : "dropped", height, fall_from_[0], fall_from_[1],
+                             touchdown_speed_mps_);
+    }
   } else {
     event_reason_ = Format("touch-down %.2f m/s at (%.2f, %.2f)", touchdown_speed_mps_, axle[0], axle[1]);
   }
   if (touchdown_speed_mps_ > limit) {
     Crash(event_reason_ + (fell_ ? "" : Format(", above control.mode.max_touchdown_speed_mps %.2f", limit)));
+    if (!was_crashed) event = SimEvent::kCrash;
   }
   fell_ = false;
-  x_ground_.setZero();
-  x_ground_[WI::kX] = axle[0];
-  x_ground_[WI::kY] = axle[1];
-  x_ground_[WI::kYaw] = yaw;
-  x_ground_[WI::kPitch] = ypr[1];
-  x_ground_.segment<2>(WI::kServo) = x_air_.segment<2>(AI::kTilt);
-  x_ground_[WI::kSpeed] = v_axle.dot(tangent);
-  x_ground_[WI::kYawRate] = w_W[2];
-  x_ground_[WI::kPitchRate] = w_W.dot(Vec3<double>(-std::sin(yaw), std::cos(yaw), 0));
   thrust_ground_ = x_air_.segment<2>(AI::kThrust);
   contact_ = contact;
   axle_z_m_ = contact.axle_z_m;
   airborne_ = false;
+  return event;
 }
 
 double Simulator::PlantPower(const ActuatorCommand& cmd) const {
@@ -312,6 +313,15 @@ void Simulator::WheelImpulse(double new_speed) {
   x_ground_[WI::kSpeed] = new_speed;
 }
 
+bool Simulator::StartFall(const Vec3<double>& from) {
+  const bool continuing =
+      fall_pending_ && (from.head<2>() - fall_from_.head<2>()).norm() <= 2 * wheel_.wheel_radius_m;
+  fell_ = true;
+  fall_pending_ = false;
+  if (!continuing) fall_from_ = from;
+  return !continuing;
+}
+
 SimEvent Simulator::ResolveContact(const dynamics::WheelState<double>& before, const WheelContact& contact_before,
                                    double h) {
   const double limit = robot_.control.mode.max_touchdown_speed_mps;
@@ -347,9 +357,8 @@ SimEvent Simulator::ResolveContact(const dynamics::WheelState<double>& before, c
   const double travelled = 0.5 * (std::abs(before[WI::kSpeed]) + std::abs(speed)) * h;
   if (!c.ground || c.axle_z_m < axle_z_m_ - travelled - std::max(1e-4, terrain_.HeightTolerance())) {
     axle_z_m_ += travelled * std::sin(contact_before.slope_rad) * (speed >= 0 ? 1 : -1);
-    fell_ = true;
-    fall_from_ = Vec3<double>(x, y, contact_before.ground_z_m);
     ToAir();
+    if (!StartFall(Vec3<double>(x, y, contact_before.ground_z_m))) return SimEvent::kNone;
     event_reason_ = Format("left the ground at (%.2f, %.2f) at %.2f m/s: no ground within reach", x, y, std::abs(speed));
     return SimEvent::kLeftGround;
   }
@@ -364,11 +373,14 @@ SimEvent Simulator::ResolveContact(const dynamics::WheelState<double>& before, c
     axle_z_m_ = c.axle_z_m;
     ToAir();
     if (n_static <= 0) return SimEvent::kLiftOff;  // the rotors lifted it
-    fell_ = true;
-    fall_from_ = Vec3<double>(x, y, c.ground_z_m);
+    if (!StartFall(Vec3<double>(x, y, c.ground_z_m))) return SimEvent::kNone;
     event_reason_ = Format("left the ground over an edge at (%.2f, %.2f) at %.2f m/s (v^2 / r > g cos %.0f deg)", x, y,
                            std::abs(speed), std::abs(c.slope_rad) * 180 / M_PI);
     return SimEvent::kLeftGround;
+  }
+
+  if (fall_pending_ && (dynamics::Vec2<double>(x, y) - fall_from_.head<2>()).norm() > 2 * wheel_.wheel_radius_m) {
+    fall_pending_ = false;
   }
 
   // The path turning into the ground (a step's edge, the foot of a ramp): an impact.
@@ -422,11 +434,7 @@ SimEvent Simulator::Step(const Reference& ref) {
         const Mat3<double> R = dynamics::RotationFromQuaternion<double>(x_air_.segment<4>(AI::kQuaternion));
         const WheelContact wc = FindWheelContact(terrain_, c[0], c[1], std::atan2(R(1, 0), R(0, 0)), c[2],
                                                  robot_.geometry.wheel_radius_m, /*faces=*/false);
-        if (wc.ground && c[2] <= wc.axle_z_m) {
-          const bool was_crashed = crashed_;
-          ToGround(wc);
-          note(crashed_ && !was_crashed ? SimEvent::kCrash : SimEvent::kTouchDown);
-        }
+        if (wc.ground && c[2] <= wc.axle_z_m) note(ToGround(wc));
       }
     } else {
       const dynamics::WheelState<double> before = x_ground_;

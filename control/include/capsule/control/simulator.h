@@ -175,7 +175,10 @@ class Simulator {
   SimEvent ResolveContact(const dynamics::WheelState<double>& before, const WheelContact& contact_before, double h);
   void Crash(const std::string& reason);
   void ToAir();
-  void ToGround(const WheelContact& contact);
+  SimEvent ToGround(const WheelContact& contact);
+  // Records where the wheels lost the ground; false when it continues a fall begun
+  // within 2 r of it (after a re-contact on the same edge).
+  bool StartFall(const Vec3<double>& from);
   double PlantPower(const ActuatorCommand& cmd) const;
   void UpdateBattery(double power_w, double dt);
 
@@ -202,6 +205,10 @@ class Simulator {
   static constexpr double kFaceReleaseM = 0.01;
   dynamics::Vec2<double> face_contact_xy_ = dynamics::Vec2<double>::Zero();
   bool fell_ = false;      // airborne since the wheels lost the ground
+  // Re-contacts less than this below the edge, soft enough, continue the fall (a sampled
+  // envelope's facets around a map's lip), as do departures within 2 r of the first.
+  static constexpr double kEdgeBounceM = 0.01;
+  bool fall_pending_ = false;
   Vec3<double> fall_from_ = Vec3<double>::Zero();  // the axle's (x, y) and the ground's z where they lost it
   std::string event_reason_, crash_reason_;
 
