@@ -186,8 +186,7 @@ TrajectoryRun FlyTrajectory(const robot::Robot& robot, const Terrain& terrain, c
     st.centre_W = sim.CentrePosition_W();
     st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim.Attitude_WB())[0];
     const FollowerOutput out = follower.Update(sim.dt_s(), st);
-    const SimEvent event = sim.Step(out.reference);
-    if (event != SimEvent::kNone) run.events.emplace_back(sim.time_s(), EventText(event, sim));
+    sim.Step(out.reference);
     if (log) log(sim.last_row());
     const TrajectorySetpoint& sp = *out.setpoint;
     const size_t si = static_cast<size_t>(std::clamp(sp.segment, 0, segment_count - 1));
@@ -213,7 +212,6 @@ TrajectoryRun FlyTrajectory(const robot::Robot& robot, const Terrain& terrain, c
   run.air_position_rmse_m = rmse(air);
   run.wheel_position_rmse_m = rmse(wheel);
   run.crashed = sim.crashed();
-  run.crash_reason = sim.crash_reason();
   run.duration_s = sim.time_s();
   return run;
 }
