@@ -29,8 +29,9 @@ SetPositionTargetLocalNed PositionTargetFor(const Setpoint& s, uint32_t time_boo
     m.yaw = F(WorldYawToNed(s.yaw_rad));
   } else {
     m.coordinate_frame = mav::kFrameBodyNed;
-    m.type_mask = kIgnorePosition | kIgnoreAcceleration | kIgnoreYaw;
+    m.type_mask = kIgnorePosition | kIgnoreYaw;
     m.vx = F(s.forward_speed_mps);
+    m.afx = F(s.forward_accel_mps2);
     m.yaw_rate = F(-s.yaw_rate_rad_s);
   }
   return m;
@@ -70,6 +71,8 @@ SetAttitudeTarget AttitudeTargetFor(const Setpoint& s, double max_total_thrust_n
 void ApplyPositionTarget(const SetPositionTargetLocalNed& m, Setpoint* s) {
   if (m.coordinate_frame == mav::kFrameBodyNed) {
     if ((m.type_mask & kIgnoreVelocity) == 0) s->forward_speed_mps = m.vx;
+    // A sender without acceleration gives none: no speed preview.
+    s->forward_accel_mps2 = (m.type_mask & kIgnoreAcceleration) == 0 ? m.afx : 0.0;
     if ((m.type_mask & kIgnoreYawRate) == 0) s->yaw_rate_rad_s = -m.yaw_rate;
     return;
   }

@@ -73,8 +73,8 @@ bool IsAirMode(SetpointMode mode) {
 bool Setpoint::operator==(const Setpoint& o) const {
   return t_s == o.t_s && mode == o.mode && p_WB == o.p_WB && v_WB_W == o.v_WB_W &&
          yaw_rad == o.yaw_rad && forward_speed_mps == o.forward_speed_mps &&
-         yaw_rate_rad_s == o.yaw_rate_rad_s && q_WB == o.q_WB && thrust_n == o.thrust_n &&
-         w_WB_B == o.w_WB_B;
+         yaw_rate_rad_s == o.yaw_rate_rad_s && forward_accel_mps2 == o.forward_accel_mps2 &&
+         q_WB == o.q_WB && thrust_n == o.thrust_n && w_WB_B == o.w_WB_B;
 }
 
 SetpointSequence ParseTrajectoryJson(const std::string& text, const std::string& origin) {
@@ -121,6 +121,12 @@ SetpointSequence ParseTrajectoryJson(const std::string& text, const std::string&
       s.yaw_rate_rad_s = Field(it, "yaw_rate_rad_s", origin, prefix);
     }
     seq.items.push_back(s);
+  }
+  for (size_t i = 0; i + 1 < seq.items.size(); ++i) {
+    Setpoint& s = seq.items[i];
+    const Setpoint& next = seq.items[i + 1];
+    if (IsAirMode(s.mode) || IsAirMode(next.mode) || !(next.t_s > s.t_s)) continue;
+    s.forward_accel_mps2 = (next.forward_speed_mps - s.forward_speed_mps) / (next.t_s - s.t_s);
   }
   return seq;
 }

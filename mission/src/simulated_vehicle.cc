@@ -70,6 +70,7 @@ std::vector<control::TrajectorySetpoint> StreamPrediction(const fb::Setpoint& no
       item.position_m = last.position_m + last.forward_speed_mps * h *
                                               V3(std::cos(last.yaw_rad), std::sin(last.yaw_rad), 0);
       item.yaw_rad = now.yaw_rad + now.yaw_rate_rad_s * t;
+      item.forward_speed_mps = now.forward_speed_mps + now.forward_accel_mps2 * t;
       item.velocity_mps = item.forward_speed_mps * V3(std::cos(item.yaw_rad), std::sin(item.yaw_rad), 0);
     } else {
       item.velocity_mps = v0 + accel * t;

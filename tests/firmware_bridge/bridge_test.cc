@@ -70,6 +70,29 @@ TEST(SetpointsTest, ReadsTrajectoryJson) {
   EXPECT_TRUE(back.items[0] == s.items[0] && back.items[1] == s.items[1]);
 }
 
+// trajectory.json has no acceleration: a wheel item's forward acceleration is the
+// difference to the next wheel item; the last of a wheel run, and air items, get 0.
+TEST(SetpointsTest, DerivesTheForwardAccelerationFromTheNextWheelItem) {
+  const char* text = R"({
+  "format": "capsule-trajectory", "version": 1,
+  "setpoints": {"rate_hz": 50, "items": [
+    {"t_s": 0.0, "mode": "wheel", "position_m": [0, 0, 0.14], "velocity_mps": [0, 0, 0],
+     "yaw_rad": 0.0, "forward_speed_mps": 0.0, "yaw_rate_rad_s": 0.0},
+    {"t_s": 0.02, "mode": "wheel", "position_m": [0, 0, 0.14], "velocity_mps": [0.01, 0, 0],
+     "yaw_rad": 0.0, "forward_speed_mps": 0.01, "yaw_rate_rad_s": 0.0},
+    {"t_s": 0.06, "mode": "transition", "position_m": [0, 0, 0.14], "velocity_mps": [0.03, 0, 0],
+     "yaw_rad": 0.0, "forward_speed_mps": 0.03, "yaw_rate_rad_s": 0.0},
+    {"t_s": 0.08, "mode": "takeoff", "position_m": [0, 0, 0.2], "velocity_mps": [0, 0, 0.1],
+     "yaw_rad": 0.0, "attitude_wxyz": [1, 0, 0, 0], "thrust_n": 17.7,
+     "body_rates_rad_s": [0, 0, 0]}]}})";
+  const SetpointSequence s = ParseTrajectoryJson(text, "t.json");
+  ASSERT_EQ(s.items.size(), 4u);
+  EXPECT_NEAR(s.items[0].forward_accel_mps2, 0.5, 1e-12);
+  EXPECT_NEAR(s.items[1].forward_accel_mps2, 0.5, 1e-12);  // over 0.04 s
+  EXPECT_EQ(s.items[2].forward_accel_mps2, 0.0);           // the next one flies
+  EXPECT_EQ(s.items[3].forward_accel_mps2, 0.0);
+}
+
 TEST(SetpointsTest, ErrorsNameTheItemAndKey) {
   std::string bad = kTrajectory;
   bad.replace(bad.find("17.7"), 4, "\"x\"");
@@ -140,13 +163,22 @@ TEST(SetpointMessagesTest, AirAndWheelSetpointsSurviveTheMapping) {
   Setpoint wheel;
   wheel.forward_speed_mps = 0.5;
   wheel.yaw_rate_rad_s = 0.3;
+  wheel.forward_accel_mps2 = -0.25;
   const auto w = PositionTargetFor(wheel, 11, 1, 1);
   EXPECT_EQ(w.coordinate_frame, mav::kFrameBodyNed);
   EXPECT_FLOAT_EQ(w.yaw_rate, -0.3f);
+  EXPECT_EQ(w.type_mask & kIgnoreAcceleration, 0);
+  EXPECT_FLOAT_EQ(w.afx, -0.25f);
   Setpoint wb;
   ApplyPositionTarget(w, &wb);
   EXPECT_NEAR(wb.forward_speed_mps, 0.5, 1e-7);
   EXPECT_NEAR(wb.yaw_rate_rad_s, 0.3, 1e-7);
+  EXPECT_NEAR(wb.forward_accel_mps2, -0.25, 1e-7);
+  // A ground station that sends no acceleration gives no speed preview.
+  auto without = w;
+  without.type_mask |= kIgnoreAcceleration;
+  ApplyPositionTarget(without, &wb);
+  EXPECT_EQ(wb.forward_accel_mps2, 0.0);
 
   const MissionItemInt item = MissionItemFor(air, 4, 1, 1);
   EXPECT_EQ(item.x, 15000);

@@ -180,7 +180,10 @@ TEST(SimulatedVehicle, StreamedCliffFlightTracksLikeTheSimulation) {
             << fb::ToString(f.end.mode) << "; simulate: wheel " << m.outcome.run->wheel_position_rmse_m << ", air "
             << m.outcome.run->air_position_rmse_m << "\n";
   EXPECT_FALSE(f.crashed);
-  EXPECT_LT(f.wheel_rms_m, 0.12);
+  // With the sender's forward acceleration as its speed preview the stream tracks on
+  // wheels like the simulation of the whole trajectory (measured 0.012 against 0.014 m;
+  // 0.021 m, 1.5 times, without the preview).
+  EXPECT_LT(f.wheel_rms_m, 1.25 * m.outcome.run->wheel_position_rmse_m);
   EXPECT_LT(f.air_rms_m, 0.12);
   EXPECT_LT(std::hypot(f.end.p_WB[0] - goal[0], f.end.p_WB[1] - goal[1]), 0.2);
 }

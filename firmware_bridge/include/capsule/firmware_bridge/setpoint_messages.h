@@ -5,8 +5,9 @@
 // the attitude, the feed-forward body rates (FRD) and
 //   thrust = thrust_n / (2 rotors.max_thrust_n)   (normalised collective thrust).
 // Wheel items: SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_BODY_NED with vx = the
-// forward speed and yaw_rate = the yaw rate about the NED down axis (= -yaw rate
-// about z_W); position, accelerations and yaw ignored. It follows a
+// forward speed, afx = the forward acceleration (forward_accel_mps2, the onboard's
+// speed preview; afy = afz = 0) and yaw_rate = the yaw rate about the NED down axis
+// (= -yaw rate about z_W); position and yaw ignored. It follows a
 // SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED with the position and yaw only
 // (WheelPositionTargetFor): where the robot should be, for the vehicle's along-track,
 // lateral and heading correction (the onboard would otherwise integrate speed and yaw

@@ -35,6 +35,10 @@ struct Setpoint {
   // Wheel items (wheel, transition).
   double forward_speed_mps = 0;
   double yaw_rate_rad_s = 0;
+  // d forward_speed / dt until the next item, a feed-forward for the balance loop.
+  // trajectory.json has no such key: the reader derives it from the next wheel item,
+  // (v_k+1 - v_k) / (t_k+1 - t_k), and 0 for the last item of a wheel run.
+  double forward_accel_mps2 = 0;
   // Air items (takeoff, air, landing).
   Quat q_WB{1, 0, 0, 0};   // attitude_wxyz
   double thrust_n = 0;     // collective thrust of both rotors

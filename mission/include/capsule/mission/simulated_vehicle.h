@@ -12,18 +12,21 @@
 //     each one becomes a short trajectory the follower reads as it reads
 //     trajectory.json: the setpoint in force at tau = 0, then items every stream period h
 //     (from the senders' time stamps, 5-100 ms, else 20 ms) up to kPredictionS ahead:
-//       wheel:  v_k = v,  psi_k = psi + r k h,
-//               p_k = p_(k-1) + v h (cos psi_(k-1), sin psi_(k-1), 0)
+//       wheel:  v_k = v + a_f k h,  psi_k = psi + r k h,
+//               p_k = p_(k-1) + v_(k-1) h (cos psi_(k-1), sin psi_(k-1), 0),
+//               a_f = the forward acceleration the sender gives (SET_POSITION_TARGET's
+//               afx in MAV_FRAME_BODY_NED; 0 from a sender without it)
 //       air:    v_k = v + a k h,  p_k = p + v k h + a (k h)^2 / 2  (attitude, thrust,
 //               body rates held), a = (v - v_prev) / h from the setpoint before,
-//     so the air loop gets the acceleration feed-forward between setpoints. The forward
-//     speed is not extrapolated: at the speed knots of a refined trajectory its finite
-//     difference is a poor guess of the follower's 0.15 s speed lead, and with it the
-//     balance loop ran away after a landing (tests/mission/simulated_vehicle_test.cc).
-//     Without that preview the wheels track the default mission's incline climb to
-//     0.033 m RMS streamed against 0.007 m uploaded (docs/firmware_bridge.md): upload
-//     whole missions (FlySequence, `capsule mission --upload`). A stream that stops leaves the last predicted item in force (the
-//     endpoint's setpoint timeout then holds or lands).
+//     so the balance loop gets its speed preview (the follower leads the speed by
+//     0.15 s) and the air loop its acceleration feed-forward between setpoints. The
+//     forward speed's own finite difference here was a poor preview (it lags by a
+//     period, and with it the balance loop ran away after a landing): the sender, who
+//     knows the next setpoint, differences forward instead. Streamed on the simulator's
+//     clock (tests/mission/simulated_vehicle_test.cc) the cliff mission's wheels track
+//     to 0.012 m RMS (0.021 m without the preview; 0.014 m simulated). A stream that
+//     stops leaves the last predicted item in force (the endpoint's setpoint timeout
+//     then holds or lands).
 // Without a setpoint in the current mode: wheel stands still; transition climbs to
 // kClimbM above the COM where the mode began (the onboard brakes, turns the rotors
 // vertical, spins up and lifts off by itself); air holds that point; land descends at
