@@ -30,6 +30,8 @@ struct SimulateOptions {
   std::string map_path;
 };
 
+nlohmann::json EventsJson(const std::vector<std::pair<double, std::string>>& events);
+
 // capsule simulate --trajectory: flies trajectory.json with the onboard controllers.
 void RunTrajectory(const SimulateOptions& opts) {
   const robot::Robot robot = opts.robot.Load();
@@ -82,6 +84,8 @@ void RunTrajectory(const SimulateOptions& opts) {
   const nlohmann::json summary = {{"trajectory", opts.trajectory_path},
                                   {"completed", finished},
                                   {"crashed", run.crashed},
+                                  {"crash_reason", run.crash_reason},
+                                  {"events", EventsJson(run.events)},
                                   {"duration_s", run.duration_s},
                                   {"position_rmse_m", {{"air", run.air_position_rmse_m}, {"wheel", run.wheel_position_rmse_m}}},
                                   {"energy_j", energy},
@@ -91,7 +95,12 @@ void RunTrajectory(const SimulateOptions& opts) {
     PrintJson(summary);
   } else {
     std::cout << std::fixed << "trajectory " << opts.trajectory_path << ": " << std::setprecision(1) << run.duration_s
-              << " s simulated" << (finished ? "" : " (did not complete)") << (run.crashed ? ", CRASHED" : "") << "\n";
+              << " s simulated" << (finished ? "" : " (did not complete)") << (run.crashed ? ", CRASHED: " : "")
+              << run.crash_reason << "\n";
+    for (const auto& [t, what] : run.events) {  // the contact events; lift-offs and landings are the plan's
+      if (what == "lift-off" || what.rfind("touch-down", 0) == 0) continue;
+      std::cout << "  t = " << std::setprecision(2) << t << " s  " << what << "\n";
+    }
     std::cout << "  segment  mode      position_rmse_m  energy_j  predicted_energy_j\n";
     for (size_t i = 0; i < seg.size(); ++i) {
       std::cout << "  " << std::setw(7) << i << "  " << std::left << std::setw(8) << ocp::ToString(tf.segments[i].mode)
@@ -103,8 +112,15 @@ void RunTrajectory(const SimulateOptions& opts) {
               << " J predicted\n";
   }
   if (run.crashed || !finished) {
-    throw CommandError(kExitFailed, std::string("trajectory ") + (run.crashed ? "crashed" : "did not complete"));
+    throw CommandError(kExitFailed,
+                       std::string("trajectory ") + (run.crashed ? "crashed: " + run.crash_reason : "did not complete"));
   }
+}
+
+nlohmann::json EventsJson(const std::vector<std::pair<double, std::string>>& events) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [t, what] : events) out.push_back({{"t_s", t}, {"event", what}});
+  return out;
 }
 
 nlohmann::json ModesJson(const control::ScenarioResult& r) {
@@ -128,6 +144,7 @@ nlohmann::json SummaryJson(const control::ScenarioResult& r) {
   j["scenario"] = r.name;
   j["completed"] = r.completed;
   j["crashed"] = r.crashed;
+  j["crash_reason"] = r.crash_reason;
   j["duration_s"] = r.duration_s;
   j["modes"] = ModesJson(r);
   double energy = 0;
@@ -136,15 +153,13 @@ nlohmann::json SummaryJson(const control::ScenarioResult& r) {
   const double p_wheel = MeanPower(r, control::Mode::kWheel), p_air = MeanPower(r, control::Mode::kAir);
   if (p_wheel > 0 && p_air > 0) j["comprehensive_efficiency"] = 1 - p_wheel / p_air;
   for (const auto& [key, value] : r.metrics) j[key] = value;
-  nlohmann::json events = nlohmann::json::array();
-  for (const auto& [t, what] : r.events) events.push_back({{"t_s", t}, {"event", what}});
-  j["events"] = events;
+  j["events"] = EventsJson(r.events);
   return j;
 }
 
 void PrintSummary(const control::ScenarioResult& r) {
   std::cout << "scenario " << r.name << ": " << std::fixed << std::setprecision(1) << r.duration_s << " s simulated"
-            << (r.completed ? "" : " (did not complete)") << (r.crashed ? ", CRASHED" : "") << "\n";
+            << (r.completed ? "" : " (did not complete)") << (r.crashed ? ", CRASHED: " : "") << r.crash_reason << "\n";
   std::cout << "  mode         time_s  mean_power_w  energy_j\n";
   for (int m = 0; m < control::kModeCount; ++m) {
     const auto& t = r.totals[m];
@@ -266,7 +281,8 @@ void AddSimulateCommand(CLI::App& app) {
       if (png) std::cout << "  plots: " << opts->png_path << "\n";
     }
     if (r.crashed || !r.completed) {
-      throw CommandError(kExitFailed, "scenario " + r.name + (r.crashed ? " crashed" : " did not complete"));
+      throw CommandError(kExitFailed,
+                         "scenario " + r.name + (r.crashed ? " crashed: " + r.crash_reason : " did not complete"));
     }
   });
 }

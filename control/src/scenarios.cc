@@ -87,17 +87,15 @@ struct Run {
       result.events.emplace_back(sim.time_s(), std::string("mode ") + ModeName(sim.mode()));
       last_mode = sim.mode();
     }
-    if (ev == SimEvent::kLiftOff) result.events.emplace_back(sim.time_s(), "lift-off");
-    if (ev == SimEvent::kTouchDown || ev == SimEvent::kCrash) {
-      result.events.emplace_back(sim.time_s(), (ev == SimEvent::kCrash ? "crash at touch-down " : "touch-down ") +
-                                                   std::to_string(sim.touchdown_speed_mps()) + " m/s");
-    }
+    const std::string what = EventText(ev, sim);
+    if (!what.empty()) result.events.emplace_back(sim.time_s(), what);
   }
 
   ScenarioResult Finish(bool completed) {
     result.duration_s = sim.time_s();
     result.totals = sim.totals();
     result.crashed = sim.crashed();
+    result.crash_reason = sim.crash_reason();
     result.completed = completed;
     return std::move(result);
   }

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 
 #include "capsule/dynamics/integrator.h"
@@ -13,6 +15,13 @@ namespace {
 using AI = dynamics::AerialIndex;
 using WI = dynamics::WheelIndex;
 using dynamics::Mat3;
+
+template <class... Args>
+std::string Format(const char* fmt, Args... args) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, fmt, args...);
+  return buf;
+}
 
 }  // namespace
 
@@ -45,6 +54,11 @@ Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const In
     x_ground_[WI::kYaw] = initial.yaw_rad;
     x_ground_[WI::kPitch] = initial.pitch_rad;
     x_ground_.segment<2>(WI::kServo) = initial.servo_rad;
+    contact_ = GroundContact(initial.p_W[2] + robot.geometry.wheel_radius_m);
+    if (!contact_.ground || contact_.blocked_ahead || contact_.blocked_behind) {
+      contact_ = GroundContact(std::numeric_limits<double>::infinity());  // placed below its ground: the top
+    }
+    axle_z_m_ = contact_.axle_z_m;
   }
   pose_ = ComputePose();
   last_v_W_ = pose_.v_com_W;
@@ -53,9 +67,9 @@ Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const In
   std::fill(delay_line_.begin(), delay_line_.end(), first);
 }
 
-double Simulator::Slope(double x, double y, double yaw) const {
-  const dynamics::Vec2<double> g = terrain_.Gradient(x, y);
-  return std::atan(g[0] * std::cos(yaw) + g[1] * std::sin(yaw));
+WheelContact Simulator::GroundContact(double z_query) const {
+  return FindWheelContact(terrain_, x_ground_[WI::kX], x_ground_[WI::kY], x_ground_[WI::kYaw], z_query,
+                          robot_.geometry.wheel_radius_m);
 }
 
 // The COM relative to the axle midpoint, in B: (c_x, 0, -H).
@@ -75,14 +89,14 @@ Simulator::Pose Simulator::ComputePose() const {
     return pose;
   }
   const double x = x_ground_[WI::kX], y = x_ground_[WI::kY], yaw = x_ground_[WI::kYaw];
-  const double beta = Slope(x, y, yaw);
+  const double beta = contact_.slope_rad;
   const double cy = std::cos(yaw), sy = std::sin(yaw), cb = std::cos(beta), sb = std::sin(beta);
   pose.q_WB = dynamics::QuaternionFromYawPitchRoll(yaw, x_ground_[WI::kPitch], 0);
   pose.R_WB = dynamics::RotationFromQuaternion<double>(pose.q_WB);
   // Pitching turns about the heading's left axis, yawing about the world vertical.
   const Vec3<double> w_W = x_ground_[WI::kPitchRate] * Vec3<double>(-sy, cy, 0) + Vec3<double>(0, 0, x_ground_[WI::kYawRate]);
   pose.w_B = pose.R_WB.transpose() * w_W;
-  pose.centre_W = Vec3<double>(x, y, terrain_.Height(x, y) + robot_.geometry.wheel_radius_m / cb);
+  pose.centre_W = Vec3<double>(x, y, axle_z_m_);
   const Vec3<double> r_com_W = pose.R_WB * ComFromAxle_B(robot_);
   pose.com_W = pose.centre_W + r_com_W;
   const Vec3<double> tangent(cb * cy, cb * sy, sb);
@@ -164,7 +178,7 @@ Simulator::Sample Simulator::MeasureSample() {
 
 void Simulator::IntegrateGround(const ActuatorCommand& cmd, double dt) {
   dynamics::WheelEnvironment<double> env;
-  env.slope_rad = Slope(x_ground_[WI::kX], x_ground_[WI::kY], x_ground_[WI::kYaw]);
+  env.slope_rad = contact_.slope_rad;
   env.thrust_n = thrust_ground_;
   const double tau_s = aerial_.servo_time_constant_s;
   const double rate_max = aerial_.servo_rate_limit_rad_s;
@@ -216,7 +230,7 @@ void Simulator::ToAir() {
   airborne_ = true;
 }
 
-void Simulator::ToGround() {
+SimEvent Simulator::ToGround(const WheelContact& contact) {
   const Vec4<double> q = x_air_.segment<4>(AI::kQuaternion);
   const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(q);
   const Mat3<double> R = dynamics::RotationFromQuaternion<double>(q);
@@ -225,11 +239,33 @@ void Simulator::ToGround() {
   const Vec3<double> axle = Vec3<double>(x_air_.segment<3>(AI::kPosition)) + r_axle;
   const Vec3<double> v_axle = Vec3<double>(x_air_.segment<3>(AI::kVelocity)) + w_W.cross(r_axle);
   const double yaw = ypr[0];
-  const double beta = Slope(axle[0], axle[1], yaw);
+  const double beta = contact.slope_rad;
   const Vec3<double> tangent(std::cos(beta) * std::cos(yaw), std::cos(beta) * std::sin(yaw), std::sin(beta));
   const Vec3<double> normal(-std::sin(beta) * std::cos(yaw), -std::sin(beta) * std::sin(yaw), std::cos(beta));
   touchdown_speed_mps_ = std::abs(v_axle.dot(normal));
-  if (touchdown_speed_mps_ > robot_.control.mode.max_touchdown_speed_mps) crashed_ = true;
+  const double limit = robot_.control.mode.max_touchdown_speed_mps;
+  SimEvent event = SimEvent::kTouchDown;
+  const bool was_crashed = crashed_;
+  if (fell_) {
+    const double height = fall_from_[2] - contact.ground_z_m;
+    if (height < kEdgeBounceM && touchdown_speed_mps_ <= limit) {
+      // Back on the same edge (a sampled envelope's facet): the fall goes on, not an event.
+      fall_pending_ = true;
+      event = SimEvent::kNone;
+    } else {
+      event_reason_ = Format("%s %.2f m off an edge at (%.2f, %.2f): touch-down %.2f m/s",
+                             touchdown_speed_mps_ > limit ? "fell" : "dropped", height, fall_from_[0], fall_from_[1],
+                             touchdown_speed_mps_);
+    }
+  } else {
+    event_reason_ = Format("touch-down %.2f m/s at (%.2f, %.2f)", touchdown_speed_mps_, axle[0], axle[1]);
+  }
+  if (touchdown_speed_mps_ > limit) {
+    Crash(event_reason_ + (fell_ ? "" : Format(", above control.mode.max_touchdown_speed_mps %.2f", limit)));
+    if (!was_crashed) event = SimEvent::kCrash;
+  }
+  fell_ = false;
+  // The wheel plant takes over the air state at the touch-down point.
   x_ground_.setZero();
   x_ground_[WI::kX] = axle[0];
   x_ground_[WI::kY] = axle[1];
@@ -240,7 +276,10 @@ void Simulator::ToGround() {
   x_ground_[WI::kYawRate] = w_W[2];
   x_ground_[WI::kPitchRate] = w_W.dot(Vec3<double>(-std::sin(yaw), std::cos(yaw), 0));
   thrust_ground_ = x_air_.segment<2>(AI::kThrust);
+  contact_ = contact;
+  axle_z_m_ = contact.axle_z_m;
   airborne_ = false;
+  return event;
 }
 
 double Simulator::PlantPower(const ActuatorCommand& cmd) const {
@@ -269,6 +308,113 @@ void Simulator::UpdateBattery(double power_w, double dt) {
   row_.battery_a = current;
 }
 
+void Simulator::Crash(const std::string& reason) {
+  if (!crashed_) crash_reason_ = reason;
+  crashed_ = true;
+  event_reason_ = reason;
+}
+
+void Simulator::WheelImpulse(double new_speed) {
+  const double l = wheel_.body_com_distance_m;
+  const double ml = wheel_.body_mass_kg * l;
+  const double m22 = wheel_.body_pitch_inertia_kg_m2 + ml * l;
+  const double pitch = x_ground_[WI::kPitch] + wheel_.body_com_angle_rad;
+  x_ground_[WI::kPitchRate] += ml * std::cos(pitch + contact_.slope_rad) * (x_ground_[WI::kSpeed] - new_speed) / m22;
+  x_ground_[WI::kSpeed] = new_speed;
+}
+
+bool Simulator::StartFall(const Vec3<double>& from) {
+  const bool continuing =
+      fall_pending_ && (from.head<2>() - fall_from_.head<2>()).norm() <= 2 * wheel_.wheel_radius_m;
+  fell_ = true;
+  fall_pending_ = false;
+  if (!continuing) fall_from_ = from;
+  return !continuing;
+}
+
+SimEvent Simulator::ResolveContact(const dynamics::WheelState<double>& before, const WheelContact& contact_before,
+                                   double h) {
+  const double limit = robot_.control.mode.max_touchdown_speed_mps;
+  const double x = x_ground_[WI::kX], y = x_ground_[WI::kY];
+  const double speed = x_ground_[WI::kSpeed];
+  const WheelContact c = GroundContact(axle_z_m_);
+
+  // A face the wheel cannot climb, in the direction of travel: it stops against it.
+  if ((c.blocked_ahead && speed > 0) || (c.blocked_behind && speed < 0)) {
+    x_ground_[WI::kX] = before[WI::kX];
+    x_ground_[WI::kY] = before[WI::kY];
+    WheelImpulse(0.0);
+    const bool new_contact = !in_contact_with_face_;
+    in_contact_with_face_ = true;
+    face_contact_xy_ = dynamics::Vec2<double>(x_ground_[WI::kX], x_ground_[WI::kY]);
+    if (!new_contact) return SimEvent::kNone;
+    const double step = c.face_top_m - contact_.ground_z_m;
+    const std::string what = std::isfinite(step) ? Format("a %.2f m step", step) : std::string("a wall");
+    if (std::abs(speed) > limit) {
+      Crash(Format("hit %s at (%.2f, %.2f) at %.2f m/s, above control.mode.max_touchdown_speed_mps %.2f", what.c_str(),
+                   c.face_xy[0], c.face_xy[1], std::abs(speed), limit));
+      return SimEvent::kCrash;
+    }
+    event_reason_ = Format("blocked by %s at (%.2f, %.2f) at %.2f m/s", what.c_str(), c.face_xy[0], c.face_xy[1],
+                           std::abs(speed));
+    return SimEvent::kBlocked;
+  }
+  if (in_contact_with_face_ && (dynamics::Vec2<double>(x, y) - face_contact_xy_).norm() > kFaceReleaseM) {
+    in_contact_with_face_ = false;
+  }
+
+  // No ground within reach below: the envelope fell away by more than the path travelled.
+  const double travelled = 0.5 * (std::abs(before[WI::kSpeed]) + std::abs(speed)) * h;
+  if (!c.ground || c.axle_z_m < axle_z_m_ - travelled - std::max(1e-4, terrain_.HeightTolerance())) {
+    axle_z_m_ += travelled * std::sin(contact_before.slope_rad) * (speed >= 0 ? 1 : -1);
+    ToAir();
+    if (!StartFall(Vec3<double>(x, y, contact_before.ground_z_m))) return SimEvent::kNone;
+    event_reason_ = Format("left the ground at (%.2f, %.2f) at %.2f m/s: no ground within reach", x, y, std::abs(speed));
+    return SimEvent::kLeftGround;
+  }
+
+  // Normal force, with the path's curvature (an edge): the wheel leaves when it is <= 0.
+  dynamics::WheelEnvironment<double> env;
+  env.slope_rad = c.slope_rad;
+  env.thrust_n = thrust_ground_;
+  const double n_static = dynamics::WheelNormalForce(wheel_, x_ground_, env);
+  if (n_static - wheel_.total_mass_kg * speed * speed * c.curvature_1pm <= 0) {
+    contact_ = c;
+    axle_z_m_ = c.axle_z_m;
+    ToAir();
+    if (n_static <= 0) return SimEvent::kLiftOff;  // the rotors lifted it
+    if (!StartFall(Vec3<double>(x, y, c.ground_z_m))) return SimEvent::kNone;
+    event_reason_ = Format("left the ground over an edge at (%.2f, %.2f) at %.2f m/s (v^2 / r > g cos %.0f deg)", x, y,
+                           std::abs(speed), std::abs(c.slope_rad) * 180 / M_PI);
+    return SimEvent::kLeftGround;
+  }
+
+  if (fall_pending_ && (dynamics::Vec2<double>(x, y) - fall_from_.head<2>()).norm() > 2 * wheel_.wheel_radius_m) {
+    fall_pending_ = false;
+  }
+
+  // The path turning into the ground (a step's edge, the foot of a ramp): an impact.
+  const double turn = c.slope_rad - contact_before.slope_rad;
+  contact_ = c;
+  axle_z_m_ = c.axle_z_m;
+  if (speed * turn > 0) {
+    const double normal_speed = std::abs(speed * std::sin(turn));
+    WheelImpulse(speed * std::cos(turn));
+    if (normal_speed > limit) {
+      Crash(Format("hit the ground at (%.2f, %.2f): %.2f m/s normal to the path (it turned %.0f deg), above "
+                   "control.mode.max_touchdown_speed_mps %.2f",
+                   x, y, normal_speed, std::abs(turn) * 180 / M_PI, limit));
+      return SimEvent::kCrash;
+    }
+  }
+
+  if (std::abs(x_ground_[WI::kPitch]) > M_PI / 2 && !crashed_) {
+    Crash(Format("fell over: pitch %.0f deg at (%.2f, %.2f)", x_ground_[WI::kPitch] * 180 / M_PI, x, y));
+    return SimEvent::kCrash;
+  }
+  return SimEvent::kNone;
+}
+
 SimEvent Simulator::Step(const Reference& ref) {
   // Measurements, delayed through the ring buffer.
   delay_line_[delay_head_] = MeasureSample();
@@ -280,27 +426,34 @@ SimEvent Simulator::Step(const Reference& ref) {
   const ActuatorCommand cmd = onboard_.Update(ref, inputs);
 
   SimEvent event = SimEvent::kNone;
+  event_reason_.clear();
+  std::string reason;
+  // One event a step: a crash wins over the others, otherwise the last one.
+  auto note = [&](SimEvent e) {
+    if (e == SimEvent::kNone || event == SimEvent::kCrash) return;
+    event = e;
+    reason = event_reason_;
+  };
   const int substeps = robot_.sim.substeps;
   const double h = dt_s_ / substeps;
   for (int k = 0; k < substeps; ++k) {
     if (airborne_) {
       IntegrateAir(cmd, h);
-      const Vec3<double> c = AirCentre_W();
-      if (c[2] - terrain_.Height(c[0], c[1]) <= robot_.geometry.wheel_radius_m && x_air_[AI::kVelocity + 2] <= 0) {
-        ToGround();
-        event = crashed_ ? SimEvent::kCrash : SimEvent::kTouchDown;
+      if (x_air_[AI::kVelocity + 2] <= 0) {
+        const Vec3<double> c = AirCentre_W();
+        const Mat3<double> R = dynamics::RotationFromQuaternion<double>(x_air_.segment<4>(AI::kQuaternion));
+        const WheelContact wc = FindWheelContact(terrain_, c[0], c[1], std::atan2(R(1, 0), R(0, 0)), c[2],
+                                                 robot_.geometry.wheel_radius_m, /*faces=*/false);
+        if (wc.ground && c[2] <= wc.axle_z_m) note(ToGround(wc));
       }
     } else {
+      const dynamics::WheelState<double> before = x_ground_;
+      const WheelContact contact_before = contact_;
       IntegrateGround(cmd, h);
-      dynamics::WheelEnvironment<double> env;
-      env.slope_rad = Slope(x_ground_[WI::kX], x_ground_[WI::kY], x_ground_[WI::kYaw]);
-      env.thrust_n = thrust_ground_;
-      if (dynamics::WheelNormalForce(wheel_, x_ground_, env) <= 0) {
-        ToAir();
-        event = SimEvent::kLiftOff;
-      }
+      note(ResolveContact(before, contact_before, h));
     }
   }
+  event_reason_ = reason;
   t_s_ += dt_s_;
   last_v_W_ = pose_.v_com_W;
   pose_ = ComputePose();
@@ -330,6 +483,27 @@ SimEvent Simulator::Step(const Reference& ref) {
   row_.servo_rate_rad_s = measured.inputs.wheel.servo_rate_rad_s;
   row_.power_w = power;
   return event;
+}
+
+std::string EventText(SimEvent event, const Simulator& sim) {
+  switch (event) {
+    case SimEvent::kNone:
+      return "";
+    case SimEvent::kLiftOff:
+      return "lift-off";
+    case SimEvent::kTouchDown:
+      // A flight's landing as before; a drop off an edge with its reason.
+      if (sim.event_reason().rfind("touch-down", 0) == 0) {
+        return "touch-down " + std::to_string(sim.touchdown_speed_mps()) + " m/s";
+      }
+      return sim.event_reason();
+    case SimEvent::kCrash:
+      return "crash: " + sim.event_reason();
+    case SimEvent::kLeftGround:
+    case SimEvent::kBlocked:
+      return sim.event_reason();
+  }
+  return "";
 }
 
 std::string CsvLogHeader() {

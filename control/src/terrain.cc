@@ -1,9 +1,19 @@
 #include "capsule/control/terrain.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <stdexcept>
 
 namespace capsule::control {
+
+double Terrain::Height(double x_m, double y_m) const {
+  return At(x_m, y_m, std::numeric_limits<double>::infinity()).height_m;
+}
+
+dynamics::Vec2<double> Terrain::Gradient(double x_m, double y_m) const {
+  return At(x_m, y_m, std::numeric_limits<double>::infinity()).gradient;
+}
 
 ProfileTerrain::ProfileTerrain(std::vector<std::pair<double, double>> points) : points_(std::move(points)) {
   if (points_.empty()) throw std::invalid_argument("ProfileTerrain: no points");
@@ -13,26 +23,118 @@ ProfileTerrain::ProfileTerrain(std::vector<std::pair<double, double>> points) : 
   }
 }
 
-double ProfileTerrain::Height(double x, double) const {
-  if (x <= points_.front().first) return points_.front().second;
-  if (x >= points_.back().first) return points_.back().second;
-  // The last point at or before x: at a cliff (two points at one x) the far side wins.
-  auto it = std::upper_bound(points_.begin(), points_.end(), x,
-                             [](double v, const auto& p) { return v < p.first; });
-  const auto& b = *it;
-  const auto& a = *(it - 1);
-  if (b.first == a.first) return b.second;
-  return a.second + (b.second - a.second) * (x - a.first) / (b.first - a.first);
+TerrainPoint ProfileTerrain::At(double x, double, double z_max) const {
+  TerrainPoint p;
+  if (points_.size() == 1) {
+    p.height_m = points_.front().second;
+    p.planar_radius_m = std::numeric_limits<double>::infinity();
+  } else if (x <= points_.front().first) {
+    p.height_m = points_.front().second;
+    p.planar_radius_m = points_.front().first - x;
+  } else if (x >= points_.back().first) {
+    p.height_m = points_.back().second;
+    p.planar_radius_m = x - points_.back().first;
+  } else {
+    // The last point at or before x: at a cliff (two points at one x) the far side wins.
+    auto it = std::upper_bound(points_.begin(), points_.end(), x,
+                               [](double v, const auto& q) { return v < q.first; });
+    const auto& b = *it;
+    const auto& a = *(it - 1);
+    p.planar_radius_m = std::min(x - a.first, b.first - x);
+    if (b.first == a.first) {
+      p.height_m = b.second;
+    } else {
+      const double g = (b.second - a.second) / (b.first - a.first);
+      p.height_m = a.second + g * (x - a.first);
+      p.gradient = dynamics::Vec2<double>(g, 0);
+    }
+  }
+  p.solid = p.height_m > z_max;
+  return p;
 }
 
-dynamics::Vec2<double> ProfileTerrain::Gradient(double x, double) const {
-  if (x <= points_.front().first || x >= points_.back().first) return {0, 0};
-  auto it = std::upper_bound(points_.begin(), points_.end(), x,
-                             [](double v, const auto& p) { return v < p.first; });
-  const auto& b = *it;
-  const auto& a = *(it - 1);
-  if (b.first == a.first) return {0, 0};
-  return {(b.second - a.second) / (b.first - a.first), 0};
+WheelContact FindWheelContact(const Terrain& terrain, double x, double y, double yaw, double z_query, double r,
+                              bool faces) {
+  constexpr int kHalf = 7;
+  constexpr int kSamples = 2 * kHalf + 1;
+  const double ex = std::cos(yaw), ey = std::sin(yaw);
+  WheelContact out;
+  const TerrainPoint p0 = terrain.At(x, y, z_query);
+  // A plane within reach all round: the envelope in closed form.
+  if (!p0.solid && std::isfinite(p0.height_m) && p0.planar_radius_m >= r) {
+    const double s = p0.gradient[0] * ex + p0.gradient[1] * ey;
+    out.ground = true;
+    out.slope_rad = std::atan(s);
+    out.axle_z_m = p0.height_m + r * std::sqrt(1 + s * s);
+    out.ground_z_m = p0.height_m + s * r * std::sin(out.slope_rad);
+    return out;
+  }
+  const double du = r / kHalf;
+  std::array<TerrainPoint, kSamples> pts;
+  for (int k = -kHalf; k <= kHalf; ++k) {
+    pts[k + kHalf] = k == 0 ? p0 : terrain.At(x + k * du * ex, y + k * du * ey, z_query);
+  }
+  // The plane under the axle, and the samples that are that plane within the tolerance.
+  const double tol = terrain.HeightTolerance();
+  const bool ref_ok = !p0.solid && std::isfinite(p0.height_m);
+  const double s_ref = p0.gradient[0] * ex + p0.gradient[1] * ey;
+  std::array<bool, kSamples> on_plane{};
+  double offset_sum = 0;
+  int on_count = 0;
+  if (ref_ok && tol > 0) {
+    for (int k = -kHalf; k <= kHalf; ++k) {
+      const TerrainPoint& q = pts[k + kHalf];
+      if (q.solid || !std::isfinite(q.height_m)) continue;
+      const double off = q.height_m - s_ref * k * du;
+      // A one-voxel rise is the tolerance itself, give or take rounding and the plane's
+      // slope over u: compare half-way to two voxels, so it is the plane, not a step.
+      if (std::abs(off - p0.height_m) <= 1.5 * tol) {
+        on_plane[k + kHalf] = true;
+        offset_sum += off;
+        ++on_count;
+      }
+    }
+  }
+  const double h_ref = on_count > 0 ? offset_sum / on_count : p0.height_m;
+  double best = -std::numeric_limits<double>::infinity();
+  double nearest_face = std::numeric_limits<double>::infinity();
+  for (int k = -kHalf; k <= kHalf; ++k) {
+    const TerrainPoint& q = pts[k + kHalf];
+    const double u = k * du;
+    if (q.solid) {
+      if (!faces) continue;
+      if (k >= 0) out.blocked_ahead = true;
+      if (k <= 0) out.blocked_behind = true;
+      if (std::abs(u) < nearest_face) {
+        nearest_face = std::abs(u);
+        out.face_top_m = q.height_m;
+        out.face_xy = dynamics::Vec2<double>(x + u * ex, y + u * ey);
+      }
+      continue;
+    }
+    if (!std::isfinite(q.height_m)) continue;
+    double a, s;
+    if (on_plane[k + kHalf]) {
+      a = h_ref + s_ref * u, s = s_ref;
+    } else {
+      a = q.height_m, s = q.gradient[0] * ex + q.gradient[1] * ey;
+    }
+    // Patches may overlap (the envelope is a max): one known planar reaches to the next sample.
+    const double half = q.planar_radius_m >= 0 ? std::min(du, q.planar_radius_m) : 0.5 * du;
+    const double lo = std::max(-r, u - half), hi = std::min(r, u + half);
+    const double u_face = r * s / std::sqrt(1 + s * s);
+    const double uc = std::clamp(u_face, lo, hi);
+    const double z = a + s * (uc - u) + std::sqrt(std::max(0.0, r * r - uc * uc));
+    if (z > best) {
+      best = z;
+      out.ground = true;
+      out.axle_z_m = z;
+      out.slope_rad = std::asin(std::clamp(uc / r, -1.0, 1.0));
+      out.curvature_1pm = uc == u_face ? 0.0 : 1.0 / r;
+      out.ground_z_m = a + s * (uc - u);
+    }
+  }
+  return out;
 }
 
 }  // namespace capsule::control

@@ -186,7 +186,8 @@ TrajectoryRun FlyTrajectory(const robot::Robot& robot, const Terrain& terrain, c
     st.centre_W = sim.CentrePosition_W();
     st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim.Attitude_WB())[0];
     const FollowerOutput out = follower.Update(sim.dt_s(), st);
-    sim.Step(out.reference);
+    const SimEvent event = sim.Step(out.reference);
+    if (event != SimEvent::kNone) run.events.emplace_back(sim.time_s(), EventText(event, sim));
     if (log) log(sim.last_row());
     const TrajectorySetpoint& sp = *out.setpoint;
     const size_t si = static_cast<size_t>(std::clamp(sp.segment, 0, segment_count - 1));
@@ -212,6 +213,7 @@ TrajectoryRun FlyTrajectory(const robot::Robot& robot, const Terrain& terrain, c
   run.air_position_rmse_m = rmse(air);
   run.wheel_position_rmse_m = rmse(wheel);
   run.crashed = sim.crashed();
+  run.crash_reason = sim.crash_reason();
   run.duration_s = sim.time_s();
   return run;
 }

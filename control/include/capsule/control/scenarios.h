@@ -31,6 +31,7 @@ struct ScenarioResult {
   double duration_s = 0;
   std::array<ModeTotals, kModeCount> totals{};
   bool crashed = false;
+  std::string crash_reason;  // Simulator::crash_reason(); empty without a crash
   bool completed = false;  // the scenario's script reached its end
   // Named figures, keys ending in their unit (position_rmse_m, ...), in a fixed order.
   std::vector<std::pair<std::string, double>> metrics;

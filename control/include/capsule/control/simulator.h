@@ -1,13 +1,49 @@
 // The closed-loop simulator: the onboard controllers (onboard.h) at sim.control_rate_hz
 // around the plant, integrated with RK4 (sim.substeps steps a control period).
 //
-// The plant is hybrid: on the ground, the wheel-mode model (wheel_model.h) on the
-// terrain's slope under the axle, with rotor thrusts as first-order lags; in the air, the
-// 6-DoF model (aerial_model.h). Lift-off happens when the rotors unload the wheels
-// (normal force <= 0); touch-down when a wheel reaches the terrain, where the vertical
-// speed is lost (faster than control.mode.max_touchdown_speed_mps counts as a crash) and
-// the roll angle is dropped. The servo is one model in both: speed mode tracks a wheel
+// The plant is hybrid: on the ground, the wheel-mode model (wheel_model.h) on the slope
+// of the wheel's path, with rotor thrusts as first-order lags; in the air, the 6-DoF
+// model (aerial_model.h). The servo is one model in both: speed mode tracks a wheel
 // speed (ground), position mode tracks a tilt with a first-order lag and rate limit.
+//
+// Wheel-terrain contact (terrain.h, FindWheelContact), after every RK4 step on the
+// ground, at the new axle (x, y) and the heading, from the surfaces at or below the axle
+// (so a robot on a building's ground floor stays there):
+//   - the axle rides on the envelope at distance r of the surfaces within reach: over a
+//     step lower than the axle it rises on the edge, off a step it pivots on the lip; the
+//     path's slope beta (on an edge asin(u_c / r)) is the wheel model's slope;
+//   - a sudden rise of beta in the direction of travel (the wheel meets a step or the
+//     foot of a ramp) is an inelastic impact: the speed normal to the new path is lost,
+//     s_dot' = s_dot cos(d beta), and, the ground's impulse acting on the wheel alone
+//     (no generalised impulse on delta), the body's momentum p_delta = M_b l cos(delta' +
+//     beta) s_dot + (I_b + M_b l^2) delta_dot is kept:
+//       delta_dot' = delta_dot + M_b l cos(delta' + beta) (s_dot - s_dot') / (I_b + M_b l^2);
+//     a normal speed above control.mode.max_touchdown_speed_mps is a crash;
+//   - a face at least as high as the axle within r along the travel blocks: the wheel
+//     stops against it (the step is undone, s_dot' = 0 with the same impulse on the
+//     body), event kBlocked; faster than max_touchdown_speed_mps it is a crash;
+//   - contact is lost (event kLeftGround, then the aerial model with the rotors as they
+//     are: free fall with the body's momentum when they are off) when the normal force
+//     N = M g cos(beta) - F_T,n - M s_dot^2 kappa <= 0 (kappa the path's curvature, 1/r
+//     over a lip: v^2 / r > g cos(beta)), or when no ground remains within reach (the
+//     envelope drops by more than the distance travelled). N <= 0 from the rotors' thrust
+//     alone is the take-off (kLiftOff);
+//   - |pitch| > 90 degrees on the ground is a crash, "fell over": the body (0.28 m long
+//     and high, the wheels' diameter, paper II-B) swings inside the wheels and never
+//     touches the ground, so nothing stops it before the COM (above the axle) has passed
+//     below the axle's horizontal and the rotors point below it;
+// The envelope's z is kinematic (the wheel model has no vertical dynamics on the ground);
+// the change of curvature along a path (other than at the impacts) is neglected, as in
+// the wheel model. Not modelled: faces above the axle (an overhang the wheel's top
+// would hit), the two wheels' own tracks (the envelope is taken along the centre line),
+// collisions in the air.
+// Touch-down: the wheel's envelope reaches the axle while descending; the speed normal to
+// the path is lost (faster than control.mode.max_touchdown_speed_mps is a crash) and the
+// roll angle is dropped. A fall that began by leaving the ground is reported with its
+// height (the edge's ground above the landing's) and where it began.
+// Every event has a reason (event_reason(); a crash's stays in crash_reason()), e.g.
+// "fell 1.00 m off an edge at (11.00, 2.00): touch-down 4.43 m/s",
+// "blocked by a 0.50 m step at (3.00, 0.00) at 0.30 m/s", "fell over: pitch 95 deg at (x, y)".
 //
 // Sensors: gyro and accelerometer with white noise and a constant bias drawn per run
 // (robot file `sim:`), both sampled at the start of a control step and delayed by
@@ -64,12 +100,16 @@ struct ModeTotals {
   double energy_j = 0;
 };
 
-enum class SimEvent { kNone, kLiftOff, kTouchDown, kCrash };
+// What a step did to the plant. kLiftOff: the rotors lifted it; kLeftGround: the wheels
+// lost the ground (an edge, a drop); kBlocked: a face stopped the wheels.
+enum class SimEvent { kNone, kLiftOff, kTouchDown, kCrash, kLeftGround, kBlocked };
 
 // The initial condition: on the ground (wheel plant) or in the air.
 struct InitialState {
   Mode mode = Mode::kWheel;
-  Vec3<double> p_W = Vec3<double>::Zero();  // axle midpoint on the ground, COM in the air
+  // Axle midpoint on the ground (it stands on the surface at or below z + r, else on the
+  // column's top), COM in the air.
+  Vec3<double> p_W = Vec3<double>::Zero();
   double yaw_rad = 0;
   double pitch_rad = 0;                     // wheel mode only
   Vec2<double> servo_rad = Vec2<double>::Zero();  // wheel mode: wheel angles
@@ -103,6 +143,11 @@ class Simulator {
   double Pitch() const;
   Vec2<double> ServoAngles() const;
   double touchdown_speed_mps() const { return touchdown_speed_mps_; }
+  // The last Step's event in words (empty after kNone), and why the run crashed (empty
+  // while it has not).
+  const std::string& event_reason() const { return event_reason_; }
+  const std::string& crash_reason() const { return crash_reason_; }
+  const WheelContact& contact() const { return contact_; }  // on the ground, as of the last step
 
   // Writes a perturbation into the state (tests: pitch kicks, gusts).
   void AddPitch(double delta_rad);
@@ -123,9 +168,17 @@ class Simulator {
   Vec3<double> Noise(double sigma);  // white noise of standard deviation sigma, per axis
   void IntegrateGround(const ActuatorCommand& cmd, double dt);
   void IntegrateAir(const ActuatorCommand& cmd, double dt);
-  double Slope(double x, double y, double yaw) const;
+  WheelContact GroundContact(double z_query) const;
+  // Applies an impulse of the ground on the wheel that sets the speed along the path.
+  void WheelImpulse(double new_speed);
+  // The contact after a ground RK4 step from `before`; returns the event it caused.
+  SimEvent ResolveContact(const dynamics::WheelState<double>& before, const WheelContact& contact_before, double h);
+  void Crash(const std::string& reason);
   void ToAir();
-  void ToGround();
+  SimEvent ToGround(const WheelContact& contact);
+  // Records where the wheels lost the ground; false when it continues a fall begun
+  // within 2 r of it (after a re-contact on the same edge).
+  bool StartFall(const Vec3<double>& from);
   double PlantPower(const ActuatorCommand& cmd) const;
   void UpdateBattery(double power_w, double dt);
 
@@ -146,6 +199,18 @@ class Simulator {
   double battery_charge_ah_ = 0;
   double battery_v_ = 0;
   double touchdown_speed_mps_ = 0;
+  WheelContact contact_;   // the wheel's contact on the ground (its slope, axle height)
+  double axle_z_m_ = 0;    // the axle midpoint's height on the ground
+  bool in_contact_with_face_ = false;  // one kBlocked a contact: until 1 cm away from it
+  static constexpr double kFaceReleaseM = 0.01;
+  dynamics::Vec2<double> face_contact_xy_ = dynamics::Vec2<double>::Zero();
+  bool fell_ = false;      // airborne since the wheels lost the ground
+  // Re-contacts less than this below the edge, soft enough, continue the fall (a sampled
+  // envelope's facets around a map's lip), as do departures within 2 r of the first.
+  static constexpr double kEdgeBounceM = 0.01;
+  bool fall_pending_ = false;
+  Vec3<double> fall_from_ = Vec3<double>::Zero();  // the axle's (x, y) and the ground's z where they lost it
+  std::string event_reason_, crash_reason_;
 
   std::mt19937 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
@@ -165,6 +230,11 @@ class Simulator {
   LogRow row_;
   std::array<ModeTotals, kModeCount> totals_{};
 };
+
+// A step's event as the scenarios list it: "lift-off", "touch-down 0.395316 m/s" (a
+// flight's landing), "crash: <reason>", or the simulator's reason (a drop off an edge,
+// leaving the ground, blocked); empty for kNone.
+std::string EventText(SimEvent event, const Simulator& sim);
 
 // Writes LogRows as the flight-log CSV of docs/formats.md.
 class CsvLogWriter {

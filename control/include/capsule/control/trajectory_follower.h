@@ -35,6 +35,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capsule/control/onboard.h"
@@ -109,6 +110,8 @@ struct SegmentTracking {
 struct TrajectoryRun {
   bool completed = false;   // the clock reached the last setpoint (and 1 s more was flown)
   bool crashed = false;
+  std::string crash_reason;  // Simulator::crash_reason(); empty without a crash
+  std::vector<std::pair<double, std::string>> events;  // (t_s, EventText): lift-off, touch-down, contact events
   double duration_s = 0;
   double air_position_rmse_m = 0, wheel_position_rmse_m = 0;
   double energy_j = 0;

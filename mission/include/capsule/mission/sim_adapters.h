@@ -1,7 +1,15 @@
 // Adapters between the map/optimizer world and the closed-loop simulator:
-//  - MapTerrain: a map's ground model as the simulator's height field z = h(x, y) in W
-//    (metres): the highest walkable surface of the column at (x, y), with its gradient
-//    (dh/dx, dh/dy); a column without ground reads as z = 0, flat.
+//  - MapTerrain: a map's ground model as the simulator's terrain (control/terrain.h), W
+//    frame, metres: at (x, y) from a height z_max, the highest support surface of the
+//    column with height <= z_max (a robot on a building's ground floor stands on it, not
+//    on the floor above), its height the voxel's top and its gradient (dh/dx, dh/dy) the
+//    ground model's footprint plane. Solid when (x, y, z_max) is not in the free space
+//    above that surface (its clearance ends below z_max: a wall or a step's face, or an
+//    overhang), or when every surface of the column is above z_max; the face's top is
+//    then the lowest surface above z_max (+inf without one). A column inside the map
+//    without any surface is a void (no ground); outside the map the ground is z = 0,
+//    flat. HeightTolerance() is the map's resolution: one-voxel rises of a voxelised
+//    slope are the slope (its plane fit), not steps.
 //  - FollowerSetpoints: trajectory.json's setpoint stream (ocp::TrajectoryFile) as the
 //    follower's control::TrajectorySetpoint list, field for field (W frame, SI units;
 //    positions are the robot centre, the axle midpoint), with the mode names of
@@ -23,11 +31,10 @@ class MapTerrain : public control::Terrain {
  public:
   // `ground` must outlive the terrain.
   explicit MapTerrain(const maps::GroundModel& ground) : ground_(ground) {}
-  double Height(double x_m, double y_m) const override;
-  dynamics::Vec2<double> Gradient(double x_m, double y_m) const override;
+  control::TerrainPoint At(double x_m, double y_m, double z_max_m) const override;
+  double HeightTolerance() const override { return ground_.resolution_m(); }
 
  private:
-  std::optional<maps::SurfaceId> Top(double x_m, double y_m) const;
   const maps::GroundModel& ground_;
 };
 

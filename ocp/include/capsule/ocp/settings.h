@@ -31,7 +31,12 @@ struct OcpSettings {
   double max_wheel_speed_mps = 0.6;      // |s_dot|: margin under servos.speed_limit_rad_s x r (0.98 m/s) for balancing
   double max_pitch_rad = 0;              // |delta| from the balance pitch: control.terrestrial.max_pitch_ref_deg
   double max_yaw_rate_rad_s = 1.5;
-  double corridor_half_width_m = 0.25;   // lateral distance from the plan's polyline
+  // Lateral distance from the plan's polyline: the plan keeps the footprint radius
+  // (max(size_m) / 2) from what the robot cannot roll over, and the wheel meets the ground
+  // up to r ahead (control/terrain.h), so the refined path keeps that reach clear only
+  // within footprint radius - r: 0.24 - 0.14 = 0.10 m (SettingsFromRobot). At 0.25 m the
+  // refined wall and rough paths cut the plan's corners into the wall and field B.
+  double corridor_half_width_m = 0.10;
   // Objective: energy + time_weight_j_per_s T + input-rate regularisation.
   double time_weight_j_per_s = 0;        // planning.time_weight_j_per_s
   double motor_rate_weight_j = 50;       // J per (unit of u per knot)^2

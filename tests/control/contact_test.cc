@@ -1,0 +1,176 @@
+// The wheel's contact with the terrain (terrain.h) and what the simulator does with it:
+// the envelope over steps and edges, falling off a cliff, dropping off a small step,
+// being blocked by a wall, falling over.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "capsule/control/simulator.h"
+#include "capsule/control/terrain.h"
+#include "capsule/robot/robot_file.h"
+
+namespace capsule::control {
+namespace {
+
+const robot::Robot& Robot() {
+  static const robot::Robot r = robot::LoadRobot("");
+  return r;
+}
+
+constexpr double kR = 0.14;  // the robot file's wheel radius (checked below)
+constexpr double kDeg = M_PI / 180;
+
+TEST(WheelContact, OnARampTheAxleIsROverCosBetaAboveTheSurface) {
+  ASSERT_DOUBLE_EQ(Robot().geometry.wheel_radius_m, kR);
+  const double beta = 10 * kDeg;
+  const ProfileTerrain ramp({{0.0, 0.0}, {10.0, 10.0 * std::tan(beta)}});
+  for (double x : {3.0, 5.0, 9.95}) {  // 9.95: within reach of the top vertex (sampled, not closed form)
+    const WheelContact c = FindWheelContact(ramp, x, 0, 0, 10, kR);
+    ASSERT_TRUE(c.ground);
+    {
+      EXPECT_NEAR(c.axle_z_m, x * std::tan(beta) + kR / std::cos(beta), 1e-12) << x;
+      EXPECT_NEAR(c.slope_rad, beta, 1e-12) << x;
+      EXPECT_EQ(c.curvature_1pm, 0.0);
+    }
+    // Heading backwards: the same axle height, the slope downhill.
+    const WheelContact back = FindWheelContact(ramp, x, 0, M_PI, 10, kR);
+    EXPECT_NEAR(back.axle_z_m, c.axle_z_m, 1e-9) << x;
+  }
+  // From x_top - r sin(beta) to the top vertex the wheel pivots on it (the convex kink
+  // onto the flat top): z = h_top + sqrt(r^2 - d^2), the vertex d ahead.
+  const double top = 10.0 * std::tan(beta);
+  const WheelContact over = FindWheelContact(ramp, 10.0 - 0.01, 0, 0, 10, kR);
+  EXPECT_NEAR(over.axle_z_m, top + std::sqrt(kR * kR - 0.01 * 0.01), 1e-9);
+  EXPECT_NEAR(over.curvature_1pm, 1 / kR, 1e-9);
+  EXPECT_NEAR(over.slope_rad, std::asin(0.01 / kR), 1e-9);
+  EXPECT_NEAR(FindWheelContact(ramp, 10.01, 0, 0, 10, kR).axle_z_m, top + kR, 1e-12);  // on the top
+}
+
+TEST(WheelContact, RidesOverAStepLowerThanTheAxleAndIsBlockedByOneAsHigh) {
+  const double step = 0.05;
+  const ProfileTerrain low_step({{0.0, 0.0}, {2.0, 0.0}, {2.0, step}});
+  // The wheel's rim meets the step's edge at d = sqrt(r^2 - (r - h)^2) before it.
+  const double d_touch = std::sqrt(kR * kR - (kR - step) * (kR - step));
+  const WheelContact before = FindWheelContact(low_step, 2.0 - d_touch - 0.005, 0, 0, kR, kR);
+  EXPECT_NEAR(before.axle_z_m, kR, 1e-12);
+  const WheelContact on_edge = FindWheelContact(low_step, 2.0 - 0.05, 0, 0, kR, kR);
+  EXPECT_NEAR(on_edge.axle_z_m, step + std::sqrt(kR * kR - 0.05 * 0.05), 1e-9);
+  EXPECT_NEAR(on_edge.slope_rad, std::asin(0.05 / kR), 1e-9);  // climbing on the edge
+  EXPECT_FALSE(on_edge.blocked_ahead);
+  // A face as high as the axle: blocked once it is within r ahead, not before.
+  const ProfileTerrain wall({{0.0, 0.0}, {3.0, 0.0}, {3.0, 0.5}});
+  EXPECT_FALSE(FindWheelContact(wall, 3.0 - kR - 0.001, 0, 0, kR, kR).blocked_ahead);
+  const WheelContact against = FindWheelContact(wall, 3.0 - kR + 0.001, 0, 0, kR, kR);
+  EXPECT_TRUE(against.blocked_ahead);
+  EXPECT_FALSE(against.blocked_behind);
+  EXPECT_NEAR(against.face_top_m, 0.5, 1e-12);
+  // Heading away from it, the same face is behind.
+  EXPECT_TRUE(FindWheelContact(wall, 3.0 - kR + 0.001, 0, M_PI, kR, kR).blocked_behind);
+}
+
+struct Drive {
+  std::vector<std::pair<SimEvent, std::string>> events;
+  bool crashed = false;
+  std::string crash_reason;
+  double x = 0, z = 0, max_pitch = 0;
+};
+
+// Rolls from (x0, z0) at `speed` (reached in 1 s) for `duration` or until a crash.
+Drive RollAt(const Terrain& terrain, double x0, double z0, double speed, double duration,
+             double pitch_kick_rad = 0) {
+  InitialState init;
+  init.p_W = Vec3<double>(x0, 0, z0);
+  Simulator sim(Robot(), terrain, init);
+  if (pitch_kick_rad != 0) sim.AddPitch(pitch_kick_rad);
+  Drive d;
+  while (sim.time_s() < duration && !sim.crashed()) {
+    Reference ref;
+    ref.locomotion = Locomotion::kWheel;
+    ref.forward_speed_mps = speed * std::min(1.0, sim.time_s());
+    const SimEvent e = sim.Step(ref);
+    if (e != SimEvent::kNone) d.events.emplace_back(e, sim.event_reason());
+    if (!sim.airborne()) d.max_pitch = std::max(d.max_pitch, std::abs(sim.Pitch()));
+  }
+  d.crashed = sim.crashed();
+  d.crash_reason = sim.crash_reason();
+  std::printf("after %.2f s at x %.3f m, z %.3f m, max pitch %.1f deg%s%s\n", sim.time_s(), sim.CentrePosition_W()[0],
+              sim.CentrePosition_W()[2], d.max_pitch / kDeg, d.crashed ? ", crashed: " : "", d.crash_reason.c_str());
+  for (const auto& [ev, why] : d.events) std::printf("  event %d: %s\n", static_cast<int>(ev), why.c_str());
+  d.x = sim.CentrePosition_W()[0];
+  d.z = sim.CentrePosition_W()[2];
+  return d;
+}
+
+bool Has(const Drive& d, SimEvent e) {
+  for (const auto& [ev, why] : d.events) {
+    if (ev == e) return true;
+  }
+  return false;
+}
+
+std::string Events(const Drive& d) {
+  std::string s;
+  for (const auto& [ev, why] : d.events) s += "\n  " + std::to_string(static_cast<int>(ev)) + " " + why;
+  return s;
+}
+
+// The cliff scenario's platform (0.5 m, edge at x 6) rolled off at 0.6 m/s: the wheel
+// leaves the lip, falls 0.5 m and lands at about sqrt(2 g h) > 1 m/s: a crash.
+TEST(SimulatorContact, RollingOffACliffFallsAndCrashesWithTheFallHeight) {
+  const ProfileTerrain cliff({{1.0, 0.0}, {1.0 + 0.5 / std::tan(10 * kDeg), 0.5}, {6.0, 0.5}, {6.0, 0.0}});
+  const Drive d = RollAt(cliff, 4.5, 0.5, 0.6, 10);
+  ASSERT_TRUE(d.crashed) << Events(d);
+  EXPECT_TRUE(Has(d, SimEvent::kLeftGround)) << Events(d);
+  double height = 0, x_edge = 0, y_edge = 0, v = 0;
+  ASSERT_EQ(std::sscanf(d.crash_reason.c_str(), "fell %lf m off an edge at (%lf, %lf): touch-down %lf m/s", &height,
+                        &x_edge, &y_edge, &v),
+            4)
+      << d.crash_reason;
+  EXPECT_NEAR(height, 0.5, 0.01) << d.crash_reason;
+  EXPECT_NEAR(x_edge, 6.0, kR) << d.crash_reason;  // left the lip within a wheel radius of it
+  // At least the free fall from the lip's height less r, at most from the whole height with the speed.
+  EXPECT_GT(v, std::sqrt(2 * robot::kGravity * (0.5 - kR))) << d.crash_reason;
+  EXPECT_LT(v, std::sqrt(0.6 * 0.6 + 2 * robot::kGravity * 0.5)) << d.crash_reason;
+  EXPECT_GT(d.x, 6.0);
+  EXPECT_NEAR(d.z, kR, 1e-6);  // on the low ground
+}
+
+// Off a 5 cm step at 0.3 m/s: the wheel rolls round the edge (v^2 / r = 0.64 m/s^2, far
+// below g) onto the low ground and goes on.
+TEST(SimulatorContact, ASlowRollOffASmallStepDropsAndGoesOn) {
+  const ProfileTerrain step({{0.0, 0.05}, {2.0, 0.05}, {2.0, 0.0}});
+  const Drive d = RollAt(step, 1.0, 0.05, 0.3, 12);
+  EXPECT_FALSE(d.crashed) << d.crash_reason;
+  EXPECT_FALSE(Has(d, SimEvent::kLeftGround)) << Events(d);
+  EXPECT_GT(d.x, 4.0);
+  EXPECT_NEAR(d.z, kR, 1e-9);
+  EXPECT_LT(d.max_pitch, 45 * kDeg);
+}
+
+TEST(SimulatorContact, AWallBlocksTheWheels) {
+  const ProfileTerrain wall({{0.0, 0.0}, {3.0, 0.0}, {3.0, 0.5}});
+  const Drive d = RollAt(wall, 1.0, 0.0, 0.3, 15);
+  ASSERT_TRUE(Has(d, SimEvent::kBlocked)) << Events(d);
+  bool named = false;
+  for (const auto& [ev, why] : d.events) named |= ev == SimEvent::kBlocked && why.find("blocked by a 0.50 m step at (3.00") == 0;
+  EXPECT_TRUE(named) << Events(d);
+  EXPECT_LT(d.x, 3.0 - kR + 1e-3);  // the rim against the face, not through it
+  EXPECT_GT(d.x, 3.0 - kR - 0.05);
+  EXPECT_NEAR(d.z, kR, 1e-9);
+}
+
+TEST(SimulatorContact, APushedOverRobotIsACrashWithItsPitch) {
+  const ProfileTerrain flat = FlatTerrain();
+  const Drive d = RollAt(flat, 0.0, 0.0, 0.0, 5, 1.5);
+  ASSERT_TRUE(d.crashed) << Events(d);
+  double pitch_deg = 0;
+  ASSERT_EQ(std::sscanf(d.crash_reason.c_str(), "fell over: pitch %lf deg", &pitch_deg), 1) << d.crash_reason;
+  EXPECT_GT(std::abs(pitch_deg), 90.0);
+  EXPECT_LT(std::abs(pitch_deg), 95.0);  // caught within a step or two of passing 90 degrees
+}
+
+}  // namespace
+}  // namespace capsule::control
