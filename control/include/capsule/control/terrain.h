@@ -21,9 +21,10 @@
 // both cases, and its curvature is 0 on a face, 1/r on an edge (the wheel pivots on it).
 // On a plane z_axle = h + r / cos(beta), the former `h + r / cos(beta)`.
 // Quantised terrain (a voxel map, HeightTolerance() = its resolution): samples within
-// the tolerance of the plane under the axle are that plane, at the mean offset of those
-// samples, so a voxelised slope's one-voxel rises are the slope (the map's plane fit), not
-// steps; larger rises and drops are steps and edges.
+// 1.5 tolerances of the plane under the axle are that plane, at the mean offset of those
+// samples, so a voxelised slope's one-voxel rises (the tolerance itself, give or take
+// rounding) are the slope (the map's plane fit), not steps; rises and drops of two voxels
+// or more are steps and edges.
 // A solid sample within reach (|u_k| <= r) is a face at least as high as the axle: the
 // wheel cannot climb it (blocked ahead for u_k > 0, behind for u_k < 0).
 #pragma once
