@@ -49,16 +49,31 @@ control::TrajectorySetpoint FollowerSetpointOf(const fb::Setpoint& s) {
 
 std::vector<control::TrajectorySetpoint> StreamPrediction(const fb::Setpoint& now,
                                                           const std::optional<fb::Setpoint>& before,
-                                                          double horizon_s) {
+                                                          double horizon_s, const std::deque<fb::Setpoint>& received) {
   double h = kDefaultPeriodS;
   bool rates = false;
   if (before && before->mode == now.mode && now.t_s > before->t_s) {
     h = std::clamp(now.t_s - before->t_s, kMinPeriodS, kMaxPeriodS);
     rates = true;
   }
+  std::vector<control::TrajectorySetpoint> out;
+  // Wheel: the setpoints of this run received before, at their times before now (the
+  // follower takes the slope from the setpoints' heights).
+  if (IsWheelItem(now.mode)) {
+    size_t first = received.size();
+    double t_later = now.t_s;
+    while (first > 0 && received[first - 1].mode == now.mode && received[first - 1].t_s < t_later) {
+      t_later = received[--first].t_s;
+    }
+    for (size_t i = first; i < received.size(); ++i) {
+      control::TrajectorySetpoint past = FollowerSetpointOf(received[i]);
+      past.t_s = received[i].t_s - now.t_s;
+      out.push_back(past);
+    }
+  }
   control::TrajectorySetpoint item = FollowerSetpointOf(now);
   item.t_s = 0;
-  std::vector<control::TrajectorySetpoint> out{item};
+  out.push_back(item);
   const V3 accel = rates ? V3((ToV3(now.v_WB_W) - ToV3(before->v_WB_W)) / h) : V3::Zero();
   const V3 p0 = item.position_m, v0 = item.velocity_mps;
   const int steps = static_cast<int>(std::ceil(horizon_s / h - 1e-9));
@@ -111,6 +126,7 @@ void SimulatedVehicle::EndSequence(fb::SequenceStatus status, const std::string&
   hold_ = sim_.ComPosition_W();
   current_.reset();
   previous_.reset();
+  received_.clear();
   stream_.reset();
 }
 
@@ -165,7 +181,10 @@ void SimulatedVehicle::Track(const fb::Setpoint& s) {
   if (mode_ == fb::VehicleMode::kHold) return;
   // A setpoint comes as two or three messages with one time stamp: the one before is
   // the last setpoint of an earlier time stamp.
-  if (current_ && s.t_s > current_->t_s) previous_ = current_;
+  if (current_ && s.t_s > current_->t_s) {
+    previous_ = current_;
+    Remember(*current_);
+  }
   current_ = s;
   // The commanded mode says what the setpoint is for (the endpoint labels it with the
   // onboard's mode, which follows the command only after braking or spinning up).
@@ -176,7 +195,21 @@ void SimulatedVehicle::Track(const fb::Setpoint& s) {
     case fb::VehicleMode::kLand: current_->mode = fb::SetpointMode::kLanding; break;
     case fb::VehicleMode::kHold: break;
   }
-  stream_.emplace(robot_, StreamPrediction(*current_, previous_, kPredictionS));
+  stream_.emplace(robot_, StreamPrediction(*current_, previous_, kPredictionS, received_));
+}
+
+void SimulatedVehicle::Remember(const fb::Setpoint& s) {
+  received_.push_back(s);
+  while (received_.size() > kMaxReceived) received_.pop_front();
+  // Keep the last kReceivedArcM of travel (and the setpoint just beyond it).
+  double arc = 0;
+  for (size_t i = received_.size() - 1; i > 0; --i) {
+    arc += std::hypot(received_[i].p_WB[0] - received_[i - 1].p_WB[0], received_[i].p_WB[1] - received_[i - 1].p_WB[1]);
+    if (arc > kReceivedArcM) {
+      received_.erase(received_.begin(), received_.begin() + static_cast<std::ptrdiff_t>(i - 1));
+      break;
+    }
+  }
 }
 
 bool SimulatedVehicle::SetMode(fb::VehicleMode mode) {
@@ -186,6 +219,7 @@ bool SimulatedVehicle::SetMode(fb::VehicleMode mode) {
   hold_ = sim_.ComPosition_W();
   current_.reset();
   previous_.reset();
+  received_.clear();
   stream_.reset();
   return true;
 }

@@ -166,6 +166,30 @@ std::unique_ptr<Mission> RunOn(const std::vector<double>& start, const std::vect
   return m;
 }
 
+// The default mission climbs a 10 degree incline on wheels before its hop: streamed,
+// the follower's planned lean needs the slope, which the setpoints' heights give it only
+// with the ones already received (mission/simulated_vehicle.h).
+TEST(SimulatedVehicle, StreamedDefaultMissionClimbsTheIncline) {
+  const auto mp = RunOn({1.0, 2.0}, {15.0, 2.0}, "stream_default");
+  const Mission& m = *mp;
+  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
+  const fb::Setpoint& first = m.sequence.items.front();
+  SimulatedVehicle v(m.robot, *m.terrain, first.p_WB, first.yaw_rad);
+  const Flight f = Stream(v, m.sequence, 2 * m.robot.rotors.max_thrust_n);
+  const fb::Vec3& goal = m.sequence.items.back().p_WB;
+  std::cout << "[ stream ] wheel " << f.wheel_rms_m << " m (" << f.wheel_samples << "), air " << f.air_rms_m
+            << " m (" << f.air_samples << "), max " << f.max_m << " m, end (" << f.end.p_WB[0] << ", "
+            << f.end.p_WB[1] << ", " << f.end.p_WB[2] << ") " << fb::ToString(f.end.mode)
+            << "; simulate: wheel " << m.outcome.run->wheel_position_rmse_m << ", air "
+            << m.outcome.run->air_position_rmse_m << "\n";
+  EXPECT_FALSE(f.crashed);
+  // Measured 0.020 m (0.029 m before the received setpoints' heights gave the follower
+  // its slope; 0.006 m simulated, the rest lost where the slope changes).
+  EXPECT_LT(f.wheel_rms_m, 0.025);
+  EXPECT_LT(f.air_rms_m, 0.12);
+  EXPECT_LT(std::hypot(f.end.p_WB[0] - goal[0], f.end.p_WB[1] - goal[1]), 0.2);
+}
+
 TEST(SimulatedVehicle, StreamedCliffFlightTracksLikeTheSimulation) {
   const auto mp = RunOn({9.8, 2.0}, {13.0, 2.0}, "stream");
   const Mission& m = *mp;

@@ -10,8 +10,11 @@
 //     follower itself, 30 s of waiting at most), then hold at the end;
 //   - streamed setpoints (Track): the vehicle does not know the setpoints to come, so
 //     each one becomes a short trajectory the follower reads as it reads
-//     trajectory.json: the setpoint in force at tau = 0, then items every stream period h
-//     (from the senders' time stamps, 5-100 ms, else 20 ms) up to kPredictionS ahead:
+//     trajectory.json: on wheels the setpoints of the mode received in the last
+//     kReceivedArcM of travel at their times before 0 (the follower fits the slope to the
+//     setpoints' heights over 1 m of travel), the setpoint in force at tau = 0, then
+//     items every stream period h (from the senders' time stamps, 5-100 ms, else 20 ms)
+//     up to kPredictionS ahead:
 //       wheel:  v_k = v + a_f k h,  psi_k = psi + r k h,
 //               p_k = p_(k-1) + v_(k-1) h (cos psi_(k-1), sin psi_(k-1), 0),
 //               a_f = the forward acceleration the sender gives (SET_POSITION_TARGET's
@@ -24,7 +27,10 @@
 //     period, and with it the balance loop ran away after a landing): the sender, who
 //     knows the next setpoint, differences forward instead. Streamed on the simulator's
 //     clock (tests/mission/simulated_vehicle_test.cc) the cliff mission's wheels track
-//     to 0.012 m RMS (0.021 m without the preview; 0.014 m simulated). A stream that
+//     to 0.012 m RMS (0.021 m without the preview; 0.014 m simulated); the default
+//     mission's, up the 10 degree incline, to 0.020 m (0.029 m without the received
+//     setpoints, whose heights give the slope; 0.006 m simulated: the slope lags by the
+//     travel received at the incline's foot and top). A stream that
 //     stops leaves the last predicted item in force (the endpoint's setpoint timeout
 //     then holds or lands).
 // Without a setpoint in the current mode: wheel stands still; transition climbs to
@@ -38,6 +44,7 @@
 // (transition and take-off spin-up read `transition` until airborne) or `hold`.
 #pragma once
 
+#include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -59,15 +66,23 @@ control::TrajectorySetpoint FollowerSetpointOf(const firmware_bridge::Setpoint& 
 
 // The streamed setpoint `now` (previous one `before`, nullopt for the first of a mode)
 // as the follower's short trajectory, times from 0 (see the header comment).
+// `received`: the setpoints received before it, oldest first (wheel items of now's mode
+// at the end of it are kept as the past of the trajectory).
 std::vector<control::TrajectorySetpoint> StreamPrediction(const firmware_bridge::Setpoint& now,
                                                           const std::optional<firmware_bridge::Setpoint>& before,
-                                                          double horizon_s);
+                                                          double horizon_s,
+                                                          const std::deque<firmware_bridge::Setpoint>& received = {});
 
 class SimulatedVehicle : public firmware_bridge::VehicleBackend {
  public:
   static constexpr double kClimbM = 0.1;         // lift-off clearance without a setpoint
   static constexpr double kPredictionS = 0.3;    // streamed setpoints extrapolated this far
   static constexpr double kMaxModeWaitS = 30;    // a sequence's waits for lift-off/touch-down, in all
+  // Streamed wheel setpoints kept as the past of the prediction: half the follower's 1 m
+  // slope window of travel (measured best of 0.5 / 0.75 / 1 m), at most kMaxReceived
+  // (10 s at 50 Hz).
+  static constexpr double kReceivedArcM = 0.5;
+  static constexpr size_t kMaxReceived = 500;
 
   // `terrain` must outlive the vehicle. p0_WB: the robot centre on the ground (W, m).
   SimulatedVehicle(const robot::Robot& robot, const control::Terrain& terrain,
@@ -100,6 +115,8 @@ class SimulatedVehicle : public firmware_bridge::VehicleBackend {
   // Streaming: the setpoint in force, the one before it, and their follower.
   std::optional<firmware_bridge::Setpoint> current_, previous_;
   std::optional<control::TrajectoryFollower> stream_;
+  std::deque<firmware_bridge::Setpoint> received_;  // this mode's setpoints before current_
+  void Remember(const firmware_bridge::Setpoint& s);
   // A sequence flown by the follower.
   std::optional<control::TrajectoryFollower> sequence_;
   double sequence_wait_s_ = 0, sequence_after_end_s_ = 0, sequence_last_interval_s_ = 0;
