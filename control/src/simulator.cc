@@ -494,7 +494,7 @@ std::string EventText(SimEvent event, const Simulator& sim) {
     case SimEvent::kTouchDown:
       // A flight's landing as before; a drop off an edge with its reason.
       if (sim.event_reason().rfind("touch-down", 0) == 0) {
-        return "touch-down " + std::to_string(sim.touchdown_speed_mps()) + " m/s";
+        return Format("touch-down %.2f m/s", sim.touchdown_speed_mps());
       }
       return sim.event_reason();
     case SimEvent::kCrash:
