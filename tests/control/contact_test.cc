@@ -11,14 +11,12 @@
 #include "capsule/control/simulator.h"
 #include "capsule/control/terrain.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::control {
 namespace {
 
-const robot::Robot& Robot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
 constexpr double kR = 0.14;  // the robot file's wheel radius (checked below)
 constexpr double kDeg = M_PI / 180;

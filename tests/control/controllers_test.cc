@@ -10,6 +10,7 @@
 #include "capsule/dynamics/aerial_model.h"
 #include "capsule/dynamics/integrator.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::control {
 namespace {
@@ -17,10 +18,7 @@ namespace {
 using AI = dynamics::AerialIndex;
 constexpr double kDeg = M_PI / 180;
 
-const robot::Robot& Robot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
 Reference WheelRef(double v, double yaw_rate = 0) {
   Reference r;

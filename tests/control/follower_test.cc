@@ -12,6 +12,7 @@
 #include "capsule/control/wheel_controller.h"
 #include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::control {
 namespace {
@@ -19,10 +20,7 @@ namespace {
 using WI = dynamics::WheelIndex;
 constexpr double kDeg = M_PI / 180;
 
-const robot::Robot& Robot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
 // At BalancePitch the wheel model rides steadily: with the servo torque that moves the
 // axle at a, the model's own accelerations are a along the surface and 0 in pitch.

@@ -11,14 +11,12 @@
 #include "capsule/control/scenarios.h"
 #include "capsule/control/simulator.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::control {
 namespace {
 
-const robot::Robot& Robot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
 double MeanPower(const ScenarioResult& r, Mode mode) {
   const ModeTotals& t = r.totals[static_cast<int>(mode)];

@@ -13,6 +13,7 @@
 #include "capsule/dynamics/power.h"
 #include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::dynamics {
 namespace {
@@ -30,10 +31,7 @@ struct DifferentiableFunction {
   std::function<VecX(std::mt19937&)> sample;
 };
 
-const robot::Robot& Robot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
 template <class T>
 void UnpackAerial(const Eigen::Matrix<T, Eigen::Dynamic, 1>& z, AerialState<T>* x, AerialInput<T>* u, T* v) {

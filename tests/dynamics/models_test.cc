@@ -8,6 +8,7 @@
 #include "capsule/dynamics/rotor.h"
 #include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::dynamics {
 namespace {
@@ -15,10 +16,7 @@ namespace {
 using AI = AerialIndex;
 using WI = WheelIndex;
 
-const robot::Robot& Robot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
 TEST(AerialModel, HoverIsAnEquilibrium) {
   const AerialParams<double> p = AerialParamsFromRobot(Robot());

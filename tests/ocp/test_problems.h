@@ -5,13 +5,11 @@
 
 #include "capsule/ocp/obstacles.h"
 #include "capsule/robot/robot_file.h"
+#include "support/default_robot.h"
 
 namespace capsule::ocp::testing {
 
-inline const robot::Robot& DefaultRobot() {
-  static const robot::Robot r = robot::LoadRobot("");
-  return r;
-}
+using test_support::DefaultRobot;
 
 // A sphere of radius R at c: d(p) = |p - c| - R.
 class SphereObstacle : public Obstacles {
