@@ -166,50 +166,55 @@ std::unique_ptr<Mission> RunOn(const std::vector<double>& start, const std::vect
   return m;
 }
 
-// The default mission climbs a 10 degree incline on wheels before its hop: streamed,
-// the follower's planned lean needs the slope, which the setpoints' heights give it only
-// with the ones already received (mission/simulated_vehicle.h).
-TEST(SimulatedVehicle, StreamedDefaultMissionClimbsTheIncline) {
-  const auto mp = RunOn({1.0, 2.0}, {15.0, 2.0}, "stream_default");
-  const Mission& m = *mp;
-  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
+// The mission from `start` to `goal` streamed on the simulator's clock, with its
+// tracking printed beside the simulation's; the distance from the last setpoint at the end.
+struct StreamedMission {
+  std::unique_ptr<Mission> mission;
+  Flight flight;
+  double end_error_m = 0;
+};
+StreamedMission StreamMission(const std::vector<double>& start, const std::vector<double>& goal,
+                              const std::string& tag) {
+  StreamedMission r{RunOn(start, goal, tag), {}, 0};
+  const Mission& m = *r.mission;
+  if (m.outcome.status != MissionStatus::kCompleted) return r;
   const fb::Setpoint& first = m.sequence.items.front();
   SimulatedVehicle v(m.robot, *m.terrain, first.p_WB, first.yaw_rad);
-  const Flight f = Stream(v, m.sequence, 2 * m.robot.rotors.max_thrust_n);
-  const fb::Vec3& goal = m.sequence.items.back().p_WB;
-  std::cout << "[ stream ] wheel " << f.wheel_rms_m << " m (" << f.wheel_samples << "), air " << f.air_rms_m
-            << " m (" << f.air_samples << "), max " << f.max_m << " m, end (" << f.end.p_WB[0] << ", "
-            << f.end.p_WB[1] << ", " << f.end.p_WB[2] << ") " << fb::ToString(f.end.mode)
-            << "; simulate: wheel " << m.outcome.run->wheel_position_rmse_m << ", air "
-            << m.outcome.run->air_position_rmse_m << "\n";
-  EXPECT_FALSE(f.crashed);
-  // Measured 0.020 m (0.029 m before the received setpoints' heights gave the follower
-  // its slope; 0.006 m simulated, the rest lost where the slope changes).
-  EXPECT_LT(f.wheel_rms_m, 0.025);
-  EXPECT_LT(f.air_rms_m, 0.12);
-  EXPECT_LT(std::hypot(f.end.p_WB[0] - goal[0], f.end.p_WB[1] - goal[1]), 0.2);
-}
-
-TEST(SimulatedVehicle, StreamedCliffFlightTracksLikeTheSimulation) {
-  const auto mp = RunOn({9.8, 2.0}, {13.0, 2.0}, "stream");
-  const Mission& m = *mp;
-  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
-  const fb::Setpoint& first = m.sequence.items.front();
-  SimulatedVehicle v(m.robot, *m.terrain, first.p_WB, first.yaw_rad);
-  const Flight f = Stream(v, m.sequence, 2 * m.robot.rotors.max_thrust_n);
-  const fb::Vec3& goal = m.sequence.items.back().p_WB;
+  const Flight& f = r.flight = Stream(v, m.sequence, 2 * m.robot.rotors.max_thrust_n);
+  const fb::Vec3& last = m.sequence.items.back().p_WB;
+  r.end_error_m = std::hypot(f.end.p_WB[0] - last[0], f.end.p_WB[1] - last[1]);
   std::cout << "[ stream ] wheel " << f.wheel_rms_m << " m (" << f.wheel_samples << "), air " << f.air_rms_m
             << " m (" << f.air_samples << "), max " << f.max_m << " m, top speed " << f.max_speed_mps
             << " m/s, end (" << f.end.p_WB[0] << ", " << f.end.p_WB[1] << ", " << f.end.p_WB[2] << ") "
             << fb::ToString(f.end.mode) << "; simulate: wheel " << m.outcome.run->wheel_position_rmse_m << ", air "
             << m.outcome.run->air_position_rmse_m << "\n";
-  EXPECT_FALSE(f.crashed);
+  return r;
+}
+
+// The default mission climbs a 10 degree incline on wheels before its hop: streamed,
+// the follower's planned lean needs the slope, which the setpoints' heights give it only
+// with the ones already received (mission/simulated_vehicle.h).
+TEST(SimulatedVehicle, StreamedDefaultMissionClimbsTheIncline) {
+  const StreamedMission r = StreamMission({1.0, 2.0}, {15.0, 2.0}, "stream_default");
+  ASSERT_EQ(r.mission->outcome.status, MissionStatus::kCompleted) << r.mission->outcome.message;
+  EXPECT_FALSE(r.flight.crashed);
+  // Measured 0.020 m (0.029 m before the received setpoints' heights gave the follower
+  // its slope; 0.006 m simulated, the rest lost where the slope changes).
+  EXPECT_LT(r.flight.wheel_rms_m, 0.025);
+  EXPECT_LT(r.flight.air_rms_m, 0.12);
+  EXPECT_LT(r.end_error_m, 0.2);
+}
+
+TEST(SimulatedVehicle, StreamedCliffFlightTracksLikeTheSimulation) {
+  const StreamedMission r = StreamMission({9.8, 2.0}, {13.0, 2.0}, "stream");
+  ASSERT_EQ(r.mission->outcome.status, MissionStatus::kCompleted) << r.mission->outcome.message;
+  EXPECT_FALSE(r.flight.crashed);
   // With the sender's forward acceleration as its speed preview the stream tracks on
   // wheels like the simulation of the whole trajectory (measured 0.012 against 0.014 m;
   // 0.021 m, 1.5 times, without the preview).
-  EXPECT_LT(f.wheel_rms_m, 1.25 * m.outcome.run->wheel_position_rmse_m);
-  EXPECT_LT(f.air_rms_m, 0.12);
-  EXPECT_LT(std::hypot(f.end.p_WB[0] - goal[0], f.end.p_WB[1] - goal[1]), 0.2);
+  EXPECT_LT(r.flight.wheel_rms_m, 1.25 * r.mission->outcome.run->wheel_position_rmse_m);
+  EXPECT_LT(r.flight.air_rms_m, 0.12);
+  EXPECT_LT(r.end_error_m, 0.2);
 }
 
 // The uploaded sequence is flown by control::TrajectoryFollower on the simulator's
