@@ -71,7 +71,7 @@ control::TrajectorySetpoint FollowerSetpointOf(const firmware_bridge::Setpoint& 
 std::vector<control::TrajectorySetpoint> StreamPrediction(const firmware_bridge::Setpoint& now,
                                                           const std::optional<firmware_bridge::Setpoint>& before,
                                                           double horizon_s,
-                                                          const std::deque<firmware_bridge::Setpoint>& received = {});
+                                                          const std::deque<firmware_bridge::Setpoint>& received);
 
 class SimulatedVehicle : public firmware_bridge::VehicleBackend {
  public:
@@ -106,6 +106,8 @@ class SimulatedVehicle : public firmware_bridge::VehicleBackend {
   control::Reference Reference();
   control::FollowerState FollowerStateNow() const;
   void EndSequence(firmware_bridge::SequenceStatus status, const std::string& message);
+  // Adds a streamed setpoint to received_, trimmed to kReceivedArcM of travel.
+  void Remember(const firmware_bridge::Setpoint& s);
 
   robot::Robot robot_;
   control::Simulator sim_;
@@ -116,7 +118,6 @@ class SimulatedVehicle : public firmware_bridge::VehicleBackend {
   std::optional<firmware_bridge::Setpoint> current_, previous_;
   std::optional<control::TrajectoryFollower> stream_;
   std::deque<firmware_bridge::Setpoint> received_;  // this mode's setpoints before current_
-  void Remember(const firmware_bridge::Setpoint& s);
   // A sequence flown by the follower.
   std::optional<control::TrajectoryFollower> sequence_;
   double sequence_wait_s_ = 0, sequence_after_end_s_ = 0, sequence_last_interval_s_ = 0;
