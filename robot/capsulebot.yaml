@@ -36,7 +36,15 @@ wheels:
   # estimate: wheel 37.3 g + motor 46.6 g + propeller 9 g (Table I) + slip ring, gear and
   # bearing (about 37 g) turn with the shaft in wheel mode.
   mass_kg: 0.13
-  inertia_kg_m2: 0.0006         # estimate: carbon plates' rim at r = 0.14 m dominate
+  # estimate: the whole wheel-rotor assembly about its shaft, which is the wheel's axle on
+  # the ground and the tilt axis in the air (docs/dynamics.md). The wheel (37.3 g, Table I):
+  # two hollow carbon plates of radius 0.14 m, taken as 80 % of the mass in a rim between
+  # r = 0.11 and 0.14 m (4.7e-4) and 20 % in spokes and columns as a disc (7e-5); the motor
+  # (46.6 g) about a diameter through the shaft, a 35 x 20 mm cylinder 1 cm off it (1e-5);
+  # the propeller (9 g) about a diameter of its disc, half its spin inertia (8e-6); slip
+  # ring, gear and bearings (37 g) within 2 cm of the shaft (under 1.5e-5). Sum 5.7e-4;
+  # the rim's share is the uncertain part.
+  inertia_kg_m2: 0.0006
   rolling_resistance: 0.02      # estimate: narrow hard wheel rims on an indoor floor
   yaw_damping_n_m_s: 0.02       # estimate: tyre scrub of two narrow contact patches
 
@@ -52,6 +60,14 @@ rotors:
   time_constant_s: 0.03         # estimate: spin-up of a 7-inch propeller on a 2806 motor
   drag_torque_coeff_m: 0.015    # estimate: torque/thrust ratio of 7-inch propellers
   diameter_m: 0.1778            # paper II-A: HQ 7x4x3, 7-inch propeller
+  # estimate: the HQ 7x4x3 (9 g) as three tapered blades from hub to tip at 0.089 m
+  # (0.6 m L^2 / 3: 1.4e-5) plus the F90's bell (about 15 g of magnets and can at 15 mm:
+  # 3.4e-6). With the speed below, 2.8e-2 N m s of angular momentum per rotor at hover.
+  spin_inertia_kg_m2: 1.8e-5
+  # estimate: the F90 1500 KV on 22.8 V turns 3580 rad/s unloaded; a 7-inch three-blade
+  # propeller at full throttle holds it near 75 % of that. At 27 N this gives a thrust
+  # coefficient F / (rho n^2 D^4) = 0.12, typical of 7x4 three-blade propellers.
+  max_speed_rad_s: 2700.0
 
 servos:
   # paper II-A: Feetech STS3025BL, 1:1 gear to the shaft.
@@ -117,6 +133,14 @@ control:
     spinup_s: 0.03                         # tuned (docs/control.md, "Take-off ramp"): thrust ramp to 130 % of the weight; 0.25 s lets the wheel balance loop run away (the incline_cliff take-off falls over), the rotors lag 0.03 s anyway
     landing_descent_mps: 0.4
     max_touchdown_speed_mps: 1.0
+  estimator:
+    # control/estimator.h: a complementary filter for the attitude, a Kalman filter on the
+    # motion capture for position and velocity.
+    accel_gain_1_s: 0.5                   # tuned
+    gyro_bias_gain_1_s2: 0.02             # tuned
+    heading_gain: 0.05                    # tuned: a 0.2 s time constant at 100 Hz
+    heading_bias_gain_rad_s: 0.002        # tuned
+    jerk_noise_m2_s5: 10.0                # tuned
 
 planning:
   wheel_power_w: 5.2            # paper IV-A, Table "Power/Efficiency"
@@ -154,6 +178,16 @@ sim:
   gyro_bias_rad_s: 0.0
   accel_bias_mps2: 0.0
   sensor_delay_s: 0.0
+  estimator_in_loop: 1          # the controllers see control/estimator.h's estimate, not the truth
+  # estimate: a room-scale optical motion capture streamed to the robot over a radio link:
+  # Qualisys measured 6-7 ms from exposure to the host at 200 Hz (ETH Zurich's test,
+  # qualisys.com); with the link, 10 ms and 100 Hz. Noise: OptiTrack PrimeX 22 cameras
+  # 1 m away hold +-0.12 to +-0.74 mm (Fraunhofer IPK, arXiv 2502.21189); 0.5 mm and
+  # 0.2 degrees of heading for cameras 3-5 m away.
+  mocap_rate_hz: 100.0
+  mocap_noise_m: 0.0005
+  mocap_yaw_noise_rad: 0.0035
+  mocap_delay_s: 0.01
 
 bridge:                         # the MAVLink link (docs/firmware_bridge.md)
   max_air_speed_mps: 3.0        # estimate: 3 x planning.air_speed_mps

@@ -1,5 +1,7 @@
 #include "capsule/control/aerial_controller.h"
 
+#include "capsule/dynamics/aerial_model.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -27,6 +29,8 @@ AerialController::AerialController(const AerialControllerParams& p, double dt_s)
       mixer_(p.mixer),
       rotor_(p.rotor),
       max_tilt_tan_(std::tan(p.gains.max_tilt_deg * kDegToRad)),
+      inertia_kg_m2_(p.inertia_kg_m2),
+      assembly_inertia_kg_m2_(p.assembly_inertia_kg_m2),
       derivative_filter_gain_(1 - std::exp(-2 * M_PI * kRateDerivativeCutoffHz * dt_s)) {}
 
 void AerialController::Reset() {
@@ -44,6 +48,17 @@ Vec3<double> AerialController::AttitudeLaw(const Vec4<double>& q_d, const Vec4<d
   const double phi = 2 * std::atan2(s, q_e[0]);
   const double scale = s > 1e-9 ? phi / std::sin(phi / 2) : 2.0;
   return -FromArray(gains_.attitude_p_1_s).cwiseProduct(scale * eps);
+}
+
+Vec3<double> AerialController::MomentumRate_B(const NavigationEstimate& est) const {
+  Vec3<double> h = inertia_kg_m2_.cwiseProduct(est.w_B);
+  h[1] += assembly_inertia_kg_m2_ * (est.tilt_rate_rad_s[0] + est.tilt_rate_rad_s[1]);
+  for (int i = 0; i < 2; ++i) {
+    const double th = est.tilt_rad[i];
+    h += dynamics::SpinDirection(i) * rotor_.spin_inertia_kg_m2 * est.rotor_speed_rad_s[i] *
+         Vec3<double>(std::sin(th), 0, std::cos(th));
+  }
+  return h.cwiseQuotient(inertia_kg_m2_);
 }
 
 AerialCommand AerialController::Update(const AerialReference& ref, const NavigationEstimate& est) {
@@ -108,7 +123,7 @@ AerialCommand AerialController::Allocate(const Vec4<double>& q_d, double thrust_
   if (w_norm > gains_.max_rate_rad_s) w_d *= gains_.max_rate_rad_s / w_norm;
   cmd.rate_desired_B = w_d;
 
-  const Vec3<double> error = w_d - est.w_B;
+  const Vec3<double> error = w_d - MomentumRate_B(est);
   const Vec3<double> limit = FromArray(gains_.rate_integral_limit_n_m);
   const Vec3<double> ki = FromArray(gains_.rate_i);
   rate_integral_ += error * dt_s_;

@@ -43,7 +43,10 @@ void OnboardController::Enter(Mode mode, const OnboardInputs& in) {
 }
 
 ActuatorCommand OnboardController::Air(const AerialReference& ref, const OnboardInputs& in) {
-  last_aerial_ = aerial_.Update(ref, in.nav);
+  NavigationEstimate nav = in.nav;
+  nav.tilt_rad = in.wheel.servo_angle_rad;
+  nav.tilt_rate_rad_s = in.wheel.servo_rate_rad_s;
+  last_aerial_ = aerial_.Update(ref, nav);
   ActuatorCommand cmd;
   cmd.motor_cmd = last_aerial_.motor_cmd;
   cmd.servo_mode = ServoMode::kPosition;

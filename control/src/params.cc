@@ -3,7 +3,14 @@
 namespace capsule::control {
 
 AerialControllerParams AerialControllerParamsFromRobot(const robot::Robot& r) {
-  return {r.control.aerial, r.body.mass_kg, dynamics::MixerGeometryFromRobot(r), dynamics::RotorParamsFromRobot(r)};
+  const auto& J = r.body.inertia_kg_m2;
+  return {r.control.aerial,           r.body.mass_kg,
+          dynamics::MixerGeometryFromRobot(r), dynamics::RotorParamsFromRobot(r),
+          dynamics::Vec3<double>(J[0], J[1], J[2]), r.wheels.inertia_kg_m2};
+}
+
+EstimatorParams EstimatorParamsFromRobot(const robot::Robot& r) {
+  return {r.control.estimator, r.sim.mocap_noise_m, r.sim.mocap_delay_s};
 }
 
 WheelControllerParams WheelControllerParamsFromRobot(const robot::Robot& r) {
@@ -16,7 +23,7 @@ OnboardParams OnboardParamsFromRobot(const robot::Robot& r) {
 
 SimulatorParams SimulatorParamsFromRobot(const robot::Robot& r) {
   return {dynamics::AerialParamsFromRobot(r), dynamics::WheelParamsFromRobot(r), dynamics::PowerParamsFromRobot(r),
-          r.battery, r.sim, OnboardParamsFromRobot(r)};
+          r.battery, r.sim, EstimatorParamsFromRobot(r), OnboardParamsFromRobot(r)};
 }
 
 FollowerParams FollowerParamsFromRobot(const robot::Robot& r) {

@@ -67,6 +67,44 @@ Simulator::Simulator(const SimulatorParams& params, const Terrain& terrain, cons
   // Fill the delay line with the initial measurement.
   const Sample first = MeasureSample();
   std::fill(delay_line_.begin(), delay_line_.end(), first);
+  if (params_.sim.estimator_in_loop) estimator_.emplace(params_.estimator, dt_s_, pose_.com_W, pose_.v_com_W, pose_.q_WB);
+  navigation_ = first.inputs.nav;
+}
+
+Vec3<double> Simulator::EstimatedCentre_W() const {
+  return dynamics::CentreFromCom(params_.aerial, navigation_.p_W, dynamics::RotationFromQuaternion<double>(navigation_.q_WB));
+}
+
+void Simulator::SampleMocap() {
+  const auto& s = params_.sim;
+  const long period = std::max(1L, std::lround(1.0 / (s.mocap_rate_hz * dt_s_)));
+  if (step_count_ % period != 0) return;
+  MocapSample m;
+  m.t_s = t_s_;
+  m.p_W = pose_.com_W + Noise(s.mocap_noise_m);
+  m.yaw_rad = dynamics::YawPitchRollFromQuaternion(pose_.q_WB)[0];
+  if (s.mocap_yaw_noise_rad > 0) m.yaw_rad += s.mocap_yaw_noise_rad * normal_(rng_);
+  mocap_pending_.push_back(m);
+}
+
+void Simulator::Estimate(const Sample& measured, OnboardInputs* in) {
+  SampleMocap();
+  // The samples whose delay has passed, oldest first.
+  size_t done = 0;
+  while (done < mocap_pending_.size() && mocap_pending_[done].t_s + params_.sim.mocap_delay_s <= t_s_ + 1e-9) {
+    estimator_->AddMocap(mocap_pending_[done++]);
+  }
+  mocap_pending_.erase(mocap_pending_.begin(), mocap_pending_.begin() + done);
+  estimator_->Update(t_s_, measured.inputs.nav.w_B, measured.accel_B);
+  in->nav.p_W = estimator_->Position_W();
+  in->nav.v_W = estimator_->Velocity_W();
+  in->nav.q_WB = estimator_->Attitude_WB();
+  in->nav.w_B = estimator_->BodyRate_B();
+  const double pitch = dynamics::YawPitchRollFromQuaternion(in->nav.q_WB)[1];
+  const Vec3<double>& w = in->nav.w_B;
+  in->wheel.pitch_rad = pitch;
+  in->wheel.pitch_rate_rad_s = w[1];
+  in->wheel.yaw_rate_rad_s = w[2] * std::cos(pitch) - w[0] * std::sin(pitch);
 }
 
 Simulator::Simulator(const robot::Robot& robot, const Terrain& terrain, const InitialState& initial, unsigned seed)
@@ -124,6 +162,19 @@ Vec2<double> Simulator::ServoAngles() const {
   return airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kTilt)) : Vec2<double>(x_ground_.segment<2>(WI::kServo));
 }
 
+void Simulator::KickPitch(double impulse_n_m_s) {
+  if (airborne_) throw std::logic_error("KickPitch: only on the ground");
+  // M [d s_dot; d delta_dot] = [0; J] with the wheel model's mass matrix.
+  const double r = params_.wheel.wheel_radius_m, ml = params_.wheel.body_mass_kg * params_.wheel.body_com_distance_m;
+  const double m11 = params_.wheel.total_mass_kg + 2 * params_.wheel.wheel_inertia_kg_m2 / (r * r);
+  const double m12 = ml * std::cos(x_ground_[WI::kPitch] + params_.wheel.body_com_angle_rad + contact_.slope_rad);
+  const double m22 = params_.wheel.body_pitch_inertia_kg_m2 + ml * params_.wheel.body_com_distance_m;
+  const double det = m11 * m22 - m12 * m12;
+  x_ground_[WI::kSpeed] += -m12 * impulse_n_m_s / det;
+  x_ground_[WI::kPitchRate] += m11 * impulse_n_m_s / det;
+  pose_ = ComputePose();
+}
+
 void Simulator::AddPitch(double delta_rad) {
   if (airborne_) throw std::logic_error("AddPitch: only on the ground");
   x_ground_[WI::kPitch] += delta_rad;
@@ -144,13 +195,15 @@ OnboardInputs Simulator::Measure() {
   in.nav.q_WB = pose_.q_WB;
   in.nav.w_B = w_B;
   in.nav.battery_v = battery_v_;
+  const Vec2<double> thrust = airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kThrust)) : thrust_ground_;
+  for (int i = 0; i < 2; ++i) in.nav.rotor_speed_rad_s[i] = dynamics::RotorSpeed(params_.aerial.rotor, thrust[i]);
   if (airborne_) {
     const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(in.nav.q_WB);
     in.wheel.pitch_rad = ypr[1];
     in.wheel.pitch_rate_rad_s = w_B[1];
     in.wheel.yaw_rate_rad_s = w_B[2];
     in.wheel.servo_angle_rad = x_air_.segment<2>(AI::kTilt);
-    in.wheel.servo_rate_rad_s.setZero();
+    in.wheel.servo_rate_rad_s = tilt_rate_rad_s_;
   } else {
     const double pitch = x_ground_[WI::kPitch];
     in.wheel.pitch_rad = pitch;
@@ -207,11 +260,9 @@ void Simulator::IntegrateAir(const ActuatorCommand& cmd, double dt) {
   u.segment<2>(AI::kTiltCommand) = cmd.servo_mode == ServoMode::kPosition
                                        ? cmd.servo_cmd
                                        : Vec2<double>(x_air_.segment<2>(AI::kTilt));
-  const double v = battery_v_;
-  x_air_ = dynamics::Rk4Step(x_air_, dt, [&](const dynamics::AerialState<double>& x) {
-    return dynamics::AerialDerivative(params_.aerial, x, u, v);
-  });
-  x_air_.segment<4>(AI::kQuaternion).normalize();
+  // A new tilt command steps the servos' rates; their impulse on the body keeps the
+  // angular momentum (aerial_model.h).
+  x_air_ = dynamics::AerialStep(params_.aerial, x_air_, u, battery_v_, dt, &tilt_rate_rad_s_);
 }
 
 void Simulator::ToAir() {
@@ -227,6 +278,9 @@ void Simulator::ToAir() {
   x_air_.segment<3>(AI::kRate) = w_B;
   x_air_.segment<2>(AI::kThrust) = thrust_ground_;
   for (int i = 0; i < 2; ++i) x_air_[AI::kTilt + i] = dynamics::WrapAngle(x_ground_[WI::kServo + i]);
+  // The wheels' speeds relative to the body become the tilt rates the next air step's
+  // servo law replaces (with the impulse that keeps the angular momentum).
+  tilt_rate_rad_s_ = dynamics::ServoRelativeSpeed(params_.wheel, x_ground_);
   airborne_ = true;
 }
 
@@ -430,6 +484,9 @@ SimEvent Simulator::Step(const Reference& ref) {
   // The contact switch is not delayed.
   OnboardInputs inputs = measured.inputs;
   inputs.ground_contact = !airborne_;
+  if (estimator_) Estimate(measured, &inputs);
+  ++step_count_;
+  navigation_ = inputs.nav;
   const ActuatorCommand cmd = onboard_.Update(ref, inputs);
 
   SimEvent event = SimEvent::kNone;
@@ -474,10 +531,10 @@ SimEvent Simulator::Step(const Reference& ref) {
   // The log row: what the robot's own logger would record.
   row_.t_s = t_s_;
   row_.mode = mode;
-  row_.gyro_B = inputs.nav.w_B;
+  row_.gyro_B = measured.inputs.nav.w_B;  // the gyro's reading
   row_.accel_B = measured.accel_B;
   row_.battery_v = measured.inputs.nav.battery_v;  // the voltage reading, sampled with the IMU
-  // The navigation estimate the controllers used (truth, sampled with the IMU).
+  // The navigation estimate the controllers used.
   row_.q_WB = inputs.nav.q_WB;
   row_.p_W = inputs.nav.p_W;
   row_.v_W = inputs.nav.v_W;

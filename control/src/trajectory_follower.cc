@@ -185,8 +185,8 @@ TrajectoryRun FlyTrajectory(const SimulatorParams& sim_params, const FollowerPar
   while (sim.time_s() < limit_s && !sim.crashed() && after_end_s < 1.0) {
     FollowerState st;
     st.onboard_mode = sim.mode();
-    st.centre_W = sim.CentrePosition_W();
-    st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim.Attitude_WB())[0];
+    st.centre_W = sim.EstimatedCentre_W();  // what the onboard knows, not the truth
+    st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim.navigation().q_WB)[0];
     const FollowerOutput out = follower.Update(sim.dt_s(), st);
     const SimEvent event = sim.Step(out.reference);
     if (event != SimEvent::kNone) run.events.emplace_back(sim.time_s(), EventText(event, sim));

@@ -12,7 +12,8 @@ RotorParams<double> RotorParamsFromRobot(const robot::Robot& r) {
           r.battery.nominal_voltage_v,  r.rotors.time_constant_s,
           r.rotors.drag_torque_coeff_m, M_PI * radius * radius,
           r.power.air_density_kg_m3,    r.power.figure_of_merit,
-          r.power.motor_esc_efficiency};
+          r.power.motor_esc_efficiency, r.rotors.spin_inertia_kg_m2,
+          r.rotors.max_thrust_n / (r.rotors.max_speed_rad_s * r.rotors.max_speed_rad_s)};
 }
 
 double CommandForThrust(const RotorParams<double>& p, double thrust_n, double voltage_v) {

@@ -98,8 +98,8 @@ SimulatedVehicle::SimulatedVehicle(const robot::Robot& robot, const control::Ter
 control::FollowerState SimulatedVehicle::FollowerStateNow() const {
   control::FollowerState st;
   st.onboard_mode = sim_.mode();
-  st.centre_W = sim_.CentrePosition_W();
-  st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim_.Attitude_WB())[0];
+  st.centre_W = sim_.EstimatedCentre_W();  // what the onboard knows, not the truth
+  st.yaw_rad = dynamics::YawPitchRollFromQuaternion(sim_.navigation().q_WB)[0];
   return st;
 }
 

@@ -165,7 +165,16 @@ struct HasWeightedHessian : std::false_type {};
 template <class Model>
 struct HasWeightedHessian<Model, std::void_t<decltype(&Model::WeightedHessian)>> : std::true_type {};
 
-// x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0 for k = 0..N-1.
+// A model may add a term linear in the knots with constant coefficients,
+// C (z_{k+1} - z_k), to its defects: Eigen::Matrix<double, NX, NX + NU> MomentumTerm()
+// const. The flight model's servo reaction is such a term: its integral over an interval
+// is exactly the change of the assemblies' angular momentum (flight.cc).
+template <class Model, class = void>
+struct HasMomentumTerm : std::false_type {};
+template <class Model>
+struct HasMomentumTerm<Model, std::void_t<decltype(&Model::MomentumTerm)>> : std::true_type {};
+
+// x_{k+1} - x_k - h/2 (f_k + f_{k+1}) [+ C (z_{k+1} - z_k)] = 0 for k = 0..N-1.
 //
 // Hessian: f(z_k) enters the Lagrangian as -h/2 mu_k^T f(z_k), mu_k = lambda_{k-1} +
 // lambda_k (the defects of the intervals on either side), so per knot the block over the
@@ -210,7 +219,10 @@ class TrapezoidDefects : public ConstraintSet {
  public:
   static constexpr int NX = Model::kStates, NU = Model::kInputs, NZ = NX + NU;
   TrapezoidDefects(Model model, KnotVariables<NX, NU> v, std::vector<std::string> state_names)
-      : model_(std::move(model)), v_(v), names_(std::move(state_names)) {}
+      : model_(std::move(model)), v_(v), names_(std::move(state_names)) {
+    momentum_.setZero();
+    if constexpr (HasMomentumTerm<Model>::value) momentum_ = model_.MomentumTerm();
+  }
 
   std::string name() const override { return "dynamics defects"; }
   int size() const override { return v_.intervals * NX; }
@@ -226,6 +238,11 @@ class TrapezoidDefects : public ConstraintSet {
     for (int k = 0; k < v_.intervals; ++k) {
       EvaluateModel(model_, X.data() + (k + 1) * NX, U.data() + (k + 1) * NU, k + 1, &f1, nullptr);
       g.segment(k * NX, NX) = X.segment((k + 1) * NX, NX) - X.segment(k * NX, NX) - h / 2 * (f0 + f1);
+      if constexpr (HasMomentumTerm<Model>::value) {
+        Eigen::Matrix<double, NZ, 1> dz;
+        dz << X.segment((k + 1) * NX, NX) - X.segment(k * NX, NX), U.segment((k + 1) * NU, NU) - U.segment(k * NU, NU);
+        g.segment(k * NX, NX) += momentum_ * dz;
+      }
       f0 = f1;
     }
   }
@@ -255,8 +272,8 @@ class TrapezoidDefects : public ConstraintSet {
       EvaluateModel(model_, X.data() + (k + 1) * NX, U.data() + (k + 1) * NU, k + 1, &f1, &J1);
       Remember(z, k + 1, J1);
       for (int i = 0; i < NX; ++i) {
-        for (int c = 0; c < NZ; ++c) values[n++] = -h / 2 * J0(i, c) - (c == i ? 1.0 : 0.0);
-        for (int c = 0; c < NZ; ++c) values[n++] = -h / 2 * J1(i, c) + (c == i ? 1.0 : 0.0);
+        for (int c = 0; c < NZ; ++c) values[n++] = -h / 2 * J0(i, c) - (c == i ? 1.0 : 0.0) - momentum_(i, c);
+        for (int c = 0; c < NZ; ++c) values[n++] = -h / 2 * J1(i, c) + (c == i ? 1.0 : 0.0) + momentum_(i, c);
         values[n++] = -(f0[i] + f1[i]) / (2 * v_.intervals);
       }
       f0 = f1;
@@ -329,6 +346,7 @@ class TrapezoidDefects : public ConstraintSet {
   Model model_;
   KnotVariables<NX, NU> v_;
   std::vector<std::string> names_;
+  Eigen::Matrix<double, NX, NZ> momentum_;  // C, zero without a momentum term
   mutable KnotCache<NZ, Eigen::Matrix<double, NX, NZ>> jacobians_;
 };
 

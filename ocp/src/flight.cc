@@ -53,29 +53,90 @@ struct RotationDerivatives {
   const std::array<std::array<Eigen::Matrix3d, 4>, 4>* dd;
 };
 
+// The assemblies' and propellers' terms of the body's angular acceleration
+// (dynamics/aerial_model.h) but the servo reaction's I_a theta_ddot, from the rates w,
+// thrusts F, tilts theta, motor commands u and tilt commands theta_cmd:
+//   E = -J^-1 [w x (I_a (theta_1_dot + theta_2_dot) y_B + sum_i sigma_i I_p Omega_i t_i)
+//              + sum_i sigma_i I_p (Omega_i_dot t_i + Omega_i theta_i_dot t_i')],
+//   theta_i_dot = (theta_cmd_i - theta_i) / tau_s,  Omega_i = sqrt(F_i / k_F),
+//   Omega_i_dot = (F_ss(u_i) - F_i) / (2 k_F Omega_i tau_m).
+// y = (w, F, theta, u, theta_cmd): the 11 inputs it depends on.
+constexpr int kSpinInputs = 11;
+template <class T>
+Eigen::Matrix<T, 3, 1> AssemblyRateTerms(const dynamics::AerialParams<double>& params, double voltage_v, const T* y) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const dynamics::AerialParams<T> p = params.Cast<T>();
+  const Eigen::Matrix<T, 3, 1> w(y[0], y[1], y[2]);
+  Eigen::Matrix<T, 3, 1> a(T(0), p.assembly_inertia_kg_m2 * ((y[9] - y[5]) + (y[10] - y[6])) / p.servo_time_constant_s,
+                           T(0));
+  Eigen::Matrix<T, 3, 1> b = Eigen::Matrix<T, 3, 1>::Zero();
+  for (int i = 0; i < 2; ++i) {
+    const T F = y[3 + i], th = y[5 + i];
+    if (!(F > T(0))) continue;
+    const T omega = sqrt(F / p.rotor.thrust_per_speed2_n_s2);
+    const T spin = T(dynamics::SpinDirection(i)) * p.rotor.spin_inertia_kg_m2;
+    const Eigen::Matrix<T, 3, 1> t(sin(th), T(0), cos(th)), t_prime(cos(th), T(0), -sin(th));
+    const T F_ss = dynamics::SteadyThrust(p.rotor, y[7 + i], T(voltage_v));
+    const T omega_dot = (F_ss - F) / (T(2) * p.rotor.thrust_per_speed2_n_s2 * p.rotor.time_constant_s * omega);
+    const T tilt_rate = (y[9 + i] - th) / p.servo_time_constant_s;
+    a += spin * omega * t;
+    b += spin * (omega_dot * t + omega * tilt_rate * t_prime);
+  }
+  const Eigen::Matrix<T, 3, 1> total = w.cross(a) + b;
+  return Eigen::Matrix<T, 3, 1>(-total[0] / p.inertia_kg_m2[0], -total[1] / p.inertia_kg_m2[1],
+                                -total[2] / p.inertia_kg_m2[2]);
+}
+
+// The columns of z = [x; u] that AssemblyRateTerms' y takes.
+constexpr std::array<int, kSpinInputs> kSpinColumns = {
+    AerialIndex::kRate,         AerialIndex::kRate + 1,        AerialIndex::kRate + 2,
+    AerialIndex::kThrust,       AerialIndex::kThrust + 1,      AerialIndex::kTilt,
+    AerialIndex::kTilt + 1,     NX + AerialIndex::kMotorCommand, NX + AerialIndex::kMotorCommand + 1,
+    NX + AerialIndex::kTiltCommand, NX + AerialIndex::kTiltCommand + 1};
+
 // f(x, u) of the aerial model with the servo's rate clamp replaced by its unclamped,
-// smooth law (the clamp is a separate constraint, ServoRate).
+// smooth law theta_dot = (theta_cmd - theta) / tau_s (the clamp is a separate
+// constraint, ServoRate). The servo's reaction on the body, -I_a (theta_1_ddot +
+// theta_2_ddot) / J_yy, is not in f: with the tilt commands moving between the knots its
+// integral over an interval is exactly -I_a / J_yy times the change of theta_1_dot +
+// theta_2_dot, linear in the knots, which MomentumTerm adds to the pitch-rate defect
+// (the trapezoid rule applied to the angular momentum J_yy w_y + I_a sum theta_dot).
 struct AerialModel {
   static constexpr int kStates = NX, kInputs = NU;
-  // Nonlinear in attitude, rates, thrusts, tilts and motor commands (thrust curve);
-  // linear with constant coefficients in position, velocity (drag) and tilt commands.
-  static constexpr int kHessianVars = 13;
+  // Nonlinear in attitude, rates, thrusts, tilts and the motor and tilt commands (thrust
+  // curve, gyroscopic terms); linear with constant coefficients in position and velocity.
+  static constexpr int kHessianVars = 15;
   std::array<int, kHessianVars> HessianVariables() const {
     return {AerialIndex::kQuaternion, AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2,
             AerialIndex::kQuaternion + 3, AerialIndex::kRate, AerialIndex::kRate + 1, AerialIndex::kRate + 2,
             AerialIndex::kThrust, AerialIndex::kThrust + 1, AerialIndex::kTilt, AerialIndex::kTilt + 1,
-            NX + AerialIndex::kMotorCommand, NX + AerialIndex::kMotorCommand + 1};
+            NX + AerialIndex::kMotorCommand, NX + AerialIndex::kMotorCommand + 1,
+            NX + AerialIndex::kTiltCommand, NX + AerialIndex::kTiltCommand + 1};
   }
   dynamics::AerialParams<double> params;
   double voltage_v;
   template <class T>
   Eigen::Matrix<T, NX, 1> operator()(const Eigen::Matrix<T, NX, 1>& x, const Eigen::Matrix<T, NU, 1>& u, int) const {
     const dynamics::AerialParams<T> p = params.Cast<T>();
-    Eigen::Matrix<T, NX, 1> dx = dynamics::AerialDerivative<T>(p, x, u, T(voltage_v));
+    dynamics::Vec2<T> tilt_rate;
     for (int i = 0; i < 2; ++i) {
-      dx[AerialIndex::kTilt + i] = (u[AerialIndex::kTiltCommand + i] - x[AerialIndex::kTilt + i]) / p.servo_time_constant_s;
+      tilt_rate[i] = (u[AerialIndex::kTiltCommand + i] - x[AerialIndex::kTilt + i]) / p.servo_time_constant_s;
     }
-    return dx;
+    return dynamics::AerialDerivativeWithTiltMotion<T>(p, x, u, T(voltage_v), tilt_rate, dynamics::Vec2<T>::Zero());
+  }
+
+  // C of the defects' C (z_{k+1} - z_k): + I_a / J_yy (theta_dot_{k+1} - theta_dot_k) on
+  // the pitch rate, theta_dot = (theta_cmd - theta) / tau_s.
+  Eigen::Matrix<double, NX, NX + NU> MomentumTerm() const {
+    Eigen::Matrix<double, NX, NX + NU> C = Eigen::Matrix<double, NX, NX + NU>::Zero();
+    const double c = params.assembly_inertia_kg_m2 / (params.inertia_kg_m2[1] * params.servo_time_constant_s);
+    for (int i = 0; i < 2; ++i) {
+      C(AerialIndex::kRate + 1, AerialIndex::kTilt + i) = -c;
+      C(AerialIndex::kRate + 1, NX + AerialIndex::kTiltCommand + i) = c;
+    }
+    return C;
   }
 
   // f(z) and df/dz (z = [x; u]) in closed form, the equations of
@@ -136,6 +197,14 @@ struct AerialModel {
     (*J)(I::kRate + 1, I::kRate + 2) = -cy * wx / inertia[1];
     (*J)(I::kRate + 2, I::kRate) = -cz * wy / inertia[2];
     (*J)(I::kRate + 2, I::kRate + 1) = -cz * wx / inertia[2];
+    // The assemblies' and propellers' terms: one Jet over their 11 inputs.
+    using JS = ceres::Jet<double, kSpinInputs>;
+    JS y[kSpinInputs];
+    for (int a = 0; a < kSpinInputs; ++a) y[a] = JS(z[kSpinColumns[a]], a);
+    const Eigen::Matrix<JS, 3, 1> extra = AssemblyRateTerms(params, voltage_v, y);
+    for (int r = 0; r < 3; ++r) {
+      for (int a = 0; a < kSpinInputs; ++a) (*J)(I::kRate + r, kSpinColumns[a]) += extra[r].v[a];
+    }
   }
 
   // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, K x K, both triangles),
@@ -154,7 +223,8 @@ struct AerialModel {
   void WeightedHessian(const double* z, int, const double* mu, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
     using I = AerialIndex;
     H->setZero();
-    // Positions of the inputs in HessianVariables(): q 0-3, w 4-6, F 7-8, theta 9-10, u 11-12.
+    // Positions of the inputs in HessianVariables(): q 0-3, w 4-6, F 7-8, theta 9-10, u 11-12,
+    // theta_cmd 13-14.
     auto sym = [H](int r, int c, double v) {
       (*H)(r, c) += v;
       if (r != c) (*H)(c, r) += v;
@@ -202,6 +272,21 @@ struct AerialModel {
       internal::SeedSecondOrder<1, NX + NU>(z, vars, zz);
       const J1 thrust = dynamics::SteadyThrust(params.rotor.Cast<J1>(), zz[NX + I::kMotorCommand + i], J1(voltage_v));
       (*H)(11 + i, 11 + i) += mu[I::kThrust + i] / params.rotor.time_constant_s * thrust.v[0].v[0];
+    }
+    // The assemblies' and propellers' terms, weighted by the rate rows' multipliers:
+    // one Jet2 pass over their 11 inputs (w, F, theta, u, theta_cmd at positions 4-14).
+    using J11 = internal::Jet2<kSpinInputs>;
+    J11 y[kSpinInputs];
+    for (int a = 0; a < kSpinInputs; ++a) {
+      y[a] = J11(internal::InnerJet<kSpinInputs>(ceres::Jet<double, kSpinInputs>(z[kSpinColumns[a]], a)), a);
+    }
+    const Eigen::Matrix<J11, 3, 1> extra = AssemblyRateTerms(params, voltage_v, y);
+    for (int a = 0; a < kSpinInputs; ++a) {
+      for (int b = 0; b < kSpinInputs; ++b) {
+        double v = 0;
+        for (int r = 0; r < 3; ++r) v += mu[I::kRate + r] * extra[r].v[a].v[b];
+        (*H)(4 + a, 4 + b) += v;
+      }
     }
   }
 };

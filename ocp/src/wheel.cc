@@ -104,8 +104,11 @@ struct WheelModel {
   }
 };
 
+// The servos' torque-speed curve (dynamics/wheel_model.h, ServoTorqueRange), linear in
+// the torque tau_i = K (omega_cmd_i - w_i) and the relative speed w_i:
+//   |tau_i| <= tau_s  and  |tau_i + (tau_s / w_0) w_i| <= tau_s.
 struct ServoTorqueLimit {
-  static constexpr int kRows = 2;
+  static constexpr int kRows = 4;
   static constexpr int kHessianVars = 0;  // linear
   std::array<int, 0> HessianVariables() const { return {}; }
   dynamics::WheelParams<double> params;
@@ -116,13 +119,21 @@ struct ServoTorqueLimit {
   void operator()(const T* z, int, T* out) const {
     const Eigen::Matrix<T, NX, 1> x = Eigen::Map<const Eigen::Matrix<T, NX, 1>>(z);
     const dynamics::Vec2<T> rel = dynamics::ServoRelativeSpeed<T>(params.Cast<T>(), x);
-    for (int i = 0; i < 2; ++i) out[i] = T(params.servo_gain_n_m_s) * (z[NX + i] - rel[i]);
+    const double slope = params.servo_torque_limit_n_m / params.servo_speed_limit_rad_s;
+    for (int i = 0; i < 2; ++i) {
+      out[i] = T(params.servo_gain_n_m_s) * (z[NX + i] - rel[i]);
+      out[2 + i] = out[i] + T(slope) * rel[i];
+    }
   }
   void Bounds(int, int, double* lo, double* hi) const {
     *lo = -params.servo_torque_limit_n_m;
     *hi = params.servo_torque_limit_n_m;
   }
-  std::string RowName(int r) const { return r == 0 ? "servo 1 torque" : "servo 2 torque"; }
+  std::string RowName(int r) const {
+    static const char* names[] = {"servo 1 torque", "servo 2 torque", "servo 1 torque-speed curve",
+                                  "servo 2 torque-speed curve"};
+    return names[r];
+  }
 };
 
 struct Corridor {

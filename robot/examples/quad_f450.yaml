@@ -44,6 +44,11 @@ rotors:
   time_constant_s: 0.05         # estimate: spin-up of a 9.4 in propeller on a 2212 motor
   drag_torque_coeff_m: 0.016    # estimate: torque/thrust ratio of 9-10 inch propellers
   diameter_m: 0.239             # DJI 9450 propeller, 9.4 in
+  # estimate: a 13 g 9.4 in propeller as two tapered blades to 0.12 m (0.6 m L^2 / 3)
+  # plus a 2212 motor's bell; the fit does not read it.
+  spin_inertia_kg_m2: 4.0e-5
+  # estimate: 920 KV on 14.8 V turns 1430 rad/s unloaded, about 80 % of it at full throttle.
+  max_speed_rad_s: 1140.0
 
 servos:
   # paper II-A: Feetech STS3025BL, 1:1 gear to the shaft.
@@ -109,6 +114,14 @@ control:
     spinup_s: 0.25                         # tuned: thrust ramp to 130 % of the weight
     landing_descent_mps: 0.4
     max_touchdown_speed_mps: 1.0
+  estimator:
+    # control/estimator.h: a complementary filter for the attitude, a Kalman filter on the
+    # motion capture for position and velocity.
+    accel_gain_1_s: 0.5                   # tuned
+    gyro_bias_gain_1_s2: 0.02             # tuned
+    heading_gain: 0.05                    # tuned: a 0.2 s time constant at 100 Hz
+    heading_bias_gain_rad_s: 0.002        # tuned
+    jerk_noise_m2_s5: 10.0                # tuned
 
 planning:
   wheel_power_w: 5.2            # paper IV-A, Table "Power/Efficiency"
@@ -146,6 +159,16 @@ sim:
   gyro_bias_rad_s: 0.0
   accel_bias_mps2: 0.0
   sensor_delay_s: 0.0
+  estimator_in_loop: 1          # the controllers see control/estimator.h's estimate, not the truth
+  # estimate: a room-scale optical motion capture streamed to the robot over a radio link:
+  # Qualisys measured 6-7 ms from exposure to the host at 200 Hz (ETH Zurich's test,
+  # qualisys.com); with the link, 10 ms and 100 Hz. Noise: OptiTrack PrimeX 22 cameras
+  # 1 m away hold +-0.12 to +-0.74 mm (Fraunhofer IPK, arXiv 2502.21189); 0.5 mm and
+  # 0.2 degrees of heading for cameras 3-5 m away.
+  mocap_rate_hz: 100.0
+  mocap_noise_m: 0.0005
+  mocap_yaw_noise_rad: 0.0035
+  mocap_delay_s: 0.01
 
 bridge:                         # the MAVLink link (docs/firmware_bridge.md)
   max_air_speed_mps: 3.0        # estimate: 3 x planning.air_speed_mps

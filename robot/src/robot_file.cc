@@ -50,6 +50,8 @@ void VisitFields(R& r, V&& v) {
   v("rotors.time_constant_s", r.rotors.time_constant_s, Range{1e-4, 2});
   v("rotors.drag_torque_coeff_m", r.rotors.drag_torque_coeff_m, Range{0, 1});
   v("rotors.diameter_m", r.rotors.diameter_m, Range{0.01, 3});
+  v("rotors.spin_inertia_kg_m2", r.rotors.spin_inertia_kg_m2, Range{0, 1});
+  v("rotors.max_speed_rad_s", r.rotors.max_speed_rad_s, Range{1, 1e5});
   v("servos.tilt_limit_deg", r.servos.tilt_limit_deg, Range{0.1, 89});
   v("servos.rate_limit_deg_s", r.servos.rate_limit_deg_s, Range{0.1, 10000});
   v("servos.time_constant_s", r.servos.time_constant_s, Range{1e-4, 2});
@@ -103,6 +105,12 @@ void VisitFields(R& r, V&& v) {
   v("control.mode.spinup_s", m.spinup_s, Range{0.01, 30});
   v("control.mode.landing_descent_mps", m.landing_descent_mps, Range{0.01, 20});
   v("control.mode.max_touchdown_speed_mps", m.max_touchdown_speed_mps, Range{0.01, 20});
+  auto& e = r.control.estimator;
+  v("control.estimator.accel_gain_1_s", e.accel_gain_1_s, Range{0, 100});
+  v("control.estimator.gyro_bias_gain_1_s2", e.gyro_bias_gain_1_s2, Range{0, 100});
+  v("control.estimator.heading_gain", e.heading_gain, Range{0, 1});
+  v("control.estimator.heading_bias_gain_rad_s", e.heading_bias_gain_rad_s, Range{0, 1});
+  v("control.estimator.jerk_noise_m2_s5", e.jerk_noise_m2_s5, Range{1e-6, 1e9});
   auto& p = r.planning;
   v("planning.wheel_power_w", p.wheel_power_w, Range{0, 1e5});
   v("planning.wheel_speed_mps", p.wheel_speed_mps, Range{1e-3, 100});
@@ -135,6 +143,11 @@ void VisitFields(R& r, V&& v) {
   v("sim.gyro_bias_rad_s", r.sim.gyro_bias_rad_s, Range{0, 10});
   v("sim.accel_bias_mps2", r.sim.accel_bias_mps2, Range{0, 100});
   v("sim.sensor_delay_s", r.sim.sensor_delay_s, Range{0, 1});
+  v("sim.estimator_in_loop", r.sim.estimator_in_loop, Range{0, 1});
+  v("sim.mocap_rate_hz", r.sim.mocap_rate_hz, Range{1, 10000});
+  v("sim.mocap_noise_m", r.sim.mocap_noise_m, Range{0, 1});
+  v("sim.mocap_yaw_noise_rad", r.sim.mocap_yaw_noise_rad, Range{0, 1});
+  v("sim.mocap_delay_s", r.sim.mocap_delay_s, Range{0, 1});
   auto& b = r.bridge;
   v("bridge.max_air_speed_mps", b.max_air_speed_mps, Range{0.01, 100});
   v("bridge.max_setpoint_jump_m", b.max_setpoint_jump_m, Range{1e-3, 100});
@@ -561,6 +574,9 @@ void ValidateBicopter(const Robot& r, const std::string& origin) {
   }
   if (r.rotors.diameter_m > 2 * g.wheel_radius_m) {
     Fail(origin, "rotors.diameter_m", "inconsistent: the propeller must fit inside its wheel");
+  }
+  if (r.servos.rate_limit_deg_s * M_PI / 180 > r.servos.speed_limit_rad_s * (1 + 1e-9)) {
+    Fail(origin, "servos.rate_limit_deg_s", "inconsistent: faster than the servo's no-load speed servos.speed_limit_rad_s");
   }
   if (2 * r.rotors.max_thrust_n <= r.body.mass_kg * kGravity) {
     Fail(origin, "rotors.max_thrust_n", "inconsistent: two rotors cannot lift body.mass_kg");

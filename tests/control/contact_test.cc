@@ -166,7 +166,7 @@ TEST(SimulatorContact, APushedOverRobotIsACrashWithItsPitch) {
   ASSERT_TRUE(d.crashed) << Events(d);
   double pitch_deg = 0;
   ASSERT_EQ(std::sscanf(d.crash_reason.c_str(), "fell over: pitch %lf deg", &pitch_deg), 1) << d.crash_reason;
-  EXPECT_GT(std::abs(pitch_deg), 90.0);
+  EXPECT_GE(std::abs(pitch_deg), 90.0);  // the message gives whole degrees
   EXPECT_LT(std::abs(pitch_deg), 95.0);  // caught within a step or two of passing 90 degrees
 }
 

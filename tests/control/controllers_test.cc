@@ -23,6 +23,8 @@ constexpr double kDeg = M_PI / 180;
 
 const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
+Vec3<double> FromArrayForTest(const std::array<double, 3>& a) { return Vec3<double>(a[0], a[1], a[2]); }
+
 Reference WheelRef(double v, double yaw_rate = 0) {
   Reference r;
   r.forward_speed_mps = v;
@@ -57,43 +59,70 @@ TEST(AerialControl, HoverHoldsPositionAfterAnOffset) {
   EXPECT_LT(max_late_error, 0.02);
 }
 
-// A 30-degree step of one Euler angle, attitude and rate loops only, in the air.
+// The servo encoders' and the ESCs' readings of an aerial state (what the onboard passes on).
+void SetActuatorReadings(const dynamics::AerialParams<double>& p, const dynamics::AerialState<double>& x,
+                         const Vec2<double>& tilt_rate, NavigationEstimate* est) {
+  est->tilt_rad = x.segment<2>(AI::kTilt);
+  est->tilt_rate_rad_s = tilt_rate;
+  for (int i = 0; i < 2; ++i) est->rotor_speed_rad_s[i] = dynamics::RotorSpeed(p.rotor, x[AI::kThrust + i]);
+}
+
+// An attitude step of one Euler angle, attitude and rate loops only, in the air.
 struct StepResponse {
   double overshoot_fraction = 0;
-  double settle_time_s = 0;  // last time the error left the 5 % band
+  double settle_time_s = 0;     // last time the error left the 5 % band
+  double late_amplitude_rad = 0;  // largest |error| over the last second
+  // Largest torque a tilt servo applies between command steps: driving (with its rate)
+  // and braking (against it).
+  double max_driving_torque_n_m = 0, max_braking_torque_n_m = 0;
 };
 
-StepResponse AttitudeStep(int axis) {
+// The plant: the rigid body the controllers were first tuned on (I_a = I_p = 0), or the
+// body with its assemblies and spinning propellers (aerial_model.h).
+enum class Plant { kRigidBody, kFull };
+// The rate loop's measured rate: the body's (the controller given no servo or ESC
+// readings), or the angular momentum over J (AerialController::MomentumRate_B).
+enum class RateLoop { kBodyRate, kMomentum };
+
+StepResponse AttitudeStep(int axis, double step, Plant plant, RateLoop loop, double duration_s = 3.0) {
   const robot::Robot& robot = Robot();
-  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(robot);
+  dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(robot);
+  if (plant == Plant::kRigidBody) p.assembly_inertia_kg_m2 = p.rotor.spin_inertia_kg_m2 = 0;
   const double dt = 1.0 / robot.sim.control_rate_hz;
   AerialController controller(AerialControllerParamsFromRobot(robot), dt);
   dynamics::AerialState<double> x = dynamics::HoverState(p, Vec3<double>(0, 0, 10));
-  const double step = 30 * kDeg;
   Vec3<double> ypr_d(0, 0, 0);
   ypr_d[2 - axis] = step;  // axis 0 roll, 1 pitch, 2 yaw
   const Vec4<double> q_d = dynamics::QuaternionFromYawPitchRoll(ypr_d[0], ypr_d[1], ypr_d[2]);
   StepResponse out;
   const double voltage = robot.battery.nominal_voltage_v;
-  for (int k = 0; k < static_cast<int>(3.0 / dt); ++k) {
+  Vec2<double> tilt_rate = Vec2<double>::Zero();
+  const int steps = static_cast<int>(std::lround(duration_s / dt));
+  for (int k = 0; k < steps; ++k) {
     NavigationEstimate est;
     est.p_W = x.segment<3>(AI::kPosition);
     est.v_W = x.segment<3>(AI::kVelocity);
     est.q_WB = x.segment<4>(AI::kQuaternion);
     est.w_B = x.segment<3>(AI::kRate);
     est.battery_v = voltage;
+    if (loop == RateLoop::kMomentum) SetActuatorReadings(p, x, tilt_rate, &est);
     const double thrust = p.mass_kg * p.gravity_mps2;
     const AerialCommand cmd = controller.UpdateAttitude(q_d, thrust, Vec3<double>::Zero(), est);
     dynamics::AerialInput<double> u;
     u << cmd.motor_cmd, cmd.tilt_cmd_rad;
-    x = dynamics::Rk4Step(x, dt, [&](const dynamics::AerialState<double>& s) {
-      return dynamics::AerialDerivative(p, s, u, voltage);
-    });
-    x.segment<4>(AI::kQuaternion).normalize();
+    x = dynamics::AerialStep(p, x, u, voltage, dt, &tilt_rate);
+    const Vec2<double> servo_torque = dynamics::AerialServoTorque(p, x, u, voltage);
+    for (int i = 0; i < 2; ++i) {
+      double& worst = servo_torque[i] * tilt_rate[i] > 0 ? out.max_driving_torque_n_m : out.max_braking_torque_n_m;
+      worst = std::max(worst, std::abs(servo_torque[i]));
+    }
     const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(x.segment<4>(AI::kQuaternion));
     const double angle = ypr[2 - axis];
     out.overshoot_fraction = std::max(out.overshoot_fraction, (angle - step) / step);
     if (std::abs(angle - step) > 0.05 * step) out.settle_time_s = (k + 1) * dt;
+    if (k >= steps - static_cast<int>(1.0 / dt)) {
+      out.late_amplitude_rad = std::max(out.late_amplitude_rad, std::abs(angle - step));
+    }
   }
   return out;
 }
@@ -101,12 +130,36 @@ StepResponse AttitudeStep(int axis) {
 TEST(AerialControl, ThirtyDegreeAttitudeStepsSettleWithin1sUnder20PercentOvershoot) {
   const char* names[] = {"roll", "pitch", "yaw"};
   for (int axis = 0; axis < 3; ++axis) {
-    const StepResponse r = AttitudeStep(axis);
+    const StepResponse r = AttitudeStep(axis, 30 * kDeg, Plant::kFull, RateLoop::kMomentum);
     EXPECT_LT(r.settle_time_s, 1.0) << names[axis];
     EXPECT_LT(r.overshoot_fraction, 0.20) << names[axis];
+    const StepResponse rigid = AttitudeStep(axis, 30 * kDeg, Plant::kRigidBody, RateLoop::kBodyRate);
     std::cout << names[axis] << ": 30 degree step settles (5 % band) in " << r.settle_time_s << " s, overshoot "
-              << 100 * r.overshoot_fraction << " %\n";
+              << 100 * r.overshoot_fraction << " % (rigid body, body-rate loop: " << rigid.settle_time_s << " s, "
+              << 100 * rigid.overshoot_fraction << " %); tilt servos drive with up to " << r.max_driving_torque_n_m
+              << " N m, brake with up to " << r.max_braking_torque_n_m << " N m\n";
+    // The servos' driving load in the air stays a small share of their stall torque, so on
+    // their torque-speed curve they turn at nearly the no-load speed (the rate limit), and
+    // their braking (the position loop's deceleration) is well inside the stall torque.
+    EXPECT_LT(r.max_driving_torque_n_m, 0.03 * Robot().servos.torque_limit_n_m) << names[axis];
+    EXPECT_LT(r.max_braking_torque_n_m, 0.2 * Robot().servos.torque_limit_n_m) << names[axis];
   }
+}
+
+// The servos' reaction on the body puts a pair of zeros on the imaginary axis into the
+// tilt-to-pitch path, at sqrt(|H| F / I_a) = 30 rad/s: above it the reaction outweighs the
+// thrust's torque and turns its sign. A body-rate loop whose crossover lies near it (the
+// pitch-rate loop's is about 20 rad/s) rings there and never settles; the momentum loop
+// does not see the reaction at all.
+TEST(AerialControl, ServoReactionMakesTheBodyRateLoopRingTheMomentumLoopSettles) {
+  const StepResponse body = AttitudeStep(1, 5 * kDeg, Plant::kFull, RateLoop::kBodyRate, 4.0);
+  const StepResponse momentum = AttitudeStep(1, 5 * kDeg, Plant::kFull, RateLoop::kMomentum, 4.0);
+  const StepResponse rigid = AttitudeStep(1, 5 * kDeg, Plant::kRigidBody, RateLoop::kBodyRate, 4.0);
+  std::cout << "5 degree pitch step, error over 3-4 s: body-rate loop " << body.late_amplitude_rad / kDeg
+            << " deg, momentum loop " << momentum.late_amplitude_rad / kDeg << " deg (rigid body, body-rate loop "
+            << rigid.late_amplitude_rad / kDeg << " deg)\n";
+  EXPECT_GT(body.late_amplitude_rad, 2 * kDeg);
+  EXPECT_LT(momentum.late_amplitude_rad, 0.05 * kDeg);
 }
 
 TEST(AerialControl, AttitudeLawPointsBackTowardsTheReference) {
@@ -124,33 +177,67 @@ TEST(AerialControl, AttitudeLawPointsBackTowardsTheReference) {
   EXPECT_NEAR(controller.AttitudeLaw(q_d, small)[0], -Robot().control.aerial.attitude_p_1_s[0] * 10 * kDeg, 1e-9);
 }
 
-TEST(AerialControl, ConvergesFromALargeAttitudeError) {
-  // NOTES.md item 5: check the sign by simulating from a large error (150 degrees).
-  const ProfileTerrain ground = FlatTerrain();
-  InitialState init;
-  init.mode = Mode::kAir;
-  init.p_WB = Vec3<double>(0, 0, 30);
-  Simulator sim(Robot(), ground, init);
+// The attitude law as the paper prints it (NOTES.md item 5): the gain times the vector
+// part eps of the measured attitude q, where eps_e of q_e = q_d^* q is meant; the order
+// of q_e and the sign are capsule's, so that eps against eps_e is the only difference.
+Vec3<double> PrintedAttitudeLaw(const Vec4<double>& q_d, const Vec4<double>& q) {
+  Vec4<double> q_e = dynamics::QuaternionProduct<double>(dynamics::QuaternionConjugate<double>(q_d), q);
+  const double sign = q_e[0] < 0 ? -1 : 1;
+  if (q_e[0] < 0) q_e = -q_e;
+  const double s = q_e.tail<3>().norm();
+  const double phi = 2 * std::atan2(s, q_e[0]);
+  const double scale = s > 1e-9 ? phi / std::sin(phi / 2) : 2.0;
+  return -FromArrayForTest(Robot().control.aerial.attitude_p_1_s).cwiseProduct(sign * scale * Vec3<double>(q.tail<3>()));
+}
+
+// Angle between q_d and the attitude reached after 3 s of the attitude and rate loops
+// from q0 (rad). With `printed_law` the rate loop is fed the printed law's command as its
+// feed-forward, and its own law is given the current attitude as q_d (so it adds zero).
+double AttitudeErrorAfter3s(const Vec4<double>& q_d, const Vec4<double>& q0, bool printed_law) {
   const robot::Robot& robot = Robot();
   const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(robot);
-  AerialController controller(AerialControllerParamsFromRobot(robot), sim.dt_s());
+  const double dt = 1.0 / robot.sim.control_rate_hz;
+  AerialController controller(AerialControllerParamsFromRobot(robot), dt);
   dynamics::AerialState<double> x = dynamics::HoverState(p, Vec3<double>(0, 0, 30));
-  x.segment<4>(AI::kQuaternion) = dynamics::QuaternionFromYawPitchRoll(0.5, 0.3, 150 * kDeg);
-  const Vec4<double> q_d(1, 0, 0, 0);
-  for (int k = 0; k < 1200; ++k) {
+  x.segment<4>(AI::kQuaternion) = q0;
+  Vec2<double> tilt_rate = Vec2<double>::Zero();
+  for (int k = 0; k < static_cast<int>(3.0 / dt); ++k) {
     NavigationEstimate est;
     est.q_WB = x.segment<4>(AI::kQuaternion);
     est.w_B = x.segment<3>(AI::kRate);
     est.battery_v = robot.battery.nominal_voltage_v;
-    const AerialCommand cmd = controller.UpdateAttitude(q_d, p.mass_kg * p.gravity_mps2, Vec3<double>::Zero(), est);
+    SetActuatorReadings(p, x, tilt_rate, &est);
+    const double thrust = p.mass_kg * p.gravity_mps2;
+    const AerialCommand cmd = printed_law
+                                  ? controller.UpdateAttitude(est.q_WB, thrust, PrintedAttitudeLaw(q_d, est.q_WB), est)
+                                  : controller.UpdateAttitude(q_d, thrust, Vec3<double>::Zero(), est);
     dynamics::AerialInput<double> u;
     u << cmd.motor_cmd, cmd.tilt_cmd_rad;
-    x = dynamics::Rk4Step(x, sim.dt_s(), [&](const dynamics::AerialState<double>& s) {
-      return dynamics::AerialDerivative(p, s, u, robot.battery.nominal_voltage_v);
-    });
-    x.segment<4>(AI::kQuaternion).normalize();
+    x = dynamics::AerialStep(p, x, u, robot.battery.nominal_voltage_v, dt, &tilt_rate);
   }
-  EXPECT_LT(dynamics::TiltFromQuaternion(x.segment<4>(AI::kQuaternion)), 2 * kDeg);
+  const Vec4<double> q_e =
+      dynamics::QuaternionProduct<double>(dynamics::QuaternionConjugate<double>(q_d), x.segment<4>(AI::kQuaternion));
+  return 2 * std::atan2(q_e.tail<3>().norm(), std::abs(q_e[0]));
+}
+
+TEST(AerialControl, ConvergesFromALargeAttitudeError) {
+  // NOTES.md item 5: the sign and eps_e, checked by simulating from a large error: 150
+  // degrees of roll away from a reference that is not the identity (with q_d = 1, eps and
+  // eps_e are the same and the printed law would pass).
+  const Vec4<double> q_d = dynamics::QuaternionFromYawPitchRoll(90 * kDeg, 20 * kDeg, 0);
+  const Vec4<double> q0 = dynamics::QuaternionProduct<double>(
+      q_d, dynamics::QuaternionFromYawPitchRoll(0.5, 0.3, 150 * kDeg));
+  const double error = AttitudeErrorAfter3s(q_d, q0, /*printed_law=*/false);
+  std::cout << "from 150 degrees off q_d (yaw 90, pitch 20 deg): " << error / kDeg << " deg after 3 s\n";
+  EXPECT_LT(error, 2 * kDeg);
+  // Deliberate-bug check: the printed law (eps for eps_e) does not reach this q_d.
+  const double printed = AttitudeErrorAfter3s(q_d, q0, /*printed_law=*/true);
+  std::cout << "the printed law (eps for eps_e): " << printed / kDeg << " deg after 3 s\n";
+  EXPECT_GT(printed, 10 * kDeg);
+  // With q_d the identity the two laws agree, which is why such a test cannot tell them apart.
+  const Vec4<double> identity(1, 0, 0, 0), q = dynamics::QuaternionFromYawPitchRoll(0.5, 0.3, 1.0);
+  AerialController controller(AerialControllerParamsFromRobot(Robot()), 0.0025);
+  EXPECT_LT((PrintedAttitudeLaw(identity, q) - controller.AttitudeLaw(identity, q)).norm(), 1e-12);
 }
 
 // Forward speed error RMS over [t0, t1] of a wheel run.
@@ -174,21 +261,27 @@ TEST(WheelControl, Tracks0p5MetresPerSecondOnFlatGroundAndOnA10DegreeIncline) {
   EXPECT_LT(incline, 0.05);
 }
 
+// The kick is a push: a pitch impulse on the body (Simulator::KickPitch) of 0.035 N m s,
+// which throws it more than 10 degrees from where it rode. (Setting the pitch 10 degrees
+// off at once would move the body without a rate the gyro could see: a test of the
+// estimator's accelerometer correction, not of the balance.)
 TEST(WheelControl, RecoversBalanceFromA10DegreePitchDisturbance) {
   for (double speed : {0.0, 0.5}) {
     const ProfileTerrain ground = FlatTerrain();
     Simulator sim(Robot(), ground, InitialState{});
     for (int k = 0; k < 2400; ++k) sim.Step(WheelRef(speed * std::min(1.0, sim.time_s())));
     const double settled_pitch = sim.Pitch();
-    sim.AddPitch(10 * kDeg);
-    double max_pitch = 0, late_error = 0;
+    sim.KickPitch(0.035);
+    double max_pitch = 0, max_deviation = 0, late_error = 0;
     for (int k = 0; k < 1600; ++k) {
       sim.Step(WheelRef(speed));
       max_pitch = std::max(max_pitch, std::abs(sim.Pitch()));
+      max_deviation = std::max(max_deviation, std::abs(sim.Pitch() - settled_pitch));
       if (sim.time_s() > 6 + 2.0) late_error = std::max(late_error, std::abs(sim.Pitch() - settled_pitch));
     }
-    std::cout << "10 degree pitch kick at " << speed << " m/s: max pitch " << max_pitch / kDeg
-              << " deg, error 2 s later below " << late_error / kDeg << " deg\n";
+    std::cout << "pitch kick at " << speed << " m/s: " << max_deviation / kDeg << " deg off, max pitch "
+              << max_pitch / kDeg << " deg, error 2 s later below " << late_error / kDeg << " deg\n";
+    EXPECT_GT(max_deviation, 10 * kDeg) << "speed " << speed;
     EXPECT_LT(max_pitch, 25 * kDeg) << "speed " << speed;
     EXPECT_LT(late_error, 1 * kDeg) << "speed " << speed;
     EXPECT_NEAR(sim.ForwardSpeed(), speed, 0.05);

@@ -124,6 +124,9 @@ TEST(Simulator, SensorNoiseIsSeededAndShowsInTheLog) {
   robot::Robot noisy = Robot();
   noisy.sim.gyro_noise_rad_s = 0.002;
   noisy.sim.accel_noise_mps2 = 0.014;
+  // The truth to the controllers: with the estimator in the loop the motion capture's
+  // noise moves the hovering robot too, and the gyro would read that as well.
+  noisy.sim.estimator_in_loop = 0;
   std::vector<double> a, b;
   RunScenario("hover", noisy, 7, [&](const LogRow& row) { a.push_back(row.gyro_B[0]); });
   RunScenario("hover", noisy, 7, [&](const LogRow& row) { b.push_back(row.gyro_B[0]); });

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "capsule/dynamics/aerial_model.h"
 #include "capsule/dynamics/integrator.h"
@@ -59,6 +60,38 @@ TEST(AerialModel, ThrustPushesUpAndTiltPushesForward) {
   EXPECT_GT(dx[AI::kRate], 0.0);
 }
 
+// NOTES.md item 3: the paper calls R = Rz Ry Rx inertial-to-body but uses it body to
+// inertial. A body pitched +0.3 rad (top forward) under thrust along z_B alone must
+// accelerate towards +x_W, by R_WB F z_B / m - g z_W, and its accelerometer must read the
+// specific force R_WB^T (a_W + g z_W). `rotation` is the matrix the check takes for body
+// to world: R_WB passes, the printed reading R_WB^T fails both checks.
+bool PitchedThrustChecksPass(const Mat3<double>& body_to_world) {
+  AerialParams<double> p = AerialParamsFromRobot(Robot());
+  p.linear_drag_n_s_m = 0;
+  AerialState<double> x = HoverState(p, Vec3<double>::Zero());
+  const double pitch = 0.3;
+  x.segment<4>(AI::kQuaternion) = QuaternionFromYawPitchRoll(0, pitch, 0);
+  const AerialInput<double> u(0.5, 0.5, 0, 0);
+  const AerialState<double> dx = AerialDerivative(p, x, u, p.rotor.nominal_voltage_v);
+  const Vec3<double> a_W = dx.segment<3>(AI::kVelocity);
+  const double thrust = x[AI::kThrust] + x[AI::kThrust + 1];
+  const Vec3<double> g_W(0, 0, p.gravity_mps2);
+  const Vec3<double> expected_a_W = body_to_world * Vec3<double>(0, 0, thrust / p.mass_kg) - g_W;
+  const bool accelerates_forward = a_W[0] > 0.1 && (a_W - expected_a_W).norm() < 1e-12;
+  const Vec3<double> f_B = AerialSpecificForce_B(p, x);
+  const bool accelerometer_reads_specific_force = (f_B - body_to_world.transpose() * (a_W + g_W)).norm() < 1e-12;
+  return accelerates_forward && accelerometer_reads_specific_force;
+}
+
+TEST(AerialModel, PitchedForwardUnderBodyThrustAcceleratesTowardsPlusXErratum3) {
+  const Mat3<double> R_WB = RotationFromQuaternion<double>(QuaternionFromYawPitchRoll(0, 0.3, 0));
+  EXPECT_NEAR(R_WB(0, 2), std::sin(0.3), 1e-15);  // z_B leans towards +x_W
+  EXPECT_TRUE(PitchedThrustChecksPass(R_WB));
+  // Deliberate-bug check: the paper's printed reading (R maps inertial to body, so body to
+  // world would be its transpose) fails the same checks.
+  EXPECT_FALSE(PitchedThrustChecksPass(R_WB.transpose()));
+}
+
 TEST(AerialModel, UnforcedUndampedBodyConservesEnergy) {
   AerialParams<double> p = AerialParamsFromRobot(Robot());
   p.linear_drag_n_s_m = 0;
@@ -76,6 +109,104 @@ TEST(AerialModel, UnforcedUndampedBodyConservesEnergy) {
   EXPECT_NEAR(x.segment<4>(AI::kQuaternion).norm(), 1.0, 1e-6);
 }
 
+// With no gravity and the rotors off, a step of both tilt commands turns the assemblies
+// one way and the body the other: the angular momentum about y stays zero, so the body
+// pitches by -I_a (theta_1 + theta_2) / J_yy (the inertia ratio). The step (0.12 rad,
+// 6 rad/s at first) stays inside the servo's rate limit: there the servo law is linear
+// and h_y a linear invariant of RK4, kept to rounding (a step that reaches the rate limit
+// keeps it to RK4's error at the clamp's kink, 2e-5 N m s for 0.3 rad at 2.5 ms).
+TEST(AerialModel, TiltStepKeepsTheAngularMomentumTheBodyCounterRotates) {
+  AerialParams<double> p = AerialParamsFromRobot(Robot());
+  p.gravity_mps2 = 0;
+  AerialState<double> x = AerialState<double>::Zero();
+  x[AI::kQuaternion] = 1;
+  const AerialInput<double> u(0, 0, 0.12, 0.12);  // rotors off, both tilts to 0.12 rad
+  const double dt = 0.0025;
+  auto h_y = [&](const AerialState<double>& s) {
+    const Vec2<double> rate(ServoTiltRate(p, s[AI::kTilt], u[2]), ServoTiltRate(p, s[AI::kTilt + 1], u[3]));
+    return AngularMomentum_B(p, s, rate)[1];
+  };
+  x = TiltRateImpulse(p, x, Vec2<double>::Zero(), u.segment<2>(AI::kTiltCommand));
+  double max_h = std::abs(h_y(x));
+  for (int k = 0; k < 400; ++k) {
+    x = Rk4Step(x, dt, [&](const AerialState<double>& s) { return AerialDerivative(p, s, u, 22.8); });
+    max_h = std::max(max_h, std::abs(h_y(x)));
+  }
+  const double tilt_sum = x[AI::kTilt] + x[AI::kTilt + 1];
+  const double pitch = YawPitchRollFromQuaternion(x.segment<4>(AI::kQuaternion))[1];
+  const double ratio = p.assembly_inertia_kg_m2 / p.inertia_kg_m2[1];
+  std::cout << "tilt step 0.12 rad: body pitch " << pitch << " rad, -I_a sum(theta) / J_yy " << -ratio * tilt_sum
+            << " rad, largest |h_y| " << max_h << " N m s\n";
+  EXPECT_NEAR(tilt_sum, 0.24, 1e-9);                 // the assemblies got there
+  EXPECT_LT(max_h, 1e-15);                           // of 7e-4 N m s in each assembly at first
+  EXPECT_NEAR(pitch, -ratio * tilt_sum, 1e-10);      // counter-rotated by the inertia ratio
+  EXPECT_LT(std::abs(x[AI::kRate + 1]), 1e-14);      // and at rest again
+  EXPECT_GT(std::abs(pitch), 0.01);                  // 0.0006 x 0.24 / 0.0107 = 0.0135 rad
+  // Deliberate-bug check: without the servo's impulse at the command step the body keeps
+  // turning (the momentum the step gave the assemblies is never taken from it).
+  AerialState<double> y = AerialState<double>::Zero();
+  y[AI::kQuaternion] = 1;
+  for (int k = 0; k < 400; ++k) {
+    y = Rk4Step(y, dt, [&](const AerialState<double>& s) { return AerialDerivative(p, s, u, 22.8); });
+  }
+  EXPECT_GT(std::abs(y[AI::kRate + 1]), 0.1);
+}
+
+// With the thrust through the COM (D = H = c_x = 0) and no drag torque the rotors exert
+// no torque, so through thrust and tilt changes that spin the propellers up and tilt them
+// apart, the angular momentum in W, R_WB h_B, is kept: the gyroscopic and spin-up terms.
+// Returns the largest |h_W(t) - h_W(0)| over 1.5 s at step dt; `model` is integrated, `p`
+// measures the momentum.
+double WorldMomentumDrift(const AerialParams<double>& p, const AerialParams<double>& model, double dt,
+                          double* spin_momentum = nullptr) {
+  AerialState<double> x = HoverState(p, Vec3<double>::Zero());
+  x.segment<3>(AI::kRate) = Vec3<double>(0.4, -0.3, 0.8);
+  x.segment<2>(AI::kThrust) = Vec2<double>(8.0, 9.0);
+  x[AI::kTilt + 1] = -0.3;  // where its command starts: the servos stay inside their rate limit
+  Vec2<double> rate = Vec2<double>::Zero();
+  auto h_W = [&](const AerialState<double>& s, const Vec2<double>& r) {
+    return Vec3<double>(RotationFromQuaternion<double>(s.segment<4>(AI::kQuaternion)) * AngularMomentum_B(p, s, r));
+  };
+  const Vec3<double> h0 = h_W(x, rate);
+  double max_error = 0;
+  if (spin_momentum) *spin_momentum = 0;
+  const int steps = static_cast<int>(std::lround(1.5 / dt));
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * dt;
+    const AerialInput<double> u(t < 0.5 ? 0.6 : 0.3, t < 0.5 ? 0.3 : 0.7, 0.2 * std::sin(7 * t), -0.3 * std::cos(5 * t));
+    x = TiltRateImpulse(model, x, rate, u.segment<2>(AI::kTiltCommand));
+    x = Rk4Step(x, dt, [&](const AerialState<double>& s) { return AerialDerivative(model, s, u, 22.8); });
+    for (int i = 0; i < 2; ++i) rate[i] = ServoTiltRate(p, x[AI::kTilt + i], u[AI::kTiltCommand + i]);
+    max_error = std::max(max_error, (h_W(x, rate) - h0).norm());
+    if (spin_momentum) {
+      const Vec2<double> spin(RotorSpeed(p.rotor, x[AI::kThrust]), RotorSpeed(p.rotor, x[AI::kThrust + 1]));
+      *spin_momentum = std::max(*spin_momentum, p.rotor.spin_inertia_kg_m2 * spin.maxCoeff());
+    }
+  }
+  return max_error;
+}
+
+TEST(AerialModel, GyroscopicTermsKeepTheAngularMomentumInTheWorld) {
+  AerialParams<double> p = AerialParamsFromRobot(Robot());
+  p.gravity_mps2 = 0;
+  p.rotor_spacing_m = p.rotor_height_m = p.com_offset_x_m = 0;
+  p.rotor.drag_torque_coeff_m = 0;
+  p.linear_drag_n_s_m = 0;
+  double spin = 0;
+  const double coarse = WorldMomentumDrift(p, p, 0.002, &spin), fine = WorldMomentumDrift(p, p, 0.001);
+  std::cout << "spin momentum up to " << spin << " N m s; |h_W - h_W(0)| at most " << coarse << " (2 ms), " << fine
+            << " N m s (1 ms)\n";
+  EXPECT_GT(spin, 0.03);
+  EXPECT_LT(fine, 1e-8);
+  EXPECT_GT(coarse / fine, 12.0);  // the integrator's error: RK4, fourth order (16)
+  // Deliberate-bug check: a model without the propellers' spin (I_p = 0) loses it.
+  AerialParams<double> no_spin = p;
+  no_spin.rotor.spin_inertia_kg_m2 = 0;
+  const double wrong = WorldMomentumDrift(p, no_spin, 0.001);
+  std::cout << "integrated without the spin terms: " << wrong << " N m s\n";
+  EXPECT_GT(wrong, 1e-3);
+}
+
 WheelState<double> WheelAt(double pitch, double speed, double yaw_rate, double pitch_rate) {
   WheelState<double> x = WheelState<double>::Zero();
   x[WI::kPitch] = pitch;
@@ -90,6 +221,7 @@ WheelState<double> WheelAt(double pitch, double speed, double yaw_rate, double p
 void ExpectWheelEnergyConserved(double slope_rad, double yaw_rate) {
   WheelParams<double> p = WheelParamsFromRobot(Robot());
   p.servo_gain_n_m_s = 0;
+  p.servo_speed_limit_rad_s = 1e6;  // free servos: no back-EMF braking from the torque-speed curve
   p.rolling_resistance = 0;
   p.yaw_damping_n_m_s = 0;
   WheelEnvironment<double> env;

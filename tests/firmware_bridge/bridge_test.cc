@@ -308,7 +308,8 @@ TEST(MissionEncodingTest, PlainWaypointsAndMalformedMissions) {
 
 TEST(BridgeConfigTest, LimitsAndTimeoutsComeFromTheRobotFile) {
   const robot::Robot r = robot::LoadRobot("", {"bridge.max_setpoint_jump_m=0.2", "bridge.link_timeout_s=1.5",
-                                               "servos.speed_limit_rad_s=5", "rotors.max_thrust_n=30"});
+                                               "servos.speed_limit_rad_s=5", "servos.rate_limit_deg_s=250",
+                                               "rotors.max_thrust_n=30"});
   const BridgeConfig c = BridgeConfigFrom(r);
   EXPECT_DOUBLE_EQ(c.max_setpoint_jump_m, 0.2);
   EXPECT_DOUBLE_EQ(c.link_timeout_s, 1.5);

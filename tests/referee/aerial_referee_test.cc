@@ -3,10 +3,12 @@
 // sides (capsule's Rk4Step with the quaternion normalised after each step, as the
 // simulator does; MuJoCo's mjINT_RK4). Open loop, no controller.
 //
-// With the assemblies' inertia near zero in MuJoCo (kNearZeroInertia) the two are the
-// same rigid body and must agree to the integrators' differences; with the robot file's
-// assembly inertia MuJoCo's servo turns the assemblies against the body, a reaction
-// capsule's aerial model does not have yet.
+// capsule's model is given the assemblies' inertia MuJoCo's is built with and no
+// propeller spin (MuJoCo's propellers do not turn), and a tilt command step is the
+// servo's momentum-keeping impulse on both sides (capsule's AerialStep). With the
+// assemblies' inertia near zero (kNearZeroInertia) the two are the same rigid body; with
+// the robot file's, MuJoCo's servo turns the assemblies against the body and capsule's
+// model has the same reaction: both must agree to the integrators' differences.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -58,8 +60,12 @@ double AngleBetween(const Vec4<double>& a, const Vec4<double>& b) {
 Comparison FlyBoth(double assembly_inertia, const AerialState<double>& x0, const Schedule& schedule,
                    double duration_s, double dt_s = 0.001,
                    const std::function<void(double, const AerialState<double>&, const AerialState<double>&)>&
-                       each_step = {}) {
-  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+                       each_step = {},
+                   bool capsule_reaction = true) {
+  dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+  // `capsule_reaction` false: capsule's assemblies without inertia (the deliberate-bug check).
+  p.assembly_inertia_kg_m2 = capsule_reaction ? assembly_inertia : 0.0;
+  p.rotor.spin_inertia_kg_m2 = 0;
   const double v = p.rotor.nominal_voltage_v;
   MjcfOptions options;
   options.assembly_inertia_kg_m2 = assembly_inertia;
@@ -67,14 +73,14 @@ Comparison FlyBoth(double assembly_inertia, const AerialState<double>& x0, const
   MujocoRobot mj(Robot(), options);
   mj.SetAerialState(x0);
   AerialState<double> x = x0;
+  Vec2<double> tilt_rate = Vec2<double>::Zero();  // x0's tilts at rest
   Comparison c;
   const int steps = static_cast<int>(std::lround(duration_s / dt_s));
   for (int k = 0; k < steps; ++k) {
     const AerialCommand cmd = schedule(k * dt_s);
     dynamics::AerialInput<double> u;
     u << cmd.motor, cmd.tilt_rad;
-    x = dynamics::Rk4Step(x, dt_s, [&](const AerialState<double>& s) { return dynamics::AerialDerivative(p, s, u, v); });
-    x.segment<4>(AI::kQuaternion).normalize();
+    x = dynamics::AerialStep(p, x, u, v, dt_s, &tilt_rate);
     const Vec2<double> steady(dynamics::SteadyThrust(p.rotor, cmd.motor[0], v),
                               dynamics::SteadyThrust(p.rotor, cmd.motor[1], v));
     mj.StepAir(steady, cmd.tilt_rad);
@@ -161,17 +167,19 @@ AerialCommand CombinedManoeuvre(double t) {
 // capsule's model alone at step dt_s, sampled every millisecond.
 std::vector<AerialState<double>> FlyCapsule(const AerialState<double>& x0, const Schedule& schedule, double duration_s,
                                             double dt_s) {
-  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+  dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+  p.assembly_inertia_kg_m2 = kNearZeroInertia;  // as FlyBoth's rigid-body cases
+  p.rotor.spin_inertia_kg_m2 = 0;
   const double v = p.rotor.nominal_voltage_v;
   const int per_ms = static_cast<int>(std::lround(0.001 / dt_s));
   std::vector<AerialState<double>> xs;
   AerialState<double> x = x0;
+  Vec2<double> tilt_rate = Vec2<double>::Zero();
   for (int k = 0; k < std::lround(duration_s / dt_s); ++k) {
     const AerialCommand cmd = schedule(k * dt_s);
     dynamics::AerialInput<double> u;
     u << cmd.motor, cmd.tilt_rad;
-    x = dynamics::Rk4Step(x, dt_s, [&](const AerialState<double>& s) { return dynamics::AerialDerivative(p, s, u, v); });
-    x.segment<4>(AI::kQuaternion).normalize();
+    x = dynamics::AerialStep(p, x, u, v, dt_s, &tilt_rate);
     if ((k + 1) % per_ms == 0) xs.push_back(x);
   }
   return xs;
@@ -206,22 +214,26 @@ TEST(AerialReferee, CombinedManoeuvreFromAMovingStateAgreesAndConvergesWithTheSt
   EXPECT_LT(half.max_attitude_deg, c.max_attitude_deg / 3);
 }
 
-// With the robot file's assembly inertia I_w, MuJoCo's servo turns each assembly by
-// theta against the body. Angular momentum about y_B is kept (the tilt here is common,
-// so the motion stays in the x-z plane and the thrust's torque is the same on both
-// sides), so MuJoCo's body pitches back by exactly 2 I_w theta / J_yy relative to
-// capsule's, which leaves the reaction out. This checks the measured difference against
-// that prediction. Once capsule's aerial model has the servo reaction torque, this case
-// must agree as tightly as the rigid-body cases above.
-TEST(AerialReferee, RealAssemblyInertiaPitchesTheBodyBackByTheServoReaction) {
+// With the robot file's assembly inertia I_w both servos turn each assembly by theta
+// against the body. Angular momentum about y_B is kept (the tilt is common, so the motion
+// stays in the x-z plane and the thrust's torque is the same on both sides), so the body
+// pitches back by 2 I_w theta / J_yy on both sides. Deliberate-bug check: capsule's model
+// without the assemblies' inertia (the rigid body) differs from MuJoCo by exactly that.
+TEST(AerialReferee, RealAssemblyInertiaAgreesWithMuJoCo) {
   const double i_w = Robot().wheels.inertia_kg_m2;
   const double j_yy = Robot().body.inertia_kg_m2[1];
   const double u = HoverCommand();
   const double theta = 2 * kDeg;
-  double worst_misprediction = 0, largest_difference = 0, position_at_1s = 0;
-  const Comparison c = FlyBoth(
-      i_w, Hover(), [&](double) { return AerialCommand{Vec2<double>(u, u), Vec2<double>(theta, theta)}; }, 1.5, 0.001,
-      [&](double t, const AerialState<double>& x, const AerialState<double>& y) {
+  const Schedule common_tilt = [&](double) { return AerialCommand{Vec2<double>(u, u), Vec2<double>(theta, theta)}; };
+  const Comparison c = FlyBoth(i_w, Hover(), common_tilt, 1.5);
+  Print("real assembly inertia, common tilt 2 deg", c);
+  EXPECT_LT(c.max_position_m, 1e-11);    // measured 2.1e-13 m
+  EXPECT_LT(c.max_attitude_deg, 1e-9);   // measured 2.3e-11 deg
+
+  double worst_misprediction = 0, largest_difference = 0;
+  const Comparison rigid = FlyBoth(
+      i_w, Hover(), common_tilt, 1.5, 0.001,
+      [&](double, const AerialState<double>& x, const AerialState<double>& y) {
         // MuJoCo's attitude relative to capsule's: a turn about y_B in this planar case.
         const Vec4<double> rel = dynamics::QuaternionProduct(dynamics::QuaternionConjugate(Vec4<double>(x.segment<4>(AI::kQuaternion))),
                                                              Vec4<double>(y.segment<4>(AI::kQuaternion)));
@@ -229,15 +241,15 @@ TEST(AerialReferee, RealAssemblyInertiaPitchesTheBodyBackByTheServoReaction) {
         const double predicted = -2 * i_w / j_yy * x[AI::kTilt];
         worst_misprediction = std::max(worst_misprediction, std::abs(difference - predicted));
         largest_difference = std::max(largest_difference, std::abs(difference));
-        if (std::abs(t - 1.0) < 1e-9) position_at_1s = (x.head<3>() - y.head<3>()).norm();
-      });
-  Print("real assembly inertia, common tilt 2 deg", c);
-  std::printf("real assembly inertia: pitch difference up to %.4f deg, predicted -2 I_w theta / J_yy = %.4f deg "
-              "(%.1f %% of the tilt); worst misprediction %.3g deg; position difference %.4f m at 1 s\n",
-              largest_difference / kDeg, 2 * i_w / j_yy * theta / kDeg, 200 * i_w / j_yy,
-              worst_misprediction / kDeg, position_at_1s);
-  EXPECT_GT(largest_difference, 0.9 * 2 * i_w / j_yy * theta);  // the reaction is there
-  EXPECT_LT(worst_misprediction / kDeg, 1e-9);  // measured 2.3e-11 deg
+      },
+      /*capsule_reaction=*/false);
+  Print("the same, capsule without the assemblies' inertia", rigid);
+  std::printf("without the reaction: pitch difference up to %.4f deg, predicted 2 I_w theta / J_yy = %.4f deg; "
+              "worst misprediction %.3g deg\n",
+              largest_difference / kDeg, 2 * i_w / j_yy * theta / kDeg, worst_misprediction / kDeg);
+  EXPECT_GT(largest_difference, 0.9 * 2 * i_w / j_yy * theta);
+  EXPECT_LT(worst_misprediction / kDeg, 1e-9);
+  EXPECT_GT(rigid.max_attitude_deg, 1000 * c.max_attitude_deg);
 }
 
 }  // namespace

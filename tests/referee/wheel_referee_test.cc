@@ -44,6 +44,8 @@ robot::Robot RefereeRobot() {
   robot::Robot r = test_support::DefaultRobot();
   r.sim.control_rate_hz = 500;
   r.sim.substeps = 2;
+  // The controllers see the truth on both sides: the referee compares the plants.
+  r.sim.estimator_in_loop = 0;
   return r;
 }
 
@@ -467,13 +469,15 @@ RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std:
 // ground at that step. At the referee's 500 Hz (as at the robot file's 400 Hz) the
 // terrestrial loop then falls into a limit cycle at the control rate, the wheel command
 // alternating step by step, and the pull returns every other step; at 1 kHz it does not.
-// Measured, 500 Hz: N -13.1 .. 28.6 N per wheel, first <= 0 at 0.504 s; MuJoCo's wheels
-// off at 0.504 s, 0.32 s off in all, friction at mu; the runs end 0.070 m and 13.6 deg
-// apart. 1 kHz: N <= 0 at 0.502 s only, MuJoCo's wheels off for 6 ms, 1.1 mm and 0.62 deg.
+// Measured, 500 Hz: N -8.0 .. 28.2 N per wheel, first <= 0 at 0.504 s; MuJoCo's wheels
+// off at 0.504 s, 0.32 s off in all, friction at mu; the runs end 0.054 m and 4.8 deg
+// apart. 1 kHz: N <= 0 at 0.502 s only, MuJoCo's wheels off for 6 ms, 3.6 mm and 11.9 deg
+// (capsule's servos follow the torque-speed curve, MuJoCo's have a flat force range).
 // The same ramp in capsule's simulator alone at the robot file's 400 Hz (one 2.5 ms RK4
 // step a period): the wheel command's step-to-step jumps in 0.6-1.4 s and the normal force.
 void CapsuleAloneAtTheRobotFilesRate() {
-  const robot::Robot robot = test_support::DefaultRobot();
+  robot::Robot robot = test_support::DefaultRobot();
+  robot.sim.estimator_in_loop = 0;  // as RefereeRobot
   const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(robot);
   const control::ProfileTerrain ground({{-100.0, -100.0 * std::tan(kSlope)}, {100.0, 100.0 * std::tan(kSlope)}});
   control::InitialState initial;

@@ -109,7 +109,7 @@ TEST(RobotFile, EmitRoundTrips) {
   const Robot back = ParseRobotYaml(text, "emitted");
   for (const auto& key : RobotKeys()) {
     if (key == "name" || key == "maps.unknown_space_roll" || key == "maps.unknown_space_fly" ||
-        key == "maps.floor" || key == "sim.substeps") {
+        key == "maps.floor" || key == "sim.substeps" || key == "sim.estimator_in_loop") {
       continue;
     }
     if (key == "maps.transform_rpy_deg" || key == "maps.transform_translation_m") continue;  // arrays
@@ -124,6 +124,10 @@ TEST(RobotFile, EmitRoundTrips) {
   EXPECT_EQ(back.body.inertia_kg_m2, r.body.inertia_kg_m2);
   EXPECT_EQ(back.control.aerial.rate_p, r.control.aerial.rate_p);
   EXPECT_EQ(back.name, r.name);
+  EXPECT_EQ(back.sim.substeps, r.sim.substeps);
+  EXPECT_EQ(back.sim.estimator_in_loop, r.sim.estimator_in_loop);
+  EXPECT_EQ(back.control.estimator.accel_gain_1_s, r.control.estimator.accel_gain_1_s);
+  EXPECT_EQ(back.control.estimator.gyro_bias_gain_1_s2, r.control.estimator.gyro_bias_gain_1_s2);
 }
 
 TEST(RobotFile, ParameterAccessByKey) {

@@ -44,10 +44,11 @@ TEST(ServoFit, RecoversTheTiltServoTimeConstantFromAFlight) {
   const FitParameter& p = fit.time_constant;
   std::cout << p.key << " estimate " << p.estimate << " sigma " << p.sigma << " true 0.026\n";
   ASSERT_TRUE(p.identifiable);
-  // The simulator's servo reading has no noise: the residual is the CSV's 9 significant
-  // digits (1e-9 rad), so sigma is 1e-10 s and the estimate exact to 1e-6 s.
+  // The simulator's servo reading has no noise: the residual is at most the CSV's 9
+  // significant digits (1e-9 rad), so sigma is at most 1e-9 s and the estimate exact to 1e-6 s.
   EXPECT_NEAR(p.estimate, 0.026, 1e-6);
-  EXPECT_GT(p.sigma, 0.0);
+  EXPECT_GE(p.sigma, 0.0);
+  EXPECT_LT(p.sigma, 1e-9);
   EXPECT_NEAR(fit.delay_s, 0.0025, 1e-9);  // the servo reading is sampled with the IMU
   // A wheel-only log has no tilt commands in the air.
   LogSeries no_servo = log;

@@ -141,6 +141,10 @@ inline Eigen::VectorXd LoggedOutputs(const Eigen::VectorXd& u, const robot::Airf
 inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   using I = AerialIndex;
   auto p = dynamics::AerialParamsFromRobot(truth);
+  // The rigid body: the aerial fit's model has neither the assemblies' reaction nor the
+  // propellers' spin (docs/sysid.md), so its tests fly a truth without them.
+  p.assembly_inertia_kg_m2 = 0;
+  p.rotor.spin_inertia_kg_m2 = 0;
   const auto mix = dynamics::MixerGeometryFromRobot(truth);
   const double rate = 400.0, dt = 1.0 / rate;
   const std::size_t n = static_cast<std::size_t>(o.duration_s * rate);

@@ -20,6 +20,7 @@ inline void SetIcm20608(robot::Robot* r) {
   r->sim.gyro_bias_rad_s = 0.005;
   r->sim.accel_bias_mps2 = 0.08;
   r->sim.sensor_delay_s = 0.0025;
+  r->sim.estimator_in_loop = 0;
 }
 
 // Runs `truth` for duration_s from `init` with the reference of ref_at(t, ref) and writes
@@ -42,7 +43,12 @@ std::string SimulateToCsv(const robot::Robot& truth, const control::InitialState
 }
 
 // In the air from 2 m, along a wandering position and yaw reference (phases from seed).
-inline std::string FlyAndLog(const robot::Robot& truth, double duration_s, unsigned seed, const std::string& name) {
+// The flight's truth is `truth` as a rigid body in the air (no propeller spin, assemblies
+// of negligible inertia): the aerial fit's model has neither term (docs/sysid.md).
+inline std::string FlyAndLog(const robot::Robot& given, double duration_s, unsigned seed, const std::string& name) {
+  robot::Robot truth = given;
+  truth.rotors.spin_inertia_kg_m2 = 0;
+  truth.wheels.inertia_kg_m2 = 1e-7;
   control::InitialState init;
   init.mode = formats::Mode::kAir;
   init.p_WB = Eigen::Vector3d(0, 0, 2.0);

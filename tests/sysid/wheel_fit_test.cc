@@ -72,7 +72,11 @@ TEST(WheelFit, TakesTheSlopeFromTheLogOnARamp) {
   }
   EXPECT_NEAR(Param(fit, "geometry.rotor_height_m").estimate, -0.072, 0.03 * 0.072);
   EXPECT_NEAR(Param(fit, "wheels.rolling_resistance").estimate, 0.03, 0.1 * 0.03);
-  EXPECT_NE(fit.summary.find("slopes from the axle's rise, up to 5.7"), std::string::npos) << fit.summary;
+  // The steepest window's slope is the ramp's atan(0.1) = 5.71 degrees, give or take the
+  // axle's bobbing within a window.
+  const size_t at = fit.summary.find("slopes from the axle's rise, up to ");
+  ASSERT_NE(at, std::string::npos) << fit.summary;
+  EXPECT_NEAR(std::stod(fit.summary.substr(at + 35)), std::atan(0.1) * 180 / M_PI, 0.2) << fit.summary;
 }
 
 TEST(WheelFit, AnAerialLogHasNoWheelWindows) {

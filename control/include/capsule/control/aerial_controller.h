@@ -10,7 +10,8 @@
 //              ("quaternion linear", Lyu et al. 2017; NOTES.md item 5: the paper's eps is
 //              eps_e, and the sign is fixed by this order of q_e, checked in simulation)
 //   rate:      tau = K_p e + K_i int(e) + K_d e_dot, e = w_d - w, the integral clamped,
-//              e_dot from the measured rate through a first-order filter
+//              e_dot the backward difference of the error (w_d's change included, as in
+//              the paper's Eq. 6) through a first-order 40 Hz filter
 //   mixer:     (F, tau) -> (F_i, theta_i) with the saturation of mixer.h, then
 //              u_i = CommandForThrust(F_i, V_battery) (voltage compensation)
 #pragma once
@@ -28,13 +29,16 @@ using dynamics::Vec2;
 using dynamics::Vec3;
 using dynamics::Vec4;
 
-// What the onboard estimator provides (the simulator passes truth plus sensor noise).
+// What the onboard estimator provides, with the actuators' own readings.
 struct NavigationEstimate {
   Vec3<double> p_W = Vec3<double>::Zero();   // COM position, m
   Vec3<double> v_W = Vec3<double>::Zero();   // COM velocity, m/s
   Vec4<double> q_WB = Vec4<double>(1, 0, 0, 0);
-  Vec3<double> w_B = Vec3<double>::Zero();   // gyro, rad/s
+  Vec3<double> w_B = Vec3<double>::Zero();   // body rate (gyro less its bias estimate), rad/s
   double battery_v = 0;
+  Vec2<double> tilt_rad = Vec2<double>::Zero();          // servo encoders: theta_i
+  Vec2<double> tilt_rate_rad_s = Vec2<double>::Zero();   // and their rates
+  Vec2<double> rotor_speed_rad_s = Vec2<double>::Zero(); // ESC telemetry: Omega_i
 };
 
 struct AttitudeFeedForward {
@@ -78,6 +82,13 @@ class AerialController {
   // The attitude law alone (body-rate command for attitude error), exposed for tests.
   Vec3<double> AttitudeLaw(const Vec4<double>& q_d, const Vec4<double>& q) const;
 
+  // The rate the rate loop controls: the robot's angular momentum about its COM over J,
+  //   w_h = J^-1 h_B = w + J^-1 (I_a (theta_1_dot + theta_2_dot) y_B + sum_i sigma_i I_p Omega_i t_i)
+  // (aerial_model.h). The servos' reaction and the propellers' spin are internal to the
+  // robot: only the rotors' thrust and drag torques change h_B, so the loop from the
+  // mixer's torque to w_h is the rigid body's, J w_h_dot = tau - w x h_B.
+  Vec3<double> MomentumRate_B(const NavigationEstimate& est) const;
+
  private:
   AerialCommand Allocate(const Vec4<double>& q_d, double thrust_n, const Vec3<double>& w_ff_B,
                          const NavigationEstimate& est);
@@ -88,6 +99,8 @@ class AerialController {
   dynamics::MixerGeometry mixer_;
   dynamics::RotorParams<double> rotor_;
   double max_tilt_tan_;
+  Vec3<double> inertia_kg_m2_;      // J, diagonal
+  double assembly_inertia_kg_m2_;   // I_a
   double derivative_filter_gain_;  // first-order filter on the rate error's derivative
   Vec3<double> velocity_integral_ = Vec3<double>::Zero();
   Vec3<double> rate_integral_ = Vec3<double>::Zero();

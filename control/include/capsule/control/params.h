@@ -21,6 +21,15 @@ struct AerialControllerParams {
   double mass_kg = 0;                   // body.mass_kg
   dynamics::MixerGeometry mixer;        // the rotors' geometry, for the allocation
   dynamics::RotorParams<double> rotor;  // the thrust curve, for the voltage compensation
+  dynamics::Vec3<double> inertia_kg_m2 = dynamics::Vec3<double>::Zero();  // body.inertia_kg_m2: J, diagonal, for the momentum rate
+  double assembly_inertia_kg_m2 = 0;    // wheels.inertia_kg_m2: I_a, each assembly about its shaft
+};
+
+// The onboard estimator (estimator.h).
+struct EstimatorParams {
+  robot::EstimatorGains gains;  // control.estimator
+  double mocap_noise_m = 0;     // sim.mocap_noise_m: the position source's noise sigma
+  double mocap_delay_s = 0;     // sim.mocap_delay_s: its delay
 };
 
 // The wheel-mode controllers (wheel_controller.h).
@@ -46,7 +55,8 @@ struct SimulatorParams {
   dynamics::WheelParams<double> wheel;
   dynamics::PowerParams<double> power;
   robot::Battery battery;      // battery:
-  robot::Simulation sim;       // sim: RK4 substeps, IMU noise, biases and delay
+  robot::Simulation sim;       // sim: RK4 substeps, IMU noise, biases and delay, the motion capture
+  EstimatorParams estimator;   // used when sim.estimator_in_loop
   OnboardParams onboard;
 };
 
@@ -58,6 +68,7 @@ struct FollowerParams {
 };
 
 AerialControllerParams AerialControllerParamsFromRobot(const robot::Robot& robot);
+EstimatorParams EstimatorParamsFromRobot(const robot::Robot& robot);
 WheelControllerParams WheelControllerParamsFromRobot(const robot::Robot& robot);
 OnboardParams OnboardParamsFromRobot(const robot::Robot& robot);
 SimulatorParams SimulatorParamsFromRobot(const robot::Robot& robot);

@@ -50,9 +50,14 @@
 // sim.sensor_delay_s (so the log row of step k, stamped at its end t_k, holds the IMU
 // sample of t_k - dt - sensor_delay_s for both). The accelerometer measures the specific
 // force f_B = R_WB^T (a_W + g e_z): in the air the model's (aerial_model.h), on the
-// ground the COM's mean acceleration over the previous step, (v_k - v_k-1) / dt. The
-// estimator is not simulated: attitude, position and velocity reach the controllers as
-// truth plus the IMU's noise on the rates; this isolates control from estimation.
+// ground the COM's mean acceleration over the previous step, (v_k - v_k-1) / dt. A motion
+// capture samples the COM's position and the heading at sim.mocap_rate_hz with white
+// noise (sim.mocap_noise_m, sim.mocap_yaw_noise_rad) and delivers each sample
+// sim.mocap_delay_s later. With sim.estimator_in_loop (the default) the onboard
+// estimator (estimator.h) turns these into the attitude, rates, position and velocity
+// the controllers see; with it off they see the truth plus the IMU's noise on the rates,
+// which isolates control from estimation. The servo encoders and the ESCs' speeds reach
+// the controllers as they are.
 //
 // Battery: open-circuit voltage linear in charge between battery.empty_voltage_v and
 // battery.full_voltage_v, internal resistance; it feeds the thrust curve.
@@ -66,6 +71,7 @@
 #include <string>
 #include <vector>
 
+#include "capsule/control/estimator.h"
 #include "capsule/control/onboard.h"
 #include "capsule/control/params.h"
 #include "capsule/control/terrain.h"
@@ -138,6 +144,11 @@ class Simulator {
   const std::array<ModeTotals, formats::kOnboardModeCount>& totals() const { return totals_; }
   const OnboardController& onboard() const { return onboard_; }
 
+  // What the onboard estimated for the last step (the estimator's output, or the truth
+  // with sim.estimator_in_loop 0): the state its controllers used.
+  const NavigationEstimate& navigation() const { return navigation_; }
+  Vec3<double> EstimatedCentre_W() const;  // the axle midpoint by the estimate
+
   // Truth, for tests and metrics (as of the end of the last step).
   Vec3<double> CentrePosition_W() const { return pose_.centre_W; }  // the axle midpoint
   Vec3<double> ComPosition_W() const { return pose_.com_W; }
@@ -154,8 +165,11 @@ class Simulator {
   const std::string& crash_reason() const { return crash_reason_; }
   const WheelContact& contact() const { return contact_; }  // on the ground, as of the last step
 
-  // Writes a perturbation into the state (tests: pitch kicks, gusts).
+  // Writes a perturbation into the state (tests: pitch kicks, gusts). AddPitch moves the
+  // body's pitch at once, which no gyro sees; KickPitch gives the body a pitch impulse
+  // (N m s, a generalised impulse on delta alone: a push, which the gyro sees).
   void AddPitch(double delta_rad);
+  void KickPitch(double impulse_n_m_s);
 
  private:
   // The plant's kinematics in W, computed once a step from either plant state.
@@ -203,6 +217,7 @@ class Simulator {
   dynamics::AerialState<double> x_air_ = dynamics::AerialState<double>::Zero();
   dynamics::WheelState<double> x_ground_ = dynamics::WheelState<double>::Zero();
   Vec2<double> thrust_ground_ = Vec2<double>::Zero();  // rotor thrust states on the ground
+  Vec2<double> tilt_rate_rad_s_ = Vec2<double>::Zero(); // in the air: the servos' rates as of the last step
   double t_s_ = 0;
   double battery_charge_ah_ = 0;
   double battery_v_ = 0;
@@ -232,6 +247,14 @@ class Simulator {
   Sample MeasureSample();
   std::vector<Sample> delay_line_;
   size_t delay_head_ = 0;
+  // The estimator (sim.estimator_in_loop) and its motion-capture samples on their way.
+  std::optional<Estimator> estimator_;
+  std::vector<MocapSample> mocap_pending_;
+  long step_count_ = 0;
+  void SampleMocap();
+  // Replaces the truth in `in` with the estimator's output after feeding it `measured`.
+  void Estimate(const Sample& measured, OnboardInputs* in);
+  NavigationEstimate navigation_;
   Vec3<double> last_v_W_ = Vec3<double>::Zero();  // COM velocity one step before pose_
 
   Pose pose_;

@@ -1,7 +1,10 @@
 // Wheel-mode controllers (paper Sec. III-B), outputs are wheel speed commands relative to
 // the body (what the servos track). Sign convention (docs/dynamics.md): pitch delta > 0 leans the
-// top forward, so the wheels must drive forward to catch a forward lean; the paper's
-// equations are the same with its pitch sign flipped.
+// top forward, so the wheels must drive forward to catch a forward lean. The balance terms
+// are the paper's with the wheel speed's sign flipped: its delta_e = K_v (v_d - v) - delta
+// is -e below, and its w = K_p delta_e + ... is -w_base (flipping the pitch's sign instead
+// drives the wheels away from the lean and the robot falls over). The yaw-rate term keeps
+// the paper's sign: wheel 1, the left one, slows to turn left.
 //
 // Terrestrial state (velocity -> pitch reference -> wheel speed, plus the yaw-rate term):
 //   delta_ref = clamp(K_v (v_d - v) + K_vi int(v_d - v), +-delta_max)

@@ -3,6 +3,8 @@
 // Thrust curve (PX4's THR_MDL_FAC form), command u in [0, 1], battery voltage V:
 //   F_ss(u, V) = F_max (V / V_nom)^e ((1 - k) u + k u^2)
 // The rotor follows F_ss with a first-order lag (time constant tau_m), in aerial_model.h.
+// The propeller turns at Omega = sqrt(F / k_F), k_F = F_max / Omega_max^2 (its angular
+// momentum I_p Omega enters aerial_model.h's gyroscopic terms).
 //
 // Power of one rotor with thrust F and axial inflow speed v_c (the air's speed into the
 // disc along the thrust axis; positive when climbing), disc area A, air density rho:
@@ -32,12 +34,15 @@ struct RotorParams {
   T air_density_kg_m3;
   T figure_of_merit;
   T motor_esc_efficiency;
+  T spin_inertia_kg_m2;        // I_p: propeller and motor bell about the spin axis
+  T thrust_per_speed2_n_s2;    // k_F in F = k_F Omega^2 (F_max at the propeller's top speed)
 
   template <class U>
   RotorParams<U> Cast() const {
     return {U(max_thrust_n), U(min_thrust_n), U(quadratic), U(voltage_exponent),
             U(nominal_voltage_v), U(time_constant_s), U(drag_torque_coeff_m),
-            U(disc_area_m2), U(air_density_kg_m3), U(figure_of_merit), U(motor_esc_efficiency)};
+            U(disc_area_m2), U(air_density_kg_m3), U(figure_of_merit), U(motor_esc_efficiency),
+            U(spin_inertia_kg_m2), U(thrust_per_speed2_n_s2)};
   }
 };
 
@@ -58,6 +63,14 @@ T VoltageScale(const RotorParams<T>& p, const T& voltage_v) {
 template <class T>
 T SteadyThrust(const RotorParams<T>& p, const T& u, const T& voltage_v) {
   return p.max_thrust_n * VoltageScale(p, voltage_v) * ((T(1) - p.quadratic) * u + p.quadratic * u * u);
+}
+
+// Propeller speed Omega = sqrt(F / k_F) (rad/s) at thrust F >= 0.
+template <class T>
+T RotorSpeed(const RotorParams<T>& p, const T& thrust_n) {
+  using std::sqrt;
+  if (!(thrust_n > T(0))) return T(0);
+  return sqrt(thrust_n / p.thrust_per_speed2_n_s2);
 }
 
 // The command u in [0, 1] whose steady thrust is `thrust_n` (clamped to the curve's range).

@@ -25,8 +25,12 @@
 // F_rr = C_rr N tanh(s_dot / 0.01 m/s), N = M g cos(beta) - F_T,n (quasi-static normal
 // force). Rotor thrusts act at the axle (the rotor hubs sit on it): they push along the
 // surface (F_T,s) and unload the wheels (F_T,n) but exert no pitch torque about the axle.
-// Servo (speed mode on the ground): tau_i = clamp(K (omega_cmd_i - alpha_i_dot), +-tau_max),
-// omega_cmd_i clamped to +-omega_max.
+// Servo (speed mode on the ground): its speed loop within the torque-speed curve of its
+// DC motor at the supply voltage (stall torque tau_s, no-load speed w_0), limited to the
+// stall torque (the current limit):
+//   tau_i = clamp(K (omega_cmd_i - w_i), tau_min(w_i), tau_max(w_i)),  w_i = alpha_i_dot,
+//   tau_max(w) = tau_s min(1, 1 - w / w_0),  tau_min(w) = -tau_s min(1, 1 + w / w_0),
+// omega_cmd_i clamped to +-w_0.
 // Neglected: yaw-pitch coupling terms of order M_b l^2 psi_dot^2 (l is a few cm), tyre
 // slip, the body's roll, the change of slope under the wheels within one step.
 #pragma once
@@ -67,8 +71,8 @@ struct WheelParams {
   T rolling_resistance;   // C_rr
   T yaw_damping_n_m_s;    // c_psi
   T servo_gain_n_m_s;     // K
-  T servo_torque_limit_n_m;
-  T servo_speed_limit_rad_s;
+  T servo_torque_limit_n_m;   // tau_s, the stall torque
+  T servo_speed_limit_rad_s;  // w_0, the no-load speed
   T gravity_mps2;
 
   template <class U>
@@ -100,6 +104,17 @@ Vec2<T> ServoRelativeSpeed(const WheelParams<T>& p, const WheelState<T>& x) {
                  (x[I::kSpeed] + half * x[I::kYawRate]) / p.wheel_radius_m - x[I::kPitchRate]);
 }
 
+// The servo's torque range (tau_min, tau_max) at relative speed w, N m (header).
+template <class T>
+Vec2<T> ServoTorqueRange(const WheelParams<T>& p, const T& speed_rad_s) {
+  const T stall = p.servo_torque_limit_n_m;
+  const T slope = stall / p.servo_speed_limit_rad_s;
+  T hi = stall - slope * speed_rad_s, lo = -stall - slope * speed_rad_s;
+  if (hi > stall) hi = stall;
+  if (lo < -stall) lo = -stall;
+  return Vec2<T>(lo, hi);
+}
+
 template <class T>
 Vec2<T> ServoTorque(const WheelParams<T>& p, const WheelState<T>& x, const WheelInput<T>& u) {
   const Vec2<T> rel = ServoRelativeSpeed(p, x);
@@ -109,8 +124,9 @@ Vec2<T> ServoTorque(const WheelParams<T>& p, const WheelState<T>& x, const Wheel
     if (cmd > p.servo_speed_limit_rad_s) cmd = p.servo_speed_limit_rad_s;
     if (cmd < -p.servo_speed_limit_rad_s) cmd = -p.servo_speed_limit_rad_s;
     T t = p.servo_gain_n_m_s * (cmd - rel[i]);
-    if (t > p.servo_torque_limit_n_m) t = p.servo_torque_limit_n_m;
-    if (t < -p.servo_torque_limit_n_m) t = -p.servo_torque_limit_n_m;
+    const Vec2<T> range = ServoTorqueRange(p, rel[i]);
+    if (t < range[0]) t = range[0];
+    if (t > range[1]) t = range[1];
     tau[i] = t;
   }
   return tau;

@@ -34,7 +34,8 @@ struct Geometry {
 
 struct Wheels {
   double mass_kg = 0;              // one wheel assembly turning with the shaft
-  double inertia_kg_m2 = 0;        // one wheel assembly about the axle
+  double inertia_kg_m2 = 0;        // one wheel-rotor assembly (wheel, motor, propeller) about the shaft:
+                                   // the wheel's inertia on the ground, the tilt axis's in the air
   double rolling_resistance = 0;   // C_rr: rolling force = C_rr * normal force
   double yaw_damping_n_m_s = 0;    // tyre scrub torque per yaw rate
 };
@@ -47,14 +48,16 @@ struct Rotors {
   double time_constant_s = 0;       // first-order lag from commanded to actual thrust
   double drag_torque_coeff_m = 0;   // c_q: reaction torque = c_q * F about the rotor axis
   double diameter_m = 0;
+  double spin_inertia_kg_m2 = 0;    // propeller and motor bell about the spin axis
+  double max_speed_rad_s = 0;       // propeller speed at max_thrust_n (F = k Omega^2)
 };
 
 struct Servos {
   double tilt_limit_deg = 0;        // |theta_i| in the air
   double rate_limit_deg_s = 0;      // |theta_i dot| in the air
   double time_constant_s = 0;       // first-order lag of the tilt position loop
-  double torque_limit_n_m = 0;      // at the wheel shaft (1:1 gear)
-  double speed_limit_rad_s = 0;     // wheel speed relative to the body
+  double torque_limit_n_m = 0;      // stall torque at the shaft (1:1 gear) at the servo's supply voltage
+  double speed_limit_rad_s = 0;     // no-load speed at the supply voltage, relative to the body
   double velocity_gain_n_m_s = 0;   // servo speed loop: torque per (rad/s) of speed error
 };
 
@@ -118,11 +121,21 @@ struct ModeControl {
   double max_touchdown_speed_mps = 0;  // faster contact counts as a crash in the simulator
 };
 
+// The onboard estimator's tuning (control/estimator.h).
+struct EstimatorGains {
+  double accel_gain_1_s = 0;          // k_a: attitude correction per rad of specific-force direction error
+  double gyro_bias_gain_1_s2 = 0;     // k_b: gyro bias rate per rad of that error
+  double heading_gain = 0;            // k_psi: fraction of the heading error turned out per motion-capture sample
+  double heading_bias_gain_rad_s = 0; // k_psi,b: gyro bias change per rad of heading error, per sample
+  double jerk_noise_m2_s5 = 0;        // q_j: white jerk spectral density of the position filter
+};
+
 struct Control {
   AerialControl aerial;
   TerrestrialControl terrestrial;
   TransitionControl transition;
   ModeControl mode;
+  EstimatorGains estimator;
 };
 
 struct Planning {
@@ -166,6 +179,11 @@ struct Simulation {
   double gyro_bias_rad_s = 0;       // constant bias sigma, drawn per run
   double accel_bias_mps2 = 0;
   double sensor_delay_s = 0;
+  int estimator_in_loop = 1;        // 1: the controllers see the estimator's output; 0: truth plus the IMU's noise
+  double mocap_rate_hz = 0;         // the position source: motion capture
+  double mocap_noise_m = 0;         // position noise sigma per axis
+  double mocap_yaw_noise_rad = 0;   // heading noise sigma
+  double mocap_delay_s = 0;         // from the cameras' exposure to the sample's arrival onboard
 };
 
 // The MAVLink link's own settings (capsule::firmware_bridge; docs/firmware_bridge.md).
