@@ -180,6 +180,10 @@ LogSummary CheckSimulation(const json& sim, const json& plan, const json& traj, 
   EXPECT_GE(max_err + 1e-9, sim["position_rmse_m"]["air"].get<double>());
   EXPECT_GE(max_err + 1e-9, sim["position_rmse_m"]["wheel"].get<double>());
   EXPECT_LT(max_err, 1.0);
+  // The tracking criterion of a refined trajectory flown with the full model and the
+  // estimator in the loop (docs/control.md): 0.10 m RMS in the air, 0.05 m on wheels.
+  EXPECT_LT(sim["position_rmse_m"]["air"].get<double>(), 0.10);
+  EXPECT_LT(sim["position_rmse_m"]["wheel"].get<double>(), 0.05);
   EXPECT_NEAR(sim_j, pred_j, 0.15 * pred_j + 3.0 * pred_t) << "simulated vs the optimizer's prediction";
   const LogSummary log = ReadLog(log_path);
   EXPECT_GT(log.rows, 100);
