@@ -1,11 +1,12 @@
 // Simulation speed: how many times faster than real time the 400 Hz closed loop
-// (controllers + RK4 plant) runs on one core, for each built-in scenario.
+// (controllers + RK4 plant) runs on one core, for each built-in scenario. Measured in the
+// thread's CPU time, so that other work on the machine does not count against it.
 // Usage: sim_bench [repeats] [--quick] [--summary FILE]
 //   repeats: default 5 (--quick: 1); the table reports the fastest repeat;
 //   --summary FILE appends the headline rows for bench/run's combined table,
 //   area<TAB>quantity<TAB>value<TAB>unit<TAB>target: overall and slowest-scenario speed.
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +14,16 @@
 
 #include "capsule/control/scenarios.h"
 #include "capsule/robot/robot_file.h"
+
+namespace {
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   int repeats = 5;
@@ -33,29 +44,28 @@ int main(int argc, char** argv) {
   const capsule::robot::Robot robot = capsule::robot::LoadRobot("");
   std::printf("Closed-loop simulation speed (%s, %.0f Hz control, %d RK4 step(s) a period, fastest of %d)\n",
               robot.name.c_str(), robot.sim.control_rate_hz, robot.sim.substeps, repeats);
-  std::printf("%-10s %12s %12s %14s %16s\n", "scenario", "sim_time_s", "wall_ms", "us_per_step", "x_real_time");
-  double total_sim = 0, total_wall = 0, slowest = 1e300;
+  std::printf("%-10s %12s %12s %14s %16s\n", "scenario", "sim_time_s", "cpu_ms", "us_per_step", "x_real_time");
+  double total_sim = 0, total_cpu = 0, slowest = 1e300;
   std::string slowest_name;
   for (const auto& s : capsule::control::Scenarios()) {
     double best_ms = 1e300, sim_s = 0;
     for (int r = 0; r < repeats; ++r) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = ThreadCpuSeconds();
       const auto result = capsule::control::RunScenario(s.name, robot);
-      const auto t1 = std::chrono::steady_clock::now();
-      best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(t1 - t0).count());
+      best_ms = std::min(best_ms, 1e3 * (ThreadCpuSeconds() - t0));
       sim_s = result.duration_s;
     }
     const double steps = sim_s * robot.sim.control_rate_hz;
     std::printf("%-10s %12.1f %12.2f %14.3f %16.0f\n", s.name.c_str(), sim_s, best_ms, 1e3 * best_ms / steps,
                 sim_s / (best_ms / 1e3));
     total_sim += sim_s;
-    total_wall += best_ms / 1e3;
+    total_cpu += best_ms / 1e3;
     if (sim_s / (best_ms / 1e3) < slowest) {
       slowest = sim_s / (best_ms / 1e3);
       slowest_name = s.name;
     }
   }
-  std::printf("%-10s %12.1f %12.2f %14s %16.0f\n", "all", total_sim, total_wall * 1e3, "", total_sim / total_wall);
+  std::printf("%-10s %12.1f %12.2f %14s %16.0f\n", "all", total_sim, total_cpu * 1e3, "", total_sim / total_cpu);
   if (!summary.empty()) {
     std::FILE* f = std::fopen(summary.c_str(), "a");
     if (f == nullptr) {
@@ -63,7 +73,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::fprintf(f, "sim\tclosed loop 400 Hz, all scenarios, one core\t%.0f\tx real time\t>= 2000\n",
-                 total_sim / total_wall);
+                 total_sim / total_cpu);
     std::fprintf(f, "sim\tclosed loop 400 Hz, slowest scenario (%s)\t%.0f\tx real time\t>= 2000\n",
                  slowest_name.c_str(), slowest);
     std::fclose(f);
