@@ -46,7 +46,12 @@ ActuatorCommand OnboardController::Air(const AerialReference& ref, const Onboard
   NavigationEstimate nav = in.nav;
   nav.tilt_rad = in.wheel.servo_angle_rad;
   nav.tilt_rate_rad_s = in.wheel.servo_rate_rad_s;
-  last_aerial_ = aerial_.Update(ref, nav);
+  if (ref.attitude_mode) {
+    if (!ref.attitude) throw std::invalid_argument("onboard: an attitude-mode reference without its attitude");
+    last_aerial_ = aerial_.UpdateAttitude(ref.attitude->q_WB, ref.attitude->thrust_n, ref.attitude->w_B, nav);
+  } else {
+    last_aerial_ = aerial_.Update(ref, nav);
+  }
   ActuatorCommand cmd;
   cmd.motor_cmd = last_aerial_.motor_cmd;
   cmd.servo_mode = ServoMode::kPosition;

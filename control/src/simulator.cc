@@ -49,6 +49,10 @@ Simulator::Simulator(const SimulatorParams& params, const Terrain& terrain, cons
   if (in_air) {
     airborne_ = true;
     x_air_ = dynamics::HoverState(params_.aerial, initial.p_WB, initial.yaw_rad);
+    if (initial.q_WB) {
+      if (!(initial.q_WB->norm() > 1e-9)) throw std::invalid_argument("simulator: the initial attitude q_WB is not a rotation");
+      x_air_.segment<4>(AI::kQuaternion) = initial.q_WB->normalized();
+    }
   } else {
     x_ground_.setZero();
     x_ground_[WI::kX] = initial.p_WA[0];
@@ -160,6 +164,10 @@ double Simulator::Pitch() const {
 
 Vec2<double> Simulator::ServoAngles() const {
   return airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kTilt)) : Vec2<double>(x_ground_.segment<2>(WI::kServo));
+}
+
+Vec2<double> Simulator::ServoRates() const {
+  return airborne_ ? tilt_rate_rad_s_ : dynamics::ServoRelativeSpeed(params_.wheel, x_ground_);
 }
 
 void Simulator::KickPitch(double impulse_n_m_s) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 
 #include "capsule/control/aerial_controller.h"
@@ -67,6 +68,117 @@ void SetActuatorReadings(const dynamics::AerialParams<double>& p, const dynamics
   for (int i = 0; i < 2; ++i) est->rotor_speed_rad_s[i] = dynamics::RotorSpeed(p.rotor, x[AI::kThrust + i]);
 }
 
+// The plant: the rigid body the controllers were first tuned on (I_a = I_p = 0), or the
+// body with its assemblies and spinning propellers (aerial_model.h).
+enum class Plant { kRigidBody, kFull };
+// The rate loop's measured rate: the body's (the controller given no servo or ESC
+// readings), or the angular momentum over J (AerialController::MomentumRate_B).
+enum class RateLoop { kBodyRate, kMomentum };
+// What the loops see: the true state (the loops driven directly against the aerial
+// model), or the onboard estimator's output in the closed-loop simulator (simulator.h:
+// the simulated IMU and motion capture, the full plant, the momentum loop).
+enum class Feedback { kTruth, kEstimator };
+// An estimator run's IMU: the robot file's `sim` figures, or the ICM20608's noise (the
+// robot file's comments) with a bias and a 5 ms delay, as docs/control.md's noisy runs.
+enum class Imu { kRobotFile, kIcm20608 };
+
+struct Loop {
+  Plant plant = Plant::kFull;
+  RateLoop rate = RateLoop::kMomentum;
+  Feedback feedback = Feedback::kTruth;
+  Imu imu = Imu::kRobotFile;
+  unsigned seed = 1;  // the sensors' noise and biases
+};
+const Loop kIdeal{Plant::kRigidBody, RateLoop::kBodyRate, Feedback::kTruth};
+Loop Estimated(Imu imu, unsigned seed = 1) { return Loop{Plant::kFull, RateLoop::kMomentum, Feedback::kEstimator, imu, seed}; }
+
+robot::Robot WithImu(Imu imu) {
+  robot::Robot r = Robot();
+  if (imu == Imu::kIcm20608) {
+    r.sim.gyro_noise_rad_s = 0.002;
+    r.sim.accel_noise_mps2 = 0.014;
+    r.sim.gyro_bias_rad_s = 0.005;
+    r.sim.accel_bias_mps2 = 0.05;
+    r.sim.sensor_delay_s = 0.005;
+  }
+  return r;
+}
+
+// The truth after one control step of an attitude run.
+struct AttitudeSample {
+  dynamics::AerialState<double> x;      // the aerial model's state at the step's end
+  dynamics::AerialInput<double> u;      // the commands held over the step
+  Vec2<double> tilt_rate_rad_s;         // the servos' rates at the step's end
+  double voltage_v = 0;
+};
+
+// The attitude-mode command from the attitude the loops see (with the estimator: its
+// estimate as of the last step).
+using AttitudeCommand = std::function<AttitudeFeedForward(const Vec4<double>& q_WB)>;
+
+// The attitude and rate loops alone, from rest at attitude q0 at p0 for duration_s;
+// `observe` sees the truth after every step.
+void FlyAttitude(const Loop& loop, const Vec3<double>& p0, const Vec4<double>& q0, const AttitudeCommand& command,
+                 double duration_s, const std::function<void(const AttitudeSample&)>& observe) {
+  const robot::Robot robot = WithImu(loop.imu);
+  dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(robot);
+  const double dt = 1.0 / robot.sim.control_rate_hz;
+  const int steps = static_cast<int>(std::lround(duration_s / dt));
+  if (loop.feedback == Feedback::kEstimator) {
+    ASSERT_TRUE(loop.plant == Plant::kFull && loop.rate == RateLoop::kMomentum) << "the simulator's onboard";
+    ASSERT_TRUE(robot.sim.estimator_in_loop);
+    const ProfileTerrain ground = FlatTerrain();
+    InitialState init;
+    init.mode = Mode::kAir;
+    init.p_WB = p0;
+    init.q_WB = q0;
+    Simulator sim(robot, ground, init, loop.seed);
+    Reference ref;
+    ref.locomotion = Locomotion::kAir;
+    ref.air.attitude_mode = true;
+    for (int k = 0; k < steps; ++k) {
+      ref.air.attitude = command(sim.navigation().q_WB);
+      sim.Step(ref);
+      ASSERT_TRUE(sim.airborne() && !sim.crashed()) << "at " << sim.time_s() << " s";
+      AttitudeSample s{sim.AirState(), {}, sim.ServoRates(), sim.battery_voltage_v()};
+      s.u << sim.last_row().motor_cmd, sim.last_row().servo_cmd_rad;
+      observe(s);
+    }
+    return;
+  }
+  if (loop.plant == Plant::kRigidBody) p.assembly_inertia_kg_m2 = p.rotor.spin_inertia_kg_m2 = 0;
+  AerialController controller(AerialControllerParamsFromRobot(robot), dt);
+  dynamics::AerialState<double> x = dynamics::HoverState(p, p0);
+  x.segment<4>(AI::kQuaternion) = q0;
+  const double voltage = robot.battery.nominal_voltage_v;
+  Vec2<double> tilt_rate = Vec2<double>::Zero();
+  for (int k = 0; k < steps; ++k) {
+    NavigationEstimate est;
+    est.p_W = x.segment<3>(AI::kPosition);
+    est.v_W = x.segment<3>(AI::kVelocity);
+    est.q_WB = x.segment<4>(AI::kQuaternion);
+    est.w_B = x.segment<3>(AI::kRate);
+    est.battery_v = voltage;
+    if (loop.rate == RateLoop::kMomentum) SetActuatorReadings(p, x, tilt_rate, &est);
+    const AttitudeFeedForward c = command(est.q_WB);
+    const AerialCommand cmd = controller.UpdateAttitude(c.q_WB, c.thrust_n, c.w_B, est);
+    dynamics::AerialInput<double> u;
+    u << cmd.motor_cmd, cmd.tilt_cmd_rad;
+    x = dynamics::AerialStep(p, x, u, voltage, dt, &tilt_rate);
+    observe(AttitudeSample{x, u, tilt_rate, voltage});
+  }
+}
+
+double HoverThrust() {
+  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+  return p.mass_kg * p.gravity_mps2;
+}
+
+// A constant attitude-mode command: q_d with the hover thrust.
+AttitudeCommand Hold(const Vec4<double>& q_d) {
+  return [q_d](const Vec4<double>&) { return AttitudeFeedForward{q_d, HoverThrust(), Vec3<double>::Zero()}; };
+}
+
 // An attitude step of one Euler angle, attitude and rate loops only, in the air.
 struct StepResponse {
   double overshoot_fraction = 0;
@@ -77,72 +189,58 @@ struct StepResponse {
   double max_driving_torque_n_m = 0, max_braking_torque_n_m = 0;
 };
 
-// The plant: the rigid body the controllers were first tuned on (I_a = I_p = 0), or the
-// body with its assemblies and spinning propellers (aerial_model.h).
-enum class Plant { kRigidBody, kFull };
-// The rate loop's measured rate: the body's (the controller given no servo or ESC
-// readings), or the angular momentum over J (AerialController::MomentumRate_B).
-enum class RateLoop { kBodyRate, kMomentum };
-
-StepResponse AttitudeStep(int axis, double step, Plant plant, RateLoop loop, double duration_s = 3.0) {
-  const robot::Robot& robot = Robot();
-  dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(robot);
-  if (plant == Plant::kRigidBody) p.assembly_inertia_kg_m2 = p.rotor.spin_inertia_kg_m2 = 0;
-  const double dt = 1.0 / robot.sim.control_rate_hz;
-  AerialController controller(AerialControllerParamsFromRobot(robot), dt);
-  dynamics::AerialState<double> x = dynamics::HoverState(p, Vec3<double>(0, 0, 10));
+StepResponse AttitudeStep(int axis, double step, const Loop& loop, double duration_s = 3.0) {
+  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+  const double dt = 1.0 / Robot().sim.control_rate_hz;
   Vec3<double> ypr_d(0, 0, 0);
   ypr_d[2 - axis] = step;  // axis 0 roll, 1 pitch, 2 yaw
   const Vec4<double> q_d = dynamics::QuaternionFromYawPitchRoll(ypr_d[0], ypr_d[1], ypr_d[2]);
   StepResponse out;
-  const double voltage = robot.battery.nominal_voltage_v;
-  Vec2<double> tilt_rate = Vec2<double>::Zero();
   const int steps = static_cast<int>(std::lround(duration_s / dt));
-  for (int k = 0; k < steps; ++k) {
-    NavigationEstimate est;
-    est.p_W = x.segment<3>(AI::kPosition);
-    est.v_W = x.segment<3>(AI::kVelocity);
-    est.q_WB = x.segment<4>(AI::kQuaternion);
-    est.w_B = x.segment<3>(AI::kRate);
-    est.battery_v = voltage;
-    if (loop == RateLoop::kMomentum) SetActuatorReadings(p, x, tilt_rate, &est);
-    const double thrust = p.mass_kg * p.gravity_mps2;
-    const AerialCommand cmd = controller.UpdateAttitude(q_d, thrust, Vec3<double>::Zero(), est);
-    dynamics::AerialInput<double> u;
-    u << cmd.motor_cmd, cmd.tilt_cmd_rad;
-    x = dynamics::AerialStep(p, x, u, voltage, dt, &tilt_rate);
-    const Vec2<double> servo_torque = dynamics::AerialServoTorque(p, x, u, voltage);
-    for (int i = 0; i < 2; ++i) {
-      double& worst = servo_torque[i] * tilt_rate[i] > 0 ? out.max_driving_torque_n_m : out.max_braking_torque_n_m;
-      worst = std::max(worst, std::abs(servo_torque[i]));
-    }
-    const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(x.segment<4>(AI::kQuaternion));
-    const double angle = ypr[2 - axis];
-    out.overshoot_fraction = std::max(out.overshoot_fraction, (angle - step) / step);
-    if (std::abs(angle - step) > 0.05 * step) out.settle_time_s = (k + 1) * dt;
-    if (k >= steps - static_cast<int>(1.0 / dt)) {
-      out.late_amplitude_rad = std::max(out.late_amplitude_rad, std::abs(angle - step));
-    }
-  }
+  int k = 0;
+  FlyAttitude(loop, Vec3<double>(0, 0, 10), Vec4<double>(1, 0, 0, 0), Hold(q_d), duration_s,
+              [&](const AttitudeSample& s) {
+                const Vec2<double> servo_torque = dynamics::AerialServoTorque(p, s.x, s.u, s.voltage_v);
+                for (int i = 0; i < 2; ++i) {
+                  double& worst = servo_torque[i] * s.tilt_rate_rad_s[i] > 0 ? out.max_driving_torque_n_m
+                                                                             : out.max_braking_torque_n_m;
+                  worst = std::max(worst, std::abs(servo_torque[i]));
+                }
+                const Vec3<double> ypr = dynamics::YawPitchRollFromQuaternion(s.x.segment<4>(AI::kQuaternion));
+                const double angle = ypr[2 - axis];
+                out.overshoot_fraction = std::max(out.overshoot_fraction, (angle - step) / step);
+                ++k;
+                if (std::abs(angle - step) > 0.05 * step) out.settle_time_s = k * dt;
+                if (k > steps - static_cast<int>(1.0 / dt)) {
+                  out.late_amplitude_rad = std::max(out.late_amplitude_rad, std::abs(angle - step));
+                }
+              });
   return out;
 }
 
 TEST(AerialControl, ThirtyDegreeAttitudeStepsSettleWithin1sUnder20PercentOvershoot) {
   const char* names[] = {"roll", "pitch", "yaw"};
   for (int axis = 0; axis < 3; ++axis) {
-    const StepResponse r = AttitudeStep(axis, 30 * kDeg, Plant::kFull, RateLoop::kMomentum);
-    EXPECT_LT(r.settle_time_s, 1.0) << names[axis];
-    EXPECT_LT(r.overshoot_fraction, 0.20) << names[axis];
-    const StepResponse rigid = AttitudeStep(axis, 30 * kDeg, Plant::kRigidBody, RateLoop::kBodyRate);
+    const StepResponse rigid = AttitudeStep(axis, 30 * kDeg, kIdeal);
+    const StepResponse r = AttitudeStep(axis, 30 * kDeg, Estimated(Imu::kRobotFile));
     std::cout << names[axis] << ": 30 degree step settles (5 % band) in " << r.settle_time_s << " s, overshoot "
-              << 100 * r.overshoot_fraction << " % (rigid body, body-rate loop: " << rigid.settle_time_s << " s, "
+              << 100 * r.overshoot_fraction << " % (rigid body, truth: " << rigid.settle_time_s << " s, "
               << 100 * rigid.overshoot_fraction << " %); tilt servos drive with up to " << r.max_driving_torque_n_m
               << " N m, brake with up to " << r.max_braking_torque_n_m << " N m\n";
+    EXPECT_LT(r.settle_time_s, 1.0) << names[axis];
+    EXPECT_LT(r.overshoot_fraction, 0.20) << names[axis];
     // The servos' driving load in the air stays a small share of their stall torque, so on
     // their torque-speed curve they turn at nearly the no-load speed (the rate limit), and
     // their braking (the position loop's deceleration) is well inside the stall torque.
     EXPECT_LT(r.max_driving_torque_n_m, 0.03 * Robot().servos.torque_limit_n_m) << names[axis];
     EXPECT_LT(r.max_braking_torque_n_m, 0.2 * Robot().servos.torque_limit_n_m) << names[axis];
+    for (unsigned seed : {1u, 2u, 3u}) {
+      const StepResponse noisy = AttitudeStep(axis, 30 * kDeg, Estimated(Imu::kIcm20608, seed));
+      std::cout << "  with the ICM20608's noise, bias and delay, seed " << seed << ": " << noisy.settle_time_s
+                << " s, overshoot " << 100 * noisy.overshoot_fraction << " %\n";
+      EXPECT_LT(noisy.settle_time_s, 1.0) << names[axis] << ", seed " << seed;
+      EXPECT_LT(noisy.overshoot_fraction, 0.20) << names[axis] << ", seed " << seed;
+    }
   }
 }
 
@@ -150,18 +248,18 @@ TEST(AerialControl, ThirtyDegreeAttitudeStepsSettleWithin1sUnder20PercentOversho
 // tilt-to-pitch path, at sqrt(|H| F / I_a) = 30 rad/s: above it the reaction outweighs the
 // thrust's torque and turns its sign. A body-rate loop whose crossover lies near it (the
 // pitch-rate loop's is about 20 rad/s) rings there and never settles; the momentum loop
-// does not see the reaction at all.
+// does not see the reaction at all. The body-rate loop runs on the truth (the onboard
+// always passes the servo and ESC readings to the momentum loop).
 TEST(AerialControl, ServoReactionMakesTheBodyRateLoopRingTheMomentumLoopSettles) {
-  const StepResponse body = AttitudeStep(1, 5 * kDeg, Plant::kFull, RateLoop::kBodyRate, 4.0);
-  const StepResponse momentum = AttitudeStep(1, 5 * kDeg, Plant::kFull, RateLoop::kMomentum, 4.0);
-  const StepResponse rigid = AttitudeStep(1, 5 * kDeg, Plant::kRigidBody, RateLoop::kBodyRate, 4.0);
-  std::cout << "5 degree pitch step, error over 3-4 s: body-rate loop " << body.late_amplitude_rad / kDeg
-            << " deg, momentum loop " << momentum.late_amplitude_rad / kDeg << " deg (rigid body, body-rate loop "
-            << rigid.late_amplitude_rad / kDeg << " deg)\n";
+  const StepResponse body = AttitudeStep(1, 5 * kDeg, Loop{Plant::kFull, RateLoop::kBodyRate}, 4.0);
+  const StepResponse momentum = AttitudeStep(1, 5 * kDeg, Estimated(Imu::kRobotFile), 4.0);
+  const StepResponse rigid = AttitudeStep(1, 5 * kDeg, kIdeal, 4.0);
+  std::cout << "5 degree pitch step, error over 3-4 s: body-rate loop (truth) " << body.late_amplitude_rad / kDeg
+            << " deg, momentum loop (estimator) " << momentum.late_amplitude_rad / kDeg
+            << " deg (rigid body, body-rate loop, truth " << rigid.late_amplitude_rad / kDeg << " deg)\n";
   EXPECT_GT(body.late_amplitude_rad, 2 * kDeg);
   EXPECT_LT(momentum.late_amplitude_rad, 0.05 * kDeg);
 }
-
 TEST(AerialControl, AttitudeLawPointsBackTowardsTheReference) {
   AerialController controller(AerialControllerParamsFromRobot(Robot()), 0.0025);
   const Vec4<double> q_d(1, 0, 0, 0);
@@ -192,31 +290,17 @@ Vec3<double> PrintedAttitudeLaw(const Vec4<double>& q_d, const Vec4<double>& q) 
 
 // Angle between q_d and the attitude reached after 3 s of the attitude and rate loops
 // from q0 (rad). With `printed_law` the rate loop is fed the printed law's command as its
-// feed-forward, and its own law is given the current attitude as q_d (so it adds zero).
-double AttitudeErrorAfter3s(const Vec4<double>& q_d, const Vec4<double>& q0, bool printed_law) {
-  const robot::Robot& robot = Robot();
-  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(robot);
-  const double dt = 1.0 / robot.sim.control_rate_hz;
-  AerialController controller(AerialControllerParamsFromRobot(robot), dt);
-  dynamics::AerialState<double> x = dynamics::HoverState(p, Vec3<double>(0, 0, 30));
-  x.segment<4>(AI::kQuaternion) = q0;
-  Vec2<double> tilt_rate = Vec2<double>::Zero();
-  for (int k = 0; k < static_cast<int>(3.0 / dt); ++k) {
-    NavigationEstimate est;
-    est.q_WB = x.segment<4>(AI::kQuaternion);
-    est.w_B = x.segment<3>(AI::kRate);
-    est.battery_v = robot.battery.nominal_voltage_v;
-    SetActuatorReadings(p, x, tilt_rate, &est);
-    const double thrust = p.mass_kg * p.gravity_mps2;
-    const AerialCommand cmd = printed_law
-                                  ? controller.UpdateAttitude(est.q_WB, thrust, PrintedAttitudeLaw(q_d, est.q_WB), est)
-                                  : controller.UpdateAttitude(q_d, thrust, Vec3<double>::Zero(), est);
-    dynamics::AerialInput<double> u;
-    u << cmd.motor_cmd, cmd.tilt_cmd_rad;
-    x = dynamics::AerialStep(p, x, u, robot.battery.nominal_voltage_v, dt, &tilt_rate);
-  }
-  const Vec4<double> q_e =
-      dynamics::QuaternionProduct<double>(dynamics::QuaternionConjugate<double>(q_d), x.segment<4>(AI::kQuaternion));
+// feed-forward, and its own law is given the current attitude as q_d (so it adds zero):
+// on the truth only, where the attitude the loops see is the current one.
+double AttitudeErrorAfter3s(const Vec4<double>& q_d, const Vec4<double>& q0, const Loop& loop, bool printed_law) {
+  EXPECT_TRUE(!printed_law || loop.feedback == Feedback::kTruth);
+  const AttitudeCommand printed = [&q_d](const Vec4<double>& q) {
+    return AttitudeFeedForward{q, HoverThrust(), PrintedAttitudeLaw(q_d, q)};
+  };
+  Vec4<double> q = q0;
+  FlyAttitude(loop, Vec3<double>(0, 0, 30), q0, printed_law ? printed : Hold(q_d), 3.0,
+              [&](const AttitudeSample& s) { q = s.x.segment<4>(AI::kQuaternion); });
+  const Vec4<double> q_e = dynamics::QuaternionProduct<double>(dynamics::QuaternionConjugate<double>(q_d), q);
   return 2 * std::atan2(q_e.tail<3>().norm(), std::abs(q_e[0]));
 }
 
@@ -227,13 +311,24 @@ TEST(AerialControl, ConvergesFromALargeAttitudeError) {
   const Vec4<double> q_d = dynamics::QuaternionFromYawPitchRoll(90 * kDeg, 20 * kDeg, 0);
   const Vec4<double> q0 = dynamics::QuaternionProduct<double>(
       q_d, dynamics::QuaternionFromYawPitchRoll(0.5, 0.3, 150 * kDeg));
-  const double error = AttitudeErrorAfter3s(q_d, q0, /*printed_law=*/false);
-  std::cout << "from 150 degrees off q_d (yaw 90, pitch 20 deg): " << error / kDeg << " deg after 3 s\n";
+  const double ideal = AttitudeErrorAfter3s(q_d, q0, kIdeal, /*printed_law=*/false);
+  const double error = AttitudeErrorAfter3s(q_d, q0, Estimated(Imu::kRobotFile), /*printed_law=*/false);
+  std::cout << "from 150 degrees off q_d (yaw 90, pitch 20 deg): " << error / kDeg
+            << " deg after 3 s (rigid body, truth: " << ideal / kDeg << " deg)\n";
   EXPECT_LT(error, 2 * kDeg);
+  EXPECT_LT(ideal, 2 * kDeg);
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const double noisy = AttitudeErrorAfter3s(q_d, q0, Estimated(Imu::kIcm20608, seed), /*printed_law=*/false);
+    std::cout << "  with the ICM20608's noise, bias and delay, seed " << seed << ": " << noisy / kDeg << " deg\n";
+    EXPECT_LT(noisy, 2 * kDeg) << "seed " << seed;
+  }
   // Deliberate-bug check: the printed law (eps for eps_e) does not reach this q_d.
-  const double printed = AttitudeErrorAfter3s(q_d, q0, /*printed_law=*/true);
-  std::cout << "the printed law (eps for eps_e): " << printed / kDeg << " deg after 3 s\n";
+  const double printed = AttitudeErrorAfter3s(q_d, q0, Loop{}, /*printed_law=*/true);
+  const double printed_ideal = AttitudeErrorAfter3s(q_d, q0, kIdeal, /*printed_law=*/true);
+  std::cout << "the printed law (eps for eps_e), truth: " << printed / kDeg << " deg after 3 s (rigid body "
+            << printed_ideal / kDeg << " deg)\n";
   EXPECT_GT(printed, 10 * kDeg);
+  EXPECT_GT(printed_ideal, 10 * kDeg);
   // With q_d the identity the two laws agree, which is why such a test cannot tell them apart.
   const Vec4<double> identity(1, 0, 0, 0), q = dynamics::QuaternionFromYawPitchRoll(0.5, 0.3, 1.0);
   AerialController controller(AerialControllerParamsFromRobot(Robot()), 0.0025);

@@ -53,6 +53,10 @@ struct AerialReference {
   Vec3<double> a_W = Vec3<double>::Zero();    // acceleration feed-forward
   double yaw_rad = 0;
   std::optional<AttitudeFeedForward> attitude;  // from an optimised trajectory
+  // Attitude mode (the paper's manual flight): the attitude and rate loops alone track
+  // `attitude` (required) with its thrust; the position loop and p_W, v_W, a_W, yaw_rad
+  // are not used.
+  bool attitude_mode = false;
 };
 
 struct AerialCommand {

@@ -121,6 +121,8 @@ struct InitialState {
   // Starting in the air (mode air or landing): p_WB, the COM in W, hovering.
   Vec3<double> p_WB = Vec3<double>::Zero();
   double yaw_rad = 0;
+  // Starting in the air: the attitude R_WB as a unit quaternion (none: level at yaw_rad).
+  std::optional<Vec4<double>> q_WB;
   double pitch_rad = 0;                     // wheel mode only
   Vec2<double> servo_rad = Vec2<double>::Zero();  // wheel mode: wheel angles
 };
@@ -158,6 +160,10 @@ class Simulator {
   double ForwardSpeed() const;             // along the heading, on the ground
   double Pitch() const;
   Vec2<double> ServoAngles() const;
+  Vec2<double> ServoRates() const;         // relative to the body, rad/s
+  // The aerial model's state (meaningful while airborne) and the battery's voltage.
+  const dynamics::AerialState<double>& AirState() const { return x_air_; }
+  double battery_voltage_v() const { return battery_v_; }
   double touchdown_speed_mps() const { return touchdown_speed_mps_; }
   // The last Step's event in words (empty after kNone), and why the run crashed (empty
   // while it has not).
