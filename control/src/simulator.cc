@@ -50,7 +50,9 @@ Simulator::Simulator(const SimulatorParams& params, const Terrain& terrain, cons
     airborne_ = true;
     x_air_ = dynamics::HoverState(params_.aerial, initial.p_WB, initial.yaw_rad);
     if (initial.q_WB) {
-      if (!(initial.q_WB->norm() > 1e-9)) throw std::invalid_argument("simulator: the initial attitude q_WB is not a rotation");
+      if (!(initial.q_WB->norm() > 1e-9)) {
+        throw std::invalid_argument("simulator: the initial attitude q_WB is not a rotation");
+      }
       x_air_.segment<4>(AI::kQuaternion) = initial.q_WB->normalized();
     }
   } else {

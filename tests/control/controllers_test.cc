@@ -90,7 +90,9 @@ struct Loop {
   unsigned seed = 1;  // the sensors' noise and biases
 };
 const Loop kIdeal{Plant::kRigidBody, RateLoop::kBodyRate, Feedback::kTruth};
-Loop Estimated(Imu imu, unsigned seed = 1) { return Loop{Plant::kFull, RateLoop::kMomentum, Feedback::kEstimator, imu, seed}; }
+Loop Estimated(Imu imu, unsigned seed = 1) {
+  return Loop{Plant::kFull, RateLoop::kMomentum, Feedback::kEstimator, imu, seed};
+}
 
 robot::Robot WithImu(Imu imu) {
   robot::Robot r = Robot();
@@ -288,6 +290,12 @@ Vec3<double> PrintedAttitudeLaw(const Vec4<double>& q_d, const Vec4<double>& q) 
   return -FromArrayForTest(Robot().control.aerial.attitude_p_1_s).cwiseProduct(sign * scale * Vec3<double>(q.tail<3>()));
 }
 
+// The angle of the rotation between two attitudes (rad).
+double AngleBetween(const Vec4<double>& q_a, const Vec4<double>& q_b) {
+  const Vec4<double> q_e = dynamics::QuaternionProduct<double>(dynamics::QuaternionConjugate<double>(q_a), q_b);
+  return 2 * std::atan2(q_e.tail<3>().norm(), std::abs(q_e[0]));
+}
+
 // Angle between q_d and the attitude reached after 3 s of the attitude and rate loops
 // from q0 (rad). With `printed_law` the rate loop is fed the printed law's command as its
 // feed-forward, and its own law is given the current attitude as q_d (so it adds zero):
@@ -298,10 +306,13 @@ double AttitudeErrorAfter3s(const Vec4<double>& q_d, const Vec4<double>& q0, con
     return AttitudeFeedForward{q, HoverThrust(), PrintedAttitudeLaw(q_d, q)};
   };
   Vec4<double> q = q0;
-  FlyAttitude(loop, Vec3<double>(0, 0, 30), q0, printed_law ? printed : Hold(q_d), 3.0,
-              [&](const AttitudeSample& s) { q = s.x.segment<4>(AI::kQuaternion); });
-  const Vec4<double> q_e = dynamics::QuaternionProduct<double>(dynamics::QuaternionConjugate<double>(q_d), q);
-  return 2 * std::atan2(q_e.tail<3>().norm(), std::abs(q_e[0]));
+  double first_error = -1;
+  FlyAttitude(loop, Vec3<double>(0, 0, 30), q0, printed_law ? printed : Hold(q_d), 3.0, [&](const AttitudeSample& s) {
+    q = s.x.segment<4>(AI::kQuaternion);
+    if (first_error < 0) first_error = AngleBetween(q_d, q);
+  });
+  EXPECT_GT(first_error, AngleBetween(q_d, q0) - 1 * kDeg);  // the run started from q0
+  return AngleBetween(q_d, q);
 }
 
 TEST(AerialControl, ConvergesFromALargeAttitudeError) {

@@ -136,6 +136,31 @@ TEST(Simulator, SensorNoiseIsSeededAndShowsInTheLog) {
   EXPECT_NEAR(std::sqrt(sum2 / a.size()), 0.002, 0.0005);
 }
 
+TEST(Simulator, AttitudeModeWithoutItsAttitudeIsAnError) {
+  const ProfileTerrain ground = FlatTerrain();
+  InitialState init;
+  init.mode = Mode::kAir;
+  init.p_WB = Vec3<double>(0, 0, 2);
+  Simulator sim(Robot(), ground, init);
+  Reference ref;
+  ref.locomotion = Locomotion::kAir;
+  ref.air.attitude_mode = true;
+  EXPECT_THROW(sim.Step(ref), std::invalid_argument);
+}
+
+TEST(Simulator, AnInitialAttitudeThatIsNoRotationIsAnError) {
+  const ProfileTerrain ground = FlatTerrain();
+  InitialState init;
+  init.mode = Mode::kAir;
+  init.p_WB = Vec3<double>(0, 0, 2);
+  init.q_WB = Vec4<double>::Zero();
+  EXPECT_THROW(Simulator rejected(Robot(), ground, init), std::invalid_argument);
+  // A quaternion of any other size is normalised: the run starts at its rotation.
+  init.q_WB = 3 * dynamics::QuaternionFromYawPitchRoll(0.4, 0.2, -0.3);
+  const Simulator sim(Robot(), ground, init);
+  EXPECT_LT((sim.Attitude_WB() - *init.q_WB / 3).norm(), 1e-12);
+}
+
 TEST(Simulator, UnknownScenarioIsAnError) {
   EXPECT_THROW(RunScenario("loop-the-loop", Robot()), std::invalid_argument);
 }
