@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -49,6 +50,9 @@ constexpr double kNearGroundM = 3.0;
 // Draws an informed sampler may make in one call (InformedRRT*'s own default, OMPL's
 // numSampleAttempts_).
 constexpr unsigned int kInformedDrawsPerCall = 100;
+// Informed calls in a row that find no sample (kInformedDrawsPerCall draws each) after
+// which the energy objective stops informing (EnergyObjective).
+constexpr unsigned int kFailedInformedCallsToStop = 1000;
 
 HybridState ToHybrid(const ob::State* s) {
   const auto* c = s->as<ob::CompoundState>();
@@ -249,36 +253,77 @@ class HybridMotions : public ob::MotionValidator {
   const HybridWorld& world_;
 };
 
+// Whether the energy objective still informs the search; shared by the objective and
+// its informed samplers.
+struct Informing {
+  bool on = true;
+  unsigned int failed_in_a_row = 0;
+};
+
+// OMPL's rejection sampler with at most kInformedDrawsPerCall draws a call, counting the
+// calls in a row that find nothing: after kFailedInformedCallsToStop of them the
+// objective stops informing.
+class CappedInfSampler : public ob::InformedSampler {
+ public:
+  CappedInfSampler(const ob::ProblemDefinitionPtr& pdef, unsigned int draws, std::shared_ptr<Informing> informing)
+      : ob::InformedSampler(pdef, draws), rejection_(pdef, draws), informing_(std::move(informing)) {}
+  bool sampleUniform(ob::State* state, const ob::Cost& max_cost) override {
+    return Count(rejection_.sampleUniform(state, max_cost));
+  }
+  bool sampleUniform(ob::State* state, const ob::Cost& min_cost, const ob::Cost& max_cost) override {
+    return Count(rejection_.sampleUniform(state, min_cost, max_cost));
+  }
+  bool hasInformedMeasure() const override { return rejection_.hasInformedMeasure(); }
+  double getInformedMeasure(const ob::Cost& cost) const override { return rejection_.getInformedMeasure(cost); }
+
+ private:
+  bool Count(bool found) {
+    informing_->failed_in_a_row = found ? 0 : informing_->failed_in_a_row + 1;
+    if (informing_->failed_in_a_row >= kFailedInformedCallsToStop) informing_->on = false;
+    return found;
+  }
+
+  ob::RejectionInfSampler rejection_;
+  std::shared_ptr<Informing> informing_;
+};
+
 class EnergyObjective : public ob::OptimizationObjective {
  public:
   EnergyObjective(const ob::SpaceInformationPtr& si, const HybridWorld& world, const HybridState& goal)
-      : ob::OptimizationObjective(si), world_(world), goal_(goal) {
+      : ob::OptimizationObjective(si), world_(world), goal_(goal), informing_(std::make_shared<Informing>()) {
     description_ = "capsule energy (cost model)";
-    setCostToGoHeuristic(
-        [this](const ob::State* s, const ob::Goal*) { return ob::Cost(world_.LowerBound(ToHybrid(s), goal_)); });
+    setCostToGoHeuristic([this](const ob::State* s, const ob::Goal*) {
+      return informing_->on ? ob::Cost(world_.LowerBound(ToHybrid(s), goal_)) : identityCost();
+    });
   }
   ob::Cost stateCost(const ob::State*) const override { return identityCost(); }
   ob::Cost motionCost(const ob::State* s1, const ob::State* s2) const override {
     return ob::Cost(world_.MotionCost(ToHybrid(s1), ToHybrid(s2)));
   }
   ob::Cost motionCostHeuristic(const ob::State* s1, const ob::State* s2) const override {
-    return ob::Cost(world_.LowerBound(ToHybrid(s1), ToHybrid(s2)));
+    return informing_->on ? ob::Cost(world_.LowerBound(ToHybrid(s1), ToHybrid(s2))) : identityCost();
   }
   bool isSymmetric() const override { return false; }
-  // Rejection sampling (OMPL's default for an objective without a direct sampler) with
-  // at most kInformedDrawsPerCall draws a call. BIT* and ABIT* ask for UINT_MAX: when the
-  // informed set is a vanishing share of the space (a short straight roll whose cost
-  // exceeds the heuristic by rounding), one call then never returns to the termination
-  // condition. A capped call that finds nothing says so, and the planner moves on (BIT*
-  // ends a batch after twice as many failed calls as samples it wanted).
+  // Informed sampling by rejection (OMPL's default for an objective without a direct
+  // sampler), capped at kInformedDrawsPerCall draws a call: BIT* and ABIT* ask for
+  // UINT_MAX. When the informed set is empty or a vanishing share of the space (a short
+  // straight roll: its first plan costs its own lower bound, or exceeds it by rounding),
+  // no call finds a sample. BIT* ends a batch after twice as many failed calls as samples
+  // it wanted, but OMPL's OrderedInfSampler (SORRT*) draws batches until one holds a
+  // sample inside the set and never returns to the termination condition. So after
+  // kFailedInformedCallsToStop failed calls in a row the objective stops informing: its
+  // heuristics become zero (still lower bounds), every sample is inside the "informed"
+  // set, and each planner goes on as its uninformed self until its time or iterations end
+  // (deterministic: the count depends on the draws alone).
   ob::InformedSamplerPtr allocInformedStateSampler(const ob::ProblemDefinitionPtr& pdef,
                                                    unsigned int max_calls) const override {
-    return std::make_shared<ob::RejectionInfSampler>(pdef, std::min(max_calls, kInformedDrawsPerCall));
+    return std::make_shared<CappedInfSampler>(pdef, std::min(max_calls, kInformedDrawsPerCall), informing_);
   }
 
  private:
   const HybridWorld& world_;
   HybridState goal_;
+  std::shared_ptr<Informing> informing_;
 };
 
 ob::PlannerPtr MakePlanner(const std::string& name, const ob::SpaceInformationPtr& si, double range_m) {

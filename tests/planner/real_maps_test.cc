@@ -10,8 +10,9 @@
 //   - a wall stays a wall and the cliff stays a drop: traversable surfaces of the real
 //     map where the original has no surface near them (a floor inside a wall, at the
 //     foot of the cliff) stay within the same 1 %;
-//   - every planner returns within its time limit plus a margin on both maps, by the
-//     times the planner itself reports (planning_time_s + pure_flight_time_s).
+//   - every planner returns within its time limit plus a margin on both maps, and on a
+//     short straight roll, by the times the planner itself reports (planning_time_s +
+//     pure_flight_time_s).
 // One test a scenario (each scans its map once).
 #include <gtest/gtest.h>
 
@@ -177,6 +178,22 @@ TEST_P(RealMap, CellsPlanAndTimeLimits) {
 
   ExpectTimeLimitsHold(*original_, s, "original");
   ExpectTimeLimitsHold(*real_, s, "scanned");
+}
+
+// A short straight roll on flat ground: its first plan costs its own lower bound, so the
+// informed set is empty (the case in which OMPL's ordered sampler, SORRT*'s, never
+// returns to the termination condition and an uncapped rejection sampler, BIT*'s, never
+// returns at all). Every planner under the limit, by its own reported times.
+TEST(TimeLimit, ShortStraightRollOnEveryPlanner) {
+  const robot::Robot& robot = DefaultRobot();
+  const MissionPlanner mp(maps::BuildMapModels(maps::LoadMap(test_support::ScenarioPath("wall")).grid,
+                                               maps::FromRobot(robot)),
+                          robot, "wall");
+  RealScenario s;
+  s.name = "wall short roll";
+  s.start = {5, 2};
+  s.goal = {5.6, 2};
+  ExpectTimeLimitsHold(mp, s, "original");
 }
 
 std::string Name(const ::testing::TestParamInfo<RealScenario>& info) { return info.param.name; }
