@@ -1,5 +1,12 @@
 // Conditioning step 3: the blind band under observed floors and inferred floors under
 // free space that has no support (conditioning.h; docs/maps.md, "Conditioning").
+//
+// Every run of observed free voxels in a column has a bottom, its lowest voxel k_f. A
+// bottom right above an occupied voxel, or with at most the blind band of unknown
+// between them, stands on an observed floor; a bottom with free space under its unknown
+// gap is a hole's business (hole_closing.cc); the others have no support. So a column
+// may hold several levels (a ground floor, a first floor, a roof), each conditioned on
+// its own.
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -15,14 +22,23 @@ namespace {
 
 constexpr int kNone = std::numeric_limits<int>::min();
 constexpr int kFour[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+// Radius of the neighbourhood whose lower boundary of observed free space gives an
+// inferred floor its height [m]: wide enough to reach the depth camera's ground rays
+// across the strips that only a lidar's plane observed between survey lanes, narrow
+// enough that terrain is a plane across it to well under a voxel (a 15 degree hill
+// whose grade changes over 10 m bends away from its tangent plane by about 5 mm).
+constexpr double kFloorWindowM = 0.5;
+// Samples per axis of that neighbourhood at most (the window is strided beyond).
+constexpr int kWindowSamples = 11;
 
-// Per column: the lowest observed free voxel and the observed floor under it.
-struct ColumnFloor {
-  int lowest_free = kNone;   // k_f
-  int floor_top = kNone;     // index of the first voxel above an observed floor (kNone: unsupported)
+// One bottom of a run of observed free voxels.
+struct Bottom {
+  int i = 0, j = 0;
+  int lowest_free = kNone;  // k_f
+  int floor_top = kNone;    // the first voxel above an observed floor (kNone: unsupported)
+  int region = -1;          // of unsupported bottoms
 };
 
-// Columns with free space and no support under it, joined into regions.
 class FloorInference {
  public:
   FloorInference(const GroundRules& ground_rules, VoxelGrid* grid, std::vector<std::uint8_t>* marks,
@@ -34,7 +50,9 @@ class FloorInference {
         r_(grid->resolution_m()),
         band_voxels_(static_cast<int>(std::floor(ground_rules.conditioning.blind_band_m / grid->resolution_m() + 1e-6))),
         join_voxels_(static_cast<int>(
-            std::floor((ground_rules.max_step_m + grid->resolution_m()) / grid->resolution_m() + 1e-6))) {}
+            std::floor((ground_rules.max_step_m + grid->resolution_m()) / grid->resolution_m() + 1e-6))),
+        window_voxels_(std::max(1, static_cast<int>(std::lround(kFloorWindowM / grid->resolution_m())))),
+        window_stride_(std::max(1, (2 * window_voxels_ + 1 + kWindowSamples - 1) / kWindowSamples)) {}
 
   void Run() {
     ScanColumns();
@@ -50,42 +68,57 @@ class FloorInference {
  private:
   std::size_t Col(int i, int j) const { return static_cast<std::size_t>(j) * grid_->nx() + i; }
 
-  // Finds k_f and an observed floor within the band below it; fills that band.
+  // The bottoms of column (i, j): [first_[c], first_[c + 1]).
+  std::pair<std::size_t, std::size_t> BottomsOf(int i, int j) const {
+    const std::size_t c = Col(i, j);
+    return {first_[c], first_[c + 1]};
+  }
+
+  // Finds every bottom and an observed floor within the band below it; fills that band.
   void ScanColumns() {
     const int nx = grid_->nx(), ny = grid_->ny(), nz = grid_->nz();
-    columns_.assign(static_cast<std::size_t>(nx) * ny, ColumnFloor{});
+    first_.assign(static_cast<std::size_t>(nx) * ny + 1, 0);
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
+        first_[Col(i, j)] = bottoms_.size();
         Voxel* col = grid_->MutableColumn(i, j);
-        int kf = 0;
-        while (kf < nz && col[kf] != Voxel::kFree) ++kf;
-        if (kf == nz) continue;
-        ++report_->free_columns;
-        ColumnFloor& c = columns_[Col(i, j)];
-        c.lowest_free = kf;
-        int ko = kf - 1;
-        while (ko >= 0 && col[ko] == Voxel::kUnknown) --ko;  // below k_f: unknown or occupied
-        if (ko >= 0 && kf - ko - 1 <= band_voxels_) {
-          c.floor_top = ko + 1;
-          ++report_->observed_floor_columns;
-          if (kf > ko + 1) {
-            std::fill(col + ko + 1, col + kf, Voxel::kFree);
-            report_->blind_band_voxels += kf - ko - 1;
-            ++report_->blind_band_columns;
-            (*marks_)[Col(i, j)] |= kMarkBlindBand;
+        bool any_free = false, unsupported = false;
+        for (int kf = 0; kf < nz; ++kf) {
+          if (col[kf] != Voxel::kFree || (kf > 0 && col[kf - 1] == Voxel::kFree)) continue;
+          any_free = true;
+          int ko = kf - 1;
+          while (ko >= 0 && col[ko] == Voxel::kUnknown) --ko;  // below k_f: unknown, then occupied or free
+          if (ko >= 0 && col[ko] == Voxel::kFree) continue;   // a gap between free runs: a hole
+          Bottom b;
+          b.i = i;
+          b.j = j;
+          b.lowest_free = kf;
+          if (ko >= 0 && kf - ko - 1 <= band_voxels_) {
+            b.floor_top = ko + 1;
+            if (kf > ko + 1) {
+              std::fill(col + ko + 1, col + kf, Voxel::kFree);
+              report_->blind_band_voxels += kf - ko - 1;
+              if (!((*marks_)[Col(i, j)] & kMarkBlindBand)) ++report_->blind_band_columns;
+              (*marks_)[Col(i, j)] |= kMarkBlindBand;
+            }
+          } else {
+            unsupported = true;
           }
-        } else {
-          ++report_->unsupported_columns;
+          bottoms_.push_back(b);
         }
+        if (!any_free) continue;
+        ++report_->free_columns;
+        ++(unsupported ? report_->unsupported_columns : report_->observed_floor_columns);
       }
     }
+    first_.back() = bottoms_.size();
   }
 
   // The lowest floor voxel must lie inside the grid: adds layers below when needed.
   void GrowGridForFloor() {
     int lowest = std::numeric_limits<int>::max();
-    for (const ColumnFloor& c : columns_) {
-      if (c.lowest_free != kNone && c.floor_top == kNone) lowest = std::min(lowest, c.lowest_free);
+    for (const Bottom& b : bottoms_) {
+      if (b.floor_top == kNone) lowest = std::min(lowest, b.lowest_free);
     }
     int needed = band_voxels_ + 1 - lowest;
     if (rules_.floor == FloorMode::kHeight) {
@@ -102,49 +135,45 @@ class FloorInference {
       }
     }
     *grid_ = std::move(taller);
-    for (ColumnFloor& c : columns_) {
-      if (c.lowest_free != kNone) c.lowest_free += needed;
-      if (c.floor_top != kNone) c.floor_top += needed;
+    for (Bottom& b : bottoms_) {
+      b.lowest_free += needed;
+      if (b.floor_top != kNone) b.floor_top += needed;
     }
     report_->floor_layers_added = static_cast<std::size_t>(needed);
   }
 
-  // Puts the floor of column (i, j) with its top face at index k_top (<= k_f) and frees
-  // the band above it.
-  void AddFloor(int i, int j, int k_top) {
-    const ColumnFloor& c = columns_[Col(i, j)];
-    k_top = std::clamp(k_top, c.lowest_free - band_voxels_, c.lowest_free);
-    if (k_top < 1) return;
-    Voxel* col = grid_->MutableColumn(i, j);
-    if (col[k_top - 1] == Voxel::kFree) return;  // observed free space stays free
+  // Puts the floor under bottom b with its top face at index k_top (<= k_f) and frees
+  // the band above it. Returns whether it did.
+  bool AddFloor(const Bottom& b, int k_top) {
+    k_top = std::clamp(k_top, b.lowest_free - band_voxels_, b.lowest_free);
+    if (k_top < 1) return false;
+    Voxel* col = grid_->MutableColumn(b.i, b.j);
+    if (col[k_top - 1] == Voxel::kFree) return false;  // observed free space stays free
     col[k_top - 1] = Voxel::kOccupied;
-    for (int k = k_top; k < c.lowest_free; ++k) {
+    for (int k = k_top; k < b.lowest_free; ++k) {
       if (col[k] == Voxel::kUnknown) {
         col[k] = Voxel::kFree;
         ++report_->floor_voxels_free;
       }
     }
-    ++report_->floor_columns;
-    (*marks_)[Col(i, j)] |= kMarkInferredFloor;
+    std::uint8_t& mark = (*marks_)[Col(b.i, b.j)];
+    if (!(mark & kMarkInferredFloor)) ++report_->floor_columns;
+    mark |= kMarkInferredFloor;
+    return true;
   }
 
   double FloorHeight(int k_top) const { return (grid_->min_index()[2] + k_top) * r_; }
 
-  // --floor Z: every unsupported column whose k_f lies within the band above Z.
+  // --floor Z: every unsupported bottom within the band above Z.
   void FloorAtHeight() {
     const int k_top = static_cast<int>(std::lround(rules_.floor_height_m / r_)) - grid_->min_index()[2];
     FloorRegion region;
     region.min_height_m = region.max_height_m = FloorHeight(k_top);
     region.plane = {0, 0, rules_.floor_height_m};
-    for (int j = 0; j < grid_->ny(); ++j) {
-      for (int i = 0; i < grid_->nx(); ++i) {
-        const ColumnFloor& c = columns_[Col(i, j)];
-        if (c.lowest_free == kNone || c.floor_top != kNone) continue;
-        if (c.lowest_free < k_top || c.lowest_free - k_top > band_voxels_) continue;
-        const std::size_t before = report_->floor_columns;
-        AddFloor(i, j, k_top);
-        if (report_->floor_columns > before) Extend(&region, i, j);
-      }
+    for (const Bottom& b : bottoms_) {
+      if (b.floor_top != kNone) continue;
+      if (b.lowest_free < k_top || b.lowest_free - k_top > band_voxels_) continue;
+      if (AddFloor(b, k_top)) Extend(&region, b.i, b.j);
     }
     if (region.columns > 0) report_->regions.push_back(region);
   }
@@ -160,84 +189,142 @@ class FloorInference {
     ++region->columns;
   }
 
-  // The unsupported columns joined into regions, each with its floor.
+  // The unsupported bottoms joined into regions (4-neighbour columns whose k_f differ by
+  // at most the step threshold), each with its floor.
   void InferRegions() {
     const int nx = grid_->nx(), ny = grid_->ny();
-    std::vector<std::uint8_t> seen(columns_.size(), 0);
-    std::vector<std::array<int, 2>> members;
-    for (int j0 = 0; j0 < ny; ++j0) {
-      for (int i0 = 0; i0 < nx; ++i0) {
-        const ColumnFloor& c0 = columns_[Col(i0, j0)];
-        if (seen[Col(i0, j0)] || c0.lowest_free == kNone || c0.floor_top != kNone) continue;
-        members.clear();
-        std::deque<std::array<int, 2>> queue{{i0, j0}};
-        seen[Col(i0, j0)] = 1;
-        while (!queue.empty()) {
-          const auto [i, j] = queue.front();
-          queue.pop_front();
-          members.push_back({i, j});
-          const int kf = columns_[Col(i, j)].lowest_free;
-          for (const auto& d : kFour) {
-            const int ii = i + d[0], jj = j + d[1];
-            if (ii < 0 || jj < 0 || ii >= nx || jj >= ny || seen[Col(ii, jj)]) continue;
-            const ColumnFloor& n = columns_[Col(ii, jj)];
-            if (n.lowest_free == kNone || n.floor_top != kNone) continue;
-            if (std::abs(n.lowest_free - kf) > join_voxels_) continue;
-            seen[Col(ii, jj)] = 1;
-            queue.push_back({ii, jj});
+    std::vector<std::size_t> members;
+    int next_region = 0;
+    for (std::size_t b0 = 0; b0 < bottoms_.size(); ++b0) {
+      if (bottoms_[b0].region >= 0 || bottoms_[b0].floor_top != kNone) continue;
+      const int id = next_region++;
+      members.clear();
+      std::deque<std::size_t> queue{b0};
+      bottoms_[b0].region = id;
+      while (!queue.empty()) {
+        const std::size_t m = queue.front();
+        queue.pop_front();
+        members.push_back(m);
+        const Bottom& b = bottoms_[m];
+        for (const auto& d : kFour) {
+          const int ii = b.i + d[0], jj = b.j + d[1];
+          if (ii < 0 || jj < 0 || ii >= nx || jj >= ny) continue;
+          const auto [lo, hi] = BottomsOf(ii, jj);
+          for (std::size_t n = lo; n < hi; ++n) {
+            Bottom& nb = bottoms_[n];
+            if (nb.region >= 0 || nb.floor_top != kNone) continue;
+            if (std::abs(nb.lowest_free - b.lowest_free) > join_voxels_) continue;
+            nb.region = id;
+            queue.push_back(n);
           }
         }
-        FloorRegion region = FloorUnder(members);
-        if (region.columns > 0) report_->regions.push_back(region);
       }
+      FloorRegion region = FloorUnder(members);
+      if (region.columns > 0) report_->regions.push_back(region);
     }
     std::stable_sort(report_->regions.begin(), report_->regions.end(),
                      [](const FloorRegion& a, const FloorRegion& b) { return a.columns > b.columns; });
   }
 
-  // The floor under one region (conditioning.h, step 3): d below the region's lowest
-  // free voxels, on their plane when it explains them to a voxel.
-  FloorRegion FloorUnder(const std::vector<std::array<int, 2>>& members) {
+  // d: the median height of the region's k_f above the observed floors beside it
+  // (those between one voxel above and the band below), clamped to [0, band]; 0 with
+  // none. Returns it in voxels and the number of samples.
+  std::pair<int, std::size_t> OffsetOf(const std::vector<std::size_t>& members) const {
+    std::vector<int> gaps;
+    for (const std::size_t m : members) {
+      const Bottom& b = bottoms_[m];
+      for (const auto& d : kFour) {
+        const int ii = b.i + d[0], jj = b.j + d[1];
+        if (ii < 0 || jj < 0 || ii >= grid_->nx() || jj >= grid_->ny()) continue;
+        const auto [lo, hi] = BottomsOf(ii, jj);
+        for (std::size_t n = lo; n < hi; ++n) {
+          if (bottoms_[n].floor_top == kNone) continue;
+          const int gap = b.lowest_free - bottoms_[n].floor_top;
+          if (gap >= -1 && gap <= band_voxels_ + 1) gaps.push_back(gap);
+        }
+      }
+    }
+    if (gaps.empty()) return {0, 0};
+    std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
+    return {std::clamp(gaps[gaps.size() / 2], 0, band_voxels_), gaps.size()};
+  }
+
+  // The floor height under bottom b [m]: the lower boundary of the observed free space
+  // around it, as a plane. Samples within kFloorWindowM: the k_f of the bottoms of b's
+  // region (the floor lies at or below them) and the observed floors at heights b's
+  // floor could have (between one voxel above its k_f and the band below). The least
+  // squares plane is fitted, samples more than half a voxel above it are dropped and the
+  // plane refitted until none is; its height at b's column. Too few samples, or all on
+  // a line: b's own k_f.
+  double LowerBoundaryAt(const Bottom& b) const {
+    samples_.clear();
+    const int w = window_voxels_, s = window_stride_;
+    for (int dj = -w; dj <= w; dj += s) {
+      for (int di = -w; di <= w; di += s) {
+        if (di * di + dj * dj > w * w) continue;
+        const int ii = b.i + di, jj = b.j + dj;
+        if (ii < 0 || jj < 0 || ii >= grid_->nx() || jj >= grid_->ny()) continue;
+        const auto [lo, hi] = BottomsOf(ii, jj);
+        for (std::size_t n = lo; n < hi; ++n) {
+          const Bottom& nb = bottoms_[n];
+          int k = kNone;
+          if (nb.region == b.region) {
+            k = nb.lowest_free;
+          } else if (nb.floor_top != kNone && nb.floor_top <= b.lowest_free + 1 &&
+                     nb.floor_top >= b.lowest_free - band_voxels_ - 1) {
+            k = nb.floor_top;
+          }
+          if (k != kNone) samples_.emplace_back(di * r_, dj * r_, FloorHeight(k));
+        }
+      }
+    }
+    const double own = FloorHeight(b.lowest_free);
+    for (int pass = 0; pass < 8; ++pass) {
+      if (samples_.size() < 3) return own;
+      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+      for (const auto& p : samples_) {
+        const Eigen::Vector3d row(p.x(), p.y(), 1.0);
+        A += row * row.transpose();
+        rhs += row * p.z();
+      }
+      if (std::abs(A.determinant()) < 1e-12 * std::pow(A.trace(), 3)) return own;
+      const Eigen::Vector3d q = A.ldlt().solve(rhs);
+      const std::size_t before = samples_.size();
+      samples_.erase(std::remove_if(samples_.begin(), samples_.end(),
+                                    [&](const Eigen::Vector3d& p) {
+                                      return p.z() - (q[0] * p.x() + q[1] * p.y() + q[2]) > 0.5 * r_;
+                                    }),
+                     samples_.end());
+      if (samples_.size() == before) return q[2];
+    }
+    return own;
+  }
+
+  // The floor under one region (conditioning.h, step 3): each bottom's floor on the lower
+  // boundary of the free space around it, d below it.
+  FloorRegion FloorUnder(const std::vector<std::size_t>& members) {
     FloorRegion region;
     std::vector<Eigen::Vector3d> lowest_free;
-    std::vector<int> gaps;  // k_f above each observed floor beside the region [voxels]
-    for (const auto& [i, j] : members) {
-      const int kf = columns_[Col(i, j)].lowest_free;
-      lowest_free.emplace_back(grid_->CentreOf(0, i), grid_->CentreOf(1, j), FloorHeight(kf));
-      for (const auto& d : kFour) {
-        const int ii = i + d[0], jj = j + d[1];
-        if (ii < 0 || jj < 0 || ii >= grid_->nx() || jj >= grid_->ny()) continue;
-        const ColumnFloor& n = columns_[Col(ii, jj)];
-        if (n.floor_top == kNone) continue;
-        const int gap = kf - n.floor_top;
-        if (gap >= -1 && gap <= band_voxels_ + 1) gaps.push_back(gap);
-      }
+    for (const std::size_t m : members) {
+      const Bottom& b = bottoms_[m];
+      lowest_free.emplace_back(grid_->CentreOf(0, b.i), grid_->CentreOf(1, b.j), FloorHeight(b.lowest_free));
     }
-    region.floor_samples = gaps.size();
-    if (!gaps.empty()) {
-      std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
-      region.offset_m = std::clamp(gaps[gaps.size() / 2], 0, band_voxels_) * r_;
-    }
+    const auto [offset_voxels, samples] = OffsetOf(members);
+    region.floor_samples = samples;
+    region.offset_m = offset_voxels * r_;
     FitPlane(lowest_free, &region);
     region.planar = members.size() >= 3 && region.plane_rms_m <= r_;
-    for (const auto& [i, j] : members) {
-      const std::size_t c = Col(i, j);
-      const int kf = columns_[c].lowest_free;
-      double z = FloorHeight(kf);
-      if (region.planar) {
-        z = std::min(z, region.plane[0] * grid_->CentreOf(0, i) + region.plane[1] * grid_->CentreOf(1, j) +
-                            region.plane[2]);
-      }
-      const int k_top = std::clamp(static_cast<int>(std::lround((z - region.offset_m) / r_)) - grid_->min_index()[2],
-                                   kf - band_voxels_, kf);
-      const std::size_t before = report_->floor_columns;
-      AddFloor(i, j, k_top);
-      if (report_->floor_columns == before) continue;
-      const double h = FloorHeight(k_top);
+    for (const std::size_t m : members) {
+      const Bottom& b = bottoms_[m];
+      const double z = std::min(FloorHeight(b.lowest_free), LowerBoundaryAt(b));
+      const int k_top = static_cast<int>(std::lround((z - region.offset_m) / r_)) - grid_->min_index()[2];
+      if (!AddFloor(b, k_top)) continue;
+      const double h = FloorHeight(std::clamp(k_top, b.lowest_free - band_voxels_, b.lowest_free));
       if (region.columns == 0) region.min_height_m = region.max_height_m = h;
       region.min_height_m = std::min(region.min_height_m, h);
       region.max_height_m = std::max(region.max_height_m, h);
-      Extend(&region, i, j);
+      Extend(&region, b.i, b.j);
     }
     return region;
   }
@@ -270,8 +357,12 @@ class FloorInference {
   ConditioningReport* report_;
   const double r_;
   const int band_voxels_;
-  const int join_voxels_;  // the step threshold in voxels: joins columns into regions
-  std::vector<ColumnFloor> columns_;
+  const int join_voxels_;    // the step threshold in voxels: joins bottoms into regions
+  const int window_voxels_;  // kFloorWindowM in voxels
+  const int window_stride_;
+  std::vector<Bottom> bottoms_;      // column by column, lowest first
+  std::vector<std::size_t> first_;   // per column, its first bottom; one past the end last
+  mutable std::vector<Eigen::Vector3d> samples_;  // LowerBoundaryAt's, kept to reuse the memory
 };
 
 }  // namespace

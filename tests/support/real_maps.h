@@ -63,26 +63,29 @@ inline std::vector<RealScenario> RealScenarios() {
   // 1 cm map with 2-3 cm and 8 cm tiles: a sensor 5 cm up, off the 8 cm field.
   s.push_back({"rough", {Lanes(0.2, 3.8, {0.15, 0.8, 1.5, 2.85, 2.85, 1.5, 0.8, 0.15})}, {0.5, 2.2}, {3.5, 2.2}, 0.05,
                0.25});
-  // Round the building and through its doors on the ground; two flights round it and
-  // over the roof.
+  // Round the building and through its doors on the ground; lanes on the first floor
+  // (the sensor 0.2 m above its 3.3 m top: carried up the stairs); two flights round it
+  // and lanes over the roof.
   {
-    const double z1 = 4.2, z2 = 7.3;
+    const double z1 = 4.2, z2 = 7.3, first_floor = 3.5;
     s.push_back({"building",
                  {{Ground(1, 1), Ground(23, 1), Ground(23, 15), Ground(1, 15), Ground(1, 1)},
                   {Ground(2, 7.75), Ground(7, 7.75), Ground(7, 4), Ground(17, 4), Ground(17, 11), Ground(7, 11),
                    Ground(7, 7.75), Ground(12, 7.75), Ground(17, 5.75), Ground(22, 5.75)},
+                  Lanes(6.7, 17.3, {3.8, 5.8, 7.8, 9.8, 11.8}, first_floor),
                   {{1, 1, z1}, {23, 1, z1}, {23, 15, z1}, {1, 15, z1}, {1, 1, z1}},
                   {{1, 1, z2}, {23, 1, z2}, {23, 15, z2}, {1, 15, z2}, {1, 1, z2}},
                   Lanes(7, 17, {4, 6.5, 9, 11.5}, z2)},
                  {2, 8},
                  {10, 8}});
   }
-  // Along the winding channel, both ways.
+  // Along the winding channel, both ways; lanes every 2 m across the whole map on the
+  // ground (on the plateaus, down into the channel where a lane crosses it).
   {
     std::vector<Eigen::Vector3d> run;
     for (double x = 0.5; x <= 39.5; x += 1.0) run.push_back(Ground(x, 8 + 3 * std::sin(2 * M_PI * x / 20)));
     std::vector<Eigen::Vector3d> back(run.rbegin(), run.rend());
-    s.push_back({"canyon", {run, back}, {1, 8}, {39, 8}});
+    s.push_back({"canyon", {run, back, Lanes(0.5, 39.5, {1, 3, 5, 7, 9, 11, 13, 15})}, {1, 8}, {39, 8}});
   }
   s.push_back({"hills_50", {Lanes(1, 49, {2, 8, 14, 20, 26, 32, 38, 44, 49}), Lanes(1, 49, {47, 41, 35, 29, 23, 17, 11, 5, 1})},
                {5, 5},
