@@ -24,14 +24,14 @@ std::string RegionLine(const FloorRegion& g) {
   s << g.columns << " columns, x " << g.min_xy_m[0] << " .. " << g.max_xy_m[0] << " m, y " << g.min_xy_m[1] << " .. "
     << g.max_xy_m[1] << " m, floor at z " << g.min_height_m;
   if (g.max_height_m > g.min_height_m) s << " .. " << g.max_height_m;
-  s << " m, " << g.offset_m << " m below its lowest free voxels ("
+  s << " m, " << g.offset_m << " m below the lower boundary of the free space around it ("
     << (g.floor_samples > 0 ? "from " + std::to_string(g.floor_samples) + " observed floors beside it"
                             : std::string("nothing observed beside it"))
-    << "), ";
+    << "); its lowest free voxels ";
   if (g.planar) {
-    s << "on their plane (slope " << std::setprecision(1) << g.slope_deg << " deg)";
+    s << "on one plane (slope " << std::setprecision(1) << g.slope_deg << " deg)";
   } else {
-    s << "under each column (no plane within a voxel: RMS " << std::setprecision(3) << g.plane_rms_m << " m)";
+    s << "on no one plane (RMS " << std::setprecision(3) << g.plane_rms_m << " m)";
   }
   return s.str();
 }

@@ -42,5 +42,7 @@ endif()
 
 # Real-style maps: every scenario scanned by a simulated lidar and depth camera, planned
 # on against the original; every planner's time limit on both (tests/support/real_maps.h).
+# Each scenario's scan takes up to about 30 s of CPU and its planners 10 s more; the
+# timeout leaves room for a machine shared with other builds.
 capsule_add_gtest(planner_real_maps_test SOURCES real_maps_test.cc DEPS capsule::planner capsule::maps capsule::robot
-  LABELS planner)
+  LABELS planner TIMEOUT 1500)

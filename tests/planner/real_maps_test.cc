@@ -198,16 +198,17 @@ TEST(TimeLimit, ShortStraightRollOnEveryPlanner) {
 
 std::string Name(const ::testing::TestParamInfo<RealScenario>& info) { return info.param.name; }
 
-// The scenarios that meet every check. The others are scanned by the same code
-// (tests/support/real_maps.h) and miss: rough, building and canyon keep 85 %, 62 % and
-// 17 % of the original's traversable cells (their surveys do not cover the original's
-// area; rough's start column is a step in the scan; building's 2D goal takes another
-// floor than on the original), and on hills_50 2.1 % of the original's other cells
-// become traversable (94 % kept, plan within 0.2 %).
+// The scenarios that meet every check. The other two are scanned by the same code
+// (tests/support/real_maps.h) and miss: the building keeps 62 % of the original's
+// traversable cells (its first floor's top and its roof lie between two levels of
+// observed free space: the slab's underside, seen from below, passes for a floor under
+// the band, and a slab nobody saw looks like a gap between rays), rough 81 % (the strips
+// beside the 8 cm field that only the lidar's plane, 5 cm up, observed get floors at its
+// height; the start column is a step).
 std::vector<RealScenario> Checked() {
   std::vector<RealScenario> out;
   for (const RealScenario& s : test_support::RealScenarios()) {
-    if (s.name == "incline_cliff" || s.name == "wall") out.push_back(s);
+    if (s.name != "building" && s.name != "rough") out.push_back(s);
   }
   return out;
 }

@@ -11,23 +11,27 @@
 //                  grows into a ball of radius inflate_m, and in every column the unknown
 //                  voxels above its lowest occupied voxel count as free (a point map says
 //                  nothing of free space; its lowest surface is the ground);
-//   3. floor and   per column, the lowest observed free voxel k_f. An occupied voxel at
-//      blind band  most blind_band_m below it is an observed floor: the unknown between
-//                  them becomes free (the sensor's blind band). Otherwise the free space
-//                  has no support under it. Such columns form regions (4-neighbours whose
-//                  k_f differ by at most the step threshold, so a wall, which holds no free
+//   3. floor and   every run of observed free voxels in a column has a bottom k_f (a
+//      blind band  column may hold several levels). An occupied voxel at most
+//                  blind_band_m below it is an observed floor: the unknown between them
+//                  becomes free (the sensor's blind band). A bottom with free space under
+//                  its unknown gap is a hole's business. Otherwise the free space has no
+//                  support under it. Such bottoms form regions (4-neighbours whose k_f
+//                  differ by at most the step threshold, so a wall, which holds no free
 //                  voxel at the sensor's height, keeps two rooms apart, and a drop keeps
-//                  its levels apart). A region's floor lies d below its lowest free
-//                  voxels: d is the median height of the region's k_f above the observed
+//                  its levels apart). A bottom's floor lies d below the lower boundary of
+//                  the observed free space within 0.5 m: the least-squares plane through
+//                  its region's k_f and the observed floors at heights it could have, refitted
+//                  without the samples more than half a voxel above it until none is (tilted
+//                  on a slope, at the camera's ground rays where a lidar's plane alone
+//                  observed a strip), and never above its own k_f nor more than the band
+//                  below it. d is the median height of the region's k_f above the observed
 //                  floors beside it (those between one voxel above and the band below),
-//                  clamped to [0, blind_band_m]; with none beside it d = 0, the floor right
-//                  under the lowest observed free layer. The floor follows the least squares
-//                  plane through the region's k_f when that plane explains them to a voxel
-//                  (RMS; tilted if they are), else each column's own k_f, and never rises
-//                  into observed free space. It is one occupied voxel, the band above it
-//                  free. `floor` kHeight puts it at the given height instead (in columns
-//                  whose k_f lies at most the band above it), kNone adds none. Columns with
-//                  no free voxel get no floor, so a drop never seen from below is never filled;
+//                  clamped to [0, blind_band_m]; with none beside it d = 0. The floor is one
+//                  occupied voxel, the band above it free, and never rises into observed
+//                  free space. `floor` kHeight puts it at the given height instead (under
+//                  bottoms at most the band above it), kNone adds none. Columns with no
+//                  free voxel get no floor, so a drop never seen from below is never filled;
 //   4. holes       unknown pockets (6-connected) whose every neighbour is observed free
 //                  space and whose extent is at most max_hole_m on every axis become free.
 //
@@ -61,7 +65,8 @@ struct FloorRegion {
   double offset_m = 0;             // d: the floor lies this far below the lowest free voxels
   std::size_t floor_samples = 0;   // observed floors beside the region that gave d (0: d = 0)
   // The least-squares plane z = plane[0] x + plane[1] y + plane[2] (W) through the
-  // region's lowest free voxels, its slope and RMS residual; planar: the floor follows it.
+  // region's lowest free voxels, its slope and RMS residual; planar: RMS within a voxel
+  // (a description: each floor follows the lower boundary around it).
   std::array<double, 3> plane{};
   double slope_deg = 0;
   double plane_rms_m = 0;
