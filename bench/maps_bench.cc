@@ -1,5 +1,7 @@
 // maps_bench: load, ground model and distance field times and peak memory on `hills`
-// maps of 50, 100 and 200 m square at 0.1 m (or the sizes given as arguments).
+// maps of 50, 100 and 200 m square at 0.1 m (or the sizes given as arguments), and the
+// conditioning stage's time and peak memory on the largest of them as a simulated lidar
+// sweep maps it (no floor, a blind band, holes: conditioning.h).
 // Each size runs in its own child process, so that the peak resident memory reported
 // (getrusage of the child) is that map's alone. The map is generated and written to a
 // temporary .bt by another child first (not timed). Single-threaded throughout.
@@ -25,11 +27,13 @@
 #include <cmath>
 #include <random>
 
+#include "capsule/maps/conditioning.h"
 #include "capsule/maps/distance_field.h"
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/ground_rules.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/maps/scenarios.h"
+#include "capsule/maps/sensor_scan.h"
 #include "capsule/robot/robot_file.h"
 
 namespace {
@@ -47,6 +51,8 @@ double Since(double t0) { return Clock::now() - t0; }
 
 struct Row {
   double load_s, ground_s, edt_s;
+  double scan_s, condition_s;  // the sweep table only
+  long long poses, floor_columns;
   long long voxels, surfaces;
   double file_mb;
   double max_diff_m;  // dynamicEDT3D comparison only
@@ -207,6 +213,76 @@ void EdtComparison(const std::vector<double>& sizes, double r) {
   }
 }
 
+// A 2D lidar (0.2 m up, 720 beams, 12 m) rolled along lanes every `lane_m` across the
+// hills of `size_m`, a pose every 2 m, written to `path` (in a child, not timed but its
+// CPU time reported in the row).
+Row WriteSweptHills(double size_m, double resolution_m, double lane_m, const std::string& path) {
+  Row row{};
+  InChild([&] {
+    capsule::maps::ScenarioOptions o;
+    o.resolution_m = resolution_m;
+    o.size_m = size_m;
+    const capsule::maps::VoxelGrid source = capsule::maps::MakeScenario("hills", o);
+    const capsule::maps::GroundModel ground(source, capsule::maps::FromRobot(capsule::robot::LoadRobot("")));
+    capsule::maps::ScanOptions scan;
+    scan.sensors = {capsule::maps::SensorKind::kLidar2d};
+    scan.pose_spacing_m = 2.0;
+    std::vector<Eigen::Vector3d> run;
+    bool forward = true;
+    for (double y = lane_m / 2; y < size_m; y += lane_m, forward = !forward) {
+      run.emplace_back(forward ? 1.0 : size_m - 1, y, NAN);
+      run.emplace_back(forward ? size_m - 1 : 1.0, y, NAN);
+    }
+    scan.runs = {run};
+    const capsule::maps::ScanResult result = capsule::maps::ScanMap(source, ground, scan);
+    FILE* f = std::fopen(path.c_str(), "wb");
+    if (f == nullptr || std::fwrite(result.bt_bytes.data(), 1, result.bt_bytes.size(), f) != result.bt_bytes.size()) {
+      std::exit(1);
+    }
+    std::fclose(f);
+    Row out{};
+    out.scan_s = result.seconds;
+    out.poses = static_cast<long long>(result.poses);
+    return out;
+  }, &row);
+  return row;
+}
+
+// Conditioning of the largest hills map as the lidar sweep made it: load (OctoMap's
+// reader, the dense grid) and the conditioning stage, in one child for its peak memory.
+void SweepTable(double size_m, double r) {
+  const double lane_m = 10.0;
+  std::printf("\nconditioning: hills %.0f m at %.2f m mapped by a 2D lidar (0.2 m up, 12 m) on lanes every %.0f m, "
+              "a pose every 2 m; CPU times in s, peak resident memory in MiB\n",
+              size_m, r, lane_m);
+  std::printf("| size m | poses | scan s | file MB | voxels | load s | conditioning s | inferred floor columns | peak MiB |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  std::fflush(stdout);
+  const std::string path = "/tmp/maps_bench_swept_" + std::to_string(getpid()) + ".bt";
+  const Row scan = WriteSweptHills(size_m, r, lane_m, path);
+  Row row{};
+  const double peak = InChild([&] {
+    Row out{};
+    auto t0 = Clock::now();
+    capsule::maps::LoadedMap map = capsule::maps::LoadMap(path);
+    out.load_s = Since(t0);
+    t0 = Clock::now();
+    const capsule::maps::ConditionedGrid c =
+        capsule::maps::ConditionMap(capsule::maps::FromRobot(capsule::robot::LoadRobot("")), &map.grid);
+    out.condition_s = Since(t0);
+    out.voxels = static_cast<long long>(map.grid.voxel_count());
+    out.floor_columns = static_cast<long long>(c.report.floor_columns);
+    FILE* f = std::fopen(path.c_str(), "rb");
+    std::fseek(f, 0, SEEK_END);
+    out.file_mb = std::ftell(f) / 1e6;
+    std::fclose(f);
+    return out;
+  }, &row);
+  std::remove(path.c_str());
+  std::printf("| %.0f | %lld | %.1f | %.1f | %lld | %.2f | %.2f | %lld | %.0f |\n", size_m, scan.poses, scan.scan_s,
+              row.file_mb, row.voxels, row.load_s, row.condition_s, row.floor_columns, peak);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -238,6 +314,7 @@ int main(int argc, char** argv) {
   const double r = 0.1;
   ScaleTable(sizes, r, summary_file);
   EdtComparison(sizes, r);
+  SweepTable(*std::max_element(sizes.begin(), sizes.end()), r);
   if (summary_file != nullptr) std::fclose(summary_file);
   return 0;
 }
