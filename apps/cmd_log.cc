@@ -17,6 +17,7 @@
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/aerial_fit.h"
 #include "capsule/sysid/flight_csv.h"
+#include "capsule/sysid/csv_column_map.h"
 #include "capsule/sysid/log_series.h"
 #include "capsule/sysid/px4_log_series.h"
 #include "capsule/sysid/robot_fit.h"
@@ -170,8 +171,15 @@ void UlogInfo(const std::string& path, const Ulog& log, bool json, bool all_para
   }
 }
 
-void CsvInfo(const std::string& path, bool json) {
-  const sysid::FlightCsv csv = sysid::ReadFlightCsv(path);
+// A CSV log, through the column mapping at columns_path when one is given.
+sysid::FlightCsv ReadCsv(const std::string& path, const std::string& columns_path) {
+  if (columns_path.empty()) return sysid::ReadFlightCsv(path);
+  const sysid::CsvColumnMap map = sysid::LoadCsvColumnMap(columns_path);
+  return sysid::ReadFlightCsv(path, &map);
+}
+
+void CsvInfo(const std::string& path, const std::string& columns_path, bool json) {
+  const sysid::FlightCsv csv = ReadCsv(path, columns_path);
   const sysid::LogSeries& s = csv.series;
   double first = 0.0;
   double last = 0.0;
@@ -263,9 +271,17 @@ void Export(const std::string& path, const std::string& topic_name, int instance
 }
 
 
-sysid::LogSeries ReadLogSeries(const std::string& path) {
+// --columns maps a CSV's columns; a ULog has its own names.
+void CheckColumnsForCsv(const std::string& path, const std::string& columns_path) {
+  if (!columns_path.empty() && IsUlogFile(path)) {
+    throw CommandError(kExitBadInput, path + ": --columns maps a CSV's columns; a ULog is read by its topics");
+  }
+}
+
+sysid::LogSeries ReadLogSeries(const std::string& path, const std::string& columns_path) {
+  CheckColumnsForCsv(path, columns_path);
   if (IsUlogFile(path)) return sysid::LogSeriesFromUlog(sysid::ReadUlogFile(path));
-  return sysid::ReadFlightCsv(path).series;
+  return ReadCsv(path, columns_path).series;
 }
 
 // Measured against predicted specific force and angular acceleration, one panel an axis.
@@ -492,10 +508,11 @@ void ParseWindow(const std::string& text, sysid::PhaseOptions* phases) {
 }
 
 // Fits, writes and prints; *printed says whether the result's JSON object is out.
-void FitAndReport(const std::string& log_path, const RobotOptions& robot_opts, const std::string& out_path,
-                  const std::string& png_path, bool json, const sysid::RobotFitOptions& options, bool* printed) {
+void FitAndReport(const std::string& log_path, const std::string& columns_path, const RobotOptions& robot_opts,
+                  const std::string& out_path, const std::string& png_path, bool json,
+                  const sysid::RobotFitOptions& options, bool* printed) {
   const robot::Robot prior = robot_opts.Load();
-  const sysid::LogSeries log = ReadLogSeries(log_path);
+  const sysid::LogSeries log = ReadLogSeries(log_path, columns_path);
   CheckWritable({&out_path, &png_path});
   if (!json) std::cerr << "fitting " << log_path << " ...\n";
   sysid::RobotFitResult all;
@@ -539,11 +556,11 @@ void FitAndReport(const std::string& log_path, const RobotOptions& robot_opts, c
   }
 }
 
-void Fit(const std::string& log_path, const RobotOptions& robot_opts, const std::string& out_path,
-         const std::string& png_path, bool json, const sysid::RobotFitOptions& options) {
+void Fit(const std::string& log_path, const std::string& columns_path, const RobotOptions& robot_opts,
+         const std::string& out_path, const std::string& png_path, bool json, const sysid::RobotFitOptions& options) {
   bool printed = false;
   try {
-    FitAndReport(log_path, robot_opts, out_path, png_path, json, options, &printed);
+    FitAndReport(log_path, columns_path, robot_opts, out_path, png_path, json, options, &printed);
   } catch (const CommandError& e) {
     if (json && !printed) PrintJson(ErrorJson(e.what(), e.code(), log_path));
     throw;
@@ -564,6 +581,10 @@ void AddFitCommand(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto robot_opts = std::make_shared<RobotOptions>();
   fit->add_option("--log", *log_path, "A .ulg file or a flight-log CSV (docs/formats.md)")->required();
+  auto columns = std::make_shared<std::string>();
+  fit->add_option("--columns", *columns,
+                  "A column mapping (YAML; docs/sysid.md, sysid/examples/other_tool_columns.yaml): read another "
+                  "tool's CSV, its columns renamed and converted (unit, frame, scale, offset)");
   fit->add_option("--png", *png_path, "Draw measured against predicted specific force and angular acceleration");
   robot_opts->AddTo(fit);
   fit->add_option("--out", *out_path, "Fitted robot file to write (YAML)")->required();
@@ -576,7 +597,7 @@ void AddFitCommand(CLI::App& app) {
   fit->add_option("--window", *window,
                   "T0:T1: fit only the part of the log from T0 to T1 s (the log's time: a ULog's from its start, a "
                   "CSV's t_s column); the in-air detection still reads the whole log");
-  fit->callback([log_path, out_path, png_path, json, robot_opts, payloads, window] {
+  fit->callback([log_path, columns, out_path, png_path, json, robot_opts, payloads, window] {
     sysid::RobotFitOptions options;
     if (!window->empty()) ParseWindow(*window, &options.aerial.phases);
     for (const std::string& text : *payloads) {
@@ -599,7 +620,7 @@ void AddFitCommand(CLI::App& app) {
       }
       options.aerial.payload_changes.push_back(change);
     }
-    Fit(*log_path, *robot_opts, *out_path, *png_path, *json, options);
+    Fit(*log_path, *columns, *robot_opts, *out_path, *png_path, *json, options);
   });
 }
 
@@ -615,11 +636,14 @@ void AddLogCommand(CLI::App& app) {
   info->add_option("file", *info_file, "A .ulg file or a flight-log CSV (docs/formats.md)")->required();
   info->add_flag("--json", *info_json, "Print the summary as one JSON object");
   info->add_flag("--parameters", *info_params, "List every parameter's initial value");
-  info->callback([info_file, info_json, info_params] {
+  auto info_columns = std::make_shared<std::string>();
+  info->add_option("--columns", *info_columns, "A column mapping (YAML) to read another tool's CSV (as capsule fit)");
+  info->callback([info_file, info_json, info_params, info_columns] {
+    CheckColumnsForCsv(*info_file, *info_columns);
     if (IsUlogFile(*info_file)) {
       UlogInfo(*info_file, sysid::ReadUlogFile(*info_file), *info_json, *info_params);
     } else {
-      CsvInfo(*info_file, *info_json);
+      CsvInfo(*info_file, *info_columns, *info_json);
     }
   });
 

@@ -6,11 +6,14 @@ capsule_add_module(logs
     src/ulog.cc
     src/log_series.cc
     src/flight_csv.cc
+    src/csv_column_map.cc
     src/px4_log_series.cc
   PUBLIC_DEPS
     capsule::formats
     capsule::robot
     Eigen3::Eigen
+  PRIVATE_DEPS
+    yaml-cpp::yaml-cpp
 )
 
 # libFuzzer target for the ULog parser (clang only): cmake -DCAPSULE_BUILD_FUZZERS=ON

@@ -11,11 +11,14 @@ namespace {
 
 struct Group {
   TimeSeries LogSeries::*member;  // nullptr: checked, not part of LogSeries
-  std::vector<std::string> columns;
+  std::vector<std::string> columns;  // of a numbered group (motors, thrusts): the first two
   double lo;
   double hi;
   bool allow_empty;
 };
+
+// PWM pulse widths (a mapped CSV's motors in us) are plausible up to this.
+constexpr double kMaxPwmUs = 3000.0;
 
 // Ranges are plausibility limits: a value outside is a unit or sign mistake, not a flight.
 const std::vector<Group>& Groups() {
@@ -56,23 +59,47 @@ std::vector<std::string_view> SplitCells(std::string_view line) {
   return cells;
 }
 
-// Where a column sits: its group and component, or t_s / mode.
+// A numbered group's columns are prefix N suffix, N = 1, 2, ... (any number of rotors).
+bool Numbered(const std::string& name, const char* prefix, const char* suffix, std::size_t* n) {
+  const std::string p(prefix), s(suffix);
+  if (name.size() <= p.size() + s.size() || name.compare(0, p.size(), p) != 0 ||
+      name.compare(name.size() - s.size(), s.size(), s) != 0) {
+    return false;
+  }
+  const std::string digits = name.substr(p.size(), name.size() - p.size() - s.size());
+  if (digits.empty() || digits.size() > 3 || digits[0] == '0') return false;
+  for (char c : digits) {
+    if (c < '0' || c > '9') return false;
+  }
+  *n = static_cast<std::size_t>(std::stoul(digits));
+  return true;
+}
+
+// Where a column sits: its group and component, or t_s / mode; a mapped column's value
+// is to_si * (scale * cell + offset) (csv_column_map.h).
 struct ColumnSlot {
   enum Kind { kTime, kMode, kValue } kind;
   std::size_t group = 0;
   std::size_t component = 0;
+  double scale = 1.0;
+  double offset = 0.0;
+  double to_si = 1.0;
 };
 
 class Parser {
  public:
-  explicit Parser(const std::string& source) : source_(source) {}
+  Parser(const std::string& source, const CsvColumnMap* map) : source_(source), map_(map), groups_(Groups()) {}
 
   FlightCsv Parse(const std::string& text) {
     out_.path = source_;
     out_.series.source = source_;
-    present_.assign(Groups().size(), 0);
-    rows_of_group_.assign(Groups().size(), {});
-    times_of_group_.assign(Groups().size(), {});
+    present_.assign(groups_.size(), 0);
+    rows_of_group_.assign(groups_.size(), {});
+    times_of_group_.assign(groups_.size(), {});
+    if (map_ != nullptr && map_->motor_unit == robot::MotorCommandUnit::kPwmUs) {
+      out_.series.motor_unit = robot::MotorCommandUnit::kPwmUs;
+      groups_[GroupOf(&LogSeries::motor_cmd)].hi = kMaxPwmUs;
+    }
     std::size_t line_no = 0;
     std::size_t pos = 0;
     bool header_done = false;
@@ -121,6 +148,29 @@ class Parser {
     return true;
   }
 
+  std::size_t GroupOf(TimeSeries LogSeries::*member) const {
+    for (std::size_t g = 0; g < groups_.size(); ++g) {
+      if (groups_[g].member == member) return g;
+    }
+    return kUnknown;
+  }
+
+  // The motor and thrust groups get as many columns as the header's highest number.
+  void SizeNumberedGroups(const std::vector<std::string>& targets) {
+    const std::pair<TimeSeries LogSeries::*, std::pair<const char*, const char*>> numbered[] = {
+        {&LogSeries::motor_cmd, {"motor", "_cmd"}}, {&LogSeries::thrust_n, {"thrust", "_n"}}};
+    for (const auto& [member, affixes] : numbered) {
+      std::size_t count = 0, n = 0;
+      for (const auto& name : targets) {
+        if (Numbered(name, affixes.first, affixes.second, &n)) count = std::max(count, n);
+      }
+      Group& group = groups_[GroupOf(member)];
+      for (std::size_t i = group.columns.size() + 1; i <= count; ++i) {
+        group.columns.push_back(affixes.first + std::to_string(i) + affixes.second);
+      }
+    }
+  }
+
   // The slot of a header name: t_s, mode, a group's component, or unknown.
   ColumnSlot SlotOf(const std::string& name) {
     ColumnSlot slot{ColumnSlot::kValue, kUnknown, 0};
@@ -131,9 +181,9 @@ class Parser {
       slot.kind = ColumnSlot::kMode;
       has_mode_ = true;
     } else {
-      for (std::size_t g = 0; g < Groups().size(); ++g) {
-        for (std::size_t k = 0; k < Groups()[g].columns.size(); ++k) {
-          if (Groups()[g].columns[k] == name) {
+      for (std::size_t g = 0; g < groups_.size(); ++g) {
+        for (std::size_t k = 0; k < groups_[g].columns.size(); ++k) {
+          if (groups_[g].columns[k] == name) {
             slot.group = g;
             slot.component = k;
             ++present_[g];
@@ -144,33 +194,69 @@ class Parser {
     return slot;
   }
 
+  // The mapping's entry for a header name (nullptr: not mapped).
+  const MappedColumn* Mapped(const std::string& name) const {
+    for (const MappedColumn& c : map_->columns) {
+      if (c.source == name) return &c;
+    }
+    return nullptr;
+  }
+
   void ReadHeader(const std::vector<std::string_view>& cells, std::size_t line_no) {
+    std::vector<std::string> targets;
     for (std::size_t c = 0; c < cells.size(); ++c) {
       const std::string name(cells[c]);
       for (const auto& seen : names_) {
         if (seen == name) FailCell(line_no, c + 1, name, "column appears twice in the header");
       }
       names_.push_back(name);
-      const ColumnSlot slot = SlotOf(name);
+      const MappedColumn* mapped = map_ != nullptr ? Mapped(name) : nullptr;
+      targets.push_back(map_ == nullptr ? name : mapped != nullptr ? mapped->target : std::string());
+    }
+    if (map_ != nullptr) CheckMappedColumnsPresent();
+    SizeNumberedGroups(targets);
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      ColumnSlot slot = SlotOf(targets[c]);
       if (slot.kind == ColumnSlot::kValue && slot.group == kUnknown) {
-        out_.warnings.push_back(source_ + ": line 1, column " + std::to_string(c + 1) + ": unknown column '" + name +
-                                "' ignored (docs/formats.md lists the columns)");
+        out_.warnings.push_back(source_ + ": line 1, column " + std::to_string(c + 1) + ": unknown column '" +
+                                names_[c] + "' ignored (" +
+                                (map_ == nullptr ? "docs/formats.md lists the columns" : "not in " + map_->path) + ")");
       } else {
-        out_.columns.push_back(name);
+        out_.columns.push_back(names_[c]);
+      }
+      if (map_ != nullptr && slot.kind != ColumnSlot::kMode && (slot.kind == ColumnSlot::kTime || slot.group != kUnknown)) {
+        const MappedColumn* mapped = Mapped(names_[c]);
+        slot.scale = mapped->scale;
+        slot.offset = mapped->offset;
+        slot.to_si = mapped->to_si;
       }
       slots_.push_back(slot);
     }
     if (!has_time_) Fail(line_no, "missing column t_s (the header must name it)");
-    for (std::size_t g = 0; g < Groups().size(); ++g) {
-      const auto& group = Groups()[g];
+    for (std::size_t g = 0; g < groups_.size(); ++g) {
+      const auto& group = groups_[g];
       if (present_[g] != 0 && present_[g] != static_cast<int>(group.columns.size())) {
         std::string missing;
         for (const auto& col : group.columns) {
           bool found = false;
-          for (const auto& n : names_) found = found || n == col;
+          for (const auto& n : targets) found = found || n == col;
           if (!found) missing += (missing.empty() ? "" : ", ") + col;
         }
         Fail(line_no, "column group " + group.columns.front() + "... is incomplete: missing " + missing);
+      }
+    }
+  }
+
+  // Every column the mapping names is in the header; else the mapping's line is named.
+  void CheckMappedColumnsPresent() const {
+    for (const MappedColumn& c : map_->columns) {
+      bool found = false;
+      for (const auto& n : names_) found = found || n == c.source;
+      if (!found) {
+        std::string header;
+        for (const auto& n : names_) header += (header.empty() ? "" : ", ") + n;
+        throw CsvColumnMapError(map_->path + ": line " + std::to_string(c.line) + ": unknown column '" + c.source +
+                                "': " + source_ + "'s header has " + header);
       }
     }
   }
@@ -190,13 +276,14 @@ class Parser {
         continue;
       }
       if (cells[c].empty()) {
-        if (slot.kind == ColumnSlot::kValue && Groups()[slot.group].allow_empty) {
+        if (slot.kind == ColumnSlot::kValue && groups_[slot.group].allow_empty) {
           empty[c] = true;
           continue;
         }
         FailCell(line_no, c + 1, names_[c], "empty cell");
       }
-      const double v = Number(cells[c], line_no, c + 1, names_[c]);
+      const double raw = Number(cells[c], line_no, c + 1, names_[c]);
+      const double v = map_ == nullptr ? raw : slot.to_si * (slot.scale * raw + slot.offset);
       if (slot.kind == ColumnSlot::kTime) {
         if (!t_s_.empty() && !(v > t_s_.back())) {
           FailCell(line_no, c + 1, names_[c], "time " + std::string(cells[c]) + " does not increase");
@@ -204,10 +291,12 @@ class Parser {
         t = v;
         continue;
       }
-      const Group& g = Groups()[slot.group];
+      const Group& g = groups_[slot.group];
       if (v < g.lo || v > g.hi) {
         std::ostringstream os;
-        os << "value " << cells[c] << " outside [" << g.lo << ", " << g.hi << "]";
+        os << "value " << cells[c];
+        if (map_ != nullptr) os << " (" << v << " as " << g.columns[slot.component] << ")";
+        os << " outside [" << g.lo << ", " << g.hi << "]";
         FailCell(line_no, c + 1, names_[c], os.str());
       }
       values[c] = v;
@@ -229,9 +318,9 @@ class Parser {
   // thrust group with an empty cell is left out of this row.
   void GatherGroups(const std::vector<double>& values, const std::vector<bool>& empty, double t,
                     std::size_t line_no) {
-    for (std::size_t g = 0; g < Groups().size(); ++g) {
+    for (std::size_t g = 0; g < groups_.size(); ++g) {
       if (present_[g] == 0) continue;
-      std::vector<double> comp(Groups()[g].columns.size(), 0.0);
+      std::vector<double> comp(groups_[g].columns.size(), 0.0);
       bool any_empty = false;
       for (std::size_t c = 0; c < slots_.size(); ++c) {
         if (slots_[c].kind != ColumnSlot::kValue || slots_[c].group != g) continue;
@@ -239,7 +328,7 @@ class Parser {
         any_empty = any_empty || empty[c];
       }
       if (any_empty) continue;
-      if (Groups()[g].member == &LogSeries::attitude_wxyz) {
+      if (groups_[g].member == &LogSeries::attitude_wxyz) {
         const double n = std::sqrt(comp[0] * comp[0] + comp[1] * comp[1] + comp[2] * comp[2] + comp[3] * comp[3]);
         if (std::abs(n - 1.0) > 1e-3) {
           std::ostringstream os;
@@ -254,15 +343,16 @@ class Parser {
 
   // The gathered rows into the LogSeries.
   void Finish() {
-    for (std::size_t g = 0; g < Groups().size(); ++g) {
-      const Group& group = Groups()[g];
+    for (std::size_t g = 0; g < groups_.size(); ++g) {
+      const Group& group = groups_[g];
       if (present_[g] == 0 || group.member == nullptr || times_of_group_[g].empty()) continue;
       TimeSeries& ts = out_.series.*group.member;
       ts.t_s = times_of_group_[g];
       const Eigen::Index dims = static_cast<Eigen::Index>(group.columns.size());
       ts.values = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
           rows_of_group_[g].data(), static_cast<Eigen::Index>(ts.t_s.size()), dims);
-      out_.series.notes.push_back(group.columns.front() + "...: CSV columns");
+      out_.series.notes.push_back(group.columns.front() + "...: CSV columns" +
+                                  (map_ != nullptr ? " mapped by " + map_->path : std::string()));
     }
     if (has_mode_) {
       out_.series.mode.t_s = t_s_;
@@ -284,6 +374,8 @@ class Parser {
   }
 
   std::string source_;
+  const CsvColumnMap* map_;    // nullptr: the flight-log CSV's own names
+  std::vector<Group> groups_;  // Groups(), the numbered ones sized by the header
   FlightCsv out_;
   std::vector<ColumnSlot> slots_;  // per cell position; kValue with group == kUnknown: unknown
   std::vector<std::string> names_;
@@ -307,16 +399,16 @@ const std::vector<std::string>& FlightCsvColumns() {
   return kColumns;
 }
 
-FlightCsv ParseFlightCsv(const std::string& text, const std::string& source) {
-  return Parser(source).Parse(text);
+FlightCsv ParseFlightCsv(const std::string& text, const std::string& source, const CsvColumnMap* map) {
+  return Parser(source, map).Parse(text);
 }
 
-FlightCsv ReadFlightCsv(const std::string& path) {
+FlightCsv ReadFlightCsv(const std::string& path, const CsvColumnMap* map) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw FlightCsvError(path + ": cannot open the file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return ParseFlightCsv(ss.str(), path);
+  return ParseFlightCsv(ss.str(), path, map);
 }
 
 }  // namespace capsule::sysid

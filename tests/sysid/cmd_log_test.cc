@@ -80,6 +80,49 @@ TEST(CapsuleLog, InfoOnAFlightCsv) {
   std::remove(path.c_str());
 }
 
+// Another tool's CSV read through the shipped column mapping; a mapping that names a
+// column the CSV lacks, or --columns on a ULog, is bad input.
+TEST(CapsuleLog, InfoReadsAnotherToolsCsvThroughAColumnMapping) {
+  const std::string path = std::string(CAPSULE_BINARY_DIR) + "/cmd_log_test_other_tool.csv";
+  {
+    std::ofstream out(path);
+    out << "timestamp,gx,gy,gz,ax,ay,az,q0,q1,q2,q3,vn,ve,vd,u0,u1,u2,u3,vbat\n";
+    for (int i = 0; i <= 400; ++i) {
+      out << 1000000 + 5000 * i << ",1,2,3,0,0,-9.81,1,0,0,0,0,0,0,1500,1510,1520,1530,16.2\n";
+    }
+  }
+  const std::string map = std::string(CAPSULE_SOURCE_DIR) + "/sysid/examples/other_tool_columns.yaml";
+  const RunResult r = Capsule("log info --json --columns " + map + " " + path);
+  ASSERT_EQ(r.code, 0);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["rows"], 401);
+  EXPECT_NEAR(j["duration_s"].get<double>(), 2.0, 1e-9);
+  EXPECT_TRUE(j["warnings"].empty());
+  bool motors = false;
+  for (const auto& t : j["topics"]) {
+    if (t["name"] == "motor_cmd") {
+      motors = true;
+      EXPECT_EQ(t["components"], 4);
+      EXPECT_NEAR(t["rate_hz"].get<double>(), 200.0, 1e-6);
+    }
+  }
+  EXPECT_TRUE(motors);
+  const std::string bad_map = std::string(CAPSULE_BINARY_DIR) + "/cmd_log_test_bad_map.yaml";
+  {
+    std::ofstream out(bad_map);
+    out << "time: {column: timestamp, unit: us}\nbattery_a: {column: ibat, unit: A}\n";
+  }
+  EXPECT_EQ(Capsule("log info --columns " + bad_map + " " + path).code, 2);
+  const RunResult fit = Capsule("fit --json --log " + path + " --columns " + bad_map + " --out /dev/null");
+  EXPECT_EQ(fit.code, 2);
+  const auto fj = nlohmann::json::parse(fit.out);
+  EXPECT_EQ(fj["status"], "bad_input");
+  EXPECT_NE(fj["failure"].get<std::string>().find("line 2: unknown column 'ibat'"), std::string::npos) << fj["failure"];
+  EXPECT_EQ(Capsule("log info --columns " + map + " " + kCorpus + "all_messages.ulg").code, 2);
+  std::remove(path.c_str());
+  std::remove(bad_map.c_str());
+}
+
 TEST(CapsuleLog, ExportWritesEveryFieldOfATopic) {
   const std::string out = std::string(CAPSULE_BINARY_DIR) + "/cmd_log_test_imu.csv";
   const RunResult r = Capsule("log export " + kCorpus + "all_messages.ulg --topic imu --instance 1 --out " + out + " --json");

@@ -98,6 +98,79 @@ TEST(FlightCsv, ErrorsNameLineAndColumn) {
   EXPECT_THROW(ReadFlightCsv("/nonexistent/log.csv"), FlightCsvError);
 }
 
+TEST(FlightCsv, ReadsAnyNumberOfRotors) {
+  const FlightCsv log = ParseFlightCsv(
+      "t_s,motor1_cmd,motor2_cmd,motor3_cmd,motor4_cmd,motor5_cmd,motor6_cmd\n0,0.1,0.2,0.3,0.4,0.5,0.6\n"
+      "0.0025,0.6,0.5,0.4,0.3,0.2,0.1\n",
+      "hex.csv");
+  ASSERT_EQ(log.series.motor_cmd.dims(), 6);
+  EXPECT_DOUBLE_EQ(log.series.motor_cmd.values(0, 5), 0.6);
+  EXPECT_DOUBLE_EQ(log.series.motor_cmd.values(1, 2), 0.4);
+  EXPECT_EQ(log.series.motor_unit, robot::MotorCommandUnit::kNormalised);
+  ExpectError("t_s,motor1_cmd,motor2_cmd,motor4_cmd\n0,0,0,0\n", "incomplete: missing motor3_cmd");
+}
+
+// Another tool's columns: renamed, scaled to SI, turned from FRD/NED into FLU/W.
+TEST(FlightCsv, ReadsAnotherToolsColumnsThroughAMapping) {
+  const CsvColumnMap map = ParseCsvColumnMap(
+      "time: {column: stamp, unit: us, offset: -1000000}\n"
+      "gyro: {columns: [gx, gy, gz], unit: deg/s, frame: FRD}\n"
+      "accel: {columns: [ax, ay, az], unit: g, frame: FRD}\n"
+      "attitude: {columns: [qw, qx, qy, qz], frame: NED/FRD}\n"
+      "position: {columns: [n, e, d], unit: cm, frame: NED}\n"
+      "motors: {columns: [pwm0, pwm1, pwm2, pwm3], unit: us}\n"
+      "battery_v: {column: vbat_mv, unit: mV, scale: 1.01}\n"
+      "mode: {column: state}\n",
+      "map.yaml");
+  const FlightCsv log = ParseFlightCsv(
+      "stamp,gx,gy,gz,ax,ay,az,qw,qx,qy,qz,n,e,d,pwm0,pwm1,pwm2,pwm3,vbat_mv,state,rssi\n"
+      "1000000,180,90,-45,0,0.5,-1,0.8,0.6,0,0,100,200,-150,1100,1200,1300,1400,16000,wheel,-60\n"
+      "1002500,0,0,0,0,0,-1,1,0,0,0,0,0,0,1500,1500,1500,1500,15000,air,-61\n",
+      "tool.csv", &map);
+  const LogSeries& s = log.series;
+  EXPECT_DOUBLE_EQ(s.gyro_rad_s.t_s[1], 0.0025);
+  EXPECT_DOUBLE_EQ(s.gyro_rad_s.values(0, 0), M_PI);
+  EXPECT_DOUBLE_EQ(s.gyro_rad_s.values(0, 1), -M_PI / 2);
+  EXPECT_DOUBLE_EQ(s.gyro_rad_s.values(0, 2), M_PI / 4);
+  EXPECT_DOUBLE_EQ(s.accel_mps2.values(0, 1), -0.5 * 9.80665);
+  EXPECT_DOUBLE_EQ(s.accel_mps2.values(0, 2), 9.80665);
+  EXPECT_DOUBLE_EQ(s.attitude_wxyz.values(0, 1), 0.6);
+  EXPECT_DOUBLE_EQ(s.position_m.values(0, 1), -2.0);
+  EXPECT_DOUBLE_EQ(s.position_m.values(0, 2), 1.5);
+  EXPECT_EQ(s.motor_unit, robot::MotorCommandUnit::kPwmUs);
+  ASSERT_EQ(s.motor_cmd.dims(), 4);
+  EXPECT_DOUBLE_EQ(s.motor_cmd.values(0, 3), 1400.0);
+  EXPECT_NEAR(s.battery_v.values(0, 0), 16.16, 1e-12);
+  EXPECT_EQ(s.mode.values(1, 0), static_cast<double>(formats::Mode::kAir));
+  ASSERT_EQ(log.warnings.size(), 1u);
+  EXPECT_NE(log.warnings[0].find("unknown column 'rssi' ignored (not in map.yaml)"), std::string::npos);
+}
+
+void ExpectMapError(const std::string& yaml, const std::string& where) {
+  const std::string what = test_support::ErrorText<CsvColumnMapError>([&] {
+    const CsvColumnMap map = ParseCsvColumnMap(yaml, "map.yaml");
+    ParseFlightCsv("stamp,gx,gy,gz\n0,0,0,0\n", "tool.csv", &map);
+  });
+  EXPECT_NE(what.find(where), std::string::npos) << (what.empty() ? "no error; expected: " + where : what);
+}
+
+TEST(FlightCsv, BadMappingsNameTheLine) {
+  const std::string time = "time: {column: stamp, unit: us}\n";
+  ExpectMapError(time + "gyro: {columns: [gx, gy, gz], unit: deg/s}\nbattery_v: {column: vbat}\n",
+                 "map.yaml: line 3: unknown column 'vbat': tool.csv's header has stamp, gx, gy, gz");
+  ExpectMapError(time + "gyro: {columns: [gx, gy, gz], unit: degrees}\n",
+                 "map.yaml: line 2: gyro: unknown unit 'degrees' (rad/s, deg/s, rpm)");
+  ExpectMapError(time + "\ngyro: {columns: [gx, gy], unit: deg/s}\n", "map.yaml: line 3: gyro: 2 columns, it has 3");
+  ExpectMapError(time + "gyro: {columns: [gx, gy, gz], frame: NED}\n", "line 2: gyro: unknown frame 'NED' (FLU, FRD)");
+  ExpectMapError(time + "gyros: {columns: [gx, gy, gz]}\n", "map.yaml: line 2: unknown signal 'gyros'");
+  ExpectMapError(time + "gyro: {columns: [gx, gy, gz], gain: 2}\n", "line 2: gyro: unknown key 'gain'");
+  ExpectMapError(time + "gyro: {columns: [gx, gy, gz], scale: big}\n", "line 2: 'scale' must be a finite number");
+  ExpectMapError(time + "battery_v: {column: stamp}\n", "line 2: column 'stamp' is mapped twice (also on line 1)");
+  ExpectMapError("gyro: {columns: [gx, gy, gz]}\n", "no `time` entry");
+  ExpectMapError("time: [stamp\n", "map.yaml: line 2: not valid YAML");
+  EXPECT_THROW(LoadCsvColumnMap("/nonexistent/map.yaml"), CsvColumnMapError);
+}
+
 TEST(FlightCsv, ReadsAFileWithWindowsLineEnds) {
   const std::string path = std::string(CAPSULE_BINARY_DIR) + "/flight_csv_test_crlf.csv";
   {

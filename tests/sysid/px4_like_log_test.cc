@@ -6,6 +6,8 @@
 #include <iostream>
 
 #include "capsule/sysid/aerial_fit.h"
+#include "capsule/sysid/csv_column_map.h"
+#include "capsule/sysid/flight_csv.h"
 #include "capsule/sysid/px4_log_series.h"
 #include "capsule/sysid/ulog.h"
 #include "fit_check.h"
@@ -48,6 +50,48 @@ TEST(Px4LikeLog, FitsAHopWithoutTrimmingAndLeavesTheGroundOut) {
   // Spool-up (1.5 s) and spool-down (1 s) under thrust on the ground are contact.
   EXPECT_GT(ph.seconds[static_cast<int>(FlightPhase::kContact)], 2.0);
   EXPECT_NE(fit.summary.find("outputs 0, 1, 2, 3 vary but are no rotor"), std::string::npos) << fit.summary;
+}
+
+// The same hop as another tool's CSV (px4_like_log.h, OtherToolCsv: us timestamps, deg/s
+// FRD gyro, FRD accelerations, the NED quaternion, PWM u0..u3, no mode) read through the
+// shipped mapping fits like the ULog: the same parameters identifiable, and each one's two
+// 1-sigma intervals overlap (the data are the same; what differs is the sampling: the CSV
+// holds the 100 Hz attitude and outputs on its 200 Hz rows where the ULog has them at
+// 100 Hz, which moves the delays and, through the delay/lag ridge, tau_m most).
+TEST(Px4LikeLog, AnotherToolsCsvReadThroughTheMappingFitsLikeTheUlog) {
+  const robot::Robot truth = testing::WithVtolOutputs(testing::QuadTruth());
+  const robot::Robot prior = testing::WithVtolOutputs(testing::QuadPrior());
+  const testing::HopRecord hop = testing::FlyHop(truth, {});
+  const std::vector<std::uint8_t> bytes = testing::Px4LikeUlog(hop, truth);
+  const AerialFitResult ulog_fit = FitAerial(LogSeriesFromUlog(ParseUlog(bytes.data(), bytes.size(), "hop.ulg")), prior);
+  ASSERT_EQ(ulog_fit.status, FitStatus::kConverged) << ulog_fit.summary;
+
+  const CsvColumnMap map =
+      LoadCsvColumnMap(std::string(CAPSULE_SOURCE_DIR) + "/sysid/examples/other_tool_columns.yaml");
+  const FlightCsv csv = ParseFlightCsv(testing::OtherToolCsv(hop, truth), "hop.csv", &map);
+  EXPECT_TRUE(csv.warnings.empty());
+  EXPECT_EQ(csv.series.motor_unit, robot::MotorCommandUnit::kPwmUs);
+  ASSERT_EQ(csv.series.motor_cmd.dims(), 4);
+  EXPECT_NEAR(csv.series.gyro_rad_s.MeanRateHz(), 200.0, 0.1);
+  // The CSV has the four rotors' columns only: the airframe's outputs index them.
+  robot::Robot csv_prior = prior;
+  csv_prior.airframe.motor_outputs = {0, 1, 2, 3};
+  const AerialFitResult csv_fit = FitAerial(csv.series, csv_prior);
+  ASSERT_EQ(csv_fit.status, FitStatus::kConverged) << csv_fit.summary;
+  std::cout << "CSV through the mapping:\n";
+  testing::PrintAgainstTruth(csv_fit, truth);
+  testing::ExpectWithin(csv_fit, truth, "rotors.max_thrust_n", 0.02);
+  ASSERT_EQ(csv_fit.parameters.size(), ulog_fit.parameters.size());
+  for (std::size_t i = 0; i < csv_fit.parameters.size(); ++i) {
+    const FitParameter& c = csv_fit.parameters[i];
+    const FitParameter& u = ulog_fit.parameters[i];
+    ASSERT_EQ(c.key, u.key);
+    EXPECT_EQ(c.identifiable, u.identifiable) << c.key;
+    if (!c.identifiable || !u.identifiable) continue;
+    std::cout << c.key << ": CSV " << c.estimate << " +- " << c.sigma << ", ULog " << u.estimate << " +- " << u.sigma
+              << "\n";
+    EXPECT_LE(std::abs(c.estimate - u.estimate), c.sigma + u.sigma) << c.key;
+  }
 }
 
 }  // namespace
