@@ -423,6 +423,7 @@ nlohmann::json FitJson(const sysid::RobotFitResult& all, const std::string& log_
                       {"estimate", p.identifiable ? nlohmann::json(p.estimate) : nlohmann::json(nullptr)},
                       {"sigma", p.identifiable ? nlohmann::json(p.sigma) : nlohmann::json(nullptr)},
                       {"identifiable", p.identifiable},
+                      {"reason", p.identifiable ? nlohmann::json(nullptr) : nlohmann::json(p.reason)},
                       {"source", sp.source}});
   }
   return {{"status", StatusName(all.status)},
@@ -465,7 +466,8 @@ void PrintFit(const sysid::RobotFitResult& all) {
     if (p.identifiable) {
       std::cout << std::setw(12) << cell(p.estimate) << std::setw(12) << cell(p.sigma) << "  " << sp.source << "\n";
     } else {
-      std::cout << "  not identifiable from this log (" << sp.source << ")\n";
+      std::cout << "  not identifiable from this log (" << sp.source << ")"
+                << (p.reason.empty() ? "" : ": " + p.reason) << "\n";
     }
   }
   if (!all.aerial_ran) return;
@@ -593,12 +595,17 @@ void AddFitCommand(CLI::App& app) {
   fit->add_option("--payload-change", *payloads,
                   "T_S:KG: KG picked up (negative: dropped) at T_S s after the log's start; repeatable. With one, "
                   "the mass (before the first change) is estimated");
+  auto rotor_drag = std::make_shared<bool>(false);
+  fit->add_flag("--rotor-drag", *rotor_drag,
+                "Also estimate the rotor drag (rotors.rotor_drag_n_s_m, rotors.rotor_drag_moment_n_s: the in-plane "
+                "force and flapping moment of rotors moving edgewise); needs the velocity in the log");
   auto window = std::make_shared<std::string>();
   fit->add_option("--window", *window,
                   "T0:T1: fit only the part of the log from T0 to T1 s (the log's time: a ULog's from its start, a "
                   "CSV's t_s column); the in-air detection still reads the whole log");
-  fit->callback([log_path, columns, out_path, png_path, json, robot_opts, payloads, window] {
+  fit->callback([log_path, columns, out_path, png_path, json, robot_opts, payloads, window, rotor_drag] {
     sysid::RobotFitOptions options;
+    options.aerial.fit_rotor_drag = *rotor_drag;
     if (!window->empty()) ParseWindow(*window, &options.aerial.phases);
     for (const std::string& text : *payloads) {
       const std::size_t colon = text.find(':');

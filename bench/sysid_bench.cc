@@ -73,13 +73,16 @@ void BM_ParseFlightCsv(benchmark::State& state) {
   state.counters["rows"] = 240000;
 }
 
-void BM_FitAerial10Min(benchmark::State& state) {
+// rotor_drag: with the rotor-drag coefficients among the unknowns (--rotor-drag).
+void BM_FitAerial10Min(benchmark::State& state, bool rotor_drag) {
   capsule::sysid::testing::SimOptions o;
   o.duration_s = 600.0;
   const auto log = capsule::sysid::testing::Simulate(capsule::sysid::testing::Truth(), o);
   const auto prior = capsule::robot::LoadRobot("");
+  capsule::sysid::AerialFitOptions options;
+  options.fit_rotor_drag = rotor_drag;
   for (auto _ : state) {
-    auto fit = capsule::sysid::FitAerial(log, prior);
+    auto fit = capsule::sysid::FitAerial(log, prior, options);
     benchmark::DoNotOptimize(fit);
     state.counters["samples"] = static_cast<double>(fit.fitted_error.samples);
   }
@@ -145,7 +148,12 @@ int main(int argc, char** argv) {
     }
   }
   benchmark::RegisterBenchmark("ParseFlightCsv/10min_400Hz", BM_ParseFlightCsv)->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("FitAerial/10min_400Hz", BM_FitAerial10Min)->Unit(benchmark::kMillisecond)->Iterations(1);
+  benchmark::RegisterBenchmark("FitAerial/10min_400Hz", BM_FitAerial10Min, false)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(1);
+  benchmark::RegisterBenchmark("FitAerial/10min_400Hz_rotor_drag", BM_FitAerial10Min, true)
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(1);
   benchmark::Initialize(&argc, argv);
   SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
@@ -159,8 +167,10 @@ int main(int argc, char** argv) {
     for (const auto& row : reporter.rows) {
       if (row.name.rfind("ParseUlog/", 0) == 0) {
         out << "sysid\tULog parsing " << row.name.substr(10) << "\t" << row.bytes_per_s / 1e6 << "\tMB/s\t-\n";
-      } else if (row.name.rfind("FitAerial/", 0) == 0) {
+      } else if (row.name == "FitAerial/10min_400Hz") {
         out << "sysid\tfit of a 10-min 400 Hz log, one thread (CPU)\t" << row.cpu_s << "\ts\t< 5\n";
+      } else if (row.name == "FitAerial/10min_400Hz_rotor_drag") {
+        out << "sysid\tthe same fit with the rotor drag, one thread (CPU)\t" << row.cpu_s << "\ts\t< 5\n";
       }
     }
   }

@@ -59,6 +59,8 @@ rotors:
   thrust_voltage_exponent: 2.0  # estimate: thrust ~ rpm^2 ~ voltage^2 at fixed command
   time_constant_s: 0.03         # estimate: spin-up of a 7-inch propeller on a 2806 motor
   drag_torque_coeff_m: 0.015    # estimate: torque/thrust ratio of 7-inch propellers
+  rotor_drag_n_s_m: 0.0         # not modelled until a fit gives it (capsule fit --rotor-drag)
+  rotor_drag_moment_n_s: 0.0    # not modelled until a fit gives it
   diameter_m: 0.1778            # paper II-A: HQ 7x4x3, 7-inch propeller
   # estimate: the HQ 7x4x3 (9 g) as three tapered blades from hub to tip at 0.089 m
   # (0.6 m L^2 / 3: 1.4e-5) plus the F90's bell (about 15 g of magnets and can at 15 mm:

@@ -43,6 +43,8 @@ rotors:
   thrust_voltage_exponent: 0.0  # the log's voltage is not used for the thrust (0 ignores it)
   time_constant_s: 0.05         # estimate: spin-up of a 9.4 in propeller on a 2212 motor
   drag_torque_coeff_m: 0.016    # estimate: torque/thrust ratio of 9-10 inch propellers
+  rotor_drag_n_s_m: 0.0         # not modelled until a fit gives it (capsule fit --rotor-drag)
+  rotor_drag_moment_n_s: 0.0    # not modelled until a fit gives it
   diameter_m: 0.239             # DJI 9450 propeller, 9.4 in
   # estimate: a 13 g 9.4 in propeller as two tapered blades to 0.12 m (0.6 m L^2 / 3)
   # plus a 2212 motor's bell; the fit does not read it.

@@ -49,6 +49,8 @@ void VisitFields(R& r, V&& v) {
   v("rotors.thrust_voltage_exponent", r.rotors.thrust_voltage_exponent, Range{0, 4});
   v("rotors.time_constant_s", r.rotors.time_constant_s, Range{1e-4, 2});
   v("rotors.drag_torque_coeff_m", r.rotors.drag_torque_coeff_m, Range{0, 1});
+  v("rotors.rotor_drag_n_s_m", r.rotors.rotor_drag_n_s_m, Range{0, 100});
+  v("rotors.rotor_drag_moment_n_s", r.rotors.rotor_drag_moment_n_s, Range{0, 10});
   v("rotors.diameter_m", r.rotors.diameter_m, Range{0.01, 3});
   v("rotors.spin_inertia_kg_m2", r.rotors.spin_inertia_kg_m2, Range{0, 1});
   v("rotors.max_speed_rad_s", r.rotors.max_speed_rad_s, Range{1, 1e5});

@@ -23,12 +23,15 @@ namespace {
 using dynamics::Vec3;
 
 // The estimated parameters, in the order of the residual's parameter blocks.
-enum Param { kMaxThrust, kQuadratic, kDragTorque, kJx, kJy, kJz, kHeight, kComX, kDrag, kMass, kParamCount };
+enum Param {
+  kMaxThrust, kQuadratic, kDragTorque, kJx, kJy, kJz, kHeight, kComX, kDrag, kRotorDrag, kRotorDragMoment, kMass,
+  kParamCount
+};
 constexpr const char* kKeys[kParamCount] = {
     "rotors.max_thrust_n",     "rotors.thrust_curve_quadratic", "rotors.drag_torque_coeff_m",
     "body.inertia_kg_m2[0]",   "body.inertia_kg_m2[1]",         "body.inertia_kg_m2[2]",
     "geometry.rotor_height_m", "geometry.com_offset_x_m",       "body.linear_drag_n_s_m",
-    "body.mass_kg"};
+    "rotors.rotor_drag_n_s_m", "rotors.rotor_drag_moment_n_s",  "body.mass_kg"};
 constexpr const char* kTimeConstantKey = "rotors.time_constant_s";
 constexpr const char* kVoltageExponentKey = "rotors.thrust_voltage_exponent";
 // Relative sigma above which an estimate is not reported as a number.
@@ -52,6 +55,10 @@ struct Sample {
   // tau_B = F_max ((1 - k) m1 + k m2) + d x F_B - c_q F_max ((1 - k) s1 + k s2), where
   // a = sum_i l_i t_i, m = sum_i l_i p_i x t_i, s = sum_i s_i l_i t_i, d = (-c_x, 0, H).
   double a1[3], a2[3], m1[3], m2[3], s1[3], s2[3];
+  // Rotor drag (multirotor.h) is linear in c_rd and c_rm: with n_i the rotor speed fraction
+  // and v_i the in-plane velocity, F_rd = -c_rd e, tau_rd = -c_rd (g + d x e) - c_rm h with
+  // e = sum_i n_i v_i, g = sum_i n_i p_i x v_i, h = sum_i n_i t_i x v_B.
+  double rd_e[3], rd_g[3], rd_h[3];
 };
 
 struct Fixed {
@@ -63,19 +70,32 @@ struct Fixed {
   std::array<double, kParamCount> floor;
   double sigma_f;  // residual normalisation (RMS at the prior)
   double sigma_w;
+  // The angular acceleration left out of the solve (the gyro's delay not found): only the
+  // three specific-force residuals of a sample count.
+  bool torque_unused = false;
 };
 
+// The residual of one sample; the rotor-drag coefficients are unknowns of the solve only
+// in AerialResidualWithRotorDrag (crd, crm nullptr: the prior's values), so that a fit
+// without them differentiates no more parameters than it solves for.
 struct AerialResidual {
   AerialResidual(const Sample* s, const Fixed* fixed) : s_(s), fixed_(fixed) {}
 
   template <class T>
   T Value(int j, const T* z) const {
-    return T(fixed_->prior[j]) + T(fixed_->scale[j]) * z[0];
+    return z == nullptr ? T(fixed_->prior[j]) : T(fixed_->prior[j]) + T(fixed_->scale[j]) * z[0];
   }
 
   template <class T>
   bool operator()(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
                   const T* cx, const T* cd, const T* mass, const T* bias, T* r) const {
+    return Residual(fmax, kq, cq, jx, jy, jz, h, cx, cd, static_cast<const T*>(nullptr), static_cast<const T*>(nullptr),
+                    mass, bias, r);
+  }
+
+  template <class T>
+  bool Residual(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
+                const T* cx, const T* cd, const T* crd, const T* crm, const T* mass, const T* bias, T* r) const {
     const T f_max = Value(kMaxThrust, fmax);
     const T k = Value(kQuadratic, kq);
     const T w1 = f_max * (T(1) - k), w2 = f_max * k;
@@ -86,11 +106,20 @@ struct AerialResidual {
       rotor_torque[a] = w1 * s_->m1[a] + w2 * s_->m2[a];
       drag_torque[a] = w1 * s_->s1[a] + w2 * s_->s2[a];
     }
-    const Vec3<T> torque_B = rotor_torque + d.cross(force_B) - Value(kDragTorque, cq) * drag_torque;
+    Vec3<T> torque_B = rotor_torque + d.cross(force_B) - Value(kDragTorque, cq) * drag_torque;
     const T drag = Value(kDrag, cd);
+    const T rotor_drag = Value(kRotorDrag, crd), rotor_moment = Value(kRotorDragMoment, crm);
+    const Vec3<T> e(T(s_->rd_e[0]), T(s_->rd_e[1]), T(s_->rd_e[2]));
+    for (int a = 0; a < 3; ++a) {
+      force_B[a] -= drag * T(s_->v_B[a]) + rotor_drag * e[a];
+    }
+    const Vec3<T> lever = d.cross(e);
+    for (int a = 0; a < 3; ++a) {
+      torque_B[a] -= rotor_drag * (T(s_->rd_g[a]) + lever[a]) + rotor_moment * T(s_->rd_h[a]);
+    }
     const T m = Value(kMass, mass) + T(s_->payload_kg);
     for (int a = 0; a < 3; ++a) {
-      r[a] = (T(s_->f[a]) - bias[a] - (force_B[a] - drag * T(s_->v_B[a])) / m) / T(fixed_->sigma_f);
+      r[a] = (T(s_->f[a]) - bias[a] - force_B[a] / m) / T(fixed_->sigma_f);
     }
     const Vec3<T> J(Value(kJx, jx), Value(kJy, jy), Value(kJz, jz));
     const Vec3<T> w(T(s_->w[0]), T(s_->w[1]), T(s_->w[2]));
@@ -111,6 +140,24 @@ struct AerialResidual {
   const Fixed* fixed_;
 };
 
+struct AerialResidualWithRotorDrag {
+  AerialResidualWithRotorDrag(const Sample* s, const Fixed* fixed) : residual_(s, fixed) {}
+
+  template <class T>
+  bool operator()(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
+                  const T* cx, const T* cd, const T* crd, const T* crm, const T* mass, const T* bias, T* r) const {
+    return residual_.Residual(fmax, kq, cq, jx, jy, jz, h, cx, cd, crd, crm, mass, bias, r);
+  }
+
+  static ceres::CostFunction* Create(const Sample* s, const Fixed* fixed) {
+    return new ceres::AutoDiffCostFunction<AerialResidualWithRotorDrag, 6, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 3>(
+        new AerialResidualWithRotorDrag(s, fixed));
+  }
+
+ private:
+  AerialResidual residual_;
+};
+
 // The log aligned once on the fit's grid (only the signals the model reads).
 struct Grid {
   AlignedLog a;
@@ -123,6 +170,10 @@ struct Grid {
   std::vector<double> thrust_terms;
   std::vector<double> voltage_scale;
   double nominal_voltage_v = 1.0;
+  // The k of the rotor speed fraction n_i = sqrt((1 - k) l1_i + k l2_i) in the rotor-drag
+  // terms: the latest estimate of k (the terms are small; their change with k within a
+  // solve is left out).
+  double rotor_speed_quadratic = 0.0;
   std::size_t rotors = 0;
   FlightPhases phases;             // the in-air detection on the grid
   std::vector<std::string> notes;  // for the summary
@@ -243,6 +294,7 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
   }
   const std::size_t n = g.a.t_s.size();
   g.nominal_voltage_v = robot.battery.nominal_voltage_v;
+  g.rotor_speed_quadratic = robot.rotors.thrust_curve_quadratic;
   SetVoltageExponent(g, robot.rotors.thrust_voltage_exponent);
   g.thrust_terms.resize(n * 2 * g.rotors);
   for (std::size_t k = 0; k < n; ++k) {
@@ -402,6 +454,7 @@ void ApplyLag(Prepared& p, double tau_s) {
   const std::size_t nt = 2 * g.rotors;
   const std::size_t n = g.thrust_terms.size() / std::max<std::size_t>(nt, 1);
   const double alpha = 1.0 - std::exp(-p.dt_s / tau_s);
+  const double k_speed = g.rotor_speed_quadratic;
   auto scale = [&](std::size_t k) {
     const std::ptrdiff_t j = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(k) + p.voltage_shift, 0,
                                                         static_cast<std::ptrdiff_t>(n) - 1);
@@ -421,7 +474,9 @@ void ApplyLag(Prepared& p, double tau_s) {
       const double* b = &p.basis[next * g.rotors * 9];
       for (int c = 0; c < 3; ++c) {
         s.a1[c] = s.a2[c] = s.m1[c] = s.m2[c] = s.s1[c] = s.s2[c] = 0.0;
+        s.rd_e[c] = s.rd_g[c] = s.rd_h[c] = 0.0;
       }
+      const Eigen::Vector3d v_B(s.v_B[0], s.v_B[1], s.v_B[2]);
       for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
         const double l1 = lag[2 * i], l2 = lag[2 * i + 1];
         for (int c = 0; c < 3; ++c) {
@@ -431,6 +486,17 @@ void ApplyLag(Prepared& p, double tau_s) {
           s.m2[c] += l2 * b[3 + c];
           s.s1[c] += l1 * b[6 + c];
           s.s2[c] += l2 * b[6 + c];
+        }
+        // Rotor drag: n_i v_i, n_i p_i x v_i, n_i t_i x v_B.
+        const double n_i = std::sqrt(std::max(0.0, (1.0 - k_speed) * l1 + k_speed * l2));
+        const Eigen::Vector3d t(b[0], b[1], b[2]);
+        const Eigen::Vector3d v_disc = n_i * (v_B - t * t.dot(v_B));
+        const Eigen::Vector3d g_i = g.airframe.rotors[i].position_m.cross(v_disc);
+        const Eigen::Vector3d h_i = n_i * t.cross(v_B);
+        for (int c = 0; c < 3; ++c) {
+          s.rd_e[c] += v_disc[c];
+          s.rd_g[c] += g_i[c];
+          s.rd_h[c] += h_i[c];
         }
       }
       ++next;
@@ -446,7 +512,7 @@ std::array<double, kParamCount> PriorValues(const robot::Robot& r) {
 
 // Typical magnitudes: the unit of the normalised unknowns z_j.
 std::array<double, kParamCount> Scales(const robot::Robot& r, const std::array<double, kParamCount>& prior) {
-  const double floor[kParamCount] = {1.0, 0.1, 0.005, 1e-3, 1e-3, 1e-3, 0.01, 0.01, 0.05, 0.1};
+  const double floor[kParamCount] = {1.0, 0.1, 0.005, 1e-3, 1e-3, 1e-3, 0.01, 0.01, 0.05, 0.01, 0.001, 0.1};
   std::array<double, kParamCount> s{};
   for (int j = 0; j < kParamCount; ++j) s[j] = std::max(std::abs(prior[j]), floor[j]);
   (void)r;
@@ -469,7 +535,8 @@ Residuals Evaluate(const Prepared& p, const Fixed& fixed_in, const std::array<do
   const double zero = 0.0;
   for (std::size_t k = 0; k < p.samples.size(); ++k) {
     AerialResidual res(&p.samples[k], &fixed);
-    res(&zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, bias.data(), out.r[k].data());
+    res.Residual(&zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, bias.data(),
+                 out.r[k].data());
   }
   return out;
 }
@@ -529,13 +596,22 @@ class Problem {
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem_ = std::make_unique<ceres::Problem>(po);
     loss_ = std::make_unique<ceres::HuberLoss>(3.0);
+    rotor_drag_ = free_[kRotorDrag] || free_[kRotorDragMoment];
     for (const Sample& sample : p.samples) {
-      problem_->AddResidualBlock(AerialResidual::Create(&sample, &fixed_), loss_.get(), &z_[0], &z_[1], &z_[2],
-                                 &z_[3], &z_[4], &z_[5], &z_[6], &z_[7], &z_[8], &z_[9], bias_.data());
+      if (rotor_drag_) {
+        problem_->AddResidualBlock(AerialResidualWithRotorDrag::Create(&sample, &fixed_), loss_.get(), &z_[kMaxThrust],
+                                   &z_[kQuadratic], &z_[kDragTorque], &z_[kJx], &z_[kJy], &z_[kJz], &z_[kHeight],
+                                   &z_[kComX], &z_[kDrag], &z_[kRotorDrag], &z_[kRotorDragMoment], &z_[kMass],
+                                   bias_.data());
+      } else {
+        problem_->AddResidualBlock(AerialResidual::Create(&sample, &fixed_), loss_.get(), &z_[kMaxThrust],
+                                   &z_[kQuadratic], &z_[kDragTorque], &z_[kJx], &z_[kJy], &z_[kJz], &z_[kHeight],
+                                   &z_[kComX], &z_[kDrag], &z_[kMass], bias_.data());
+      }
       ++residual_blocks_;
     }
     for (int j = 0; j < kParamCount; ++j) {
-      if (!free_[j]) problem_->SetParameterBlockConstant(&z_[j]);
+      if (!free_[j] && InProblem(j)) problem_->SetParameterBlockConstant(&z_[j]);
     }
     // Inertias and the thrust scale stay positive.
     for (int j : {kMaxThrust, kJx, kJy, kJz, kMass}) {
@@ -606,6 +682,8 @@ class Problem {
   }
 
   std::size_t residual_blocks() const { return residual_blocks_; }
+  // Whether parameter j is a block of the problem (the rotor drag's only when fitted).
+  bool InProblem(int j) const { return rotor_drag_ || (j != kRotorDrag && j != kRotorDragMoment); }
 
   // Holds the accelerometer bias (a solve on the angular acceleration alone).
   void HoldBias() { problem_->SetParameterBlockConstant(bias_.data()); }
@@ -624,6 +702,7 @@ class Problem {
   std::unique_ptr<ceres::HuberLoss> loss_;
   std::unique_ptr<ceres::Problem> problem_;
   std::size_t residual_blocks_ = 0;
+  bool rotor_drag_ = false;
 };
 
 // Floors of the identifiability references: a parameter's 1-sigma is judged against its
@@ -641,7 +720,7 @@ std::array<double, kParamCount> ReferenceFloors(const Airframe& airframe, const 
   const double n = static_cast<double>(std::max<std::size_t>(1, airframe.rotors.size()));
   const double inertia = 0.1 * m * arm * arm;
   return {0.1 * weight / n, 0.5, 0.02 * r.rotors.diameter_m, inertia, inertia, inertia,
-          0.1 * arm, 0.1 * arm, 0.005 * weight, 0.1 * m};
+          0.1 * arm, 0.1 * arm, 0.005 * weight, 0.005 * weight / n, 0.0005 * weight * arm / n, 0.1 * m};
 }
 
 Fixed MakeFixed(const Prepared& p, const robot::Robot& prior) {
@@ -668,7 +747,7 @@ double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<d
   const Residuals r = Evaluate(p, fixed, values, bias);
   const std::size_t n = r.r.size();
   double worst = 1.0;
-  for (int c = 0; c < 6; ++c) {
+  for (int c = 0; c < (fixed.torque_unused ? 3 : 6); ++c) {
     double mean = 0.0;
     for (const auto& x : r.r) mean += x[c];
     mean /= static_cast<double>(n);
@@ -790,8 +869,9 @@ class LagSearch {
     fixed_[kForceIndex].sigma_w = 1e12;
     fixed_[kTorqueIndex].sigma_f = 1e12;
     free_[kBothIndex] = free_[kForceIndex] = free_[kTorqueIndex] = free;
-    for (int j : {kDragTorque, kJx, kJy, kJz, kHeight, kComX}) free_[kForceIndex][j] = false;
+    for (int j : {kDragTorque, kJx, kJy, kJz, kHeight, kComX, kRotorDragMoment}) free_[kForceIndex][j] = false;
     free_[kTorqueIndex][kDrag] = false;
+    free_[kTorqueIndex][kRotorDrag] = false;
     free_[kTorqueIndex][kMass] = false;
   }
 
@@ -996,6 +1076,7 @@ struct FinalSolve {
   Solve s;
   std::array<double, kParamCount> var{};
   double corr_time = 1.0;
+  std::array<std::string, kParamCount> reason{};  // why a parameter was held
 };
 
 std::vector<int> FreeIndices(const std::vector<bool>& free) {
@@ -1012,9 +1093,10 @@ double Reference(const Fixed& fixed, int j, double v) { return std::max(std::abs
 // The free parameter the Jacobian cannot tell from the others: the normalised Fisher
 // information D J^T J D (D = reference / scale: the information about each parameter's
 // relative change; the accelerometer bias in units of 1 m/s^2) has an eigenvalue under
-// 1e-9 of its largest; the largest entry of that eigenvector; -1 when none.
+// 1e-9 of its largest; the largest entry of that eigenvector; -1 when none. *with: the
+// other parameters of that eigenvector (those it cannot be told from).
 int RankDeficientParameter(const Eigen::MatrixXd& info_z, const std::vector<int>& map, const Fixed& fixed,
-                           const std::array<double, kParamCount>& values) {
+                           const std::array<double, kParamCount>& values, std::string* with) {
   Eigen::VectorXd d = Eigen::VectorXd::Ones(info_z.rows());
   for (std::size_t c = 0; c < map.size(); ++c) {
     d[static_cast<Eigen::Index>(c)] = Reference(fixed, map[c], values[map[c]]) / fixed.scale[map[c]];
@@ -1030,6 +1112,12 @@ int RankDeficientParameter(const Eigen::MatrixXd& info_z, const std::vector<int>
     if (std::abs(v[static_cast<Eigen::Index>(c)]) > best) {
       best = std::abs(v[static_cast<Eigen::Index>(c)]);
       drop = map[c];
+    }
+  }
+  with->clear();
+  for (std::size_t c = 0; c < map.size(); ++c) {
+    if (map[c] != drop && std::abs(v[static_cast<Eigen::Index>(c)]) > 0.3 * best) {
+      *with += (with->empty() ? "" : ", ") + std::string(kKeys[map[c]]);
     }
   }
   return drop;
@@ -1082,20 +1170,32 @@ FinalSolve SolveIdentifiable(const Prepared& pf, const Prepared& pc, const Fixed
     const Eigen::MatrixXd info = thin.Information();
     const std::vector<int> map = FreeIndices(*free);
     const std::array<double, kParamCount> values = ValuesOf(fixed, f.s.z);
-    int drop = RankDeficientParameter(info, map, fixed, values);
+    std::string with;
+    int drop = RankDeficientParameter(info, map, fixed, values, &with);
+    std::string reason = drop < 0 ? "" : "the log does not tell it apart" + (with.empty() ? "" : " from " + with) +
+                                             " (normalised Fisher information singular)";
     if (drop < 0) {
-      const std::size_t dof = std::max<std::size_t>(prob.residual_blocks() * 6, map.size() + 4) - map.size() - 3;
+      const std::size_t per_sample = fixed.torque_unused ? 3 : 6;
+      const std::size_t dof =
+          std::max<std::size_t>(prob.residual_blocks() * per_sample, map.size() + 4) - map.size() - 3;
       const double s2 = 2.0 * f.s.cost / static_cast<double>(dof);
       if (!thin.Covariance(&f.var)) {
         // Rank-deficient for Ceres although not by the eigenvalue test.
         drop = LeastInformedParameter(info, map);
+        reason = "the least informed of parameters whose covariance is rank-deficient";
       } else {
         f.corr_time = CorrelationTime(pf, fixed, ValuesOf(fixed, f.s.z), f.s.bias);
         for (int j = 0; j < kParamCount; ++j) f.var[j] *= s2 * f.corr_time * thinning;
         drop = LeastCertainParameter(f.var, *free, fixed, values);
+        if (drop >= 0) {
+          reason = "its 1-sigma is " +
+                   Num(100 * std::sqrt(f.var[drop]) * fixed.scale[drop] / Reference(fixed, drop, values[drop])) +
+                   " % of its magnitude (over " + Num(100 * kMaxRelativeSigma) + " %): the log hardly excites it";
+        }
       }
     }
     if (drop < 0) break;
+    f.reason[drop] = reason;
     (*free)[drop] = false;
     *warm = f.s.z;
     (*warm)[drop] = 0.0;  // held at its prior
@@ -1126,6 +1226,10 @@ void ReportScalar(const char* key, double prior_value, const ScalarEstimate& e, 
   p.identifiable = e.identifiable;
   p.estimate = e.value;
   p.sigma = e.identifiable ? e.sigma * std::sqrt(corr_time) : 0.0;
+  if (!e.identifiable) {
+    p.reason = !e.note.empty() ? e.note : "the re-solved cost's profile is flat, its 1-sigma over 30 %, or it ends at "
+                                          "its search's edge";
+  }
   if (e.identifiable) robot::SetParameter(result->fitted, key, e.value);
   result->parameters.push_back(p);
 }
@@ -1138,12 +1242,14 @@ void ReportParameters(const FinalSolve& f, const Fixed& fixed, const std::vector
   const auto values = ValuesOf(fixed, f.s.z);
   for (int j = 0; j < kParamCount; ++j) {
     if (j == kMass && options.payload_changes.empty()) continue;  // given, not a fit result
+    if ((j == kRotorDrag || j == kRotorDragMoment) && !options.fit_rotor_drag) continue;  // not modelled
     FitParameter fp;
     fp.key = kKeys[j];
     fp.prior = fixed.prior[j];
     fp.identifiable = free[j];
     fp.estimate = free[j] ? values[j] : fixed.prior[j];
     fp.sigma = free[j] ? fixed.scale[j] * std::sqrt(f.var[j]) : 0.0;
+    if (!free[j]) fp.reason = f.reason[j];
     if (free[j]) robot::SetParameter(result->fitted, fp.key, fp.estimate);
     result->parameters.push_back(fp);
   }
@@ -1215,12 +1321,19 @@ Fixed WeightsAtFirstEstimate(const Prepared& p, Fixed fixed, const std::vector<b
 // Why the result cannot stand as a fit (empty when it can): a delay at an edge of its
 // search, an implausible accelerometer bias, an impossible estimate, a fitted robot file
 // that fails its checks.
-std::string FailureOf(const AerialFitResult& r, Delays delay, int max_delay, const AerialFitOptions& o) {
+// A delay at the search's edge (-1 sample or max_delay).
+bool AtSearchEdge(int d, int max_delay) { return max_delay > 0 && (d == max_delay || d == -1); }
+
+// torque_unused: the gyro's delay at its edge was taken as the torque side not identified
+// (FitAerial), not as a failure.
+std::string FailureOf(const AerialFitResult& r, Delays delay, int max_delay, const AerialFitOptions& o,
+                      bool torque_unused) {
   std::ostringstream os;
   os.precision(4);
   const double step_ms = 1e3 / o.rate_hz;
   for (const auto& [name, d] : {std::pair<const char*, int>{"gyro", delay.gyro}, {"accelerometer", delay.accel}}) {
-    if (max_delay > 0 && (d == max_delay || d == -1)) {
+    if (torque_unused && d == delay.gyro && std::string(name) == "gyro") continue;
+    if (AtSearchEdge(d, max_delay)) {
       os << "the " << name << " delay " << d * step_ms << " ms is at the edge of its search (" << -step_ms << " to "
          << max_delay * step_ms << " ms): the log's timing is not what the fit can model, or the flight does not "
             "excite the delay (residual correlation "
@@ -1264,6 +1377,8 @@ std::string FailureOf(const AerialFitResult& r, Delays delay, int max_delay, con
       {kKeys[kQuadratic], value(kKeys[kQuadratic]) >= 0 && value(kKeys[kQuadratic]) <= 1, "is outside [0, 1]"},
       {kKeys[kDragTorque], value(kKeys[kDragTorque]) >= 0, "is negative"},
       {kKeys[kDrag], value(kKeys[kDrag]) >= 0, "is negative"},
+      {kKeys[kRotorDrag], value(kKeys[kRotorDrag]) >= 0, "is negative"},
+      {kKeys[kRotorDragMoment], value(kKeys[kRotorDragMoment]) >= 0, "is negative"},
       {"body.inertia_kg_m2", J[0] > 0 && J[1] > 0 && J[2] > 0, "has a principal moment <= 0"},
       {"body.inertia_kg_m2", triangle, "breaks the triangle inequality (a moment above the sum of the other two)"},
       {kKeys[kMass], value(kKeys[kMass]) > 0, "is not positive"},
@@ -1291,6 +1406,44 @@ std::string FitSummary(const Grid& grid, const Prepared& p, std::size_t solved_s
   for (const auto& note : grid.notes) os << "; " << note;
   if (!exponent_note.empty()) os << "; " << exponent_note;
   os << "; phases: " << grid.phases.Summary();
+  return os.str();
+}
+
+// The parameters held before any solve, and why: the drag terms without a velocity, the
+// rotor drag unless asked for, the mass without a payload change (else it is F_max's scale).
+std::array<std::string, kParamCount> InitialHolds(const Grid& grid, const AerialFitOptions& options,
+                                                  std::vector<bool>* free) {
+  std::array<std::string, kParamCount> held{};
+  if (!grid.has_velocity) {
+    for (int j : {kDrag, kRotorDrag, kRotorDragMoment}) {
+      (*free)[j] = false;
+      held[j] = "the log has no velocity (or no attitude), which the drag acts on";
+    }
+  }
+  if (!options.fit_rotor_drag) (*free)[kRotorDrag] = (*free)[kRotorDragMoment] = false;
+  if (options.payload_changes.empty()) (*free)[kMass] = false;
+  return held;
+}
+
+// The gyro's delay is found from the angular acceleration alone: at an edge of its search
+// the rotors' torque does not explain it (a flight that hardly turns, or torques the model
+// lacks: contact, the servos' reaction), and nothing on the torque side can be identified
+// from it. Then the torque side is held (with the reason, returned) and the force side is
+// fitted alone; else returns "".
+std::string HoldTorqueSideAtGyroEdge(Delays delay, int max_delay, const AerialFitOptions& options, Fixed* fixed,
+                                     std::vector<bool>* free, std::array<std::string, kParamCount>* held) {
+  if (!AtSearchEdge(delay.gyro, max_delay)) return "";
+  fixed->torque_unused = true;
+  fixed->sigma_w = 1e12;
+  std::ostringstream os;
+  os << "the gyro delay ends at the edge of its search (" << delay.gyro * 1e3 / options.rate_hz << " ms of -"
+     << 1e3 / options.rate_hz << " to " << max_delay * 1e3 / options.rate_hz
+     << " ms): the rotors' torque does not explain the angular acceleration, so the torque side is not identified "
+        "from this log";
+  for (int j : {kDragTorque, kJx, kJy, kJz, kHeight, kComX, kRotorDragMoment}) {
+    if ((*free)[j]) (*held)[j] = os.str();
+    (*free)[j] = false;
+  }
   return os.str();
 }
 
@@ -1323,9 +1476,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
     return result;
   }
   std::vector<bool> free(kParamCount, true);
-  if (!grid.has_velocity) free[kDrag] = false;  // drag needs the velocity
-  // The mass only with a known payload change (else it is F_max's scale).
-  if (options.payload_changes.empty()) free[kMass] = false;
+  std::array<std::string, kParamCount> held = InitialHolds(grid, options, &free);
 
   // The searches solve on every search_stride-th sample (about max_search_samples of
   // them), the final fit on at most about max_final_samples (beyond that, longer logs
@@ -1358,22 +1509,30 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   }
   const ScalarEstimate tau = search.ProfileLag(p, tau_s, prior.rotors.time_constant_s);
 
+  // The rotor speeds of the final solve at the search's estimate of k.
+  if (free[kQuadratic]) grid.rotor_speed_quadratic = ValuesOf(fixed, search.warm())[kQuadratic];
+  const int max_delay = static_cast<int>(std::floor(options.max_sensor_delay_s * options.rate_hz + 1e-9));
+  Fixed final_fixed = fixed;
+  const std::string torque_note = HoldTorqueSideAtGyroEdge(delay, max_delay, options, &final_fixed, &free, &held);
   Prepared pf = Subsample(p, final_stride);
   ApplyLag(pf, tau.value);
   Prepared pc = Subsample(pf, std::max<std::size_t>(1, pf.samples.size() / std::max<std::size_t>(1, options.max_covariance_samples)));
-  const FinalSolve f = SolveIdentifiable(pf, pc, fixed, options.max_iterations, &free, &search.warm());
+  FinalSolve f = SolveIdentifiable(pf, pc, final_fixed, options.max_iterations, &free, &search.warm());
+  for (int j = 0; j < kParamCount; ++j) {
+    if (!held[j].empty()) f.reason[j] = held[j];
+  }
 
-  ReportParameters(f, fixed, free, tau, exponent, prior, options, &result);
+  ReportParameters(f, final_fixed, free, tau, exponent, prior, options, &result);
   result.accel_bias_mps2 = {f.s.bias[0], f.s.bias[1], f.s.bias[2]};
   result.gyro_delay_s = delay.gyro / options.rate_hz;
   result.accel_delay_s = delay.accel / options.rate_hz;
   result.residual_correlation_samples = f.corr_time;
   ReportPredictions(p, grid, fixed, free, f, prior, exponent.value, &result);
   result.status = f.s.converged ? FitStatus::kConverged : FitStatus::kNotConverged;
-  const int max_delay = static_cast<int>(std::floor(options.max_sensor_delay_s * options.rate_hz + 1e-9));
-  result.failure = FailureOf(result, delay, max_delay, options);
+  result.failure = FailureOf(result, delay, max_delay, options, final_fixed.torque_unused);
   if (!result.failure.empty()) result.status = FitStatus::kFailed;
   result.summary = (result.failure.empty() ? "" : "failed: " + result.failure + "; ") +
+                   (torque_note.empty() ? "" : torque_note + "; ") +
                    FitSummary(grid, p, pf.samples.size(), f, result, exponent.note);
   return result;
 }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "capsule/robot/robot_file.h"
@@ -117,6 +118,28 @@ void MultirotorWrench_B(const Airframe& airframe, const Eigen::VectorXd& thrust_
     const Eigen::Vector3d f = thrust_n[ii] * ThrustDirection(r, r.servo ? tilt_rad[ii] : 0.0);
     *force_B += f;
     *torque_B += (r.position_m + offset).cross(f) - r.spin * drag_torque_coeff_m * f;
+  }
+}
+
+double RotorSpeedFraction(double thrust_n, double max_thrust_n) {
+  return std::sqrt(std::max(thrust_n, 0.0) / max_thrust_n);
+}
+
+void RotorDragWrench_B(const Airframe& airframe, const Eigen::VectorXd& thrust_n, const Eigen::VectorXd& tilt_rad,
+                       const RotorDragParams& p, const Eigen::Vector3d& v_B, Eigen::Vector3d* force_B,
+                       Eigen::Vector3d* torque_B) {
+  force_B->setZero();
+  torque_B->setZero();
+  const Eigen::Vector3d offset(-p.com_offset_x_m, 0, p.rotor_height_m);
+  for (std::size_t i = 0; i < airframe.rotors.size(); ++i) {
+    const RotorLayout& r = airframe.rotors[i];
+    const Eigen::Index ii = static_cast<Eigen::Index>(i);
+    const Eigen::Vector3d t = ThrustDirection(r, r.servo ? tilt_rad[ii] : 0.0);
+    const double n = RotorSpeedFraction(thrust_n[ii], p.max_thrust_n);
+    const Eigen::Vector3d v_disc = v_B - t * t.dot(v_B);
+    const Eigen::Vector3d f = -p.drag_n_s_m * n * v_disc;
+    *force_B += f;
+    *torque_B += (r.position_m + offset).cross(f) - p.moment_n_s * n * t.cross(v_B);
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -143,6 +144,43 @@ TEST(CapsuleLog, BadInputExitsWithTwo) {
   EXPECT_EQ(Capsule("log info /nonexistent.ulg").code, 2);
   EXPECT_EQ(Capsule("log export " + kCorpus + "all_messages.ulg --topic nope --out /tmp/x.csv").code, 2);
   EXPECT_EQ(Capsule("log export " + kCorpus + "all_messages.ulg --topic imu --instance 3 --out /tmp/x.csv").code, 2);
+}
+
+// The default mission (the incline_cliff map: a 3 s hop over the cliff between two rolls)
+// logged by `capsule mission`, then fitted: its flight hardly turns, the gyro's delay ends
+// at the edge of its search, and the fit says which parameters it cannot identify and
+// why (the torque side, for that reason) instead of failing; the force side and the wheel
+// and servo parts stand, and the fitted file passes robot check.
+TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
+  const std::string dir = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_cliff_mission";
+  const std::string out = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_cliff.yaml";
+  ASSERT_EQ(Capsule("mission --out " + dir).code, 0);
+  const RunResult r = Capsule("fit --json --log " + dir + "/simulation.csv --out " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "converged");
+  EXPECT_NE(j["summary"].get<std::string>().find("the gyro delay ends at the edge of its search"), std::string::npos)
+      << j["summary"];
+  int torque_side = 0;
+  for (const auto& p : j["parameters"]) {
+    const std::string name = p["name"];
+    if (p["identifiable"].get<bool>()) {
+      EXPECT_TRUE(p["reason"].is_null()) << name;
+    } else {
+      ASSERT_TRUE(p["reason"].is_string()) << name;
+      EXPECT_FALSE(p["reason"].get<std::string>().empty()) << name;
+    }
+    if (name.rfind("body.inertia_kg_m2", 0) == 0 || name == "rotors.drag_torque_coeff_m") {
+      ++torque_side;
+      EXPECT_FALSE(p["identifiable"].get<bool>()) << name;
+      EXPECT_NE(p["reason"].get<std::string>().find("gyro delay"), std::string::npos) << name << ": " << p["reason"];
+    }
+    if (name == "rotors.max_thrust_n") EXPECT_TRUE(p["identifiable"].get<bool>());
+  }
+  EXPECT_EQ(torque_side, 4);
+  EXPECT_EQ(Capsule("robot check --robot " + out).code, 0);
+  std::remove(out.c_str());
+  std::filesystem::remove_all(dir);
 }
 
 // capsule fit on a simulated flight-log CSV: the table as JSON, the fitted robot file.

@@ -120,6 +120,37 @@ TEST(Multirotor, FitsASimulatedQuadrotorLog) {
   testing::ExpectHeldOutPredictedBetter(testing::SimulateMultirotor(truth, other), prior, fit.fitted, 0.7);
 }
 
+// A quadrotor with rotor drag (multirotor.h: c_rd 0.2 N s/m and c_rm 0.01 N m s/m per rotor
+// at full speed, about 0.5 N and 0.03 N m at 1 m/s near hover): with fit_rotor_drag the
+// inertia comes out within 5 % and both rotor-drag coefficients within 10 %, every truth
+// inside 3 sigma. The same log fitted without the rotor-drag terms is printed for
+// comparison (the moment goes into the inertia).
+TEST(Multirotor, FitsRotorDragOfASimulatedQuadrotor) {
+  const robot::Robot prior = testing::QuadPrior();
+  robot::Robot truth = testing::QuadTruth();
+  truth.rotors.rotor_drag_n_s_m = 0.2;
+  truth.rotors.rotor_drag_moment_n_s = 0.01;
+  testing::SimOptions o;
+  o.duration_s = 30.0;
+  // The velocity sampled with the IMU, as the fit reads it: logged 2.5 ms early, the
+  // flapping moment's error follows the acceleration and biases J_x, J_y by 0.25 % (4 sigma).
+  o.navigation_with_imu = true;
+  const LogSeries log = testing::SimulateMultirotor(truth, o);
+  const AerialFitResult without = FitAerial(log, prior);
+  std::cout << "without the rotor-drag terms:\n";
+  testing::PrintAgainstTruth(without, truth);
+  AerialFitOptions options;
+  options.fit_rotor_drag = true;
+  const AerialFitResult fit = FitAerial(log, prior, options);
+  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  std::cout << "with them:\n";
+  testing::ExpectTruthInside3Sigma(fit, truth);
+  for (int a = 0; a < 3; ++a) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
+  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_n_s_m", 0.1);
+  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_moment_n_s", 0.1);
+  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+}
+
 // The verdicts do not depend on the prior: the quadrotor log fitted from priors of 0.5 and
 // 2 times the truth (F_max, c_q, J, tau_m, drag; k stays inside [0, 1] at the truth's)
 // marks the same parameters identifiable as the fit from the truth, with estimates within

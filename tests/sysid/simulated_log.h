@@ -28,6 +28,9 @@ struct SimOptions {
   double excitation = 1.0;
   double payload_t_s = 1e300;  // at this time the mass grows by payload_kg
   double payload_kg = 0.0;
+  // SimulateMultirotor: the attitude and velocity logged with the IMU's one sample of delay
+  // (the navigation estimate sampled with the IMU, as the fit takes it); else undelayed.
+  bool navigation_with_imu = false;
 };
 
 // The small flight controller both simulated logs are flown by: attitude and height
@@ -202,7 +205,8 @@ inline robot::Robot Truth() {
 
 // The multirotor of SimulateMultirotor: the rigid body of aerial_model.h with the wrench
 // of multirotor.h, each rotor's thrust a first-order lag of F_ss(u_i) (rotor.h), linear
-// drag. State: p (3), v (3), q (4), w (3), F (one a rotor).
+// drag and the rotor drag of multirotor.h (RotorDragWrench_B; zero unless the robot's
+// rotors.rotor_drag_* are). State: p (3), v (3), q (4), w (3), F (one a rotor).
 class MultirotorPlant {
  public:
   static constexpr Eigen::Index kF = 13;
@@ -218,6 +222,11 @@ class MultirotorPlant {
         H_(truth.geometry.rotor_height_m),
         cq_(truth.rotors.drag_torque_coeff_m),
         no_tilt_(Eigen::VectorXd::Zero(nr_)) {
+    rotor_drag_.max_thrust_n = truth.rotors.max_thrust_n;
+    rotor_drag_.com_offset_x_m = cx_;
+    rotor_drag_.rotor_height_m = H_;
+    rotor_drag_.drag_n_s_m = truth.rotors.rotor_drag_n_s_m;
+    rotor_drag_.moment_n_s = truth.rotors.rotor_drag_moment_n_s;
     // Allocation: columns (F_z, tau_x, tau_y, tau_z) of unit thrust on each rotor.
     Eigen::MatrixXd B(4, nr_);
     for (Eigen::Index i = 0; i < nr_; ++i) {
@@ -239,6 +248,15 @@ class MultirotorPlant {
   void Wrench(const Eigen::VectorXd& F, Eigen::Vector3d* f_B, Eigen::Vector3d* tau_B) const {
     MultirotorWrench_B(frame_, F, no_tilt_, cx_, H_, cq_, f_B, tau_B);
   }
+  // The rotors' wrench with their drag at body velocity v_B.
+  void WrenchInFlight(const Eigen::VectorXd& F, const Eigen::Vector3d& v_B, Eigen::Vector3d* f_B,
+                      Eigen::Vector3d* tau_B) const {
+    Wrench(F, f_B, tau_B);
+    Eigen::Vector3d f_rd, tau_rd;
+    RotorDragWrench_B(frame_, F, no_tilt_, rotor_drag_, v_B, &f_rd, &tau_rd);
+    *f_B += f_rd;
+    *tau_B += tau_rd;
+  }
   // The rotor thrusts of a collective force and body torque (pseudo-inverse allocation).
   Eigen::VectorXd Allocate(double force, const Eigen::Vector3d& torque) const {
     return B_pinv_ * Eigen::Vector4d(force, torque[0], torque[1], torque[2]);
@@ -253,9 +271,10 @@ class MultirotorPlant {
   }
   // The specific force in B of state x.
   Eigen::Vector3d SpecificForce_B(const Eigen::VectorXd& x, const Eigen::Matrix3d& R) const {
+    const Eigen::Vector3d v_B = R.transpose() * Eigen::Vector3d(x.segment<3>(3));
     Eigen::Vector3d f_B, tau_B;
-    Wrench(x.segment(kF, nr_), &f_B, &tau_B);
-    return (f_B - c_d_ * R.transpose() * Eigen::Vector3d(x.segment<3>(3))) / m_;
+    WrenchInFlight(x.segment(kF, nr_), v_B, &f_B, &tau_B);
+    return (f_B - c_d_ * v_B) / m_;
   }
   Eigen::VectorXd Derivative(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
     Eigen::VectorXd dx = Eigen::VectorXd::Zero(x.size());
@@ -263,7 +282,7 @@ class MultirotorPlant {
     const Eigen::Matrix3d R = dynamics::RotationFromQuaternion<double>(q);
     const Eigen::Vector3d v = x.segment<3>(3), w = x.segment<3>(10);
     Eigen::Vector3d f_B, tau_B;
-    Wrench(x.segment(kF, nr_), &f_B, &tau_B);
+    WrenchInFlight(x.segment(kF, nr_), R.transpose() * v, &f_B, &tau_B);
     dx.segment<3>(0) = v;
     dx.segment<3>(3) = (R * f_B - c_d_ * v) / m_ - Eigen::Vector3d(0, 0, g_);
     dx.segment<4>(6) = dynamics::QuaternionDerivative<double>(q, w);
@@ -281,6 +300,7 @@ class MultirotorPlant {
   double m_, g_ = robot::kGravity, c_d_;
   Eigen::Vector3d J_;
   double cx_, H_, cq_;
+  RotorDragParams rotor_drag_;
   Eigen::VectorXd no_tilt_;
   Eigen::MatrixXd B_pinv_;
 };
@@ -304,6 +324,8 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
   SimulatedImu imu;
   const ExcitationFlight flight(o.excitation, rng);
   Eigen::VectorXd u(nr);
+  Eigen::Vector4d last_q = x.segment<4>(6);
+  Eigen::Vector3d last_v = x.segment<3>(3);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = k * dt;
     const Eigen::Vector4d qk = x.segment<4>(6);
@@ -318,9 +340,12 @@ inline LogSeries SimulateMultirotor(const robot::Robot& truth, const SimOptions&
     }
     Eigen::Vector3d g_meas, a_meas;
     imu.Measure(w, plant.SpecificForce_B(x, R), rng, gauss, &g_meas, &a_meas);
-    recorder.Record(k, t, g_meas, a_meas, qk, x.segment<3>(3),
+    const bool delayed = o.navigation_with_imu;
+    recorder.Record(k, t, g_meas, a_meas, delayed ? last_q : qk, delayed ? last_v : Eigen::Vector3d(x.segment<3>(3)),
                     LoggedOutputs(u, truth.airframe, static_cast<int>(nr), truth.airframe.command_range[0]),
                     truth.battery.nominal_voltage_v);
+    last_q = qk;
+    last_v = x.segment<3>(3);
     for (int sub = 0; sub < 4; ++sub) {
       x = dynamics::Rk4Step(x, dt / 4, [&](const Eigen::VectorXd& s) { return plant.Derivative(s, u); });
       x.segment<4>(6).normalize();

@@ -47,6 +47,11 @@ struct Rotors {
   double thrust_voltage_exponent = 0;// F scales with (V / V_nominal)^e; 0 ignores voltage
   double time_constant_s = 0;       // first-order lag from commanded to actual thrust
   double drag_torque_coeff_m = 0;   // c_q: reaction torque = c_q * F about the rotor axis
+  // Rotor drag of one rotor at full speed (n = sqrt(F / F_max) = 1), per m/s of body velocity
+  // in its disc's plane: the in-plane force c_rd n v and the flapping moment c_rm n t x v
+  // (dynamics/aerial_model.h, sysid/multirotor.h).
+  double rotor_drag_n_s_m = 0;      // c_rd
+  double rotor_drag_moment_n_s = 0; // c_rm (N m per m/s)
   double diameter_m = 0;
   double spin_inertia_kg_m2 = 0;    // propeller and motor bell about the spin axis
   double max_speed_rad_s = 0;       // propeller speed at max_thrust_n (F = k Omega^2)

@@ -15,8 +15,11 @@
 //   theta_i,k  = the measured servo angle of a tilting rotor (0 when the log has none)
 //   F_B, tau_B = sum_i F_i t_i, sum_i (r_i x F_i t_i - s_i c_q F_i t_i)     (multirotor.h)
 //                with r_i = p_i + (-c_x, 0, H): for the bi-copter RotorWrench_B exactly
-//   r_f,k      = f_meas,k+d_a - b_f - (F_B - c_d R_WB^T v_WB_W) / m        (m/s^2, 3)
-//   r_w,k      = w_dot_meas,k+d_g - J^-1 (tau_B - w x J w)                 (rad/s^2, 3)
+//   F_rd, tau_rd = the rotor drag of multirotor.h (RotorDragWrench_B) at v_B = R_WB^T v_WB_W:
+//                sum_i -c_rd n_i v_i and sum_i (r_i x (-c_rd n_i v_i) - c_rm n_i t_i x v_B),
+//                n_i = sqrt(F_i / F_max) with k at its latest estimate
+//   r_f,k      = f_meas,k+d_a - b_f - (F_B + F_rd - c_d v_B) / m             (m/s^2, 3)
+//   r_w,k      = w_dot_meas,k+d_g - J^-1 (tau_B + tau_rd - w x J w)        (rad/s^2, 3)
 // where f_meas is the accelerometer's specific force, b_f its bias (estimated, a nuisance
 // parameter), w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
 // (local quadratic fit over 2N+1 samples: w_dot_k = sum_j j w_k+j / (dt sum_j j^2),
@@ -31,7 +34,9 @@
 //
 // Estimated: rotors.max_thrust_n (F_max), rotors.thrust_curve_quadratic (k),
 // rotors.drag_torque_coeff_m (c_q), body.inertia_kg_m2[0..2] (J), geometry.rotor_height_m
-// (H), geometry.com_offset_x_m (c_x), body.linear_drag_n_s_m (c_d), and
+// (H), geometry.com_offset_x_m (c_x), body.linear_drag_n_s_m (c_d), with
+// AerialFitOptions::fit_rotor_drag rotors.rotor_drag_n_s_m (c_rd) and
+// rotors.rotor_drag_moment_n_s (c_rm), and
 // rotors.time_constant_s (tau_m, by golden-section search of the solved cost over
 // [2 ms, 200 ms], refined by a parabola), and body.mass_kg m when the options list known
 // payload changes (the force residual's mass is m + the payload changes up to the sample;
@@ -85,6 +90,9 @@ struct AerialFitOptions {
   bool fit_motor_time_constant = true;
   // rotors.thrust_voltage_exponent, when the in-air battery voltage spans at least 3 %.
   bool fit_voltage_exponent = true;
+  // rotors.rotor_drag_n_s_m and rotors.rotor_drag_moment_n_s (needs the velocity). Off:
+  // the robot file's values (0 by default: not modelled) are used and not reported.
+  bool fit_rotor_drag = false;
   double max_sensor_delay_s = 0.02;  // sensor delays searched in whole grid samples; 0: none
   int max_iterations = 50;
   std::size_t max_search_samples = 4000;   // per solve of the delay / motor-lag search

@@ -11,6 +11,7 @@ struct FitParameter {
   double estimate = 0.0;
   double sigma = 0.0;  // 1-sigma; 0 when not identifiable
   bool identifiable = false;
+  std::string reason;  // why the log does not identify it (empty when it does)
 };
 
 // kFailed: the solve converged to something the fit refuses to report as a result (a

@@ -66,4 +66,25 @@ void MultirotorWrench_B(const Airframe& airframe, const Eigen::VectorXd& thrust_
                         double com_offset_x_m, double rotor_height_m, double drag_torque_coeff_m,
                         Eigen::Vector3d* force_B, Eigen::Vector3d* torque_B);
 
+// Rotor drag (blade flapping and induced drag of a rotor moving edgewise). Rotor i turns at
+// the fraction n_i = sqrt(F_i / F_max) of its full-command speed (thrust goes with the
+// square of the speed; F_max at the nominal voltage). Moving with the body velocity v_B
+// (no wind; the rotation's share w x r_i is left out), its disc feels the in-plane part
+// v_i = v_B - t_i (t_i . v_B) and gives
+//   f_i   = -c_rd n_i v_i                        (drag force, at the hub)
+//   tau_i = r_i x f_i - c_rm n_i t_i x v_B        (its lever arm, and the flapping moment:
+//                                                  the disc tilts away from v, nose up)
+// c_rd (N s/m) and c_rm (N m s/m) per rotor at full speed: rotors.rotor_drag_n_s_m and
+// rotors.rotor_drag_moment_n_s.
+struct RotorDragParams {
+  double max_thrust_n = 1.0;
+  double com_offset_x_m = 0.0, rotor_height_m = 0.0;
+  double drag_n_s_m = 0.0;   // c_rd
+  double moment_n_s = 0.0;   // c_rm
+};
+double RotorSpeedFraction(double thrust_n, double max_thrust_n);
+void RotorDragWrench_B(const Airframe& airframe, const Eigen::VectorXd& thrust_n, const Eigen::VectorXd& tilt_rad,
+                       const RotorDragParams& params, const Eigen::Vector3d& v_B, Eigen::Vector3d* force_B,
+                       Eigen::Vector3d* torque_B);
+
 }  // namespace capsule::sysid
