@@ -10,8 +10,10 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "capsule/firmware_bridge/kinematic_backend.h"
+#include "capsule/formats/output_file.h"
 #include "capsule/firmware_bridge/mission_client.h"
 #include "capsule/firmware_bridge/streamer.h"
 #include "capsule/firmware_bridge/transport.h"
@@ -123,7 +125,22 @@ struct StreamCli {
   bool json = false;
 };
 
+// The telemetry CSV of a stream that started; written atomically (exit 1 when it cannot).
+void WriteTelemetryCsv(const fb::StreamResult& res, const fb::SetpointSequence& seq, const std::string& path) {
+  std::ostringstream out;
+  out << "t_s,mode,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,setpoint_x_m,setpoint_y_m,setpoint_z_m\n";
+  for (const fb::TelemetrySample& t : res.telemetry) {
+    const fb::Vec3& p = seq.items[t.setpoint_index].p_WA;
+    out << t.t_s << "," << fb::VehicleModeName(t.mode) << "," << t.p_WA[0] << "," << t.p_WA[1] << "," << t.p_WA[2]
+        << "," << t.v_WB_W[0] << "," << t.v_WB_W[1] << "," << t.v_WB_W[2] << "," << p[0] << "," << p[1] << ","
+        << p[2] << "\n";
+  }
+  formats::WriteFileAtomically(path, out.str());
+}
+
 void RunStream(const StreamCli& cli) {
+  RefuseOutputsOverInputs({{"--telemetry-csv", cli.telemetry_csv}},
+                          {{"--trajectory", cli.trajectory}, cli.robot.Input(), {"--signing-key", cli.link.signing_key}});
   const robot::Robot r = cli.robot.Load();
   const fb::SetpointSequence seq = LoadTrajectory(cli.trajectory);
   fb::StreamOptions o = fb::StreamOptionsFrom(r);
@@ -147,17 +164,9 @@ void RunStream(const StreamCli& cli) {
   CatchSignals();
   const fb::StreamResult res = fb::StreamSetpoints(
       link, seq, limits, o, g_interrupted, [](const std::string& line) { std::cerr << line << "\n"; });
-  if (!cli.telemetry_csv.empty()) {
-    std::ofstream out(cli.telemetry_csv);
-    if (!out) throw CommandError(kExitBadInput, "--telemetry-csv: cannot write '" + cli.telemetry_csv + "'");
-    out << "t_s,mode,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,setpoint_x_m,setpoint_y_m,setpoint_z_m\n";
-    for (const fb::TelemetrySample& t : res.telemetry) {
-      const fb::Vec3& p = seq.items[t.setpoint_index].p_WA;
-      out << t.t_s << "," << fb::VehicleModeName(t.mode) << "," << t.p_WA[0] << "," << t.p_WA[1] << ","
-          << t.p_WA[2] << "," << t.v_WB_W[0] << "," << t.v_WB_W[1] << "," << t.v_WB_W[2] << ","
-          << p[0] << "," << p[1] << "," << p[2] << "\n";
-    }
-  }
+  // A stream that never started (no heartbeat, mode refused before the first setpoint)
+  // leaves the file as it was.
+  if (!cli.telemetry_csv.empty() && res.sent > 0) WriteTelemetryCsv(res, seq, cli.telemetry_csv);
   if (cli.json) {
     nlohmann::json j = {{"status", fb::ToString(res.status)}, {"message", res.message},
                         {"sent", res.sent}, {"acknowledged", res.acknowledged}, {"late", res.late},

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "capsule/formats/input_error.h"
+#include "capsule/formats/output_file.h"
 #include "capsule/report/time_plot.h"
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/aerial_fit.h"
@@ -240,6 +241,7 @@ void Export(const std::string& path, const std::string& topic_name, int instance
             bool json) {
   if (!IsUlogFile(path)) throw CommandError(kExitBadInput, path + ": log export reads PX4 ULog files only");
   if (instance < 0 || instance > 255) throw CommandError(kExitBadInput, "--instance must be 0 to 255");
+  RefuseOutputsOverInputs({{"--out", out_path}}, {{"FILE", path}});
   const Ulog log = sysid::ReadUlogFile(path);
   const sysid::UlogTopic* topic = nullptr;
   try {
@@ -247,8 +249,7 @@ void Export(const std::string& path, const std::string& topic_name, int instance
   } catch (const std::invalid_argument& e) {
     throw CommandError(kExitBadInput, e.what());
   }
-  std::ofstream out(out_path);
-  if (!out) throw CommandError(kExitBadInput, out_path + ": cannot write the file");
+  std::ostringstream out;
   const auto& fields = topic->fields();
   for (std::size_t k = 0; k < fields.size(); ++k) out << (k ? "," : "") << fields[k].name;
   out << "\n";
@@ -259,8 +260,7 @@ void Export(const std::string& path, const std::string& topic_name, int instance
     }
     out << "\n";
   }
-  out.close();
-  if (!out) throw CommandError(kExitFailed, out_path + ": write failed");
+  formats::WriteFileAtomically(out_path, out.str());  // formats::OutputError (exit 1) when it cannot
   if (json) {
     PrintJson({{"file", path}, {"topic", topic_name}, {"instance", instance}, {"rows", topic->count()},
                {"columns", fields.size()}, {"out", out_path}});
@@ -336,7 +336,7 @@ void DrawFitPng(const sysid::AerialFitResult& fit, const std::string& log_path, 
   figure.panel_height_px = 180;
   try {
     report::WriteTimeFigurePng(figure, png_path);
-  } catch (const report::PlotError& e) {
+  } catch (const std::runtime_error& e) {  // report::PlotError, formats::OutputError
     throw CommandError(kExitFailed, png_path + ": " + e.what());
   }
 }
@@ -513,6 +513,8 @@ void ParseWindow(const std::string& text, sysid::PhaseOptions* phases) {
 void FitAndReport(const std::string& log_path, const std::string& columns_path, const RobotOptions& robot_opts,
                   const std::string& out_path, const std::string& png_path, bool json,
                   const sysid::RobotFitOptions& options, bool* printed) {
+  RefuseOutputsOverInputs({{"--out", out_path}, {"--png", png_path}},
+                          {{"--log", log_path}, {"--columns", columns_path}, robot_opts.Input()});
   const robot::Robot prior = robot_opts.Load();
   const sysid::LogSeries log = ReadLogSeries(log_path, columns_path);
   CheckWritable({&out_path, &png_path});
@@ -528,10 +530,11 @@ void FitAndReport(const std::string& log_path, const std::string& columns_path, 
   const bool draw = !png_path.empty() && all.aerial_ran && all.status != sysid::FitStatus::kFailed;
   if (draw) DrawFitPng(all.aerial, log_path, png_path);
   if (converged) {
-    std::ofstream out(out_path);
-    if (!out) throw CommandError(kExitBadInput, out_path + ": cannot write the file");
-    out << robot::EmitRobotYaml(all.fitted, FitComments(all, log_path));
-    if (!out) throw CommandError(kExitFailed, out_path + ": write failed");
+    try {
+      formats::WriteFileAtomically(out_path, robot::EmitRobotYaml(all.fitted, FitComments(all, log_path)));
+    } catch (const formats::OutputError& e) {
+      throw CommandError(kExitFailed, e.what());
+    }
   }
   if (json) {
     PrintJson(FitJson(all, log_path, out_path, png_path, converged, draw, options.aerial.phases));

@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "capsule/formats/output_file.h"
 #include "capsule/maps/map_models.h"
 #include "capsule/maps/render.h"
 #include "capsule/maps/scenarios.h"
@@ -97,6 +98,7 @@ void AddRenderCommand(CLI::App* map_cmd) {
   render_opts->AddTo(render);
   render_opts->AddMapConditioningTo(render);
   render->callback([render_file, render_out, render_below, render_opts, below_opt] {
+    RefuseOutputsOverInputs({{"--out", *render_out}}, {{"FILE", *render_file}, render_opts->Input()});
     const robot::Robot robot = render_opts->Load();
     const maps::LoadedMapModels map =
         LoadMapModelsOrFail(*render_file, robot, maps::MapModelOptions::GroundOnly());
@@ -106,11 +108,7 @@ void AddRenderCommand(CLI::App* map_cmd) {
     opts.title = slash == std::string::npos ? *render_file : render_file->substr(slash + 1);
     if (below_opt->count() > 0) opts.below_m = *render_below;
     opts.column_marks = &map.models.conditioning.column_marks;
-    try {
-      maps::RenderGroundPng(ground, *render_out, opts);
-    } catch (const std::runtime_error& e) {
-      throw CommandError(kExitFailed, e.what());
-    }
+    maps::RenderGroundPng(ground, *render_out, opts);  // formats::OutputError (exit 1) when it cannot
     std::cerr << map.models.conditioning.report.Report() << ground.summary().Report() << "wrote " << *render_out
               << "\n";
   });
@@ -131,17 +129,6 @@ std::vector<Eigen::Vector3d> ParseRun(const std::string& text) {
   }
   if (run.empty()) throw CommandError(kExitBadInput, "--path '" + text + "': no waypoint");
   return run;
-}
-
-// Writes `bytes` to `path` through a temporary file, so that a failure leaves no half file.
-void WriteAtomically(const std::string& bytes, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw CommandError(kExitFailed, "cannot write '" + tmp + "'");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw CommandError(kExitFailed, "cannot write '" + path + "'");
 }
 
 struct ScanCli {
@@ -194,7 +181,7 @@ void AddScanCommand(CLI::App* map_cmd) {
       throw CommandError(kExitBadInput, std::string("--sensor: ") + e.what());
     }
     for (const std::string& p : cli->paths) o.runs.push_back(ParseRun(p));
-    if (cli->out == cli->source) throw CommandError(kExitBadInput, "--out must not be the source map");
+    RefuseOutputsOverInputs({{"--out", cli->out}}, {{"SOURCE", cli->source}, cli->robot.Input()});
     const robot::Robot robot = cli->robot.Load();
     const maps::LoadedMapModels map = LoadMapModelsOrFail(cli->source, robot, maps::MapModelOptions::GroundOnly());
     o.progress = [](std::size_t done, std::size_t all, double s) {
@@ -208,7 +195,7 @@ void AddScanCommand(CLI::App* map_cmd) {
     } catch (const maps::MapFileError& e) {
       throw CommandError(kExitFailed, std::string("the scan observed nothing: ") + e.what());
     }
-    WriteAtomically(result.bt_bytes, cli->out);
+    formats::WriteFileAtomically(cli->out, result.bt_bytes);
     const maps::LoadedMap back = maps::LoadMap(cli->out);
     if (cli->json) {
       PrintJson({{"source", cli->source},
@@ -252,8 +239,8 @@ void AddMapgenCommand(CLI::App& app) {
     const auto t0 = std::chrono::steady_clock::now();
     try {
       const maps::VoxelGrid grid = maps::MakeScenario(*scenario, o);
-      maps::WriteMapBt(grid, *gen_out);
-    } catch (const maps::MapFileError& e) {  // writing the map file
+      maps::WriteMapBt(grid, *gen_out);  // formats::OutputError (exit 1) when the file cannot be written
+    } catch (const maps::MapFileError& e) {  // a grid the .bt format cannot hold
       throw CommandError(kExitFailed, e.what());
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -216,6 +216,13 @@ void Run(const MissionCli& cli) {
     config.start = ParseCoordinates(cli.start, "--start");
     config.goal = ParseCoordinates(cli.goal, "--goal");
   }
+  std::vector<NamedPath> outputs;
+  const std::string dir = cli.out.empty() ? "." : cli.out;
+  for (const char* name : {"plan.json", "plan.png", "trajectory.json", "simulation.csv", "time_plots.png",
+                           "tracking_error.png", "report.html"}) {
+    outputs.push_back({"--out", dir + "/" + name});
+  }
+  RefuseOutputsOverInputs(outputs, {{"--map", config.map_path}, cli.robot.Input()});
   config.planner = cli.planner;
   if (cli.time_limit_s > 0) config.planner_time_limit_s = cli.time_limit_s;
   config.out_dir = cli.out;

@@ -136,6 +136,7 @@ nlohmann::json PlanJson(const planner::MissionResult& r, const maps::Conditionin
 }
 
 void RunPlan(const PlanOptions& opts, const PlanFlags& flags) {
+  RefuseOutputsOverInputs({{"--out", opts.out}, {"--png", opts.png}}, {{"--map", opts.map}, opts.robot.Input()});
   const robot::Robot robot = opts.robot.Load();
   planner::MissionRequest req = RequestOf(opts, flags);
   const planner::MissionPlanner mission(LoadMapModelsOrFail(opts.map, robot).models, robot, opts.map);
@@ -153,20 +154,9 @@ void RunPlan(const PlanOptions& opts, const PlanFlags& flags) {
     std::cerr << "planning: " << s << " s, " << p.expanded << " nodes expanded, cost >= " << p.lower_bound << " J\n";
   };
   const planner::MissionResult r = mission.Run(req, progress);
-  if (!opts.out.empty()) {
-    try {
-      formats::WritePlanFile(r.plan, opts.out);
-    } catch (const formats::PlanFileError& e) {  // an output that cannot be written: the run failed
-      throw CommandError(kExitFailed, e.what());
-    }
-  }
-  if (!opts.png.empty()) {
-    try {
-      planner::RenderPlanPng(mission.ground(), r.plan, "capsule plan " + opts.map, opts.png);
-    } catch (const std::runtime_error& e) {
-      throw CommandError(kExitFailed, e.what());
-    }
-  }
+  // A file that cannot be written ends the run with formats::OutputError (exit 1).
+  if (!opts.out.empty()) formats::WritePlanFile(r.plan, opts.out);
+  if (!opts.png.empty()) planner::RenderPlanPng(mission.ground(), r.plan, "capsule plan " + opts.map, opts.png);
   if (opts.json) {
     PrintJson(PlanJson(r, conditioning));
   } else if (r.plan.status == formats::PlanStatus::kSolved) {

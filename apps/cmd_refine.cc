@@ -107,6 +107,9 @@ void CheckRateKeepsSegments(const formats::Plan& plan, double rate_hz, const std
 
 void Run(const RefineOptions& o) {
   if (!(o.rate_hz > 0 && o.rate_hz <= 1000)) throw CommandError(kExitBadInput, "--rate must be in (0, 1000] Hz");
+  const std::string time_png = o.png_path.empty() ? "" : TimePlotPath(o.png_path);
+  RefuseOutputsOverInputs({{"--out", o.out_path}, {"--png", o.png_path}, {"--png (time plots)", time_png}},
+                          {{"--plan", o.plan_path}, {"--map", o.map_path}, o.robot.Input()});
   const robot::Robot robot = o.robot.Load();
   const formats::Plan plan = formats::ReadPlanFile(o.plan_path);
   ocp::CheckRefinable(plan, o.plan_path);
@@ -141,19 +144,15 @@ void Run(const RefineOptions& o) {
   formats::Trajectory sampled = ocp::ToFormatsTrajectory(robot, r.trajectory, o.rate_hz);
   formats::LabelSetpointSegments(&sampled);
   formats::CheckTrajectorySequence(sampled, "the refined trajectory");
-  if (!o.out_path.empty()) {
-    std::ofstream out(o.out_path);
-    if (!out) throw CommandError(kExitBadInput, "cannot write '" + o.out_path + "'");
-    out << formats::TrajectoryToJsonText(sampled);
-    if (!out) throw CommandError(kExitFailed, "writing '" + o.out_path + "' failed");
-  }
+  // A file that cannot be written ends the run with formats::OutputError (exit 1).
+  if (!o.out_path.empty()) formats::WriteTrajectoryFile(sampled, o.out_path);
   if (!o.png_path.empty()) {
     try {
       WritePictures(robot, ground, r.trajectory, o.plan_path, o.png_path);
     } catch (const std::exception& e) {
       throw CommandError(kExitFailed, std::string("--png: ") + e.what());
     }
-    human << "pictures: " << o.png_path << " (over the map), " << TimePlotPath(o.png_path) << " (time plots)\n";
+    human << "pictures: " << o.png_path << " (over the map), " << time_png << " (time plots)\n";
   }
   if (o.json) {
     nlohmann::json segs = nlohmann::json::array();

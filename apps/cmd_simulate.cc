@@ -32,14 +32,40 @@ struct SimulateOptions {
 
 nlohmann::json EventsJson(const std::vector<std::pair<double, std::string>>& events);
 
-// The CSV log at `path` (none without a path); a file that cannot be written is bad input.
-std::unique_ptr<control::CsvLogWriter> OpenLog(const std::string& path) {
-  if (path.empty()) return nullptr;
-  try {
-    return std::make_unique<control::CsvLogWriter>(path);
-  } catch (const std::exception& e) {
-    throw CommandError(kExitBadInput, e.what());
+// What a run writes: the CSV log (--log) and the time plots (--png). Both are written
+// atomically and only by Finish(), so a run that fails on the way leaves the old files
+// as they were; a file that cannot be written throws formats::OutputError (exit 1).
+class RunOutputs {
+ public:
+  RunOutputs(const std::string& log_path, const std::string& png_path) : png_path_(png_path) {
+    if (!log_path.empty()) writer_ = std::make_unique<control::CsvLogWriter>(log_path);
   }
+  control::LogSink Sink() {
+    return [this](const control::LogRow& row) {
+      if (writer_) writer_->Write(row);
+      if (!png_path_.empty()) figures_.Add(row);
+    };
+  }
+  void Finish(const std::string& title) {
+    if (writer_) writer_->Commit();
+    if (png_path_.empty()) return;
+    try {
+      report::WriteTimeFigurePng(figures_.Figure(title), png_path_);
+    } catch (const report::PlotError& e) {
+      throw CommandError(kExitFailed, e.what());
+    }
+  }
+
+ private:
+  std::unique_ptr<control::CsvLogWriter> writer_;
+  std::string png_path_;
+  mission::SimFigureRecorder figures_;
+};
+
+// The lines naming the files a run wrote.
+void PrintOutputs(const SimulateOptions& opts) {
+  if (!opts.log_path.empty()) std::cout << "  log: " << opts.log_path << "\n";
+  if (!opts.png_path.empty()) std::cout << "  plots: " << opts.png_path << "\n";
 }
 
 // capsule simulate --trajectory: flies trajectory.json with the onboard controllers.
@@ -51,14 +77,15 @@ void RunTrajectory(const SimulateOptions& opts) {
   }
   const std::string map_path = opts.map_path.empty() ? tf.map : opts.map_path;
   if (map_path.empty()) throw CommandError(kExitBadInput, "trajectory '" + opts.trajectory_path + "' names no map: give --map");
+  RefuseOutputsOverInputs({{"--log", opts.log_path}, {"--png", opts.png_path}},
+                          {{"--trajectory", opts.trajectory_path}, {"--map", map_path}, opts.robot.Input()});
   const maps::LoadedMapModels map = LoadMapModelsOrFail(map_path, robot, maps::MapModelOptions::GroundOnly());
   const mission::MapTerrain terrain(map.models.ground);
   const std::vector<formats::Setpoint>& sps = tf.setpoints;
-  const std::unique_ptr<control::CsvLogWriter> writer = OpenLog(opts.log_path);
-  control::LogSink sink;
-  if (writer) sink = [&writer](const control::LogRow& row) { writer->Write(row); };
+  RunOutputs outputs(opts.log_path, opts.png_path);
   const control::TrajectoryRun run =
-      control::FlyTrajectory(robot, terrain, sps, static_cast<int>(tf.segments.size()), opts.seed, sink);
+      control::FlyTrajectory(robot, terrain, sps, static_cast<int>(tf.segments.size()), opts.seed, outputs.Sink());
+  outputs.Finish("capsule simulate --trajectory " + opts.trajectory_path + " (" + robot.name + ")");
   const bool finished = run.completed;
   const double energy = run.energy_j;
   const auto& seg = run.segments;
@@ -99,6 +126,7 @@ void RunTrajectory(const SimulateOptions& opts) {
     std::cout << "  position RMSE: air " << std::setprecision(3) << run.air_position_rmse_m << " m, wheel " << run.wheel_position_rmse_m
               << " m; energy " << std::setprecision(1) << energy << " J measured, " << tf.predicted_energy_j
               << " J predicted\n";
+    PrintOutputs(opts);
   }
   if (run.crashed || !finished) {
     throw CommandError(kExitFailed,
@@ -160,6 +188,9 @@ void PrintSummary(const control::ScenarioResult& r) {
 }
 
 void PaperTable(const SimulateOptions& opts) {
+  if (!opts.log_path.empty() || !opts.png_path.empty()) {
+    throw CommandError(kExitBadInput, "paper-table runs two scenarios and writes no --log or --png");
+  }
   const robot::Robot robot = opts.robot.Load();
   const control::ScenarioResult circle = control::RunScenario("circle", robot, opts.seed);
   const control::ScenarioResult fly = control::RunScenario("fly", robot, opts.seed);
@@ -227,29 +258,16 @@ void AddSimulateCommand(CLI::App& app) {
     bool known = false;
     for (const auto& s : control::Scenarios()) known |= s.name == opts->scenario;
     if (!known) throw CommandError(kExitBadInput, "unknown scenario '" + opts->scenario + "' (see --help)");
+    RefuseOutputsOverInputs({{"--log", opts->log_path}, {"--png", opts->png_path}}, {opts->robot.Input()});
     const robot::Robot robot = opts->robot.Load();
-    const std::unique_ptr<control::CsvLogWriter> writer = OpenLog(opts->log_path);
-    mission::SimFigureRecorder figures;
-    const bool png = !opts->png_path.empty();
-    const control::LogSink sink = [&](const control::LogRow& row) {
-      if (writer) writer->Write(row);
-      if (png) figures.Add(row);
-    };
-    const control::ScenarioResult r = control::RunScenario(opts->scenario, robot, opts->seed, sink);
-    if (png) {
-      try {
-        report::WriteTimeFigurePng(figures.Figure("capsule simulate " + r.name + " (" + robot.name + ")"),
-                                   opts->png_path);
-      } catch (const report::PlotError& e) {
-        throw CommandError(kExitFailed, e.what());
-      }
-    }
+    RunOutputs outputs(opts->log_path, opts->png_path);
+    const control::ScenarioResult r = control::RunScenario(opts->scenario, robot, opts->seed, outputs.Sink());
+    outputs.Finish("capsule simulate " + r.name + " (" + robot.name + ")");
     if (opts->json) {
       PrintJson(SummaryJson(r));
     } else {
       PrintSummary(r);
-      if (writer) std::cout << "  log: " << opts->log_path << "\n";
-      if (png) std::cout << "  plots: " << opts->png_path << "\n";
+      PrintOutputs(*opts);
     }
     if (r.crashed || !r.completed) {
       throw CommandError(kExitFailed,

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "capsule/formats/input_error.h"
+#include "capsule/formats/output_file.h"
 #include "capsule/robot/robot_file.h"
 
 namespace capsule::apps {
@@ -191,6 +192,22 @@ void RequireFiniteNumbers(CLI::App& app) {
   for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) RequireFiniteNumbers(*command);
 }
 
+void RefuseOutputsOverInputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+  auto refuse = [](const NamedPath& out, const NamedPath& other, const char* what) {
+    throw CommandError(kExitBadInput, out.flag + " '" + out.path + "' is the same file as the " + what + " " +
+                                          other.flag + " '" + other.path + "': refusing to overwrite it");
+  };
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    for (const NamedPath& in : inputs) {
+      if (formats::SameFile(outputs[i].path, in.path)) refuse(outputs[i], in, "input");
+    }
+    for (std::size_t k = i + 1; k < outputs.size(); ++k) {
+      const bool same_name = !outputs[i].path.empty() && outputs[i].path == outputs[k].path;
+      if (same_name || formats::SameFile(outputs[i].path, outputs[k].path)) refuse(outputs[k], outputs[i], "output");
+    }
+  }
+}
+
 void AddRegisteredCommands(CLI::App& app) {
   auto& registry = Registry();
   std::stable_sort(registry.begin(), registry.end(),
@@ -217,6 +234,9 @@ int RunCommandLine(CLI::App& app, int argc, char** argv) {
   } catch (const InputError& e) {
     std::cerr << "capsule: " << e.what() << std::endl;
     return kExitBadInput;
+  } catch (const formats::OutputError& e) {
+    std::cerr << "capsule: " << e.what() << std::endl;
+    return kExitFailed;
   } catch (const std::exception& e) {
     std::cerr << "capsule: error: " << e.what() << std::endl;
     return kExitFailed;

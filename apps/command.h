@@ -4,8 +4,8 @@
 // Exit codes are decided in one place, RunCommandLine: a bad flag (CLI11) and every
 // capsule::InputError a module throws (formats/input_error.h: a robot file, a map, a
 // plan, a trajectory, a log, an endpoint) end with kExitBadInput and their message; a
-// command's own outcome is a CommandError carrying its code; anything else is
-// kExitFailed.
+// command's own outcome is a CommandError carrying its code; an output that cannot be
+// written (formats::OutputError) and anything else is kExitFailed.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -39,6 +39,12 @@ class CommandError : public std::runtime_error {
   ExitCode code_;
 };
 
+// A file a command reads or writes, with the flag that named it ("--plan", "FILE").
+struct NamedPath {
+  std::string flag;
+  std::string path;
+};
+
 // --robot FILE and --set section.key=value, shared by every command that reads a robot.
 struct RobotOptions {
   std::string path;
@@ -51,6 +57,7 @@ struct RobotOptions {
   // Adds --floor and --inflate (commands that read a map).
   void AddMapConditioningTo(CLI::App* command);
   robot::Robot Load() const;  // throws robot::RobotFileError (an InputError) on a bad file
+  NamedPath Input() const { return {"--robot", path}; }
 };
 
 // Prints `summary` as one JSON object on stdout (the --json contract).
@@ -86,6 +93,13 @@ void RequireFiniteNumbers(CLI::App& app);
 // be used.
 maps::LoadedMapModels LoadMapModelsOrFail(const std::string& path, const robot::Robot& robot,
                                           const maps::MapModelOptions& options = {});
+
+// Refuses a run whose output is one of its inputs, or another of its outputs: throws
+// CommandError(kExitBadInput) naming both flags. Files are compared by identity
+// (formats::SameFile: st_dev and st_ino), so another spelling, a symlink or a hard link
+// is caught too; an output that does not exist yet is nobody's input. Empty paths are
+// skipped.
+void RefuseOutputsOverInputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs);
 
 // Each command file registers a function that adds its subcommand(s) to the app.
 using CommandAdder = void (*)(CLI::App& app);

@@ -4,6 +4,7 @@
 capsule_add_module(formats
   SOURCES
     src/mode.cc
+    src/output_file.cc
     src/plan.cc
     src/setpoint_clock.cc
     src/trajectory.cc

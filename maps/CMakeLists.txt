@@ -15,6 +15,7 @@ capsule_add_module(maps
     src/collision.cc
     src/scenarios.cc
     src/render.cc
+    src/png_output.cc
     src/sensor_scan.cc
   PUBLIC_DEPS capsule::formats capsule::robot Eigen3::Eigen
   PRIVATE_DEPS octomap octomath PkgConfig::CAIRO)

@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <sstream>
 #include <limits>
 #include <optional>
 #include <stdexcept>
 
 #include "capsule/dynamics/centre.h"
+#include "capsule/formats/output_file.h"
 #include "capsule/dynamics/integrator.h"
 
 namespace capsule::control {
@@ -588,20 +589,32 @@ std::string CsvLogHeader() {
 }
 
 struct CsvLogWriter::Impl {
-  std::ofstream out;
+  explicit Impl(const std::string& path) : file(path) {}
+  // Hands the formatted rows to the file once they fill a buffer.
+  void Drain(std::size_t at_least) {
+    if (static_cast<std::size_t>(text.tellp()) < at_least) return;
+    file.Write(text.str());
+    text.str("");
+  }
+  formats::OutputFile file;
+  std::ostringstream text;
 };
 
-CsvLogWriter::CsvLogWriter(const std::string& path) : impl_(std::make_unique<Impl>()) {
-  impl_->out.open(path);
-  if (!impl_->out) throw std::runtime_error("cannot write the log file " + path);
-  impl_->out << CsvLogHeader() << "\n";
-  impl_->out.precision(9);
+CsvLogWriter::CsvLogWriter(const std::string& path) : impl_(std::make_unique<Impl>(path)) {
+  impl_->text << CsvLogHeader() << "\n";
+  impl_->text.precision(9);
 }
 
 CsvLogWriter::~CsvLogWriter() = default;
 
+void CsvLogWriter::Commit() {
+  impl_->Drain(0);
+  impl_->file.Commit();
+}
+
 void CsvLogWriter::Write(const LogRow& r) {
-  auto& o = impl_->out;
+  impl_->Drain(1 << 16);
+  auto& o = impl_->text;
   o << r.t_s << ',' << formats::ToString(r.mode);
   auto put = [&o](const auto& v) {
     for (int i = 0; i < v.size(); ++i) o << ',' << v[i];

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "capsule/formats/output_file.h"
+
 namespace capsule::formats {
 namespace {
 
@@ -191,12 +193,7 @@ Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
   return plan;
 }
 
-void WritePlanFile(const Plan& plan, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw PlanFileError("plan file '" + path + "': cannot be written");
-  out << PlanToJsonText(plan);
-  if (!out) throw PlanFileError("plan file '" + path + "': write failed");
-}
+void WritePlanFile(const Plan& plan, const std::string& path) { WriteFileAtomically(path, PlanToJsonText(plan)); }
 
 Plan ReadPlanFile(const std::string& path) {
   std::ifstream in(path);

@@ -1,5 +1,6 @@
 #include "capsule/formats/trajectory.h"
 
+#include "capsule/formats/output_file.h"
 #include "capsule/formats/plan.h"
 
 #include <nlohmann/json.hpp>
@@ -382,10 +383,7 @@ Trajectory TrajectoryFromJsonText(const std::string& text, const std::string& or
 }
 
 void WriteTrajectoryFile(const Trajectory& trajectory, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw TrajectoryFileError(path + ": cannot be written");
-  out << TrajectoryToJsonText(trajectory);
-  if (!out) throw TrajectoryFileError(path + ": write failed");
+  WriteFileAtomically(path, TrajectoryToJsonText(trajectory));
 }
 
 Trajectory ReadTrajectoryFile(const std::string& path) {

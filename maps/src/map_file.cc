@@ -1,5 +1,7 @@
 #include "capsule/maps/map_file.h"
 
+#include "capsule/formats/output_file.h"
+
 #include <octomap/ColorOcTree.h>
 #include <octomap/OcTree.h>
 
@@ -436,11 +438,7 @@ std::string MapToBtBytes(const VoxelGrid& grid) {
 }
 
 void WriteMapBt(const VoxelGrid& grid, const std::string& path) {
-  const std::string bytes = MapToBtBytes(grid);
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw MapFileError("cannot write map file '" + path + "'");
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw MapFileError("write error on map file '" + path + "'");
+  formats::WriteFileAtomically(path, MapToBtBytes(grid));
 }
 
 }  // namespace capsule::maps

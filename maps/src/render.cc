@@ -1,6 +1,7 @@
 #include "capsule/maps/render.h"
 
 #include "capsule/maps/conditioning.h"
+#include "capsule/maps/png_output.h"
 
 #include <cairo.h>
 
@@ -297,12 +298,9 @@ void RenderGroundPng(const GroundModel& ground, const std::string& png_path, con
   DrawTitle(cr, ground, options, layout);
   DrawLegend(cr, picked, layout, options);
   cairo_destroy(cr);
-  const cairo_status_t status = cairo_surface_write_to_png(canvas, png_path.c_str());
-  cairo_surface_destroy(canvas);
-  cairo_surface_destroy(raster);
-  if (status != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error("cannot write picture '" + png_path + "': " + cairo_status_to_string(status));
-  }
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> canvas_owner(canvas, cairo_surface_destroy);
+  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> raster_owner(raster, cairo_surface_destroy);
+  WriteSurfacePng(canvas, png_path);
 }
 
 }  // namespace capsule::maps

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "capsule/control/simulator.h"
+#include "capsule/formats/output_file.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/maps/map_models.h"
 #include "capsule/mission/report.h"
@@ -117,8 +118,8 @@ bool PlanStage(Pipeline& p, PlannedOn* on) {
   try {
     formats::WritePlanFile(plan, p.InDir("plan.json"));
     p.out.files.plan_json = p.InDir("plan.json");
-  } catch (const formats::PlanFileError& e) {
-    return p.Fail(MissionStatus::kBadInput, e.what());
+  } catch (const formats::OutputError& e) {
+    return p.Fail(MissionStatus::kWriteFailed, e.what());
   }
   try {
     planner::RenderPlanPng(on->planner->ground(), plan, "plan on " + p.config.map_path, p.InDir("plan.png"));
@@ -157,9 +158,11 @@ bool RefineStage(Pipeline& p, const planner::MissionPlanner& mp) {
   p.out.refine->trajectory.map = p.config.map_path;
   const formats::Trajectory& trajectory =
       p.out.trajectory.emplace(ocp::ToFormatsTrajectory(p.robot, p.out.refine->trajectory, p.config.rate_hz));
-  std::ofstream f(p.InDir("trajectory.json"));
-  f << formats::TrajectoryToJsonText(trajectory);
-  if (!f) return p.Fail(MissionStatus::kBadInput, "cannot write '" + p.InDir("trajectory.json") + "'");
+  try {
+    formats::WriteTrajectoryFile(trajectory, p.InDir("trajectory.json"));
+  } catch (const formats::OutputError& e) {
+    return p.Fail(MissionStatus::kWriteFailed, e.what());
+  }
   p.out.files.trajectory_json = p.InDir("trajectory.json");
   p.Say("refine: " + Fixed(p.out.refine->trajectory.duration_s, 2) + " s, predicted " +
         Fixed(p.out.refine->trajectory.predicted_energy_j, 1) + " J, written to " + p.out.files.trajectory_json);
@@ -176,27 +179,31 @@ bool SimulateStage(Pipeline& p, const maps::GroundModel& ground, SimFigureRecord
   std::unique_ptr<control::CsvLogWriter> writer;
   try {
     writer = std::make_unique<control::CsvLogWriter>(p.InDir("simulation.csv"));
-    p.out.files.log_csv = p.InDir("simulation.csv");
-  } catch (const std::exception& e) {
-    return p.Fail(MissionStatus::kBadInput, e.what());
+  } catch (const formats::OutputError& e) {
+    return p.Fail(MissionStatus::kWriteFailed, e.what());
   }
   p.Say("simulate: " + std::to_string(setpoints.size()) + " setpoints in the closed loop (400 Hz onboard controllers)");
   double last_t = 0;
   bool first = true;
   const MapTerrain terrain(ground);
-  p.out.run = control::FlyTrajectory(p.robot, terrain, setpoints, static_cast<int>(trajectory.segments.size()),
-                                     p.config.seed, [&](const control::LogRow& row) {
-                                       writer->Write(row);
-                                       figures->Add(row);
-                                       tracking->Add(row);
-                                       auto& m = p.out.sim_modes[static_cast<int>(row.mode)];
-                                       const double dt = first ? 0.0 : row.t_s - last_t;
-                                       m.time_s += dt;
-                                       m.energy_j += row.power_w * dt;
-                                       last_t = row.t_s;
-                                       first = false;
-                                     });
-  writer.reset();
+  try {
+    p.out.run = control::FlyTrajectory(p.robot, terrain, setpoints, static_cast<int>(trajectory.segments.size()),
+                                       p.config.seed, [&](const control::LogRow& row) {
+                                         writer->Write(row);
+                                         figures->Add(row);
+                                         tracking->Add(row);
+                                         auto& m = p.out.sim_modes[static_cast<int>(row.mode)];
+                                         const double dt = first ? 0.0 : row.t_s - last_t;
+                                         m.time_s += dt;
+                                         m.energy_j += row.power_w * dt;
+                                         last_t = row.t_s;
+                                         first = false;
+                                       });
+    writer->Commit();
+    p.out.files.log_csv = p.InDir("simulation.csv");
+  } catch (const formats::OutputError& e) {
+    return p.Fail(MissionStatus::kWriteFailed, e.what());
+  }
   p.out.stages.push_back({"simulate", Since(t0)});
   p.Say("simulate: " + Fixed(p.out.run->duration_s, 1) + " s flown, " + Fixed(p.out.run->energy_j, 1) + " J" +
         (p.out.run->crashed ? ", CRASHED" : "") + (p.out.run->completed ? "" : ", did not complete"));
@@ -224,7 +231,7 @@ void ReportStage(Pipeline& p, const SimFigureRecorder& figures, const TrackingRe
     tf_small.panel_height_px = 200;
     report::WriteTimeFigurePng(tf_small, p.InDir("tracking_error.png"));
     out.files.tracking_png = p.InDir("tracking_error.png");
-  } catch (const report::PlotError& e) {
+  } catch (const std::runtime_error& e) {  // report::PlotError, formats::OutputError
     out.stages.push_back({"report", Since(t0)});
     p.Fail(MissionStatus::kReportFailed, e.what());
     return;

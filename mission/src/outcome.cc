@@ -109,6 +109,7 @@ const char* ToString(MissionStatus status) {
     case MissionStatus::kRefineFailed: return "refine_failed";
     case MissionStatus::kSimulationFailed: return "simulation_failed";
     case MissionStatus::kReportFailed: return "report_failed";
+    case MissionStatus::kWriteFailed: return "write_failed";
   }
   return "unknown";
 }

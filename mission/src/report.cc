@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "capsule/formats/output_file.h"
 #include "html.h"
 #include "text.h"
 
@@ -280,10 +281,7 @@ std::string ReportHtml(const MissionOutcome& o) {
 }
 
 void WriteReportHtml(const MissionOutcome& outcome, const std::string& path) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write the report '" + path + "'");
-  f << ReportHtml(outcome);
-  if (!f) throw std::runtime_error("writing the report '" + path + "' failed");
+  formats::WriteFileAtomically(path, ReportHtml(outcome));
 }
 
 }  // namespace capsule::mission

@@ -2,6 +2,8 @@
 
 #include <cairo.h>
 
+#include "capsule/maps/png_output.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -192,9 +194,7 @@ void RenderPlanPng(const maps::GroundModel& ground, const formats::Plan& plan, c
   DrawCaptions(cr, title, layout);
   DrawSideView(cr, plan, layout);
   cairo_surface_flush(surface.get());
-  if (cairo_surface_write_to_png(surface.get(), png_path.c_str()) != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error("cannot write picture '" + png_path + "'");
-  }
+  maps::WriteSurfacePng(surface.get(), png_path);
 }
 
 }  // namespace capsule::planner

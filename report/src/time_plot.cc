@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "capsule/formats/output_file.h"
+
 namespace capsule::report {
 namespace {
 
@@ -43,11 +45,22 @@ class TempFile {
   std::string path_;
 };
 
+// A PNG's last chunk is IEND: a picture cut short (full disk, file-size limit) lacks it.
+bool EndsWithPngTrailer(const std::string& path) {
+  static const char kIend[] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', '\xae', 'B', '\x60', '\x82'};
+  std::ifstream in(path, std::ios::binary);
+  if (!in.seekg(-static_cast<std::streamoff>(sizeof kIend), std::ios::end)) return false;
+  char tail[sizeof kIend];
+  return in.read(tail, sizeof tail) && std::equal(tail, tail + sizeof tail, kIend);
+}
+
 }  // namespace
 
 void WriteTimeFigurePng(const TimeFigure& figure, const std::string& png_path) {
   if (figure.panels.empty()) throw PlotError("a figure needs at least one panel");
   TempFile data(".dat"), script(".gp");
+  // gnuplot draws into a temporary file beside png_path; only a whole PNG replaces it.
+  formats::OutputFile png(png_path, ".png");
   {
     std::ofstream out(data.path());
     out.precision(9);
@@ -65,7 +78,7 @@ void WriteTimeFigurePng(const TimeFigure& figure, const std::string& png_path) {
     std::ofstream gp(script.path());
     const int height = figure.panel_height_px * static_cast<int>(figure.panels.size()) + 60;
     gp << "set terminal pngcairo size " << figure.width_px << "," << height << " font 'Sans,10'\n";
-    gp << "set output " << Quoted(png_path) << "\n";
+    gp << "set output " << Quoted(png.temp_path()) << "\n";
     gp << "set multiplot layout " << figure.panels.size() << ",1 title " << Quoted(figure.title) << "\n";
     gp << "set grid\nset key outside right top\nset lmargin 12\nset rmargin 22\n";
     int block = 0;
@@ -110,10 +123,10 @@ void WriteTimeFigurePng(const TimeFigure& figure, const std::string& png_path) {
     throw PlotError(program + " failed drawing " + png_path + " (exit status " +
                     std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) + ")" + said);
   }
-  std::error_code ec;
-  if (!std::filesystem::exists(png_path, ec) || std::filesystem::file_size(png_path, ec) == 0) {
-    throw PlotError(program + " ran but wrote no picture to " + png_path + said);
+  if (!EndsWithPngTrailer(png.temp_path())) {
+    throw PlotError(program + " ran but wrote no whole picture for " + png_path + said);
   }
+  png.Commit();
 }
 
 }  // namespace capsule::report

@@ -10,4 +10,9 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
       ${PROJECT_SOURCE_DIR}/tests/ocp/plans/incline_cliff.json
       ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt ${CMAKE_CURRENT_BINARY_DIR}/bad_plans)
   set_tests_properties(apps_cli_bad_plans PROPERTIES LABELS apps TIMEOUT 1200)
+  add_test(NAME apps_cli_outputs
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_outputs.sh $<TARGET_FILE:capsule>
+      ${PROJECT_SOURCE_DIR}/tests/ocp/plans/incline_cliff.json
+      ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt ${CMAKE_CURRENT_BINARY_DIR}/outputs)
+  set_tests_properties(apps_cli_outputs PROPERTIES LABELS apps TIMEOUT 1200)
 endif()

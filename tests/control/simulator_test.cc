@@ -93,6 +93,7 @@ TEST(Simulator, LogFollowsTheCsvSchema) {
   {
     CsvLogWriter writer(path);
     RunScenario("hover", Robot(), 1, [&](const LogRow& row) { writer.Write(row); });
+    writer.Commit();
   }
   std::ifstream in(path);
   std::string header;

@@ -273,12 +273,16 @@ class Simulator {
 // leaving the ground, blocked); empty for kNone.
 std::string EventText(SimEvent event, const Simulator& sim);
 
-// Writes LogRows as the flight-log CSV of docs/formats.md.
+// Writes LogRows as the flight-log CSV of docs/formats.md, atomically
+// (formats/output_file.h): the rows go to a temporary file beside `path`, and Commit()
+// puts it in place. A writer destroyed without Commit() leaves `path` as it was. Every
+// call throws formats::OutputError when the file cannot be written.
 class CsvLogWriter {
  public:
-  explicit CsvLogWriter(const std::string& path);  // throws std::runtime_error if unwritable
+  explicit CsvLogWriter(const std::string& path);
   ~CsvLogWriter();
   void Write(const LogRow& row);
+  void Commit();
 
  private:
   struct Impl;

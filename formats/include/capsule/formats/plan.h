@@ -96,6 +96,7 @@ void CheckPlanSequence(const Plan& plan, const std::string& origin);
 std::string PlanToJsonText(const Plan& plan);
 // Throws PlanFileError naming `origin` and the offending key.
 Plan PlanFromJsonText(const std::string& text, const std::string& origin);
+// Writes plan.json atomically (output_file.h); throws OutputError when it cannot.
 void WritePlanFile(const Plan& plan, const std::string& path);
 Plan ReadPlanFile(const std::string& path);
 

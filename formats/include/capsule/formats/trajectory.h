@@ -159,6 +159,7 @@ std::string TrajectoryToJsonText(const Trajectory& trajectory);
 // Throws TrajectoryFileError naming `origin`; the setpoints are labelled with their
 // segments (LabelSetpointSegments).
 Trajectory TrajectoryFromJsonText(const std::string& text, const std::string& origin);
+// Writes trajectory.json atomically (output_file.h); throws OutputError when it cannot.
 void WriteTrajectoryFile(const Trajectory& trajectory, const std::string& path);
 Trajectory ReadTrajectoryFile(const std::string& path);
 

@@ -67,7 +67,9 @@ LoadedMap LoadMap(const std::string& path, std::size_t max_grid_voxels = kMaxGri
 LoadedMap LoadMapFromBytes(const std::string& bytes, const std::string& origin,
                            std::size_t max_grid_voxels = kMaxGridVoxels);
 
-// Writes `grid` as an OctoMap binary OcTree (.bt). Unknown voxels are left out.
+// Writes `grid` as an OctoMap binary OcTree (.bt), atomically. Unknown voxels are left
+// out. Throws MapFileError for a grid .bt cannot hold, formats::OutputError when the
+// file cannot be written.
 void WriteMapBt(const VoxelGrid& grid, const std::string& path);
 // The .bt file's bytes.
 std::string MapToBtBytes(const VoxelGrid& grid);

@@ -29,7 +29,7 @@ struct RenderOptions {
   const std::vector<std::uint8_t>* column_marks = nullptr;
 };
 
-// Writes the picture to `png_path`; throws std::runtime_error when cairo cannot.
+// Writes the picture to `png_path` atomically; throws formats::OutputError when it cannot.
 void RenderGroundPng(const GroundModel& ground, const std::string& png_path, const RenderOptions& options);
 
 }  // namespace capsule::maps

@@ -55,6 +55,7 @@ enum class MissionStatus {
   kRefineFailed,      // a segment's solve failed
   kSimulationFailed,  // crashed or did not reach the end
   kReportFailed,      // gnuplot/cairo could not draw
+  kWriteFailed,       // an output file could not be written (the old one is unchanged)
 };
 const char* ToString(MissionStatus status);
 

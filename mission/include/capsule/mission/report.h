@@ -24,7 +24,7 @@ std::string Base64(const std::string& bytes);
 // shown as a note in its place).
 std::string ReportHtml(const MissionOutcome& outcome);
 
-// Writes ReportHtml(outcome) to `path`; throws std::runtime_error when it cannot.
+// Writes ReportHtml(outcome) to `path` atomically; throws formats::OutputError when it cannot.
 void WriteReportHtml(const MissionOutcome& outcome, const std::string& path);
 
 }  // namespace capsule::mission

@@ -13,7 +13,7 @@
 
 namespace capsule::planner {
 
-// Throws std::runtime_error when cairo cannot write `png_path`.
+// Writes the picture atomically; throws formats::OutputError when `png_path` cannot be written.
 void RenderPlanPng(const maps::GroundModel& ground, const formats::Plan& plan, const std::string& title,
                    const std::string& png_path);
 

@@ -35,8 +35,10 @@ class PlotError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Draws `figure` into `png_path`; throws PlotError when gnuplot is missing or fails,
-// or when a series' time and value lists differ in length.
+// Draws `figure` into `png_path`, atomically (formats/output_file.h): gnuplot writes a
+// temporary file beside it, which replaces png_path only when it is a whole PNG. Throws
+// PlotError when gnuplot is missing or fails, or when a series' time and value lists
+// differ in length; formats::OutputError when png_path cannot be written.
 void WriteTimeFigurePng(const TimeFigure& figure, const std::string& png_path);
 
 }  // namespace capsule::report
