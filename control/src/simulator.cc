@@ -10,6 +10,7 @@
 
 #include "capsule/dynamics/centre.h"
 #include "capsule/formats/output_file.h"
+#include "capsule/formats/plan.h"
 #include "capsule/dynamics/integrator.h"
 
 namespace capsule::control {
@@ -373,6 +374,23 @@ void Simulator::UpdateBattery(double power_w, double dt) {
   row_.battery_a = current;
 }
 
+namespace {
+// Bounds of the physical state: a hundred times the robot's speeds and rates.
+constexpr double kMaxSpeed_mps = 100;
+constexpr double kMaxBodyRate_rad_s = 200;
+}  // namespace
+
+std::string Simulator::Divergence() const {
+  const bool finite = (airborne_ ? x_air_.allFinite() : x_ground_.allFinite()) && pose_.centre_W.allFinite() &&
+                      pose_.v_com_W.allFinite() && pose_.w_B.allFinite() && pose_.q_WB.allFinite();
+  if (!finite) return "diverged: the state is not finite";
+  const double speed = pose_.v_com_W.norm(), rate = pose_.w_B.norm(), far = pose_.centre_W.cwiseAbs().maxCoeff();
+  if (speed > kMaxSpeed_mps) return Format("diverged: speed %.3g m/s, above %.0f m/s", speed, kMaxSpeed_mps);
+  if (rate > kMaxBodyRate_rad_s) return Format("diverged: body rate %.3g rad/s, above %.0f rad/s", rate, kMaxBodyRate_rad_s);
+  if (far > formats::kMaxCoordinate_m) return Format("diverged: position %.3g m from the origin", far);
+  return "";
+}
+
 void Simulator::Crash(const std::string& reason) {
   if (!crashed_) crash_reason_ = reason;
   crashed_ = true;
@@ -532,12 +550,20 @@ SimEvent Simulator::Step(const Reference& ref) {
   t_s_ += dt_s_;
   last_v_W_ = pose_.v_com_W;
   pose_ = ComputePose();
+  const std::string diverged = Divergence();
+  if (!diverged.empty()) {
+    Crash(Format("%s at t = %.3f s (control rate %.0f Hz, %d substeps)", diverged.c_str(), t_s_,
+                 1 / dt_s_, substeps));
+    event = SimEvent::kCrash;
+  }
 
   const double power = PlantPower(cmd);
-  UpdateBattery(power, dt_s_);
   const Mode mode = onboard_.mode();
-  totals_[static_cast<int>(mode)].time_s += dt_s_;
-  totals_[static_cast<int>(mode)].energy_j += power * dt_s_;
+  if (diverged.empty()) {  // the energy figures stay those of the physical part of the run
+    UpdateBattery(power, dt_s_);
+    totals_[static_cast<int>(mode)].time_s += dt_s_;
+    totals_[static_cast<int>(mode)].energy_j += power * dt_s_;
+  }
 
   // The log row: what the robot's own logger would record.
   row_.t_s = t_s_;

@@ -511,7 +511,57 @@ void ApplyOverride(Robot& robot, const std::string& assignment) {
 namespace {
 
 // Rules every robot file keeps, whatever its airframe.
+std::string Number(double x) {
+  std::ostringstream s;
+  s.precision(3);
+  s << x;
+  return s.str();
+}
+
+// Rates the simulated loops cannot be stable at (docs/control.md, "Stability bounds").
+// A loop of bandwidth w [rad/s] closed by a controller sampled every T = 1 / rate acts on
+// its error as e+ = (1 - w T) e: it diverges once w T > 2, whatever else is in the loop.
+// RK4 on the stiffest lag x' = -x / tau diverges once its step h = T / substeps exceeds
+// 2.785 tau (the real-axis edge of its stability region).
+void ValidateSimulationRates(const Robot& r, const std::string& origin) {
+  const double T = 1 / r.sim.control_rate_hz;
+  const char* axis[] = {"roll", "pitch", "yaw"};
+  std::string fastest;
+  double w_max = 0;
+  auto loop = [&](double w, const std::string& what) {
+    if (w > w_max) w_max = w, fastest = what;
+  };
+  const AerialControl& a = r.control.aerial;
+  for (int i = 0; i < 3; ++i) {
+    loop(a.rate_p[i] / r.body.inertia_kg_m2[i],
+         std::string("the aerial rate loop (") + axis[i] + ", control.aerial.rate_p / body.inertia_kg_m2)");
+    loop(a.attitude_p_1_s[i], std::string("the attitude loop (") + axis[i] + ", control.aerial.attitude_p_1_s)");
+    loop(a.velocity_p_1_s[i], "the velocity loop (control.aerial.velocity_p_1_s)");
+    loop(a.position_p_1_s[i], "the position loop (control.aerial.position_p_1_s)");
+  }
+  loop(r.control.transition.position_p_1_s, "the transition's wheel-position loop (control.transition.position_p_1_s)");
+  loop(r.control.transition.differential_p_1_s, "the transition's turn loop (control.transition.differential_p_1_s)");
+  if (w_max * T > 2) {
+    Fail(origin, "sim.control_rate_hz",
+         Number(r.sim.control_rate_hz) + " Hz cannot be stable: " + fastest + " has a bandwidth of " +
+             Number(w_max) + " rad/s and needs at least " + Number(w_max / 2) + " Hz (w T <= 2)");
+  }
+  const double tau = std::min(r.rotors.time_constant_s, r.servos.time_constant_s);
+  const char* stiff = r.rotors.time_constant_s <= r.servos.time_constant_s ? "rotors.time_constant_s"
+                                                                           : "servos.time_constant_s";
+  constexpr double kRk4Edge = 2.785;
+  const double h = T / r.sim.substeps;
+  if (h > kRk4Edge * tau) {
+    Fail(origin, "sim.substeps",
+         std::to_string(r.sim.substeps) + " at " + Number(r.sim.control_rate_hz) + " Hz gives an integrator step of " +
+             Number(h * 1e3) + " ms; RK4 needs at most " + Number(kRk4Edge * tau * 1e3) + " ms (2.785 x " + stiff +
+             " " + Number(tau) + " s): at least " + std::to_string(static_cast<int>(std::ceil(T / (kRk4Edge * tau)))) +
+             " substeps");
+  }
+}
+
 void ValidateCommon(const Robot& r, const std::string& origin) {
+  ValidateSimulationRates(r, origin);
   const auto& J = r.body.inertia_kg_m2;
   for (int i = 0; i < 3; ++i) {
     if (J[i] > J[(i + 1) % 3] + J[(i + 2) % 3] * (1 + 1e-9)) {

@@ -33,6 +33,17 @@ refused simulate_seed_negative 'seed' simulate hover --seed -1
 # the wrapped result of the cast (-2147483648).
 refused set_substeps_overflow "'sim.substeps'.*3e+09" robot check --set sim.substeps=3e9
 refused set_substeps_inf "'sim.substeps'" robot check --set sim.substeps=.inf
+# Control rates and integrator steps the simulated loops cannot be stable at.
+refused control_rate_unstable "'sim.control_rate_hz': 10 Hz cannot be stable: the aerial rate loop (roll" \
+  robot check --set sim.control_rate_hz=10
+refused control_rate_unstable_fly "'sim.control_rate_hz': 10 Hz cannot be stable" \
+  simulate fly --set sim.control_rate_hz=10
+refused control_rate_unstable_gain "'sim.control_rate_hz': 15 Hz cannot be stable: the attitude loop (yaw" \
+  robot check --set sim.control_rate_hz=15 --set "control.aerial.attitude_p_1_s=[8,8,40]"
+refused integrator_step_unstable "'sim.substeps': 1 at 11 Hz gives an integrator step of 90.9 ms; RK4 needs" \
+  robot check --set sim.control_rate_hz=11
+check "robot check: 12 Hz with 3 substeps is within the bounds" \
+  '"$capsule" robot check --set sim.control_rate_hz=12 --set sim.substeps=3 >/dev/null 2>&1'
 [ -e "$out/r.png" ] && { echo "FAIL: map render wrote $out/r.png"; fail=$((fail + 1)); }
 [ -e "$out/w.bt" ] && { echo "FAIL: mapgen wrote $out/w.bt"; fail=$((fail + 1)); }
 

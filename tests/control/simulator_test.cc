@@ -88,6 +88,22 @@ TEST(Simulator, EnergyIsThePowerIntegral) {
   EXPECT_NEAR(total, integral, 1e-6 * total);
 }
 
+// A control rate the loops cannot be stable at (robot check refuses it; set here in the
+// value itself) diverges: the run is a crash with its reason, and its energy and time
+// stay those of the physical part of the run.
+TEST(Simulator, DivergenceIsACrashWithItsReason) {
+  robot::Robot coarse = Robot();
+  coarse.sim.control_rate_hz = 10;
+  const ScenarioResult r = RunScenario("fly", coarse);
+  EXPECT_TRUE(r.crashed);
+  EXPECT_NE(r.crash_reason.find("diverged"), std::string::npos) << r.crash_reason;
+  EXPECT_NE(r.crash_reason.find("control rate 10 Hz"), std::string::npos) << r.crash_reason;
+  for (const auto& t : r.totals) {
+    EXPECT_TRUE(std::isfinite(t.energy_j));
+    EXPECT_TRUE(std::isfinite(t.time_s));
+  }
+}
+
 TEST(Simulator, LogFollowsTheCsvSchema) {
   const std::string path = ::testing::TempDir() + "/capsule_sim_log.csv";
   {

@@ -188,6 +188,11 @@ class Simulator {
     Vec3<double> v_com_W = Vec3<double>::Zero();
   };
   Pose ComputePose() const;
+  // Why the state has left physics (a non-finite value, a speed, body rate or position
+  // no CapsuleBot reaches: kMaxSpeed_mps, kMaxBodyRate_rad_s, formats::kMaxCoordinate_m);
+  // empty while it has not. A diverging integration (a control rate or step too coarse
+  // for the loops, docs/control.md "Stability bounds") ends there as a crash.
+  std::string Divergence() const;
   Vec3<double> AirCentre_W() const;
   OnboardInputs Measure();
   Vec3<double> Noise(double sigma);  // white noise of standard deviation sigma, per axis
