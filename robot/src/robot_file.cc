@@ -197,12 +197,17 @@ struct Reader {
   const std::string& origin;
   const std::string& key;
   const YAML::Node& node;
+  // The field's own range: a whole number outside it is refused before the cast to int,
+  // naming that range (and not int's).
+  Range range{};
 
   void operator()(double& out) { out = ReadDouble(node, origin, key); }
   void operator()(int& out) {
     double d = ReadDouble(node, origin, key);
     if (d != std::floor(d)) Fail(origin, key, "expected a whole number");
-    // The cast of a value outside int's range is undefined: refuse it first.
+    // The cast of a value outside int's range is undefined: refuse it first, as outside
+    // the field's range when that is narrower.
+    CheckRange(d, range, origin, key);
     if (!(d >= std::numeric_limits<int>::min() && d <= std::numeric_limits<int>::max())) {
       std::ostringstream s;
       s << "value " << d << " is outside the whole numbers a field can hold ["
@@ -224,7 +229,7 @@ struct Reader {
     out.assign(node.size(), 0);
     for (std::size_t i = 0; i < node.size(); ++i) {
       const std::string item = key + "[" + std::to_string(i) + "]";
-      Reader{origin, item, node[i]}(out[i]);
+      Reader{origin, item, node[i], range}(out[i]);
     }
   }
   void operator()(MotorCommandUnit& out) {
@@ -442,6 +447,10 @@ auto* ScalarPointer(R& robot, const std::string& full_key) {
 
 Robot ParseRobotYaml(const std::string& text, const std::string& origin) {
   YAML::Node root;
+  if (text.size() > kMaxRobotFileBytes) {
+    throw RobotFileError(origin + ": " + std::to_string(text.size()) + " bytes, larger than a robot file can be (" +
+                         std::to_string(kMaxRobotFileBytes) + " bytes)");
+  }
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
@@ -453,10 +462,10 @@ Robot ParseRobotYaml(const std::string& text, const std::string& origin) {
 
   Robot robot;
   std::set<std::string> used;
-  VisitFields(robot, [&](const std::string& key, auto& field, const Range&) {
+  VisitFields(robot, [&](const std::string& key, auto& field, const Range& range) {
     auto it = values.find(key);
     if (it == values.end()) Fail(origin, key, "missing value");
-    Reader{origin, key, it->second}(field);
+    Reader{origin, key, it->second, range}(field);
     used.insert(key);
   });
   for (const auto& kv : values) {
@@ -472,8 +481,16 @@ Robot LoadRobot(const std::string& path, const std::vector<std::string>& overrid
   if (path.empty()) {
     robot = ParseRobotYaml(DefaultRobotYaml(), origin);
   } else {
-    std::ifstream in(path);
+    std::ifstream in(path, std::ios::binary);
     if (!in) throw RobotFileError(origin + ": cannot open the file");
+    // Checked before the file is read into memory.
+    in.seekg(0, std::ios::end);
+    const std::streamoff bytes = in.tellg();
+    if (bytes > static_cast<std::streamoff>(kMaxRobotFileBytes)) {
+      throw RobotFileError(origin + ": " + std::to_string(bytes) + " bytes, larger than a robot file can be (" +
+                           std::to_string(kMaxRobotFileBytes) + " bytes)");
+    }
+    in.seekg(0);
     std::stringstream buffer;
     buffer << in.rdbuf();
     robot = ParseRobotYaml(buffer.str(), origin);
@@ -500,7 +517,7 @@ void ApplyOverride(Robot& robot, const std::string& assignment) {
   VisitFields(robot, [&](const std::string& k, auto& field, const Range& range) {
     if (k != key) return;
     found = true;
-    Reader{origin, key, node}(field);
+    Reader{origin, key, node, range}(field);
     CheckFieldRange(field, range, origin, key);
   });
   if (!found) {

@@ -153,8 +153,19 @@ AlignedLog AlignLog(const LogSeries& log, const AlignOptions& options) {
   if (!(options.max_gap_s > 0.0)) throw std::invalid_argument("alignment max_gap_s must be > 0");
   if (!(options.gap_intervals >= 1.0)) throw std::invalid_argument("alignment gap_intervals must be >= 1");
   const auto [begin, end] = CommonSpan(log, options);
+  std::size_t samples = 0;
+  for (const LogSignal& s : LogSignals()) samples = std::max(samples, (log.*s.member).t_s.size());
+  const double rows = std::floor((end - begin) * options.rate_hz) + 1;
+  if (!(rows <= kMaxAlignedRowsPerSample * static_cast<double>(samples)) || !(rows <= kMaxAlignedRows)) {
+    std::ostringstream m;
+    m << "the log's common span of " << end - begin << " s at " << options.rate_hz << " Hz asks for " << rows
+      << " rows, more than " << (rows > kMaxAlignedRows ? kMaxAlignedRows : kMaxAlignedRowsPerSample * samples)
+      << (rows > kMaxAlignedRows ? "" : " (100 for each of its densest signal's samples)")
+      << ": are its timestamps in seconds?";
+    throw std::invalid_argument(m.str());
+  }
   AlignedLog out;
-  const std::size_t n = static_cast<std::size_t>(std::floor((end - begin) * options.rate_hz)) + 1;
+  const std::size_t n = static_cast<std::size_t>(rows);
   out.t_s.resize(n);
   for (std::size_t k = 0; k < n; ++k) out.t_s[k] = begin + static_cast<double>(k) / options.rate_hz;
   out.valid.assign(n, true);

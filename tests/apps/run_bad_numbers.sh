@@ -29,9 +29,9 @@ refused map_render_below_nan 'below.*not a finite number' map render "$map" --ou
 refused mapgen_resolution_nan 'resolution.*not a finite number' mapgen wall --out "$out/w.bt" --resolution nan
 refused mapgen_size_inf 'size.*not a finite number' mapgen hills --out "$out/h.bt" --size inf
 refused simulate_seed_negative 'seed' simulate hover --seed -1
-# A whole-number robot-file value beyond int's range is refused as what it is, not as
-# the wrapped result of the cast (-2147483648).
-refused set_substeps_overflow "'sim.substeps'.*3e+09" robot check --set sim.substeps=3e9
+# A whole-number robot-file value beyond int's range is refused as outside the field's own
+# range, not int's (nor as the wrapped result of the cast, -2147483648).
+refused set_substeps_overflow "'sim.substeps': value 3e+09 is outside \\[1, 1000\\]" robot check --set sim.substeps=3e9
 refused set_substeps_inf "'sim.substeps'" robot check --set sim.substeps=.inf
 # Control rates and integrator steps the simulated loops cannot be stable at.
 refused control_rate_unstable "'sim.control_rate_hz': 10 Hz cannot be stable: the aerial rate loop (roll" \

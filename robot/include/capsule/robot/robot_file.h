@@ -26,6 +26,11 @@ class RobotFileError : public InputError {
 // The text of the shipped capsulebot.yaml.
 const std::string& DefaultRobotYaml();
 
+// The largest robot file read (a complete one is about 10 kB); a larger file or text is
+// refused before it is parsed, as yaml-cpp's tree of it would take about a hundred
+// times its size.
+constexpr std::size_t kMaxRobotFileBytes = 1 << 20;
+
 // Parses and validates a robot file's text; `origin` names it in errors.
 Robot ParseRobotYaml(const std::string& text, const std::string& origin);
 

@@ -123,7 +123,12 @@ struct AlignedLog {
 
 // Throws std::invalid_argument when no measured signal is present, the measured signals
 // do not overlap in time, or the options are out of range; the message names the signals
-// and their spans.
+// and their spans. Also, before any allocation, when the grid would hold more than
+// kMaxAlignedRowsPerSample rows for each sample of the densest signal (timestamps in
+// milliseconds or nanoseconds read as seconds stretch a log's span 1000 or 1e9 times),
+// or more than kMaxAlignedRows rows in all.
+constexpr double kMaxAlignedRowsPerSample = 100;
+constexpr double kMaxAlignedRows = 5e7;  // 35 hours at 400 Hz
 AlignedLog AlignLog(const LogSeries& log, const AlignOptions& options = {});
 
 // `log` with only the samples at begin_s <= t <= end_s of every signal (a mode, a state
