@@ -160,7 +160,7 @@ Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number too large
     Fail(origin, std::string("not JSON: ") + e.what());
   }
   if (!j.is_object()) Fail(origin, "the top level is not an object");

@@ -334,7 +334,7 @@ Trajectory TrajectoryFromJsonText(const std::string& text, const std::string& or
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number too large
     throw TrajectoryFileError(origin + ": not valid JSON: " + e.what());
   }
   if (!j.is_object()) throw TrajectoryFileError(origin + ": expected a JSON object");

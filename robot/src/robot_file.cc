@@ -424,7 +424,10 @@ std::pair<std::string, int> SplitIndex(const std::string& key) {
 
 template <class R>
 auto* ScalarPointer(R& robot, const std::string& full_key) {
-  auto [key, index] = SplitIndex(full_key);
+  // Plain variables, not a structured binding: C++17 lets no lambda capture a binding.
+  const auto split = SplitIndex(full_key);
+  const std::string& key = split.first;
+  const int index = split.second;
   using Ptr = std::conditional_t<std::is_const_v<R>, const double*, double*>;
   Ptr result = nullptr;
   bool found = false;
