@@ -269,18 +269,23 @@ std::string MissionResult::Summary() const {
   return os.str();
 }
 
-MissionResult MissionPlanner::Run(const MissionRequest& request,
-                                  const std::function<void(const SearchProgress&)>& progress) const {
-  if (request.planner != "lattice" && !IsSamplingPlanner(request.planner)) {
-    std::string known;
-    for (const auto& n : SamplingPlannerNames()) known += ", " + n;
-    throw MissionInputError("unknown planner '" + request.planner + "' (known: lattice" + known + ")");
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  const Lattice lattice(ground_, field_, model_, request.quiet, request.lattice);
-  const Endpoint start = Resolve(request.start, lattice, "start");
-  const Endpoint goal = Resolve(request.goal, lattice, "goal");
-  for (const QuietZone& z : request.quiet) {
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void CheckPlannerName(const std::string& planner) {
+  if (planner == "lattice" || IsSamplingPlanner(planner)) return;
+  std::string known;
+  for (const auto& n : SamplingPlannerNames()) known += ", " + n;
+  throw MissionInputError("unknown planner '" + planner + "' (known: lattice" + known + ")");
+}
+
+// Both endpoints must be quiet enough for every quiet zone.
+void CheckEndpointsQuiet(const Lattice& lattice, const std::vector<QuietZone>& quiet, const Endpoint& start,
+                         const Endpoint& goal) {
+  for (const QuietZone& z : quiet) {
     for (const Endpoint* e : {&start, &goal}) {
       if (!lattice.Quiet(e->mode, e->p_W, e->p_W)) {
         std::ostringstream os;
@@ -290,10 +295,63 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
       }
     }
   }
+}
+
+std::vector<std::string> EndpointNotes(const Endpoint& start, const Endpoint& goal) {
   std::vector<std::string> notes;
   for (const Endpoint* e : {&start, &goal}) {
     if (!e->note.empty()) notes.push_back(e->note);
   }
+  return notes;
+}
+
+// The lattice searches' options: with a time limit, a stop at t0 plus the limit (one
+// deadline for the mission search and the pure flight's), asked every 20000 expansions.
+SearchOptions LatticeSearchOptions(const std::optional<double>& time_limit_s,
+                                   std::chrono::steady_clock::time_point t0) {
+  SearchOptions so;
+  if (time_limit_s) {
+    const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   std::chrono::duration<double>(*time_limit_s));
+    so.progress_every = 20000;
+    so.stop = [deadline] { return std::chrono::steady_clock::now() > deadline; };
+  }
+  return so;
+}
+
+// What the lattice search tried, for a search that found no path.
+std::string LatticeTried(const SearchResult& search, const Lattice& lattice, const MissionRequest& request) {
+  std::ostringstream os;
+  os << (search.status == SearchStatus::kStopped ? "the lattice search hit the time limit" :
+                                                   "the lattice holds no path")
+     << " after expanding " << search.expanded << " nodes (rolling on traversable surfaces, 16-connected; "
+     << "flying through air voxels with clearance >= " << lattice.air_clearance_m() << " m; take-off/landing rises <= "
+     << request.lattice.max_rise_m << " m";
+  if (!request.quiet.empty()) os << "; " << request.quiet.size() << " quiet zone(s)";
+  os << ")";
+  return os.str();
+}
+
+// The plan's planner, map and ends as requested (the snapped endpoints).
+void LabelPlan(const MissionRequest& request, const std::string& map_name, const Endpoint& start,
+               const Endpoint& goal, Plan* plan) {
+  plan->planner = request.planner;
+  plan->map = map_name;
+  plan->start_W = start.p_W;
+  plan->goal_W = goal.p_W;
+}
+
+}  // namespace
+
+MissionResult MissionPlanner::Run(const MissionRequest& request,
+                                  const std::function<void(const SearchProgress&)>& progress) const {
+  CheckPlannerName(request.planner);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Lattice lattice(ground_, field_, model_, request.quiet, request.lattice);
+  const Endpoint start = Resolve(request.start, lattice, "start");
+  const Endpoint goal = Resolve(request.goal, lattice, "goal");
+  CheckEndpointsQuiet(lattice, request.quiet, start, goal);
+  const std::vector<std::string> notes = EndpointNotes(start, goal);
   if (request.planner != "lattice") {
     MissionResult sampled = RunSampling(request, start, goal);
     sampled.notes = notes;
@@ -302,57 +360,36 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
   HybridOptions world_options;
   world_options.max_rise_m = request.lattice.max_rise_m;
   const HybridWorld world(ground_, field_, model_, request.quiet, world_options);
-  SearchOptions so;
+  const SearchOptions limit = LatticeSearchOptions(request.time_limit_s, t0);
+  SearchOptions so = limit;
   so.progress = progress;
-  std::optional<std::chrono::steady_clock::time_point> deadline;
-  if (request.time_limit_s) {
-    deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                        std::chrono::duration<double>(*request.time_limit_s));
-    so.progress_every = 20000;
-    so.stop = [deadline] { return std::chrono::steady_clock::now() > *deadline; };
-  }
   MissionResult result;
   result.notes = notes;
   result.search = ShortestPath(lattice, start.node, goal.node, true, so);
   result.plan = PlanFromPath(lattice, model_, result.search);
   if (request.shorten && result.plan.status == PlanStatus::kSolved) ShortenPlan(world, &result.plan);
-  result.plan.planner = request.planner;
-  result.plan.map = map_name_;
-  result.plan.start_W = start.p_W;
-  result.plan.goal_W = goal.p_W;
-  if (result.search.status != SearchStatus::kSolved) {
-    std::ostringstream os;
-    os << (result.search.status == SearchStatus::kStopped ? "the lattice search hit the time limit" :
-                                                            "the lattice holds no path")
-       << " after expanding " << result.search.expanded << " nodes (rolling on traversable surfaces, 16-connected; "
-       << "flying through air voxels with clearance >= " << lattice.air_clearance_m() << " m; take-off/landing rises <= "
-       << request.lattice.max_rise_m << " m";
-    if (!request.quiet.empty()) os << "; " << request.quiet.size() << " quiet zone(s)";
-    os << ")";
-    result.tried = os.str();
-  }
-  result.plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (request.compare_pure_flight) {
-    LatticeOptions flight = request.lattice;
-    flight.roll = false;
-    flight.roll_near = {start.p_W, goal.p_W};
-    flight.roll_near_radius_m = 1.5 * flight.air_stride * ground_.resolution_m();
-    const Lattice air_only(ground_, field_, model_, request.quiet, flight);
-    SearchOptions fo;
-    if (deadline) {
-      fo.progress_every = 20000;
-      fo.stop = so.stop;
-    }
-    const auto tf = std::chrono::steady_clock::now();
-    const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, fo);
-    result.plan.pure_flight_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
-    if (r.status == SearchStatus::kSolved) {
-      Plan p = PlanFromPath(air_only, model_, r);
-      if (request.shorten) ShortenPlan(world, &p);
-      ComparePureFlight(std::move(p), &result);
-    }
-  }
+  LabelPlan(request, map_name_, start, goal, &result.plan);
+  if (result.search.status != SearchStatus::kSolved) result.tried = LatticeTried(result.search, lattice, request);
+  result.plan.planning_time_s = SecondsSince(t0);
+  if (request.compare_pure_flight) ComparePureFlightOnLattice(request, start, goal, limit, world, &result);
   return result;
+}
+
+void MissionPlanner::ComparePureFlightOnLattice(const MissionRequest& request, const Endpoint& start,
+                                                const Endpoint& goal, const SearchOptions& options,
+                                                const HybridWorld& world, MissionResult* result) const {
+  LatticeOptions flight = request.lattice;
+  flight.roll = false;
+  flight.roll_near = {start.p_W, goal.p_W};
+  flight.roll_near_radius_m = 1.5 * flight.air_stride * ground_.resolution_m();
+  const Lattice air_only(ground_, field_, model_, request.quiet, flight);
+  const auto tf = std::chrono::steady_clock::now();
+  const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, options);
+  result->plan.pure_flight_time_s = SecondsSince(tf);
+  if (r.status != SearchStatus::kSolved) return;
+  Plan p = PlanFromPath(air_only, model_, r);
+  if (request.shorten) ShortenPlan(world, &p);
+  ComparePureFlight(std::move(p), result);
 }
 
 namespace {
@@ -479,11 +516,8 @@ MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const E
     os << ")";
     result.tried = os.str();
   }
-  result.plan.planner = request.planner;
-  result.plan.map = map_name_;
-  result.plan.start_W = start.p_W;
-  result.plan.goal_W = goal.p_W;
-  result.plan.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  LabelPlan(request, map_name_, start, goal, &result.plan);
+  result.plan.planning_time_s = SecondsSince(t0);
   if (request.compare_pure_flight) {
     HybridOptions fo = ho;
     fo.roll = false;
@@ -492,10 +526,10 @@ MissionResult MissionPlanner::RunSampling(const MissionRequest& request, const E
     SamplingOptions po = so;
     po.progress = {};
     po.refine_share = 0;  // no wheel runs to bend in a pure flight
-    po.time_limit_s = std::max(0.0, total_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    po.time_limit_s = std::max(0.0, total_s - SecondsSince(t0));
     const auto tf = std::chrono::steady_clock::now();
     const SamplingResult fr = PlanSampling(air, s, g, po);
-    result.plan.pure_flight_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
+    result.plan.pure_flight_time_s = SecondsSince(tf);
     std::vector<MotionPiece> fp;
     if (fr.status == SamplingStatus::kSolved && PathPieces(air, fr.states, &fp)) {
       Plan p = PlanFromPieces(model_, fp);

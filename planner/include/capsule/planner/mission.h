@@ -115,6 +115,10 @@ class MissionPlanner {
 
  private:
   MissionResult RunSampling(const MissionRequest& request, const Endpoint& start, const Endpoint& goal) const;
+  // The lattice's pure flight from start to goal under `options` (ComparePureFlight).
+  void ComparePureFlightOnLattice(const MissionRequest& request, const Endpoint& start, const Endpoint& goal,
+                                  const SearchOptions& options, const HybridWorld& world,
+                                  MissionResult* result) const;
   // What column (x, y) holds, for a message about an endpoint without a surface.
   std::string ColumnStory(double x_m, double y_m) const;
   // Why the 3D point p_W has a negative distance: inside an obstacle or unobserved space.
