@@ -76,13 +76,78 @@ class GroundedQuad {
   MultirotorPlant plant_;
 };
 
-inline HopRecord FlyHop(const robot::Robot& truth, const HopOptions& o) {
-  HopRecord rec;
-  HopTimeline& tl = rec.timeline;
+// The hop's times from the options.
+inline HopTimeline HopTimelineOf(const HopOptions& o) {
+  HopTimeline tl;
   tl.descend_s = tl.excite_s + o.excitation_s;
   tl.spool_down_s = tl.descend_s + 3.5;
   tl.disarm_s = tl.spool_down_s + 3.0;
   tl.end_s = tl.disarm_s + 1.0;
+  return tl;
+}
+
+// The hop's pilot: idle, a ramp to 1.1 m g, the excited flight's height and attitude
+// loops (its reference climbing from the ground, then descending into it), a ramp to zero.
+class HopPilot {
+ public:
+  HopPilot(const HopTimeline& tl, const ExcitationFlight& flight, const MultirotorPlant& plant)
+      : tl_(tl), flight_(flight), plant_(plant) {}
+
+  // The collective force and the torque at t, the body at attitude R, rate w and state x;
+  // touched_down once the body has come down after the excited flight.
+  void Command(double t, bool touched_down, const Eigen::Matrix3d& R, const Eigen::Vector3d& w,
+               const Eigen::VectorXd& x, Eigen::Vector3d* torque_out, double* force_out) {
+    const double m = plant_.mass_kg(), g = plant_.gravity();
+    Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+    double force = 0.0;
+    if (t >= tl_.spool_up_s && t < tl_.spool_down_s) {
+      flight_.Command(t, R, w, x[2], x[5], plant_.inertia(), m, g, &torque, &force);
+      const bool excited = t >= tl_.excite_s && t < tl_.descend_s;
+      if (!excited) {
+        // Level, at the height of the climb or descent profile.
+        const double z_ref = t < tl_.excite_s ? std::min(1.5, 1.5 * (t - tl_.climb_s) / (tl_.excite_s - tl_.climb_s))
+                                              : 1.5 - 0.6 * (t - tl_.descend_s);
+        const double roll = std::atan2(R(2, 1), R(2, 2)), pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+        const Eigen::Vector3d J = plant_.inertia();
+        torque = Eigen::Vector3d(J[0] * (-60 * roll - 12 * w[0]), J[1] * (-60 * pitch - 12 * w[1]), J[2] * (-8 * w[2]));
+        force = m * (g + 4 * (z_ref - x[2]) - 3 * x[5]) / std::max(0.5, R(2, 2));
+      }
+      if (t < tl_.climb_s) force = std::min(force, 1.1 * m * g * (t - tl_.spool_up_s) / (tl_.climb_s - tl_.spool_up_s));
+      if (touched_down) spool_down_force_ = force;
+    } else if (t >= tl_.spool_down_s && t < tl_.disarm_s) {
+      force = std::max(0.0, spool_down_force_ * (1.0 - (t - tl_.spool_down_s)));
+    }
+    *torque_out = torque;
+    *force_out = force;
+  }
+
+ private:
+  const HopTimeline& tl_;
+  const ExcitationFlight& flight_;
+  const MultirotorPlant& plant_;
+  double spool_down_force_ = 0.0;  // the force at the touch-down, ramped to zero
+};
+
+// The 8 logged outputs (us): the rotors' commands u on the airframe's outputs (900 us
+// disarmed, the command range's low end armed at idle), servo-like channels on the rest.
+inline Eigen::VectorXd HopOutputs(const Eigen::VectorXd& u, const robot::Robot& truth, double t, bool armed,
+                                  double force) {
+  const double lo = truth.airframe.command_range[0];
+  Eigen::VectorXd out = LoggedOutputs(u, truth.airframe, 8, 1500.0);
+  for (int j = 0; j < 8; ++j) {
+    const bool rotor = std::find(truth.airframe.motor_outputs.begin(), truth.airframe.motor_outputs.end(), j) !=
+                       truth.airframe.motor_outputs.end();
+    if (!rotor) out[j] = 1500.0 + 200.0 * std::sin(2 * M_PI * 0.3 * (j + 1) * t);  // servo-like channels
+    if (rotor && !armed) out[j] = 900.0;                                            // PWM_MAIN_DISARM
+    if (rotor && armed && force <= 0) out[j] = lo;                                  // armed idle
+  }
+  return out;
+}
+
+inline HopRecord FlyHop(const robot::Robot& truth, const HopOptions& o) {
+  HopRecord rec;
+  rec.timeline = HopTimelineOf(o);
+  const HopTimeline& tl = rec.timeline;
   const GroundedQuad quad(truth);
   const MultirotorPlant& plant = quad.plant();
   const Eigen::Index nr = plant.rotors();
@@ -90,14 +155,14 @@ inline HopRecord FlyHop(const robot::Robot& truth, const HopOptions& o) {
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
   const ExcitationFlight flight(1.0, rng);
+  HopPilot pilot(tl, flight, plant);
   SimulatedImu imu;
   Eigen::VectorXd x = plant.HoverState();
   x.segment(MultirotorPlant::kF, nr).setZero();
   x[2] = -m * g / 4000.0;  // resting on the ground spring
   Eigen::VectorXd u = Eigen::VectorXd::Zero(nr), dx = Eigen::VectorXd::Zero(x.size());
-  double lifted_s = -1.0, touched_s = -1.0, spool_down_force = 0.0;
+  double lifted_s = -1.0, touched_s = -1.0;
   bool landed = true;
-  const double lo = truth.airframe.command_range[0];
   const std::size_t n = static_cast<std::size_t>(tl.end_s / dt);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -106,27 +171,9 @@ inline HopRecord FlyHop(const robot::Robot& truth, const HopOptions& o) {
     const bool touching = x[2] < 0.0;
     if (!touching && lifted_s < 0 && t > tl.spool_up_s) lifted_s = t;
     if (touching && lifted_s > 0 && touched_s < 0 && t > tl.descend_s) touched_s = t;
-    // The command: idle, a ramp to 1.1 m g, the excited flight's height and attitude loops
-    // (its reference climbing from the ground, then descending into it), a ramp to zero.
-    Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+    Eigen::Vector3d torque;
     double force = 0.0;
-    if (t >= tl.spool_up_s && t < tl.spool_down_s) {
-      flight.Command(t, R, w, x[2], x[5], plant.inertia(), m, g, &torque, &force);
-      const bool excited = t >= tl.excite_s && t < tl.descend_s;
-      if (!excited) {
-        // Level, at the height of the climb or descent profile.
-        const double z_ref = t < tl.excite_s ? std::min(1.5, 1.5 * (t - tl.climb_s) / (tl.excite_s - tl.climb_s))
-                                             : 1.5 - 0.6 * (t - tl.descend_s);
-        const double roll = std::atan2(R(2, 1), R(2, 2)), pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
-        const Eigen::Vector3d J = plant.inertia();
-        torque = Eigen::Vector3d(J[0] * (-60 * roll - 12 * w[0]), J[1] * (-60 * pitch - 12 * w[1]), J[2] * (-8 * w[2]));
-        force = m * (g + 4 * (z_ref - x[2]) - 3 * x[5]) / std::max(0.5, R(2, 2));
-      }
-      if (t < tl.climb_s) force = std::min(force, 1.1 * m * g * (t - tl.spool_up_s) / (tl.climb_s - tl.spool_up_s));
-      if (touched_s > 0) spool_down_force = force;
-    } else if (t >= tl.spool_down_s && t < tl.disarm_s) {
-      force = std::max(0.0, spool_down_force * (1.0 - (t - tl.spool_down_s)));
-    }
+    pilot.Command(t, touched_s > 0, R, w, x, &torque, &force);
     const Eigen::VectorXd F = plant.Allocate(force, torque);
     for (Eigen::Index i = 0; i < nr; ++i) {
       u[i] = force > 0 ? dynamics::CommandForThrust(plant.rotor(), std::max(F[i], 0.0), plant.rotor().nominal_voltage_v)
@@ -140,21 +187,13 @@ inline HopRecord FlyHop(const robot::Robot& truth, const HopOptions& o) {
     if (landed && lifted_s > 0 && t > lifted_s + 0.6) landed = false;
     if (!landed && touched_s > 0 && t > touched_s + 1.5) landed = true;
     const bool armed = t >= tl.arm_s && t < tl.disarm_s;
-    Eigen::VectorXd out = LoggedOutputs(u, truth.airframe, 8, 1500.0);
-    for (int j = 0; j < 8; ++j) {
-      const bool rotor = std::find(truth.airframe.motor_outputs.begin(), truth.airframe.motor_outputs.end(), j) !=
-                         truth.airframe.motor_outputs.end();
-      if (!rotor) out[j] = 1500.0 + 200.0 * std::sin(2 * M_PI * 0.3 * (j + 1) * t);  // servo-like channels
-      if (rotor && !armed) out[j] = 900.0;                                            // PWM_MAIN_DISARM
-      if (rotor && armed && force <= 0) out[j] = lo;                                  // armed idle
-    }
     rec.t_s.push_back(t);
     rec.gyro_B.push_back(gyro);
     rec.accel_B.push_back(accel);
     rec.q_WB.push_back(x.segment<4>(6));
     rec.p_W.push_back(x.segment<3>(0));
     rec.v_W.push_back(x.segment<3>(3));
-    rec.outputs.push_back(out);
+    rec.outputs.push_back(HopOutputs(u, truth, t, armed, force));
     rec.landed.push_back(landed);
     rec.on_ground.push_back(touching);
     for (int sub = 0; sub < 4; ++sub) {
