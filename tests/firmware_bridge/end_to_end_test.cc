@@ -420,12 +420,7 @@ TEST(SigningTest, SignedVehicleRefusesForgedAndReplayedCommands) {
 
   auto set_mode = [](formats::Mode m) { return SetModeCommand(m, 1, 1); };
   auto acked = [](Link& link, double wait_s) {
-    Frame f;
-    const double end = MonotonicSeconds() + wait_s;
-    while (MonotonicSeconds() < end) {
-      if (link.Poll(&f, 0.01) && Decode<CommandAck>(f)) return true;
-    }
-    return false;
+    return WaitFor(link, wait_s, [](const Frame& f) { return Decode<CommandAck>(f).has_value(); });
   };
   // Unsigned, and signed with another key: no answer, no effect.
   {
