@@ -4,7 +4,12 @@
 #                              runs `CAPSULE vehicle --udp 127.0.0.1:0 ARGS...` in the
 #                              background (stdout to the caller's redirection of this
 #                              function, stderr to LOG) and sets vehicle_pid and
-#                              vehicle_port (empty when it did not listen within 10 s)
+#                              vehicle_port (empty when it did not listen within 60 s:
+#                              a vehicle with a map builds its ground first, slowly on
+#                              a machine shared with other jobs)
+#   wait_for_line FILE PATTERN SECONDS
+#                              waits until a line of FILE matches PATTERN (0) or
+#                              SECONDS have passed (1), looking every 0.05 s
 #   refused NAME PATTERN ARGS...
 #                              `$capsule ARGS` exits 2 and its stderr (kept in
 #                              $out/NAME.err) matches PATTERN; `timeout` (300 s) only
@@ -18,11 +23,17 @@ start_vehicle() {
   "$capsule" vehicle --udp 127.0.0.1:0 "$@" 2>"$log" &
   vehicle_pid=$!
   vehicle_port=""
-  for _ in $(seq 1 200); do
+  wait_for_line "$log" 'listening on 127\.0\.0\.1:[0-9]' 60 &&
     vehicle_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$log")
-    [ -n "$vehicle_port" ] && break
+}
+
+wait_for_line() {
+  local file=$1 pattern=$2 end=$((SECONDS + $3))
+  while [ $SECONDS -lt $end ]; do
+    grep -q -- "$pattern" "$file" 2>/dev/null && return 0
     sleep 0.05
   done
+  grep -q -- "$pattern" "$file" 2>/dev/null
 }
 
 refused() {

@@ -7,18 +7,22 @@
 // the messages it travels in, applied the way the vehicle endpoint applies them.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
 
 #include "capsule/firmware_bridge/setpoint_messages.h"
+#include "capsule/firmware_bridge/upload_and_fly.h"
+#include "capsule/firmware_bridge/vehicle.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/mission/mission.h"
 #include "capsule/mission/sim_adapters.h"
 #include "capsule/mission/sim_figures.h"
 #include "capsule/mission/simulated_vehicle.h"
 #include "capsule/robot/robot_file.h"
+#include "firmware_bridge/simulated_link.h"
 
 namespace capsule::mission {
 namespace {
@@ -256,6 +260,43 @@ TEST(SimulatedVehicle, UploadedDefaultMissionFliesLikeTheSimulation) {
   EXPECT_LT(std::hypot(end.p_WA[0] - goal[0], end.p_WA[1] - goal[1]), 0.2);
   EXPECT_GT(n, 0.9 * t / kStepS);
   EXPECT_LT(worst, 1e-9) << "the same follower on the same simulator";
+}
+
+// `capsule mission --upload` on the simulated clock: the vehicle endpoint with the
+// simulated vehicle on the map's ground, and the ground's UploadAndFly (upload, read
+// back, start, watch) over a simulated link (1 ms steps). The ground's tracking from the
+// vehicle's telemetry, against the setpoint in force on the watch's clock (which waits
+// for lift-off and touch-down), is what mission_vehicle_upload prints on real sockets,
+// where it depends on the machine's speed. Measured 0.007 m on wheels over 1656
+// samples, 0.033 m in the air over 112, 0.145 m at most (on real sockets, unloaded:
+// 0.008 / 0.034 / 0.150 m); bounds 0.02 m (the 0.05 m), 0.08 m and 0.3 m.
+TEST(SimulatedVehicle, UploadedAndWatchedDefaultMissionTracksOnTheGround) {
+  const auto mp = RunOn(DefaultStart(), DefaultGoal(), "upload_watch");
+  const Mission& m = *mp;
+  ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
+  const formats::Setpoint& first = m.sequence.items.front();
+  SimulatedVehicle v(m.robot, *m.terrain, first.p_WA, first.yaw_rad);
+  fb::testing::SimulatedLink link;
+  fb::VehicleEndpoint endpoint(link.vehicle(), v, fb::VehicleOptionsFrom(m.robot));
+  link.ServeVehicle([&endpoint] { endpoint.Service(); });
+  fb::Link ground(link.ground(), 255, 190);
+  const fb::StreamOptions options = fb::StreamOptionsFrom(m.robot);
+  const fb::MissionOptions mission_options = fb::MissionOptionsFrom(m.robot);
+  const std::vector<fb::MissionItemInt> items =
+      fb::MissionItemsWithin(m.sequence, fb::LimitsFrom(m.robot, options.config), mission_options);
+  const std::atomic<bool> interrupt{false};
+  const fb::UploadFlight f = fb::UploadAndFly(ground, m.sequence, items, mission_options, options,
+                                              fb::FlightStage::kWatch, interrupt, {});
+  ASSERT_TRUE(f.ok(fb::FlightStage::kWatch)) << f.status();
+  const fb::Tracking& t = f.watch->tracking;
+  std::cout << "[ upload+watch ] " << f.upload.Summary() << "; " << f.watch->Summary() << "\n";
+  EXPECT_EQ(f.upload.mismatches, 0u);
+  EXPECT_FALSE(v.simulator().crashed());
+  EXPECT_GT(t.wheel_samples, 1000u);
+  EXPECT_GT(t.air_samples, 50u);
+  EXPECT_LT(t.wheel_rms_m, 0.02);
+  EXPECT_LT(t.air_rms_m, 0.08);
+  EXPECT_LT(t.max_m, 0.3);
 }
 
 // The tracking-error plot's follower, stepped beside FlyTrajectory's, keeps its clock,
