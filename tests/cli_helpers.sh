@@ -20,6 +20,7 @@ check() { if eval "$2"; then passed=$((passed + 1)); else fail=$((fail + 1)); ec
 start_vehicle() {
   local capsule=$1 log=$2
   shift 2
+  rm -f "$log"  # not a stale "listening" line from an earlier run
   "$capsule" vehicle --udp 127.0.0.1:0 "$@" 2>"$log" &
   vehicle_pid=$!
   vehicle_port=""

@@ -15,7 +15,7 @@
 # here those figures are printed only.
 set -u
 capsule=$1 data=$2 work=$3 map=$4
-mkdir -p "$work"
+rm -rf "$work"; mkdir -p "$work"  # the waits below read logs: none from an earlier run
 source "$(dirname "$0")/../cli_helpers.sh"
 
 # Link timing for a machine shared with other jobs (the robot file's is for a real
@@ -152,6 +152,7 @@ check "vehicle ended on the wheels near the goal (0.3 m)" \
 run_vehicle kinematic fault_vehicle --start "${first% *}" --heartbeat-rate 5
 f_pid=$vehicle_pid f_port=$vehicle_port
 check "fault vehicle started" '[ -n "$f_port" ]'
+rm -f "$work/ctrlc.log" "$work/linkloss.log"
 "$capsule" stream --trajectory "$work/trajectory.json" --udp 127.0.0.1:$f_port --prestream 0.2 --json \
   "${slack[@]}" >"$work/ctrlc.json" 2>"$work/ctrlc.log" &
 s_pid=$!
