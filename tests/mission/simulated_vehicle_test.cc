@@ -267,9 +267,9 @@ TEST(SimulatedVehicle, UploadedDefaultMissionFliesLikeTheSimulation) {
 // back, start, watch) over a simulated link (1 ms steps). The ground's tracking from the
 // vehicle's telemetry, against the setpoint in force on the watch's clock (which waits
 // for lift-off and touch-down), is what mission_vehicle_upload prints on real sockets,
-// where it depends on the machine's speed. Measured 0.007 m on wheels over 1656
-// samples, 0.033 m in the air over 112, 0.145 m at most (on real sockets, unloaded:
-// 0.008 / 0.034 / 0.150 m); bounds 0.02 m (the 0.05 m), 0.08 m and 0.3 m.
+// where it depends on the machine's speed. Measured 0.008 m on wheels over 1656
+// samples, 0.034 m in the air over 112, 0.135 m at most; bounds 0.02 m (the issue's
+// 0.05 m), 0.08 m and 0.3 m.
 TEST(SimulatedVehicle, UploadedAndWatchedDefaultMissionTracksOnTheGround) {
   const auto mp = RunOn(DefaultStart(), DefaultGoal(), "upload_watch");
   const Mission& m = *mp;
