@@ -25,7 +25,7 @@ void RobotOptions::AddTo(CLI::App* command) {
   command->add_option("--robot", path, "Robot file (YAML); default: the shipped capsulebot.yaml")
       ->check(CLI::ExistingFile);
   command->add_option("--set", overrides,
-                      "Override a robot-file value, e.g. --set planning.air_power_w=20 (repeatable)");
+                      "Override a robot-file value, e.g. --set planning.air_power_factor=0.04 (repeatable)");
 }
 
 void RobotOptions::AddMapConditioningTo(CLI::App* command) {

@@ -1,6 +1,7 @@
 # capsule::planner: cost model, plan.json, the exact lattice reference planner, the
 # OMPL sampling planner over the hybrid world and its wheel-run optimiser, the mission
-# layer (endpoints, planner choice, shortening) and plan pictures. Uses maps and robot.
+# layer (endpoints, planner choice, shortening) and plan pictures. Uses maps, robot and
+# dynamics (the flight power model the cost model prices flight with).
 capsule_add_module(planner
   SOURCES
     src/cost_model.cc
@@ -12,4 +13,4 @@ capsule_add_module(planner
     src/mission.cc
     src/plan_picture.cc
   PUBLIC_DEPS capsule::formats capsule::maps capsule::robot Eigen3::Eigen
-  PRIVATE_DEPS nlohmann_json::nlohmann_json PkgConfig::CAIRO capsule_deps::ompl)
+  PRIVATE_DEPS capsule::dynamics nlohmann_json::nlohmann_json PkgConfig::CAIRO capsule_deps::ompl)

@@ -148,12 +148,14 @@ planning:
   wheel_power_w: 5.2            # paper IV-A, Table "Power/Efficiency"
   wheel_speed_mps: 0.5          # paper IV-A
   wheel_climb_efficiency: 0.5   # estimate
-  air_power_w: 480.6            # paper IV-A, Table "Power/Efficiency"
-  air_speed_mps: 1.0            # estimate: a cruise speed for mapped indoor and near-ground flight
-  air_climb_efficiency: 0.5     # estimate
+  # Flight is priced from the rotor and power models at this file's mass, drag and figure
+  # of merit (dynamics/flight_power.h; `capsule robot show` prints the derived figures).
+  air_power_factor: 1.0         # calibration of the flight power model (1: the model as it is)
+  max_air_speed_mps: 2.0        # estimate: the cruise speed limit of mapped indoor and near-ground flight
+  max_climb_mps: 1.5            # estimate: the onboard position loop's climb rate
+  takeoff_climb_mps: 0.5        # estimate: the onboard's lift-off transient
   takeoff_align_s: 2.0          # estimate: the paper's transitional state (III-B)
   takeoff_spinup_s: 1.0         # estimate
-  landing_s: 1.0                # estimate
   time_weight_j_per_s: 0.0
   air_noise_db_at_1m: 85.4      # paper IV-B
   wheel_noise_db_at_1m: 53.1    # paper IV-B
@@ -192,7 +194,7 @@ sim:
   mocap_delay_s: 0.01
 
 bridge:                         # the MAVLink link (docs/firmware_bridge.md)
-  max_air_speed_mps: 3.0        # estimate: 3 x planning.air_speed_mps
+  max_air_speed_mps: 3.0        # estimate: 1.5 x planning.max_air_speed_mps
   max_setpoint_jump_m: 0.5      # estimate: 10x a 1 m/s step at 20 Hz
   link_timeout_s: 3.0           # estimate: 3 missed 1 Hz heartbeats are link loss
   prestream_s: 1.0              # PX4 offboard needs setpoints before the switch

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "capsule/dynamics/flight_power.h"
+
 namespace capsule::ocp {
 
 OcpParams OcpParamsFromRobot(const robot::Robot& r) {
@@ -22,7 +24,7 @@ OcpParams OcpParamsFromRobot(const robot::Robot& r) {
   p.clearance_m = footprint_radius_m + r.maps.clearance_margin_m;
   p.corridor_half_width_m = std::max(0.0, footprint_radius_m - r.geometry.wheel_radius_m);
   p.wheel_speed_mps = r.planning.wheel_speed_mps;
-  p.air_speed_mps = r.planning.air_speed_mps;
+  p.air_speed_mps = dynamics::FlightPower(r).CruiseSpeed(r.planning.max_air_speed_mps);
   p.takeoff_align_s = r.planning.takeoff_align_s;
   p.takeoff_spinup_s = r.planning.takeoff_spinup_s;
   return p;

@@ -8,6 +8,9 @@ namespace capsule::ocp {
 OcpSettings SettingsFromRobot(const robot::Robot& r) {
   OcpSettings s;
   s.time_weight_j_per_s = r.planning.time_weight_j_per_s;
+  s.max_air_speed_mps = r.planning.max_air_speed_mps;
+  s.max_climb_mps = r.planning.max_climb_mps;
+  s.max_takeoff_climb_mps = r.planning.takeoff_climb_mps;
   return s;
 }
 

@@ -377,7 +377,7 @@ double HybridWorld::LowerBound(const HybridState& a, const HybridState& b) const
   if (a.mode == Mode::kWheel && b.mode == Mode::kAir) fixed = model_.Objective(model_.Fixed(Mode::kTakeoff));
   if (a.mode == Mode::kAir && b.mode == Mode::kWheel) fixed = model_.Objective(model_.Fixed(Mode::kLanding));
   // Every path climbs at least the net rise, at m g / eta in either mode.
-  const double eta = std::max(model_.params().wheel_climb_efficiency, model_.params().air_climb_efficiency);
+  const double eta = model_.MaxClimbEfficiency();
   const double climb = model_.mass_kg() * robot::kGravity * std::max(b.p_W.z() - a.p_W.z(), 0.0) / eta;
   return per_metre * (b.p_W - a.p_W).norm() + fixed + climb;
 }

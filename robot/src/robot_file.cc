@@ -117,12 +117,12 @@ void VisitFields(R& r, V&& v) {
   v("planning.wheel_power_w", p.wheel_power_w, Range{0, 1e5});
   v("planning.wheel_speed_mps", p.wheel_speed_mps, Range{1e-3, 100});
   v("planning.wheel_climb_efficiency", p.wheel_climb_efficiency, Range{1e-3, 1});
-  v("planning.air_power_w", p.air_power_w, Range{0, 1e6});
-  v("planning.air_speed_mps", p.air_speed_mps, Range{1e-3, 100});
-  v("planning.air_climb_efficiency", p.air_climb_efficiency, Range{1e-3, 1});
+  v("planning.air_power_factor", p.air_power_factor, Range{1e-3, 1e3});
+  v("planning.max_air_speed_mps", p.max_air_speed_mps, Range{1e-3, 100});
+  v("planning.max_climb_mps", p.max_climb_mps, Range{1e-3, 100});
+  v("planning.takeoff_climb_mps", p.takeoff_climb_mps, Range{1e-3, 100});
   v("planning.takeoff_align_s", p.takeoff_align_s, Range{0, 600});
   v("planning.takeoff_spinup_s", p.takeoff_spinup_s, Range{0, 600});
-  v("planning.landing_s", p.landing_s, Range{0, 600});
   v("planning.time_weight_j_per_s", p.time_weight_j_per_s, Range{0, 1e6});
   v("planning.air_noise_db_at_1m", p.air_noise_db_at_1m, Range{0, 200});
   v("planning.wheel_noise_db_at_1m", p.wheel_noise_db_at_1m, Range{0, 200});

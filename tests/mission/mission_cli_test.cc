@@ -4,20 +4,25 @@
 //
 // Tolerances, and the measured runs they hold (default robot, seed 1; plan / optimizer /
 // simulated J; docs/mission.md has the table):
-//   incline_cliff 1,2 -> 15,2   2303 / 3574 / 3531     wheel segments 139.5/137.1, 39.5/47.1;
-//                               flight (takeoff+air+landing) 2124 / 3390 (1.60 x)
-//   wall 5,2 -> 25,2            381.3 / 340.5 / 371.5  (rolls through the gap)
-//   rough 0.5,2.2 -> 3.5,2.2    40.5 / 47.9 / 55.6     (crosses field A on wheels)
-//   building 2,8 -> 10,8        5043 / 4097 / 4060     flight 4968 / 4011 (0.81 x)
-//   canyon 1,8 -> 39,8          3517 / 4992 / 4944     flight 3102 / 4568 (1.47 x)
+//   incline_cliff 1,2 -> 15,2   2200 / 2485 / 2465     take-off 870/940, air 701/869,
+//                               landing 453/495; flight 2025 / 2304
+//   wall 5,2 -> 25,2            381.3 / 340.5 / 371.9  (rolls through the gap)
+//   rough 0.5,2.2 -> 3.5,2.2    40.5 / 47.9 / 55.5     (crosses field A on wheels)
+//   building 2,8 -> 10,8        4113 / 4172 / 4126     flight 4038 / 4088
+//   canyon 1,8 -> 39,8          3099 / 3014 / 2990     flight 2690 / 2602
 //   hills_50 5,5 -> 45,45       617 / 562 / 603        (rolls 58 m)
 // - simulation vs optimizer, whole mission: |E_sim - E_pred| <= 15 % E_pred + 3 W x T
 //   (the balance loop's servo work on wheels, which the optimizer's open-loop wheel
 //   model does not spend: +19 % on the incline's wheel segments, +16 % on rough);
 // - plan vs optimizer, each wheel segment: within 25 % (measured 1 to 23 %);
-// - plan vs optimizer, the flight segments together: optimizer 0.7 to 1.8 x the plan
-//   (measured 0.81 x on building's 6.4 m climb to 1.60 x on the incline's short hop:
-//   the planner's cost model and the optimizer price flight differently);
+// - plan vs optimizer, the flight segments together: within 15 % (measured -12 % on the
+//   incline to +3 % on canyon); on the default mission the take-off and the landing each
+//   within 10 % (-7.5 %, -8.4 %) and the air segment within 25 % (-19 %: the wheels stop
+//   for the take-off where the rotors stand vertical, 0.83 m before the planned take-off
+//   point, and the optimizer flies those 0.83 m more);
+// - plan vs simulation, whole mission, scenarios with a flight: within 12 % (measured
+//   -10.8 % on the incline, -0.3 % building, +3.6 % canyon; the incline's gap is the
+//   air segment's above and the balance loop's servo work on the wheels);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
 // - the last logged position within 0.3 m of the plan's goal in the plane.
 #include <gtest/gtest.h>
@@ -162,10 +167,7 @@ void CheckTrajectory(const json& plan, const json& traj, SegmentEnergies* e) {
       e->flight_pred += predicted;
     }
   }
-  if (e->flight_plan > 0) {
-    EXPECT_GE(e->flight_pred, 0.7 * e->flight_plan);
-    EXPECT_LE(e->flight_pred, 1.8 * e->flight_plan);
-  }
+  if (e->flight_plan > 0) EXPECT_NEAR(e->flight_plan, e->flight_pred, 0.15 * e->flight_pred) << "flight segments";
 }
 
 // The simulation and its log against the optimizer's prediction and the plan's goal.
@@ -209,7 +211,17 @@ void CheckReport(const fs::path& report) {
   EXPECT_EQ(images, 3u);
 }
 
-void RunAndCheck(const Scenario& sc) {
+// Each flight segment of the plan against the optimizer's, within its tolerance (header).
+void CheckFlightSegments(const json& plan, const json& traj) {
+  for (size_t i = 0; i < plan["segments"].size(); ++i) {
+    const std::string mode = plan["segments"][i]["mode"];
+    if (mode == "wheel") continue;
+    const double planned = plan["segments"][i]["energy_j"], predicted = traj["segments"][i]["predicted_energy_j"];
+    EXPECT_NEAR(planned, predicted, (mode == "air" ? 0.25 : 0.10) * predicted) << mode << " segment " << i;
+  }
+}
+
+void RunAndCheck(const Scenario& sc, bool check_flight_segments = false) {
   const fs::path dir = fs::path(CAPSULE_BINARY_DIR) / "tests" / "mission" / ("out_" + sc.name);
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -227,12 +239,15 @@ void RunAndCheck(const Scenario& sc) {
   CheckReport(dir / "report.html");
   const double plan_j = plan["total"]["energy_j"], pred_j = traj["predicted_energy_j"];
   const double sim_j = j["simulation"]["energy_j"];
+  if (e.flight_plan > 0) EXPECT_NEAR(plan_j, sim_j, 0.12 * sim_j) << "plan vs simulation, whole mission";
+  if (check_flight_segments) CheckFlightSegments(plan, traj);
   std::printf("%s: plan %.1f J (wheel %.1f, flight %.1f), optimizer %.1f J (flight %.1f), simulated %.1f J, log %.1f J\n",
               sc.name.c_str(), plan_j, e.wheel_plan, e.flight_plan, pred_j, e.flight_pred, sim_j, log.energy_j);
 }
 
 TEST(MissionCli, InclineCliff) {
-  RunAndCheck({"incline_cliff", "incline_cliff", "1,2", "15,2", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
+  RunAndCheck({"incline_cliff", "incline_cliff", "1,2", "15,2", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false},
+              true);
 }
 
 // Rolls the 37 m round through the gap: flying over never pays with the default powers.

@@ -203,9 +203,9 @@ formats::Plan PlanRefineAndCheck(const std::string& map, const robot::Robot& pla
   return plan;
 }
 
-// A robot whose flight is cheap (planning.air_power_w = 20 W, as tests/planner does): with
+// A robot whose flight is cheap (planning.air_power_factor = 0.04, about 19 W, as tests/planner does): with
 // the default robot the lattice rolls through the wall's gap.
-robot::Robot CheapFlightRobot() { return robot::LoadRobot("", {"planning.air_power_w=20"}); }
+robot::Robot CheapFlightRobot() { return robot::LoadRobot("", {"planning.air_power_factor=0.04"}); }
 
 TEST(OcpPlannerPlans, InclineCliffLatticePlanRefined) {
   PlanRefineAndCheck("incline_cliff", testing::DefaultRobot(), {1, 2}, {15, 2}, "lattice", 3);

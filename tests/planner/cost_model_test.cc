@@ -1,11 +1,15 @@
-// The cost model against the formulas, worked by hand with the robot file's
-// defaults (m = 1.8 kg, wheel 5.2 W at 0.5 m/s, air 480.6 W at 1 m/s, climb
-// efficiencies 0.5, take-off 2 s + 1 s, landing 1 s).
+// The cost model against cost_model.h's formulas with the robot file's defaults (m = 1.8
+// kg, wheel 5.2 W at 0.5 m/s, climb efficiency 0.5; flight from dynamics::FlightPower,
+// take-off hold 2 s + 1 s), and the flight prices following the robot file.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
+#include "capsule/dynamics/flight_power.h"
 #include "capsule/planner/cost_model.h"
+#include "capsule/planner/plan.h"
 #include "capsule/robot/robot_file.h"
 
 namespace capsule::planner {
@@ -30,28 +34,116 @@ TEST(CostModel, RollingLevelAndClimb) {
   EXPECT_NEAR(up_down.duration_s, 20.0, 1e-12);
 }
 
-TEST(CostModel, FlyingTakeoffLanding) {
-  const CostModel m(robot::LoadRobot(""));
-  const SegmentCost air = m.Segment(Mode::kAir, {{0, 0, 1}, {0, 2, 1}, {0, 2, 2}});
-  EXPECT_NEAR(air.energy_j, 3 * 480.6 + kMg * 1 / 0.5, 1e-9);
-  EXPECT_NEAR(air.duration_s, 3.0, 1e-12);
-  const SegmentCost up = m.Segment(Mode::kTakeoff, {{0, 0, 0.14}, {0, 0, 0.64}});
-  EXPECT_NEAR(up.energy_j, 2 * 5.2 + 1 * 480.6 + 0.5 * 480.6 + kMg * 0.5 / 0.5, 1e-9);
-  EXPECT_NEAR(up.duration_s, 3.5, 1e-12);
-  const SegmentCost down = m.Segment(Mode::kLanding, {{0, 0, 0.64}, {0, 0, 0.14}});
-  EXPECT_NEAR(down.energy_j, 480.6 + 0.5 * 480.6, 1e-9);
-  EXPECT_NEAR(down.duration_s, 1.5, 1e-12);
-  const SegmentCost still = m.Segment(Mode::kTakeoff, {{1, 1, 1}});
-  EXPECT_NEAR(still.energy_j, 491.0, 1e-9);
-  EXPECT_NEAR(still.length_m, 0.0, 0.0);
+TEST(CostModel, FlightFiguresFromTheRotorModel) {
+  const robot::Robot r = robot::LoadRobot("");
+  const CostModel m(r);
+  const FlightFigures& f = m.flight();
+  // Momentum theory by hand: 8.83 N a rotor on a 7-inch disc, FM 0.5589, motor + ESC 0.80.
+  const double area = M_PI * 0.0889 * 0.0889;
+  const double v_h = std::sqrt(kMg / 2 / (2 * 1.225 * area));
+  const double idle = 3.69 + 2 * 0.6;
+  EXPECT_NEAR(f.hover_power_w, idle + 2 * (kMg / 2) * v_h / (0.5589 * 0.80), 1e-9);
+  EXPECT_NEAR(f.hover_power_w, 480.6, 0.01 * 480.6);  // the paper's table, which the file is calibrated to
+  // The drag's power is small against hover's up to 65 m/s: the speed limit binds.
+  EXPECT_DOUBLE_EQ(f.cruise_speed_mps, 2.0);
+  const dynamics::FlightPower power(r);
+  EXPECT_LT(power.Level(2.0) / 2.0, power.Level(1.9) / 1.9);
+  EXPECT_GT(power.CruiseSpeed(200.0), 30.0);
+  EXPECT_LT(power.CruiseSpeed(200.0), 100.0);
+  EXPECT_LT(power.Level(power.CruiseSpeed(200.0)) / power.CruiseSpeed(200.0), power.Level(200.0) / 200.0);
+  // Climb: 2 FM eta = 0.894 of the extra power would go into height; the drag c_d v at
+  // 0.5 m/s costs 2 W of the 12 W, so 0.734. Descent draws less than hover.
+  EXPECT_NEAR(f.climb_efficiency, 0.734, 0.005);
+  EXPECT_LT(f.climb_efficiency, 2 * 0.5589 * 0.80);
+  EXPECT_LT(f.landing_power_w, f.hover_power_w);
+  EXPECT_NEAR(f.accel_mps2, 9.80665 * std::tan(M_PI / 6), 1e-12);
+  EXPECT_GT(f.accel_power_w, f.hover_power_w * std::pow(1 / std::cos(M_PI / 6), 1.5) - idle);
 }
 
-TEST(CostModel, TimeWeightAndOverrides) {
-  const CostModel m(robot::LoadRobot("", {"planning.time_weight_j_per_s=10", "planning.air_power_w=20"}));
-  const SegmentCost air = m.Segment(Mode::kAir, {{0, 0, 1}, {4, 0, 1}});
-  EXPECT_NEAR(air.energy_j, 80.0, 1e-12);
-  EXPECT_NEAR(m.Objective(air), 80.0 + 10 * 4.0, 1e-12);
-  EXPECT_NEAR(m.ObjectivePerMetre(Mode::kWheel), (5.2 + 10) / 0.5, 1e-12);
+TEST(CostModel, FlyingTakeoffLanding) {
+  const CostModel m(robot::LoadRobot(""));
+  const FlightFigures& f = m.flight();
+  // 2 m level at 2 m/s, then 1 m straight up at the air climb limit 1.5 m/s.
+  const SegmentCost air = m.Segment(Mode::kAir, {{0, 0, 1}, {0, 2, 1}, {0, 2, 2}});
+  EXPECT_NEAR(air.duration_s, 1.0 + 1 / 1.5, 1e-12);
+  EXPECT_NEAR(air.energy_j, f.cruise_power_w * air.duration_s + kMg * 1 / f.climb_efficiency, 1e-9);
+  // A 0.5 m rise at the take-off climb 0.5 m/s, after the hold; half the rest-to-rest part.
+  const SegmentCost up = m.Segment(Mode::kTakeoff, {{0, 0, 0.14}, {0, 0, 0.64}});
+  const double hold_j = 2 * f.idle_power_w + 1 * f.hover_power_w;
+  EXPECT_NEAR(up.duration_s, 3 + 1.0 + f.rest_to_rest_s / 2, 1e-12);
+  EXPECT_NEAR(up.energy_j, hold_j + f.cruise_power_w * 1.0 + kMg * 0.5 / f.climb_efficiency + f.rest_to_rest_j / 2, 1e-9);
+  // A landing from 0.5 m above the ground pose descends at control.mode.landing_descent_mps.
+  const SegmentCost down = m.Segment(Mode::kLanding, {{0, 0, 0.64}, {0, 0, 0.14}});
+  EXPECT_NEAR(down.duration_s, 0.5 / 0.4 + f.rest_to_rest_s / 2, 1e-12);
+  EXPECT_NEAR(down.energy_j, f.landing_power_w * 0.5 / 0.4 + f.rest_to_rest_j / 2, 1e-9);
+  // Starting higher costs the height: 1 m more is 2.5 s more of descent.
+  const SegmentCost high = m.Segment(Mode::kLanding, {{0, 0, 1.64}, {0, 0, 0.14}});
+  EXPECT_NEAR(high.energy_j - down.energy_j, f.landing_power_w * 1.0 / 0.4, 1e-9);
+  const SegmentCost still = m.Segment(Mode::kTakeoff, {{1, 1, 1}});
+  EXPECT_NEAR(still.energy_j, hold_j + f.rest_to_rest_j / 2, 1e-9);
+  EXPECT_NEAR(still.length_m, 0.0, 0.0);
+  // The lower bounds hold for every piece: per metre, and the climb at eta_max.
+  for (const Mode mode : {Mode::kWheel, Mode::kAir, Mode::kTakeoff, Mode::kLanding}) {
+    for (const Eigen::Vector3d& b : {Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(0, 0, 2), Eigen::Vector3d(0, 0, -2),
+                                     Eigen::Vector3d(1, 1, 0.3)}) {
+      const SegmentCost c = m.Piece(mode, Eigen::Vector3d::Zero(), b);
+      const Mode per = mode == Mode::kWheel ? Mode::kWheel : Mode::kAir;
+      EXPECT_GE(m.Objective(c) + 1e-9,
+                m.ObjectivePerMetre(per) * b.norm() + kMg * std::max(b.z(), 0.0) / m.MaxClimbEfficiency());
+    }
+  }
+}
+
+// In a plan the rest-to-rest part moves from the take-off and the landing to the air
+// segment between them; the totals stay the search's.
+TEST(CostModel, PlanGivesTheRestToRestPartToTheAirSegment) {
+  const CostModel m(robot::LoadRobot(""));
+  formats::Plan plan;
+  auto add = [&](Mode mode, std::vector<Eigen::Vector3d> w) {
+    formats::PlanSegment s;
+    s.mode = mode;
+    s.waypoints = std::move(w);
+    plan.segments.push_back(s);
+  };
+  add(Mode::kWheel, {{0, 0, 0.14}, {1, 0, 0.14}});
+  add(Mode::kTakeoff, {{1, 0, 0.14}, {1, 0, 0.64}});
+  add(Mode::kAir, {{1, 0, 0.64}, {3, 0, 0.64}});
+  add(Mode::kLanding, {{3, 0, 0.64}, {3, 0, 0.14}});
+  PriceSegments(m, &plan);
+  const double half_j = m.flight().rest_to_rest_j / 2;
+  double search_j = 0;
+  for (const auto& s : plan.segments) search_j += m.Segment(s.mode, s.waypoints).energy_j;
+  EXPECT_NEAR(plan.total.energy_j, search_j, 1e-9);
+  EXPECT_NEAR(plan.segments[1].energy_j, m.Segment(Mode::kTakeoff, plan.segments[1].waypoints).energy_j - half_j, 1e-9);
+  EXPECT_NEAR(plan.segments[2].energy_j, m.Segment(Mode::kAir, plan.segments[2].waypoints).energy_j + 2 * half_j, 1e-9);
+  EXPECT_NEAR(plan.segments[3].energy_j, m.Segment(Mode::kLanding, plan.segments[3].waypoints).energy_j - half_j, 1e-9);
+  EXPECT_NEAR(plan.segments[2].duration_s, 1.0 + m.flight().rest_to_rest_s, 1e-12);
+  EXPECT_LT(PricingError(m, plan), 1e-12);
+}
+
+// The flight prices follow the robot file: body.mass_kg 1.8 -> 2.3 kg (+28 %) raises an
+// air segment's cost by the model's own power ratio, which momentum theory puts near
+// (2.3 / 1.8)^1.5 (the idle draw and the drag keep it a little below); a better
+// propeller (figure of merit 0.5589 -> 0.7) lowers it by about the ratio of the two.
+TEST(CostModel, FlightFollowsTheRobotFile) {
+  const std::vector<Eigen::Vector3d> hop = {{0, 0, 1}, {3, 0, 1}};
+  const std::vector<Eigen::Vector3d> landing = {{3, 0, 1.5}, {3, 0, 0.14}};
+  const CostModel base(robot::LoadRobot(""));
+  const CostModel heavy(robot::LoadRobot("", {"body.mass_kg=2.3"}));
+  const CostModel better(robot::LoadRobot("", {"power.figure_of_merit=0.7"}));
+  const double model_ratio = dynamics::FlightPower(robot::LoadRobot("", {"body.mass_kg=2.3"})).Level(2.0) /
+                             dynamics::FlightPower(robot::LoadRobot("")).Level(2.0);
+  const double hop_ratio = heavy.Segment(Mode::kAir, hop).energy_j / base.Segment(Mode::kAir, hop).energy_j;
+  EXPECT_NEAR(hop_ratio, model_ratio, 1e-12);
+  EXPECT_NEAR(hop_ratio, std::pow(2.3 / 1.8, 1.5), 0.02);
+  const double landing_ratio =
+      heavy.Segment(Mode::kLanding, landing).energy_j / base.Segment(Mode::kLanding, landing).energy_j;
+  EXPECT_NEAR(landing_ratio, std::pow(2.3 / 1.8, 1.5), 0.03);
+  const double fm_ratio = better.Segment(Mode::kAir, hop).energy_j / base.Segment(Mode::kAir, hop).energy_j;
+  EXPECT_LT(fm_ratio, 1.0);
+  EXPECT_NEAR(fm_ratio, 0.5589 / 0.7, 0.01);
+  // Rolling does not change with the propeller.
+  EXPECT_DOUBLE_EQ(better.Segment(Mode::kWheel, hop).energy_j, base.Segment(Mode::kWheel, hop).energy_j);
 }
 
 TEST(CostModel, QuietZonesBySphericalSpreading) {
@@ -71,6 +163,9 @@ TEST(CostModel, RejectsNonsense) {
   robot::Robot r = robot::LoadRobot("");
   r.planning.wheel_speed_mps = 0;
   EXPECT_THROW(CostModel{r}, std::invalid_argument);
+  robot::Robot s = robot::LoadRobot("");
+  s.planning.max_air_speed_mps = 0;
+  EXPECT_THROW(CostModel{s}, std::invalid_argument);
 }
 
 }  // namespace

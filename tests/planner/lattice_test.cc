@@ -191,8 +191,8 @@ TEST(Lattice, MatchesBruteForceOverARidge) {
 TEST(Lattice, MatchesBruteForceWithCheapFlight) {
   LatticeOptions o;
   o.air_stride = 4;
-  CompareWithBruteForce(TinyMap(9, 2, 9, -1, 0), SmallRobot({"planning.air_power_w=1", "planning.takeoff_align_s=0",
-                                                             "planning.takeoff_spinup_s=0", "planning.landing_s=0",
+  CompareWithBruteForce(TinyMap(9, 2, 9, -1, 0), SmallRobot({"planning.air_power_factor=0.002", "planning.takeoff_align_s=0",
+                                                             "planning.takeoff_spinup_s=0",
                                                              "planning.wheel_power_w=50"}),
                         o, 0.05, 0.85, true);
 }

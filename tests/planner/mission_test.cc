@@ -67,7 +67,7 @@ namespace {
 
 TEST(Mission, ShorteningNeverCostsMoreAndStaysClear) {
   const maps::LoadedMap map = Shipped("wall");
-  const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_w=20"}), "wall");
+  const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_factor=0.04"}), "wall");
   MissionRequest raw = Request({13, 1}, {15.5, 1}, map.info.resolution_m);
   raw.shorten = false;
   raw.compare_pure_flight = false;

@@ -162,7 +162,7 @@ TEST_P(Scenario, WallRollsThroughTheGapUnlessFlightIsCheap) {
     }
   }
   {
-    const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_w=20"}), "wall");
+    const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_factor=0.04"}), "wall");
     const MissionResult r = mp.Run(Request({13, 1}, {15.5, 1}, map.info.resolution_m));
     ASSERT_EQ(r.plan.status, PlanStatus::kSolved) << r.tried;
     if (Lattice()) {

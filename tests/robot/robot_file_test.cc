@@ -26,7 +26,7 @@ TEST(RobotFile, DefaultParsesWithThePapersNumbers) {
   EXPECT_DOUBLE_EQ(r.body.mass_kg, 1.8);
   EXPECT_DOUBLE_EQ(r.geometry.rotor_spacing_m, 0.30);
   EXPECT_DOUBLE_EQ(r.planning.wheel_power_w, 5.2);
-  EXPECT_DOUBLE_EQ(r.planning.air_power_w, 480.6);
+  EXPECT_DOUBLE_EQ(r.planning.air_power_factor, 1.0);
   EXPECT_EQ(r.maps.unknown_space_roll, UnknownSpace::kHeadRoom);
   EXPECT_EQ(r.maps.unknown_space_fly, UnknownSpace::kObstacle);
   EXPECT_EQ(r.maps.floor, "auto");
@@ -72,9 +72,9 @@ TEST(RobotFile, NotANumberIsRejected) {
 }
 
 TEST(RobotFile, OverridesApplyAndValidate) {
-  Robot r = LoadRobot("", {"planning.air_power_w=20", "body.inertia_kg_m2=[0.02, 0.02, 0.03]",
+  Robot r = LoadRobot("", {"planning.air_power_factor=0.04", "body.inertia_kg_m2=[0.02, 0.02, 0.03]",
                            "maps.unknown_space_fly=free", "maps.floor=0.25"});
-  EXPECT_DOUBLE_EQ(r.planning.air_power_w, 20);
+  EXPECT_DOUBLE_EQ(r.planning.air_power_factor, 0.04);
   EXPECT_DOUBLE_EQ(r.body.inertia_kg_m2[2], 0.03);
   EXPECT_EQ(r.maps.unknown_space_fly, UnknownSpace::kFree);
   EXPECT_EQ(r.maps.floor, "0.25");

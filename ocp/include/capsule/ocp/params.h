@@ -40,7 +40,7 @@ struct OcpParams {
   // The plan's nominal motion (planning:): the warm starts' speeds, and the take-off's
   // hold (the onboard transition at idle, then the spin-up at hover power).
   double wheel_speed_mps = 0;               // planning.wheel_speed_mps
-  double air_speed_mps = 0;                 // planning.air_speed_mps
+  double air_speed_mps = 0;                 // the energy-optimal cruise speed (dynamics/flight_power.h)
   double takeoff_align_s = 0;               // planning.takeoff_align_s
   double takeoff_spinup_s = 0;              // planning.takeoff_spinup_s
 };

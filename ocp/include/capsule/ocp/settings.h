@@ -21,8 +21,9 @@ struct OcpSettings {
   // ocp_wheel_knots_test, docs/ocp.md) and solve in half the time. Segments shorter
   // than 25 s are not affected.
   int max_wheel_knots = 100;
-  // Flight.
-  double max_air_speed_mps = 2.0;        // |v_WB_W|; twice the planner's cruise speed
+  // Flight (SettingsFromRobot: the robot file's planning.max_air_speed_mps,
+  // max_climb_mps and takeoff_climb_mps, the limits the planner prices with).
+  double max_air_speed_mps = 2.0;        // |v_WB_W|
   double max_climb_mps = 1.5;            // |v_z| in the air (the onboard position loop's climb rate)
   double max_takeoff_climb_mps = 0.5;    // v_z during the take-off climb (lift-off transient of the onboard)
   // Wheels.
@@ -39,7 +40,7 @@ struct OcpSettings {
   SolverOptions solver;
 };
 
-// The defaults above with the robot file's planning.time_weight_j_per_s.
+// The defaults above with the robot file's planning.time_weight_j_per_s and flight limits.
 OcpSettings SettingsFromRobot(const robot::Robot& robot);
 
 // Knots of a flight or wheel segment whose warm start lasts nominal_duration_s: the

@@ -145,8 +145,13 @@ struct Control {
 
 struct Planning {
   double wheel_power_w = 0, wheel_speed_mps = 0, wheel_climb_efficiency = 0;
-  double air_power_w = 0, air_speed_mps = 0, air_climb_efficiency = 0;
-  double takeoff_align_s = 0, takeoff_spinup_s = 0, landing_s = 0;
+  // Flight is priced from the rotor and power models (dynamics/flight_power.h); this
+  // factor scales the model's flight power (1: the model as it is).
+  double air_power_factor = 1;
+  double max_air_speed_mps = 0;    // |v_WB_W| limit of the planned and optimised flight
+  double max_climb_mps = 0;        // |v_z| limit in the air
+  double takeoff_climb_mps = 0;    // v_z limit of the take-off's rise (the lift-off transient)
+  double takeoff_align_s = 0, takeoff_spinup_s = 0;  // the trajectory's hold before a take-off
   double time_weight_j_per_s = 0;
   double air_noise_db_at_1m = 0, wheel_noise_db_at_1m = 0;
 };
