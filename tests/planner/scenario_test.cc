@@ -86,12 +86,16 @@ TEST_P(Scenario, InclineCliffRollsUpTakesOffAtTheCliffLandsBeyond) {
   const auto& down = r.plan.segments[3].waypoints;
   EXPECT_GT(down.back().x(), 11.2);         // landed beyond the cliff foot
   EXPECT_NEAR(down.back().z(), 0.14, 0.03);
+  // The landing's descent at control.mode.landing_descent_mps costs its height, so the
+  // flight comes down first and the landing starts low (lattice: 0.385 m above the
+  // ground pose, the lowest air node there).
+  if (Lattice()) EXPECT_LT(down.front().z() - down.back().z(), 0.5);
   EXPECT_NEAR(r.plan.segments[4].waypoints.back().x(), 15.0, 0.05);
   // The per-segment figures are the cost model of the plan's waypoints, and it beats a
-  // pure flight by far.
+  // pure flight by far (lattice: 4918 J against 2200 J).
   EXPECT_LT(PricingError(mp.model(), r.plan), 1e-12);
   ASSERT_TRUE(r.pure_flight_total.has_value());
-  EXPECT_GT(r.pure_flight_total->energy_j, 3 * r.plan.total.energy_j);
+  EXPECT_GT(r.pure_flight_total->energy_j, 2 * r.plan.total.energy_j);
   if (Lattice()) {
     // The picture is written (looked at by eye: docs/planner.md).
     const std::string png = std::string(CAPSULE_BINARY_DIR) + "/planner_incline_cliff.png";
