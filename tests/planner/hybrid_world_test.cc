@@ -137,8 +137,12 @@ TEST(HybridWorld, TakeoffRisesToTheFirstClearPointAndCostsTheFixedPartPlusTheRis
   EXPECT_EQ(pieces[1].mode, Mode::kAir);
   const double rise = t->z() - a.p_W.z();
   const double m_g = f.model.mass_kg() * robot::kGravity;
-  const double expect = 2 * 5.2 + 1 * 480.6 + rise * 480.6 + m_g * rise / 0.5 +       // take-off
-                        std::sqrt(1.25) * 480.6 + m_g * 0.5 / 0.5;                    // flight
+  // cost_model.h: the take-off's hold and half the rest-to-rest part, the rise at the
+  // take-off climb (0.5 m/s), then the flight at the cruise speed (2 m/s) climbing 0.5 m.
+  const FlightFigures& fl = f.model.flight();
+  const double hold_j = 2 * fl.idle_power_w + 1 * fl.hover_power_w + fl.rest_to_rest_j / 2;
+  const double expect = hold_j + rise / 0.5 * fl.cruise_power_w + m_g * rise / fl.climb_efficiency +  // take-off
+                        std::sqrt(1.25) / 2 * fl.cruise_power_w + m_g * 0.5 / fl.climb_efficiency;   // flight
   // Surface heights are floats: 1e-6 J.
   EXPECT_NEAR(f.world.MotionCost(a, q), expect, 1e-6);
   EXPECT_NEAR(SegmentsObjective(f.model, pieces), expect, 1e-6);
@@ -147,7 +151,9 @@ TEST(HybridWorld, TakeoffRisesToTheFirstClearPointAndCostsTheFixedPartPlusTheRis
   ASSERT_TRUE(f.world.Motion(q, a, &pieces));
   ASSERT_EQ(pieces.size(), 2u);
   EXPECT_EQ(pieces[1].mode, Mode::kLanding);
-  EXPECT_NEAR(f.world.MotionCost(q, a), std::sqrt(1.25) * 480.6 + 480.6 + rise * 480.6, 1e-6);
+  // Flight down to T (no climb), the descent at 0.4 m/s, half the rest-to-rest part.
+  EXPECT_NEAR(f.world.MotionCost(q, a),
+              std::sqrt(1.25) / 2 * fl.cruise_power_w + rise / 0.4 * fl.landing_power_w + fl.rest_to_rest_j / 2, 1e-6);
 }
 
 // Brute force: the distance from p to the nearest blocked voxel cube of the grid.
