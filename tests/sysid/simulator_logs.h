@@ -39,6 +39,7 @@ std::string SimulateToCsv(const robot::Robot& truth, const control::InitialState
     sim.Step(ref);
     writer.Write(sim.last_row());
   }
+  writer.Commit();  // the writer is atomic: the log is in place only once committed
   return path;
 }
 
