@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,17 @@ struct Clock {
   }
 };
 double Since(double t0) { return Clock::now() - t0; }
+
+// Size of a written map file, in MB; the bench stops if it is not there.
+double FileMegabytes(const std::string& path) {
+  std::error_code error;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, error);
+  if (error) {
+    std::fprintf(stderr, "maps_bench: cannot read the size of %s: %s\n", path.c_str(), error.message().c_str());
+    std::exit(1);
+  }
+  return static_cast<double>(bytes) / 1e6;
+}
 
 struct Row {
   double load_s, ground_s, edt_s;
@@ -162,10 +174,7 @@ void ScaleTable(const std::vector<double>& sizes, double r, std::FILE* summary_f
       out.edt_s = Since(t0);
       out.voxels = static_cast<long long>(map.grid.voxel_count());
       out.surfaces = static_cast<long long>(ground.surface_count());
-      FILE* f = std::fopen(path.c_str(), "rb");
-      std::fseek(f, 0, SEEK_END);
-      out.file_mb = std::ftell(f) / 1e6;
-      std::fclose(f);
+      out.file_mb = FileMegabytes(path);
       return out;
     }, &row);
     std::remove(path.c_str());
@@ -260,6 +269,8 @@ void SweepTable(double size_m, double r) {
   std::fflush(stdout);
   const std::string path = "/tmp/maps_bench_swept_" + std::to_string(getpid()) + ".bt";
   const Row scan = WriteSweptHills(size_m, r, lane_m, path);
+  // The robot file's conditioning rules, read outside the timed part.
+  const capsule::maps::GroundRules rules = capsule::maps::FromRobot(capsule::robot::LoadRobot(""));
   Row row{};
   const double peak = InChild([&] {
     Row out{};
@@ -267,15 +278,11 @@ void SweepTable(double size_m, double r) {
     capsule::maps::LoadedMap map = capsule::maps::LoadMap(path);
     out.load_s = Since(t0);
     t0 = Clock::now();
-    const capsule::maps::ConditionedGrid c =
-        capsule::maps::ConditionMap(capsule::maps::FromRobot(capsule::robot::LoadRobot("")), &map.grid);
+    const capsule::maps::ConditionedGrid c = capsule::maps::ConditionMap(rules, &map.grid);
     out.condition_s = Since(t0);
     out.voxels = static_cast<long long>(map.grid.voxel_count());
     out.floor_columns = static_cast<long long>(c.report.floor_columns);
-    FILE* f = std::fopen(path.c_str(), "rb");
-    std::fseek(f, 0, SEEK_END);
-    out.file_mb = std::ftell(f) / 1e6;
-    std::fclose(f);
+    out.file_mb = FileMegabytes(path);
     return out;
   }, &row);
   std::remove(path.c_str());
