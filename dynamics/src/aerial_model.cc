@@ -18,7 +18,9 @@ AerialParams<double> AerialParamsFromRobot(const robot::Robot& r) {
           r.servos.time_constant_s,
           r.servos.rate_limit_deg_s * M_PI / 180,
           robot::kGravity,
-          RotorParamsFromRobot(r)};
+          RotorParamsFromRobot(r),
+          r.rotors.rotor_drag_n_s_m,
+          r.rotors.rotor_drag_moment_n_s};
 }
 
 AerialState<double> HoverState(const AerialParams<double>& p, const Vec3<double>& p_WB, double yaw_rad) {

@@ -291,6 +291,84 @@ struct AerialModel {
   }
 };
 
+// The rotor drag's share of the velocity and rate rows of f (dynamics/aerial_model.h):
+//   dv/dt += R(q) F_rd / m,  dw/dt += tau_rd / J  (elementwise),
+// F_rd, tau_rd = dynamics::RotorDragWrench_B at v_B = R(q)^T v, from
+// y = (v, q, F, theta): the 11 inputs it depends on. Rows 0-2 velocity, 3-5 rate.
+constexpr int kRotorDragInputs = 11;
+template <class T>
+Eigen::Matrix<T, 6, 1> RotorDragRateTerms(const dynamics::AerialParams<double>& params, const T* y) {
+  const dynamics::AerialParams<T> p = params.Cast<T>();
+  const dynamics::Vec3<T> v_W(y[0], y[1], y[2]);
+  const dynamics::Mat3<T> R = dynamics::RotationFromQuaternion(dynamics::Vec4<T>(y[3], y[4], y[5], y[6]));
+  dynamics::Vec3<T> force_B, torque_B;
+  dynamics::RotorDragWrench_B(p, dynamics::Vec2<T>(y[7], y[8]), dynamics::Vec2<T>(y[9], y[10]),
+                              dynamics::Vec3<T>(R.transpose() * v_W), &force_B, &torque_B);
+  Eigen::Matrix<T, 6, 1> out;
+  out.template head<3>() = R * force_B / p.mass_kg;
+  out.template tail<3>() = torque_B.cwiseQuotient(p.inertia_kg_m2);
+  return out;
+}
+
+// The columns of z = [x; u] that RotorDragRateTerms' y takes, and their positions in
+// AerialModelWithRotorDrag::HessianVariables().
+constexpr std::array<int, kRotorDragInputs> kRotorDragColumns = {
+    AerialIndex::kVelocity,       AerialIndex::kVelocity + 1,   AerialIndex::kVelocity + 2,
+    AerialIndex::kQuaternion,     AerialIndex::kQuaternion + 1, AerialIndex::kQuaternion + 2,
+    AerialIndex::kQuaternion + 3, AerialIndex::kThrust,         AerialIndex::kThrust + 1,
+    AerialIndex::kTilt,           AerialIndex::kTilt + 1};
+constexpr std::array<int, kRotorDragInputs> kRotorDragHessianPositions = {15, 16, 17, 0, 1, 2, 3, 7, 8, 9, 10};
+
+// AerialModel with the rotor drag (used when the robot file has it, so that a robot
+// without it keeps AerialModel's Hessian pattern): f is the same dynamics function, which
+// then holds the rotor drag; the drag makes the velocity rows nonlinear in (v, q, F,
+// theta), so the velocity joins the Hessian's variables (positions 15-17), and its share
+// of df/dz and of sum_i mu_i d2 f_i is one Jet (Jet2) pass over its 11 inputs, added to
+// AerialModel's closed forms (ocp_jacobian_test checks both against finite differences).
+struct AerialModelWithRotorDrag : AerialModel {
+  static constexpr int kHessianVars = AerialModel::kHessianVars + 3;
+  std::array<int, kHessianVars> HessianVariables() const {
+    const auto base = AerialModel::HessianVariables();
+    std::array<int, kHessianVars> vars;
+    std::copy(base.begin(), base.end(), vars.begin());
+    for (int i = 0; i < 3; ++i) vars[AerialModel::kHessianVars + i] = AerialIndex::kVelocity + i;
+    return vars;
+  }
+  void Jacobian(const double* z, int k, Eigen::Matrix<double, NX, 1>* f, Eigen::Matrix<double, NX, NX + NU>* J) const {
+    AerialModel::Jacobian(z, k, f, J);
+    using JD = ceres::Jet<double, kRotorDragInputs>;
+    JD y[kRotorDragInputs];
+    for (int a = 0; a < kRotorDragInputs; ++a) y[a] = JD(z[kRotorDragColumns[a]], a);
+    const Eigen::Matrix<JD, 6, 1> drag = RotorDragRateTerms(params, y);
+    for (int r = 0; r < 6; ++r) {
+      const int row = r < 3 ? AerialIndex::kVelocity + r : AerialIndex::kRate + r - 3;
+      for (int a = 0; a < kRotorDragInputs; ++a) (*J)(row, kRotorDragColumns[a]) += drag[r].v[a];
+    }
+  }
+  void WeightedHessian(const double* z, int k, const double* mu,
+                       Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
+    Eigen::Matrix<double, AerialModel::kHessianVars, AerialModel::kHessianVars> base;
+    AerialModel::WeightedHessian(z, k, mu, &base);
+    H->setZero();
+    H->topLeftCorner<AerialModel::kHessianVars, AerialModel::kHessianVars>() = base;
+    using JD2 = internal::Jet2<kRotorDragInputs>;
+    JD2 y[kRotorDragInputs];
+    for (int a = 0; a < kRotorDragInputs; ++a) {
+      y[a] = JD2(internal::InnerJet<kRotorDragInputs>(ceres::Jet<double, kRotorDragInputs>(z[kRotorDragColumns[a]], a)), a);
+    }
+    const Eigen::Matrix<JD2, 6, 1> drag = RotorDragRateTerms(params, y);
+    for (int a = 0; a < kRotorDragInputs; ++a) {
+      for (int b = 0; b < kRotorDragInputs; ++b) {
+        double v = 0;
+        for (int r = 0; r < 3; ++r) {
+          v += mu[AerialIndex::kVelocity + r] * drag[r].v[a].v[b] + mu[AerialIndex::kRate + r] * drag[3 + r].v[a].v[b];
+        }
+        (*H)(kRotorDragHessianPositions[a], kRotorDragHessianPositions[b]) += v;
+      }
+    }
+  }
+};
+
 struct ServoRate {
   static constexpr int kRows = 2;
   static constexpr int kHessianVars = 0;  // linear
@@ -633,8 +711,13 @@ std::vector<double> RequiredClearance(const Eigen::VectorXd& X0, const FlightSpe
 void AddFlightConstraints(const OcpParams& p, const OcpSettings& s, const Obstacles& obstacles, const Vars& v,
                           const std::vector<double>& clearance, Problem* problem) {
   const int N = v.intervals;
-  problem->AddConstraints(std::make_unique<internal::TrapezoidDefects<AerialModel>>(
-      AerialModel{p.aerial, p.nominal_voltage_v}, v, StateNames()));
+  if (dynamics::HasRotorDrag(p.aerial)) {
+    problem->AddConstraints(std::make_unique<internal::TrapezoidDefects<AerialModelWithRotorDrag>>(
+        AerialModelWithRotorDrag{{p.aerial, p.nominal_voltage_v}}, v, StateNames()));
+  } else {
+    problem->AddConstraints(std::make_unique<internal::TrapezoidDefects<AerialModel>>(
+        AerialModel{p.aerial, p.nominal_voltage_v}, v, StateNames()));
+  }
   problem->AddConstraints(std::make_unique<internal::KnotConstraints<ServoRate, NX, NU>>(
       "servo rate", ServoRate{p.aerial.servo_time_constant_s, p.aerial.servo_rate_limit_rad_s}, v, 0, N));
   problem->AddConstraints(std::make_unique<internal::KnotConstraints<AttitudeTilt, NX, NU>>(

@@ -154,9 +154,27 @@ VecT<T> One(const T& y) {
   return VecT<T>::Constant(1, y);
 }
 
+// The default robot with rotor drag (about the size a fit of a rotor this class gives).
+ModelParams WithRotorDrag() {
+  ModelParams m;
+  m.aerial.rotor_drag_n_s_m = 0.2;
+  m.aerial.rotor_drag_moment_n_s = 0.01;
+  m.aerial_jet = m.aerial.Cast<Jet>();
+  return m;
+}
+
 std::vector<DifferentiableFunction> AllModelFunctions() {
   const ModelParams m;
+  const ModelParams drag = WithRotorDrag();
   std::vector<DifferentiableFunction> fns;
+  fns.push_back(AerialFunction("AerialDerivative with rotor drag", drag,
+                               [](const auto& ap, const auto&, const auto& x, const auto& u, const auto& v) {
+                                 return AerialDerivative(ap, x, u, v);
+                               }));
+  fns.push_back(AerialFunction("AerialSpecificForce_B with rotor drag", drag,
+                               [](const auto& ap, const auto&, const auto& x, const auto&, const auto&) {
+                                 return AerialSpecificForce_B(ap, x);
+                               }));
   fns.push_back(AerialFunction("AerialDerivative", m, [](const auto& ap, const auto&, const auto& x, const auto& u,
                                                          const auto& v) { return AerialDerivative(ap, x, u, v); }));
   fns.push_back(AerialFunction("AerialSpecificForce_B", m,

@@ -175,8 +175,7 @@ void CheckHessians(const Problem& p, const Eigen::VectorXd& z0, const std::strin
   CompareHessian(DenseSymmetric(merged, values, n), merged, lagrangian_gradient, z0, label + ": Lagrangian");
 }
 
-TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) {
-  const OcpParams& p = testing::DefaultParams();
+void CheckFlightProblem(const OcpParams& p, const std::string& label) {
   OcpSettings s = SettingsFromRobot(testing::DefaultRobot());
   s.time_weight_j_per_s = 3;  // include the time cost
   FlightSpec spec;
@@ -192,8 +191,19 @@ TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> d(-1, 1);
   for (int i = 0; i < z.size() - 1; ++i) z[i] += 0.05 * d(rng);
-  CheckProblem(fp.problem(), z, "flight");
-  CheckHessians(fp.problem(), z, "flight");
+  CheckProblem(fp.problem(), z, label);
+  CheckHessians(fp.problem(), z, label);
+}
+
+TEST(OcpJacobians, FlightProblemEveryConstraintAndCost) { CheckFlightProblem(testing::DefaultParams(), "flight"); }
+
+// With the rotor drag (dynamics/aerial_model.h) the velocity rows are nonlinear and the
+// velocity joins the defects' Hessian variables.
+TEST(OcpJacobians, FlightProblemWithRotorDrag) {
+  OcpParams p = testing::DefaultParams();
+  p.aerial.rotor_drag_n_s_m = 0.2;
+  p.aerial.rotor_drag_moment_n_s = 0.01;
+  CheckFlightProblem(p, "flight with rotor drag");
 }
 
 TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "capsule/robot/robot_file.h"
 #include "fit_check.h"
@@ -43,6 +44,36 @@ TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
   other.seed = 7;
   other.duration_s = 20.0;
   testing::ExpectHeldOutPredictedBetter(Simulate(truth, other), prior, fit.fitted);
+}
+
+// The bi-copter with rotor drag (dynamics/aerial_model.h, the model the fit's
+// RotorDragWrench_B has; c_rd 0.2 N s/m and c_rm 0.01 N m s/m per rotor at full speed) and
+// the ICM20608-like IMU, the attitude and velocity logged with the IMU's sample: with
+// fit_rotor_drag the inertia comes out within 5 % and both rotor-drag coefficients within
+// 10 %, every truth inside 3 sigma. The fit without the terms is printed for comparison.
+TEST(AerialFit, FitsRotorDragOfASimulatedBicopter) {
+  const robot::Robot prior = robot::LoadRobot("");
+  robot::Robot truth = Truth();
+  truth.rotors.rotor_drag_n_s_m = 0.2;
+  truth.rotors.rotor_drag_moment_n_s = 0.01;
+  SimOptions o;
+  o.duration_s = 30.0;
+  o.navigation_with_imu = true;
+  const LogSeries log = Simulate(truth, o);
+  const AerialFitResult without = FitAerial(log, prior);
+  std::cout << "without the rotor-drag terms:\n";
+  testing::PrintAgainstTruth(without, truth);
+  AerialFitOptions options;
+  options.fit_rotor_drag = true;
+  const AerialFitResult fit = FitAerial(log, prior, options);
+  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  std::cout << "with them:\n";
+  testing::ExpectTruthInside3Sigma(fit, truth);
+  for (int a = 0; a < 3; ++a) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
+  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_n_s_m", 0.1);
+  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_moment_n_s", 0.1);
+  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  EXPECT_NO_THROW(robot::Validate(fit.fitted, "fitted"));
 }
 
 // Hovering without excitation: one operating point cannot separate F_max from the curve's

@@ -45,6 +45,36 @@ TEST(Multirotor, BicopterLayoutGivesTheDynamicsModelsWrench) {
   }
 }
 
+// The rotor drag the simulator and the optimizer fly (dynamics::RotorDragWrench_B) is the
+// fit's (RotorDragWrench_B of the bi-copter layout), tilted rotors and COM offset included.
+TEST(Multirotor, BicopterRotorDragIsTheDynamicsModels) {
+  robot::Robot r = robot::LoadRobot("");
+  r.geometry.com_offset_x_m = 0.013;
+  r.rotors.rotor_drag_n_s_m = 0.2;
+  r.rotors.rotor_drag_moment_n_s = 0.01;
+  const Airframe frame = AirframeOf(r);
+  const auto p = dynamics::AerialParamsFromRobot(r);
+  RotorDragParams drag;
+  drag.max_thrust_n = r.rotors.max_thrust_n;
+  drag.com_offset_x_m = r.geometry.com_offset_x_m;
+  drag.rotor_height_m = r.geometry.rotor_height_m;
+  drag.drag_n_s_m = r.rotors.rotor_drag_n_s_m;
+  drag.moment_n_s = r.rotors.rotor_drag_moment_n_s;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> thrust(0.1, 25), tilt(-0.6, 0.6), speed(-3, 3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const dynamics::Vec2<double> F(thrust(rng), thrust(rng)), theta(tilt(rng), tilt(rng));
+    const dynamics::Vec3<double> v_B(speed(rng), speed(rng), speed(rng));
+    dynamics::Vec3<double> f_ref, tau_ref;
+    dynamics::RotorDragWrench_B(p, F, theta, v_B, &f_ref, &tau_ref);
+    Eigen::Vector3d f, tau;
+    RotorDragWrench_B(frame, Eigen::Vector2d(F), Eigen::Vector2d(theta), drag, v_B, &f, &tau);
+    EXPECT_GT(f_ref.norm(), 0.01);
+    EXPECT_LT((f - f_ref).norm(), 1e-12);
+    EXPECT_LT((tau - tau_ref).norm(), 1e-12);
+  }
+}
+
 TEST(Multirotor, QuadFileLoadsAndBadRotorsAreNamed) {
   const robot::Robot quad = testing::QuadPrior();
   ASSERT_EQ(quad.airframe.model, robot::AirframeModel::kMultirotor);

@@ -28,8 +28,8 @@ struct SimOptions {
   double excitation = 1.0;
   double payload_t_s = 1e300;  // at this time the mass grows by payload_kg
   double payload_kg = 0.0;
-  // SimulateMultirotor: the attitude and velocity logged with the IMU's one sample of delay
-  // (the navigation estimate sampled with the IMU, as the fit takes it); else undelayed.
+  // The attitude and velocity logged with the IMU's one sample of delay (the navigation
+  // estimate sampled with the IMU, as the fit takes it); else undelayed.
   bool navigation_with_imu = false;
 };
 
@@ -161,6 +161,8 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   SimulatedImu imu;
   const ExcitationFlight flight(o.excitation, rng);
   Eigen::Vector2d last_servo(x[I::kTilt], x[I::kTilt + 1]);
+  Eigen::Vector4d last_q = x.segment<4>(I::kQuaternion);
+  Eigen::Vector3d last_v = x.segment<3>(I::kVelocity);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = k * dt;
     if (t >= o.payload_t_s) p.mass_kg = truth.body.mass_kg + o.payload_kg;  // a point mass at the COM
@@ -180,9 +182,14 @@ inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
     const Eigen::Vector3d f = dynamics::AerialSpecificForce_B(p, x);
     Eigen::Vector3d g_meas, a_meas;
     imu.Measure(w, f, rng, gauss, &g_meas, &a_meas);
-    recorder.Record(k, t, g_meas, a_meas, qk, x.segment<3>(I::kVelocity), Eigen::Vector2d(u[0], u[1]), voltage);
+    const bool delayed = o.navigation_with_imu;
+    recorder.Record(k, t, g_meas, a_meas, delayed ? last_q : qk,
+                    delayed ? last_v : Eigen::Vector3d(x.segment<3>(I::kVelocity)), Eigen::Vector2d(u[0], u[1]),
+                    voltage);
     recorder.RecordServo(k, last_servo);  // the servo reading, sampled with the IMU
     last_servo << x[I::kTilt], x[I::kTilt + 1];
+    last_q = qk;
+    last_v = x.segment<3>(I::kVelocity);
     for (int sub = 0; sub < 4; ++sub) {
       x = dynamics::Rk4Step(x, dt / 4, [&](const dynamics::AerialState<double>& s) {
         return dynamics::AerialDerivative(p, s, u, voltage);

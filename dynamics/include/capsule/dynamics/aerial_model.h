@@ -19,10 +19,11 @@
 // h_B_dot + w x h_B = tau_B:
 //   J w_dot  = tau_B - w x h_B - I_a (theta_1_ddot + theta_2_ddot) y_B
 //              - sum_i sigma_i I_p (Omega_i_dot t_i + Omega_i theta_i_dot t_i'),   t_i' = dt_i/dtheta_i
-//   tau_B    = sum_i r_i x F_i t_i - sum_i sigma_i c_q F_i t_i   (the drag torque opposes the spin)
+//   tau_B    = sum_i r_i x F_i t_i - sum_i sigma_i c_q F_i t_i + tau_rd  (the drag torque opposes
+//              the spin; tau_rd the rotor drag's, below)
 // and the rest as one rigid body (every COM is fixed in B):
 //   p_WB_dot = v_WB_W
-//   m v_dot  = R_WB F_B - m g z_W - c_d v_WB_W,  F_B = sum_i F_i t_i  (the body-x force kept, NOTES 4)
+//   m v_dot  = R_WB (F_B + F_rd) - m g z_W - c_d v_WB_W,  F_B = sum_i F_i t_i  (the body-x force kept, NOTES 4)
 //   q_WB_dot = 1/2 q_WB * (0, w_WB_B)
 //   F_i_dot  = (F_ss(u_i, V) - F_i) / tau_m                              (rotor.h)
 //   theta_i_dot  = clamp((theta_cmd_i - theta_i) / tau_s, +-rate_max)    (the servo's position loop)
@@ -32,6 +33,16 @@
 //   w_y+ = w_y- - I_a sum_i (theta_i_dot+ - theta_i_dot-) / J_yy     (TiltRateImpulse).
 // The servo's torque on assembly i, from the assembly's own Euler equation about the shaft:
 //   tau_servo_i = I_a (w_y_dot + theta_i_ddot) + sigma_i I_p Omega_i (w_z sin theta_i - w_x cos theta_i).
+// Rotor drag (blade flapping and the induced drag of a disc moving edgewise; the same
+// equations as sysid/multirotor.h's RotorDragWrench_B, which the fit estimates): rotor i
+// turns at the fraction n_i = sqrt(F_i / F_max) of its full-command speed, the body moves
+// with v_B = R_WB^T v_WB_W (no wind; the rotation's share w x r_i is left out), its disc
+// feels the in-plane part v_i = v_B - t_i (t_i . v_B), and
+//   F_rd = sum_i -c_rd n_i v_i                              (added to F_B, at the hubs)
+//   tau_rd = sum_i (r_i x (-c_rd n_i v_i) - c_rm n_i t_i x v_B)  (added to tau_B: the lever
+//            arm, and the flapping moment that turns the nose up away from v)
+// with c_rd (N s/m) and c_rm (N m s/m) one rotor's at full speed (rotors.rotor_drag_n_s_m,
+// rotors.rotor_drag_moment_n_s; both 0 in the robot files: not modelled, and skipped).
 // Written out (c_x = 0, c_q = 0, I_a = I_p = 0) the torques are the paper's Eq. 1 in FLU:
 //   tau_x = D/2 (F1 cos th1 - F2 cos th2), tau_y = H (F1 sin th1 + F2 sin th2),
 //   tau_z = D/2 (F2 sin th2 - F1 sin th1).
@@ -76,12 +87,15 @@ struct AerialParams {
   T servo_rate_limit_rad_s;
   T gravity_mps2;
   RotorParams<T> rotor;
+  T rotor_drag_n_s_m;       // c_rd, one rotor at full speed
+  T rotor_drag_moment_n_s;  // c_rm (N m per m/s), one rotor at full speed
 
   template <class U>
   AerialParams<U> Cast() const {
     return {U(mass_kg), inertia_kg_m2.template cast<U>(), U(assembly_inertia_kg_m2), U(rotor_spacing_m), U(rotor_height_m),
             U(com_offset_x_m), U(linear_drag_n_s_m), U(servo_time_constant_s),
-            U(servo_rate_limit_rad_s), U(gravity_mps2), rotor.template Cast<U>()};
+            U(servo_rate_limit_rad_s), U(gravity_mps2), rotor.template Cast<U>(), U(rotor_drag_n_s_m),
+            U(rotor_drag_moment_n_s)};
   }
 };
 
@@ -109,6 +123,42 @@ void RotorWrench_B(const AerialParams<T>& p, const Vec2<T>& thrust_n, const Vec2
     *force_B += f_B;
     *torque_B += RotorPosition_B(p, i).cross(f_B) + spin_reaction * p.rotor.drag_torque_coeff_m * f_B;
   }
+}
+
+// Whether the rotor drag is modelled (either coefficient non-zero).
+template <class T>
+bool HasRotorDrag(const AerialParams<T>& p) {
+  return p.rotor_drag_n_s_m != T(0) || p.rotor_drag_moment_n_s != T(0);
+}
+
+// The rotor drag's force F_rd and torque tau_rd in B (header) at thrusts F, tilts theta and
+// body velocity v_B (m/s, in B). A rotor without thrust (F_i <= 0) makes none.
+template <class T>
+void RotorDragWrench_B(const AerialParams<T>& p, const Vec2<T>& thrust_n, const Vec2<T>& tilt_rad, const Vec3<T>& v_B,
+                       Vec3<T>* force_B, Vec3<T>* torque_B) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  force_B->setZero();
+  torque_B->setZero();
+  for (int i = 0; i < 2; ++i) {
+    if (!(thrust_n[i] > T(0))) continue;
+    const T n = sqrt(thrust_n[i] / p.rotor.max_thrust_n);
+    const Vec3<T> t_B(sin(tilt_rad[i]), T(0), cos(tilt_rad[i]));
+    const Vec3<T> f = -p.rotor_drag_n_s_m * n * (v_B - t_B * t_B.dot(v_B));
+    *force_B += f;
+    *torque_B += RotorPosition_B(p, i).cross(f) - p.rotor_drag_moment_n_s * n * t_B.cross(v_B);
+  }
+}
+
+// The rotor drag at state x: v_B from its attitude and velocity.
+template <class T>
+void StateRotorDragWrench_B(const AerialParams<T>& p, const AerialState<T>& x, Vec3<T>* force_B, Vec3<T>* torque_B) {
+  using I = AerialIndex;
+  const Mat3<T> R_WB = RotationFromQuaternion(Vec4<T>(x.template segment<4>(I::kQuaternion)));
+  const Vec3<T> v_B = R_WB.transpose() * Vec3<T>(x.template segment<3>(I::kVelocity));
+  RotorDragWrench_B(p, Vec2<T>(x.template segment<2>(I::kThrust)), Vec2<T>(x.template segment<2>(I::kTilt)), v_B,
+                    force_B, torque_B);
 }
 
 // sigma_i: +1 for rotor 1 (counter-clockwise seen from above its disc), -1 for rotor 2.
@@ -165,6 +215,11 @@ Vec3<T> BodyAngularAcceleration_B(const AerialParams<T>& p, const AerialState<T>
   const Vec2<T> tilt = x.template segment<2>(I::kTilt);
   Vec3<T> force_B, torque_B;
   RotorWrench_B(p, thrust, tilt, &force_B, &torque_B);
+  if (HasRotorDrag(p)) {
+    Vec3<T> drag_force_B, drag_torque_B;
+    StateRotorDragWrench_B(p, x, &drag_force_B, &drag_torque_B);
+    torque_B += drag_torque_B;
+  }
   Vec3<T> rhs = torque_B - w_B.cross(AngularMomentum_B(p, x, tilt_rate));
   rhs[1] -= p.assembly_inertia_kg_m2 * (tilt_accel[0] + tilt_accel[1]);
   for (int i = 0; i < 2; ++i) {
@@ -192,6 +247,11 @@ AerialState<T> AerialDerivativeWithTiltMotion(const AerialParams<T>& p, const Ae
 
   Vec3<T> force_B, torque_B;
   RotorWrench_B(p, thrust, tilt, &force_B, &torque_B);
+  if (HasRotorDrag(p)) {
+    Vec3<T> drag_force_B, drag_torque_B;
+    StateRotorDragWrench_B(p, x, &drag_force_B, &drag_torque_B);
+    force_B += drag_force_B;
+  }
   const Mat3<T> R_WB = RotationFromQuaternion(q);
   Vec2<T> thrust_rate;
   for (int i = 0; i < 2; ++i) {
@@ -248,7 +308,12 @@ Vec3<T> AerialSpecificForce_B(const AerialParams<T>& p, const AerialState<T>& x)
   RotorWrench_B(p, Vec2<T>(x.template segment<2>(I::kThrust)), Vec2<T>(x.template segment<2>(I::kTilt)),
                 &force_B, &torque_B);
   const Mat3<T> R_WB = RotationFromQuaternion(Vec4<T>(x.template segment<4>(I::kQuaternion)));
-  const Vec3<T> drag_B = -p.linear_drag_n_s_m * (R_WB.transpose() * Vec3<T>(x.template segment<3>(I::kVelocity)));
+  Vec3<T> drag_B = -p.linear_drag_n_s_m * (R_WB.transpose() * Vec3<T>(x.template segment<3>(I::kVelocity)));
+  if (HasRotorDrag(p)) {
+    Vec3<T> rotor_drag_B, rotor_drag_torque_B;
+    StateRotorDragWrench_B(p, x, &rotor_drag_B, &rotor_drag_torque_B);
+    drag_B += rotor_drag_B;
+  }
   return (force_B + drag_B) / p.mass_kg;
 }
 
