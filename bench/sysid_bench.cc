@@ -73,11 +73,19 @@ void BM_ParseFlightCsv(benchmark::State& state) {
   state.counters["rows"] = 240000;
 }
 
-// rotor_drag: with the rotor-drag coefficients among the unknowns (--rotor-drag).
+// rotor_drag: a bi-copter with rotor drag (c_rd 0.2 N s/m, c_rm 0.01 N m s/m, the
+// navigation estimate logged with the IMU's sample, as aerial_fit_test's) fitted with the
+// rotor-drag coefficients among the unknowns (--rotor-drag).
 void BM_FitAerial10Min(benchmark::State& state, bool rotor_drag) {
   capsule::sysid::testing::SimOptions o;
   o.duration_s = 600.0;
-  const auto log = capsule::sysid::testing::Simulate(capsule::sysid::testing::Truth(), o);
+  auto truth = capsule::sysid::testing::Truth();
+  if (rotor_drag) {
+    truth.rotors.rotor_drag_n_s_m = 0.2;
+    truth.rotors.rotor_drag_moment_n_s = 0.01;
+    o.navigation_with_imu = true;
+  }
+  const auto log = capsule::sysid::testing::Simulate(truth, o);
   const auto prior = capsule::robot::LoadRobot("");
   capsule::sysid::AerialFitOptions options;
   options.fit_rotor_drag = rotor_drag;
