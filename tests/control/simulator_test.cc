@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <string>
 
@@ -76,6 +77,32 @@ TEST(Simulator, CliffMissionSurvivesSensorNoiseBiasAndDelay) {
     EXPECT_TRUE(r.completed) << "seed " << seed;
     EXPECT_FALSE(r.crashed) << "seed " << seed;
   }
+}
+
+// The simulator flies the aerial model's rotor drag (dynamics/aerial_model.h; c_rd 0.2 N s/m
+// and c_rm 0.01 N m s/m, the size aerial_fit_test identifies): the controllers, which do not
+// model it, still take the cliff mission through and track the air path as closely, and the
+// drag shows in the flight.
+TEST(Simulator, CliffMissionFliesWithRotorDrag) {
+  robot::Robot dragged = Robot();
+  dragged.rotors.rotor_drag_n_s_m = 0.2;
+  dragged.rotors.rotor_drag_moment_n_s = 0.01;
+  const ScenarioResult with = RunScenario("cliff", dragged);
+  const ScenarioResult without = RunScenario("cliff", Robot());
+  EXPECT_TRUE(with.completed);
+  EXPECT_FALSE(with.crashed) << with.crash_reason;
+  auto metric = [](const ScenarioResult& r, const std::string& key) {
+    for (const auto& [k, v] : r.metrics) {
+      if (k == key) return v;
+    }
+    ADD_FAILURE() << key << " missing";
+    return 0.0;
+  };
+  const double rmse_with = metric(with, "air_position_rmse_m"), rmse_without = metric(without, "air_position_rmse_m");
+  std::cout << "air position RMSE " << rmse_without << " m without rotor drag, " << rmse_with << " m with it\n";
+  EXPECT_LT(rmse_with, 0.10);
+  EXPECT_NE(rmse_with, rmse_without);
+  EXPECT_GT(metric(with, "final_x_m"), 8.5);
 }
 
 TEST(Simulator, EnergyIsThePowerIntegral) {
