@@ -13,8 +13,8 @@ namespace {
 
 using dynamics::AerialIndex;
 
-TEST(OcpFlight, CruisePastSphereKeepsEveryLimit) {
-  const OcpParams& p = testing::DefaultParams();
+// The cruise past a sphere, solved and checked for every limit at every knot; its energy (J).
+double CruisePastSphere(const OcpParams& p) {
   const OcpSettings s = testing::SettingsFromEnvironment();
   FlightSpec spec;
   spec.waypoints = {Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(5, 0, 1.5)};
@@ -24,7 +24,8 @@ TEST(OcpFlight, CruisePastSphereKeepsEveryLimit) {
   const testing::SphereObstacle sphere(Eigen::Vector3d(2.5, 0.45, 1.5), 0.3);
   const FlightProblem fp(p, spec, s, sphere);
   const SolveResult r = Solve(fp.problem(), s.solver);
-  ASSERT_TRUE(Succeeded(r.status)) << r.Summary();
+  EXPECT_TRUE(Succeeded(r.status)) << r.Summary();
+  if (!Succeeded(r.status)) return 0;
   EXPECT_FALSE(r.worst.has_value()) << r.Summary();
   const FlightKnots k = fp.Decode(r.z);
   for (size_t i = 0; i < k.x.size(); ++i) {
@@ -45,6 +46,21 @@ TEST(OcpFlight, CruisePastSphereKeepsEveryLimit) {
   EXPECT_GT(energy, 400 * k.duration_s);
   EXPECT_LT(energy, 700 * k.duration_s);
   std::printf("flight: %s, T = %.2f s, energy %.0f J\n", r.Summary().c_str(), k.duration_s, energy);
+  return energy;
+}
+
+TEST(OcpFlight, CruisePastSphereKeepsEveryLimit) { CruisePastSphere(testing::DefaultParams()); }
+
+// With the rotor drag (c_rd 0.2 N s/m, c_rm 0.01 N m s/m) in the flight model the same
+// cruise solves within every limit and costs more energy: the drag takes work (measured
+// 1524 J against 1522 J; about 0.4 N of drag force over the 5 m).
+TEST(OcpFlight, CruiseWithRotorDragSolvesAndCostsMore) {
+  OcpParams dragged = testing::DefaultParams();
+  dragged.aerial.rotor_drag_n_s_m = 0.2;
+  dragged.aerial.rotor_drag_moment_n_s = 0.01;
+  const double with = CruisePastSphere(dragged);
+  const double without = CruisePastSphere(testing::DefaultParams());
+  EXPECT_GT(with, without);
 }
 
 }  // namespace
