@@ -118,11 +118,11 @@ SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegmen
   spec.knots = WheelKnotCount(r.s, spec.nominal_duration_s);
   spec.end_rotors_vertical = i + 1 < r.plan.segments.size() && r.plan.segments[i + 1].mode == Mode::kTakeoff;
   if (r.inputs.ground) spec.slope = GroundSlope(*r.inputs.ground, in.waypoints, r.p.wheel.wheel_radius_m);
-  const WheelProblem wp(r.p, spec, r.s);
-  const SolveResult solved = Solve(wp.problem(), r.s.solver);
-  seg->variables = wp.problem().num_variables();
-  seg->constraints = wp.problem().num_constraints();
-  seg->wheel = wp.Decode(solved.z);
+  WheelSolution ws = SolveWheel(r.p, spec, r.s);
+  const SolveResult solved = std::move(ws.solved);
+  seg->variables = ws.variables;
+  seg->constraints = ws.constraints;
+  seg->wheel = std::move(ws.knots);
   seg->duration_s = seg->wheel->duration_s;
   seg->predicted_energy_j = WheelEnergy(r.p, *seg->wheel);
   join->yaw_rad = seg->wheel->x.back()[WheelIndex::kYaw];

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 #include "collocation.h"
+#include "ground_profile.h"
 #include "path.h"
 
 namespace capsule::ocp {
@@ -20,44 +22,60 @@ const std::vector<std::string>& StateNames() {
   return names;
 }
 
+// Pitch at rest on slope beta (wheel.h), templated for the slope's derivatives.
+template <class T>
+T RestPitchAt(const dynamics::WheelParams<double>& p, const T& slope_rad) {
+  using std::asin;
+  using std::sin;
+  T s = T(p.total_mass_kg * p.wheel_radius_m / (p.body_mass_kg * p.body_com_distance_m)) * sin(slope_rad);
+  if (s > T(1)) s = T(1);
+  if (s < T(-1)) s = T(-1);
+  return asin(s) - T(p.body_com_angle_rad);
+}
+
 struct WheelModel {
   static constexpr int kStates = NX, kInputs = NU;
-  // Nonlinear in heading, pitch, speed (rolling resistance), the rates and the wheel
-  // commands (torques over the pitch-dependent mass matrix); not in x, y, servo angles.
-  static constexpr int kHessianVars = 7;
+  // Nonlinear in the axle position (through the slope under the knot), heading, pitch,
+  // speed (rolling resistance), the rates and the wheel commands (torques over the
+  // pitch-dependent mass matrix); not in the servo angles.
+  static constexpr int kHessianVars = 9;
   std::array<int, kHessianVars> HessianVariables() const {
-    return {WheelIndex::kYaw, WheelIndex::kPitch, WheelIndex::kSpeed, WheelIndex::kYawRate, WheelIndex::kPitchRate,
-            NX, NX + 1};
+    return {WheelIndex::kX,     WheelIndex::kY,       WheelIndex::kYaw, WheelIndex::kPitch, WheelIndex::kSpeed,
+            WheelIndex::kYawRate, WheelIndex::kPitchRate, NX,             NX + 1};
   }
   dynamics::WheelParams<double> params;
-  std::vector<double> slope_rad;
+  std::shared_ptr<const internal::WheelGround> ground;
   template <class T>
   Eigen::Matrix<T, NX, 1> operator()(const Eigen::Matrix<T, NX, 1>& x, const Eigen::Matrix<T, NU, 1>& u, int k) const {
     dynamics::WheelEnvironment<T> env;
-    env.slope_rad = T(slope_rad[k]);
+    env.slope_rad = ground->Slope<T>(x[WheelIndex::kX], x[WheelIndex::kY], k);
     return dynamics::WheelDerivative<T>(params.Cast<T>(), x, u, env);
   }
 
-  // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, both triangles), term by
-  // term (the equations of dynamics::WheelDerivative with the rotors off):
-  //   x, y rows s_dot cos(beta) (cos psi, sin psi): closed form in (psi, s_dot);
-  //   yaw, pitch, servo and yaw-rate rows: linear in the state and in the servo torques,
-  //   which are piecewise linear (clamps): no second derivative;
-  //   speed and pitch-rate rows: functions of y = (delta, s_dot, delta_dot, tau_1 + tau_2)
-  //   only (the yaw rate cancels in the torque sum), so H += A^T H_y A with
-  //   A = dy/dz (the torque sum's row from a Jet over ServoTorque, clamps included) and
-  //   H_y from one Jet2<4> pass over SpeedAndPitchRates: cheaper than a Jet2<7> pass over
-  //   the whole model (ocp_jacobian_test checks the result against finite differences).
+  // sum_i mu_i d2 f_i / dz_s dz_t over HessianVariables() (H, both triangles), by the
+  // chain rule through y = (beta, psi, delta, s_dot, delta_dot, tau_1 + tau_2), of which
+  // the rows that are nonlinear (the equations of dynamics::WheelDerivative, rotors off)
+  // are functions only:
+  //   x, y rows s_dot cos(beta) (cos psi, sin psi); speed and pitch-rate rows functions
+  //   of (beta, delta, s_dot, delta_dot, tau_sum) (the yaw rate cancels in the torque
+  //   sum); yaw, pitch, servo and yaw-rate rows linear in the state and in the servo
+  //   torques, which are piecewise linear (clamps): no second derivative.
+  // So H = A^T H_y A + (dF/dbeta) d2 beta/dz2 with F = sum_i mu_i f_i(y), A = dy/dz
+  // (beta's row and Hessian from a Jet2<2> over the ground profile in (x, y); the
+  // torque sum's row from a Jet over ServoTorque, clamps included) and H_y from one
+  // Jet2<6> pass: cheaper than a Jet2<9> pass over the whole model (ocp_jacobian_test
+  // checks the result against finite differences).
   void WeightedHessian(const double* z, int k, const double* mu, Eigen::Matrix<double, kHessianVars, kHessianVars>* H) const {
     using I = WheelIndex;
     H->setZero();
-    // Positions in HessianVariables(): psi 0, delta 1, s_dot 2, psi_dot 3, delta_dot 4, u 5-6.
-    const double beta = slope_rad[k], psi = z[I::kYaw], speed = z[I::kSpeed];
-    const double cb = std::cos(beta), c = std::cos(psi), sn = std::sin(psi);
-    (*H)(0, 0) += -speed * cb * (mu[I::kX] * c + mu[I::kY] * sn);
-    const double psi_s = cb * (-mu[I::kX] * sn + mu[I::kY] * c);
-    (*H)(0, 2) += psi_s;
-    (*H)(2, 0) += psi_s;
+    // Positions in HessianVariables(): x 0, y 1, psi 2, delta 3, s_dot 4, psi_dot 5,
+    // delta_dot 6, u 7-8.
+    using J2b = internal::Jet2<2>;
+    const std::array<int, 2> pvars = {0, 1};
+    const double p0[2] = {z[I::kX], z[I::kY]};
+    J2b pj[2];
+    internal::SeedSecondOrder<2, 2>(p0, pvars, pj);
+    const J2b beta2 = ground->Slope<J2b>(pj[0], pj[1], k);
 
     using Jet = ceres::Jet<double, kHessianVars>;
     const auto vars = HessianVariables();
@@ -74,26 +92,35 @@ struct WheelModel {
     }
     const dynamics::Vec2<Jet> tau = dynamics::ServoTorque<Jet>(params.Cast<Jet>(), xj, uj);
     const Jet tau_sum = tau[0] + tau[1];
-    Eigen::Matrix<double, 4, kHessianVars> A = Eigen::Matrix<double, 4, kHessianVars>::Zero();
-    A(0, 1) = A(1, 2) = A(2, 4) = 1;
-    A.row(3) = tau_sum.v.transpose();
+    Eigen::Matrix<double, 6, kHessianVars> A = Eigen::Matrix<double, 6, kHessianVars>::Zero();
+    for (int a = 0; a < 2; ++a) A(0, a) = beta2.v[a].a;
+    A(1, 2) = A(2, 3) = A(3, 4) = A(4, 6) = 1;
+    A.row(5) = tau_sum.v.transpose();
 
-    using J2 = internal::Jet2<4>;
-    const std::array<int, 4> yvars = {0, 1, 2, 3};
-    const double y0[4] = {z[I::kPitch], speed, z[I::kPitchRate], tau_sum.a};
-    J2 y[4];
-    internal::SeedSecondOrder<4, 4>(y0, yvars, y);
+    using J2 = internal::Jet2<6>;
+    const std::array<int, 6> yvars = {0, 1, 2, 3, 4, 5};
+    const double y0[6] = {beta2.a.a, z[I::kYaw], z[I::kPitch], z[I::kSpeed], z[I::kPitchRate], tau_sum.a};
+    J2 y[6];
+    internal::SeedSecondOrder<6, 6>(y0, yvars, y);
     J2 speed_dot, pitch_acc;
-    SpeedAndPitchRates<J2>(params.Cast<J2>(), J2(beta), y[0], y[1], y[2], y[3], &speed_dot, &pitch_acc);
-    Eigen::Matrix4d Hy;
-    for (int a = 0; a < 4; ++a) {
-      for (int b = 0; b < 4; ++b) Hy(a, b) = mu[I::kSpeed] * speed_dot.v[a].v[b] + mu[I::kPitchRate] * pitch_acc.v[a].v[b];
+    SpeedAndPitchRates<J2>(params.Cast<J2>(), y[0], y[2], y[3], y[4], y[5], &speed_dot, &pitch_acc);
+    const J2 ground_speed = y[3] * cos(y[0]);
+    const J2 F = T2(mu[I::kX]) * ground_speed * cos(y[1]) + T2(mu[I::kY]) * ground_speed * sin(y[1]) +
+                 T2(mu[I::kSpeed]) * speed_dot + T2(mu[I::kPitchRate]) * pitch_acc;
+    Eigen::Matrix<double, 6, 6> Hy;
+    for (int a = 0; a < 6; ++a) {
+      for (int b = 0; b < 6; ++b) Hy(a, b) = F.v[a].v[b];
     }
     *H += A.transpose() * Hy * A;
+    const double dF_dbeta = F.v[0].a;
+    for (int a = 0; a < 2; ++a) {
+      for (int b = 0; b < 2; ++b) (*H)(a, b) += dF_dbeta * beta2.v[a].v[b];
+    }
   }
 
   // The speed and pitch-rate rows of dynamics::WheelDerivative (rotors off) as functions
-  // of pitch delta, speed s_dot, pitch rate delta_dot and the servo torque sum.
+  // of the slope beta, pitch delta, speed s_dot, pitch rate delta_dot and the servo
+  // torque sum.
   template <class T>
   static void SpeedAndPitchRates(const dynamics::WheelParams<T>& p, const T& beta, const T& delta, const T& speed,
                                  const T& pitch_rate, const T& tau_sum, T* speed_dot, T* pitch_acc) {
@@ -102,6 +129,33 @@ struct WheelModel {
     *speed_dot = acc[0];
     *pitch_acc = acc[1];
   }
+
+ private:
+  static internal::Jet2<6> T2(double v) { return internal::Jet2<6>(internal::InnerJet<6>(v)); }
+};
+
+// The pitch within max_pitch of the rest pitch on the slope under the knot (at the last
+// knot: at rest pitch, balanced), delta - delta_rest(beta(x, y)); nonlinear in the
+// position through the slope.
+struct PitchLimit {
+  static constexpr int kRows = 1;
+  static constexpr int kHessianVars = 2;
+  std::array<int, 2> HessianVariables() const { return {WheelIndex::kX, WheelIndex::kY}; }
+  dynamics::WheelParams<double> params;
+  std::shared_ptr<const internal::WheelGround> ground;
+  double max_pitch_rad;
+  int last_knot;
+  std::vector<int> Depends() const { return {WheelIndex::kX, WheelIndex::kY, WheelIndex::kPitch}; }
+  template <class T>
+  void operator()(const T* z, int k, T* out) const {
+    const T beta = ground->Slope<T>(z[WheelIndex::kX], z[WheelIndex::kY], k);
+    out[0] = z[WheelIndex::kPitch] - RestPitchAt(params, beta);
+  }
+  void Bounds(int k, int, double* lo, double* hi) const {
+    *lo = k == last_knot ? 0.0 : -max_pitch_rad;
+    *hi = k == last_knot ? 0.0 : max_pitch_rad;
+  }
+  std::string RowName(int) const { return "pitch from rest"; }
 };
 
 // The servos' torque-speed curve (dynamics/wheel_model.h, ServoTorqueRange), linear in
@@ -224,25 +278,24 @@ struct WheelPower {
 
 }  // namespace
 
-double RestPitch(const dynamics::WheelParams<double>& p, double slope_rad) {
-  const double s = p.total_mass_kg * p.wheel_radius_m * std::sin(slope_rad) / (p.body_mass_kg * p.body_com_distance_m);
-  return std::asin(std::clamp(s, -1.0, 1.0)) - p.body_com_angle_rad;
-}
+double RestPitch(const dynamics::WheelParams<double>& p, double slope_rad) { return RestPitchAt(p, slope_rad); }
 
 namespace {
 
-// Knot k's state bounds around its warm start x at the rest pitch `rest`: the path
-// limits, the start fixed, at the end at rest and balanced (zero rates alone left a lean
-// of up to max_pitch with the pendulum still accelerating), at the last waypoint or,
-// before a take-off, free within a box around it (TakeoffStop).
-void WheelStateBounds(const OcpParams& p, const WheelSpec& spec, const OcpSettings& s, int k, int N, double rest,
+// Knot k's state bounds around its warm start x: the path limits, the start fixed, at
+// the end at rest, at the last waypoint or, before a take-off, free within a box around
+// it (TakeoffStop). The pitch's limit and the end's balance (zero rates alone left a
+// lean of up to max_pitch with the pendulum still accelerating) are relative to the rest
+// pitch on the slope under the solved knot: PitchLimit; the bound here only keeps the
+// body above the ground.
+void WheelStateBounds(const WheelSpec& spec, const OcpParams& p, const OcpSettings& s, int k, int N,
                       const dynamics::WheelState<double>& x, Eigen::Matrix<double, NX, 1>* lo,
                       Eigen::Matrix<double, NX, 1>* hi) {
   using I = WheelIndex;
   lo->setConstant(-1e4);
   hi->setConstant(1e4);
-  (*lo)[I::kPitch] = rest - p.max_pitch_rad;
-  (*hi)[I::kPitch] = rest + p.max_pitch_rad;
+  (*lo)[I::kPitch] = -M_PI / 2;
+  (*hi)[I::kPitch] = M_PI / 2;
   (*lo)[I::kSpeed] = -s.max_wheel_speed_mps;
   (*hi)[I::kSpeed] = s.max_wheel_speed_mps;
   (*lo)[I::kYawRate] = -s.max_yaw_rate_rad_s;
@@ -257,7 +310,6 @@ void WheelStateBounds(const OcpParams& p, const WheelSpec& spec, const OcpSettin
     (*lo)[I::kX + i] = end[i] - reach;
     (*hi)[I::kX + i] = end[i] + reach;
   }
-  (*lo)[I::kPitch] = (*hi)[I::kPitch] = rest;
   (*lo)[I::kSpeed] = (*hi)[I::kSpeed] = 0;
   (*lo)[I::kYawRate] = (*hi)[I::kYawRate] = 0;
   (*lo)[I::kPitchRate] = (*hi)[I::kPitchRate] = 0;
@@ -265,10 +317,10 @@ void WheelStateBounds(const OcpParams& p, const WheelSpec& spec, const OcpSettin
 
 // The variables with their bounds and warm start (along the polyline with a smooth
 // rest-to-rest profile, heading along it, balanced at the rest pitch of the slope under
-// each knot), the slopes and the corridor around the warm start's knots.
+// each knot), the ground under the knots and the corridor around the warm start's knots.
 struct WheelStart {
   VariableSet x, u;
-  std::vector<double> slope_rad;
+  std::shared_ptr<internal::WheelGround> ground;
   Corridor corridor;
 };
 
@@ -277,31 +329,31 @@ WheelStart WheelVariables(const OcpParams& p, const WheelSpec& spec, const OcpSe
   const int knots = spec.knots, N = knots - 1;
   const double L = path.length(), r = p.wheel.wheel_radius_m;
   WheelStart w{internal::SizedVariables("wheel states", knots * NX), internal::SizedVariables("wheel inputs", knots * NU),
-               std::vector<double>(knots), Corridor{{}, {}, p.corridor_half_width_m}};
+               std::make_shared<internal::WheelGround>(), Corridor{{}, {}, p.corridor_half_width_m}};
+  w.ground->profile = internal::GroundProfile(path, spec.slope);
   double previous_yaw = spec.start_yaw_rad;
   for (int k = 0; k < knots; ++k) {
     const internal::RestToRest rr = internal::RestToRestAt(k, N, spec.nominal_duration_s);
     const double arc = rr.sigma * L;
     const Eigen::Vector3d at = path.At(arc), d = path.Direction(arc);
+    const Eigen::Vector3d dir = d.norm() > 0 ? d : path.Direction(0);
+    w.ground->arcs.push_back({at.head<2>(), dir.head<2>(), arc});
     double yaw = k == 0 || d.head<2>().norm() < 1e-9 ? spec.start_yaw_rad : std::atan2(d[1], d[0]);
     if (k > 0) yaw = previous_yaw + dynamics::WrapAngle(yaw - previous_yaw);  // no 2 pi jumps
     previous_yaw = yaw;
-    w.slope_rad[k] = spec.slope ? spec.slope(at[0], at[1], yaw) : 0.0;
-    const double rest = RestPitch(p.wheel, w.slope_rad[k]);
     dynamics::WheelState<double> x = dynamics::WheelState<double>::Zero();
     x[I::kX] = at[0];
     x[I::kY] = at[1];
     x[I::kYaw] = yaw;
-    x[I::kPitch] = rest;
+    x[I::kPitch] = RestPitch(p.wheel, w.ground->Slope(at[0], at[1], k));
     x[I::kServo] = x[I::kServo + 1] = arc / r - x[I::kPitch];
     x[I::kSpeed] = rr.sigma_dot * L;
     w.x.initial.segment<NX>(k * NX) = x;
     w.u.initial.segment<NU>(k * NU) = dynamics::ServoRelativeSpeed(p.wheel, x);
     w.corridor.point.push_back(at.head<2>());
-    const Eigen::Vector3d dir = d.norm() > 0 ? d : path.Direction(0);
     w.corridor.normal.emplace_back(-dir[1], dir[0]);
     Eigen::Matrix<double, NX, 1> lo, hi;
-    WheelStateBounds(p, spec, s, k, N, rest, x, &lo, &hi);
+    WheelStateBounds(spec, p, s, k, N, x, &lo, &hi);
     w.x.lower.segment<NX>(k * NX) = lo;
     w.x.upper.segment<NX>(k * NX) = hi;
     w.u.lower.segment<NU>(k * NU).setConstant(-p.wheel.servo_speed_limit_rad_s);
@@ -338,13 +390,15 @@ WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpS
   for (const auto& w : spec.waypoints) pts.emplace_back(w[0], w[1], 0);
   const PolylinePath path(pts);
   WheelStart start = WheelVariables(p, spec, s, path);
-  slope_ = start.slope_rad;
+  ground_ = start.ground;
   const Eigen::Matrix<double, NX, 1> xN = start.x.initial.segment<NX>(N * NX);
   x_ = problem_.AddVariables(std::move(start.x));
   u_ = problem_.AddVariables(std::move(start.u));
   duration_ = problem_.AddVariables(internal::DurationVariable(spec.nominal_duration_s));
   const Vars v{x_, u_, duration_, N};
-  problem_.AddConstraints(std::make_unique<internal::TrapezoidDefects<WheelModel>>(WheelModel{p.wheel, slope_}, v, StateNames()));
+  problem_.AddConstraints(std::make_unique<internal::TrapezoidDefects<WheelModel>>(WheelModel{p.wheel, ground_}, v, StateNames()));
+  problem_.AddConstraints(std::make_unique<internal::KnotConstraints<PitchLimit, NX, NU>>(
+      "pitch from rest", PitchLimit{p.wheel, ground_, p.max_pitch_rad, N}, v, 1, N));
   problem_.AddConstraints(std::make_unique<internal::KnotConstraints<ServoTorqueLimit, NX, NU>>(
       "servo torque", ServoTorqueLimit{p.wheel}, v, 0, N));
   problem_.AddConstraints(
@@ -361,8 +415,27 @@ WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpS
 
 WheelKnots WheelProblem::Decode(const Eigen::VectorXd& z) const {
   WheelKnots out;
-  out.slope_rad = slope_;
   internal::DecodeKnots(problem_.layout(), Vars{x_, u_, duration_, knots_ - 1}, z, &out);
+  for (size_t k = 0; k < out.x.size(); ++k) {
+    const auto& x = out.x[k];
+    out.slope_rad.push_back(ground_->Slope(x[WheelIndex::kX], x[WheelIndex::kY], static_cast<int>(k)));
+  }
+  return out;
+}
+
+SolverOptions WheelSolverOptions(const WheelSpec& spec, const SolverOptions& options) {
+  SolverOptions o = options;
+  if (spec.slope) o.negative_curvature_tolerance = 0;
+  return o;
+}
+
+WheelSolution SolveWheel(const OcpParams& p, const WheelSpec& spec, const OcpSettings& s) {
+  const WheelProblem problem(p, spec, s);
+  WheelSolution out;
+  out.solved = Solve(problem.problem(), WheelSolverOptions(spec, s.solver));
+  out.knots = problem.Decode(out.solved.z);
+  out.variables = problem.problem().num_variables();
+  out.constraints = problem.problem().num_constraints();
   return out;
 }
 

@@ -4,6 +4,7 @@
 // Hessian of the Lagrangian against central differences of the analytic gradients.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <random>
 #include <string>
@@ -213,7 +214,9 @@ TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
   spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(2, 0.5)};
   spec.nominal_duration_s = 5;
   spec.knots = 6;
-  spec.slope = [](double x, double, double) { return 0.05 * x; };
+  // A ground whose gradient (0.05 x, 0.03) varies along the path: the slope under each
+  // knot moves with the knot's position and heading.
+  spec.slope = [](double x, double, double yaw) { return std::atan(0.05 * x * std::cos(yaw) + 0.03 * std::sin(yaw)); };
   const WheelProblem wp(testing::DefaultParams(), spec, s);
   Eigen::VectorXd z(wp.problem().num_variables());
   wp.problem().InitialGuess(z.data());

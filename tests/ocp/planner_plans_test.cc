@@ -25,6 +25,13 @@ using dynamics::WheelIndex;
 
 constexpr double kResampleHz = 200;
 constexpr int kOmplIterations = 3000;
+// The slope under each solved wheel knot against the ground model's there: within 3
+// degrees (measured 2.12 and 1.98 on the lattice and OMPL incline_cliff plans; the wheel
+// problem's ground profile averages the plane fits over 1 m, which rounds the incline's
+// edges). On the incline (ground over 5 degrees) no pause: every knot's speed at least
+// 0.8 of the median there (measured 1.00 on both).
+constexpr double kSlopeToleranceRad = 3 * M_PI / 180;
+constexpr double kInclineSpeedRatio = 0.8;
 
 // The planner's plan from start to goal: the lattice, or
 // an OMPL planner with a fixed seed and iteration budget (the same plan on every run).
@@ -156,6 +163,55 @@ void CheckStream(const OcpParams& p, const OcpSettings& s, const testing::Scenar
   }
 }
 
+// The ground model's slope under wheel knot x along its heading: the plane fit of the
+// surface nearest the plan path's height there (the nearest waypoint's, less the wheel
+// radius), as the refinement reads the ground.
+double GroundSlopeUnder(const OcpParams& p, const testing::ScenarioMap& sc, const RefinedSegment& seg,
+                        const dynamics::WheelState<double>& x) {
+  const Eigen::Vector2d at(x[WheelIndex::kX], x[WheelIndex::kY]);
+  double nearest = 1e9, z = 0;
+  for (const Eigen::Vector3d& w : seg.plan_waypoints) {
+    if ((w.head<2>() - at).norm() < nearest) nearest = (w.head<2>() - at).norm(), z = w[2] - p.wheel.wheel_radius_m;
+  }
+  double best = 1e9, slope = 0;
+  const double yaw = x[WheelIndex::kYaw];
+  for (const maps::SurfaceId id : sc.ground.SurfacesAt(at[0], at[1])) {
+    const maps::Surface& sf = sc.ground.surface(id);
+    if (std::abs(sf.height_m - z) < best) {
+      best = std::abs(sf.height_m - z);
+      slope = std::atan(sf.gradient_x * std::cos(yaw) + sf.gradient_y * std::sin(yaw));
+    }
+  }
+  return slope;
+}
+
+// The slope the wheel problem took under each solved knot against the ground model's
+// there (the worst difference, rad); and on the incline (ground slope over 5 degrees),
+// the lowest speed over the median speed there (0 without incline knots).
+struct SlopeCheck {
+  double worst_slope_error_rad = 0;
+  double incline_speed_ratio = 0;
+};
+SlopeCheck CheckSlopes(const OcpParams& p, const testing::ScenarioMap& sc, const RefinedSegment& seg) {
+  SlopeCheck c;
+  std::vector<double> incline_speeds;
+  const WheelKnots& k = *seg.wheel;
+  for (size_t i = 0; i < k.x.size(); ++i) {
+    const double ground = GroundSlopeUnder(p, sc, seg, k.x[i]);
+    c.worst_slope_error_rad = std::max(c.worst_slope_error_rad, std::abs(k.slope_rad[i] - ground));
+    if (ground > 5 * M_PI / 180) incline_speeds.push_back(k.x[i][WheelIndex::kSpeed]);
+  }
+  if (incline_speeds.empty()) return c;
+  std::vector<double> sorted = incline_speeds;
+  std::sort(sorted.begin(), sorted.end());
+  c.incline_speed_ratio = sorted.front() / sorted[sorted.size() / 2];
+  std::printf("  wheel segment %d: slope under the knots within %.2f deg of the ground model's; on the incline "
+              "(%zu knots) the lowest speed %.3f m/s, %.2f of the median %.3f m/s\n",
+              seg.index, c.worst_slope_error_rad * 180 / M_PI, incline_speeds.size(), sorted.front(),
+              c.incline_speed_ratio, sorted[sorted.size() / 2]);
+  return c;
+}
+
 Margins CheckEveryLimit(const OcpParams& p, const OcpSettings& s, const testing::ScenarioMap& sc, const Trajectory& t) {
   Margins m;
   for (size_t si = 0; si < t.segments.size(); ++si) {
@@ -165,6 +221,9 @@ Margins CheckEveryLimit(const OcpParams& p, const OcpSettings& s, const testing:
       CheckFlightKnots(p, s, sc, seg, &m);
     } else {
       CheckWheelKnots(p, s, seg, si + 1 < t.segments.size() && t.segments[si + 1].mode == formats::Mode::kTakeoff);
+      const SlopeCheck c = CheckSlopes(p, sc, seg);
+      EXPECT_LE(c.worst_slope_error_rad, kSlopeToleranceRad) << "segment " << si;
+      if (c.incline_speed_ratio > 0) EXPECT_GE(c.incline_speed_ratio, kInclineSpeedRatio) << "segment " << si;
     }
   }
   CheckStream(p, s, sc, t, &m);

@@ -2,15 +2,16 @@
 // dynamics/wheel_model.h, by the same trapezoidal collocation with free final time as
 // flight.h (knots t_k = k T / N, defects x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0).
 //
-//   f         WheelDerivative with the slope beta_k under knot k (rotors off)
-//   path      |delta - delta_rest(beta_k)| <= max_pitch (bounds), |s_dot| <= max
+//   f         WheelDerivative with the slope beta(p_k) under knot k (rotors off)
+//   path      |delta - delta_rest(beta(p_k))| <= max_pitch, |s_dot| <= max
 //             wheel speed, |psi_dot| <= max yaw rate, |omega_cmd_i| <= servo speed
 //             limit (bounds); servo torque |K (omega_cmd_i - alpha_i_dot)| <= tau_max
 //             (a constraint, so the model's torque clamp stays inactive);
 //             corridor: |n_k . (p_k - a_k)| <= corridor half-width, with a_k, n_k the
 //             plan polyline's point and left normal nearest the warm start's knot k
 //   boundary  x_0 fixed (at rest); at x_N the axle position is fixed, speed, yaw rate
-//             and pitch rate zero and the pitch at rest on the slope (balanced)
+//             and pitch rate zero and the pitch at rest on the slope, delta_N =
+//             delta_rest(beta(p_N)) (balanced)
 //   take-off  (end_rotors_vertical) the segment ends where both rotors stand vertical,
 //             delta_N + alpha_N,i = A_i (a multiple of 2 pi): the rotor turns with its
 //             wheel, so otherwise the onboard transition rolls the robot up to
@@ -21,14 +22,17 @@
 //             A_i is the multiple that window reaches.
 //   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
 //
-// The slope under each knot is taken from the ground at the warm start's position and
-// held fixed during the solve (the corridor keeps the knot within a few decimetres of
-// it; the refined path's slopes are checked afterwards by the caller).
+// The slope under each knot is a smooth function of the knot's own axle position p_k,
+// beta(p_k) = beta(u_k(p_k)): the ground's gradient along the plan's path as a C2
+// profile of the distance u along it (src/ground_profile.h, smoothed over 1 m), u_k
+// linear in p_k on the piece of the path the corridor keeps knot k on. Its derivatives
+// are in the defects' Jacobian and Hessian and in the pitch limit's.
 #pragma once
 
 #include <Eigen/Core>
 
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "capsule/dynamics/power.h"
@@ -36,11 +40,24 @@
 #include "capsule/ocp/params.h"
 #include "capsule/ocp/problem.h"
 #include "capsule/ocp/settings.h"
+#include "capsule/ocp/solver.h"
 
 namespace capsule::ocp {
 
+namespace internal {
+struct WheelGround;
+}
+
 // Slope along heading `yaw_rad` at (x, y) in W, uphill positive (rad).
 using SlopeFunction = std::function<double(double x_m, double y_m, double yaw_rad)>;
+
+struct WheelKnots {
+  double duration_s = 0;
+  std::vector<double> t_s;
+  std::vector<double> slope_rad;
+  std::vector<dynamics::WheelState<double>> x;
+  std::vector<dynamics::WheelInput<double>> u;
+};
 
 struct WheelSpec {
   std::vector<Eigen::Vector2d> waypoints;   // axle midpoint path (x, y) in W
@@ -55,14 +72,6 @@ struct WheelSpec {
 // How far past the plan's take-off point a take-off stop may be moved (m).
 constexpr double kTakeoffShiftAheadM = 0.05;
 
-struct WheelKnots {
-  double duration_s = 0;
-  std::vector<double> t_s;
-  std::vector<double> slope_rad;
-  std::vector<dynamics::WheelState<double>> x;
-  std::vector<dynamics::WheelInput<double>> u;
-};
-
 // Pitch at rest on slope beta: sin(delta + delta_0) = M r sin(beta) / (M_b l).
 double RestPitch(const dynamics::WheelParams<double>& p, double slope_rad);
 
@@ -76,9 +85,24 @@ class WheelProblem {
  private:
   Problem problem_;
   int knots_;
-  std::vector<double> slope_;
+  std::shared_ptr<const internal::WheelGround> ground_;
   VariableHandle x_, u_, duration_;
 };
+
+// The solver's options for a wheel segment: on sloped ground (spec.slope set) without
+// Ipopt's heuristic that accepts a step despite a wrong inertia
+// (negative_curvature_tolerance 0): the slope's curvature in the knots' positions makes
+// the Hessian indefinite, and with the heuristic the first steps moved knots by
+// kilometres and the default mission's climb ended infeasible after 250 iterations.
+SolverOptions WheelSolverOptions(const WheelSpec& spec, const SolverOptions& options);
+
+// Builds and solves a wheel segment with WheelSolverOptions.
+struct WheelSolution {
+  SolveResult solved;
+  WheelKnots knots;
+  int variables = 0, constraints = 0;
+};
+WheelSolution SolveWheel(const OcpParams& params, const WheelSpec& spec, const OcpSettings& settings);
 
 // Electrical energy (J) of a wheel segment by the trapezoid rule over the knots.
 double WheelEnergy(const OcpParams& params, const WheelKnots& knots);
