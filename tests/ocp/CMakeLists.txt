@@ -3,7 +3,7 @@ capsule_add_gtest(ocp_jacobian_test SOURCES jacobian_test.cc DEPS capsule::ocp L
 capsule_add_gtest(ocp_flight_test SOURCES flight_test.cc DEPS capsule::ocp LABELS ocp)
 capsule_add_gtest(ocp_wheel_test SOURCES wheel_test.cc DEPS capsule::ocp LABELS ocp)
 capsule_add_gtest(ocp_refine_test SOURCES refine_test.cc DEPS capsule::ocp nlohmann_json::nlohmann_json LABELS ocp)
-capsule_add_gtest(ocp_follow_test SOURCES follow_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)
+capsule_add_gtest(ocp_follow_test SOURCES follow_test.cc DEPS capsule::ocp capsule::control capsule::mission capsule::planner LABELS ocp)
 capsule_add_gtest(ocp_planner_plans_test SOURCES planner_plans_test.cc DEPS capsule::ocp capsule::planner capsule::maps capsule::robot LABELS ocp)
 capsule_add_gtest(ocp_wheel_knots_test SOURCES wheel_knots_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)
 
