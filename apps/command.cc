@@ -84,6 +84,8 @@ nlohmann::json ConditioningJson(const maps::ConditioningReport& c) {
       {"free_columns", c.free_columns},
       {"observed_floor_columns", c.observed_floor_columns},
       {"unsupported_columns", c.unsupported_columns},
+      {"slab_layers", c.slab_layers},
+      {"slab_bottoms", c.slab_bottoms},
       {"inferred_floor_columns", c.floor_columns},
       {"inferred_floor_free_voxels", c.floor_voxels_free},
       {"floor_layers_added", c.floor_layers_added},

@@ -66,6 +66,10 @@ std::string ConditioningReport::Report() const {
   }
   s << "  floor: " << free_columns << " columns hold observed free space; " << observed_floor_columns
     << " stand on an observed floor, " << unsupported_columns << " have no support under it";
+  if (slab_layers > 0) {
+    s << " (" << slab_bottoms << " of their free runs over " << slab_layers
+      << " flat unknown layer(s) wider than the hole size: unseen slabs)";
+  }
   if (rules.floor == FloorMode::kNone || unsupported_columns == 0) {
     s << "; no floor added\n";
   } else {

@@ -3,8 +3,11 @@
 //
 // Every run of observed free voxels in a column has a bottom, its lowest voxel k_f. A
 // bottom right above an occupied voxel, or with at most the blind band of unknown
-// between them, stands on an observed floor; a bottom with free space under its unknown
-// gap is a hole's business (hole_closing.cc); the others have no support. So a column
+// between them, stands on an observed floor, unless that voxel has free space right
+// under it (a ceiling seen from below); a bottom with free space under its unknown gap
+// is a hole's business (hole_closing.cc); the others have no support. Bottoms over a
+// ceiling seen from below or over such a gap that form a flat layer wider than the hole
+// size stand on a slab nobody saw (FindSlabs) and have no support either. So a column
 // may hold several levels (a ground floor, a first floor, a roof), each conditioned on
 // its own.
 #include <Eigen/Dense>
@@ -28,13 +31,28 @@ constexpr int kFour[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
 // enough that terrain is a plane across it to well under a voxel (a 15 degree hill
 // whose grade changes over 10 m bends away from its tangent plane by about 5 mm).
 constexpr double kFloorWindowM = 0.5;
+// The share of a slab's columns (those that are not observed floors) in which rays from
+// below hit its underside, at least: a slab is a surface and stops the rays that reach
+// it, a flat gap between two ray fans in open air stops none (FindSlabs).
+constexpr double kSlabSeenFromBelow = 0.4;
 // Samples per axis of that neighbourhood at most (the window is strided beyond).
 constexpr int kWindowSamples = 11;
+
+// What lies under a bottom's unknown gap.
+enum class Under : std::uint8_t {
+  kFloor,    // an occupied voxel at most the band below: an observed floor
+  kCeiling,  // an occupied voxel with free space right under it: seen from below
+  kFreeGap,  // free space: the gap is a hole or a slab nobody saw
+  kNothing,  // nothing observed (or an occupied voxel more than the band below)
+};
 
 // One bottom of a run of observed free voxels.
 struct Bottom {
   int i = 0, j = 0;
   int lowest_free = kNone;  // k_f
+  int gap = 0;              // unknown voxels right under k_f
+  Under under = Under::kNothing;
+  bool slab = false;        // over a slab nobody saw (FindSlabs)
   int floor_top = kNone;    // the first voxel above an observed floor (kNone: unsupported)
   int region = -1;          // of unsupported bottoms
 };
@@ -48,9 +66,12 @@ class FloorInference {
         marks_(marks),
         report_(report),
         r_(grid->resolution_m()),
+        max_step_m_(ground_rules.max_step_m),
         band_voxels_(static_cast<int>(std::floor(ground_rules.conditioning.blind_band_m / grid->resolution_m() + 1e-6))),
         join_voxels_(static_cast<int>(
             std::floor((ground_rules.max_step_m + grid->resolution_m()) / grid->resolution_m() + 1e-6))),
+        hole_voxels_(std::max(1, static_cast<int>(std::floor(ground_rules.conditioning.max_hole_m / grid->resolution_m() +
+                                                               1e-6)))),
         window_voxels_(std::max(1, static_cast<int>(std::lround(kFloorWindowM / grid->resolution_m())))),
         window_stride_(std::max(1, (2 * window_voxels_ + 1 + kWindowSamples - 1) / kWindowSamples)) {}
 
@@ -74,44 +95,142 @@ class FloorInference {
     return {first_[c], first_[c + 1]};
   }
 
-  // Finds every bottom and an observed floor within the band below it; fills that band.
+  // Finds every bottom and what lies under its unknown gap; takes the flat layers of
+  // them for unseen slabs (FindSlabs); fills the band above observed floors.
   void ScanColumns() {
     const int nx = grid_->nx(), ny = grid_->ny(), nz = grid_->nz();
-    first_.assign(static_cast<std::size_t>(nx) * ny + 1, 0);
+    std::vector<Bottom> found;
+    std::vector<std::size_t> first(static_cast<std::size_t>(nx) * ny + 1, 0);
+    std::vector<bool> any_free(static_cast<std::size_t>(nx) * ny, false);
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
-        first_[Col(i, j)] = bottoms_.size();
-        Voxel* col = grid_->MutableColumn(i, j);
-        bool any_free = false, unsupported = false;
+        first[Col(i, j)] = found.size();
+        const Voxel* col = grid_->Column(i, j);
         for (int kf = 0; kf < nz; ++kf) {
           if (col[kf] != Voxel::kFree || (kf > 0 && col[kf - 1] == Voxel::kFree)) continue;
-          any_free = true;
+          any_free[Col(i, j)] = true;
           int ko = kf - 1;
           while (ko >= 0 && col[ko] == Voxel::kUnknown) --ko;  // below k_f: unknown, then occupied or free
-          if (ko >= 0 && col[ko] == Voxel::kFree) continue;   // a gap between free runs: a hole
           Bottom b;
           b.i = i;
           b.j = j;
           b.lowest_free = kf;
-          if (ko >= 0 && kf - ko - 1 <= band_voxels_) {
+          b.gap = kf - ko - 1;
+          if (ko < 0) {
+            b.under = Under::kNothing;
+          } else if (col[ko] == Voxel::kFree) {
+            // A gap between free runs: a hole's business unless it may be a slab.
+            if (b.gap < 2 || b.gap > hole_voxels_) continue;
+            b.under = Under::kFreeGap;
+          } else if (ko > 0 && col[ko - 1] == Voxel::kFree && b.gap >= 1 && b.gap <= hole_voxels_) {
+            b.under = Under::kCeiling;  // an occupied voxel seen from below
+          } else {
+            b.under = b.gap <= band_voxels_ ? Under::kFloor : Under::kNothing;
+          }
+          found.push_back(b);
+        }
+      }
+    }
+    first.back() = found.size();
+    bottoms_ = std::move(found);
+    first_ = std::move(first);
+    FindSlabs();
+    // Settles each bottom: an observed floor (band filled), unsupported, or dropped.
+    std::vector<Bottom> kept;
+    std::vector<std::size_t> kept_first(first_.size(), 0);
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        kept_first[Col(i, j)] = kept.size();
+        if (!any_free[Col(i, j)]) continue;
+        ++report_->free_columns;
+        bool unsupported = false;
+        Voxel* col = grid_->MutableColumn(i, j);
+        const auto [lo, hi] = BottomsOf(i, j);
+        for (std::size_t n = lo; n < hi; ++n) {
+          Bottom b = bottoms_[n];
+          if (b.under == Under::kCeiling && !b.slab) b.under = b.gap <= band_voxels_ ? Under::kFloor : Under::kNothing;
+          if (b.under == Under::kFreeGap && !b.slab) continue;
+          if (b.under == Under::kFloor) {
+            const int ko = b.lowest_free - b.gap - 1;
             b.floor_top = ko + 1;
-            if (kf > ko + 1) {
-              std::fill(col + ko + 1, col + kf, Voxel::kFree);
-              report_->blind_band_voxels += kf - ko - 1;
+            if (b.gap > 0) {
+              std::fill(col + ko + 1, col + b.lowest_free, Voxel::kFree);
+              report_->blind_band_voxels += b.gap;
               if (!((*marks_)[Col(i, j)] & kMarkBlindBand)) ++report_->blind_band_columns;
               (*marks_)[Col(i, j)] |= kMarkBlindBand;
             }
           } else {
             unsupported = true;
           }
-          bottoms_.push_back(b);
+          kept.push_back(b);
         }
-        if (!any_free) continue;
-        ++report_->free_columns;
         ++(unsupported ? report_->unsupported_columns : report_->observed_floor_columns);
       }
     }
-    first_.back() = bottoms_.size();
+    kept_first.back() = kept.size();
+    bottoms_ = std::move(kept);
+    first_ = std::move(kept_first);
+  }
+
+  // Unseen slabs: bottoms over a ceiling seen from below (free space under an occupied
+  // voxel, unknown above it) or over a gap of 2 or more unknown voxels, at most the hole
+  // size, between free runs, join into layers (4-neighbours whose k_f differ by at most
+  // the step threshold), with the observed floors beside them at those heights (a
+  // slab's top seen here and there). A layer whose unknown part extends further than
+  // the hole size on both axes, and whose underside rays from below hit in at least kSlabSeenFromBelow
+  // of its other columns, is a slab: the ground filter leaves a floor's top voxel
+  // unknown and rays from below hit a slab's underside where they reach it, while
+  // between two ray fans in open air a flat unknown layer that wide is hit nowhere.
+  // Its bottoms have no observed support: a floor is inferred under them. The other
+  // layers keep the reading they had (a ceiling within the band under free space is an
+  // observed floor, a gap between free runs a hole).
+  void FindSlabs() {
+    const int nx = grid_->nx(), ny = grid_->ny();
+    std::vector<int> layer(bottoms_.size(), -1);
+    std::vector<std::size_t> members;
+    int next = 0;
+    for (std::size_t b0 = 0; b0 < bottoms_.size(); ++b0) {
+      const Under u0 = bottoms_[b0].under;
+      if (layer[b0] >= 0 || (u0 != Under::kCeiling && u0 != Under::kFreeGap)) continue;
+      layer[b0] = next;
+      members.assign(1, b0);
+      int lo_i = bottoms_[b0].i, hi_i = lo_i, lo_j = bottoms_[b0].j, hi_j = lo_j;
+      for (std::size_t q = 0; q < members.size(); ++q) {
+        const Bottom& b = bottoms_[members[q]];
+        if (b.under != Under::kFloor) {  // the extent of the layer's unknown part
+          lo_i = std::min(lo_i, b.i);
+          hi_i = std::max(hi_i, b.i);
+          lo_j = std::min(lo_j, b.j);
+          hi_j = std::max(hi_j, b.j);
+        }
+        for (const auto& d : kFour) {
+          const int ii = b.i + d[0], jj = b.j + d[1];
+          if (ii < 0 || jj < 0 || ii >= nx || jj >= ny) continue;
+          const auto [lo, hi] = BottomsOf(ii, jj);
+          for (std::size_t n = lo; n < hi; ++n) {
+            if (layer[n] >= 0 || bottoms_[n].under == Under::kNothing) continue;
+            if (std::abs(bottoms_[n].lowest_free - b.lowest_free) > join_voxels_) continue;
+            layer[n] = next;
+            members.push_back(n);
+          }
+        }
+      }
+      ++next;
+      if (hi_i - lo_i + 1 <= hole_voxels_ || hi_j - lo_j + 1 <= hole_voxels_) continue;
+      std::size_t seen_below = 0, unseen = 0;
+      for (const std::size_t m : members) {
+        seen_below += bottoms_[m].under == Under::kCeiling;
+        unseen += bottoms_[m].under == Under::kFreeGap;
+      }
+      if (seen_below < kSlabSeenFromBelow * (seen_below + unseen)) continue;
+      ++report_->slab_layers;
+      for (const std::size_t m : members) {
+        Bottom& b = bottoms_[m];
+        if (b.under == Under::kFloor) continue;
+        b.slab = true;
+        ++report_->slab_bottoms;
+      }
+    }
   }
 
   // The lowest floor voxel must lie inside the grid: adds layers below when needed.
@@ -302,7 +421,9 @@ class FloorInference {
   }
 
   // The floor under one region (conditioning.h, step 3): each bottom's floor on the lower
-  // boundary of the free space around it, d below it.
+  // boundary of the free space around it, d below it. A bottom at most max_step_m above
+  // that boundary is the floor's own relief (a 3 cm tile beside 0 cm ones), which a
+  // plane cannot show and the robot rolls over: its floor lies d below its own k_f.
   FloorRegion FloorUnder(const std::vector<std::size_t>& members) {
     FloorRegion region;
     std::vector<Eigen::Vector3d> lowest_free;
@@ -317,7 +438,8 @@ class FloorInference {
     region.planar = members.size() >= 3 && region.plane_rms_m <= r_;
     for (const std::size_t m : members) {
       const Bottom& b = bottoms_[m];
-      const double z = std::min(FloorHeight(b.lowest_free), LowerBoundaryAt(b));
+      const double own = FloorHeight(b.lowest_free), boundary = LowerBoundaryAt(b);
+      const double z = own - boundary <= max_step_m_ ? own : boundary;
       const int k_top = static_cast<int>(std::lround((z - region.offset_m) / r_)) - grid_->min_index()[2];
       if (!AddFloor(b, k_top)) continue;
       const double h = FloorHeight(std::clamp(k_top, b.lowest_free - band_voxels_, b.lowest_free));
@@ -356,8 +478,10 @@ class FloorInference {
   std::vector<std::uint8_t>* marks_;
   ConditioningReport* report_;
   const double r_;
+  const double max_step_m_;  // relief within it of the lower boundary is the floor's own
   const int band_voxels_;
   const int join_voxels_;    // the step threshold in voxels: joins bottoms into regions
+  const int hole_voxels_;    // max_hole_m in voxels (at least 1)
   const int window_voxels_;  // kFloorWindowM in voxels
   const int window_stride_;
   std::vector<Bottom> bottoms_;      // column by column, lowest first

@@ -1,7 +1,6 @@
 // Planning on real-style maps (tests/support/real_maps.h: shipped scenarios scanned by a
-// lidar at 0.2 m and a forward depth camera, no floor in the result; Checked() below
-// says which) against the original maps, through the one map set-up (conditioning,
-// then the models):
+// lidar at 0.2 m and a forward depth camera, no floor in the result) against the
+// original maps, through the one map set-up (conditioning, then the models):
 //   - at least 90 % of the original's traversable cells are traversable (a cell: a
 //     surface of a column, matched by height within two voxels), at most 1 % of its
 //     other cells become traversable;
@@ -200,22 +199,7 @@ TEST(TimeLimit, ShortStraightRollOnEveryPlanner) {
 
 std::string Name(const ::testing::TestParamInfo<RealScenario>& info) { return info.param.name; }
 
-// The scenarios that meet every check. The other two are scanned by the same code
-// (tests/support/real_maps.h) and miss: the building keeps 62 % of the original's
-// traversable cells (its first floor's top and its roof lie between two levels of
-// observed free space: the slab's underside, seen from below, passes for a floor under
-// the band, and a slab nobody saw looks like a gap between rays), rough 81 % (the strips
-// beside the 8 cm field that only the lidar's plane, 5 cm up, observed get floors at its
-// height; the start column is a step).
-std::vector<RealScenario> Checked() {
-  std::vector<RealScenario> out;
-  for (const RealScenario& s : test_support::RealScenarios()) {
-    if (s.name != "building" && s.name != "rough") out.push_back(s);
-  }
-  return out;
-}
-
-INSTANTIATE_TEST_SUITE_P(Scenarios, RealMap, ::testing::ValuesIn(Checked()), Name);
+INSTANTIATE_TEST_SUITE_P(Scenarios, RealMap, ::testing::ValuesIn(test_support::RealScenarios()), Name);
 
 }  // namespace
 }  // namespace capsule::planner

@@ -60,8 +60,16 @@ inline std::vector<RealScenario> RealScenarios() {
     std::vector<Eigen::Vector3d> back(run.rbegin(), run.rend());
     s.push_back({"wall", {run, back}, {5, 2}, {25, 2}});
   }
-  // 1 cm map with 2-3 cm and 8 cm tiles: a sensor 5 cm up, off the 8 cm field.
-  s.push_back({"rough", {Lanes(0.2, 3.8, {0.15, 0.8, 1.5, 2.85, 2.85, 1.5, 0.8, 0.15})}, {0.5, 2.2}, {3.5, 2.2}, 0.05,
+  // 1 cm map with 2-3 cm and 8 cm tiles: a sensor 5 cm up, off the 8 cm field; lanes
+  // along x beside the fields, and along y through the strips west and east of the 8 cm
+  // field (the start's and the goal's), which the x lanes' forward camera never faces.
+  s.push_back({"rough",
+               {Lanes(0.2, 3.8, {0.15, 0.8, 1.5, 2.85, 2.85, 1.5, 0.8, 0.15}),
+                {Ground(0.55, 0.15), Ground(0.55, 2.85), Ground(0.55, 0.15)},
+                {Ground(3.45, 0.15), Ground(3.45, 2.85), Ground(3.45, 0.15)}},
+               {0.5, 2.2},
+               {3.5, 2.2},
+               0.05,
                0.25});
   // Round the building and through its doors on the ground; lanes on the first floor
   // (the sensor 0.2 m above its 3.3 m top: carried up the stairs); two flights round it

@@ -16,7 +16,13 @@
 //                  blind_band_m below it is an observed floor: the unknown between them
 //                  becomes free (the sensor's blind band). A bottom with free space under
 //                  its unknown gap is a hole's business. Otherwise the free space has no
-//                  support under it. Such bottoms form regions (4-neighbours whose k_f
+//                  support under it. Bottoms over an occupied voxel seen from below (free
+//                  space right under it) or over a gap of 2 voxels up to max_hole_m
+//                  between free runs join into layers (with the observed floors beside
+//                  them; 4-neighbours whose k_f differ by at most the step threshold); a
+//                  layer wider than max_hole_m on both axes is a slab nobody saw from
+//                  above (the ground filter leaves a floor's top voxel unknown), and its
+//                  bottoms have no support either. Unsupported bottoms form regions (4-neighbours whose k_f
 //                  differ by at most the step threshold, so a wall, which holds no free
 //                  voxel at the sensor's height, keeps two rooms apart, and a drop keeps
 //                  its levels apart). A bottom's floor lies d below the lower boundary of
@@ -25,7 +31,8 @@
 //                  without the samples more than half a voxel above it until none is (tilted
 //                  on a slope, at the camera's ground rays where a lidar's plane alone
 //                  observed a strip), and never above its own k_f nor more than the band
-//                  below it. d is the median height of the region's k_f above the observed
+//                  below it; a k_f at most max_step_m above that plane is the floor's own
+//                  relief and is used instead. d is the median height of the region's k_f above the observed
 //                  floors beside it (those between one voxel above and the band below),
 //                  clamped to [0, blind_band_m]; with none beside it d = 0. The floor is one
 //                  occupied voxel, the band above it free, and never rises into observed
@@ -88,6 +95,8 @@ struct ConditioningReport {
   std::size_t free_columns = 0;         // columns with an observed free voxel
   std::size_t observed_floor_columns = 0;  // with an occupied voxel within the band below it
   std::size_t unsupported_columns = 0;  // without
+  std::size_t slab_layers = 0;          // flat unknown layers under free space taken for unseen slabs
+  std::size_t slab_bottoms = 0;         // the bottoms of free runs over them
   std::size_t floor_columns = 0;        // that got an inferred floor
   std::size_t floor_voxels_free = 0;    // unknown voxels above inferred floors made free
   std::size_t floor_layers_added = 0;   // grid layers added below for the floor
