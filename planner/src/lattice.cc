@@ -33,6 +33,18 @@ Lattice::Lattice(const maps::GroundModel& ground, const maps::DistanceField& fie
   if (!(options_.max_rise_m > 0)) throw std::invalid_argument("lattice max_rise_m must be > 0");
   robot_radius_m_ = RobotRadius(ground.rules());
   air_clearance_m_ = robot_radius_m_ + options_.air_stride * resolution_m_ * kSqrt3 / 2 + resolution_m_ * kSqrt3 / 2;
+  if (options_.air_origin_W) {
+    const int st = options_.air_stride;
+    for (int a = 0; a < 3; ++a) {
+      const int k = static_cast<int>(std::floor((*options_.air_origin_W)[a] / resolution_m_)) - field.min_index()[a];
+      air_phase_[a] = ((k % st) + st) % st;
+    }
+  }
+}
+
+bool Lattice::OnAirLattice(int axis, int index) const {
+  const int st = options_.air_stride;
+  return ((index - air_phase_[axis]) % st + st) % st == 0;
 }
 
 NodeId Lattice::AirNode(int i, int j, int k) const {
@@ -55,8 +67,7 @@ bool Lattice::AirValid(NodeId n) const {
   const auto& s = field_.size();
   if ((n & ~kAirBit) >= static_cast<NodeId>(s[0]) * s[1] * s[2]) return false;
   const auto [i, j, k] = AirIndex(n);
-  const int st = options_.air_stride;
-  if (i % st != 0 || j % st != 0 || k % st != 0) return false;
+  if (!OnAirLattice(0, i) || !OnAirLattice(1, j) || !OnAirLattice(2, k)) return false;
   if (field_.AtVoxel(i, j, k) < air_clearance_m_) return false;
   return true;
 }
@@ -87,9 +98,15 @@ std::optional<NodeId> Lattice::NearestAirNode(const Eigen::Vector3d& p_W, double
   const int reach = static_cast<int>(std::ceil(radius_m / resolution_m_)) + st;
   std::optional<NodeId> best;
   double best_d = radius_m;
-  for (int i = std::max(0, (c[0] - reach) / st * st); i <= std::min(s[0] - 1, c[0] + reach); i += st) {
-    for (int j = std::max(0, (c[1] - reach) / st * st); j <= std::min(s[1] - 1, c[1] + reach); j += st) {
-      for (int k = std::max(0, (c[2] - reach) / st * st); k <= std::min(s[2] - 1, c[2] + reach); k += st) {
+  // The first index on the sub-lattice at or after max(0, c - reach) on each axis.
+  auto first = [&](int a) {
+    int v = std::max(0, c[a] - reach);
+    while (!OnAirLattice(a, v)) ++v;
+    return v;
+  };
+  for (int i = first(0); i <= std::min(s[0] - 1, c[0] + reach); i += st) {
+    for (int j = first(1); j <= std::min(s[1] - 1, c[1] + reach); j += st) {
+      for (int k = first(2); k <= std::min(s[2] - 1, c[2] + reach); k += st) {
         const NodeId n = AirNode(i, j, k);
         const double d = (field_.Centre(i, j, k) - p_W).norm();
         if (d <= best_d && AirValid(n)) {
@@ -114,12 +131,11 @@ bool Lattice::Quiet(Mode mode, const Eigen::Vector3d& a, const Eigen::Vector3d& 
 
 std::optional<NodeId> Lattice::TakeoffNode(maps::SurfaceId w) const {
   const auto col = ground_.ColumnOf(w);
-  const int st = options_.air_stride;
-  if (col[0] % st != 0 || col[1] % st != 0) return std::nullopt;
+  if (!OnAirLattice(0, col[0]) || !OnAirLattice(1, col[1])) return std::nullopt;
   const double h = ground_.surface(w).height_m;
   const auto k = FirstTakeoffVoxel(field_, col[0], col[1], h, h + model_.wheel_radius_m(), options_.max_rise_m,
                                    robot_radius_m_, [&](int voxel, const Eigen::Vector3d&) {
-                                     return voxel % st == 0 && AirValid(AirNode(col[0], col[1], voxel));
+                                     return OnAirLattice(2, voxel) && AirValid(AirNode(col[0], col[1], voxel));
                                    });
   if (!k) return std::nullopt;
   return AirNode(col[0], col[1], *k);

@@ -4,10 +4,11 @@
 //   - at least 90 % of the original's traversable cells are traversable (a cell: a
 //     surface of a column, matched by height within two voxels), at most 1 % of its
 //     other cells become traversable;
-//   - the lattice plan between the scenario tests' start and goal costs within 6 % of
-//     the plan on the original (incline_cliff: 2307.9 J against 2199.7 J, +4.9 %: the
-//     take-off's top and the landing's start are the lowest clear voxels, 0.05 m higher
-//     on the scanned map, and the cost model prices both by their height);
+//   - the lattice plan between the scenario tests' start and goal costs within 3 % of
+//     the plan on the original, both on the same air layers in W (LatticeOptions::
+//     air_origin_W: without it the layers start at each grid's own first voxel, and the
+//     scanned grids begin lower, so take-off and landing move by a voxel and the
+//     energy by +4.9 % on incline_cliff and +5.5 % on canyon);
 //   - a wall stays a wall and the cliff stays a drop: traversable surfaces of the real
 //     map where the original has no surface near them (a floor inside a wall, at the
 //     foot of the cliff) stay within the same 1 %;
@@ -168,14 +169,24 @@ TEST_P(RealMap, CellsPlanAndTimeLimits) {
   EXPECT_LE(became, 0.01);
   EXPECT_LE(c.invented, 0.01 * c.other);
 
-  const MissionResult on_original = original_->Run(Request(s, original_->ground().resolution_m(), "lattice"));
-  const MissionResult on_real = real_->Run(Request(s, real_->ground().resolution_m(), "lattice"));
+  // Both lattices' air layers through the original grid's first voxel: the scanned
+  // grid begins at another height (its lowest observed voxel, less the layers the floor
+  // needs), and air layers every 0.2 m from there would move take-off and landing by
+  // up to a layer.
+  const maps::VoxelGrid& g = original_->models().grid;
+  const double r = g.resolution_m();
+  const Eigen::Vector3d origin(g.min_m()[0] + r / 2, g.min_m()[1] + r / 2, g.min_m()[2] + r / 2);
+  MissionRequest to_original = Request(s, r, "lattice"), to_real = Request(s, real_->ground().resolution_m(), "lattice");
+  to_original.lattice.air_origin_W = origin;
+  to_real.lattice.air_origin_W = origin;
+  const MissionResult on_original = original_->Run(to_original);
+  const MissionResult on_real = real_->Run(to_real);
   ASSERT_EQ(on_original.plan.status, formats::PlanStatus::kSolved);
   ASSERT_EQ(on_real.plan.status, formats::PlanStatus::kSolved) << on_real.tried;
   const double ratio = on_real.plan.total.energy_j / on_original.plan.total.energy_j;
   std::printf("%s: lattice plan %.1f J on the original, %.1f J on the real-style map (ratio %.4f)\n", s.name.c_str(),
               on_original.plan.total.energy_j, on_real.plan.total.energy_j, ratio);
-  EXPECT_NEAR(ratio, 1.0, 0.06);
+  EXPECT_NEAR(ratio, 1.0, 0.03);
 
   ExpectTimeLimitsHold(*original_, s, "original");
   ExpectTimeLimitsHold(*real_, s, "scanned");

@@ -5,7 +5,8 @@
 //   wheel  a traversable surface of the ground model (one per column and level); the
 //          robot's centre is wheel_radius_m above the column centre's surface height.
 //   air    a voxel centre on the sub-lattice of spacing s = air_stride r (grid indices
-//          multiples of air_stride) whose exact field distance is
+//          multiples of air_stride, or through LatticeOptions::air_origin_W) whose
+//          exact field distance is
 //            D(c) >= R + s r sqrt(3) / 2 + r sqrt(3) / 2,
 //          R = capsule radius + half axis (the robot at any yaw, margin included). A
 //          point of an edge lies within s r sqrt(3) / 2 of an end, and a blocked cube
@@ -55,6 +56,11 @@ struct LatticeOptions {
   std::vector<Eigen::Vector3d> roll_near;
   double roll_near_radius_m = 0;
   bool fly = true;           // false: no take-off edges (pure rolling)
+  // A point of W whose voxel lies on the air sub-lattice. Unset: grid index 0 on each
+  // axis, so the air layers' heights depend on where the grid begins; two maps of one
+  // place whose grids begin at different heights plan on the same air layers only when
+  // both are given the same point.
+  std::optional<Eigen::Vector3d> air_origin_W;
 };
 
 // The air spacing `capsule plan` and `capsule mission` use on a map of voxel size
@@ -102,6 +108,8 @@ class Lattice {
 
  private:
   std::array<int, 3> AirIndex(NodeId n) const;
+  // Whether grid index `index` on `axis` lies on the air sub-lattice.
+  bool OnAirLattice(int axis, int index) const;
   // The lowest air node above wheel node w within max_rise_m, with a free rise.
   std::optional<NodeId> TakeoffNode(maps::SurfaceId w) const;
   void WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const;
@@ -117,6 +125,7 @@ class Lattice {
   double resolution_m_;
   double robot_radius_m_;     // R: capsule radius + half axis
   double air_clearance_m_;    // node threshold on D
+  std::array<int, 3> air_phase_{};  // grid index mod air_stride of the air sub-lattice
 };
 
 enum class SearchStatus { kSolved, kNoPath, kStopped };
