@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "capsule/dynamics/golden_section.h"
+
 namespace capsule::dynamics {
 
 FlightPower::FlightPower(const robot::Robot& robot)
@@ -30,26 +32,10 @@ double FlightPower::CruiseSpeed(double max_speed_mps) const {
   // P_level(v) / v is unimodal on (0, inf) (header): golden-section search on
   // [v_max / 1000, v_max] to 1e-9 v_max.
   auto per_metre = [&](double v) { return Level(v) / v; };
-  const double phi = (std::sqrt(5.0) - 1) / 2;
-  double lo = max_speed_mps / 1000, hi = max_speed_mps;
-  double x1 = hi - phi * (hi - lo), x2 = lo + phi * (hi - lo);
-  double f1 = per_metre(x1), f2 = per_metre(x2);
-  while (hi - lo > 1e-9 * max_speed_mps) {
-    if (f1 <= f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - phi * (hi - lo);
-      f1 = per_metre(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + phi * (hi - lo);
-      f2 = per_metre(x2);
-    }
-  }
-  const double best = (lo + hi) / 2;
+  GoldenSectionRule rule;
+  rule.min_width = 1e-9 * max_speed_mps;
+  rule.tie_keeps_lower = true;
+  const double best = GoldenSection(per_metre, max_speed_mps / 1000, max_speed_mps, rule).Middle();
   // The end point itself when the minimum lies at or beyond the limit.
   return per_metre(max_speed_mps) <= per_metre(best) ? max_speed_mps : best;
 }

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "capsule/dynamics/golden_section.h"
 #include "capsule/dynamics/math.h"
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/flight_phases.h"
@@ -767,29 +768,14 @@ double CorrelationTime(const Prepared& p, const Fixed& fixed, const std::array<d
   return worst;
 }
 
-// Golden-section search for the minimum of a unimodal cost on [lo, hi]: `steps`
-// shrinkings of the bracket by the golden ratio; returns the better inner point.
+// The better inner point after `steps` golden-section shrinkings of [lo, hi] (a tie
+// keeps the upper side).
 template <class Cost>
 double GoldenSectionMinimum(Cost& cost, double lo, double hi, int steps) {
-  const double g = (std::sqrt(5.0) - 1.0) / 2.0;
-  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-  double c1 = cost(x1), c2 = cost(x2);
-  for (int it = 0; it < steps; ++it) {
-    if (c1 < c2) {
-      hi = x2;
-      x2 = x1;
-      c2 = c1;
-      x1 = hi - g * (hi - lo);
-      c1 = cost(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      c1 = c2;
-      x2 = lo + g * (hi - lo);
-      c2 = cost(x2);
-    }
-  }
-  return c1 < c2 ? x1 : x2;
+  dynamics::GoldenSectionRule rule;
+  rule.max_steps = steps;
+  rule.tie_keeps_lower = false;
+  return dynamics::GoldenSection(cost, lo, hi, rule).BetterInner();
 }
 
 // Which residuals a search solve weighs: both groups, or one of them (the other divided by

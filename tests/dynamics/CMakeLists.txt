@@ -4,3 +4,4 @@ capsule_add_gtest(models_test SOURCES models_test.cc DEPS capsule::dynamics LABE
 capsule_add_gtest(derivatives_test SOURCES derivatives_test.cc DEPS capsule::dynamics Ceres::ceres LABELS dynamics)
 capsule_add_gtest(centre_test SOURCES centre_test.cc DEPS capsule::dynamics LABELS dynamics)
 capsule_add_gtest(wheel_ground_forces_test SOURCES wheel_ground_forces_test.cc DEPS capsule::dynamics LABELS dynamics)
+capsule_add_gtest(dynamics_golden_section_test SOURCES golden_section_test.cc DEPS capsule::dynamics LABELS dynamics)
