@@ -17,7 +17,7 @@ capsule_add_gtest(firmware_bridge_hostile_link_test
 capsule_add_gtest(firmware_bridge_fuzz_corpus_test
   SOURCES fuzz_corpus_test.cc fuzz_parser.cc
   DEPS capsule::firmware_bridge
-  LABELS firmware_bridge)
+  LABELS firmware_bridge fuzz)
 
 # node-mavlink interoperability (node/interop.js, node/gcs.js), run by a script that
 # installs the pinned package (npm ci) and skips, saying why, without node or npm.

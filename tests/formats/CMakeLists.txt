@@ -10,7 +10,7 @@ capsule_add_gtest(formats_output_file_test SOURCES output_file_test.cc DEPS caps
 foreach(reader plan trajectory)
   capsule_add_gtest(formats_${reader}_fuzz_corpus_test
     SOURCES ${PROJECT_SOURCE_DIR}/tests/support/fuzz_corpus_replay.cc fuzz/${reader}_fuzzer.cc
-    DEPS capsule::formats LABELS formats)
+    DEPS capsule::formats LABELS formats fuzz)
   if(TARGET formats_${reader}_fuzz_corpus_test)
     target_compile_definitions(formats_${reader}_fuzz_corpus_test PRIVATE
       CAPSULE_FUZZ_CORPUS="tests/formats/fuzz/${reader}_corpus")

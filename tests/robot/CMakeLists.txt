@@ -5,7 +5,7 @@ capsule_add_gtest(robot_file_test SOURCES robot_file_test.cc DEPS capsule::robot
 # (docs/building.md, "Fuzzing and sanitizers"), the robot sources compiled in.
 capsule_add_gtest(robot_file_fuzz_corpus_test
   SOURCES ${PROJECT_SOURCE_DIR}/tests/support/fuzz_corpus_replay.cc fuzz/robot_file_fuzzer.cc
-  DEPS capsule::robot LABELS robot)
+  DEPS capsule::robot LABELS robot fuzz)
 if(TARGET robot_file_fuzz_corpus_test)
   target_compile_definitions(robot_file_fuzz_corpus_test PRIVATE CAPSULE_FUZZ_CORPUS="tests/robot/fuzz/corpus")
 endif()
