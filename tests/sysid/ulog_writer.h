@@ -38,7 +38,7 @@ class UlogWriter {
   void Format(const std::string& text) { Message('F', Str(text)); }
   void Info(const std::string& key, const std::vector<std::uint8_t>& value) {
     std::vector<std::uint8_t> p{static_cast<std::uint8_t>(key.size())};
-    Append(p, Str(key));
+    Append(p, key);
     Append(p, value);
     Message('I', p);
   }
@@ -48,8 +48,8 @@ class UlogWriter {
   void MultiInfo(const std::string& key, const std::string& value, bool continued) {
     std::vector<std::uint8_t> p{static_cast<std::uint8_t>(continued ? 1 : 0),
                                 static_cast<std::uint8_t>(key.size())};
-    Append(p, Str(key));
-    Append(p, Str(value));
+    Append(p, key);
+    Append(p, value);
     Message('M', p);
   }
   void ParamFloat(const std::string& name, float v) { Param('P', "float " + name, &v, 0xff); }
@@ -60,7 +60,7 @@ class UlogWriter {
   void Subscribe(std::uint8_t multi_id, std::uint16_t msg_id, const std::string& name) {
     std::vector<std::uint8_t> p{multi_id};
     PutTo(p, msg_id);
-    Append(p, Str(name));
+    Append(p, name);
     Message('A', p);
   }
   void Unsubscribe(std::uint16_t msg_id) {
@@ -77,14 +77,14 @@ class UlogWriter {
   void Log(std::uint8_t level, std::uint64_t t_us, const std::string& text) {
     std::vector<std::uint8_t> p{level};
     PutTo(p, t_us);
-    Append(p, Str(text));
+    Append(p, text);
     Message('L', p);
   }
   void LogTagged(std::uint8_t level, std::uint16_t tag, std::uint64_t t_us, const std::string& text) {
     std::vector<std::uint8_t> p{level};
     PutTo(p, tag);
     PutTo(p, t_us);
-    Append(p, Str(text));
+    Append(p, text);
     Message('C', p);
   }
   void Sync() { Message('S', {0x2F, 0x73, 0x13, 0x20, 0x25, 0x0C, 0xBB, 0x12}); }
@@ -112,6 +112,10 @@ class UlogWriter {
   static void Append(std::vector<std::uint8_t>& out, const std::vector<std::uint8_t>& b) {
     out.insert(out.end(), b.begin(), b.end());
   }
+  // A string's bytes straight from the string: a temporary vector of them (Str) only to
+  // append it is an allocation freed at once, and GCC 12 at -O3 then warns
+  // (-Wfree-nonheap-object) that the inlined vector frees a pointer it did not allocate.
+  static void Append(std::vector<std::uint8_t>& out, const std::string& s) { out.insert(out.end(), s.begin(), s.end()); }
 
  private:
   template <typename T>
@@ -120,7 +124,7 @@ class UlogWriter {
     std::vector<std::uint8_t> p;
     if (type == 'Q') p.push_back(bits);
     p.push_back(static_cast<std::uint8_t>(key.size()));
-    Append(p, Str(key));
+    Append(p, key);
     const auto* b = static_cast<const std::uint8_t*>(v);
     p.insert(p.end(), b, b + 4);
     Message(type, p);
