@@ -3,10 +3,10 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "capsule/formats/output_file.h"
+#include "file_text.h"
 
 namespace capsule::formats {
 namespace {
@@ -157,6 +157,7 @@ std::string PlanToJsonText(const Plan& plan) {
 }
 
 Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
+  if (text.size() > kMaxPlanFileBytes) Fail(origin, TooLargeText(text.size(), kMaxPlanFileBytes, "a plan.json"));
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -196,11 +197,10 @@ Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
 void WritePlanFile(const Plan& plan, const std::string& path) { WriteFileAtomically(path, PlanToJsonText(plan)); }
 
 Plan ReadPlanFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw PlanFileError("plan file '" + path + "': cannot be opened");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return PlanFromJsonText(ss.str(), path);
+  const FileText f = ReadFileText(path, kMaxPlanFileBytes);
+  if (!f.opened) Fail(path, "cannot be opened");
+  if (f.too_large) Fail(path, TooLargeText(f.bytes, kMaxPlanFileBytes, "a plan.json"));
+  return PlanFromJsonText(f.text, path);
 }
 
 }  // namespace capsule::formats

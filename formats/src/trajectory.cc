@@ -2,11 +2,11 @@
 
 #include "capsule/formats/output_file.h"
 #include "capsule/formats/plan.h"
+#include "file_text.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <sstream>
 
@@ -330,6 +330,9 @@ std::string TrajectoryToJsonText(const Trajectory& t) {
 }
 
 Trajectory TrajectoryFromJsonText(const std::string& text, const std::string& origin) {
+  if (text.size() > kMaxTrajectoryFileBytes) {
+    throw TrajectoryFileError(origin + ": " + TooLargeText(text.size(), kMaxTrajectoryFileBytes, "a trajectory.json"));
+  }
   const Reader r(origin);
   json j;
   try {
@@ -387,11 +390,10 @@ void WriteTrajectoryFile(const Trajectory& trajectory, const std::string& path) 
 }
 
 Trajectory ReadTrajectoryFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw TrajectoryFileError(path + ": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return TrajectoryFromJsonText(ss.str(), path);
+  const FileText f = ReadFileText(path, kMaxTrajectoryFileBytes);
+  if (!f.opened) throw TrajectoryFileError(path + ": cannot be read");
+  if (f.too_large) throw TrajectoryFileError(path + ": " + TooLargeText(f.bytes, kMaxTrajectoryFileBytes, "a trajectory.json"));
+  return TrajectoryFromJsonText(f.text, path);
 }
 
 }  // namespace capsule::formats

@@ -2,6 +2,7 @@ capsule_add_gtest(mode_test SOURCES mode_test.cc DEPS capsule::formats LABELS fo
 capsule_add_gtest(formats_trajectory_test SOURCES trajectory_test.cc DEPS capsule::formats LABELS formats)
 capsule_add_gtest(formats_setpoint_clock_test SOURCES setpoint_clock_test.cc DEPS capsule::formats LABELS formats)
 capsule_add_gtest(formats_output_file_test SOURCES output_file_test.cc DEPS capsule::formats LABELS formats)
+capsule_add_gtest(formats_file_size_test SOURCES file_size_test.cc DEPS capsule::formats LABELS formats)
 
 # The plan.json and trajectory.json readers' fuzz targets: their minimised corpora
 # (fuzz/plan_corpus/, fuzz/trajectory_corpus/) replayed in every build, and libFuzzer

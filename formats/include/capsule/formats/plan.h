@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -87,6 +88,11 @@ constexpr double kPlanJoinTolerance_m = 1e-3;
 // The largest |coordinate| of a plan's or a trajectory's point [m]: 1000 km, beyond any
 // map, and small enough that every distance between two points stays finite.
 constexpr double kMaxCoordinate_m = 1e6;
+
+// The largest plan.json read: a plan across a large map is about 10 kB, each waypoint
+// some 60 bytes. A larger file or text is refused (PlanFileError) before it is parsed,
+// as the JSON tree of it takes several times its size.
+constexpr std::size_t kMaxPlanFileBytes = std::size_t{16} << 20;
 
 // Throws PlanFileError naming `origin`, the segment and the reason when `plan` (solved)
 // breaks one of the rules above; a plan that is not solved passes.

@@ -33,6 +33,7 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -148,6 +149,12 @@ class TrajectoryFileError : public InputError {
 // How far a segment's start may lie from the end of the one before on the trajectory
 // clock [s]: the optimiser writes one clock, so this only absorbs decimal rounding.
 constexpr double kSegmentJoinTolerance_s = 1e-6;
+
+// The largest trajectory.json read: about 1 MB holds 20 s of a mission (its knots and
+// its setpoints at the stream rate), so this is over 20 minutes. A larger file or text is
+// refused (TrajectoryFileError) before it is parsed, as the JSON tree of it takes
+// several times its size.
+constexpr std::size_t kMaxTrajectoryFileBytes = std::size_t{64} << 20;
 
 // Throws TrajectoryFileError naming `origin`, the segment and the reason when
 // `trajectory` (its setpoints labelled, LabelSetpointSegments) breaks one of the rules
