@@ -68,6 +68,70 @@ void PrintOutputs(const SimulateOptions& opts) {
   if (!opts.png_path.empty()) std::cout << "  plots: " << opts.png_path << "\n";
 }
 
+// A tracking figure in --json: null when the run's figures are undefined.
+nlohmann::json TrackingFigure(const control::TrajectoryRun& run, double value) {
+  return run.tracking_undefined_reason.empty() ? nlohmann::json(value) : nlohmann::json(nullptr);
+}
+
+nlohmann::json TrajectorySummaryJson(const std::string& path, const formats::Trajectory& tf,
+                                     const control::TrajectoryRun& run) {
+  const auto& seg = run.segments;
+  nlohmann::json segments = nlohmann::json::array();
+  for (size_t i = 0; i < seg.size(); ++i) {
+    segments.push_back({{"index", i},
+                        {"mode", formats::ToString(tf.segments[i].mode)},
+                        {"position_rmse_m", TrackingFigure(run, seg[i].position_rmse_m)},
+                        {"energy_j", seg[i].energy_j},
+                        {"predicted_energy_j", tf.segments[i].predicted_energy_j}});
+  }
+  nlohmann::json summary = {
+      {"trajectory", path},
+      {"completed", run.completed},
+      {"crashed", run.crashed},
+      {"crash_reason", run.crash_reason},
+      {"events", EventsJson(run.events)},
+      {"duration_s", run.duration_s},
+      {"position_rmse_m",
+       {{"air", TrackingFigure(run, run.air_position_rmse_m)}, {"wheel", TrackingFigure(run, run.wheel_position_rmse_m)}}},
+      {"energy_j", run.energy_j},
+      {"predicted_energy_j", tf.predicted_energy_j},
+      {"segments", segments}};
+  if (!run.tracking_undefined_reason.empty()) summary["tracking_undefined"] = run.tracking_undefined_reason;
+  return summary;
+}
+
+void PrintTrajectorySummary(const std::string& path, const formats::Trajectory& tf, const control::TrajectoryRun& run) {
+  const bool defined = run.tracking_undefined_reason.empty();
+  std::cout << std::fixed << "trajectory " << path << ": " << std::setprecision(1) << run.duration_s << " s simulated"
+            << (run.completed ? "" : " (did not complete)") << (run.crashed ? ", CRASHED: " : "") << run.crash_reason
+            << "\n";
+  for (const auto& [t, what] : run.events) {  // the contact events; lift-offs and landings are the plan's
+    if (what == "lift-off" || what.rfind("touch-down", 0) == 0) continue;
+    std::cout << "  t = " << std::setprecision(2) << t << " s  " << what << "\n";
+  }
+  std::cout << "  segment  mode      position_rmse_m  energy_j  predicted_energy_j\n";
+  const auto& seg = run.segments;
+  for (size_t i = 0; i < seg.size(); ++i) {
+    std::cout << "  " << std::setw(7) << i << "  " << std::left << std::setw(8) << formats::ToString(tf.segments[i].mode)
+              << std::right << std::setprecision(3) << std::setw(17);
+    if (defined) {
+      std::cout << seg[i].position_rmse_m;
+    } else {
+      std::cout << "undefined";
+    }
+    std::cout << std::setprecision(1) << std::setw(10) << seg[i].energy_j << std::setw(20)
+              << tf.segments[i].predicted_energy_j << "\n";
+  }
+  if (defined) {
+    std::cout << "  position RMSE: air " << std::setprecision(3) << run.air_position_rmse_m << " m, wheel "
+              << run.wheel_position_rmse_m << " m";
+  } else {
+    std::cout << "  position RMSE: undefined (" << run.tracking_undefined_reason << ")";
+  }
+  std::cout << "; energy " << std::setprecision(1) << run.energy_j << " J measured, " << tf.predicted_energy_j
+            << " J predicted\n";
+}
+
 // capsule simulate --trajectory: flies trajectory.json with the onboard controllers.
 void RunTrajectory(const SimulateOptions& opts) {
   const robot::Robot robot = opts.robot.Load();
@@ -86,49 +150,13 @@ void RunTrajectory(const SimulateOptions& opts) {
   const control::TrajectoryRun run =
       control::FlyTrajectory(robot, terrain, sps, static_cast<int>(tf.segments.size()), opts.seed, outputs.Sink());
   outputs.Finish("capsule simulate --trajectory " + opts.trajectory_path + " (" + robot.name + ")");
-  const bool finished = run.completed;
-  const double energy = run.energy_j;
-  const auto& seg = run.segments;
-  nlohmann::json segments = nlohmann::json::array();
-  for (size_t i = 0; i < seg.size(); ++i) {
-    segments.push_back({{"index", i},
-                        {"mode", formats::ToString(tf.segments[i].mode)},
-                        {"position_rmse_m", seg[i].position_rmse_m},
-                        {"energy_j", seg[i].energy_j},
-                        {"predicted_energy_j", tf.segments[i].predicted_energy_j}});
-  }
-  const nlohmann::json summary = {{"trajectory", opts.trajectory_path},
-                                  {"completed", finished},
-                                  {"crashed", run.crashed},
-                                  {"crash_reason", run.crash_reason},
-                                  {"events", EventsJson(run.events)},
-                                  {"duration_s", run.duration_s},
-                                  {"position_rmse_m", {{"air", run.air_position_rmse_m}, {"wheel", run.wheel_position_rmse_m}}},
-                                  {"energy_j", energy},
-                                  {"predicted_energy_j", tf.predicted_energy_j},
-                                  {"segments", segments}};
   if (opts.json) {
-    PrintJson(summary);
+    PrintJson(TrajectorySummaryJson(opts.trajectory_path, tf, run));
   } else {
-    std::cout << std::fixed << "trajectory " << opts.trajectory_path << ": " << std::setprecision(1) << run.duration_s
-              << " s simulated" << (finished ? "" : " (did not complete)") << (run.crashed ? ", CRASHED: " : "")
-              << run.crash_reason << "\n";
-    for (const auto& [t, what] : run.events) {  // the contact events; lift-offs and landings are the plan's
-      if (what == "lift-off" || what.rfind("touch-down", 0) == 0) continue;
-      std::cout << "  t = " << std::setprecision(2) << t << " s  " << what << "\n";
-    }
-    std::cout << "  segment  mode      position_rmse_m  energy_j  predicted_energy_j\n";
-    for (size_t i = 0; i < seg.size(); ++i) {
-      std::cout << "  " << std::setw(7) << i << "  " << std::left << std::setw(8) << formats::ToString(tf.segments[i].mode)
-                << std::right << std::setprecision(3) << std::setw(17) << seg[i].position_rmse_m << std::setprecision(1)
-                << std::setw(10) << seg[i].energy_j << std::setw(20) << tf.segments[i].predicted_energy_j << "\n";
-    }
-    std::cout << "  position RMSE: air " << std::setprecision(3) << run.air_position_rmse_m << " m, wheel " << run.wheel_position_rmse_m
-              << " m; energy " << std::setprecision(1) << energy << " J measured, " << tf.predicted_energy_j
-              << " J predicted\n";
+    PrintTrajectorySummary(opts.trajectory_path, tf, run);
     PrintOutputs(opts);
   }
-  if (run.crashed || !finished) {
+  if (run.crashed || !run.completed) {
     throw CommandError(kExitFailed,
                        std::string("trajectory ") + (run.crashed ? "crashed: " + run.crash_reason : "did not complete"));
   }
@@ -158,7 +186,9 @@ nlohmann::json SummaryJson(const control::ScenarioResult& r) {
   j["energy_j"] = energy;
   const double p_wheel = MeanPower(r, formats::Mode::kWheel), p_air = MeanPower(r, formats::Mode::kAir);
   if (p_wheel > 0 && p_air > 0) j["comprehensive_efficiency"] = 1 - p_wheel / p_air;
-  for (const auto& [key, value] : r.metrics) j[key] = value;
+  const bool defined = r.metrics_undefined_reason.empty();
+  for (const auto& [key, value] : r.metrics) j[key] = defined ? nlohmann::json(value) : nlohmann::json(nullptr);
+  if (!defined) j["metrics_undefined"] = r.metrics_undefined_reason;
   j["events"] = EventsJson(r.events);
   return j;
 }
@@ -180,7 +210,12 @@ void PrintSummary(const control::ScenarioResult& r) {
               << 100 * (1 - p_wheel / p_air) << " %\n";
   }
   for (const auto& [key, value] : r.metrics) {
-    std::cout << "  " << key << " = " << std::setprecision(4) << value << "\n";
+    std::cout << "  " << key << " = ";
+    if (r.metrics_undefined_reason.empty()) {
+      std::cout << std::setprecision(4) << value << "\n";
+    } else {
+      std::cout << "undefined (" << r.metrics_undefined_reason << ")\n";
+    }
   }
   for (const auto& [t, what] : r.events) {
     std::cout << "  t = " << std::setprecision(2) << std::setw(6) << t << " s  " << what << "\n";

@@ -1,5 +1,6 @@
 #include "capsule/control/scenarios.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -71,6 +72,10 @@ struct Rms {
   double Value() const { return n ? std::sqrt(sum / n) : 0.0; }
 };
 
+bool AllFinite(const std::vector<std::pair<std::string, double>>& metrics) {
+  return std::all_of(metrics.begin(), metrics.end(), [](const auto& m) { return std::isfinite(m.second); });
+}
+
 struct Run {
   Simulator sim;
   ScenarioResult result;
@@ -100,6 +105,7 @@ struct Run {
     result.crashed = sim.crashed();
     result.crash_reason = sim.crash_reason();
     result.completed = completed;
+    result.metrics_undefined_reason = UndefinedTrackingReason(sim, AllFinite(result.metrics));
     return std::move(result);
   }
 };

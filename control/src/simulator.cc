@@ -552,8 +552,8 @@ SimEvent Simulator::Step(const Reference& ref) {
   pose_ = ComputePose();
   const std::string diverged = Divergence();
   if (!diverged.empty()) {
-    Crash(Format("%s at t = %.3f s (control rate %.0f Hz, %d substeps)", diverged.c_str(), t_s_,
-                 1 / dt_s_, substeps));
+    diverged_ = true;
+    Crash(Format("%s at t = %.3f s (control rate %.0f Hz, %d substeps)", diverged.c_str(), t_s_, 1 / dt_s_, substeps));
     event = SimEvent::kCrash;
   }
 
@@ -584,6 +584,15 @@ SimEvent Simulator::Step(const Reference& ref) {
   row_.servo_rate_rad_s = measured.inputs.wheel.servo_rate_rad_s;
   row_.power_w = power;
   return event;
+}
+
+std::string UndefinedTrackingReason(const Simulator& sim, bool figures_finite) {
+  if (sim.diverged()) {
+    const std::string& crash = sim.crash_reason();  // the first crash's, a divergence's when it came first
+    return crash.rfind("diverged", 0) == 0 ? "the run " + crash : "the run diverged after it crashed: " + crash;
+  }
+  if (!figures_finite) return "a tracking error is not finite";
+  return "";
 }
 
 std::string EventText(SimEvent event, const Simulator& sim) {

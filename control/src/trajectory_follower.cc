@@ -214,6 +214,9 @@ TrajectoryRun FlyTrajectory(const SimulatorParams& sim_params, const FollowerPar
   }
   run.air_position_rmse_m = rmse(air);
   run.wheel_position_rmse_m = rmse(wheel);
+  bool finite = std::isfinite(run.air_position_rmse_m) && std::isfinite(run.wheel_position_rmse_m);
+  for (const SegmentTracking& s : run.segments) finite = finite && std::isfinite(s.position_rmse_m);
+  run.tracking_undefined_reason = UndefinedTrackingReason(sim, finite);
   run.crashed = sim.crashed();
   run.crash_reason = sim.crash_reason();
   run.duration_s = sim.time_s();

@@ -151,6 +151,30 @@ TEST(FlyTrajectory, AnAirFirstTrajectoryStartsWithItsCentreAtTheFirstSetpoint) {
   EXPECT_FALSE(run.crashed);
   EXPECT_LT(first_error_m, 0.005);
   EXPECT_LT(worst_error_m, 0.02);
+  EXPECT_EQ(run.tracking_undefined_reason, "");
+}
+
+// The same hold at a control rate the loops cannot be stable at (robot check refuses
+// it; set here in the value itself) diverges: its position RMSEs are undefined, and
+// the reason says the run diverged, where and why.
+TEST(FlyTrajectory, ADivergedRunHasNoTrackingFigures) {
+  robot::Robot coarse = Robot();
+  coarse.sim.control_rate_hz = 10;
+  const dynamics::AerialParams<double> aerial = dynamics::AerialParamsFromRobot(coarse);
+  std::vector<formats::Setpoint> hold;
+  for (int k = 0; k <= 500; ++k) {
+    formats::Setpoint sp;
+    sp.t_s = k * 0.02;
+    sp.mode = Mode::kAir;
+    sp.p_WA = Vec3<double>(0, 5 * k * 0.02, 1.5);
+    sp.thrust_n = aerial.mass_kg * aerial.gravity_mps2;
+    hold.push_back(sp);
+  }
+  const TrajectoryRun run = FlyTrajectory(coarse, FlatTerrain(), hold, 1, 1);
+  std::printf("diverged run: %s; air RMSE field %g m\n", run.tracking_undefined_reason.c_str(), run.air_position_rmse_m);
+  EXPECT_TRUE(run.crashed);
+  EXPECT_EQ(run.tracking_undefined_reason.rfind("the run diverged", 0), 0u) << run.tracking_undefined_reason;
+  EXPECT_NE(run.tracking_undefined_reason.find("control rate 10 Hz"), std::string::npos) << run.tracking_undefined_reason;
 }
 
 }  // namespace

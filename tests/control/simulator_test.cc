@@ -131,6 +131,20 @@ TEST(Simulator, DivergenceIsACrashWithItsReason) {
   }
 }
 
+// The diverged run's tracking figures are undefined, and say why; a run at the robot
+// file's rate has defined ones.
+TEST(Simulator, ADivergedRunHasNoTrackingFigures) {
+  robot::Robot coarse = Robot();
+  coarse.sim.control_rate_hz = 10;
+  const ScenarioResult r = RunScenario("fly", coarse);
+  ASSERT_TRUE(r.crashed);
+  EXPECT_EQ(r.metrics_undefined_reason.rfind("the run diverged", 0), 0u) << r.metrics_undefined_reason;
+  EXPECT_NE(r.metrics_undefined_reason.find(r.crash_reason), std::string::npos) << r.metrics_undefined_reason;
+  const ScenarioResult fine = RunScenario("fly", Robot());
+  EXPECT_EQ(fine.metrics_undefined_reason, "");
+  for (const auto& [key, value] : fine.metrics) EXPECT_TRUE(std::isfinite(value)) << key;
+}
+
 TEST(Simulator, LogFollowsTheCsvSchema) {
   const std::string path = ::testing::TempDir() + "/capsule_sim_log.csv";
   {

@@ -35,6 +35,9 @@ struct ScenarioResult {
   bool completed = false;  // the scenario's script reached its end
   // Named figures, keys ending in their unit (position_rmse_m, ...), in a fixed order.
   std::vector<std::pair<std::string, double>> metrics;
+  // Why the metrics are undefined (empty while they are defined): after a divergence
+  // the state, and every error measured from it, describes no robot (or is NaN).
+  std::string metrics_undefined_reason;
   std::vector<std::pair<double, std::string>> events;  // (t_s, what), mode switches etc.
 };
 

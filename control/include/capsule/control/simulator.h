@@ -142,6 +142,8 @@ class Simulator {
   formats::Mode mode() const { return onboard_.mode(); }
   bool airborne() const { return airborne_; }
   bool crashed() const { return crashed_; }
+  // The integration diverged (a crash; its state no longer describes a robot).
+  bool diverged() const { return diverged_; }
   const LogRow& last_row() const { return row_; }
   const std::array<ModeTotals, formats::kOnboardModeCount>& totals() const { return totals_; }
   const OnboardController& onboard() const { return onboard_; }
@@ -225,6 +227,7 @@ class Simulator {
 
   bool airborne_ = false;
   bool crashed_ = false;
+  bool diverged_ = false;
   dynamics::AerialState<double> x_air_ = dynamics::AerialState<double>::Zero();
   dynamics::WheelState<double> x_ground_ = dynamics::WheelState<double>::Zero();
   Vec2<double> thrust_ground_ = Vec2<double>::Zero();  // rotor thrust states on the ground
@@ -277,6 +280,11 @@ class Simulator {
 // flight's landing), "crash: <reason>", or the simulator's reason (a drop off an edge,
 // leaving the ground, blocked); empty for kNone.
 std::string EventText(SimEvent event, const Simulator& sim);
+
+// Why a run's tracking figures (RMSEs, largest errors) are undefined, empty when they
+// are defined: a run that diverged ("the run diverged: <where and why>"), or figures
+// that are not all finite (`figures_finite` false).
+std::string UndefinedTrackingReason(const Simulator& sim, bool figures_finite);
 
 // Writes LogRows as the flight-log CSV of docs/formats.md, atomically
 // (formats/output_file.h): the rows go to a temporary file beside `path`, and Commit()

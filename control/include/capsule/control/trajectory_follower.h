@@ -102,6 +102,9 @@ struct TrajectoryRun {
   std::vector<std::pair<double, std::string>> events;  // (t_s, EventText): lift-off, touch-down, contact events
   double duration_s = 0;
   double air_position_rmse_m = 0, wheel_position_rmse_m = 0;
+  // Why the position RMSEs (the segments' too) are undefined, empty while they are
+  // defined (UndefinedTrackingReason).
+  std::string tracking_undefined_reason;
   double energy_j = 0;
   std::vector<SegmentTracking> segments;
 };
