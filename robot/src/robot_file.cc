@@ -346,6 +346,10 @@ void Flatten(const YAML::Node& node, const std::string& prefix,
              std::map<std::string, YAML::Node>& out, const std::string& origin) {
   if (!node.IsMap()) Fail(origin, prefix, "expected a mapping of keys");
   for (const auto& kv : node) {
+    // YAML allows any node as a key ("? [a, b]: 1"); a robot file's keys are names.
+    if (!kv.first.IsScalar()) {
+      Fail(origin, prefix.empty() ? "(top level)" : prefix, "a key that is not a name (a list or a mapping)");
+    }
     const std::string key = (prefix.empty() ? "" : prefix + ".") + kv.first.as<std::string>();
     if (kv.second.IsMap()) {
       Flatten(kv.second, key, out, origin);

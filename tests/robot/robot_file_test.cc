@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "support/error_text.h"
@@ -44,6 +46,26 @@ TEST(RobotFile, MissingValueIsNamed) {
   const std::string bad = Replace(DefaultRobotYaml(), "  max_thrust_n: 27.0\n", "");
   EXPECT_NE(ErrorOf(bad).find("'rotors.max_thrust_n': missing value"), std::string::npos)
       << ErrorOf(bad);
+}
+
+// YAML's complex keys ("? key: value" at the start of a line makes the key a mapping)
+// are refused as bad input, with the section they stand in.
+TEST(RobotFile, KeysThatAreNotNamesAreRejected) {
+  std::string text = DefaultRobotYaml();
+  const std::string rolling = "  rolling_resistance:";
+  text.insert(text.find(rolling), "? inertia_kg_m2: 0.0006\n");
+  EXPECT_THROW(ParseRobotYaml(text, "complex.yaml"), RobotFileError);
+  try {
+    ParseRobotYaml(text, "complex.yaml");
+  } catch (const RobotFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("'(top level)': a key that is not a name"), std::string::npos) << e.what();
+  }
+  try {
+    ParseRobotYaml("body:\n  ? [a, b]\n  : 1\n", "nested.yaml");
+    ADD_FAILURE() << "a list as a key was read";
+  } catch (const RobotFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("nested.yaml: 'body': a key that is not a name"), std::string::npos) << e.what();
+  }
 }
 
 TEST(RobotFile, NegativeMassIsRejected) {
@@ -138,6 +160,28 @@ TEST(RobotFile, ParameterAccessByKey) {
   EXPECT_THROW(GetParameter(r, "body.inertia_kg_m2"), RobotFileError);
   EXPECT_THROW(GetParameter(r, "body.nothing"), RobotFileError);
   EXPECT_THROW(GetParameter(r, "name"), RobotFileError);
+}
+
+// The fuzz corpus (tests/robot/fuzz/corpus/, replayed by robot_file_fuzz_corpus_test)
+// is seeded from the robot files as they are (scripts/robot_fuzz_seeds.py): inputs that
+// read as a valid robot, the shipped one's every key among them. A corpus that predates
+// a key the reader now needs holds none, and reaches nothing past the missing key.
+TEST(RobotFileFuzzCorpus, HoldsValidRobotFilesOfTheCurrentKeys) {
+  const std::filesystem::path dir = std::filesystem::path(CAPSULE_SOURCE_DIR) / "tests/robot/fuzz/corpus";
+  int valid = 0, shipped_keys = 0;
+  const std::string shipped = EmitRobotYaml(LoadRobot(""));
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    try {
+      const Robot r = ParseRobotYaml(text, entry.path().string());
+      ++valid;
+      if (r.name == "capsulebot" && EmitRobotYaml(r) == shipped) ++shipped_keys;
+    } catch (const RobotFileError&) {
+    }
+  }
+  EXPECT_GE(valid, 2) << "valid robot files in " << dir << ": regenerate the seeds (docs/building.md)";
+  EXPECT_GE(shipped_keys, 1) << "no input in " << dir << " reads as the shipped robot";
 }
 
 }  // namespace
