@@ -9,12 +9,17 @@ capsule_add_gtest(formats_file_size_test SOURCES file_size_test.cc DEPS capsule:
 # builds with CXX=clang++ -DCAPSULE_BUILD_FUZZERS=ON (docs/building.md, "Fuzzing and
 # sanitizers"), the formats sources compiled in for the coverage instrumentation.
 foreach(reader plan trajectory)
+  if(reader STREQUAL "plan")
+    set(suite PlanFileFuzzCorpus)
+  else()
+    set(suite TrajectoryFileFuzzCorpus)
+  endif()
   capsule_add_gtest(formats_${reader}_fuzz_corpus_test
     SOURCES ${PROJECT_SOURCE_DIR}/tests/support/fuzz_corpus_replay.cc fuzz/${reader}_fuzzer.cc
     DEPS capsule::formats LABELS formats fuzz)
   if(TARGET formats_${reader}_fuzz_corpus_test)
     target_compile_definitions(formats_${reader}_fuzz_corpus_test PRIVATE
-      CAPSULE_FUZZ_CORPUS="tests/formats/fuzz/${reader}_corpus")
+      CAPSULE_FUZZ_CORPUS="tests/formats/fuzz/${reader}_corpus" CAPSULE_FUZZ_SUITE=${suite})
   endif()
   if(CAPSULE_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     file(GLOB formats_sources ${PROJECT_SOURCE_DIR}/formats/src/*.cc)

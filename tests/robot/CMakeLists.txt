@@ -7,7 +7,8 @@ capsule_add_gtest(robot_file_fuzz_corpus_test
   SOURCES ${PROJECT_SOURCE_DIR}/tests/support/fuzz_corpus_replay.cc fuzz/robot_file_fuzzer.cc
   DEPS capsule::robot LABELS robot fuzz)
 if(TARGET robot_file_fuzz_corpus_test)
-  target_compile_definitions(robot_file_fuzz_corpus_test PRIVATE CAPSULE_FUZZ_CORPUS="tests/robot/fuzz/corpus")
+  target_compile_definitions(robot_file_fuzz_corpus_test PRIVATE CAPSULE_FUZZ_CORPUS="tests/robot/fuzz/corpus"
+    CAPSULE_FUZZ_SUITE=RobotFileFuzzCorpus)
 endif()
 if(CAPSULE_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   add_executable(robot_file_fuzzer fuzz/robot_file_fuzzer.cc ${PROJECT_SOURCE_DIR}/robot/src/robot_file.cc

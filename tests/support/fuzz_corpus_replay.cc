@@ -1,7 +1,8 @@
 // Replays a libFuzzer corpus through its fuzz target in every regular build: each kept
 // input must pass the target's checks (the target aborts or throws otherwise). The
 // corpus folder, relative to the source tree, is CAPSULE_FUZZ_CORPUS; the target's .cc
-// is compiled into the same test.
+// is compiled into the same test. CAPSULE_FUZZ_SUITE names the test suite: each
+// replay's CTest test has a name of its own (CTest sets properties by name).
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -14,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
 namespace {
 
-TEST(FuzzCorpusReplay, EveryKeptInputPassesTheFuzzTarget) {
+TEST(CAPSULE_FUZZ_SUITE, EveryKeptInputPassesTheFuzzTarget) {
   const std::filesystem::path dir = std::filesystem::path(CAPSULE_SOURCE_DIR) / CAPSULE_FUZZ_CORPUS;
   std::size_t files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
