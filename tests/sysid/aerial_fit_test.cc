@@ -60,19 +60,8 @@ TEST(AerialFit, FitsRotorDragOfASimulatedBicopter) {
   o.duration_s = 30.0;
   o.navigation_with_imu = true;
   const LogSeries log = Simulate(truth, o);
-  const AerialFitResult without = FitAerial(log, prior);
-  std::cout << "without the rotor-drag terms:\n";
-  testing::PrintAgainstTruth(without, truth);
-  AerialFitOptions options;
-  options.fit_rotor_drag = true;
-  const AerialFitResult fit = FitAerial(log, prior, options);
-  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
-  std::cout << "with them:\n";
-  testing::ExpectTruthInside3Sigma(fit, truth);
-  for (int a = 0; a < 3; ++a) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
-  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_n_s_m", 0.1);
-  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_moment_n_s", 0.1);
-  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  const AerialFitResult fit = testing::ExpectRotorDragRecovered(log, prior, truth);
+  if (fit.status != FitStatus::kConverged) return;
   EXPECT_NO_THROW(robot::Validate(fit.fitted, "fitted"));
 }
 

@@ -50,6 +50,29 @@ inline void ExpectWithin(const AerialFitResult& fit, const robot::Robot& truth, 
   EXPECT_NEAR(p.estimate, t, relative * std::abs(t)) << key;
 }
 
+// The rotor-drag acceptance shared by every airframe: the log fitted without the
+// rotor-drag terms (printed for comparison) and with them, which must converge with every
+// truth inside 3 sigma, the inertia within 5 %, both rotor-drag coefficients within 10 %
+// and F_max within 2 %. Returns the fit with the terms.
+inline AerialFitResult ExpectRotorDragRecovered(const LogSeries& log, const robot::Robot& prior,
+                                                const robot::Robot& truth) {
+  const AerialFitResult without = FitAerial(log, prior);
+  std::cout << "without the rotor-drag terms:\n";
+  PrintAgainstTruth(without, truth);
+  AerialFitOptions options;
+  options.fit_rotor_drag = true;
+  AerialFitResult fit = FitAerial(log, prior, options);
+  EXPECT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  if (fit.status != FitStatus::kConverged) return fit;
+  std::cout << "with them:\n";
+  ExpectTruthInside3Sigma(fit, truth);
+  for (int a = 0; a < 3; ++a) ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
+  ExpectWithin(fit, truth, "rotors.rotor_drag_n_s_m", 0.1);
+  ExpectWithin(fit, truth, "rotors.rotor_drag_moment_n_s", 0.1);
+  ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  return fit;
+}
+
 // The fitted model predicts `held_out` better than the prior; the angular acceleration's
 // RMS at most `angular_factor` of the prior's.
 inline void ExpectHeldOutPredictedBetter(const LogSeries& held_out, const robot::Robot& prior,

@@ -166,19 +166,7 @@ TEST(Multirotor, FitsRotorDragOfASimulatedQuadrotor) {
   // flapping moment's error follows the acceleration and biases J_x, J_y by 0.25 % (4 sigma).
   o.navigation_with_imu = true;
   const LogSeries log = testing::SimulateMultirotor(truth, o);
-  const AerialFitResult without = FitAerial(log, prior);
-  std::cout << "without the rotor-drag terms:\n";
-  testing::PrintAgainstTruth(without, truth);
-  AerialFitOptions options;
-  options.fit_rotor_drag = true;
-  const AerialFitResult fit = FitAerial(log, prior, options);
-  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
-  std::cout << "with them:\n";
-  testing::ExpectTruthInside3Sigma(fit, truth);
-  for (int a = 0; a < 3; ++a) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.05);
-  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_n_s_m", 0.1);
-  testing::ExpectWithin(fit, truth, "rotors.rotor_drag_moment_n_s", 0.1);
-  testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
+  testing::ExpectRotorDragRecovered(log, prior, truth);
 }
 
 // The verdicts do not depend on the prior: the quadrotor log fitted from priors of 0.5 and
