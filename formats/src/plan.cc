@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "capsule/formats/output_file.h"
-#include "file_text.h"
+#include "capsule/formats/file_text.h"
 
 namespace capsule::formats {
 namespace {

@@ -2,7 +2,7 @@
 
 #include "capsule/formats/output_file.h"
 #include "capsule/formats/plan.h"
-#include "file_text.h"
+#include "capsule/formats/file_text.h"
 
 #include <nlohmann/json.hpp>
 

@@ -4,11 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <set>
 #include <sstream>
 #include <type_traits>
+
+#include "capsule/formats/file_text.h"
 
 namespace capsule::robot {
 namespace {
@@ -488,19 +489,12 @@ Robot LoadRobot(const std::string& path, const std::vector<std::string>& overrid
   if (path.empty()) {
     robot = ParseRobotYaml(DefaultRobotYaml(), origin);
   } else {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw RobotFileError(origin + ": cannot open the file");
-    // Checked before the file is read into memory.
-    in.seekg(0, std::ios::end);
-    const std::streamoff bytes = in.tellg();
-    if (bytes > static_cast<std::streamoff>(kMaxRobotFileBytes)) {
-      throw RobotFileError(origin + ": " + std::to_string(bytes) + " bytes, larger than a robot file can be (" +
-                           std::to_string(kMaxRobotFileBytes) + " bytes)");
+    const formats::FileText file = formats::ReadFileText(path, kMaxRobotFileBytes);
+    if (!file.opened) throw RobotFileError(origin + ": cannot open the file");
+    if (file.too_large) {
+      throw RobotFileError(origin + ": " + formats::TooLargeText(file.bytes, kMaxRobotFileBytes, "a robot file"));
     }
-    in.seekg(0);
-    std::stringstream buffer;
-    buffer << in.rdbuf();
-    robot = ParseRobotYaml(buffer.str(), origin);
+    robot = ParseRobotYaml(file.text, origin);
   }
   for (const auto& assignment : overrides) ApplyOverride(robot, assignment);
   if (!overrides.empty()) Validate(robot, origin + " with --set overrides");

@@ -1,5 +1,6 @@
 // Reading a whole input file into memory with a size cap: at most the cap (and one
-// chunk) is ever held, also for a pipe or a file that grows while it is read.
+// chunk) is ever held, also for a pipe or a file that grows while it is read. The one
+// capped reader of every input file (plan.json, trajectory.json, the robot file).
 #pragma once
 
 #include <cstddef>
