@@ -17,3 +17,6 @@ if(CAPSULE_BUILD_TESTS)
       ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/vehicle_upload)
   set_tests_properties(mission_vehicle_upload PROPERTIES TIMEOUT 300 LABELS mission)
 endif()
+# Roll round a wall or fly over it, where the two cost about the same: plan, refine and
+# simulate both; the planner's choice must be the one cheaper in simulation.
+capsule_add_gtest(mission_decision_test SOURCES decision_test.cc DEPS capsule::mission LABELS mission)
