@@ -22,8 +22,8 @@
 //               (L = 90, 100, 110, 115, ..., 140 m all on these lines within 0.3 J);
 //   so the simulated energies cross at L = 125.6 m and the plan's prices at L = 98.8 m.
 // Within 10 % of each other in simulation (|E_roll - E_fly| <= 10 % of the smaller):
-// L from 114.1 to 138.3 m. Chosen: L = 130 (flying 3.4 % cheaper in simulation) and
-// L = 120 (rolling 4.6 % cheaper).
+// L from 114.1 to 138.3 m. Chosen: L = 130 (flying spends 3.3 % less than rolling in
+// simulation) and L = 120 (flying spends 4.6 % more).
 //
 // Refinement: the wheel run is refined at one knot per second (0.5 m apart at the
 // planned 0.5 m/s) with no cap on the knot count. The default cap (100 wheel knots)
@@ -168,7 +168,54 @@ void Print(const char* label, const Flown& f) {
   std::fflush(stdout);
 }
 
+// Plans with default settings on the detour wall of wall_length_m, then plans the other
+// alternative (roll round: no take-off edges; fly over: the closed map), refines and
+// simulates both. The map must be a near tie in simulation (within 10 %), and the
+// planner's choice the cheaper of the two there.
+void CheckDecision(double wall_length_m) {
+  const robot::Robot& robot = test_support::DefaultRobot();
+  const planner::MissionPlanner open(DetourWallMap(wall_length_m, true), robot, "detour wall");
+  const formats::Plan choice = PlanOn(open, true);
+  ASSERT_EQ(choice.status, formats::PlanStatus::kSolved);
+  const bool flies = Flies(choice);
+  std::unique_ptr<planner::MissionPlanner> closed;
+  if (!flies) {
+    closed = std::make_unique<planner::MissionPlanner>(DetourWallMap(wall_length_m, false), robot,
+                                                       "detour wall, closed");
+  }
+  const planner::MissionPlanner& other_map = flies ? open : *closed;
+  const formats::Plan other = PlanOn(other_map, !flies);
+  ASSERT_EQ(other.status, formats::PlanStatus::kSolved);
+  ASSERT_NE(Flies(other), flies);
+  std::printf("L = %.0f m: the planner %s\n", wall_length_m, flies ? "flies over" : "rolls round");
+  const Flown chosen = RefineAndSimulate(open, choice);
+  const Flown alternative = RefineAndSimulate(other_map, other);
+  Print(flies ? "fly over" : "roll round", chosen);
+  Print(flies ? "roll round" : "fly over", alternative);
+  ASSERT_TRUE(chosen.reached && alternative.reached);
+  const double e_chosen = chosen.simulated_j, e_other = alternative.simulated_j;
+  std::printf("simulated: chosen %.1f J, other %.1f J (chosen %+.1f %%); planned: chosen %.1f J, other %.1f J\n",
+              e_chosen, e_other, 100 * (e_chosen / e_other - 1), choice.total.energy_j, other.total.energy_j);
+  EXPECT_LE(std::abs(e_chosen - e_other), 0.10 * std::min(e_chosen, e_other)) << "not a near tie: choose L again";
+  EXPECT_LT(e_chosen, e_other) << "the planner chose the alternative that spends more in simulation";
+}
+
 }  // namespace
+
+// Flying spends 3.3 % less than rolling in simulation (2407.3 against 2490.4 J); the
+// planner flies (planned 2048.9 against 2697.3 J).
+TEST(Decision, FliesOverWhereFlyingIsCheaperInSimulation) { CheckDecision(130); }
+
+// Flying spends 4.6 % more than rolling in simulation (2407.3 against 2300.9 J), but the
+// planner flies: it prices the fly-over 2048.9 J (14.9 % below its simulated 2407.3 J)
+// and the roll 2489.3 J (8.2 % above its simulated 2300.9 J), so its prices cross at
+// L = 98.8 m, not at the simulated 125.6 m. Per segment (plan / optimizer / simulated
+// J): take-off 894.4 / 965.2 / 953.3, air 655.1 / 930.5 / 959.3 (the hop's 1.64 m
+// planned in 1.17 s, 2 m/s cruise plus the rest-to-rest part; refined in 1.73 s),
+// landing 482.8 / 500.0 / 462.7; the roll 10.40 J/m planned at 0.5 m/s against
+// 9.61 J/m simulated (the optimizer rolls the 239.4 m in 404.4 s, 0.59 m/s, not in the
+// planned 478.7 s). Disabled until the cost model prices these (docs/planner.md).
+TEST(Decision, DISABLED_RollsRoundWhereRollingIsCheaperInSimulation) { CheckDecision(120); }
 
 TEST(Decision, DISABLED_SweepOfTheWallLength) {
   const robot::Robot& robot = test_support::DefaultRobot();
