@@ -7,8 +7,8 @@
 //
 // The map (DetourWallMap, generated here): 0.1 m voxels (the wall scenario's
 // resolution), flat ground z = 0, free air up to a 2 m ceiling, 6 m in x; a wall 0.4 m
-// thick (x 2.8..3.2) and 0.3 m high (10 steps of the robot's 3 cm, so no roll over
-// it) from y = 0 to y = L, then a 1.5 m gap to the map's edge. Start (1.5, 1), goal
+// thick (x 2.8..3.2) and 0.3 m high (ten times the robot's 3 cm step limit: no roll
+// over it) from y = 0 to y = L, then a 1.5 m gap to the map's edge. Start (1.5, 1), goal
 // (4.5, 1) on either side of it. The alternatives:
 //   roll round  the same map, the lattice without take-off edges (LatticeOptions::fly
 //               = false): about 2 L + 3 m of rolling round the wall's end;
@@ -26,12 +26,14 @@
 // simulation) and L = 120 (flying spends 4.6 % more).
 //
 // Refinement: the wheel run is refined at one knot per second (0.5 m apart at the
-// planned 0.5 m/s) with no cap on the knot count. The default cap (100 wheel knots)
-// puts the knots of a 230 m roll 2.3 m apart, and the refined path then cuts the
-// wall's end: measured at L = 112, blocked by the wall at (2.8, 111.0) and never
-// reaching the goal. At 4 knots a second (the default density, 1787 knots) the roll
-// simulates 0.6 % below the one-knot-a-second roll (2135.8 against 2149.1 J at L = 112)
-// and solves in 13 s instead of 1.5 s.
+// planned 0.5 m/s) with no cap on the knot count. The default cap of 100 wheel knots
+// (capsule mission's) spreads a 230 m roll's knots 2.3 m apart, too far to turn round
+// the wall's end: `capsule mission` on this map at L = 90 (the planner rolls 179 m)
+// ends with "the simulated robot crashed"; at L = 112 with 200 knots (1.1 m apart) the
+// refined path cuts the wall's end and the robot stays blocked at (2.8, 111.0). At the
+// default 4 knots a second without the cap (1787 knots) the roll at L = 112 simulates
+// 2135.8 J against 2149.1 J at one knot a second (0.6 %) and solves in 13 s instead of
+// 1.5 s.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
