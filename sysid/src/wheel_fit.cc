@@ -396,7 +396,9 @@ WheelFitResult FitWheel(const LogSeries& log, const robot::Robot& prior, const W
     summary << log.source << ": " << result.wheel_time_s << " s of wheel-mode windows (mode wheel, rotors off for "
             << options.settle_s << " s, no gaps); the wheel fit needs at least " << options.min_wheel_time_s << " s";
     result.summary = summary.str();
-    for (int j = 0; j < 2; ++j) result.parameters.push_back({KeyOf(j), u.prior[j], u.prior[j], 0.0, false});
+    for (int j = 0; j < 2; ++j) {
+      result.parameters.push_back({KeyOf(j), u.prior[j], u.prior[j], 0.0, false, result.summary});
+    }
     return result;
   }
   const WheelConstants c{prior.body.mass_kg,          prior.wheels.mass_kg, prior.wheels.inertia_kg_m2,

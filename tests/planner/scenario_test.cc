@@ -89,7 +89,9 @@ TEST_P(Scenario, InclineCliffRollsUpTakesOffAtTheCliffLandsBeyond) {
   // The landing's descent at control.mode.landing_descent_mps costs its height, so the
   // flight comes down first and the landing starts low (lattice: 0.385 m above the
   // ground pose, the lowest air node there).
-  if (Lattice()) EXPECT_LT(down.front().z() - down.back().z(), 0.5);
+  if (Lattice()) {
+    EXPECT_LT(down.front().z() - down.back().z(), 0.5);
+  }
   EXPECT_NEAR(r.plan.segments[4].waypoints.back().x(), 15.0, 0.05);
   // The per-segment figures are the cost model of the plan's waypoints, and it beats a
   // pure flight by far (lattice: 4918 J against 2200 J).

@@ -173,7 +173,9 @@ TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
       ++torque_side;
       EXPECT_FALSE(p["identifiable"].get<bool>()) << name;
     }
-    if (name == "rotors.max_thrust_n") EXPECT_TRUE(p["identifiable"].get<bool>());
+    if (name == "rotors.max_thrust_n") {
+      EXPECT_TRUE(p["identifiable"].get<bool>());
+    }
   }
   EXPECT_EQ(torque_side, 4);
   EXPECT_EQ(Capsule("robot check --robot " + out).code, 0);
