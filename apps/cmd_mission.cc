@@ -81,10 +81,18 @@ nlohmann::json OutcomeJson(const mission::MissionOutcome& o) {
     for (const auto& s : p.segments) {
       nlohmann::json sj = CostJson(s);
       sj["mode"] = formats::ToString(s.mode);
+      if (s.state_of_charge_end) sj["state_of_charge_end"] = *s.state_of_charge_end;
       segs.push_back(sj);
     }
     j["plan"] = {{"planner", p.planner}, {"planning_time_s", p.planning_time_s}, {"total", CostJson(p.total)},
                  {"segments", segs}, {"expanded_nodes", o.plan->search.expanded}};
+    if (p.battery) {
+      j["plan"]["battery"] = {{"capacity_energy_j", p.battery->capacity_energy_j},
+                              {"usable_energy_j", p.battery->usable_energy_j},
+                              {"reserve_fraction", p.battery->reserve_fraction},
+                              {"state_of_charge_end", p.battery->state_of_charge_end},
+                              {"missing_energy_j", p.battery->missing_energy_j}};
+    }
     j["pure_flight"] = o.plan->pure_flight_total ? CostJson(*o.plan->pure_flight_total) : nlohmann::json(nullptr);
     if (o.pure_rolling_checked) j["pure_rolling"] = o.pure_rolling ? CostJson(*o.pure_rolling) : nlohmann::json(nullptr);
     if (const auto e = o.EfficiencyAgainstFlight(o.PlanEnergyJ())) j["mission_efficiency_plan"] = *e;
@@ -135,6 +143,7 @@ ExitCode CodeOf(mission::MissionStatus s) {
     case mission::MissionStatus::kCompleted: return kExitOk;
     case mission::MissionStatus::kBadInput: return kExitBadInput;
     case mission::MissionStatus::kNoPath:
+    case mission::MissionStatus::kBattery:
     case mission::MissionStatus::kPlanInfeasible: return kExitNoSolution;
     default: return kExitFailed;
   }

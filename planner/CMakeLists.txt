@@ -6,6 +6,7 @@ capsule_add_module(planner
   SOURCES
     src/cost_model.cc
     src/plan.cc
+    src/charge.cc
     src/lattice.cc
     src/hybrid_world.cc
     src/wheel_refine.cc

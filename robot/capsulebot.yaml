@@ -99,6 +99,9 @@ battery:
   nominal_voltage_v: 22.8       # 3.8 V a cell; the thrust curve's reference
   capacity_ah: 3.0              # paper Table I: 3000 mAh
   internal_resistance_ohm: 0.025  # estimate: 75C 6S pack
+  # estimate: the common LiPo practice of landing with 20 % of the capacity left (below
+  # about 3.7 V a cell at rest the voltage falls steeply and the cells age).
+  reserve_fraction: 0.2
 
 control:
   aerial:

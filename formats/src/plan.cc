@@ -47,6 +47,17 @@ PlanTotal ReadTotal(const nlohmann::json& j, const std::string& where, const std
   return t;
 }
 
+PlanBattery ReadBattery(const nlohmann::json& j, const std::string& where, const std::string& origin) {
+  if (!j.is_object()) Fail(origin, where + "is not an object");
+  PlanBattery b;
+  b.capacity_energy_j = Number(j, "capacity_energy_j", where, origin);
+  b.usable_energy_j = Number(j, "usable_energy_j", where, origin);
+  b.reserve_fraction = Number(j, "reserve_fraction", where, origin);
+  b.state_of_charge_end = Number(j, "state_of_charge_end", where, origin);
+  b.missing_energy_j = Number(j, "missing_energy_j", where, origin);
+  return b;
+}
+
 PlanSegment ReadSegment(const nlohmann::json& s, const std::string& where, const std::string& origin) {
   PlanSegment seg;
   const auto& mode = Key(s, "mode", where, origin);
@@ -63,6 +74,7 @@ PlanSegment ReadSegment(const nlohmann::json& s, const std::string& where, const
   for (std::size_t k = 0; k < w.size(); ++k) {
     seg.waypoints.push_back(ReadPoint(w[k], where + "waypoint " + std::to_string(k) + " ", origin));
   }
+  if (s.contains("state_of_charge_end")) seg.state_of_charge_end = Number(s, "state_of_charge_end", where, origin);
   return seg;
 }
 
@@ -139,6 +151,7 @@ std::string PlanToJsonText(const Plan& plan) {
                     {"duration_s", s.duration_s},
                     {"length_m", s.length_m},
                     {"waypoints", w}});
+    if (s.state_of_charge_end) segs.back()["state_of_charge_end"] = *s.state_of_charge_end;
   }
   nlohmann::json j = {{"status", ToString(plan.status)},
                       {"planner", plan.planner},
@@ -153,6 +166,12 @@ std::string PlanToJsonText(const Plan& plan) {
                         {"duration_s", plan.total.duration_s},
                         {"length_m", plan.total.length_m}}},
                       {"segments", segs}};
+  if (plan.battery) {
+    const PlanBattery& b = *plan.battery;
+    j["battery"] = {{"capacity_energy_j", b.capacity_energy_j},   {"usable_energy_j", b.usable_energy_j},
+                    {"reserve_fraction", b.reserve_fraction},     {"state_of_charge_end", b.state_of_charge_end},
+                    {"missing_energy_j", b.missing_energy_j}};
+  }
   return j.dump(1) + "\n";
 }
 
@@ -185,6 +204,7 @@ Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
   if (j.contains("goal")) plan.goal_W = ReadPoint(j["goal"], "'goal' ", origin);
   if (j.contains("objective")) plan.objective = Number(j, "objective", "", origin);
   if (j.contains("total")) plan.total = ReadTotal(j["total"], "'total' ", origin);
+  if (j.contains("battery")) plan.battery = ReadBattery(j["battery"], "'battery' ", origin);
   const auto& segs = Key(j, "segments", "", origin);
   if (!segs.is_array()) Fail(origin, "'segments' is not an array");
   for (std::size_t i = 0; i < segs.size(); ++i) {

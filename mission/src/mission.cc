@@ -9,6 +9,7 @@
 #include "capsule/control/simulator.h"
 #include "capsule/formats/output_file.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/planner/charge.h"
 #include "capsule/maps/map_models.h"
 #include "capsule/mission/report.h"
 #include "capsule/mission/sim_adapters.h"
@@ -87,6 +88,25 @@ void ComparePureRolling(Pipeline& p, const planner::MissionPlanner& mp, const pl
                                        : std::string("not possible")));
 }
 
+// Fails the mission (status battery) when the plan needs more than the battery's usable
+// energy: how much is missing and where the charge reaches the reserve.
+bool CheckBattery(Pipeline& p) {
+  const formats::Plan& plan = p.out.plan->plan;
+  if (!plan.battery || !(plan.battery->missing_energy_j > 0)) return true;
+  const planner::PlanCharge c = planner::ChargeAlongPlan(p.robot.battery, plan.segments);
+  std::string where;
+  if (c.reserve_reached) {
+    const auto& r = *c.reserve_reached;
+    where = "; the charge reaches the " + Fixed(100 * c.reserve_fraction, 0) + " % reserve in segment " +
+            std::to_string(r.segment) + " (" + formats::ToString(plan.segments[r.segment].mode) + ") near (" +
+            Fixed(r.p_W.x(), 2) + ", " + Fixed(r.p_W.y(), 2) + ", " + Fixed(r.p_W.z(), 2) + ") m, " +
+            Fixed(r.time_s, 1) + " s into the mission";
+  }
+  return p.Fail(MissionStatus::kBattery, "the plan needs " + Fixed(plan.total.energy_j, 1) + " J but the battery holds " +
+                                             Fixed(c.usable_energy_j, 1) + " J above its reserve: " +
+                                             Fixed(c.missing_energy_j, 1) + " J missing" + where);
+}
+
 // Loads the map, plans (and the pure rolling beside it), writes plan.json and plan.png.
 bool PlanStage(Pipeline& p, PlannedOn* on) {
   const auto t0 = Clock::now();
@@ -128,7 +148,7 @@ bool PlanStage(Pipeline& p, PlannedOn* on) {
     p.Say(std::string("plan: picture not drawn: ") + e.what());
   }
   p.out.stages.push_back({"plan", Since(t0)});
-  return true;
+  return CheckBattery(p);
 }
 
 // Refines the plan with Ipopt and writes trajectory.json.

@@ -67,6 +67,38 @@ void EnergyText(const MissionOutcome& o, std::ostream& os) {
   }
 }
 
+// Signed relative difference a / b - 1 in per cent, "-" when b is not positive.
+std::string PercentOf(double a, double b) { return b > 0 ? Fixed(100 * (a / b - 1), 1) + " %" : std::string("-"); }
+
+// Each segment's energy as planned (cost model), predicted (optimizer) and simulated
+// (battery), side by side.
+void SegmentEnergyText(const MissionOutcome& o, std::ostream& os) {
+  if (!o.refine || !o.run) return;
+  const auto& traj = o.refine->trajectory.segments;
+  os << "  energy per segment (J; plan against optimizer and simulated):\n";
+  os << "    segment        plan  optimizer  simulated  plan/optimizer  plan/simulated\n";
+  for (size_t i = 0; i < traj.size() && i < o.run->segments.size() && i < o.plan_segment_energy_j.size(); ++i) {
+    const double plan_j = o.plan_segment_energy_j[i], pred_j = traj[i].predicted_energy_j, sim_j = o.run->segments[i].energy_j;
+    os << "    " << std::left << std::setw(11) << (std::to_string(i) + " " + formats::ToString(traj[i].mode))
+       << std::right << std::setprecision(1) << std::setw(8) << plan_j << std::setw(11) << pred_j << std::setw(11)
+       << sim_j << std::setw(16) << PercentOf(plan_j, pred_j) << std::setw(16) << PercentOf(plan_j, sim_j) << "\n";
+  }
+}
+
+// The plan against the battery: usable energy and the state of charge after each segment.
+void BatteryText(const formats::Plan& p, std::ostream& os) {
+  if (!p.battery) return;
+  const formats::PlanBattery& b = *p.battery;
+  os << "  battery: " << std::setprecision(1) << b.usable_energy_j / 1000 << " kJ usable of " << b.capacity_energy_j / 1000
+     << " kJ (reserve " << std::setprecision(0) << 100 * b.reserve_fraction << " %); state of charge 100 %";
+  for (const auto& s : p.segments) {
+    if (s.state_of_charge_end) os << " -> " << std::setprecision(2) << 100 * *s.state_of_charge_end << " %";
+  }
+  os << " at the goal";
+  if (b.missing_energy_j > 0) os << "; " << std::setprecision(1) << b.missing_energy_j << " J missing";
+  os << "\n";
+}
+
 // The flight's position RMSEs (air only when a flight segment was sampled).
 void TrackingText(const MissionOutcome& o, std::ostream& os) {
   long air_samples = 0;
@@ -105,6 +137,7 @@ const char* ToString(MissionStatus status) {
     case MissionStatus::kCompleted: return "completed";
     case MissionStatus::kBadInput: return "bad_input";
     case MissionStatus::kNoPath: return "no_path";
+    case MissionStatus::kBattery: return "battery";
     case MissionStatus::kPlanInfeasible: return "plan_infeasible";
     case MissionStatus::kRefineFailed: return "refine_failed";
     case MissionStatus::kSimulationFailed: return "simulation_failed";
@@ -138,7 +171,11 @@ std::string MissionOutcome::Summary() const {
   os << "mission " << config.map_path << " " << Coords(config.start) << " -> " << Coords(config.goal) << ": "
      << ToString(status) << (message.empty() ? "" : " (" + message + ")") << "\n";
   if (run) SimulatedModesText(*this, os);
-  if (plan && plan->plan.status == formats::PlanStatus::kSolved) EnergyText(*this, os);
+  if (plan && plan->plan.status == formats::PlanStatus::kSolved) {
+    EnergyText(*this, os);
+    BatteryText(plan->plan, os);
+    SegmentEnergyText(*this, os);
+  }
   if (run) TrackingText(*this, os);
   FilesText(files, os);
   return os.str();

@@ -86,6 +86,14 @@ void SummarySection(const MissionOutcome& o, std::ostream& os) {
       }
     }
   }
+  if (planned && o.plan->plan.battery) {
+    const formats::PlanBattery& b = *o.plan->plan.battery;
+    eff.push_back({"battery: usable energy above the " + Fixed(100 * b.reserve_fraction, 0) + " % reserve (of " +
+                       Fixed(b.capacity_energy_j / 1000, 1) + " kJ)",
+                   Fixed(b.usable_energy_j / 1000, 1) + " kJ"});
+    eff.push_back({"battery: state of charge at the goal (plan)", Pct(b.state_of_charge_end)});
+    if (b.missing_energy_j > 0) eff.push_back({"battery: energy missing", Fixed(b.missing_energy_j, 1) + " J"});
+  }
   if (const auto e = o.PowerEfficiency()) {
     eff.push_back({"paper's comprehensive efficiency 1 &minus; P<sub>wheel</sub> / P<sub>air</sub> (simulated mean powers)",
                    Pct(*e)});
@@ -211,6 +219,18 @@ void OptimizerSection(const MissionOutcome& o, std::ostream& os) {
   if (o.refine->failure) os << "<p class=\"missing\">" << Escape(o.refine->failure->message) << "</p>\n";
 }
 
+// a / b - 1 in per cent, a dash when b is not positive.
+std::string PercentOrDash(double a, double b) {
+  return b > 0 ? Fixed(100 * (a / b - 1), 1) + " %" : std::string("&ndash;");
+}
+
+// The plan's state of charge at the end of segment i, a dash when it has none.
+std::string SocAfter(const MissionOutcome& o, size_t i) {
+  const auto& segs = o.plan->plan.segments;
+  if (i >= segs.size() || !segs[i].state_of_charge_end) return "&ndash;";
+  return Fixed(100 * *segs[i].state_of_charge_end, 1) + " %";
+}
+
 // Simulated tracking error and energy per segment.
 void TrackingSection(const MissionOutcome& o, std::ostream& os) {
   os << "<h2>Simulated tracking and energy per segment</h2>\n";
@@ -222,10 +242,12 @@ void TrackingSection(const MissionOutcome& o, std::ostream& os) {
     rows.push_back({std::to_string(i) + " " + formats::ToString(s.mode),
                     r.samples > 0 ? Fixed(r.position_rmse_m, 3) : std::string("&ndash;"), std::to_string(r.samples),
                     Fixed(planned_j, 1), Fixed(s.predicted_energy_j, 1), Fixed(r.energy_j, 1),
-                    s.predicted_energy_j > 0 ? Fixed(100 * (r.energy_j / s.predicted_energy_j - 1), 1) + " %" : "&ndash;"});
+                    PercentOrDash(planned_j, s.predicted_energy_j), PercentOrDash(planned_j, r.energy_j),
+                    PercentOrDash(r.energy_j, s.predicted_energy_j), SocAfter(o, i)});
   }
   os << Table({"segment", "position RMSE (m)", "samples", "planned (J)", "predicted (J)", "simulated (J)",
-               "simulated vs predicted"},
+               "planned vs predicted", "planned vs simulated", "simulated vs predicted",
+               "state of charge at the end (plan)"},
               rows);
   os << Figure(o.files.tracking_png, "tracking error over time",
                "Top: distance of the robot centre (axle midpoint, from the onboard's pose estimate in the log) from "

@@ -41,7 +41,8 @@ CostModel::CostModel(const robot::Robot& robot)
     : p_(robot.planning),
       f_(FlightFiguresOf(robot)),
       mass_kg_(robot.body.mass_kg),
-      wheel_radius_m_(robot.geometry.wheel_radius_m) {
+      wheel_radius_m_(robot.geometry.wheel_radius_m),
+      battery_(robot.battery) {
   if (!(p_.wheel_speed_mps > 0)) throw std::invalid_argument("planning.wheel_speed_mps must be > 0");
   if (!(p_.wheel_climb_efficiency > 0)) throw std::invalid_argument("planning.wheel_climb_efficiency must be > 0");
   if (p_.wheel_power_w < 0 || p_.time_weight_j_per_s < 0 || p_.takeoff_align_s < 0 || p_.takeoff_spinup_s < 0) {

@@ -430,10 +430,10 @@ void ShortenWheel(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoi
   *waypoints = std::move(out);
 }
 
-void ShortenAir(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoints) {
+// The greedy shortcut of air waypoints w: from waypoint i the farthest j whose straight
+// flight is free and costs no more than the waypoints it replaces.
+std::vector<Eigen::Vector3d> AirShortcuts(const HybridWorld& world, const std::vector<Eigen::Vector3d>& w) {
   const CostModel& model = world.model();
-  const auto& w = *waypoints;
-  if (w.size() < 3) return;
   std::vector<Eigen::Vector3d> out{w.front()};
   std::size_t i = 0;
   while (i + 1 < w.size()) {
@@ -447,10 +447,30 @@ void ShortenAir(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoint
       next = j;
       break;
     }
-    out.push_back(w[next]);
+    AppendMergingCollinear(&out, w[next]);
     i = next;
   }
-  *waypoints = std::move(out);
+  return out;
+}
+
+// Points added inside each air piece for a second try, so a shortcut may end part way
+// along a piece (a climb that cuts the corner over an obstacle) rather than only at the
+// search's corners. The greedy shortcut is not monotone in its candidates, so the
+// cheaper of the two tries is kept.
+constexpr int kAirPieceSplits = 5;
+
+void ShortenAir(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoints) {
+  const CostModel& model = world.model();
+  const auto& w = *waypoints;
+  if (w.size() < 3) return;
+  std::vector<Eigen::Vector3d> dense{w.front()};
+  for (std::size_t k = 1; k < w.size(); ++k) {
+    for (int q = 1; q <= kAirPieceSplits; ++q) dense.push_back(w[k - 1] + (w[k] - w[k - 1]) * (double(q) / kAirPieceSplits));
+  }
+  std::vector<Eigen::Vector3d> coarse = AirShortcuts(world, w), fine = AirShortcuts(world, dense);
+  const bool fine_cheaper =
+      model.Objective(model.Segment(Mode::kAir, fine)) < model.Objective(model.Segment(Mode::kAir, coarse));
+  *waypoints = fine_cheaper ? std::move(fine) : std::move(coarse);
 }
 
 }  // namespace

@@ -80,6 +80,7 @@ battery:
   nominal_voltage_v: 14.8       # 4S nominal
   capacity_ah: 3.3              # estimate: a common F450 battery
   internal_resistance_ohm: 0.02 # estimate
+  reserve_fraction: 0.2         # estimate: land with 20 % of the capacity left
 
 control:
   aerial:

@@ -75,6 +75,7 @@ void VisitFields(R& r, V&& v) {
   v("battery.nominal_voltage_v", r.battery.nominal_voltage_v, Range{1, 200});
   v("battery.capacity_ah", r.battery.capacity_ah, Range{0.01, 1000});
   v("battery.internal_resistance_ohm", r.battery.internal_resistance_ohm, Range{0, 10});
+  v("battery.reserve_fraction", r.battery.reserve_fraction, Range{0, 0.95});
   auto& a = r.control.aerial;
   v("control.aerial.position_p_1_s", a.position_p_1_s, Range{0, 1000});
   v("control.aerial.velocity_p_1_s", a.velocity_p_1_s, Range{0, 1000});

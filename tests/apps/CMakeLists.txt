@@ -22,4 +22,8 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
   add_test(NAME apps_cli_big_inputs
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_big_inputs.sh $<TARGET_FILE:capsule> ${CMAKE_CURRENT_BINARY_DIR}/big_inputs)
   set_tests_properties(apps_cli_big_inputs PROPERTIES LABELS apps TIMEOUT 600)
+  add_test(NAME apps_cli_battery
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_battery.sh $<TARGET_FILE:capsule>
+      ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt ${CMAKE_CURRENT_BINARY_DIR}/battery)
+  set_tests_properties(apps_cli_battery PROPERTIES LABELS "apps;mission" TIMEOUT 600)
 endif()

@@ -5,7 +5,8 @@ capsule_add_gtest(mission_adapters_test SOURCES sim_adapters_test.cc DEPS capsul
 capsule_add_gtest(mission_report_test SOURCES report_test.cc
   DEPS capsule::mission PkgConfig::MISSION_TEST_CAIRO OpenSSL::Crypto LABELS mission)
 # Runs the capsule executable on each shipped scenario (one CTest test each).
-capsule_add_gtest(mission_cli_test SOURCES mission_cli_test.cc DEPS nlohmann_json::nlohmann_json LABELS mission)
+capsule_add_gtest(mission_cli_test SOURCES mission_cli_test.cc
+  DEPS nlohmann_json::nlohmann_json capsule::planner capsule::formats capsule::robot LABELS mission)
 if(TARGET mission_cli_test)
   add_dependencies(mission_cli_test capsule)
 endif()

@@ -3,26 +3,31 @@
 // of the plan, of the refined trajectory and of the simulation against each other.
 //
 // Tolerances, and the measured runs they hold (default robot, seed 1; plan / optimizer /
-// simulated J; docs/mission.md has the table):
-//   incline_cliff 1,2 -> 15,2   2200 / 2485 / 2465     take-off 870/940, air 701/869,
-//                               landing 453/495; flight 2025 / 2304
+// simulated J; docs/mission.md has the tables):
+//   incline_cliff 1,2 -> 15,2   2397 / 2487 / 2468     take-off 870/940, air 908/869,
+//                               landing 453/495; flight 2231 / 2304
 //   wall 5,2 -> 25,2            381.3 / 340.5 / 371.9  (rolls through the gap)
+//   wall over, factor 0.04      6648 (at factor 1) / 6789 / 7720  take-off 894/965,
+//                               air 5271/5315, landing 483/508
 //   rough 0.5,2.2 -> 3.5,2.2    40.5 / 47.9 / 55.5     (crosses field A on wheels)
-//   building 2,8 -> 10,8        4113 / 4172 / 4126     flight 4038 / 4088
-//   canyon 1,8 -> 39,8          3099 / 3014 / 2990     flight 2690 / 2602
+//   building 2,8 -> 10,8        4106 / 4172 / 4136     flight 4039 / 4088
+//   canyon 1,8 -> 39,8          3036 / 3014 / 2990     flight 2632 / 2602
 //   hills_50 5,5 -> 45,45       617 / 562 / 603        (rolls 58 m)
 // - simulation vs optimizer, whole mission: |E_sim - E_pred| <= 15 % E_pred + 3 W x T
 //   (the balance loop's servo work on wheels, which the optimizer's open-loop wheel
 //   model does not spend: +19 % on the incline's wheel segments, +16 % on rough);
-// - plan vs optimizer, each wheel segment: within 25 % (measured 1 to 23 %);
-// - plan vs optimizer, the flight segments together: within 15 % (measured -12 % on the
-//   incline to +3 % on canyon); on the default mission the take-off and the landing each
-//   within 10 % (-7.5 %, -8.4 %) and the air segment within 25 % (-19 %: the wheels stop
-//   for the take-off where the rotors stand vertical, 0.83 m before the planned take-off
-//   point, and the optimizer flies those 0.83 m more);
-// - plan vs simulation, whole mission, scenarios with a flight: within 12 % (measured
-//   -10.8 % on the incline, -0.3 % building, +3.6 % canyon; the incline's gap is the
-//   air segment's above and the balance loop's servo work on the wheels);
+// - plan vs optimizer, each wheel segment: within 25 % + 10 J (measured 0 to 26 %: the
+//   optimizer's start and stop, about 2 s at 5.2 W, on building's 2.6 m roll);
+// - plan vs optimizer, the flight segments together: within 10 % (-3 % to +1 %), and
+//   each take-off, air and landing segment within 10 % on every flying mission
+//   (measured -9.2 % to +4.4 %) but canyon's air segment, within 15 % (+13.6 %: the
+//   optimizer's flight clears the obstacle 0.25 m lower than the plan's path);
+// - plan vs simulation, whole mission, missions with a flight: within 5 % (-2.9 %,
+//   -0.7 %, +1.5 %); the wall over-flight within 15 % (-13.9 %: it starts with the
+//   take-off, which the simulator starts from a hover, so the 2 s transition hold is
+//   flown at hover power, +970 J);
+// - the optimizer's take-off stop within 0.1 m of the plan's (planner/plan.h; measured
+//   0.063 m on incline_cliff), on canyon 0.25 m (0.23 m, below);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
 // - the last logged position within 0.3 m of the plan's goal in the plane.
 #include <gtest/gtest.h>
@@ -38,15 +43,23 @@
 #include <string>
 #include <vector>
 
+#include "capsule/formats/plan.h"
+#include "capsule/planner/cost_model.h"
+#include "capsule/planner/plan.h"
+#include "capsule/robot/robot_file.h"
+
 namespace {
 
 namespace fs = std::filesystem;
+namespace formats = capsule::formats;
+namespace robot = capsule::robot;
 using nlohmann::json;
 
 struct Scenario {
   std::string name, map, start, goal;
   std::vector<std::string> modes;  // the plan's segment modes
   bool pure_flight_possible, pure_rolling_possible;
+  std::string settings = "";       // extra --set k=v
 };
 
 std::string ReadText(const fs::path& p) {
@@ -110,8 +123,8 @@ LogSummary ReadLog(const fs::path& p) {
 void RunMissionCli(const Scenario& sc, const fs::path& dir, json* summary) {
   const std::string map = std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/" + sc.map + ".bt";
   const std::string cmd = std::string(CAPSULE_BINARY_DIR) + "/capsule mission --map " + map + " --start " + sc.start +
-                          " --goal " + sc.goal + " --out " + dir.string() + " --json > " + (dir / "summary.json").string() +
-                          " 2> " + (dir / "progress.txt").string();
+                          " --goal " + sc.goal + " " + sc.settings + " --out " + dir.string() + " --json > " +
+                          (dir / "summary.json").string() + " 2> " + (dir / "progress.txt").string();
   const int rc = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(rc)) << cmd;
   ASSERT_EQ(WEXITSTATUS(rc), 0) << cmd << "\n" << ReadText(dir / "progress.txt");
@@ -138,7 +151,7 @@ void CheckPlan(const Scenario& sc, const json& j, const json& plan) {
   EXPECT_EQ(!j["pure_flight"].is_null(), sc.pure_flight_possible);
   EXPECT_EQ(!j["pure_rolling"].is_null(), sc.pure_rolling_possible);
   if (sc.pure_flight_possible) {
-    EXPECT_GT(j["pure_flight"]["energy_j"].get<double>(), plan_j);
+    EXPECT_GE(j["pure_flight"]["energy_j"].get<double>(), plan_j - 1e-9);  // the plan may be the pure flight
     EXPECT_NEAR(j["mission_efficiency_plan"].get<double>(), 1 - plan_j / j["pure_flight"]["energy_j"].get<double>(), 1e-9);
   }
 }
@@ -150,7 +163,7 @@ struct SegmentEnergies {
 
 // trajectory.json: every segment solved, one per plan segment, same modes; each wheel
 // segment's prediction near the plan's, the flights' together within their band.
-void CheckTrajectory(const json& plan, const json& traj, SegmentEnergies* e) {
+void CheckTrajectory(const json& plan, const json& traj, SegmentEnergies* e, bool physical_plan) {
   EXPECT_EQ(traj["status"], "solved");
   ASSERT_EQ(traj["segments"].size(), plan["segments"].size());
   for (size_t i = 0; i < traj["segments"].size(); ++i) {
@@ -161,13 +174,15 @@ void CheckTrajectory(const json& plan, const json& traj, SegmentEnergies* e) {
     const double planned = plan["segments"][i]["energy_j"], predicted = s["predicted_energy_j"];
     if (s["mode"] == "wheel") {
       e->wheel_plan += planned;
-      EXPECT_NEAR(predicted, planned, 0.25 * planned) << "wheel segment " << i;
+      EXPECT_NEAR(predicted, planned, 0.25 * planned + 10.0) << "wheel segment " << i;
     } else {
       e->flight_plan += planned;
       e->flight_pred += predicted;
     }
   }
-  if (e->flight_plan > 0) EXPECT_NEAR(e->flight_plan, e->flight_pred, 0.15 * e->flight_pred) << "flight segments";
+  if (e->flight_plan > 0 && physical_plan) {
+    EXPECT_NEAR(e->flight_plan, e->flight_pred, 0.10 * e->flight_pred) << "flight segments";
+  }
 }
 
 // The simulation and its log against the optimizer's prediction and the plan's goal.
@@ -211,17 +226,76 @@ void CheckReport(const fs::path& report) {
   EXPECT_EQ(images, 3u);
 }
 
-// Each flight segment of the plan against the optimizer's, within its tolerance (header).
-void CheckFlightSegments(const json& plan, const json& traj) {
+// The plan's segment energies as the physics prices them: plan.json's own, or, for a
+// plan made with a calibration factor (planning.air_power_factor != 1), its waypoints
+// priced again with the default robot file (factor 1), which the optimizer and the
+// simulator fly with.
+std::vector<double> PhysicalPlanEnergies(const Scenario& sc, const fs::path& plan_path) {
+  formats::Plan plan = formats::ReadPlanFile(plan_path.string());
+  if (!sc.settings.empty()) capsule::planner::PriceSegments(capsule::planner::CostModel(robot::LoadRobot("")), &plan);
+  std::vector<double> e;
+  for (const auto& s : plan.segments) e.push_back(s.energy_j);
+  return e;
+}
+
+// Each flight segment of the plan against the optimizer's: within 10 % (header), the
+// canyon's air segment within its measured band.
+void CheckFlightSegments(const std::vector<double>& plan_j, const json& plan, const json& traj, double air_band) {
   for (size_t i = 0; i < plan["segments"].size(); ++i) {
     const std::string mode = plan["segments"][i]["mode"];
     if (mode == "wheel") continue;
-    const double planned = plan["segments"][i]["energy_j"], predicted = traj["segments"][i]["predicted_energy_j"];
-    EXPECT_NEAR(planned, predicted, (mode == "air" ? 0.25 : 0.10) * predicted) << mode << " segment " << i;
+    const double predicted = traj["segments"][i]["predicted_energy_j"];
+    EXPECT_NEAR(plan_j[i], predicted, (mode == "air" ? air_band : 0.10) * predicted) << mode << " segment " << i;
   }
 }
 
-void RunAndCheck(const Scenario& sc, bool check_flight_segments = false) {
+// The optimizer's wheel segment before a take-off ends within 0.1 m of the plan's
+// take-off stop (planner/plan.h: a whole number of wheel turns from where it began; the
+// plan measures the surface from the voxel heights, the optimizer rolls on the ground's
+// plane-fit slopes: 0.063 m apart on incline_cliff).
+void CheckTakeoffStops(const fs::path& plan_path, const json& traj, double band_m) {
+  const formats::Plan plan = formats::ReadPlanFile(plan_path.string());
+  for (size_t i = 0; i + 1 < plan.segments.size(); ++i) {
+    if (plan.segments[i].mode != formats::Mode::kWheel || plan.segments[i + 1].mode != formats::Mode::kTakeoff) continue;
+    const auto stop = capsule::planner::TakeoffStopOf(plan.segments[i].waypoints, 0.14);
+    const json& end = traj["segments"][i]["knots"].back()["state"]["axle_xy_m"];
+    const double dx = end[0].get<double>() - stop.wheel_waypoints.back().x();
+    const double dy = end[1].get<double>() - stop.wheel_waypoints.back().y();
+    EXPECT_LT(std::hypot(dx, dy), band_m) << "take-off stop of wheel segment " << i;
+  }
+}
+
+// Bands of the flight checks (header): the air segment against the optimizer, the whole
+// plan against the simulation, the take-off stop against the optimizer's.
+struct Bands {
+  double air = 0.10, plan_vs_sim = 0.05, stop_m = 0.10;
+};
+
+// The energies of the plan (priced by the physics), the optimizer and the simulation
+// against each other: wheel segments and flights (CheckTrajectory), each flight segment,
+// and the whole mission against the simulation (header).
+void CheckEnergies(const Scenario& sc, const fs::path& dir, const json& plan, const json& traj, const json& sim,
+                   const SegmentEnergies& e, const Bands& bands) {
+  const std::vector<double> plan_j = PhysicalPlanEnergies(sc, dir / "plan.json");
+  double total_j = 0;
+  for (double x : plan_j) total_j += x;
+  const double sim_j = sim["energy_j"];
+  if (e.flight_plan > 0) {
+    EXPECT_NEAR(total_j, sim_j, bands.plan_vs_sim * sim_j) << "plan vs simulation, whole mission";
+    CheckFlightSegments(plan_j, plan, traj, bands.air);
+    CheckTakeoffStops(dir / "plan.json", traj, bands.stop_m);
+  }
+  std::printf("%s: plan %.1f J priced by the physics, simulated %.1f J (%+.1f %%)\n", sc.name.c_str(), total_j, sim_j,
+              100 * (total_j / sim_j - 1));
+  for (size_t i = 0; i < plan_j.size(); ++i) {
+    const double pred = traj["segments"][i]["predicted_energy_j"], simulated = sim["segments"][i]["energy_j"];
+    std::printf("  %zu %-8s plan %7.1f optimizer %7.1f (%+5.1f %%) simulated %7.1f (%+5.1f %%)\n", i,
+                plan["segments"][i]["mode"].get<std::string>().c_str(), plan_j[i], pred, 100 * (plan_j[i] / pred - 1),
+                simulated, 100 * (plan_j[i] / simulated - 1));
+  }
+}
+
+void RunAndCheck(const Scenario& sc, Bands bands = {}) {
   const fs::path dir = fs::path(CAPSULE_BINARY_DIR) / "tests" / "mission" / ("out_" + sc.name);
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -233,21 +307,19 @@ void RunAndCheck(const Scenario& sc, bool check_flight_segments = false) {
   if (::testing::Test::HasFatalFailure()) return;
   const json traj = json::parse(ReadText(dir / "trajectory.json"));
   SegmentEnergies e;
-  CheckTrajectory(plan, traj, &e);
+  CheckTrajectory(plan, traj, &e, sc.settings.empty());
   if (::testing::Test::HasFatalFailure()) return;
   const LogSummary log = CheckSimulation(j["simulation"], plan, traj, dir / "simulation.csv");
   CheckReport(dir / "report.html");
+  CheckEnergies(sc, dir, plan, traj, j["simulation"], e, bands);
   const double plan_j = plan["total"]["energy_j"], pred_j = traj["predicted_energy_j"];
-  const double sim_j = j["simulation"]["energy_j"];
-  if (e.flight_plan > 0) EXPECT_NEAR(plan_j, sim_j, 0.12 * sim_j) << "plan vs simulation, whole mission";
-  if (check_flight_segments) CheckFlightSegments(plan, traj);
   std::printf("%s: plan %.1f J (wheel %.1f, flight %.1f), optimizer %.1f J (flight %.1f), simulated %.1f J, log %.1f J\n",
-              sc.name.c_str(), plan_j, e.wheel_plan, e.flight_plan, pred_j, e.flight_pred, sim_j, log.energy_j);
+              sc.name.c_str(), plan_j, e.wheel_plan, e.flight_plan, pred_j, e.flight_pred,
+              j["simulation"]["energy_j"].get<double>(), log.energy_j);
 }
 
 TEST(MissionCli, InclineCliff) {
-  RunAndCheck({"incline_cliff", "incline_cliff", "1,2", "15,2", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false},
-              true);
+  RunAndCheck({"incline_cliff", "incline_cliff", "1,2", "15,2", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
 }
 
 // Rolls the 37 m round through the gap: flying over never pays with the default powers.
@@ -262,9 +334,29 @@ TEST(MissionCli, Building) {
   RunAndCheck({"building", "building", "2,8", "10,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
 }
 
-// Along the canyon floor, a hop over the obstacle near x 19, on along the floor.
+// Along the canyon floor, a hop over the obstacle near x 19, on along the floor. The air
+// segment within 15 % of the optimizer's (header: the plan's path clears the obstacle
+// 0.25 m higher); the take-off stop within 0.25 m of the plan's (measured 0.23 m: the
+// plan's roll zig-zags from cell to cell, 144 waypoints over 19 m, and the optimizer
+// rolls a smoother, shorter line within its corridor, so its 21 turns end further on).
 TEST(MissionCli, Canyon) {
-  RunAndCheck({"canyon", "canyon", "1,8", "39,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
+  Bands bands;
+  bands.air = 0.15;
+  bands.stop_m = 0.25;
+  RunAndCheck({"canyon", "canyon", "1,8", "39,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false}, bands);
+}
+
+// Over the wall with flight priced at 4 % (planning.air_power_factor 0.04): the plan
+// takes off at the start, flies over and lands at the goal. The comparisons use its
+// waypoints priced by the physics (factor 1); the whole mission within 15 % of the
+// simulation (header: a trajectory that begins with a take-off is simulated from a
+// hover, so the 2 s transition hold is flown at hover power).
+TEST(MissionCli, WallOverFlight) {
+  Bands bands;
+  bands.plan_vs_sim = 0.15;
+  RunAndCheck({"wall_over", "wall", "5,2", "25,2", {"takeoff", "air", "landing"}, true, true,
+               "--set planning.air_power_factor=0.04"},
+              bands);
 }
 
 // 58 m across the 50 m hills on wheels (flying would cost 47 x more).

@@ -105,7 +105,7 @@ TEST(CostModel, PlanGivesTheRestToRestPartToTheAirSegment) {
     s.waypoints = std::move(w);
     plan.segments.push_back(s);
   };
-  add(Mode::kWheel, {{0, 0, 0.14}, {1, 0, 0.14}});
+  add(Mode::kWheel, {{1 - 2 * M_PI * 0.14, 0, 0.14}, {1, 0, 0.14}});  // one wheel turn: no take-off stop shift
   add(Mode::kTakeoff, {{1, 0, 0.14}, {1, 0, 0.64}});
   add(Mode::kAir, {{1, 0, 0.64}, {3, 0, 0.64}});
   add(Mode::kLanding, {{3, 0, 0.64}, {3, 0, 0.14}});
@@ -118,6 +118,68 @@ TEST(CostModel, PlanGivesTheRestToRestPartToTheAirSegment) {
   EXPECT_NEAR(plan.segments[2].energy_j, m.Segment(Mode::kAir, plan.segments[2].waypoints).energy_j + 2 * half_j, 1e-9);
   EXPECT_NEAR(plan.segments[3].energy_j, m.Segment(Mode::kLanding, plan.segments[3].waypoints).energy_j - half_j, 1e-9);
   EXPECT_NEAR(plan.segments[2].duration_s, 1.0 + m.flight().rest_to_rest_s, 1e-12);
+  EXPECT_LT(PricingError(m, plan), 1e-12);
+}
+
+// The take-off stop (plan.h): on the flat the wheels stop n = floor((L + 0.05) / 2 pi r)
+// turns from the segment's start; on a slope the optimizer counts the turns from the
+// horizontal length and rolls them along the surface, so the stop lies further back.
+TEST(CostModel, TakeoffStopAWholeNumberOfWheelTurns) {
+  const double r = 0.14, turn = 2 * M_PI * r;
+  const TakeoffStop flat = TakeoffStopOf({{2, 8, 0.14}, {5.4, 8, 0.14}}, r);
+  EXPECT_EQ(flat.turns, 3);  // floor(3.45 / 0.8796)
+  EXPECT_NEAR(flat.wheel_waypoints.back().x(), 2 + 3 * turn, 1e-12);
+  EXPECT_NEAR(flat.shift_W.x(), 2 + 3 * turn - 5.4, 1e-12);
+  EXPECT_EQ(flat.shift_W.y(), 0);
+  EXPECT_EQ(flat.shift_W.z(), 0);
+  // A 10 degree ramp of 5 m (horizontal), then 2 m of flat: 8 turns, 7.037 m along the
+  // surface, which is 5 / cos 10 deg + 1.923 m: the stop 0.077 m before the end.
+  const double rise = 5 * std::tan(10 * M_PI / 180);
+  const TakeoffStop ramp = TakeoffStopOf({{0, 0, 0.14}, {5, 0, 0.14 + rise}, {7, 0, 0.14 + rise}}, r);
+  EXPECT_EQ(ramp.turns, 8);
+  EXPECT_NEAR(ramp.wheel_waypoints.back().x(), 5 + 8 * turn - 5 / std::cos(10 * M_PI / 180), 1e-9);
+  ASSERT_EQ(ramp.wheel_waypoints.size(), 3u);
+  // Less than a turn (minus the 5 cm window): the wheels do not roll at all.
+  const TakeoffStop short_roll = TakeoffStopOf({{0, 0, 0.14}, {0, 0.5, 0.14}}, r);
+  EXPECT_EQ(short_roll.turns, 0);
+  EXPECT_NEAR(short_roll.shift_W.y(), -0.5, 1e-12);
+  // Within the window ahead: the stop lies up to 5 cm past the planned point.
+  const TakeoffStop ahead = TakeoffStopOf({{0, 0, 0.14}, {turn - 0.03, 0, 0.14}}, r);
+  EXPECT_EQ(ahead.turns, 1);
+  EXPECT_NEAR(ahead.shift_W.x(), 0.03, 1e-12);
+}
+
+// A plan prices the take-off stop: the wheel segment up to the stop, the take-off rising
+// there and the air segment flying from above it. TakeoffStopObjective is the difference
+// to the search's price of the same waypoints.
+TEST(CostModel, PlanPricesTheTakeoffStop) {
+  const CostModel m(robot::LoadRobot(""));
+  formats::Plan plan;
+  auto add = [&](Mode mode, std::vector<Eigen::Vector3d> w) {
+    formats::PlanSegment s;
+    s.mode = mode;
+    s.waypoints = std::move(w);
+    plan.segments.push_back(s);
+  };
+  add(Mode::kWheel, {{2, 0, 0.14}, {5.4, 0, 0.14}});
+  add(Mode::kTakeoff, {{5.4, 0, 0.14}, {5.4, 0, 0.64}});
+  add(Mode::kAir, {{5.4, 0, 0.64}, {7.4, 0, 0.64}});
+  add(Mode::kLanding, {{7.4, 0, 0.64}, {7.4, 0, 0.14}});
+  PriceSegments(m, &plan);
+  const TakeoffStop stop = TakeoffStopOf(plan.segments[0].waypoints, m.wheel_radius_m());
+  const double back = -stop.shift_W.x();  // 0.761 m
+  EXPECT_NEAR(back, 3.4 - 3 * 2 * M_PI * 0.14, 1e-12);
+  EXPECT_NEAR(plan.segments[0].length_m, 3.4 - back, 1e-12);
+  EXPECT_NEAR(plan.segments[0].energy_j, (3.4 - back) * 5.2 / 0.5, 1e-9);
+  EXPECT_NEAR(plan.segments[1].energy_j,
+              m.Segment(Mode::kTakeoff, plan.segments[1].waypoints).energy_j - m.flight().rest_to_rest_j / 2, 1e-9);
+  const SegmentCost air = m.Segment(Mode::kAir, {{5.4 - back, 0, 0.64}, {7.4, 0, 0.64}});
+  EXPECT_NEAR(plan.segments[2].energy_j, air.energy_j + m.flight().rest_to_rest_j, 1e-9);
+  EXPECT_NEAR(plan.segments[2].length_m, 2 + back, 1e-12);
+  double search_j = 0;
+  for (const auto& s : plan.segments) search_j += m.Objective(m.Segment(s.mode, s.waypoints));
+  EXPECT_NEAR(plan.objective - search_j, TakeoffStopObjective(m, plan.segments), 1e-9);
+  EXPECT_NEAR(TakeoffStopObjective(m, plan.segments), back * (m.flight().cruise_j_per_m - 5.2 / 0.5), 1e-9);
   EXPECT_LT(PricingError(m, plan), 1e-12);
 }
 

@@ -232,7 +232,8 @@ TEST(HybridWorld, RampMotionsFollowTheSurfaceAndPathPiecesPriceExactly) {
   EXPECT_NEAR(c.energy_j - c.length_m * 10.4, m_g * 0.3 / 0.5, 1e-6);  // float heights
   // The voxel staircase costs length: three 0.1 m steps, each a 45 degree piece.
   EXPECT_LT(c.length_m, (b.p_W - a.p_W).norm() + 3 * (std::sqrt(0.02) - 0.1) + 1e-9);
-  // A path of three motions: pieces merge, collinear points go, the price is the sum.
+  // A path of three motions: pieces merge, collinear points go, the price is the sum (and
+  // the take-off stop, plan.h).
   const HybridState mid = world.Interpolate(a, b, 0.4);
   ASSERT_TRUE(world.Valid(mid));
   const HybridState up{world.TakeoffPoint(b).value() + Eigen::Vector3d(-0.5, 0, 0.3), Mode::kAir};
@@ -245,7 +246,7 @@ TEST(HybridWorld, RampMotionsFollowTheSurfaceAndPathPiecesPriceExactly) {
   ASSERT_EQ(plan.segments.size(), 4u);  // wheel (three motions merged) takeoff air landing
   EXPECT_EQ(plan.segments[0].mode, Mode::kWheel);
   EXPECT_EQ(plan.segments[3].mode, Mode::kLanding);
-  EXPECT_NEAR(plan.objective, sum, 1e-9 * sum);
+  EXPECT_NEAR(plan.objective, sum + TakeoffStopObjective(model, plan.segments), 1e-9 * sum);
   EXPECT_LT(PricingError(model, plan), 1e-12);
 }
 

@@ -166,9 +166,10 @@ void CompareWithBruteForce(const maps::VoxelGrid& grid, const robot::Robot& robo
   ASSERT_EQ(dijkstra.status, SearchStatus::kSolved);
   EXPECT_NEAR(astar.cost, best, 1e-9 * best) << graph.size() << " nodes, " << paths << " improving paths";
   EXPECT_NEAR(dijkstra.cost, best, 1e-9 * best);
-  // The path's own cost is the sum of its edges, and the plan made of it prices the same.
+  // The path's own cost is the sum of its edges, and the plan made of it prices the same
+  // plus its take-off stop (plan.h).
   const Plan plan = PlanFromPath(f.lattice, f.model, astar);
-  EXPECT_NEAR(plan.objective, best, 1e-9 * best);
+  EXPECT_NEAR(plan.objective, best + TakeoffStopObjective(f.model, plan.segments), 1e-9 * best);
   const bool flies = std::count(astar.edge_modes.begin(), astar.edge_modes.end(), Mode::kTakeoff) > 0;
   EXPECT_EQ(flies, expect_flight);
   std::printf("brute force: %zu nodes, %zu improving paths, optimum %.6f J\n", graph.size(), paths, best);

@@ -20,6 +20,8 @@ using formats::PlanToJsonText;
 using formats::ReadPlanFile;
 using formats::WritePlanFile;
 
+constexpr double kTurnM = 2 * M_PI * 0.14;  // one turn of the 0.14 m wheels
+
 Plan Example(const CostModel& m) {
   Plan p;
   p.status = PlanStatus::kSolved;
@@ -27,9 +29,10 @@ Plan Example(const CostModel& m) {
   p.planning_time_s = 0.25;
   p.pure_flight_time_s = 0.125;
   p.map = "x.bt";
-  p.start_W = {1, 2, 0.14};
+  p.start_W = {2 - kTurnM, 2, 0.14};
   p.goal_W = {5, 2, 0.14};
-  p.segments = {{Mode::kWheel, 0, 0, 0, {{1, 2, 0.14}, {2, 2, 0.14}}},
+  // The first roll is one wheel turn, so the take-off stop is the planned point (plan.h).
+  p.segments = {{Mode::kWheel, 0, 0, 0, {{2 - kTurnM, 2, 0.14}, {2, 2, 0.14}}},
                 {Mode::kTakeoff, 0, 0, 0, {{2, 2, 0.14}, {2, 2, 1.0}}},
                 {Mode::kAir, 0, 0, 0, {{2, 2, 1.0}, {4, 2, 1.0}}},
                 {Mode::kLanding, 0, 0, 0, {{4, 2, 1.0}, {4, 2, 0.14}}},
@@ -41,8 +44,8 @@ Plan Example(const CostModel& m) {
 TEST(PlanFile, RoundTripAndPricing) {
   const CostModel m(robot::LoadRobot(""));
   const Plan p = Example(m);
-  EXPECT_NEAR(p.total.length_m, 1 + 0.86 + 2 + 0.86 + 1, 1e-12);
-  EXPECT_NEAR(p.EnergyOf(Mode::kWheel), 2 * 10.4, 1e-12);
+  EXPECT_NEAR(p.total.length_m, kTurnM + 0.86 + 2 + 0.86 + 1, 1e-12);
+  EXPECT_NEAR(p.EnergyOf(Mode::kWheel), (kTurnM + 1) * 10.4, 1e-12);
   // 2 m at the cruise speed (2 m/s) with the flight's rest-to-rest part (plan.h).
   EXPECT_NEAR(p.EnergyOf(Mode::kAir), 1.0 * m.flight().cruise_power_w + m.flight().rest_to_rest_j, 1e-9);
   const std::string path = std::string(CAPSULE_BINARY_DIR) + "/planner_round_trip.json";
@@ -66,6 +69,13 @@ TEST(PlanFile, RoundTripAndPricing) {
   EXPECT_NEAR(q.objective, p.objective, 1e-9);
   EXPECT_NEAR((q.segments[2].waypoints[1] - Eigen::Vector3d(4, 2, 1)).norm(), 0.0, 1e-12);
   EXPECT_LT(PricingError(m, q), 1e-12);
+  // The state of charge along the plan (planner/charge.h) round-trips.
+  ASSERT_TRUE(p.battery.has_value());
+  ASSERT_TRUE(q.battery.has_value());
+  EXPECT_EQ(q.battery->usable_energy_j, p.battery->usable_energy_j);
+  EXPECT_EQ(q.battery->state_of_charge_end, p.battery->state_of_charge_end);
+  EXPECT_LT(q.battery->state_of_charge_end, 1.0);
+  for (size_t i = 0; i < q.segments.size(); ++i) EXPECT_EQ(q.segments[i].state_of_charge_end, p.segments[i].state_of_charge_end);
   Plan bad = q;
   bad.segments[2].energy_j *= 1.1;
   EXPECT_NEAR(PricingError(m, bad), 0.1, 1e-9);

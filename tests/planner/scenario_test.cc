@@ -108,9 +108,10 @@ TEST_P(Scenario, InclineCliffRollsUpTakesOffAtTheCliffLandsBeyond) {
     EXPECT_EQ(std::string(magic + 1, 3), "PNG");
     EXPECT_THROW(RenderPlanPng(mp.ground(), r.plan, "x", "/nonexistent/dir/x.png"), std::runtime_error);
   } else {
-    // The shortened plan costs no more than the path OMPL returned.
+    // The shortened plan costs no more than the path OMPL returned (besides the take-off
+    // stop, which the search leaves out: plan.h).
     ASSERT_TRUE(r.sampling.has_value());
-    EXPECT_LE(r.plan.objective, r.sampling->cost + 1e-6);
+    EXPECT_LE(r.plan.objective - TakeoffStopObjective(mp.model(), r.plan.segments), r.sampling->cost + 1e-6);
     EXPECT_FALSE(r.sampling->history.empty());
     std::printf("incline_cliff %s: %.1f J (search %.1f J, %llu iterations, %.2f s)\n", r.plan.planner.c_str(),
                 r.plan.objective, r.sampling->cost, static_cast<unsigned long long>(r.sampling->iterations),

@@ -16,11 +16,16 @@
 //   objective           J = energy + time_weight x duration (the planner's cost model)
 //   total               {energy_j, duration_s, length_m}: sums over the segments
 //   segments            in order, each {mode: wheel | takeoff | air | landing,
-//                       energy_j, duration_s, length_m, waypoints: [[x, y, z], ...]}
+//                       energy_j, duration_s, length_m, waypoints: [[x, y, z], ...],
+//                       state_of_charge_end}: the battery's charge / capacity at the
+//                       segment's end (planner/charge.h)
+//   battery             {capacity_energy_j, usable_energy_j (above the reserve),
+//                       reserve_fraction, state_of_charge_end (at the goal),
+//                       missing_energy_j (> 0: the plan needs more than the usable)}
 // Consecutive segments share their end and start waypoints.
 //
 // Reading needs `status` and `segments` (each with every key above, at least one
-// waypoint); the other keys are read when present and are 0 or empty otherwise (a plan
+// waypoint); the other keys (state_of_charge_end, battery among them) are read when present and are 0 or empty otherwise (a plan
 // written by hand may leave them out). Every number must be finite.
 // A solved plan must also be one the robot can fly as written (CheckPlanSequence): the
 // segments in mode order (mode.h, SegmentModeMayFollow), each starting where the one
@@ -31,6 +36,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -50,6 +56,16 @@ struct PlanSegment {
   double duration_s = 0;
   double length_m = 0;
   std::vector<Eigen::Vector3d> waypoints;  // p_WA [m], in order
+  std::optional<double> state_of_charge_end;  // battery charge / capacity at the end
+};
+
+// plan.json's `battery`: the plan against the robot file's battery (planner/charge.h).
+struct PlanBattery {
+  double capacity_energy_j = 0;    // full to empty at open circuit [J]
+  double usable_energy_j = 0;      // full down to the reserve [J]
+  double reserve_fraction = 0;     // of the capacity
+  double state_of_charge_end = 1;  // at the goal
+  double missing_energy_j = 0;     // what the plan needs beyond the usable energy [J]
 };
 
 // plan.json's `total`: the segments' figures summed.
@@ -70,6 +86,7 @@ struct Plan {
   double objective = 0;
   PlanTotal total;
   std::vector<PlanSegment> segments;
+  std::optional<PlanBattery> battery;
 
   // Energy of all segments of `mode` [J].
   double EnergyOf(Mode mode) const;

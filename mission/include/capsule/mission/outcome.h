@@ -51,6 +51,7 @@ enum class MissionStatus {
   kCompleted,         // planned, refined, flown to the end without a crash
   kBadInput,          // map, endpoints, planner name, output folder
   kNoPath,            // the planner found no path
+  kBattery,           // the plan needs more than the battery's usable energy
   kPlanInfeasible,    // the optimizer says the plan cannot be flown (robot limits)
   kRefineFailed,      // a segment's solve failed
   kSimulationFailed,  // crashed or did not reach the end

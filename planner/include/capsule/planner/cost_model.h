@@ -87,6 +87,8 @@ class CostModel {
   const FlightFigures& flight() const { return f_; }
   double mass_kg() const { return mass_kg_; }
   double wheel_radius_m() const { return wheel_radius_m_; }
+  // The robot file's battery, for the state of charge along a plan (charge.h).
+  const robot::Battery& battery() const { return battery_; }
 
   // The cost of one segment of `mode` through `waypoints` (any number, >= 1).
   SegmentCost Segment(formats::Mode mode, const std::vector<Eigen::Vector3d>& waypoints) const;
@@ -114,6 +116,7 @@ class CostModel {
   FlightFigures f_;
   double mass_kg_;
   double wheel_radius_m_;
+  robot::Battery battery_;
 };
 
 // The figures of the header for `robot` (also what `capsule robot show` prints).

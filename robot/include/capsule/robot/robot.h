@@ -83,6 +83,7 @@ struct Battery {
   double nominal_voltage_v = 0;     // thrust curve reference voltage
   double capacity_ah = 0;
   double internal_resistance_ohm = 0;
+  double reserve_fraction = 0;      // share of the capacity a mission must leave in the battery
 };
 
 struct AerialControl {
