@@ -1,5 +1,6 @@
 capsule_add_gtest(planner_cost_test SOURCES cost_model_test.cc DEPS capsule::planner capsule::dynamics capsule::robot LABELS planner)
 capsule_add_gtest(planner_charge_test SOURCES charge_test.cc DEPS capsule::planner capsule::dynamics capsule::robot LABELS planner)
+capsule_add_gtest(planner_fitted_robot_test SOURCES fitted_robot_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_plan_file_test SOURCES plan_file_test.cc DEPS capsule::planner capsule::robot LABELS planner)
 capsule_add_gtest(planner_lattice_test SOURCES lattice_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
