@@ -4,26 +4,27 @@
 //
 // Tolerances, and the measured runs they hold (default robot, seed 1; plan / optimizer /
 // simulated J; docs/mission.md has the tables):
-//   incline_cliff 1,2 -> 15,2   2397 / 2487 / 2468     take-off 870/940, air 908/869,
+//   incline_cliff 1,2 -> 15,2   2397 / 2482 / 2445     take-off 870/940, air 908/869,
 //                               landing 453/495; flight 2231 / 2304
 //   wall 5,2 -> 25,2            381.3 / 340.5 / 371.9  (rolls through the gap)
 //   wall over, factor 0.04      6648 (at factor 1) / 6789 / 7720  take-off 894/965,
 //                               air 5271/5315, landing 483/508
-//   rough 0.5,2.2 -> 3.5,2.2    40.5 / 47.9 / 55.5     (crosses field A on wheels)
-//   building 2,8 -> 10,8        4106 / 4172 / 4136     flight 4039 / 4088
+//   rough 0.5,2.2 -> 3.5,2.2    40.5 / 47.9 / 55.6     (crosses field A on wheels)
+//   building 2,8 -> 10,8        4105 / 4172 / 4126     flight 4038 / 4088
 //   canyon 1,8 -> 39,8          3036 / 3014 / 2990     flight 2632 / 2602
-//   hills_50 5,5 -> 45,45       617 / 562 / 603        (rolls 58 m)
+//   hills_50 5,5 -> 45,45       617 / 570 / 604        (rolls 58 m)
 // - simulation vs optimizer, whole mission: |E_sim - E_pred| <= 15 % E_pred + 3 W x T
 //   (the balance loop's servo work on wheels, which the optimizer's open-loop wheel
-//   model does not spend: +19 % on the incline's wheel segments, +16 % on rough);
-// - plan vs optimizer, each wheel segment: within 25 % + 10 J (measured 0 to 26 %: the
+//   model does not spend: +3 to +17 % on the flying missions' wheel segments, +16 % on
+//   rough);
+// - plan vs optimizer, each wheel segment: within 25 % + 10 J (measured 0 to 25 %: the
 //   optimizer's start and stop, about 2 s at 5.2 W, on building's 2.6 m roll);
 // - plan vs optimizer, the flight segments together: within 10 % (-3 % to +1 %), and
 //   each take-off, air and landing segment within 10 % on every flying mission
 //   (measured -9.2 % to +4.4 %) but canyon's air segment, within 15 % (+13.6 %: the
 //   optimizer's flight clears the obstacle 0.25 m lower than the plan's path);
-// - plan vs simulation, whole mission, missions with a flight: within 5 % (-2.9 %,
-//   -0.7 %, +1.5 %); the wall over-flight within 15 % (-13.9 %: it starts with the
+// - plan vs simulation, whole mission, missions with a flight: within 5 % (-2.0 %,
+//   -0.5 %, +1.5 %); the wall over-flight within 15 % (-13.9 %: it starts with the
 //   take-off, which the simulator starts from a hover, so the 2 s transition hold is
 //   flown at hover power, +970 J);
 // - the optimizer's take-off stop within 0.1 m of the plan's (planner/plan.h; measured
