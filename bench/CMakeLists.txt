@@ -26,3 +26,7 @@ target_compile_definitions(planner_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_S
 # ocp: solve time, iterations and size of a 10 s flight segment (100 knots) and a 50 m wheel segment.
 add_executable(ocp_bench ocp_bench.cc)
 target_link_libraries(ocp_bench PRIVATE capsule::ocp capsule::robot)
+# mission energy: plan / optimizer / simulated per segment on every shipped scenario that flies.
+add_executable(energy_bench energy_bench.cc)
+target_link_libraries(energy_bench PRIVATE capsule::mission capsule::planner capsule::robot)
+target_compile_definitions(energy_bench PRIVATE CAPSULE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
