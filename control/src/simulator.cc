@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "capsule/dynamics/battery.h"
 #include "capsule/dynamics/centre.h"
 #include "capsule/formats/output_file.h"
 #include "capsule/formats/plan.h"
@@ -363,12 +364,8 @@ double Simulator::PlantPower(const ActuatorCommand& cmd) const {
 }
 
 void Simulator::UpdateBattery(double power_w, double dt) {
-  const auto& b = params_.battery;
-  const double soc = std::clamp(battery_charge_ah_ / b.capacity_ah, 0.0, 1.0);
-  const double v_oc = b.empty_voltage_v + soc * (b.full_voltage_v - b.empty_voltage_v);
-  // V = V_oc - I R with I = P / V.
-  const double disc = std::max(0.0, v_oc * v_oc - 4 * power_w * b.internal_resistance_ohm);
-  battery_v_ = 0.5 * (v_oc + std::sqrt(disc));
+  // The battery law the planner's state of charge uses too (dynamics/battery.h).
+  battery_v_ = dynamics::TerminalVoltage(params_.battery, battery_charge_ah_, power_w);
   const double current = power_w / battery_v_;
   battery_charge_ah_ -= current * dt / 3600;
   row_.battery_a = current;
