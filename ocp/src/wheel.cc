@@ -324,6 +324,26 @@ struct WheelStart {
   Corridor corridor;
 };
 
+// The distance along the surface from the path's start to planar arc u_m: the integral
+// of sqrt(1 + tan^2 beta) du over the ground profile's slope along the path, in steps of
+// at most kSurfaceStepM. The wheels turn by it (the speed is along the surface).
+constexpr double kSurfaceStepM = 0.02;
+double SurfaceArc(const internal::GroundProfile& profile, const PolylinePath& path, double u_m) {
+  if (profile.flat() || !(u_m > 0)) return std::max(u_m, 0.0);
+  const int steps = static_cast<int>(std::ceil(u_m / kSurfaceStepM));
+  const double du = u_m / steps;
+  double surface = 0;
+  for (int i = 0; i < steps; ++i) {
+    const double u = (i + 0.5) * du;
+    const Eigen::Vector3d d = path.Direction(u);
+    double gx, gy;
+    profile.Gradient(u, &gx, &gy);
+    const double tan_beta = d.head<2>().norm() > 1e-9 ? gx * d[0] + gy * d[1] : 0.0;
+    surface += du * std::sqrt(1 + tan_beta * tan_beta);
+  }
+  return surface;
+}
+
 WheelStart WheelVariables(const OcpParams& p, const WheelSpec& spec, const OcpSettings& s, const PolylinePath& path) {
   using I = WheelIndex;
   const int knots = spec.knots, N = knots - 1;
@@ -346,7 +366,7 @@ WheelStart WheelVariables(const OcpParams& p, const WheelSpec& spec, const OcpSe
     x[I::kY] = at[1];
     x[I::kYaw] = yaw;
     x[I::kPitch] = RestPitch(p.wheel, w.ground->Slope(at[0], at[1], k));
-    x[I::kServo] = x[I::kServo + 1] = arc / r - x[I::kPitch];
+    x[I::kServo] = x[I::kServo + 1] = SurfaceArc(w.ground->profile, path, arc) / r - x[I::kPitch];
     x[I::kSpeed] = rr.sigma_dot * L;
     w.x.initial.segment<NX>(k * NX) = x;
     w.u.initial.segment<NU>(k * NU) = dynamics::ServoRelativeSpeed(p.wheel, x);

@@ -82,7 +82,11 @@ TakeoffStop TakeoffStopOf(const std::vector<Eigen::Vector3d>& w, double wheel_ra
   if (w.empty()) return stop;
   const std::vector<double> arc = HorizontalArc(w);
   const double turn_m = 2 * M_PI * wheel_radius_m;
-  stop.turns = static_cast<int>(std::floor((arc.back() + kTakeoffStopAheadM) / turn_m));
+  double whole_surface_m = 0;
+  for (double s0 = 0; s0 < arc.back(); s0 += kSurfaceChordM) {
+    whole_surface_m += (PointAtArc(w, arc, std::min(s0 + kSurfaceChordM, arc.back())) - PointAtArc(w, arc, s0)).norm();
+  }
+  stop.turns = static_cast<int>(std::floor((whole_surface_m + kTakeoffStopAheadM) / turn_m));
   const double rolled_m = stop.turns * turn_m;
   // Walk the surface in chords until the wheels have rolled their n turns.
   double surface_m = 0, stop_arc = -1;

@@ -121,9 +121,8 @@ TEST(CostModel, PlanGivesTheRestToRestPartToTheAirSegment) {
   EXPECT_LT(PricingError(m, plan), 1e-12);
 }
 
-// The take-off stop (plan.h): on the flat the wheels stop n = floor((L + 0.05) / 2 pi r)
-// turns from the segment's start; on a slope the optimizer counts the turns from the
-// horizontal length and rolls them along the surface, so the stop lies further back.
+// The take-off stop (plan.h): the wheels stop n = floor((L_s + 0.05) / 2 pi r) turns from
+// the segment's start, L_s its length along the surface (as the optimizer counts them).
 TEST(CostModel, TakeoffStopAWholeNumberOfWheelTurns) {
   const double r = 0.14, turn = 2 * M_PI * r;
   const TakeoffStop flat = TakeoffStopOf({{2, 8, 0.14}, {5.4, 8, 0.14}}, r);
@@ -132,13 +131,20 @@ TEST(CostModel, TakeoffStopAWholeNumberOfWheelTurns) {
   EXPECT_NEAR(flat.shift_W.x(), 2 + 3 * turn - 5.4, 1e-12);
   EXPECT_EQ(flat.shift_W.y(), 0);
   EXPECT_EQ(flat.shift_W.z(), 0);
-  // A 10 degree ramp of 5 m (horizontal), then 2 m of flat: 8 turns, 7.037 m along the
-  // surface, which is 5 / cos 10 deg + 1.923 m: the stop 0.077 m before the end.
+  // A 10 degree ramp of 5 m (horizontal), then 2 m of flat: 7.077 m along the surface,
+  // 8 turns (7.037 m), which is 5 / cos 10 deg + 1.960 m: the stop 0.040 m before the end.
   const double rise = 5 * std::tan(10 * M_PI / 180);
   const TakeoffStop ramp = TakeoffStopOf({{0, 0, 0.14}, {5, 0, 0.14 + rise}, {7, 0, 0.14 + rise}}, r);
   EXPECT_EQ(ramp.turns, 8);
   EXPECT_NEAR(ramp.wheel_waypoints.back().x(), 5 + 8 * turn - 5 / std::cos(10 * M_PI / 180), 1e-9);
   ASSERT_EQ(ramp.wheel_waypoints.size(), 3u);
+  // 1.95 m of flat: 7.0 m horizontally with the window, 7 turns, but 7.077 m along the
+  // surface, 8 turns: the stop 0.010 m past the end, inside the window ahead.
+  const TakeoffStop surface = TakeoffStopOf({{0, 0, 0.14}, {5, 0, 0.14 + rise}, {6.95, 0, 0.14 + rise}}, r);
+  EXPECT_EQ(surface.turns, 8);
+  EXPECT_NEAR(surface.wheel_waypoints.back().x(), 5 + 8 * turn - 5 / std::cos(10 * M_PI / 180), 1e-9);
+  EXPECT_GT(surface.shift_W.x(), 0);
+  EXPECT_LT(surface.shift_W.x(), 0.05);
   // Less than a turn (minus the 5 cm window): the wheels do not roll at all.
   const TakeoffStop short_roll = TakeoffStopOf({{0, 0, 0.14}, {0, 0.5, 0.14}}, r);
   EXPECT_EQ(short_roll.turns, 0);

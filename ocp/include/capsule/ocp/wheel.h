@@ -19,7 +19,9 @@
 //             is then free along the last piece of the path, p_N = e + sigma d with
 //             sigma in [-(2 pi r - kTakeoffShiftAheadM), kTakeoffShiftAheadM] (mostly
 //             back along the path, which the plan has shown to be traversable), and
-//             A_i is the multiple that window reaches.
+//             A_i is the multiple that window reaches from the warm start's wheel
+//             angle, which counts the distance along the surface (the speed s_dot is
+//             along it): n = floor((L_s + 0.05 m) / (2 pi r)) turns.
 //   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
 //
 // The slope under each knot is a smooth function of the knot's own axle position p_k,

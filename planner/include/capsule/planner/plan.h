@@ -12,10 +12,10 @@
 // drives), so the wheels stop for a take-off where both rotors stand vertical, a whole
 // number of wheel turns from where the wheel segment began (the rotors stand vertical at
 // the mission's start and after a landing). The optimizer (ocp/wheel.h) counts the
-// turns as n = floor((L_xy + 0.05 m) / (2 pi r)) from the segment's horizontal length
-// L_xy and then rolls n turns along the surface, so on a slope the stop lies up to a
-// turn before the planned take-off point; the take-off rises from the stop and the
-// next flight segment flies from above it. A plan prices what is flown: the wheel
+// turns as n = floor((L_s + 0.05 m) / (2 pi r)) from the segment's length along the
+// surface L_s and rolls n turns, so the stop lies up to a turn before the planned
+// take-off point; the take-off rises from the stop and the next flight segment flies
+// from above it. The plan measures L_s over chords of the waypoints (plan.cc). A plan prices what is flown: the wheel
 // segment up to the stop, the take-off and the next segment's first waypoint moved by
 // the stop's shift. The search cannot know the wheels' angle (it depends on the whole
 // run), so it leaves the stop out; TakeoffStopObjective is what the plan adds.
