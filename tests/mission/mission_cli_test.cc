@@ -4,8 +4,8 @@
 //
 // Tolerances, and the measured runs they hold (default robot, seed 1; plan / optimizer /
 // simulated J; docs/mission.md has the tables):
-//   incline_cliff 1,2 -> 15,2   2397 / 2482 / 2445     take-off 870/940, air 908/869,
-//                               landing 453/495; flight 2231 / 2304
+//   incline_cliff 1,2 -> 15,2   2203 / 2273 / 2216     take-off 870/940, air 705/661,
+//                               landing 453/496; flight 2028 / 2097
 //   wall 5,2 -> 25,2            381.3 / 340.5 / 371.9  (rolls through the gap)
 //   wall over, factor 0.04      6648 (at factor 1) / 6789 / 7720  take-off 894/965,
 //                               air 5271/5315, landing 483/508
@@ -21,14 +21,14 @@
 //   optimizer's start and stop, about 2 s at 5.2 W, on building's 2.6 m roll);
 // - plan vs optimizer, the flight segments together: within 10 % (-3 % to +1 %), and
 //   each take-off, air and landing segment within 10 % on every flying mission
-//   (measured -9.2 % to +4.4 %) but canyon's air segment, within 15 % (+13.6 %: the
+//   (measured -9.2 % to +6.6 %) but canyon's air segment, within 15 % (+13.6 %: the
 //   optimizer's flight clears the obstacle 0.25 m lower than the plan's path);
-// - plan vs simulation, whole mission, missions with a flight: within 5 % (-2.0 %,
+// - plan vs simulation, whole mission, missions with a flight: within 5 % (-0.6 %,
 //   -0.5 %, +1.5 %); the wall over-flight within 15 % (-13.9 %: it starts with the
 //   take-off, which the simulator starts from a hover, so the 2 s transition hold is
 //   flown at hover power, +970 J);
 // - the optimizer's take-off stop within 0.1 m of the plan's (planner/plan.h; measured
-//   0.063 m on incline_cliff), on canyon 0.25 m (0.23 m, below);
+//   0.008 m on incline_cliff), on canyon 0.25 m (0.23 m, below);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
 // - the last logged position within 0.3 m of the plan's goal in the plane.
 #include <gtest/gtest.h>
@@ -253,7 +253,7 @@ void CheckFlightSegments(const std::vector<double>& plan_j, const json& plan, co
 // The optimizer's wheel segment before a take-off ends within 0.1 m of the plan's
 // take-off stop (planner/plan.h: a whole number of wheel turns from where it began; the
 // plan measures the surface from the voxel heights, the optimizer rolls on the ground's
-// plane-fit slopes: 0.063 m apart on incline_cliff).
+// plane-fit slopes: 0.008 m apart on incline_cliff).
 void CheckTakeoffStops(const fs::path& plan_path, const json& traj, double band_m) {
   const formats::Plan plan = formats::ReadPlanFile(plan_path.string());
   for (size_t i = 0; i + 1 < plan.segments.size(); ++i) {
