@@ -307,7 +307,7 @@ TEST(HybridWorld, ShorteningStraightensAZigZagRollAndNeverCostsMore) {
   plan.status = PlanStatus::kSolved;
   std::vector<Eigen::Vector3d> zig;
   for (int k = 0; k <= 10; ++k) zig.push_back(f.Wheel(0.55 + 0.2 * k, 2.55 + (k % 2 ? 0.2 : 0.0)).p_W);
-  plan.segments.push_back({Mode::kWheel, 0, 0, 0, zig});
+  plan.segments.push_back({Mode::kWheel, 0, 0, 0, zig, std::nullopt});
   PriceSegments(f.model, &plan);
   const double before = plan.objective;
   ShortenPlan(f.world, &plan);

@@ -32,11 +32,11 @@ Plan Example(const CostModel& m) {
   p.start_W = {2 - kTurnM, 2, 0.14};
   p.goal_W = {5, 2, 0.14};
   // The first roll is one wheel turn, so the take-off stop is the planned point (plan.h).
-  p.segments = {{Mode::kWheel, 0, 0, 0, {{2 - kTurnM, 2, 0.14}, {2, 2, 0.14}}},
-                {Mode::kTakeoff, 0, 0, 0, {{2, 2, 0.14}, {2, 2, 1.0}}},
-                {Mode::kAir, 0, 0, 0, {{2, 2, 1.0}, {4, 2, 1.0}}},
-                {Mode::kLanding, 0, 0, 0, {{4, 2, 1.0}, {4, 2, 0.14}}},
-                {Mode::kWheel, 0, 0, 0, {{4, 2, 0.14}, {5, 2, 0.14}}}};
+  p.segments = {{Mode::kWheel, 0, 0, 0, {{2 - kTurnM, 2, 0.14}, {2, 2, 0.14}}, std::nullopt},
+                {Mode::kTakeoff, 0, 0, 0, {{2, 2, 0.14}, {2, 2, 1.0}}, std::nullopt},
+                {Mode::kAir, 0, 0, 0, {{2, 2, 1.0}, {4, 2, 1.0}}, std::nullopt},
+                {Mode::kLanding, 0, 0, 0, {{4, 2, 1.0}, {4, 2, 0.14}}, std::nullopt},
+                {Mode::kWheel, 0, 0, 0, {{4, 2, 0.14}, {5, 2, 0.14}}, std::nullopt}};
   PriceSegments(m, &p);
   return p;
 }
