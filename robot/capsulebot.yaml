@@ -47,6 +47,9 @@ wheels:
   inertia_kg_m2: 0.0006
   rolling_resistance: 0.02      # estimate: narrow hard wheel rims on an indoor floor
   yaw_damping_n_m_s: 0.02       # estimate: tyre scrub of two narrow contact patches
+  # Serway and Jewett, Physics for Scientists and Engineers, Table 5.1: rubber on dry
+  # concrete, static 1.0 (kinetic 0.8). Rolling without slip needs the static value.
+  friction_coefficient: 1.0
 
 rotors:
   # estimate: the paper's noise test ran the rotors at 45-50 % throttle "to simulate the

@@ -33,6 +33,7 @@ wheels:                         # placeholders: a quadrotor has no wheels
   inertia_kg_m2: 0.000001
   rolling_resistance: 0.02
   yaw_damping_n_m_s: 0.02
+  friction_coefficient: 1.0
 
 rotors:
   # estimate: 2212 920 KV motors with 9.4 in propellers on 4S give about 900 g (8.8 N)

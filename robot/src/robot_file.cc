@@ -44,6 +44,7 @@ void VisitFields(R& r, V&& v) {
   v("wheels.inertia_kg_m2", r.wheels.inertia_kg_m2, Range{1e-7, 10});
   v("wheels.rolling_resistance", r.wheels.rolling_resistance, Range{0, 1});
   v("wheels.yaw_damping_n_m_s", r.wheels.yaw_damping_n_m_s, Range{0, 100});
+  v("wheels.friction_coefficient", r.wheels.friction_coefficient, Range{0.01, 5});
   v("rotors.max_thrust_n", r.rotors.max_thrust_n, Range{0.01, 1000});
   v("rotors.min_thrust_n", r.rotors.min_thrust_n, Range{0, 1000});
   v("rotors.thrust_curve_quadratic", r.rotors.thrust_curve_quadratic, Range{0, 1});

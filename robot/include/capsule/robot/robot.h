@@ -38,6 +38,7 @@ struct Wheels {
                                    // the wheel's inertia on the ground, the tilt axis's in the air
   double rolling_resistance = 0;   // C_rr: rolling force = C_rr * normal force
   double yaw_damping_n_m_s = 0;    // tyre scrub torque per yaw rate
+  double friction_coefficient = 0; // mu: the ground's friction on a wheel is at most mu times its normal force
 };
 
 struct Rotors {
