@@ -9,6 +9,7 @@ capsule_add_module(ocp
     src/settings.cc
     src/flight.cc
     src/wheel.cc
+    src/wheel_contact.cc
     src/refine.cc
     src/sampling.cc
     src/knot_profile.cc

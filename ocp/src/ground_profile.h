@@ -104,6 +104,36 @@ class GroundProfile {
     }
   }
 
+  // dg/du (1/m), the B-spline's derivative; zero past the ends.
+  template <class T>
+  void GradientRate(const T& u, T* gx, T* gy) const {
+    *gx = *gy = T(0);
+    if (flat()) return;
+    const double lo = u_first_ + kSpacingM, hi = u_first_ + (static_cast<int>(control_.size()) - 3) * kSpacingM;
+    const double uv = ValueOf(u);
+    if (uv < lo || uv >= hi) return;
+    const T rel = (u - T(u_first_)) / T(kSpacingM);
+    const int j = std::clamp(static_cast<int>(std::floor(ValueOf(rel))), 1, static_cast<int>(control_.size()) - 3);
+    const T t = rel - T(j);
+    const T t2 = t * t, s = T(1) - t;
+    const T b[4] = {-s * s / T(2), T(1.5) * t2 - T(2) * t, T(-1.5) * t2 + t + T(0.5), t2 / T(2)};
+    for (int i = 0; i < 4; ++i) {
+      *gx += b[i] * T(control_[j - 1 + i][0] / kSpacingM);
+      *gy += b[i] * T(control_[j - 1 + i][1] / kSpacingM);
+    }
+  }
+
+  // d beta / du along h (rad/m): (g'(u) . h) / (1 + (g(u) . h)^2).
+  template <class T>
+  T SlopeRate(const T& u, const Eigen::Vector2d& h) const {
+    if (flat()) return T(0);
+    T gx, gy, rx, ry;
+    Gradient(u, &gx, &gy);
+    GradientRate(u, &rx, &ry);
+    const T grade = gx * T(h[0]) + gy * T(h[1]);
+    return (rx * T(h[0]) + ry * T(h[1])) / (T(1) + grade * grade);
+  }
+
   // beta(u) along the unit direction h in W, rad.
   template <class T>
   T Slope(const T& u, const Eigen::Vector2d& h) const {
@@ -138,6 +168,16 @@ struct WheelGround {
   T Slope(const T& x, const T& y, int k) const {
     if (profile.flat()) return T(0);
     return profile.Slope(arcs[k].At(x, y), arcs[k].direction);
+  }
+  // The ground's curvature in the vertical plane of the path under knot k, d beta / ds
+  // per metre along the surface (1/m; positive where the slope steepens ahead: a hollow,
+  // negative over a crest): (d beta / du) cos(beta), u the planar distance.
+  template <class T>
+  T Curvature(const T& x, const T& y, int k) const {
+    using std::cos;
+    if (profile.flat()) return T(0);
+    const T u = arcs[k].At(x, y);
+    return profile.SlopeRate(u, arcs[k].direction) * cos(profile.Slope(u, arcs[k].direction));
   }
 };
 

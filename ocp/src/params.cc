@@ -21,6 +21,7 @@ OcpParams OcpParamsFromRobot(const robot::Robot& r) {
   p.max_body_rate_rad_s = r.control.aerial.max_rate_rad_s;
   p.landing_descent_mps = r.control.mode.landing_descent_mps;
   p.max_pitch_rad = r.control.terrestrial.max_pitch_ref_deg * kDeg;
+  p.friction_coefficient = r.wheels.friction_coefficient;
   p.clearance_m = footprint_radius_m + r.maps.clearance_margin_m;
   p.corridor_half_width_m = std::max(0.0, footprint_radius_m - r.geometry.wheel_radius_m);
   p.wheel_speed_mps = r.planning.wheel_speed_mps;

@@ -6,9 +6,11 @@
 #include <memory>
 #include <stdexcept>
 
+#include "capsule/ocp/wheel_contact.h"
 #include "collocation.h"
 #include "ground_profile.h"
 #include "path.h"
+#include "wheel_contact_rows.h"
 
 namespace capsule::ocp {
 namespace {
@@ -403,7 +405,8 @@ TakeoffStop TakeoffStopOf(const WheelSpec& spec, const PolylinePath& path, const
 
 }  // namespace
 
-WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpSettings& s) : knots_(spec.knots) {
+WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpSettings& s)
+    : knots_(spec.knots), wheel_params_(p.wheel) {
   internal::CheckSegmentSpec("wheel", spec.waypoints.size(), knots_, spec.nominal_duration_s);
   const int N = knots_ - 1;
   std::vector<Eigen::Vector3d> pts;
@@ -423,6 +426,11 @@ WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpS
       "servo torque", ServoTorqueLimit{p.wheel}, v, 0, N));
   problem_.AddConstraints(
       std::make_unique<internal::KnotConstraints<Corridor, NX, NU>>("corridor", start.corridor, v, 1, N - 1));
+  if (s.wheel_contact_limits) {
+    const double min_normal_n = MinWheelNormalForce(p, s);
+    problem_.AddConstraints(std::make_unique<internal::KnotConstraints<internal::WheelContact, NX, NU>>(
+        "wheel contact", internal::WheelContact{p.wheel, ground_, min_normal_n, p.friction_coefficient}, v, 0, N));
+  }
   if (spec.end_rotors_vertical) {
     problem_.AddConstraints(std::make_unique<internal::KnotConstraints<TakeoffStop, NX, NU>>(
         "take-off stop", TakeoffStopOf(spec, path, xN, p.wheel.wheel_radius_m), v, N, N));
@@ -439,6 +447,12 @@ WheelKnots WheelProblem::Decode(const Eigen::VectorXd& z) const {
   for (size_t k = 0; k < out.x.size(); ++k) {
     const auto& x = out.x[k];
     out.slope_rad.push_back(ground_->Slope(x[WheelIndex::kX], x[WheelIndex::kY], static_cast<int>(k)));
+    double zk[NX + NU];
+    std::copy(x.data(), x.data() + NX, zk);
+    std::copy(out.u[k].data(), out.u[k].data() + NU, zk + NX);
+    const internal::WheelContactForces<double> c = internal::ContactForcesAt(wheel_params_, *ground_, zk, static_cast<int>(k));
+    out.normal_n.push_back(c.normal_n);
+    out.friction_n.push_back(c.friction_n);
   }
   return out;
 }

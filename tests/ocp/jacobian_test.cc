@@ -225,6 +225,11 @@ TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
   for (int i = 0; i < z.size() - 1; ++i) z[i] += 0.05 * d(rng);
   // Keep the speeds away from zero, where rolling resistance's tanh(v / 0.01) is steep.
   for (int k = 0; k < 6; ++k) z[k * 9 + dynamics::WheelIndex::kSpeed] = 0.3 + 0.1 * d(rng);
+  // The contact rows are among the sets checked (their slope and curvature vary along
+  // this ground).
+  bool contact = false;
+  for (const auto& set : wp.problem().constraint_sets()) contact |= set->name() == "wheel contact";
+  EXPECT_TRUE(contact);
   CheckProblem(wp.problem(), z, "wheel");
   CheckHessians(wp.problem(), z, "wheel");
 }

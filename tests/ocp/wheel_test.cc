@@ -6,6 +6,7 @@
 
 #include "capsule/ocp/solver.h"
 #include "capsule/ocp/wheel.h"
+#include "capsule/ocp/wheel_contact.h"
 #include "test_problems.h"
 
 namespace capsule::ocp {
@@ -35,6 +36,12 @@ TEST(OcpWheel, InclineClimbKeepsEveryLimit) {
     const dynamics::Vec2<double> tau = dynamics::ServoTorque(params, x, k.u[i]);
     EXPECT_LE(tau.cwiseAbs().maxCoeff(), params.servo_torque_limit_n_m + 1e-6);
   }
+  // The contact limits at every knot; the smallest slacks printed.
+  const WheelContactSlack slack = ContactSlack(p, s, k);
+  EXPECT_GE(slack.normal_n, -1e-6);
+  EXPECT_GE(slack.friction_n, -1e-6);
+  std::printf("contact slack: normal %.2f N (knot %d, wheel %d), friction %.2f N (knot %d, wheel %d)\n", slack.normal_n,
+              slack.normal_knot, slack.normal_wheel, slack.friction_n, slack.friction_knot, slack.friction_wheel);
   EXPECT_NEAR(k.x.back()[WheelIndex::kX], 6, 1e-6);
   EXPECT_NEAR(k.x.back()[WheelIndex::kY], 2.5, 1e-6);
   const double energy = WheelEnergy(p, k);
@@ -44,5 +51,39 @@ TEST(OcpWheel, InclineClimbKeepsEveryLimit) {
   std::printf("wheel: %s, T = %.2f s, energy %.1f J\n", r.Summary().c_str(), k.duration_s, energy);
 }
 
+// A hard start on a 10 degree slope: 0.10 m uphill from rest to rest in at most 0.8 s
+// (nominal 0.2 s; T <= 4 T0). Without the contact rows the optimum's torque step at the
+// start needs a ground that pulls; with them the same segment solves with every wheel's
+// normal force above the margin and its friction within mu N.
+TEST(OcpWheel, AHardStartOnASlopeKeepsTheWheelsOnTheGround) {
+  const OcpParams& p = testing::DefaultParams();
+  WheelSpec spec;
+  spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1, 0)};
+  spec.nominal_duration_s = 0.2;
+  spec.knots = 11;
+  const double incline = 10 * M_PI / 180;
+  spec.slope = [incline](double, double, double yaw) { return std::atan(std::tan(incline) * std::cos(yaw)); };
+  OcpSettings s = testing::SettingsFromEnvironment();
+  s.wheel_contact_limits = false;
+  const WheelSolution without = SolveWheel(p, spec, s);
+  ASSERT_TRUE(Succeeded(without.solved.status)) << without.solved.Summary();
+  const WheelContactSlack free = ContactSlack(p, s, without.knots);
+  const double min_normal_n = MinWheelNormalForce(p, s);
+  EXPECT_LT(free.normal_n + min_normal_n, 0) << "the unlimited motion keeps its wheels loaded";
+  s.wheel_contact_limits = true;
+  const WheelSolution with = SolveWheel(p, spec, s);
+  ASSERT_TRUE(Succeeded(with.solved.status)) << with.solved.Summary();
+  EXPECT_FALSE(with.solved.worst.has_value()) << with.solved.Summary();
+  const WheelContactSlack kept = ContactSlack(p, s, with.knots);
+  EXPECT_GE(kept.normal_n, -1e-6);
+  EXPECT_GE(kept.friction_n, -1e-6);
+  std::printf("hard start: without the contact rows N >= %.2f N (knot %d), T %.2f s, %.1f J; with them N >= %.2f N "
+              "(margin %.2f N), friction slack %.2f N, T %.2f s, %.1f J\n",
+              free.normal_n + min_normal_n, free.normal_knot, without.knots.duration_s, WheelEnergy(p, without.knots),
+              kept.normal_n + min_normal_n, min_normal_n, kept.friction_n, with.knots.duration_s,
+              WheelEnergy(p, with.knots));
+}
+
 }  // namespace
 }  // namespace capsule::ocp
+

@@ -26,6 +26,7 @@ struct OcpParams {
   double max_body_rate_rad_s = 0;           // control.aerial.max_rate_rad_s: |w_WB_B| per axis
   double landing_descent_mps = 0;           // control.mode.landing_descent_mps: a landing's |v_z|, at touch-down
   double max_pitch_rad = 0;                 // control.terrestrial.max_pitch_ref_deg: |delta - delta_rest|
+  double friction_coefficient = 0;          // wheels.friction_coefficient: a wheel's friction <= mu N
   // The robot's size against the map.
   // Distance-field value kept at the COM in the air: the footprint radius
   // max(size_m[0], size_m[1]) / 2 plus maps.clearance_margin_m.

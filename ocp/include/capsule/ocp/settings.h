@@ -29,6 +29,13 @@ struct OcpSettings {
   // Wheels.
   double max_wheel_speed_mps = 0.6;      // |s_dot|: margin under servos.speed_limit_rad_s x r (0.98 m/s) for balancing
   double max_yaw_rate_rad_s = 1.5;
+  // Contact (docs/ocp.md, "Wheel contact"): at every knot each wheel's normal force is at
+  // least this share of its static load on level ground, M g / 2 (CapsuleBot: 0.25 x
+  // 8.83 N = 2.21 N), and its friction need within wheels.friction_coefficient times it.
+  // Why a margin and not zero: the balance loop's own corrections around the planned
+  // motion move the normal force, and a plan that uses it all up leaves them none.
+  double wheel_normal_force_margin = 0.25;
+  bool wheel_contact_limits = true;  // false: without the contact rows (what the motion alone would need)
   // Objective: energy + time_weight_j_per_s T + input-rate regularisation.
   double time_weight_j_per_s = 0;        // SettingsFromRobot: planning.time_weight_j_per_s; 0 = energy alone
   double motor_rate_weight_j = 50;       // J per (unit of u per knot)^2

@@ -22,6 +22,10 @@
 //             A_i is the multiple that window reaches from the warm start's wheel
 //             angle, which counts the distance along the surface (the speed s_dot is
 //             along it): n = floor((L_s + 0.05 m) / (2 pi r)) turns.
+//   contact   at every knot each wheel's normal force N_i >= N_min and its friction
+//             need |(F_t,i, L_i)| <= mu N_i (dynamics::GroundForces at the knot's state,
+//             input and ground; src/wheel_contact_rows.h); N_min = wheel_normal_force_margin
+//             x M g / 2 (settings.h), mu = wheels.friction_coefficient
 //   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
 //
 // The slope under each knot is a smooth function of the knot's own axle position p_k,
@@ -59,6 +63,10 @@ struct WheelKnots {
   std::vector<double> slope_rad;
   std::vector<dynamics::WheelState<double>> x;
   std::vector<dynamics::WheelInput<double>> u;
+  // Each wheel's normal force and the friction it needs at the knot (N; the contact
+  // rows' forces, src/wheel_contact_rows.h). Filled by WheelProblem::Decode.
+  std::vector<dynamics::Vec2<double>> normal_n;
+  std::vector<dynamics::Vec2<double>> friction_n;
 };
 
 struct WheelSpec {
@@ -88,6 +96,7 @@ class WheelProblem {
   Problem problem_;
   int knots_;
   std::shared_ptr<const internal::WheelGround> ground_;
+  dynamics::WheelParams<double> wheel_params_;
   VariableHandle x_, u_, duration_;
 };
 
