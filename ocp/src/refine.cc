@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "capsule/dynamics/centre.h"
+#include "capsule/ocp/wheel_contact.h"
 #include "plan_height.h"
 
 namespace capsule::ocp {
@@ -106,8 +107,22 @@ SlopeFunction GroundSlope(const maps::GroundModel& g, const std::vector<Eigen::V
   };
 }
 
-// Segment i on the wheels, from the heading the last segment ended on.
-SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegment* seg) {
+// Why a wheel segment failed when the ground's contact is the cause: the same segment
+// solved without the contact rows, and the contact limit its motion breaks most (none
+// when that solve fails too, or keeps them all).
+std::optional<ContactShortfall> ContactCause(const Refinement& r, const WheelSpec& spec) {
+  if (!r.s.wheel_contact_limits) return std::nullopt;
+  OcpSettings without = r.s;
+  without.wheel_contact_limits = false;
+  const WheelSolution ws = SolveWheel(r.p, spec, without);
+  if (!Succeeded(ws.solved.status) || ws.solved.worst) return std::nullopt;
+  return WorstContactShortfall(r.p, r.s, ws.knots, 10 * r.s.solver.constraint_tolerance);
+}
+
+// Segment i on the wheels, from the heading the last segment ended on; a failed solve's
+// contact cause in *contact.
+SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegment* seg,
+                        std::optional<ContactShortfall>* contact) {
   const formats::PlanSegment& in = r.plan.segments[i];
   join->in_air = false;
   WheelSpec spec;
@@ -126,6 +141,7 @@ SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegmen
   if (r.inputs.ground) spec.slope = GroundSlope(*r.inputs.ground, in.waypoints, r.p.wheel.wheel_radius_m);
   WheelSolution ws = SolveWheel(r.p, spec, r.s);
   const SolveResult solved = std::move(ws.solved);
+  if (!Succeeded(solved.status) || solved.worst) *contact = ContactCause(r, spec);
   seg->variables = ws.variables;
   seg->constraints = ws.constraints;
   seg->wheel = std::move(ws.knots);
@@ -202,8 +218,10 @@ SolveResult RefineFlight(const Refinement& r, size_t i, Join* join, RefinedSegme
   return solved;
 }
 
-// The failure of a segment whose solve did not succeed or left a constraint violated.
-RefineFailure FailureOf(const RefinedSegment& seg, const SolveResult& solved) {
+// The failure of a segment whose solve did not succeed or left a constraint violated;
+// a wheel segment's contact cause, when there is one, is its binding limit.
+RefineFailure FailureOf(const RefinedSegment& seg, const SolveResult& solved,
+                        const std::optional<ContactShortfall>& contact) {
   RefineFailure f;
   f.segment = seg.index;
   f.mode = seg.mode;
@@ -211,7 +229,11 @@ RefineFailure FailureOf(const RefinedSegment& seg, const SolveResult& solved) {
   std::ostringstream m;
   m << "segment " << seg.index << " (" << ToString(seg.mode) << "): " << ToString(f.status) << " after "
     << solved.iterations << " iterations";
-  if (solved.worst) {
+  if (contact) {
+    f.limit = contact->limit();
+    f.t_s = seg.t0_s + contact->t_s;
+    m << "; binding limit: " << contact->Describe(seg.t0_s) << " (the segment solved without the contact limits)";
+  } else if (solved.worst) {
     f.limit = solved.worst->constraint + " (" + solved.worst->row.what + ")";
     if (solved.worst->row.knot) {
       const std::vector<double>& t = seg.flight ? seg.flight->t_s : seg.wheel->t_s;
@@ -245,7 +267,9 @@ RefineResult RefinePlan(const OcpParams& p, const formats::Plan& plan, const Ref
     seg.index = static_cast<int>(i);
     seg.mode = plan.segments[i].mode;
     seg.plan_waypoints = plan.segments[i].waypoints;
-    const SolveResult solved = seg.mode == Mode::kWheel ? RefineWheel(r, i, &join, &seg) : RefineFlight(r, i, &join, &seg);
+    std::optional<ContactShortfall> contact;
+    const SolveResult solved =
+        seg.mode == Mode::kWheel ? RefineWheel(r, i, &join, &seg, &contact) : RefineFlight(r, i, &join, &seg);
     seg.t0_s = join.clock_s + seg.hold_s;
     seg.status = solved.status;
     seg.iterations = solved.iterations;
@@ -253,7 +277,7 @@ RefineResult RefinePlan(const OcpParams& p, const formats::Plan& plan, const Ref
     join.clock_s = seg.t0_s + seg.duration_s;
     if (progress) progress(seg);
     if (!Succeeded(solved.status) || solved.worst) {
-      result.failure = FailureOf(seg, solved);
+      result.failure = FailureOf(seg, solved, contact);
       traj.segments.push_back(std::move(seg));
       return result;
     }

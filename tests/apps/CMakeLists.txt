@@ -15,6 +15,11 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
       ${PROJECT_SOURCE_DIR}/tests/ocp/plans/incline_cliff.json
       ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt ${CMAKE_CURRENT_BINARY_DIR}/outputs)
   set_tests_properties(apps_cli_outputs PROPERTIES LABELS apps TIMEOUT 1200)
+  add_test(NAME apps_cli_refine_contact
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_refine_contact.sh $<TARGET_FILE:capsule>
+      ${PROJECT_SOURCE_DIR}/tests/ocp/plans/incline_cliff.json
+      ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt ${CMAKE_CURRENT_BINARY_DIR}/refine_contact)
+  set_tests_properties(apps_cli_refine_contact PROPERTIES LABELS apps TIMEOUT 600)
   add_test(NAME apps_cli_robot_show
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_robot_show.sh $<TARGET_FILE:capsule>
       ${PROJECT_SOURCE_DIR}/robot/capsulebot.yaml ${CMAKE_CURRENT_BINARY_DIR}/robot_show)

@@ -138,6 +138,43 @@ TEST(OcpRefine, TooLittleThrustFailsNamingTheLimit) {
   EXPECT_NE(r.failure->message.find("cannot fly"), std::string::npos) << r.failure->message;
 }
 
+// The hand-written incline_cliff plan refined on its map by `robot` with `s`: it stops at
+// the climb (segment 0), which a contact limit makes impossible.
+RefineFailure ClimbFailure(const robot::Robot& robot, const OcpSettings& s) {
+  const testing::ScenarioMap m("incline_cliff", robot);
+  const formats::Plan plan = formats::ReadPlanFile(std::string(CAPSULE_SOURCE_DIR) + "/tests/ocp/plans/incline_cliff.json");
+  const RefineResult r = RefinePlan(robot, plan, {&m.field, &m.ground}, s);
+  EXPECT_TRUE(r.failure.has_value());
+  if (!r.failure) return {};
+  EXPECT_EQ(r.failure->segment, 0);
+  EXPECT_TRUE(r.failure->t_s.has_value());
+  std::printf("%s\n", r.failure->message.c_str());
+  return *r.failure;
+}
+
+// Holding still on the 10 degree incline takes a friction of tan(10 deg) = 0.18 of the
+// normal force; with mu = 0.1 the climb is refused, naming the friction.
+TEST(OcpRefine, TooLittleFrictionForTheInclineFailsNamingTheFriction) {
+  robot::Robot robot = testing::DefaultRobot();
+  robot.wheels.friction_coefficient = 0.1;
+  const RefineFailure f = ClimbFailure(robot, SettingsFromRobot(robot));
+  EXPECT_TRUE(f.limit == "wheel 1 friction" || f.limit == "wheel 2 friction") << f.limit;
+  EXPECT_NE(f.message.find("binding limit: wheel"), std::string::npos) << f.message;
+  EXPECT_NE(f.message.find("mu 0.10 allows"), std::string::npos) << f.message;
+}
+
+// A normal-force margin above what the incline leaves a standing wheel (M g cos(10 deg) / 2
+// = 0.985 of its level-ground load) cannot be kept on it: refused, naming the normal force.
+TEST(OcpRefine, ANormalForceMarginAboveTheSlopesLoadFailsNamingTheNormalForce) {
+  const robot::Robot& robot = testing::DefaultRobot();
+  OcpSettings s = SettingsFromRobot(robot);
+  s.wheel_normal_force_margin = 0.99;
+  const RefineFailure f = ClimbFailure(robot, s);
+  EXPECT_TRUE(f.limit == "wheel 1 normal force" || f.limit == "wheel 2 normal force") << f.limit;
+  EXPECT_NE(f.message.find(" s: the motion needs "), std::string::npos) << f.message;
+  EXPECT_NE(f.message.find("; margin 8.74 N"), std::string::npos) << f.message;
+}
+
 // The message of the error that plan.json text raises, read and checked for refining
 // ("" when it is accepted).
 std::string PlanError(const std::string& text) {

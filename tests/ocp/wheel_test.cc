@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "capsule/dynamics/wheel_ground_forces.h"
 #include "capsule/ocp/solver.h"
 #include "capsule/ocp/wheel.h"
 #include "capsule/ocp/wheel_contact.h"
@@ -82,6 +83,45 @@ TEST(OcpWheel, AHardStartOnASlopeKeepsTheWheelsOnTheGround) {
               free.normal_n + min_normal_n, free.normal_knot, without.knots.duration_s, WheelEnergy(p, without.knots),
               kept.normal_n + min_normal_n, min_normal_n, kept.friction_n, with.knots.duration_s,
               WheelEnergy(p, with.knots));
+}
+
+// The contact rows' forces in a hollow: on the ground z = 0.1 x^2 (slope atan(0.2 x),
+// curvature 0.2 / (1 + 0.04 x^2)^1.5 per metre along the surface) each wheel's normal force
+// at the warm start's knots is GroundForces' plus the bend's M s_dot^2 kappa / 2. The
+// profile's 1 m window and cubic B-spline keep a linear gradient exactly, so away from
+// the path's ends the curvature is the ground's own.
+TEST(OcpWheel, ContactForcesFollowTheGroundsBend) {
+  const OcpParams& p = testing::DefaultParams();
+  WheelSpec spec;
+  spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(4, 0)};
+  spec.nominal_duration_s = 8;
+  spec.knots = 17;
+  spec.slope = [](double x, double, double yaw) { return std::atan(0.2 * x * std::cos(yaw)); };
+  const WheelProblem wp(p, spec, SettingsFromRobot(testing::DefaultRobot()));
+  Eigen::VectorXd z(wp.problem().num_variables());
+  wp.problem().InitialGuess(z.data());
+  const WheelKnots k = wp.Decode(z);
+  int checked = 0;
+  for (size_t i = 0; i < k.x.size(); ++i) {
+    const auto& x = k.x[i];
+    const double at = x[WheelIndex::kX];
+    if (at < 1 || at > 3) continue;
+    dynamics::WheelEnvironment<double> env;
+    env.slope_rad = std::atan(0.2 * at);
+    const dynamics::WheelGroundForces<double> f = dynamics::GroundForces(p.wheel, dynamics::WheelState<double>(x),
+                                                                         dynamics::WheelInput<double>(k.u[i]), env);
+    const double kappa = 0.2 / std::pow(1 + 0.04 * at * at, 1.5);
+    const double bend = p.wheel.total_mass_kg * x[WheelIndex::kSpeed] * x[WheelIndex::kSpeed] * kappa / 2;
+    EXPECT_GT(bend, 0.01);
+    for (int w = 0; w < 2; ++w) {
+      EXPECT_NEAR(k.normal_n[i][w], f.normal_n[w] + bend, 1e-9) << "knot " << i << " wheel " << w + 1;
+      // The friction need with the rows' 0.01 N smoothing, sqrt(F_t^2 + L^2 + eps^2).
+      const double need = std::sqrt(std::pow(f.traction_n[w], 2) + std::pow(f.lateral_n[w], 2) + 1e-4);
+      EXPECT_NEAR(k.friction_n[i][w], need, 1e-9);
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
 }
 
 }  // namespace
