@@ -13,6 +13,7 @@
 #include "capsule/dynamics/centre.h"
 #include "capsule/ocp/refine.h"
 #include "capsule/ocp/sampling.h"
+#include "capsule/ocp/wheel_contact.h"
 #include "capsule/planner/mission.h"
 #include "capsule/robot/robot_file.h"
 #include "test_problems.h"
@@ -124,6 +125,12 @@ void CheckWheelKnots(const OcpParams& p, const OcpSettings& s, const RefinedSegm
                 p.corridor_half_width_m + 1e-4);
     }
   }
+  // The contact rows: kept, and their smallest slack (docs/ocp.md, "Wheel contact").
+  const WheelContactSlack slack = ContactSlack(p, s, k);
+  EXPECT_GE(slack.normal_n, -1e-5) << "segment " << seg.index;
+  EXPECT_GE(slack.friction_n, -1e-5) << "segment " << seg.index;
+  std::printf("segment %d contact slack: normal %.2f N (t %.2f s), friction %.2f N (t %.2f s)\n", seg.index,
+              slack.normal_n, k.t_s[slack.normal_knot], slack.friction_n, k.t_s[slack.friction_knot]);
   if (!before_takeoff) return;
   const auto& x = k.x.back();
   for (int j = 0; j < 2; ++j) {
