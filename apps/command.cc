@@ -86,6 +86,7 @@ nlohmann::json ConditioningJson(const maps::ConditioningReport& c) {
       {"unsupported_columns", c.unsupported_columns},
       {"slab_layers", c.slab_layers},
       {"slab_bottoms", c.slab_bottoms},
+      {"capped_bottoms", c.capped_bottoms},
       {"inferred_floor_columns", c.floor_columns},
       {"inferred_floor_free_voxels", c.floor_voxels_free},
       {"floor_layers_added", c.floor_layers_added},
@@ -95,6 +96,7 @@ nlohmann::json ConditioningJson(const maps::ConditioningReport& c) {
       {"holes_closed", c.holes_closed},
       {"hole_voxels", c.hole_voxels},
       {"holes_too_large", c.holes_too_large},
+      {"hole_tube_voxels", c.tube_voxels},
       {"conditioning_s", c.seconds}};
   if (c.rules.floor == maps::FloorMode::kHeight) j["floor_height_m"] = c.rules.floor_height_m;
   return j;

@@ -40,7 +40,7 @@ std::string RegionLine(const FloorRegion& g) {
 
 bool ConditioningReport::changed() const {
   return transformed || point_map || inflated_voxels > 0 || floor_columns > 0 || blind_band_voxels > 0 ||
-         hole_voxels > 0;
+         hole_voxels > 0 || tube_voxels > 0;
 }
 
 std::string ConditioningReport::Report() const {
@@ -70,6 +70,9 @@ std::string ConditioningReport::Report() const {
     s << " (" << slab_bottoms << " of their free runs over " << slab_layers
       << " flat unknown layer(s) wider than the hole size: unseen slabs)";
   }
+  if (capped_bottoms > 0) {
+    s << " (" << capped_bottoms << " free runs under an occupied voxel too low for the robot, given no floor)";
+  }
   if (rules.floor == FloorMode::kNone || unsupported_columns == 0) {
     s << "; no floor added\n";
   } else {
@@ -96,7 +99,8 @@ std::string ConditioningReport::Report() const {
   s << "  holes: ";
   if (rules.max_hole_m > 0) {
     s << holes_closed << " pockets inside observed free space closed (" << hole_voxels << " voxels); "
-      << holes_too_large << " searches stopped at pockets larger than " << rules.max_hole_m << " m\n";
+      << holes_too_large << " searches stopped at pockets larger than " << rules.max_hole_m << " m; " << tube_voxels
+      << " voxels in tubes whose cross-section free space encloses within " << rules.max_hole_m << " m\n";
   } else {
     s << "off\n";
   }
@@ -112,7 +116,8 @@ std::string ConditioningReport::Brief() const {
   s << "floor " << FloorModeName(rules.floor) << ": " << free_columns << " columns with observed free space, "
     << observed_floor_columns << " on an observed floor, " << unsupported_columns << " unsupported, " << floor_columns
     << " got an inferred floor in " << regions.size() << " region(s); blind band " << rules.blind_band_m << " m: "
-    << blind_band_columns << " columns; holes up to " << rules.max_hole_m << " m: " << holes_closed << " closed";
+    << blind_band_columns << " columns; holes up to " << rules.max_hole_m << " m: " << holes_closed << " closed, "
+    << tube_voxels << " tube voxels";
   return s.str();
 }
 
@@ -141,6 +146,7 @@ ConditionedGrid ConditionMap(const GroundRules& rules, VoxelGrid* grid) {
     out.column_marks.resize(static_cast<std::size_t>(grid->nx()) * grid->ny(), 0);
   }
   conditioning::CloseHoles(c.max_hole_m, grid, &out.column_marks, &report);
+  conditioning::CloseTubes(c.max_hole_m, grid, &out.column_marks, &report);
   report.grid_size = grid->size();
   report.seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   return out;

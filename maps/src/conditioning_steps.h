@@ -26,7 +26,8 @@ std::size_t FreeAbovePoints(VoxelGrid* grid);
 void InferFloor(const GroundRules& rules, VoxelGrid* grid, std::vector<std::uint8_t>* marks,
                 ConditioningReport* report);
 
-// 4. Closes holes (hole_closing.cc).
+// 4. Closes holes, then tubes (hole_closing.cc).
 void CloseHoles(double max_hole_m, VoxelGrid* grid, std::vector<std::uint8_t>* marks, ConditioningReport* report);
+void CloseTubes(double max_hole_m, VoxelGrid* grid, std::vector<std::uint8_t>* marks, ConditioningReport* report);
 
 }  // namespace capsule::maps::conditioning

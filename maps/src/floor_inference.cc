@@ -53,6 +53,7 @@ struct Bottom {
   int gap = 0;              // unknown voxels right under k_f
   Under under = Under::kNothing;
   bool slab = false;        // over a slab nobody saw (FindSlabs)
+  bool capped_low = false;  // its free run ends in an occupied voxel below the robot's room
   int floor_top = kNone;    // the first voxel above an observed floor (kNone: unsupported)
   int region = -1;          // of unsupported bottoms
 };
@@ -73,7 +74,8 @@ class FloorInference {
         hole_voxels_(std::max(1, static_cast<int>(std::floor(ground_rules.conditioning.max_hole_m / grid->resolution_m() +
                                                                1e-6)))),
         window_voxels_(std::max(1, static_cast<int>(std::lround(kFloorWindowM / grid->resolution_m())))),
-        window_stride_(std::max(1, (2 * window_voxels_ + 1 + kWindowSamples - 1) / kWindowSamples)) {}
+        window_stride_(std::max(1, (2 * window_voxels_ + 1 + kWindowSamples - 1) / kWindowSamples)),
+        robot_room_m_(ground_rules.robot_height_m + ground_rules.clearance_margin_m) {}
 
   void Run() {
     ScanColumns();
@@ -93,6 +95,17 @@ class FloorInference {
   std::pair<std::size_t, std::size_t> BottomsOf(int i, int j) const {
     const std::size_t c = Col(i, j);
     return {first_[c], first_[c + 1]};
+  }
+
+  // Whether the free run from kf up ends in an occupied voxel so low that even with the
+  // whole blind band under it the run could not hold the robot (robot height + margin):
+  // a ray through a floor's lower voxels, the gap under a threshold. A floor under such
+  // a run would be a surface no robot stands on, and a false step beside the floor above.
+  bool CappedBelowRobot(const Voxel* col, int kf, int nz) const {
+    int top = kf;
+    while (top < nz && col[top] == Voxel::kFree) ++top;
+    if (top >= nz || col[top] != Voxel::kOccupied) return false;
+    return (top - kf) * r_ + rules_.blind_band_m < robot_room_m_;
   }
 
   // Finds every bottom and what lies under its unknown gap; takes the flat layers of
@@ -116,6 +129,7 @@ class FloorInference {
           b.j = j;
           b.lowest_free = kf;
           b.gap = kf - ko - 1;
+          b.capped_low = CappedBelowRobot(col, kf, nz);
           if (ko < 0) {
             b.under = Under::kNothing;
           } else if (col[ko] == Voxel::kFree) {
@@ -262,8 +276,13 @@ class FloorInference {
   }
 
   // Puts the floor under bottom b with its top face at index k_top (<= k_f) and frees
-  // the band above it. Returns whether it did.
+  // the band above it (not under a run capped too low for the robot: it still takes
+  // part in its region's plane). Returns whether it did.
   bool AddFloor(const Bottom& b, int k_top) {
+    if (b.capped_low) {
+      ++report_->capped_bottoms;
+      return false;
+    }
     k_top = std::clamp(k_top, b.lowest_free - band_voxels_, b.lowest_free);
     if (k_top < 1) return false;
     Voxel* col = grid_->MutableColumn(b.i, b.j);
@@ -484,6 +503,7 @@ class FloorInference {
   const int hole_voxels_;    // max_hole_m in voxels (at least 1)
   const int window_voxels_;  // kFloorWindowM in voxels
   const int window_stride_;
+  const double robot_room_m_;  // robot height + clearance margin
   std::vector<Bottom> bottoms_;      // column by column, lowest first
   std::vector<std::size_t> first_;   // per column, its first bottom; one past the end last
   mutable std::vector<Eigen::Vector3d> samples_;  // LowerBoundaryAt's, kept to reuse the memory

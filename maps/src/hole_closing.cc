@@ -6,6 +6,13 @@
 // voxel once: a search that meets an occupied voxel, the grid's border, a voxel of an
 // earlier rejected pocket, or grows beyond the size stops, and everything it visited
 // counts as rejected, so a later search that meets those voxels is rejected too.
+//
+// Then tubes: an unknown voxel whose run of unknown voxels along an axis ends in
+// observed free space at both ends within max_hole_m is enclosed along that axis; one
+// enclosed along two axes lies in a cross-section that free space surrounds, and becomes
+// free whatever the tube's length (a scanner's blind core along its own path). All
+// runs are measured on the grid as the pockets left it, so no closed voxel encloses
+// another.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -105,7 +112,66 @@ class HoleCloser {
   std::vector<std::array<int, 3>> pocket_;
 };
 
+// Marks in `enclosed` (one count a voxel, up to 2) the unknown voxels of every run along
+// `axis` that has observed free voxels at both ends and at most max_extent voxels.
+void CountEnclosedRuns(const VoxelGrid& grid, int axis, int max_extent, std::vector<std::uint8_t>* enclosed) {
+  const std::array<int, 3> n = grid.size();
+  const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+  std::array<int, 3> v{};
+  for (int p = 0; p < n[a1]; ++p) {
+    for (int q = 0; q < n[a2]; ++q) {
+      v[a1] = p;
+      v[a2] = q;
+      int t = 0;
+      while (t < n[axis]) {
+        v[axis] = t;
+        if (grid.at(v[0], v[1], v[2]) != Voxel::kUnknown) {
+          ++t;
+          continue;
+        }
+        const int begin = t;
+        while (t < n[axis]) {
+          v[axis] = t;
+          if (grid.at(v[0], v[1], v[2]) != Voxel::kUnknown) break;
+          ++t;
+        }
+        // The run is [begin, t): enclosed when both ends are inside the grid and free.
+        bool free_ends = begin > 0 && t < n[axis] && t - begin <= max_extent;
+        if (free_ends) {
+          v[axis] = begin - 1;
+          free_ends = grid.at(v[0], v[1], v[2]) == Voxel::kFree;
+          v[axis] = t;
+          free_ends = free_ends && grid.at(v[0], v[1], v[2]) == Voxel::kFree;
+        }
+        if (!free_ends) continue;
+        for (int u = begin; u < t; ++u) {
+          v[axis] = u;
+          std::uint8_t& c = (*enclosed)[grid.Index(v[0], v[1], v[2])];
+          c = static_cast<std::uint8_t>(std::min(2, c + 1));
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
+
+void CloseTubes(double max_hole_m, VoxelGrid* grid, std::vector<std::uint8_t>* marks, ConditioningReport* report) {
+  if (!(max_hole_m > 0)) return;
+  const int max_extent = std::max(1, static_cast<int>(std::floor(max_hole_m / grid->resolution_m() + 1e-6)));
+  std::vector<std::uint8_t> enclosed(grid->voxel_count(), 0);
+  for (int axis = 0; axis < 3; ++axis) CountEnclosedRuns(*grid, axis, max_extent, &enclosed);
+  for (int j = 0; j < grid->ny(); ++j) {
+    for (int i = 0; i < grid->nx(); ++i) {
+      for (int k = 0; k < grid->nz(); ++k) {
+        if (enclosed[grid->Index(i, j, k)] < 2) continue;
+        grid->Set(i, j, k, Voxel::kFree);
+        (*marks)[static_cast<std::size_t>(j) * grid->nx() + i] |= kMarkClosedHole;
+        ++report->tube_voxels;
+      }
+    }
+  }
+}
 
 void CloseHoles(double max_hole_m, VoxelGrid* grid, std::vector<std::uint8_t>* marks, ConditioningReport* report) {
   if (!(max_hole_m > 0)) return;

@@ -28,11 +28,13 @@ Lattice::Lattice(const maps::GroundModel& ground, const maps::DistanceField& fie
       model_(model),
       quiet_(std::move(quiet)),
       options_(options),
-      resolution_m_(field.resolution_m()) {
+      resolution_m_(field.resolution_m()),
+      sphere_(field, maps::RobotShape{0.0, RobotRadius(ground.rules())}) {
   if (options_.air_stride < 1) throw std::invalid_argument("lattice air_stride must be >= 1");
   if (!(options_.max_rise_m > 0)) throw std::invalid_argument("lattice max_rise_m must be > 0");
   robot_radius_m_ = RobotRadius(ground.rules());
   air_clearance_m_ = robot_radius_m_ + options_.air_stride * resolution_m_ * kSqrt3 / 2 + resolution_m_ * kSqrt3 / 2;
+  narrow_clearance_m_ = options_.narrow_passages ? robot_radius_m_ + resolution_m_ * kSqrt3 / 2 : air_clearance_m_;
   if (options_.air_origin_W) {
     const int st = options_.air_stride;
     for (int a = 0; a < 3; ++a) {
@@ -62,14 +64,23 @@ std::array<int, 3> Lattice::AirIndex(NodeId n) const {
   return {i, j, k};
 }
 
-bool Lattice::AirValid(NodeId n) const {
+bool Lattice::AirValid(NodeId n) const { return AirClear(n, air_clearance_m_); }
+
+bool Lattice::AirFits(NodeId n) const { return AirClear(n, narrow_clearance_m_); }
+
+bool Lattice::AirClear(NodeId n, double threshold_m) const {
   if (!IsAir(n)) return false;
   const auto& s = field_.size();
   if ((n & ~kAirBit) >= static_cast<NodeId>(s[0]) * s[1] * s[2]) return false;
   const auto [i, j, k] = AirIndex(n);
   if (!OnAirLattice(0, i) || !OnAirLattice(1, j) || !OnAirLattice(2, k)) return false;
-  if (field_.AtVoxel(i, j, k) < air_clearance_m_) return false;
-  return true;
+  return field_.AtVoxel(i, j, k) >= threshold_m;
+}
+
+bool Lattice::SweptFree(NodeId from, NodeId to) const {
+  return sphere_.CheckSegment(Position(from), Eigen::Quaterniond::Identity(), Position(to),
+                              Eigen::Quaterniond::Identity())
+             .status == maps::CollisionStatus::kFree;
 }
 
 bool Lattice::WheelValid(NodeId n) const {
@@ -208,6 +219,7 @@ void Lattice::AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const {
   const auto [i, j, k] = AirIndex(n);
   const auto& s = field_.size();
   const int st = options_.air_stride;
+  const bool wide = AirValid(n);
   for (int dj = -st; dj <= st; dj += st) {
     for (int di = -st; di <= st; di += st) {
       for (int dk = -st; dk <= st; dk += st) {
@@ -215,7 +227,13 @@ void Lattice::AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const {
         const int a = i + di, b = j + dj, c = k + dk;
         if (a < 0 || b < 0 || c < 0 || a >= s[0] || b >= s[1] || c >= s[2]) continue;
         const NodeId to = AirNode(a, b, c);
-        if (AirValid(to)) AddEdge(n, to, Mode::kAir, out);
+        // Between two wide nodes the node clearance covers the edge; otherwise the
+        // robot's sphere is swept along it.
+        if (wide && AirValid(to)) {
+          AddEdge(n, to, Mode::kAir, out);
+        } else if (AirFits(to) && SweptFree(n, to)) {
+          AddEdge(n, to, Mode::kAir, out);
+        }
       }
     }
   }
@@ -234,7 +252,7 @@ void Lattice::AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const {
 
 void Lattice::Successors(NodeId n, std::vector<LatticeEdge>* out) const {
   if (IsAir(n)) {
-    if (AirValid(n)) AirSuccessors(n, out);
+    if (AirFits(n)) AirSuccessors(n, out);
   } else if (WheelValid(n)) {
     WheelSuccessors(maps::SurfaceId{static_cast<std::uint32_t>(n)}, out);
   }

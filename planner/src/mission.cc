@@ -325,7 +325,8 @@ std::string LatticeTried(const SearchResult& search, const Lattice& lattice, con
   os << (search.status == SearchStatus::kStopped ? "the lattice search hit the time limit" :
                                                    "the lattice holds no path")
      << " after expanding " << search.expanded << " nodes (rolling on traversable surfaces, 16-connected; "
-     << "flying through air voxels with clearance >= " << lattice.air_clearance_m() << " m; take-off/landing rises <= "
+     << "flying through air voxels with clearance >= " << lattice.air_clearance_m() << " m (>= "
+     << lattice.narrow_clearance_m() << " m with each edge swept); take-off/landing rises <= "
      << request.lattice.max_rise_m << " m";
   if (!request.quiet.empty()) os << "; " << request.quiet.size() << " quiet zone(s)";
   os << ")";

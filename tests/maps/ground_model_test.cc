@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <queue>
@@ -12,6 +14,7 @@
 
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/maps/map_models.h"
 #include "capsule/maps/scenarios.h"
 #include "capsule/robot/robot_file.h"
 #include "support/shared_data.h"
@@ -253,6 +256,47 @@ TEST(GroundModel, Geb079CorridorFloorIsTraversableWallsAreNot) {
     }
   }
   EXPECT_LT(wall_traversable, 0.02 * wall_samples);
+}
+
+// Corridor samples (every 0.25 m in x from -4 to 27 m, every 0.15 m in |y| <= 0.6 m)
+// on the floor (abs(z) <= 0.1) and traversable there.
+std::array<int, 2> Geb079CorridorFloorAndTraversable(const GroundModel& g) {
+  int floor = 0, traversable = 0;
+  for (double x = -4.0; x < 27.0; x += 0.25) {
+    for (double y = -0.6; y <= 0.6 + 1e-9; y += 0.15) {
+      const auto id = g.SurfaceUnder({x, y, 0.1}, 0.4);
+      if (!id || std::abs(g.surface(*id).height_m) > 0.1) continue;
+      ++floor;
+      traversable += g.surface(*id).cell_class == CellClass::kTraversable;
+    }
+  }
+  return {floor, traversable};
+}
+
+// Conditioning (floor, band, holes, tubes) takes nothing from the corridor's rolling:
+// the free voxels under the floor at the door's threshold (x 11 .. 11.3 m, z -0.24 ..
+// -0.16 m, unknown under them, the floor voxel right above) get no inferred floor,
+// whose surface would read as a 0.24 m step under the footprints beside it.
+TEST(GroundModel, Geb079ConditioningKeepsTheCorridorRollable) {
+  CAPSULE_SHARED_FILE_OR_SKIP(path, "maps/geb079.bt");
+  const GroundRules rules = DefaultRules();
+  const GroundModel as_read(LoadMap(path).grid, rules);
+  const LoadedMapModels conditioned = LoadMapModels(path, rules);
+  const auto before = Geb079CorridorFloorAndTraversable(as_read);
+  const auto after = Geb079CorridorFloorAndTraversable(conditioned.models.ground);
+  std::printf("geb079 corridor samples: floor %d as read, %d conditioned; traversable %d as read, %d conditioned; "
+              "%zu free runs capped too low for a floor, %zu tube voxels\n",
+              before[0], after[0], before[1], after[1], conditioned.models.conditioning.report.capped_bottoms,
+              conditioned.models.conditioning.report.tube_voxels);
+  EXPECT_GE(after[0], before[0]);
+  EXPECT_GE(after[1], before[1]);
+  EXPECT_GT(conditioned.models.conditioning.report.capped_bottoms, 0u);
+  // Both door-side cells stay traversable.
+  for (const double x : {11.0, 11.25}) {
+    const auto id = conditioned.models.ground.SurfaceUnder({x, 0.15, 0.1}, 0.4);
+    ASSERT_TRUE(id) << x;
+    EXPECT_EQ(conditioned.models.ground.surface(*id).cell_class, CellClass::kTraversable) << x;
+  }
 }
 
 }  // namespace

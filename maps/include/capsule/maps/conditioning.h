@@ -39,8 +39,14 @@
 //                  free space. `floor` kHeight puts it at the given height instead (under
 //                  bottoms at most the band above it), kNone adds none. Columns with no
 //                  free voxel get no floor, so a drop never seen from below is never filled;
+//                  nor does a free run that an occupied voxel caps less than the robot's
+//                  height + margin above it, less the band (no robot stands there);
 //   4. holes       unknown pockets (6-connected) whose every neighbour is observed free
-//                  space and whose extent is at most max_hole_m on every axis become free.
+//                  space and whose extent is at most max_hole_m on every axis become free;
+//                  then tubes: an unknown voxel whose unknown run ends in observed free
+//                  space at both ends within max_hole_m along two of the three axes
+//                  becomes free, however long the tube (a scanner's blind core along its
+//                  own path; runs measured on the grid the pockets left).
 //
 // Each step's findings go into the ConditioningReport; column_marks say, per column of
 // the conditioned grid, which steps changed it (for the picture).
@@ -97,6 +103,7 @@ struct ConditioningReport {
   std::size_t unsupported_columns = 0;  // without
   std::size_t slab_layers = 0;          // flat unknown layers under free space taken for unseen slabs
   std::size_t slab_bottoms = 0;         // the bottoms of free runs over them
+  std::size_t capped_bottoms = 0;       // unsupported free runs too low for the robot: no floor
   std::size_t floor_columns = 0;        // that got an inferred floor
   std::size_t floor_voxels_free = 0;    // unknown voxels above inferred floors made free
   std::size_t floor_layers_added = 0;   // grid layers added below for the floor
@@ -108,6 +115,7 @@ struct ConditioningReport {
   std::size_t holes_closed = 0;
   std::size_t hole_voxels = 0;
   std::size_t holes_too_large = 0;
+  std::size_t tube_voxels = 0;          // unknown voxels enclosed along two axes made free
   double seconds = 0;                   // CPU time of the stage
 
   bool changed() const;

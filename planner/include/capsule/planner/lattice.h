@@ -11,12 +11,18 @@
 //          R = capsule radius + half axis (the robot at any yaw, margin included). A
 //          point of an edge lies within s r sqrt(3) / 2 of an end, and a blocked cube
 //          within r sqrt(3) / 2 of its centre, so a straight edge between two air nodes
-//          keeps the robot clear (D is 1-Lipschitz).
+//          keeps the robot clear (D is 1-Lipschitz): a *wide* node. With
+//          LatticeOptions::narrow_passages, a *narrow* node, where only the robot itself
+//          fits (R + r sqrt(3) / 2 <= D(c) < the above), is an air node too, reached only
+//          by air-air edges along which the ball of radius R is swept with the field's
+//          conservative bound (maps/collision.h). Take-off, landing and 3D start and goal
+//          nodes are wide nodes.
 // Edges (implicit: generated when a node is expanded, never stored)
 //   wheel-wheel  the 8 neighbours the ground model joins, and the 8 knight moves
 //                (+-1, +-2), (+-2, +-1) when both cells the straight line crosses join
 //                both ends (16-connected); cost: rolling piece between the centres;
-//   air-air      the 26 neighbours on the sub-lattice, both ends air nodes; flying piece;
+//   air-air      the 26 neighbours on the sub-lattice, both ends air nodes (swept when
+//                either end is narrow); flying piece;
 //   take-off     from a wheel node in a sub-lattice column to the lowest air node above
 //                it, at most max_rise_m higher, when every voxel between is free with
 //                D >= min(R, height above the surface) - r; cost: take-off (fixed part
@@ -41,6 +47,7 @@
 #include <string>
 #include <vector>
 
+#include "capsule/maps/collision.h"
 #include "capsule/maps/distance_field.h"
 #include "capsule/maps/ground_model.h"
 #include "capsule/planner/cost_model.h"
@@ -61,6 +68,12 @@ struct LatticeOptions {
   // place whose grids begin at different heights plan on the same air layers only when
   // both are given the same point.
   std::optional<Eigen::Vector3d> air_origin_W;
+  // Air nodes where only the robot fits (a door, a window), each edge to or from one
+  // swept; false: wide nodes only. Off by default: on, the lattice also flies close
+  // past everything (the incline_cliff plan 2199.7 -> 2165.2 J down the cliff face) and
+  // the swept checks about double the search time. A door narrower than the wide
+  // clearance needs it, and an air stride that puts a node on the door's centre line.
+  bool narrow_passages = false;
 };
 
 // The air spacing `capsule plan` and `capsule mission` use on a map of voxel size
@@ -86,6 +99,8 @@ class Lattice {
 
   const LatticeOptions& options() const { return options_; }
   double air_clearance_m() const { return air_clearance_m_; }
+  // The least field distance of a narrow node (air_clearance_m() without narrow passages).
+  double narrow_clearance_m() const { return narrow_clearance_m_; }
   double robot_radius_m() const { return robot_radius_m_; }
   // min(wheel, air) objective per metre: the A* heuristic's factor.
   double heuristic_per_metre() const;
@@ -94,7 +109,9 @@ class Lattice {
   NodeId WheelNode(maps::SurfaceId id) const { return id.value; }
   // The air node of grid voxel (i, j, k) (need not be valid).
   NodeId AirNode(int i, int j, int k) const;
+  // A wide air node; a narrow or wide one.
   bool AirValid(NodeId n) const;
+  bool AirFits(NodeId n) const;
   bool WheelValid(NodeId n) const;
   // Robot centre at the node in W [m].
   Eigen::Vector3d Position(NodeId n) const;
@@ -108,6 +125,10 @@ class Lattice {
 
  private:
   std::array<int, 3> AirIndex(NodeId n) const;
+  // An air node on the sub-lattice whose field distance is at least threshold_m.
+  bool AirClear(NodeId n, double threshold_m) const;
+  // Whether the robot's ball (radius R) swept from one air node to another stays free.
+  bool SweptFree(NodeId from, NodeId to) const;
   // Whether grid index `index` on `axis` lies on the air sub-lattice.
   bool OnAirLattice(int axis, int index) const;
   // The lowest air node above wheel node w within max_rise_m, with a free rise.
@@ -124,7 +145,9 @@ class Lattice {
   LatticeOptions options_;
   double resolution_m_;
   double robot_radius_m_;     // R: capsule radius + half axis
-  double air_clearance_m_;    // node threshold on D
+  maps::CollisionChecker sphere_;  // the robot at any yaw: a ball of radius R
+  double air_clearance_m_;    // wide node threshold on D
+  double narrow_clearance_m_;  // narrow node threshold on D
   std::array<int, 3> air_phase_{};  // grid index mod air_stride of the air sub-lattice
 };
 
