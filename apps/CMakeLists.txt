@@ -12,6 +12,7 @@ add_executable(capsule
   cmd_map.cc
   cmd_refine.cc
   cmd_plan.cc
+  cmd_excite.cc
 )
 target_link_libraries(capsule PRIVATE
   capsule::robot

@@ -37,6 +37,7 @@ capsule_add_module(sysid
     src/multirotor.cc
     src/wheel_fit.cc
     src/servo_fit.cc
+    src/excitation.cc
     src/robot_fit.cc
   PUBLIC_DEPS
     capsule::logs

@@ -31,4 +31,9 @@ if(CAPSULE_BUILD_TESTS AND TARGET capsule)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_battery.sh $<TARGET_FILE:capsule>
       ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt ${CMAKE_CURRENT_BINARY_DIR}/battery)
   set_tests_properties(apps_cli_battery PROPERTIES LABELS "apps;mission" TIMEOUT 600)
+  add_test(NAME apps_cli_excite
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_excite.sh $<TARGET_FILE:capsule>
+      ${PROJECT_SOURCE_DIR}/maps/scenarios/wall.bt ${PROJECT_SOURCE_DIR}/robot/examples/quad_f450.yaml
+      ${CMAKE_CURRENT_BINARY_DIR}/excite)
+  set_tests_properties(apps_cli_excite PROPERTIES LABELS apps TIMEOUT 600)
 endif()
