@@ -34,7 +34,7 @@ Sweeps: four Schroeder-phased multi-sines on one harmonic grid f_k = k f_0, each
     yaw  yaw angle              -> yaw     J_z, c_q
   The attitude, thrust and body rates follow from the COM's acceleration (flatness).
 Band: the attitude loop's bandwidth f_bw = K / (2 pi) (control.aerial.attitude_p_1_s):
-  each channel sweeps f_bw / 4 .. 2 f_bw (roll, pitch, thrust: K_x, K_y; yaw: K_z);
+  each channel sweeps f_bw / 4 .. 1.25 f_bw (roll, pitch, thrust: K_x, K_y; yaw: K_z);
   f_0 is half the lowest band edge, so --duration is at least 1 / f_0 + 4 s.
 Amplitude: equal on every harmonic of a channel, the largest that keeps every setpoint
   within 85 % of the tilt (control.aerial.max_tilt_deg), body rate (max_rate_rad_s),

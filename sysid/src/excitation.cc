@@ -27,6 +27,11 @@ constexpr double kRestS = 1.0;        // at rest after the landing
 constexpr double kMinWheelStepMps = 0.1;
 constexpr double kDerivativeStepS = 1e-3;
 constexpr int kChannelCount = 4;      // x, y, z, yaw
+// The band's top over the attitude loop's bandwidth: the 5-point derivative the fit
+// takes of the gyro underestimates a harmonic's angular acceleration by about
+// 0.57 (2 pi f dt)^2, which biases the inertia up (at 400 Hz: 0.074 % at 2.3 Hz, twice
+// the bandwidth of CapsuleBot's roll loop; 0.026 % at 1.35 Hz).
+constexpr double kBandTop = 1.25;
 
 double Round(double t) { return std::ceil(t * kRateHz - 1e-9) / kRateHz; }  // up to the setpoint grid
 
@@ -229,7 +234,7 @@ const std::vector<Part>& Parts() {
        {"body.inertia_kg_m2[0]", "body.linear_drag_n_s_m", "rotors.rotor_drag_n_s_m", "rotors.rotor_drag_moment_n_s"}},
       {"z", "the thrust sweep (vertical acceleration)",
        {"rotors.max_thrust_n", "rotors.thrust_curve_quadratic", "rotors.time_constant_s"}},
-      {"yaw", "the yaw sweep", {"body.inertia_kg_m2[2]", "rotors.drag_torque_coeff_m"}},
+      {"yaw", "the yaw sweep (yaw angle)", {"body.inertia_kg_m2[2]", "rotors.drag_torque_coeff_m"}},
       {"wheel", "the wheel speed steps", {"wheels.rolling_resistance", "geometry.rotor_height_m"}},
   };
   return parts;
@@ -589,7 +594,8 @@ ExcitationDesign DesignExcitation(const robot::Robot& robot, const ExcitationOpt
   // Frequencies: each channel's band from its attitude loop's bandwidth, one grid f_0.
   const auto& K = robot.control.aerial.attitude_p_1_s;
   const double band_lo[kChannelCount] = {K[1] / (8 * M_PI), K[0] / (8 * M_PI), std::max(K[0], K[1]) / (8 * M_PI), K[2] / (8 * M_PI)};
-  const double band_hi[kChannelCount] = {K[1] / M_PI, K[0] / M_PI, std::max(K[0], K[1]) / M_PI, K[2] / M_PI};
+  const double top = kBandTop / (2 * M_PI);
+  const double band_hi[kChannelCount] = {K[1] * top, K[0] * top, std::max(K[0], K[1]) * top, K[2] * top};
   const double f0 = *std::min_element(band_lo, band_lo + kChannelCount) / 2;
   design.period_s = 1 / f0;
   const double min_duration = design.period_s + 2 * kFadeS;

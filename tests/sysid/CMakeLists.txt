@@ -15,3 +15,4 @@ capsule_add_gtest(wheel_fit_test SOURCES wheel_fit_test.cc DEPS capsule::sysid c
 capsule_add_gtest(robot_fit_test SOURCES robot_fit_test.cc DEPS capsule::sysid capsule::control capsule::logs LABELS sysid)
 capsule_add_gtest(px4_like_log_test SOURCES px4_like_log_test.cc DEPS capsule::sysid capsule::dynamics capsule::logs LABELS sysid)
 capsule_add_gtest(excitation_test SOURCES excitation_test.cc DEPS capsule::sysid capsule::control capsule::formats capsule::robot LABELS sysid)
+capsule_add_gtest(excitation_fit_test SOURCES excitation_fit_test.cc DEPS capsule::sysid capsule::control capsule::dynamics capsule::logs capsule::robot LABELS sysid)

@@ -23,10 +23,11 @@
 // the body rates w_B = vee(R_WB^T dR_WB/dt).
 //
 // Frequencies: the attitude loop (control.aerial.attitude_p_1_s K) is a first-order
-// loop of bandwidth K rad/s, f_bw = K / (2 pi); each channel sweeps [f_bw / 4, 2 f_bw]
-// (roll and pitch: K_x, K_y; the thrust with them; yaw: K_z): below f_bw the loop tracks
-// the attitude, above it the body-rate feed-forward drives the rate loop, and the
-// angular acceleration (what the inertia is fitted from) grows with f^2. f_0 is half the
+// loop of bandwidth K rad/s, f_bw = K / (2 pi); each channel sweeps [f_bw / 4, 1.25 f_bw]
+// (roll and pitch: K_x, K_y; the thrust with them; yaw: K_z): up to f_bw the loop tracks
+// the attitude, the body-rate feed-forward carries it a little beyond, and the angular
+// acceleration (what the inertia is fitted from) grows with f^2; the top stays where the
+// fit's 5-point gyro derivative loses under 0.03 % of it at 400 Hz. f_0 is half the
 // lowest band edge. Amplitudes: the largest that keep every setpoint within 85 % of the
 // robot's limits and the box (ExcitationLimitsOf): the tilt within
 // control.aerial.max_tilt_deg, |w_B| within control.aerial.max_rate_rad_s, each rotor's
