@@ -1,5 +1,7 @@
 #include "capsule/sysid/robot_fit.h"
 
+#include "capsule/sysid/excitation.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -95,6 +97,13 @@ RobotFitResult FitRobot(const LogSeries& log, const robot::Robot& prior, const R
     if (r.servo.time_constant.identifiable) {
       robot::SetParameter(r.fitted, r.servo.time_constant.key, r.servo.time_constant.estimate);
     }
+  }
+  // Each parameter the log does not identify: the part of capsule excite's flight that
+  // would (excitation.h).
+  for (SourcedParameter& sp : r.parameters) {
+    FitParameter& p = sp.parameter;
+    const std::string part = p.identifiable ? "" : ExcitingPart(p.key);
+    if (!part.empty()) p.reason += (p.reason.empty() ? "" : "; ") + part + " would identify it";
   }
   r.status = converged ? FitStatus::kConverged : FitStatus::kNotConverged;
   if (r.aerial_ran && r.aerial.status == FitStatus::kFailed) {

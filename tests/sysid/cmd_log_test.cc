@@ -172,6 +172,13 @@ TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
     if (name.rfind("body.inertia_kg_m2", 0) == 0 || name == "rotors.drag_torque_coeff_m") {
       ++torque_side;
       EXPECT_FALSE(p["identifiable"].get<bool>()) << name;
+      // And which part of capsule excite's flight would identify it.
+      const std::string reason = p["reason"].is_string() ? p["reason"].get<std::string>() : "";
+      const std::string part = name == "body.inertia_kg_m2[0]"   ? "the roll sweep"
+                               : name == "body.inertia_kg_m2[1]" ? "the pitch sweep"
+                                                                 : "the yaw sweep";
+      EXPECT_NE(reason.find(part + " (") , std::string::npos) << name << ": " << reason;
+      EXPECT_NE(reason.find("of capsule excite's flight would identify it"), std::string::npos) << name << ": " << reason;
     }
     if (name == "rotors.max_thrust_n") {
       EXPECT_TRUE(p["identifiable"].get<bool>());
