@@ -177,7 +177,7 @@ TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
       const std::string part = name == "body.inertia_kg_m2[0]"   ? "the roll sweep"
                                : name == "body.inertia_kg_m2[1]" ? "the pitch sweep"
                                                                  : "the yaw sweep";
-      EXPECT_NE(reason.find(part + " (") , std::string::npos) << name << ": " << reason;
+      EXPECT_NE(reason.find(part + " ("), std::string::npos) << name << ": " << reason;
       EXPECT_NE(reason.find("of capsule excite's flight would identify it"), std::string::npos) << name << ": " << reason;
     }
     if (name == "rotors.max_thrust_n") {
