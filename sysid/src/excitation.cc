@@ -545,40 +545,44 @@ void ShrinkToLimits(const robot::Robot& robot, const ExcitationOptions& options,
   }
 }
 
-}  // namespace
 
-ExcitationDesign DesignExcitation(const robot::Robot& robot, const ExcitationOptions& options) {
-  for (const std::string& name : options.unknown) {
-    if (!Contains(ExcitedParameterNames(), name)) {
-      std::string known;
-      for (const std::string& n : ExcitedParameterNames()) known += (known.empty() ? "" : ", ") + n;
-      throw ExcitationError("unknown parameter '" + name + "' (the fits estimate: " + known + ")");
-    }
+constexpr double kMinSweepRoomM = 0.25;  // each side of the hover point
+
+void CheckParameterNames(const std::vector<std::string>& names) {
+  for (const std::string& name : names) {
+    if (Contains(ExcitedParameterNames(), name)) continue;
+    std::string known;
+    for (const std::string& n : ExcitedParameterNames()) known += (known.empty() ? "" : ", ") + n;
+    throw ExcitationError("unknown parameter '" + name + "' (the fits estimate: " + known + ")");
   }
-  const std::vector<std::string> unknown = options.unknown.empty() ? ExcitedParameterNames() : options.unknown;
-  const bool rolls = robot.airframe.model == robot::AirframeModel::kBicopter;
-  const ExcitationBox& box = options.box;
-  ExcitationDesign design;
+}
 
-  // The box: the robot's half size and clearance on every side, room to sweep in it.
+// The robot's half size and clearance on every side.
+double RoomOf(const robot::Robot& robot) {
+  return 0.5 * *std::max_element(robot.geometry.size_m.begin(), robot.geometry.size_m.end()) +
+         robot.maps.clearance_margin_m;
+}
+
+// Where the flight stands and hovers in the box, and the take-off's and landing's
+// lengths; returns the room each side of the hover point. Throws for a box too small.
+Vector3d PlaceFlight(const robot::Robot& robot, const ExcitationBox& box, Plan* plan) {
   const double half_size = 0.5 * *std::max_element(robot.geometry.size_m.begin(), robot.geometry.size_m.end());
-  const double room = half_size + robot.maps.clearance_margin_m;
-  constexpr double kMinSweepRoomM = 0.25;  // each side of the hover point
+  const double room = RoomOf(robot);
   const char* axes[3] = {"x", "y", "z"};
-  Vector3d span = box.hi - box.lo;
+  const Vector3d span = box.hi - box.lo;
   for (int i = 0; i < 2; ++i) {
     const double need = 2 * (room + kMinSweepRoomM);
     if (span[i] < need) {
-      throw ExcitationError("--box too small: " + std::string(axes[i]) + " span " + Fixed(span[i], 2) + " m, the flight needs at least " +
-                            Fixed(need, 2) + " m (the robot's " + Fixed(2 * half_size, 2) + " m and " +
-                            Fixed(robot.maps.clearance_margin_m, 2) + " m clearance each side, " +
-                            Fixed(kMinSweepRoomM, 2) + " m to sweep each side of the hover point)");
+      throw ExcitationError("--box too small: " + std::string(axes[i]) + " span " + Fixed(span[i], 2) +
+                            " m, the flight needs at least " + Fixed(need, 2) + " m (the robot's " +
+                            Fixed(2 * half_size, 2) + " m and " + Fixed(robot.maps.clearance_margin_m, 2) +
+                            " m clearance each side, " + Fixed(kMinSweepRoomM, 2) +
+                            " m to sweep each side of the hover point)");
     }
   }
   const Vector3d centre = (box.lo + box.hi) / 2;
-  Plan plan;
-  plan.ground_A = Vector3d(centre[0], centre[1], box.lo[2] + robot.geometry.wheel_radius_m);
-  const double com_ground_z = plan.ground_A[2] + ComFromCentre_B(robot)[2];
+  plan->ground_A = Vector3d(centre[0], centre[1], box.lo[2] + robot.geometry.wheel_radius_m);
+  const double com_ground_z = plan->ground_A[2] + ComFromCentre_B(robot)[2];
   // Hover with the COM half way between one robot size over the floor and the ceiling room.
   const double z_low = com_ground_z + 2 * half_size + kMinSweepRoomM, z_high = box.hi[2] - room - kMinSweepRoomM;
   if (z_high < z_low) {
@@ -587,33 +591,38 @@ ExcitationDesign DesignExcitation(const robot::Robot& robot, const ExcitationOpt
                           " m to sweep each side of the hover point, the robot's size and clearance below the top)");
   }
   const double hover_z = (z_low + z_high) / 2;
-  plan.sweep.hover = Vector3d(centre[0], centre[1], hover_z);
-  plan.takeoff_s = Round(M_PI * (hover_z - com_ground_z) / (2 * robot.planning.takeoff_climb_mps));
-  plan.landing_s = Round((hover_z - com_ground_z) / robot.control.mode.landing_descent_mps + 0.5);
+  plan->sweep.hover = Vector3d(centre[0], centre[1], hover_z);
+  plan->takeoff_s = Round(M_PI * (hover_z - com_ground_z) / (2 * robot.planning.takeoff_climb_mps));
+  plan->landing_s = Round((hover_z - com_ground_z) / robot.control.mode.landing_descent_mps + 0.5);
+  return Vector3d(span[0] / 2 - room, span[1] / 2 - room, std::min(hover_z - z_low, z_high - hover_z) + kMinSweepRoomM);
+}
 
-  // Frequencies: each channel's band from its attitude loop's bandwidth, one grid f_0.
+// Each channel's harmonics (its band from its attitude loop's bandwidth, one grid f_0),
+// Schroeder phases and time shift; the channels some unknown parameter needs are used.
+void SetUpChannels(const robot::Robot& robot, const ExcitationOptions& options, const std::vector<std::string>& unknown,
+                   Plan* plan, ExcitationDesign* design) {
   const auto& K = robot.control.aerial.attitude_p_1_s;
-  const double band_lo[kChannelCount] = {K[1] / (8 * M_PI), K[0] / (8 * M_PI), std::max(K[0], K[1]) / (8 * M_PI), K[2] / (8 * M_PI)};
-  const double top = kBandTop / (2 * M_PI);
+  const double bottom = 1 / (8 * M_PI), top = kBandTop / (2 * M_PI);
+  const double band_lo[kChannelCount] = {K[1] * bottom, K[0] * bottom, std::max(K[0], K[1]) * bottom, K[2] * bottom};
   const double band_hi[kChannelCount] = {K[1] * top, K[0] * top, std::max(K[0], K[1]) * top, K[2] * top};
   const double f0 = *std::min_element(band_lo, band_lo + kChannelCount) / 2;
-  design.period_s = 1 / f0;
-  const double min_duration = design.period_s + 2 * kFadeS;
+  design->period_s = 1 / f0;
+  const double min_duration = design->period_s + 2 * kFadeS;
   if (!(options.sweep_duration_s >= min_duration)) {
     throw ExcitationError("--duration " + Fixed(options.sweep_duration_s, 1) + " s too short: the sweeps need at least " +
                           Fixed(std::ceil(min_duration * 10) / 10, 1) + " s (one period of the lowest harmonic, " +
-                          Fixed(design.period_s, 2) + " s, and " + Fixed(kFadeS, 1) + " s fades in and out)");
+                          Fixed(design->period_s, 2) + " s, and " + Fixed(kFadeS, 1) + " s fades in and out)");
   }
-  plan.sweep.duration_s = Round(options.sweep_duration_s);
+  plan->sweep.duration_s = Round(options.sweep_duration_s);
   std::mt19937 rng(options.seed);
-  std::uniform_real_distribution<double> shift(0, design.period_s);
+  std::uniform_real_distribution<double> shift(0, design->period_s);
   for (int c = 0; c < kChannelCount; ++c) {
     const Part& part = Parts()[c];
     std::vector<std::string> wanted;
     for (const std::string& p : part.parameters) {
       if (Contains(unknown, p)) wanted.push_back(p);
     }
-    Multisine& m = plan.sweep.channel[c];
+    Multisine& m = plan->sweep.channel[c];
     m.integrated = true;
     m.shift_s = shift(rng);
     std::vector<int> harmonics;
@@ -626,86 +635,104 @@ ExcitationDesign DesignExcitation(const robot::Robot& robot, const ExcitationOpt
       const double i = static_cast<double>(j + 1);
       m.phase_rad.push_back(-M_PI * i * (i - 1) / N);
     }
-    plan.sweep.used[c] = !wanted.empty() && !harmonics.empty();
-    if (!plan.sweep.used[c]) continue;
+    plan->sweep.used[c] = !wanted.empty() && !harmonics.empty();
+    if (!plan->sweep.used[c]) continue;
     ExcitationChannel channel;
     channel.name = part.name;
     channel.excites = part.excites;
     channel.parameters = wanted;
     for (int k : harmonics) channel.frequencies_hz.push_back(k * f0);
-    design.channels.push_back(channel);
+    design->channels.push_back(channel);
   }
-  if (design.channels.empty() && !(rolls && Contains(unknown, "wheels.rolling_resistance"))) {
-    throw ExcitationError("no part of the flight excites the parameters given");
-  }
+}
 
-  // Amplitudes: start from the limits' targets and the box, then shrink together until
-  // every setpoint is within kLimitShare of every limit.
-  const double g = robot::kGravity, deg = M_PI / 180;
-  const double tilt = robot.control.aerial.max_tilt_deg * deg;
-  const double weight = robot.body.mass_kg * g;
+// The first amplitudes: each channel's peak at its limit's target (x, y: the tilt; z: the
+// rotors' thrust range, at most g / 2; yaw: half the body-rate limit, 1 rad) or its room.
+void InitialAmplitudes(const robot::Robot& robot, const Vector3d& half_room, Plan* plan) {
+  const double g = robot::kGravity;
+  const double tilt = robot.control.aerial.max_tilt_deg * M_PI / 180;
   const int rotors = static_cast<int>(AirframeOf(robot).rotors.size());
   const double up = rotors * robot.rotors.max_thrust_n / robot.body.mass_kg - g;
   const double down = g - rotors * robot.rotors.min_thrust_n / robot.body.mass_kg;
   const double target[kChannelCount] = {g * std::tan(tilt) / std::sqrt(2.0), g * std::tan(tilt) / std::sqrt(2.0),
                                         std::min({up, down, 0.5 * g}), robot.control.aerial.max_rate_rad_s};
-  const Vector3d half_room(span[0] / 2 - room, span[1] / 2 - room, std::min(hover_z - z_low, z_high - hover_z) + kMinSweepRoomM);
-  (void)weight;
   for (int c = 0; c < kChannelCount; ++c) {
-    Multisine& m = plan.sweep.channel[c];
-    if (!plan.sweep.used[c]) continue;
+    Multisine& m = plan->sweep.channel[c];
+    if (!plan->sweep.used[c]) continue;
     m.amplitude = 1;
     double peak = 0, peak_dd = 0;
-    Peaks(m, plan.sweep.duration_s, &peak, &peak_dd);
+    Peaks(m, plan->sweep.duration_s, &peak, &peak_dd);
     if (c < 3) {
       m.amplitude = std::min(target[c] / peak_dd, half_room[c] / peak);
     } else {
       // Yaw: its rate within the target, its angle within 1 rad.
       double peak_rate = 0;
-      for (double t = 0; t <= plan.sweep.duration_s; t += 1 / (4 * kRateHz)) {
+      for (double t = 0; t <= plan->sweep.duration_s; t += 1 / (4 * kRateHz)) {
         double f, df, ddf;
-        Faded(m, t, plan.sweep.duration_s, &f, &df, &ddf);
+        Faded(m, t, plan->sweep.duration_s, &f, &df, &ddf);
         peak_rate = std::max(peak_rate, std::abs(df));
       }
       m.amplitude = std::min(0.5 * target[c] / peak_rate, 1.0 / peak);
     }
   }
-  // Wheel steps: the largest speed up to planning.wheel_speed_mps whose travel fits.
-  if (rolls && Contains(unknown, "wheels.rolling_resistance")) {
-    WheelSteps unit{1.0, WheelLevels(1.0)};
-    const double excursion = WheelExcursion(unit);  // at 1 m/s; the ramps make it grow a little faster
-    double v = std::min(robot.planning.wheel_speed_mps, (span[0] / 2 - room) / excursion);
-    if (v >= kMinWheelStepMps) {
-      for (int i = 0; i < 20; ++i) {
-        WheelSteps steps{v, WheelLevels(v)};
-        if (WheelExcursion(steps) <= span[0] / 2 - room) break;
-        v *= 0.95;
-      }
-      plan.wheel = WheelSteps{v, WheelLevels(v)};
-      design.wheel_step_speed_mps = v;
-    } else {
-      design.notes.push_back("wheels.rolling_resistance: no wheel steps (the box's x span leaves under " +
-                             Fixed(kMinWheelStepMps, 1) + " m/s for " + Fixed(kWheelHoldS, 0) + " s steps)");
-    }
+}
+
+// Wheel steps: the largest speed up to planning.wheel_speed_mps whose travel fits in
+// `room_x` each side of the start.
+void PlanWheelSteps(const robot::Robot& robot, double room_x, Plan* plan, ExcitationDesign* design) {
+  const double excursion = WheelExcursion(WheelSteps{1.0, WheelLevels(1.0)});  // at 1 m/s
+  double v = std::min(robot.planning.wheel_speed_mps, room_x / excursion);
+  if (v < kMinWheelStepMps) {
+    design->notes.push_back("wheels.rolling_resistance: no wheel steps (the box's x span leaves under " +
+                            Fixed(kMinWheelStepMps, 1) + " m/s for " + Fixed(kWheelHoldS, 0) + " s steps)");
+    return;
   }
-  // Each channel alone first (so that one channel's limit does not shrink another),
-  // then all together, shrunk by one factor.
-  const bool used[kChannelCount] = {plan.sweep.used[0], plan.sweep.used[1], plan.sweep.used[2], plan.sweep.used[3]};
+  for (int i = 0; i < 20; ++i) {  // the ramps make the travel grow a little faster than v
+    if (WheelExcursion(WheelSteps{v, WheelLevels(v)}) <= room_x) break;
+    v *= 0.95;
+  }
+  plan->wheel = WheelSteps{v, WheelLevels(v)};
+  design->wheel_step_speed_mps = v;
+}
+
+// Each channel alone first (so that one channel's limit does not shrink another), then
+// all together, shrunk by one factor; then the channels' figures.
+void FitToLimits(const robot::Robot& robot, const ExcitationOptions& options, Plan* plan, ExcitationDesign* design) {
+  const bool used[kChannelCount] = {plan->sweep.used[0], plan->sweep.used[1], plan->sweep.used[2], plan->sweep.used[3]};
   for (int c = 0; c < kChannelCount; ++c) {
     if (!used[c]) continue;
-    for (int j = 0; j < kChannelCount; ++j) plan.sweep.used[j] = j == c;
-    ShrinkToLimits(robot, options, &plan, 1u << c, false, &design);
+    for (int j = 0; j < kChannelCount; ++j) plan->sweep.used[j] = j == c;
+    ShrinkToLimits(robot, options, plan, 1u << c, false, design);
   }
-  for (int j = 0; j < kChannelCount; ++j) plan.sweep.used[j] = used[j];
-  ShrinkToLimits(robot, options, &plan, 0b1111, true, &design);
+  for (int j = 0; j < kChannelCount; ++j) plan->sweep.used[j] = used[j];
+  ShrinkToLimits(robot, options, plan, 0b1111, true, design);
   size_t ci = 0;
   for (int c = 0; c < kChannelCount; ++c) {
-    if (!plan.sweep.used[c]) continue;
-    ExcitationChannel& channel = design.channels[ci++];
-    const Multisine& m = plan.sweep.channel[c];
+    if (!plan->sweep.used[c]) continue;
+    ExcitationChannel& channel = design->channels[ci++];
+    const Multisine& m = plan->sweep.channel[c];
     channel.amplitude = m.amplitude;
-    Peaks(m, plan.sweep.duration_s, &channel.peak_excursion, &channel.peak_accel);
+    Peaks(m, plan->sweep.duration_s, &channel.peak_excursion, &channel.peak_accel);
   }
+}
+
+}  // namespace
+
+ExcitationDesign DesignExcitation(const robot::Robot& robot, const ExcitationOptions& options) {
+  CheckParameterNames(options.unknown);
+  const std::vector<std::string> unknown = options.unknown.empty() ? ExcitedParameterNames() : options.unknown;
+  const bool rolls = robot.airframe.model == robot::AirframeModel::kBicopter;
+  const bool wheel_steps = rolls && Contains(unknown, "wheels.rolling_resistance");
+  ExcitationDesign design;
+  Plan plan;
+  const Vector3d half_room = PlaceFlight(robot, options.box, &plan);
+  SetUpChannels(robot, options, unknown, &plan, &design);
+  if (design.channels.empty() && !wheel_steps) {
+    throw ExcitationError("no part of the flight excites the parameters given");
+  }
+  InitialAmplitudes(robot, half_room, &plan);
+  if (wheel_steps) PlanWheelSteps(robot, half_room[0], &plan, &design);
+  FitToLimits(robot, options, &plan, &design);
   for (int i = 0; i < 3; ++i) design.hover_com_m[i] = plan.sweep.hover[i];
   if (Contains(unknown, "geometry.rotor_height_m") && !rolls) {
     design.notes.push_back("geometry.rotor_height_m: a multirotor's vertical rotors make no torque with it; no part excites it");
