@@ -22,8 +22,8 @@ OnboardParams OnboardParamsFromRobot(const robot::Robot& r) {
 }
 
 SimulatorParams SimulatorParamsFromRobot(const robot::Robot& r) {
-  return {dynamics::AerialParamsFromRobot(r), dynamics::WheelParamsFromRobot(r), dynamics::PowerParamsFromRobot(r),
-          r.battery, r.sim, EstimatorParamsFromRobot(r), OnboardParamsFromRobot(r)};
+  return {dynamics::AerialParamsFromRobot(r), dynamics::WheelParamsFromRobot(r), r.wheels.friction_coefficient,
+          dynamics::PowerParamsFromRobot(r), r.battery, r.sim, EstimatorParamsFromRobot(r), OnboardParamsFromRobot(r)};
 }
 
 FollowerParams FollowerParamsFromRobot(const robot::Robot& r) {

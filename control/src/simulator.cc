@@ -242,20 +242,22 @@ Simulator::Sample Simulator::MeasureSample() {
   return s;
 }
 
+dynamics::WheelInput<double> Simulator::WheelInputFor(const ActuatorCommand& cmd,
+                                                     const dynamics::WheelState<double>& x) const {
+  if (cmd.servo_mode == ServoMode::kSpeed) return cmd.servo_cmd;
+  const double tau_s = params_.aerial.servo_time_constant_s;
+  const double rate_max = params_.aerial.servo_rate_limit_rad_s;
+  dynamics::WheelInput<double> u;
+  for (int i = 0; i < 2; ++i) u[i] = std::clamp((cmd.servo_cmd[i] - x[WI::kServo + i]) / tau_s, -rate_max, rate_max);
+  return u;
+}
+
 void Simulator::IntegrateGround(const ActuatorCommand& cmd, double dt) {
   dynamics::WheelEnvironment<double> env;
   env.slope_rad = contact_.slope_rad;
   env.thrust_n = thrust_ground_;
-  const double tau_s = params_.aerial.servo_time_constant_s;
-  const double rate_max = params_.aerial.servo_rate_limit_rad_s;
   auto flow = [&](const dynamics::WheelState<double>& x) {
-    dynamics::WheelInput<double> u;
-    for (int i = 0; i < 2; ++i) {
-      u[i] = cmd.servo_mode == ServoMode::kSpeed
-                 ? cmd.servo_cmd[i]
-                 : std::clamp((cmd.servo_cmd[i] - x[WI::kServo + i]) / tau_s, -rate_max, rate_max);
-    }
-    return dynamics::WheelDerivative(params_.wheel, x, u, env);
+    return dynamics::WheelDerivative(params_.wheel, x, WheelInputFor(cmd, x), env);
   };
   x_ground_ = dynamics::Rk4Step(x_ground_, dt, flow);
   x_ground_[WI::kYaw] = dynamics::WrapAngle(x_ground_[WI::kYaw]);  // keeps the trig on small angles
@@ -295,6 +297,7 @@ void Simulator::ToAir() {
   // servo law replaces (with the impulse that keeps the angular momentum).
   tilt_rate_rad_s_ = dynamics::ServoRelativeSpeed(params_.wheel, x_ground_);
   airborne_ = true;
+  slipping_ = false;
 }
 
 SimEvent Simulator::ToGround(const WheelContact& contact) {
@@ -351,14 +354,7 @@ SimEvent Simulator::ToGround(const WheelContact& contact) {
 
 double Simulator::PlantPower(const ActuatorCommand& cmd) const {
   if (airborne_) return dynamics::AerialElectricalPower(params_.aerial, params_.power, x_air_);
-  dynamics::WheelInput<double> u;
-  for (int i = 0; i < 2; ++i) {
-    u[i] = cmd.servo_mode == ServoMode::kSpeed
-               ? cmd.servo_cmd[i]
-               : std::clamp((cmd.servo_cmd[i] - x_ground_[WI::kServo + i]) / params_.aerial.servo_time_constant_s,
-                            -params_.aerial.servo_rate_limit_rad_s, params_.aerial.servo_rate_limit_rad_s);
-  }
-  double p = dynamics::WheelElectricalPower(params_.wheel, params_.power, x_ground_, u);
+  double p = dynamics::WheelElectricalPower(params_.wheel, params_.power, x_ground_, WheelInputFor(cmd, x_ground_));
   for (int i = 0; i < 2; ++i) p += dynamics::RotorElectricalPower(params_.aerial.rotor, thrust_ground_[i], 0.0);
   return p;
 }
@@ -502,7 +498,53 @@ SimEvent Simulator::ResolveContact(const dynamics::WheelState<double>& before, c
   return SimEvent::kNone;
 }
 
+SimEvent Simulator::CheckGroundForces(const ActuatorCommand& cmd, double t_end_s) {
+  dynamics::WheelEnvironment<double> env;
+  env.slope_rad = contact_.slope_rad;
+  env.thrust_n = thrust_ground_;
+  const auto& p = params_.wheel;
+  ground_forces_ = dynamics::GroundForces(p, x_ground_, WheelInputFor(cmd, x_ground_), env);
+  // Over an edge the path curves: the centripetal force comes off the normal force.
+  const double speed = x_ground_[WI::kSpeed];
+  for (int i = 0; i < 2; ++i) ground_forces_.normal_n[i] -= 0.5 * p.total_mass_kg * speed * speed * contact_.curvature_1pm;
+  const Vec2<double> mu_needed = dynamics::FrictionNeeded(ground_forces_);
+  const double mu = params_.wheel_friction_coefficient;
+  const double x = x_ground_[WI::kX], y = x_ground_[WI::kY];
+  const Vec2<double>& n = ground_forces_.normal_n;
+  for (int i = 0; i < 2; ++i) {
+    if (n[i] > 0) continue;
+    if (contact_.curvature_1pm > 0) {  // over an edge: the free-body phase, as when v^2 / r > g cos(beta)
+      ToAir();
+      if (!StartFall(Vec3<double>(x, y, contact_.ground_z_m))) return SimEvent::kNone;
+      event_reason_ = Format("left the ground over an edge at (%.2f, %.2f) at %.2f m/s: wheel %d's normal force would "
+                             "be %.1f N", x, y, std::abs(speed), i + 1, n[i]);
+      return SimEvent::kLeftGround;
+    }
+    Crash(Format("wheel %d lifted at %.3f s at (%.2f, %.2f): its normal force would be %.1f N, a ground that pulls "
+                 "(the wheel model has no hop)",
+                 i + 1, t_end_s, x, y, n[i]));
+    contact_failed_ = true;
+    return SimEvent::kWheelLifted;
+  }
+  // Against a face the face's push carries the wheel, which GroundForces does not see.
+  const bool slipping = !in_contact_with_face_ && std::max(mu_needed[0], mu_needed[1]) > mu;
+  const bool new_slip = slipping && !slipping_;
+  slipping_ = slipping;
+  if (!new_slip) return SimEvent::kNone;
+  const int i = mu_needed[0] >= mu_needed[1] ? 0 : 1;
+  event_reason_ = Format("wheel %d slipped at %.3f s at (%.2f, %.2f): it needs %.1f N of friction on %.1f N of normal "
+                         "force, mu %.3f, above wheels.friction_coefficient %.3f",
+                         i + 1, t_end_s, x, y, std::hypot(ground_forces_.traction_n[i], ground_forces_.lateral_n[i]),
+                         n[i], mu_needed[i], mu);
+  return SimEvent::kWheelSlipped;
+}
+
 SimEvent Simulator::Step(const Reference& ref) {
+  if (contact_failed_) {  // the run ended where the ground could not hold the wheels
+    t_s_ += dt_s_;
+    event_reason_.clear();
+    return SimEvent::kNone;
+  }
   // Measurements, delayed through the ring buffer.
   delay_line_[delay_head_] = MeasureSample();
   delay_head_ = (delay_head_ + 1) % delay_line_.size();
@@ -520,7 +562,7 @@ SimEvent Simulator::Step(const Reference& ref) {
   std::string reason;
   // One event a step: a crash wins over the others, otherwise the last one.
   auto note = [&](SimEvent e) {
-    if (e == SimEvent::kNone || event == SimEvent::kCrash) return;
+    if (e == SimEvent::kNone || IsCrash(event)) return;
     event = e;
     reason = event_reason_;
   };
@@ -541,6 +583,8 @@ SimEvent Simulator::Step(const Reference& ref) {
       const WheelContact contact_before = contact_;
       IntegrateGround(cmd, h);
       note(ResolveContact(before, contact_before, h));
+      if (!airborne_ && !crashed_) note(CheckGroundForces(cmd, t_s_ + (k + 1) * h));
+      if (contact_failed_) break;
     }
   }
   event_reason_ = reason;
@@ -605,9 +649,11 @@ std::string EventText(SimEvent event, const Simulator& sim) {
       }
       return sim.event_reason();
     case SimEvent::kCrash:
+    case SimEvent::kWheelLifted:
       return "crash: " + sim.event_reason();
     case SimEvent::kLeftGround:
     case SimEvent::kBlocked:
+    case SimEvent::kWheelSlipped:
       return sim.event_reason();
   }
   return "";

@@ -40,6 +40,8 @@ void WheelController::Reset() {
   position_integral_ = 0;
   transition_speed_ = 0;
   pitch_reference_ = 0;
+  slow_speed_valid_ = false;
+  lean_valid_ = false;
 }
 
 Vec2<double> WheelController::Terrestrial(double forward_speed_mps, double yaw_rate_rad_s,
@@ -60,9 +62,20 @@ Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_
     const double limit = max_ref / std::abs(g.velocity_i_rad_per_m);
     velocity_integral_ = std::clamp(velocity_integral_, -limit, limit);
   }
-  pitch_reference_ = std::clamp(feed_forward.pitch_rad + g.velocity_gain_rad_per_mps * v_error +
+  // The speed's fast part, v - v_slow, bypasses the limit (header).
+  if (!slow_speed_valid_) slow_speed_ = v;
+  slow_speed_valid_ = true;
+  slow_speed_ += (v - slow_speed_) * (1 - std::exp(-dt_s_ / kSlowSpeedTimeConstantS));
+  const double fast_speed = std::clamp(v - slow_speed_, -kMaxFastSpeedMps, kMaxFastSpeedMps);
+  // The planned lean at most kMaxLeanRateRadS (header).
+  if (!lean_valid_) lean_ = feed_forward.pitch_rad;
+  lean_valid_ = true;
+  const double max_change = kMaxLeanRateRadS * dt_s_;
+  lean_ += std::clamp(feed_forward.pitch_rad - lean_, -max_change, max_change);
+  pitch_reference_ = std::clamp(lean_ + g.velocity_gain_rad_per_mps * (v_error + fast_speed) +
                                     g.velocity_i_rad_per_m * velocity_integral_,
-                                -max_ref, max_ref);
+                                -max_ref, max_ref) -
+                     g.velocity_gain_rad_per_mps * fast_speed;
   const double e = m.pitch_rad - pitch_reference_;
   pitch_integral_ += e * dt_s_;
   const double base = feed_forward.wheel_speed_rad_s + g.pitch_p * e + g.pitch_i * pitch_integral_ + g.pitch_d * m.pitch_rate_rad_s;

@@ -10,6 +10,7 @@
 
 #include "capsule/control/simulator.h"
 #include "capsule/control/terrain.h"
+#include "capsule/control/wheel_controller.h"
 #include "capsule/robot/robot_file.h"
 #include "support/default_robot.h"
 
@@ -168,6 +169,120 @@ TEST(SimulatorContact, APushedOverRobotIsACrashWithItsPitch) {
   ASSERT_EQ(std::sscanf(d.crash_reason.c_str(), "fell over: pitch %lf deg", &pitch_deg), 1) << d.crash_reason;
   EXPECT_GE(std::abs(pitch_deg), 90.0);  // the message gives whole degrees
   EXPECT_LT(std::abs(pitch_deg), 95.0);  // caught within a step or two of passing 90 degrees
+}
+
+// Standing on a 10 degree slope needs tan(10 deg) = 0.18 of friction at least: with mu
+// 0.15 the wheels slip at the first step (the event names the wheel, the time, the force
+// and the limit); with mu 0.25 they hold.
+TEST(SimulatorGroundForces, StandingOnASlopeWithTooLittleFrictionSlips) {
+  const double beta = 10 * kDeg;
+  const ProfileTerrain slope({{-10.0, -10.0 * std::tan(beta)}, {10.0, 10.0 * std::tan(beta)}});
+  for (double mu : {0.15, 0.25}) {
+    robot::Robot r = Robot();
+    r.wheels.friction_coefficient = mu;
+    const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(r);
+    InitialState init;
+    init.pitch_rad = BalancePitch(p, beta, 0, 0);
+    Simulator sim(r, slope, init);
+    Reference ref;
+    ref.locomotion = Locomotion::kWheel;
+    ref.wheel_feed_forward.pitch_rad = BalancePitch(p, beta, 0, 0) - BalancePitch(p, 0, 0, 0);
+    std::vector<std::pair<SimEvent, std::string>> events;
+    while (sim.time_s() < 2) {
+      const SimEvent e = sim.Step(ref);
+      if (e != SimEvent::kNone) events.emplace_back(e, sim.event_reason());
+    }
+    const Vec2<double> need = sim.FrictionNeeded();
+    std::printf("mu %.2f: friction needed %.3f, %.3f; %zu events%s%s\n", mu, need[0], need[1], events.size(),
+                events.empty() ? "" : ", the first: ", events.empty() ? "" : events[0].second.c_str());
+    EXPECT_FALSE(sim.crashed()) << sim.crash_reason();
+    EXPECT_GT(need.minCoeff(), std::tan(beta) - 0.01);
+    if (mu < std::tan(beta)) {
+      ASSERT_EQ(events.size(), 1u);  // once: the slip goes on
+      EXPECT_EQ(events[0].first, SimEvent::kWheelSlipped);
+      double t = 0, mu_needed = 0, mu_file = 0;
+      ASSERT_EQ(std::sscanf(events[0].second.c_str(), "wheel %*d slipped at %lf s at (%*f, %*f): it needs %*f N of "
+                            "friction on %*f N of normal force, mu %lf, above wheels.friction_coefficient %lf",
+                            &t, &mu_needed, &mu_file), 3)
+          << events[0].second;
+      EXPECT_LT(t, 0.05);  // at once, once the servos have taken the load
+      EXPECT_GT(mu_needed, mu);
+      EXPECT_DOUBLE_EQ(mu_file, mu);
+    } else {
+      EXPECT_TRUE(events.empty()) << events[0].second;
+    }
+  }
+}
+
+// A hard push on the body standing on flat ground: a pitch impulse of 0.6 N m s sets it
+// turning so fast that the body's centripetal acceleration (M_b l delta_dot^2 more than
+// M g) would need the ground to pull the wheels down (-169 N per wheel). The simulator
+// reports kWheelLifted, a crash, at the first step, and holds the plant from then on.
+TEST(SimulatorGroundForces, AMotionThatNeedsAGroundThatPullsIsACrashAndTheRunStops) {
+  const ProfileTerrain flat = FlatTerrain();
+  Simulator sim(Robot(), flat, InitialState{});
+  Reference ref;
+  ref.locomotion = Locomotion::kWheel;
+  ASSERT_EQ(sim.Step(ref), SimEvent::kNone);
+  sim.KickPitch(0.6);
+  const SimEvent e = sim.Step(ref);
+  std::printf("pushed: %s\n", sim.crash_reason().c_str());
+  ASSERT_TRUE(sim.crashed());
+  EXPECT_EQ(e, SimEvent::kWheelLifted);
+  EXPECT_EQ(EventText(e, sim), "crash: " + sim.crash_reason());
+  double t = 0, n = 0;
+  ASSERT_EQ(std::sscanf(sim.crash_reason().c_str(), "wheel %*d lifted at %lf s at (%*f, %*f): its normal force would be %lf N",
+                        &t, &n), 2) << sim.crash_reason();
+  EXPECT_LE(t, 2 * sim.dt_s() + 1e-9);
+  EXPECT_LE(n, 0.0);
+  // Held: nothing integrates after it.
+  const Vec3<double> at = sim.CentrePosition_W();
+  const double pitch = sim.Pitch();
+  EXPECT_EQ(sim.Step(ref), SimEvent::kNone);
+  EXPECT_EQ(sim.CentrePosition_W(), at);
+  EXPECT_EQ(sim.Pitch(), pitch);
+}
+
+// The hard slope ramp of docs/physics.md at the robot file's 400 Hz: up 10 degrees, the
+// speed ramped 0 -> 0.6 m/s over 1 s from 0.5 s with the follower's feed-forward lean
+// (39.7 deg asked, 35 deg the limit, a 21 deg step where the ramp starts). The controller
+// keeps the wheels on the ground (no event, N above 5 N per wheel) and out of a limit
+// cycle (after 0.6 s the wheel command moves less than 1 rad/s a step).
+TEST(SimulatorGroundForces, TheHardSlopeRampKeepsContactWithoutALimitCycle) {
+  robot::Robot r = Robot();
+  r.sim.estimator_in_loop = 0;
+  const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(r);
+  const double beta = 10 * kDeg;
+  const ProfileTerrain slope({{-100.0, -100.0 * std::tan(beta)}, {100.0, 100.0 * std::tan(beta)}});
+  InitialState init;
+  init.pitch_rad = BalancePitch(p, beta, 0, 0);
+  Simulator sim(r, slope, init);
+  double min_normal = 1e9, max_normal = -1e9, max_step = 0, max_mu = 0, last = 0;
+  int events = 0;
+  while (sim.time_s() < 2.5) {
+    const double t = sim.time_s();
+    const double accel = t > 0.5 && t < 1.5 ? 0.6 : 0.0;
+    const double speed = 0.6 * std::clamp(t - 0.5, 0.0, 1.0);
+    Reference ref;
+    ref.locomotion = Locomotion::kWheel;
+    ref.forward_speed_mps = speed;
+    ref.wheel_feed_forward.pitch_rad = BalancePitch(p, beta, accel, speed) - BalancePitch(p, 0, 0, 0);
+    if (sim.Step(ref) != SimEvent::kNone) ++events;
+    const double u = sim.last_row().wheel_cmd_rad_s[0];
+    min_normal = std::min(min_normal, sim.ground_forces().normal_n.minCoeff());
+    max_normal = std::max(max_normal, sim.ground_forces().normal_n.maxCoeff());
+    max_mu = std::max(max_mu, sim.FrictionNeeded().maxCoeff());
+    if (t > 0.6) max_step = std::max(max_step, std::abs(u - last));  // after the start's transient
+    last = u;
+  }
+  std::printf("hard ramp at %.0f Hz: N per wheel %.1f .. %.1f N, friction need up to %.2f, the wheel command moves up "
+              "to %.2f rad/s a step, %d events, %.2f m/s at the end\n",
+              r.sim.control_rate_hz, min_normal, max_normal, max_mu, max_step, events, sim.ForwardSpeed());
+  EXPECT_EQ(events, 0) << sim.event_reason();
+  EXPECT_GT(min_normal, 5.0);
+  EXPECT_LT(max_mu, r.wheels.friction_coefficient);
+  EXPECT_LT(max_step, 1.0);
+  EXPECT_GT(sim.ForwardSpeed(), 0.5);
 }
 
 }  // namespace

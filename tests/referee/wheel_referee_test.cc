@@ -1,6 +1,6 @@
 // The wheel model (wheel_model.h) rolled beside MuJoCo 2.2.2: the same robot file, the
 // same initial state and servo commands, RK4 at 1 ms on both sides; MuJoCo's wheels are
-// spheres in soft contact with a plane (kFriction, noslip iterations; mjcf_writer.h), with
+// spheres in soft contact with a plane (Friction(), noslip iterations; mjcf_writer.h), with
 // the wheel model's rolling resistance and yaw damping added (mujoco_robot.h).
 //   Open loop: from a steady roll of capsule's wheel model, the servo commands that hold
 //   it (an unstable equilibrium: any difference grows), capsule's model by Rk4Step.
@@ -36,7 +36,8 @@ using WI = dynamics::WheelIndex;
 using dynamics::WheelState;
 
 constexpr double kDeg = M_PI / 180;
-constexpr double kFriction = 1.0;  // stated: rubber-rimmed wheel on a hard floor (the robot file has no mu)
+// The robot file's wheels.friction_coefficient (its source is stated there), MuJoCo's mu.
+double Friction() { return test_support::DefaultRobot().wheels.friction_coefficient; }
 constexpr double kSlope = 10 * kDeg;  // the paper's incline (IV-C)
 
 // The robot file with the controllers at 500 Hz and two RK4 steps a period: 1 ms steps.
@@ -55,7 +56,7 @@ MjcfOptions GroundOptions(double slope_rad) {
   o.assembly_inertia_kg_m2 = test_support::DefaultRobot().wheels.inertia_kg_m2;
   o.wheel_servos = true;
   o.ground_slope_rad = slope_rad;
-  o.friction = kFriction;
+  o.friction = Friction();
   return o;
 }
 
@@ -294,6 +295,7 @@ control::OnboardInputs Measure(const MujocoRobot& mj, double battery_v) {
 struct ClosedLoopStep {
   double t_s;
   const control::Simulator& sim;
+  control::SimEvent event;  // what capsule's step did
   const MujocoRobot& mj;
   const control::ActuatorCommand& mujoco_cmd;
 };
@@ -319,13 +321,15 @@ Comparison RollClosedLoop(const char* name, double slope_rad, double pitch0,
   for (int k = 0; k < steps; ++k) {
     const double t = k / robot.sim.control_rate_hz;
     const control::Reference ref = reference(t);
-    sim.Step(ref);
+    const bool running = !sim.crashed();
+    const control::SimEvent event = sim.Step(ref);
     const control::ActuatorCommand cmd = onboard.Update(ref, Measure(mj, sim.last_row().battery_v));
     for (int j = 0; j < substeps; ++j) mj.StepWheel(cmd.servo_cmd);
     const WheelState<double> y = mj.WheelStateNow();
     const double yaw = dynamics::YawPitchRollFromQuaternion(sim.Attitude_WB())[0];
-    Update(&c, sim.CentrePosition_W().head<2>(), y.head<2>(), sim.Pitch(), y[WI::kPitch], yaw, y[WI::kYaw], pitch0);
-    if (each_step) each_step({t + 1 / robot.sim.control_rate_hz, sim, mj, cmd});
+    // Compared while capsule's run goes on (a kWheelLifted ends it).
+    if (running) Update(&c, sim.CentrePosition_W().head<2>(), y.head<2>(), sim.Pitch(), y[WI::kPitch], yaw, y[WI::kYaw], pitch0);
+    if (each_step) each_step({t + 1 / robot.sim.control_rate_hz, sim, event, mj, cmd});
   }
   c.travel_m = sim.CentrePosition_W().head<2>().norm();
   Print(name, c, mj);
@@ -372,35 +376,26 @@ TEST(WheelReferee, ClosedLoopTurnAtOneRadianPerSecondAgreesWithMuJoCo) {
 
 // ---------------------------------------------------------------------------- the hard ramp
 
-// capsule's wheel state, as the simulator's accessors give it on the ground.
-WheelState<double> WheelStateOf(const control::Simulator& sim) {
-  const Vec4<double> q = sim.Attitude_WB();
-  const Vec3<double> w_W = dynamics::RotationFromQuaternion(q) * sim.BodyRate_B();
-  const double yaw = dynamics::YawPitchRollFromQuaternion(q)[0];
-  WheelState<double> x;
-  x << sim.CentrePosition_W().head<2>(), yaw, sim.Pitch(), sim.ServoAngles(), sim.ForwardSpeed(), w_W[2],
-      w_W.dot(Vec3<double>(-std::sin(yaw), std::cos(yaw), 0));
-  return x;
-}
-
 struct RampMeasurement {
   double lean_asked_deg = 0;       // the feed-forward's largest lean (the pitch reference's limit is 35 deg)
-  double capsule_min_normal_n = 0, capsule_max_normal_n = 0;  // per wheel, GroundForces on the simulator's state
-  double capsule_first_pull_s = -1;                           // first N_i <= 0
-  double capsule_pull_s = 0;                                  // time with some N_i <= 0
+  double capsule_min_normal_n = 0, capsule_max_normal_n = 0;  // per wheel, the simulator's GroundForces
+  double capsule_max_friction_ratio = 0;                      // the simulator's FrictionNeeded
+  double capsule_event_s = -1;                                // kWheelLifted or kWheelSlipped, the first
+  std::string capsule_event;
   double mujoco_first_lift_s = -1;                            // first step a wheel has no contact
   double mujoco_lifted_s = 0;                                 // time with a wheel off the ground
-  double mujoco_max_friction_ratio = 0;                       // |f_t| / N with N > 1 N (mu = kFriction: slipping)
+  double mujoco_max_friction_ratio = 0;                       // |f_t| / N with N > 1 N (mu = Friction(): slipping)
+  double max_command_step_rad_s = 0;  // capsule's wheel command, largest change between steps after t = 0.6 s
   int command_jumps = 0;   // steps whose wheel command moved > 1 rad/s from the step before (0.6-1.4 s)
   Comparison c;
 };
 
-// Up the 10 degree slope from rest, the speed ramped 0 -> 0.6 m/s over 1 s from t = 0.5 s,
-// the follower's feed-forward lean BalancePitch(beta, a, v) - BalancePitch(0, 0, 0) with
-// the ramp's 0.6 m/s^2: it asks for 39.7 deg, beyond the 35 deg limit.
+// From rest at pitch0 on the slope, the reference(t) of capsule's onboard controller on
+// both sides, for 2.5 s: capsule's ground forces and events, MuJoCo's contacts.
 // With CAPSULE_REFEREE_CSV_DIR set, the run's time series goes to <dir>/<csv_name>
 // (tests/referee/plot_hard_ramp.gp draws it).
-RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std::string& csv_name) {
+RampMeasurement MeasureContact(const char* name, const robot::Robot& robot, double slope_rad, double pitch0,
+                               const std::function<control::Reference(double)>& reference, const std::string& csv_name) {
   const char* csv_dir = std::getenv("CAPSULE_REFEREE_CSV_DIR");
   std::ofstream csv;
   if (csv_dir) {
@@ -408,31 +403,26 @@ RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std:
     csv << "t_s,pitch_capsule_deg,pitch_mujoco_deg,normal1_capsule_n,normal1_mujoco_n,wheel1_cmd_capsule_rad_s,"
            "wheel1_cmd_mujoco_rad_s\n";
   }
-  const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(robot);
-  const double v_max = 0.6, start_s = 0.5, ramp_s = 1.0;
   RampMeasurement m;
   m.capsule_min_normal_n = 1e9;
   m.capsule_max_normal_n = -1e9;
   double last_command = 0;
-  auto reference = [&](double t) {
-    const double accel = t > start_s && t < start_s + ramp_s ? v_max / ramp_s : 0.0;
-    const double speed = v_max * std::clamp((t - start_s) / ramp_s, 0.0, 1.0);
-    const double lean = control::BalancePitch(p, kSlope, accel, speed) - control::BalancePitch(p, 0, 0, 0);
-    m.lean_asked_deg = std::max(m.lean_asked_deg, lean / kDeg);
-    return Drive(speed, 0, lean);
-  };
   const double dt = 1 / robot.sim.control_rate_hz;
-  m.c = RollClosedLoop(name, kSlope, control::BalancePitch(p, kSlope, 0, 0), reference, 2.5,
+  m.c = RollClosedLoop(name, slope_rad, pitch0, reference, 2.5,
                        [&](const ClosedLoopStep& st) {
-                         dynamics::WheelEnvironment<double> env;
-                         env.slope_rad = st.sim.contact().slope_rad;
                          const dynamics::WheelInput<double> u = st.sim.last_row().wheel_cmd_rad_s;
-                         const dynamics::WheelGroundForces<double> f = dynamics::GroundForces(p, WheelStateOf(st.sim), u, env);
-                         m.capsule_min_normal_n = std::min(m.capsule_min_normal_n, f.normal_n.minCoeff());
-                         m.capsule_max_normal_n = std::max(m.capsule_max_normal_n, f.normal_n.maxCoeff());
-                         if (f.normal_n.minCoeff() <= 0) {
-                           if (m.capsule_first_pull_s < 0) m.capsule_first_pull_s = st.t_s;
-                           m.capsule_pull_s += dt;
+                         const dynamics::WheelGroundForces<double>& f = st.sim.ground_forces();
+                         if (m.capsule_event_s < 0) {
+                           m.capsule_min_normal_n = std::min(m.capsule_min_normal_n, f.normal_n.minCoeff());
+                           m.capsule_max_normal_n = std::max(m.capsule_max_normal_n, f.normal_n.maxCoeff());
+                           if (f.normal_n.minCoeff() > 0) {
+                             m.capsule_max_friction_ratio = std::max(m.capsule_max_friction_ratio, st.sim.FrictionNeeded().maxCoeff());
+                           }
+                         }
+                         if (m.capsule_event_s < 0 &&
+                             (st.event == control::SimEvent::kWheelLifted || st.event == control::SimEvent::kWheelSlipped)) {
+                           m.capsule_event_s = st.t_s;
+                           m.capsule_event = st.sim.event_reason();
                          }
                          const MujocoWheelForces w = st.mj.WheelForces();
                          if (!w.in_contact[0] || !w.in_contact[1]) {
@@ -444,6 +434,9 @@ RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std:
                              m.mujoco_max_friction_ratio = std::max(m.mujoco_max_friction_ratio, w.friction_n[i] / w.normal_n[i]);
                            }
                          }
+                         if (st.t_s > 0.6 && !st.sim.crashed()) {
+                           m.max_command_step_rad_s = std::max(m.max_command_step_rad_s, std::abs(u[0] - last_command));
+                         }
                          if (st.t_s > 0.6 && st.t_s < 1.4 && std::abs(u[0] - last_command) > 1.0) ++m.command_jumps;
                          if (csv.is_open()) {
                            csv << st.t_s << "," << st.sim.Pitch() / kDeg << "," << st.mj.WheelStateNow()[WI::kPitch] / kDeg << ","
@@ -452,80 +445,73 @@ RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std:
                          last_command = u[0];
                        },
                        robot);
-  std::printf("%s: the feed-forward asks for %.1f deg of lean (limit %.0f deg)\n", name, m.lean_asked_deg,
-              robot.control.terrestrial.max_pitch_ref_deg);
-  std::printf("%s: capsule's normal force per wheel %.1f .. %.1f N, first <= 0 at %.3f s, <= 0 for %.3f s in all; "
+  std::printf("%s: capsule's normal force per wheel %.1f .. %.1f N, friction need up to %.2f of N; capsule's event: %s; "
               "MuJoCo's wheels first off the ground at %.3f s, off for %.3f s in all, friction up to %.2f of N (mu %.1f); "
-              "wheel command jumps > 1 rad/s on %d of the %d steps in 0.6-1.4 s\n",
-              name, m.capsule_min_normal_n, m.capsule_max_normal_n, m.capsule_first_pull_s, m.capsule_pull_s,
-              m.mujoco_first_lift_s, m.mujoco_lifted_s, m.mujoco_max_friction_ratio, kFriction, m.command_jumps,
+              "capsule's wheel command moves up to %.2f rad/s a step after 0.6 s, > 1 rad/s on %d of the %d steps in "
+              "0.6-1.4 s\n",
+              name, m.capsule_min_normal_n, m.capsule_max_normal_n, m.capsule_max_friction_ratio,
+              m.capsule_event_s < 0 ? "none" : m.capsule_event.c_str(), m.mujoco_first_lift_s, m.mujoco_lifted_s,
+              m.mujoco_max_friction_ratio, Friction(), m.max_command_step_rad_s, m.command_jumps,
               static_cast<int>(std::lround(0.8 * robot.sim.control_rate_hz)));
   return m;
 }
 
-// A measurement where capsule's wheel model stops being valid. The ramp's first step
-// moves the lean reference from 13.9 to 35 deg at once: the servos saturate and the wheel
-// model's motion needs the ground to pull (GroundForces: N < 0); MuJoCo's wheels leave the
-// ground at that step. At the referee's 500 Hz (as at the robot file's 400 Hz) the
-// terrestrial loop then falls into a limit cycle at the control rate, the wheel command
-// alternating step by step, and the pull returns every other step; at 1 kHz it does not.
-// Measured, 500 Hz: N -8.0 .. 28.2 N per wheel, first <= 0 at 0.504 s; MuJoCo's wheels
-// off at 0.504 s, 0.32 s off in all, friction at mu; the runs end 0.054 m and 4.8 deg
-// apart. 1 kHz: N <= 0 at 0.502 s only, MuJoCo's wheels off for 6 ms, 3.6 mm and 11.9 deg
-// (capsule's servos follow the torque-speed curve, MuJoCo's have a flat force range).
-// The same ramp in capsule's simulator alone at the robot file's 400 Hz (one 2.5 ms RK4
-// step a period): the wheel command's step-to-step jumps in 0.6-1.4 s and the normal force.
-void CapsuleAloneAtTheRobotFilesRate() {
-  robot::Robot robot = test_support::DefaultRobot();
-  robot.sim.estimator_in_loop = 0;  // as RefereeRobot
+// Up the 10 degree slope from rest, the speed ramped 0 -> 0.6 m/s over 1 s from t = 0.5 s,
+// the follower's feed-forward lean BalancePitch(beta, a, v) - BalancePitch(0, 0, 0) with
+// the ramp's 0.6 m/s^2: it asks for 39.7 deg, beyond the 35 deg limit, and steps by 21 deg
+// where the ramp starts.
+RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std::string& csv_name) {
   const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(robot);
-  const control::ProfileTerrain ground({{-100.0, -100.0 * std::tan(kSlope)}, {100.0, 100.0 * std::tan(kSlope)}});
-  control::InitialState initial;
-  initial.pitch_rad = control::BalancePitch(p, kSlope, 0, 0);
-  control::Simulator sim(robot, ground, initial);
-  const double rate = robot.sim.control_rate_hz;
-  int jumps = 0, steps = 0;
-  double last = 0, low = 1e9, high = -1e9;
-  for (int k = 0; k < std::lround(2.5 * rate); ++k) {
-    const double t = k / rate;
-    const double accel = t > 0.5 && t < 1.5 ? 0.6 : 0.0;
-    const double speed = 0.6 * std::clamp(t - 0.5, 0.0, 1.0);
-    sim.Step(Drive(speed, 0, control::BalancePitch(p, kSlope, accel, speed) - control::BalancePitch(p, 0, 0, 0)));
-    const dynamics::WheelInput<double> u = sim.last_row().wheel_cmd_rad_s;
-    dynamics::WheelEnvironment<double> env;
-    env.slope_rad = sim.contact().slope_rad;
-    const Vec2<double> n = dynamics::GroundForces(p, WheelStateOf(sim), u, env).normal_n;
-    low = std::min(low, n.minCoeff());
-    high = std::max(high, n.maxCoeff());
-    if (t > 0.6 && t < 1.4) {
-      ++steps;
-      if (std::abs(u[0] - last) > 1.0) ++jumps;
-    }
-    last = u[0];
-  }
-  std::printf("hard ramp, capsule alone at %.0f Hz: normal force per wheel %.1f .. %.1f N; wheel command jumps > 1 "
-              "rad/s on %d of the %d steps in 0.6-1.4 s\n", rate, low, high, jumps, steps);
+  const double v_max = 0.6, start_s = 0.5, ramp_s = 1.0;
+  double lean_asked = 0;
+  auto reference = [&](double t) {
+    const double accel = t > start_s && t < start_s + ramp_s ? v_max / ramp_s : 0.0;
+    const double speed = v_max * std::clamp((t - start_s) / ramp_s, 0.0, 1.0);
+    const double lean = control::BalancePitch(p, kSlope, accel, speed) - control::BalancePitch(p, 0, 0, 0);
+    lean_asked = std::max(lean_asked, lean / kDeg);
+    return Drive(speed, 0, lean);
+  };
+  RampMeasurement m = MeasureContact(name, robot, kSlope, control::BalancePitch(p, kSlope, 0, 0), reference, csv_name);
+  m.lean_asked_deg = lean_asked;
+  std::printf("%s: the feed-forward asks for %.1f deg of lean (limit %.0f deg)\n", name, m.lean_asked_deg,
+              robot.control.terrestrial.max_pitch_ref_deg);
+  return m;
 }
 
-TEST(WheelReferee, HardSlopeRampNeedsAGroundThatPullsAndMuJoCosWheelsLift) {
-  CapsuleAloneAtTheRobotFilesRate();
+// The hard ramp: the controller moves the feed-forward lean at a bounded rate and keeps the
+// velocity feedback's fast part beyond the reference's limit (wheel_controller.h), so the
+// servos' saturation throws it into no limit cycle and the normal force stays positive:
+// capsule reports no event, MuJoCo's wheels stay on the ground, and the two agree.
+// Measured, 500 Hz: capsule's N 6.6 .. 11.5 N per wheel, MuJoCo's wheels never off, its
+// friction up to 0.37 of N; the runs 4.5 mm and 5.8 deg apart (the servos' saturation:
+// capsule's follows the torque-speed curve, MuJoCo's has the flat force range +-tau_s).
+TEST(WheelReferee, HardSlopeRampKeepsContactAndAgreesWithMuJoCo) {
   const RampMeasurement m = HardRamp("hard ramp, 500 Hz", RefereeRobot(), "hard_ramp_500hz.csv");
   EXPECT_GT(m.lean_asked_deg, RefereeRobot().control.terrestrial.max_pitch_ref_deg);
-  EXPECT_LT(m.capsule_min_normal_n, 0.0);  // the model needs a ground that pulls ...
-  ASSERT_GE(m.mujoco_first_lift_s, 0.0);   // ... and MuJoCo's wheels leave the ground,
-  EXPECT_NEAR(m.mujoco_first_lift_s, m.capsule_first_pull_s, 0.020);  // within 20 ms of it
-  EXPECT_GT(m.command_jumps, 100);
-  EXPECT_GT(m.mujoco_lifted_s, 0.1);
+  EXPECT_LT(m.capsule_event_s, 0.0) << m.capsule_event;
+  EXPECT_GT(m.capsule_min_normal_n, 5.0);
+  EXPECT_LT(m.capsule_max_friction_ratio, Friction());
+  EXPECT_LT(m.mujoco_first_lift_s, 0.0);
+  EXPECT_EQ(m.command_jumps, 0);
+  EXPECT_LT(m.max_command_step_rad_s, 1.0);
+  EXPECT_GT(m.c.travel_m, 0.5);
+  EXPECT_LT(m.c.max_distance_m, 1e-2);
+  EXPECT_LT(m.c.max_pitch_deg, 8.0);
+}
 
-  robot::Robot fast = RefereeRobot();
-  fast.sim.control_rate_hz = 1000;
-  fast.sim.substeps = 1;
-  const RampMeasurement smooth = HardRamp("hard ramp, 1 kHz", fast, "hard_ramp_1khz.csv");
-  EXPECT_LT(smooth.capsule_min_normal_n, 0.0);
-  EXPECT_NEAR(smooth.mujoco_first_lift_s, smooth.capsule_first_pull_s, 0.020);
-  EXPECT_EQ(smooth.command_jumps, 0);
-  EXPECT_LT(smooth.mujoco_lifted_s, 0.02);
-  EXPECT_LT(smooth.c.max_distance_m, 5e-3);
+// Where no controller keeps contact: on flat ground from rest, the speed reference steps
+// from 0 to 1 m/s at t = 0.5 s and the pitch reference jumps to its 35 deg limit at once.
+// The wheel model's motion then needs more than the ground gives: capsule's simulator
+// reports it (kWheelSlipped, or kWheelLifted, which ends the run) within 20 ms of MuJoCo's
+// wheels leaving the ground. Measured: capsule's kWheelSlipped at 0.501 s (mu 1.72 needed,
+// 1.0 there), MuJoCo's wheels off at 0.502 s for 28 ms, its friction at mu.
+TEST(WheelReferee, ASpeedStepNeedsMoreThanTheGroundGivesAndCapsuleReportsItWhenMuJoCosWheelsLeave) {
+  const RampMeasurement m = MeasureContact("speed step to 1 m/s, flat, 500 Hz", RefereeRobot(), 0, 0,
+                                           [](double t) { return Drive(t < 0.5 ? 0.0 : 1.0, 0, 0); }, "speed_step.csv");
+  ASSERT_GE(m.capsule_event_s, 0.0);
+  ASSERT_GE(m.mujoco_first_lift_s, 0.0);
+  EXPECT_NEAR(m.capsule_event_s, m.mujoco_first_lift_s, 0.020);
+  EXPECT_GT(m.mujoco_max_friction_ratio, 0.99 * Friction());  // MuJoCo's wheels slip too
 }
 
 }  // namespace

@@ -53,6 +53,7 @@ struct OnboardParams {
 struct SimulatorParams {
   dynamics::AerialParams<double> aerial;
   dynamics::WheelParams<double> wheel;
+  double wheel_friction_coefficient = 0;  // wheels.friction_coefficient: mu of each wheel on the ground
   dynamics::PowerParams<double> power;
   robot::Battery battery;      // battery:
   robot::Simulation sim;       // sim: RK4 substeps, IMU noise, biases and delay, the motion capture

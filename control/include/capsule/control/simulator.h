@@ -32,6 +32,19 @@
 //     and high, the wheels' diameter, paper II-B) swings inside the wheels and never
 //     touches the ground, so nothing stops it before the COM (above the axle) has passed
 //     below the axle's horizontal and the rotors point below it;
+//   - the ground's force on each wheel (wheel_ground_forces.h, GroundForces at the end
+//     of every RK4 step, with the path's curvature: N_i - M s_dot^2 kappa / 2) must be one
+//     a real ground can give. N_i <= 0, the motion needs the ground to pull: over an edge
+//     the wheels leave the ground (kLeftGround, the free-body phase above); elsewhere the
+//     wheel model, which has no hop and no roll, stops being valid: kWheelLifted, a crash
+//     whose reason names the wheel, the time and the force, and the plant is then held
+//     where the contact failed (Step only advances the clock), so nothing after it
+//     integrates a ground that pulls. A friction need above mu N_i (mu =
+//     wheels.friction_coefficient) is kWheelSlipped, once each time it starts (not against
+//     a face, whose push GroundForces does not see): the run goes on, the wheel model
+//     still rolling without slip, so from that event on the motion is more than the
+//     ground could give. A lift-off by the rotors (N <= 0 from their thrust, kLiftOff
+//     above) is not such an event.
 // The envelope's z is kinematic (the wheel model has no vertical dynamics on the ground);
 // the change of curvature along a path (other than at the impacts) is neglected, as in
 // the wheel model. Not modelled: faces above the axle (an overhang the wheel's top
@@ -77,6 +90,7 @@
 #include "capsule/control/terrain.h"
 #include "capsule/dynamics/aerial_model.h"
 #include "capsule/dynamics/power.h"
+#include "capsule/dynamics/wheel_ground_forces.h"
 #include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot.h"
 
@@ -109,8 +123,13 @@ struct ModeTotals {
 };
 
 // What a step did to the plant. kLiftOff: the rotors lifted it; kLeftGround: the wheels
-// lost the ground (an edge, a drop); kBlocked: a face stopped the wheels.
-enum class SimEvent { kNone, kLiftOff, kTouchDown, kCrash, kLeftGround, kBlocked };
+// lost the ground (an edge, a drop); kBlocked: a face stopped the wheels; kWheelLifted:
+// the motion needs a ground that pulls (a crash); kWheelSlipped: it needs more friction
+// than the ground has.
+enum class SimEvent { kNone, kLiftOff, kTouchDown, kCrash, kLeftGround, kBlocked, kWheelLifted, kWheelSlipped };
+
+// Whether the event ends the run (crashed() is true after it).
+inline bool IsCrash(SimEvent e) { return e == SimEvent::kCrash || e == SimEvent::kWheelLifted; }
 
 // The initial condition: on the ground (wheel plant) or in the air.
 struct InitialState {
@@ -172,6 +191,10 @@ class Simulator {
   const std::string& event_reason() const { return event_reason_; }
   const std::string& crash_reason() const { return crash_reason_; }
   const WheelContact& contact() const { return contact_; }  // on the ground, as of the last step
+  // The ground's force on each wheel at the end of the last step on the ground (with the
+  // path's curvature), and the friction coefficient each needs (FrictionNeeded).
+  const dynamics::WheelGroundForces<double>& ground_forces() const { return ground_forces_; }
+  Vec2<double> FrictionNeeded() const { return dynamics::FrictionNeeded(ground_forces_); }
 
   // Writes a perturbation into the state (tests: pitch kicks, gusts). AddPitch moves the
   // body's pitch at once, which no gyro sees; KickPitch gives the body a pitch impulse
@@ -212,6 +235,12 @@ class Simulator {
   std::optional<SimEvent> LeaveGround(const dynamics::WheelState<double>& before, const WheelContact& contact_before,
                                       const WheelContact& c, double h);
   void Crash(const std::string& reason);
+  // The wheel model's input for the servo command (speed mode: the speed command; position
+  // mode on the ground: the tilt law's rate).
+  dynamics::WheelInput<double> WheelInputFor(const ActuatorCommand& cmd, const dynamics::WheelState<double>& x) const;
+  // The ground's forces after a ground RK4 step ending at time t_end_s: kWheelLifted,
+  // kLeftGround (over an edge) or kWheelSlipped when no real ground can give them.
+  SimEvent CheckGroundForces(const ActuatorCommand& cmd, double t_end_s);
   void ToAir();
   SimEvent ToGround(const WheelContact& contact);
   // Records where the wheels lost the ground; false when it continues a fall begun
@@ -228,6 +257,9 @@ class Simulator {
   bool airborne_ = false;
   bool crashed_ = false;
   bool diverged_ = false;
+  bool contact_failed_ = false;  // kWheelLifted: the plant is held
+  bool slipping_ = false;        // the friction need is above mu (kWheelSlipped reported)
+  dynamics::WheelGroundForces<double> ground_forces_{};
   dynamics::AerialState<double> x_air_ = dynamics::AerialState<double>::Zero();
   dynamics::WheelState<double> x_ground_ = dynamics::WheelState<double>::Zero();
   Vec2<double> thrust_ground_ = Vec2<double>::Zero();  // rotor thrust states on the ground

@@ -7,12 +7,34 @@
 // the paper's sign: wheel 1, the left one, slows to turn left.
 //
 // Terrestrial state (velocity -> pitch reference -> wheel speed, plus the yaw-rate term):
-//   delta_ref = clamp(K_v (v_d - v) + K_vi int(v_d - v), +-delta_max)
+//   delta_ref = clamp(lean + K_v (v_d - v_f) + K_vi int(v_d - v), +-delta_max) - K_v (v - v_f),
+//   v_f = v_slow + clamp(v - v_slow, +-kMaxFastSpeedMps)
 //   e         = delta - delta_ref
 //   w_base    = K_p e + K_i int(e) + K_d delta_dot
 //   w_1,2     = w_base -+ [ d/(2r) yaw_rate_d + K_gamma (yaw_rate_d - yaw_rate) ]
 // The kinematic feed-forward d/(2r) yaw_rate_d is added to the paper's P term on the
 // yaw-rate error, which alone would leave a large steady error on a circle.
+// v_slow is v through a first-order low-pass (kSlowSpeedTimeConstantS); within the limit
+// delta_ref is the plain lean + K_v (v_d - v) + K_vi int(v_d - v). The limit applies to the
+// slow part only, because the fast part keeps the loop stable at the control rate: the servo's
+// speed loop (K = 1 N m s/rad) moves the wheel against the body with a time constant of
+// 2.1-3.4 ms (the lean from 0 to 50 deg), so within one 2.5 ms control period a wheel
+// command turns the body's pitch rate and the encoders' speed v = r (alpha_dot +
+// delta_dot) alike. Through the pitch-rate term alone (K_d) that feedback returns 1.9-2.2
+// times the command, negated, at 400-500 Hz: unstable at half the control rate. Through
+// the velocity term (K_p K_v r) it returns more than that with the opposite sign, so the
+// two together are stable; a limit on the whole reference cuts the velocity term, and at
+// the limit the wheel command alternates step by step by more than 1 rad/s (docs/physics.md,
+// "The hard slope ramp"). 20 ms is about seven times the servo's mode and a quarter of the
+// balance's time scale (sqrt(l_eff / g) ~ 0.09 s); at the limit the reference may pass it
+// by K_v (v - v_slow), K_v a T under a steady acceleration a (1.5 deg at 0.6 m/s^2), and
+// by K_v kMaxFastSpeedMps (6.3 deg) at most: off the ground a wheel spins free, and its
+// encoder speed must not drive the reference without bound.
+// lean is the feed-forward's planned lean (WheelFeedForward::pitch_rad) moved at most
+// kMaxLeanRateRadS towards it: a step in it (where a planned acceleration starts) would
+// step the pitch error, and the P term's kick of the wheels back under the body would
+// need the ground to pull (docs/physics.md, "The hard slope ramp": a 21 deg step needs
+// -6.3 N per wheel; moved at 1 rad/s the normal force stays above 6 N, in MuJoCo too).
 //
 // Transitional state (rotors brought vertical, body balanced; paper III-B: "the inner loop
 // tracks the desired pitch angle of zero to maintain balance, and the outer loop tracks
@@ -93,6 +115,13 @@ class WheelController {
   double position_integral_ = 0;
   double transition_speed_ = 0;    // the slew-limited speed command of the transition
   double pitch_reference_ = 0;
+  static constexpr double kSlowSpeedTimeConstantS = 0.02;  // v_slow's low-pass (header)
+  double slow_speed_ = 0;          // v_slow
+  bool slow_speed_valid_ = false;  // false until the first measurement after Reset
+  static constexpr double kMaxLeanRateRadS = 1.0;
+  static constexpr double kMaxFastSpeedMps = 0.05;  // the bound on v - v_slow (header)  // the feed-forward lean's rate limit (header)
+  double lean_ = 0;                // the feed-forward lean, rate-limited
+  bool lean_valid_ = false;        // false until the first feed-forward after Reset
 };
 
 }  // namespace capsule::control
