@@ -511,8 +511,15 @@ SimEvent Simulator::CheckGroundForces(const ActuatorCommand& cmd, double t_end_s
   const double mu = params_.wheel_friction_coefficient;
   const double x = x_ground_[WI::kX], y = x_ground_[WI::kY];
   const Vec2<double>& n = ground_forces_.normal_n;
+  // In a take-off, with the rotors spinning up to lift the robot, a wheel that lifts is the
+  // take-off beginning (one wheel first under differential thrust): the lift-off by the rotors.
+  const bool rotors_lift = onboard_.mode() == Mode::kTakeoff && dynamics::ThrustOnSurface(x_ground_, env)[1] > 0;
   for (int i = 0; i < 2; ++i) {
     if (n[i] > 0) continue;
+    if (rotors_lift) {
+      ToAir();
+      return SimEvent::kLiftOff;
+    }
     if (contact_.curvature_1pm > 0) {  // over an edge: the free-body phase, as when v^2 / r > g cos(beta)
       ToAir();
       if (!StartFall(Vec3<double>(x, y, contact_.ground_z_m))) return SimEvent::kNone;

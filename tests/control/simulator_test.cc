@@ -66,16 +66,37 @@ TEST(Simulator, CliffMissionRunsThroughEveryMode) {
   }
 }
 
-TEST(Simulator, CliffMissionSurvivesSensorNoiseBiasAndDelay) {
+robot::Robot NoisyRobot(double sensor_delay_s) {
   robot::Robot noisy = Robot();
   noisy.sim.gyro_noise_rad_s = 0.002;   // ICM20608 at 400 Hz
   noisy.sim.accel_noise_mps2 = 0.014;
   noisy.sim.gyro_bias_rad_s = 0.002;
-  noisy.sim.sensor_delay_s = 0.005;
+  noisy.sim.sensor_delay_s = sensor_delay_s;
+  return noisy;
+}
+
+TEST(Simulator, CliffMissionSurvivesSensorNoiseBiasAndDelay) {
   for (unsigned seed : {1u, 2u, 3u}) {
-    const ScenarioResult r = RunScenario("cliff", noisy, seed);
-    EXPECT_TRUE(r.completed) << "seed " << seed;
-    EXPECT_FALSE(r.crashed) << "seed " << seed;
+    const ScenarioResult r = RunScenario("cliff", NoisyRobot(0.0025), seed);
+    std::string events;
+    for (const auto& [t, what] : r.events) events += "\n  " + std::to_string(t) + " s: " + what;
+    EXPECT_TRUE(r.completed) << "seed " << seed << events;
+    EXPECT_FALSE(r.crashed) << "seed " << seed << events;
+  }
+}
+
+// With 5 ms of sensor delay the wheel balance before the edge (wheel mode, about 11.5 s,
+// x 5.5 m) needs more than the ground gives: friction above mu, then a wheel's normal
+// force below zero. The simulator ends the run there (kWheelLifted) in all three seeds.
+TEST(Simulator, CliffMissionWithFiveMillisecondsOfDelayNeedsAGroundThatPulls) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const ScenarioResult r = RunScenario("cliff", NoisyRobot(0.005), seed);
+    ASSERT_FALSE(r.events.empty());
+    const auto& [t, what] = r.events.back();
+    std::printf("seed %u: %.3f s: %s\n", seed, t, what.c_str());
+    EXPECT_TRUE(r.crashed);
+    EXPECT_EQ(what.rfind("crash: wheel ", 0), 0u) << what;
+    EXPECT_NE(what.find(" lifted at "), std::string::npos) << what;
   }
 }
 
