@@ -511,9 +511,13 @@ SimEvent Simulator::CheckGroundForces(const ActuatorCommand& cmd, double t_end_s
   const double mu = params_.wheel_friction_coefficient;
   const double x = x_ground_[WI::kX], y = x_ground_[WI::kY];
   const Vec2<double>& n = ground_forces_.normal_n;
-  // In a take-off, with the rotors spinning up to lift the robot, a wheel that lifts is the
-  // take-off beginning (one wheel first under differential thrust): the lift-off by the rotors.
-  const bool rotors_lift = onboard_.mode() == Mode::kTakeoff && dynamics::ThrustOnSurface(x_ground_, env)[1] > 0;
+  // With the rotors lifting (a take-off spinning up, or the air or landing controller flying
+  // the robot while it stands on the ground, thrust near its weight), a wheel that lifts is
+  // the lift-off beginning (one wheel first under differential thrust): the lift-off by the
+  // rotors.
+  const Mode mode = onboard_.mode();
+  const bool rotors_fly = mode == Mode::kTakeoff || mode == Mode::kAir || mode == Mode::kLanding;
+  const bool rotors_lift = rotors_fly && dynamics::ThrustOnSurface(x_ground_, env)[1] > 0;
   for (int i = 0; i < 2; ++i) {
     if (n[i] > 0) continue;
     if (rotors_lift) {
@@ -674,15 +678,17 @@ std::string CsvLogHeader() {
 }
 
 struct CsvLogWriter::Impl {
-  explicit Impl(const std::string& path) : file(path) {}
+  explicit Impl(const std::string& p) : path(p), file(p) {}
   // Hands the formatted rows to the file once they fill a buffer.
   void Drain(std::size_t at_least) {
     if (static_cast<std::size_t>(text.tellp()) < at_least) return;
     file.Write(text.str());
     text.str("");
   }
+  std::string path;
   formats::OutputFile file;
   std::ostringstream text;
+  std::optional<double> last_t_s;  // the time of the row written last
 };
 
 CsvLogWriter::CsvLogWriter(const std::string& path) : impl_(std::make_unique<Impl>(path)) {
@@ -698,6 +704,13 @@ void CsvLogWriter::Commit() {
 }
 
 void CsvLogWriter::Write(const LogRow& r) {
+  // The flight-log reader refuses a time that does not increase: so does the writer, where
+  // the row comes from.
+  if (impl_->last_t_s && !(r.t_s > *impl_->last_t_s)) {
+    throw std::runtime_error(Format("%s: a row at t_s %.9g after one at %.9g (a log's time must increase; after a "
+                                    "crash the run has ended)", impl_->path.c_str(), r.t_s, *impl_->last_t_s));
+  }
+  impl_->last_t_s = r.t_s;
   impl_->Drain(1 << 16);
   auto& o = impl_->text;
   o << r.t_s << ',' << formats::ToString(r.mode);

@@ -38,8 +38,8 @@
 //     the wheels leave the ground (kLeftGround, the free-body phase above); elsewhere the
 //     wheel model, which has no hop and no roll, stops being valid: kWheelLifted, a crash
 //     whose reason names the wheel, the time and the force, and the plant is then held
-//     where the contact failed (Step only advances the clock), so nothing after it
-//     integrates a ground that pulls. A friction need above mu N_i (mu =
+//     where the contact failed (Step only advances the clock, last_row() stays the
+//     crash's: a log ends there), so nothing after it integrates a ground that pulls. A friction need above mu N_i (mu =
 //     wheels.friction_coefficient) is kWheelSlipped, once each time it starts (not against
 //     a face, whose push GroundForces does not see): the run goes on, the wheel model
 //     still rolling without slip, so from that event on the motion is more than the
@@ -326,6 +326,9 @@ class CsvLogWriter {
  public:
   explicit CsvLogWriter(const std::string& path);
   ~CsvLogWriter();
+  // Throws std::runtime_error for a row whose t_s is not after the last one's (the
+  // simulator's clock goes on after a kWheelLifted crash, its last_row() does not: a log
+  // ends at the crash).
   void Write(const LogRow& row);
   void Commit();
 
