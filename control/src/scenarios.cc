@@ -88,7 +88,9 @@ struct Run {
     result.name = name;
   }
 
+  // A crash ends the run: no step, row or event after it.
   void Step(const Reference& ref) {
+    if (sim.crashed()) return;
     const SimEvent ev = sim.Step(ref);
     if (log) log(sim.last_row());
     if (sim.mode() != last_mode) {

@@ -24,7 +24,7 @@ inline void SetIcm20608(robot::Robot* r) {
 }
 
 // Runs `truth` for duration_s from `init` with the reference of ref_at(t, ref) and writes
-// the CSV log to CAPSULE_BINARY_DIR/name; returns the path.
+// the CSV log to CAPSULE_BINARY_DIR/name; returns the path. A crash ends the run and the log.
 template <class RefAt>
 std::string SimulateToCsv(const robot::Robot& truth, const control::InitialState& init, double duration_s,
                           unsigned seed, const std::string& name, RefAt ref_at,
@@ -34,7 +34,7 @@ std::string SimulateToCsv(const robot::Robot& truth, const control::InitialState
   control::CsvLogWriter writer(path);
   control::Reference ref;
   const int steps = static_cast<int>(duration_s / sim.dt_s());
-  for (int k = 0; k < steps; ++k) {
+  for (int k = 0; k < steps && !sim.crashed(); ++k) {
     ref_at(sim.time_s(), &ref);
     sim.Step(ref);
     writer.Write(sim.last_row());
