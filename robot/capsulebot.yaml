@@ -120,12 +120,14 @@ control:
     rate_integral_limit_n_m: [0.2, 0.2, 0.2]  # tuned
     max_rate_rad_s: 6.0                   # tuned
   terrestrial:
-    velocity_gain_rad_per_mps: 2.2        # tuned, paper III-B K_v^terr
-    velocity_i_rad_per_m: 2.1             # tuned
+    # The balance cascade's closed-loop poles; its K_p, K_d, K_v and K_vi are placed on the
+    # wheel model at sim.control_rate_hz (docs/control.md, "Wheel balance gains").
+    # tuned: the poles of the cascade tuned for COM 6 cm (K_p 38, K_d 5.7, K_v 2.2, K_vi 2.1)
+    balance_natural_frequency_rad_s: 72.80
+    balance_damping: 0.2177
+    balance_decay_rates_1_s: [6.180, 1.267]
     max_pitch_ref_deg: 35.0               # tuned
-    pitch_p: 38.0                         # tuned, K_p^terr
     pitch_i: 2.8                          # tuned, K_i^terr
-    pitch_d: 5.7                          # tuned, K_d^terr
     yaw_rate_gain: 2.0                    # tuned, K_gamma^terr
   transition:
     # paper III-B: an outer wheel-position loop around the balance cascade; the loop's

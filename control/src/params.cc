@@ -14,7 +14,8 @@ EstimatorParams EstimatorParamsFromRobot(const robot::Robot& r) {
 }
 
 WheelControllerParams WheelControllerParamsFromRobot(const robot::Robot& r) {
-  return {r.control.terrestrial, r.control.transition, r.geometry.wheel_radius_m, r.geometry.track_m};
+  return {r.control.terrestrial, r.control.transition, r.geometry.wheel_radius_m, r.geometry.track_m,
+          dynamics::WheelParamsFromRobot(r)};
 }
 
 OnboardParams OnboardParamsFromRobot(const robot::Robot& r) {

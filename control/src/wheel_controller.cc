@@ -30,6 +30,7 @@ double BalancePitch(const dynamics::WheelParams<double>& p, double slope_rad, do
 WheelController::WheelController(const WheelControllerParams& p, double dt_s)
     : terrestrial_(p.terrestrial),
       transition_(p.transition),
+      gains_(DesignWheelBalanceGains(p.model, dt_s, WheelBalancePoles(p.terrestrial))),
       dt_s_(dt_s),
       wheel_radius_m_(p.wheel_radius_m),
       track_m_(p.track_m) {}
@@ -54,12 +55,13 @@ Vec2<double> WheelController::Terrestrial(double forward_speed_mps, double yaw_r
 Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m,
                                       const WheelFeedForward& feed_forward) {
   const auto& g = terrestrial_;
+  const auto& k = gains_;
   const double max_ref = g.max_pitch_ref_deg * M_PI / 180;
   const double v = ForwardSpeedFromEncoders(m, wheel_radius_m_);
   const double v_error = forward_speed_mps - v;
   velocity_integral_ += v_error * dt_s_;
-  if (g.velocity_i_rad_per_m != 0) {  // anti-windup: the integral alone stays within the limit
-    const double limit = max_ref / std::abs(g.velocity_i_rad_per_m);
+  if (k.velocity_i_rad_per_m != 0) {  // anti-windup: the integral alone stays within the limit
+    const double limit = max_ref / std::abs(k.velocity_i_rad_per_m);
     velocity_integral_ = std::clamp(velocity_integral_, -limit, limit);
   }
   // The speed's fast part, v - v_slow, bypasses the limit (header).
@@ -72,13 +74,14 @@ Vec2<double> WheelController::Cascade(double forward_speed_mps, double yaw_rate_
   lean_valid_ = true;
   const double max_change = kMaxLeanRateRadS * dt_s_;
   lean_ += std::clamp(feed_forward.pitch_rad - lean_, -max_change, max_change);
-  pitch_reference_ = std::clamp(lean_ + g.velocity_gain_rad_per_mps * (v_error + fast_speed) +
-                                    g.velocity_i_rad_per_m * velocity_integral_,
+  pitch_reference_ = std::clamp(lean_ + k.velocity_gain_rad_per_mps * (v_error + fast_speed) +
+                                    k.velocity_i_rad_per_m * velocity_integral_,
                                 -max_ref, max_ref) -
-                     g.velocity_gain_rad_per_mps * fast_speed;
+                     k.velocity_gain_rad_per_mps * fast_speed;
   const double e = m.pitch_rad - pitch_reference_;
   pitch_integral_ += e * dt_s_;
-  const double base = feed_forward.wheel_speed_rad_s + g.pitch_p * e + g.pitch_i * pitch_integral_ + g.pitch_d * m.pitch_rate_rad_s;
+  const double base = feed_forward.wheel_speed_rad_s + k.pitch_p * e + g.pitch_i * pitch_integral_ +
+                      k.pitch_d * m.pitch_rate_rad_s;
   const double steer = track_m_ / (2 * wheel_radius_m_) * yaw_rate_rad_s +
                        g.yaw_rate_gain * (yaw_rate_rad_s - m.yaw_rate_rad_s);
   return Vec2<double>(base - steer, base + steer);

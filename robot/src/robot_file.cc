@@ -90,13 +90,11 @@ void VisitFields(R& r, V&& v) {
   v("control.aerial.rate_integral_limit_n_m", a.rate_integral_limit_n_m, Range{0, 1000});
   v("control.aerial.max_rate_rad_s", a.max_rate_rad_s, Range{0.1, 100});
   auto& t = r.control.terrestrial;
-  v("control.terrestrial.velocity_gain_rad_per_mps", t.velocity_gain_rad_per_mps,
-    Range{-100, 100});
-  v("control.terrestrial.velocity_i_rad_per_m", t.velocity_i_rad_per_m, Range{-100, 100});
+  v("control.terrestrial.balance_natural_frequency_rad_s", t.balance_natural_frequency_rad_s, Range{0.1, 1000});
+  v("control.terrestrial.balance_damping", t.balance_damping, Range{0.01, 10});
+  v("control.terrestrial.balance_decay_rates_1_s", t.balance_decay_rates_1_s, Range{0.01, 1000});
   v("control.terrestrial.max_pitch_ref_deg", t.max_pitch_ref_deg, Range{0, 60});
-  v("control.terrestrial.pitch_p", t.pitch_p, Range{-1000, 1000});
   v("control.terrestrial.pitch_i", t.pitch_i, Range{-1000, 1000});
-  v("control.terrestrial.pitch_d", t.pitch_d, Range{-1000, 1000});
   v("control.terrestrial.yaw_rate_gain", t.yaw_rate_gain, Range{-1000, 1000});
   auto& x = r.control.transition;
   v("control.transition.position_p_1_s", x.position_p_1_s, Range{0, 100});
@@ -617,6 +615,7 @@ void ValidateCommon(const Robot& r, const std::string& origin) {
 }
 
 // The bi-copter: two rotors inside two wheels on one axle (geometry, wheels).
+constexpr double kMinComFromAxleM = 0.005;
 void ValidateBicopter(const Robot& r, const std::string& origin) {
   const auto& g = r.geometry;
   const auto& J = r.body.inertia_kg_m2;
@@ -640,6 +639,12 @@ void ValidateBicopter(const Robot& r, const std::string& origin) {
   }
   if (2 * g.wheel_radius_m > g.size_m[2] * 1.001) {
     Fail(origin, "geometry.wheel_radius_m", "inconsistent: wheel taller than the body (geometry.size_m[2])");
+  }
+  // On the axle, the wheel mode's pitch and rolling are one motion: no balance loop holds both.
+  if (std::sqrt(axle_offset2) < kMinComFromAxleM) {
+    Fail(origin, "geometry.rotor_height_m",
+         "inconsistent: the COM lies within 5 mm of the axle (with geometry.com_offset_x_m); the wheel mode cannot "
+         "balance it");
   }
   if (std::abs(g.rotor_height_m) >= g.wheel_radius_m) {
     Fail(origin, "geometry.rotor_height_m", "inconsistent: the axle must lie inside the wheel radius of the COM");

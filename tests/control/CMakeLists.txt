@@ -3,3 +3,4 @@ capsule_add_gtest(simulator_test SOURCES simulator_test.cc DEPS capsule::control
 capsule_add_gtest(follower_test SOURCES follower_test.cc DEPS capsule::control LABELS control)
 capsule_add_gtest(contact_test SOURCES contact_test.cc DEPS capsule::control LABELS control)
 capsule_add_gtest(power_checks_test SOURCES power_checks_test.cc DEPS capsule::control LABELS control)
+capsule_add_gtest(wheel_balance_design_test SOURCES wheel_balance_design_test.cc DEPS capsule::control LABELS control)

@@ -38,6 +38,7 @@ struct WheelControllerParams {
   robot::TransitionControl transition;    // control.transition
   double wheel_radius_m = 0;              // geometry.wheel_radius_m
   double track_m = 0;                     // geometry.track_m
+  dynamics::WheelParams<double> model{};  // the wheel model the balance gains are designed on
 };
 
 // The onboard software (onboard.h): the mode manager around both.

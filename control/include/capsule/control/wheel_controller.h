@@ -56,6 +56,7 @@
 
 #include "capsule/dynamics/math.h"
 #include "capsule/control/params.h"
+#include "capsule/control/wheel_balance_design.h"
 #include "capsule/dynamics/wheel_model.h"
 
 namespace capsule::control {
@@ -100,6 +101,8 @@ class WheelController {
 
   void Reset();
   double pitch_reference_rad() const { return pitch_reference_; }
+  // The balance gains designed for the robot at construction (wheel_balance_design.h).
+  const WheelBalanceGains& balance_gains() const { return gains_; }
 
  private:
   Vec2<double> Cascade(double forward_speed_mps, double yaw_rate_rad_s, const WheelMeasurement& m,
@@ -107,6 +110,7 @@ class WheelController {
 
   robot::TerrestrialControl terrestrial_;
   robot::TransitionControl transition_;
+  WheelBalanceGains gains_;        // K_p, K_d, K_v, K_vi of the cascade, from the wheel model
   double dt_s_;
   double wheel_radius_m_;
   double track_m_;

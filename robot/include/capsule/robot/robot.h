@@ -101,14 +101,15 @@ struct AerialControl {
   double max_rate_rad_s = 0;                 // clamp on the attitude loop's output
 };
 
+// The balance cascade's K_p, K_d, K_v and K_vi are not here: control places the closed
+// loop's poles below on the wheel model at the control rate (control/wheel_balance_design.h).
 struct TerrestrialControl {
-  double velocity_gain_rad_per_mps = 0;  // K_v^terr: pitch reference per m/s of error
+  double balance_natural_frequency_rad_s = 0;  // the fast pole pair: |s|
+  double balance_damping = 0;                  // and its damping ratio
+  std::array<double, 2> balance_decay_rates_1_s{};  // the two real poles, -s
   double max_pitch_ref_deg = 0;
-  double pitch_p = 0;                    // K_p^terr: wheel rad/s per rad of pitch error
-  double pitch_i = 0;                    // K_i^terr
-  double pitch_d = 0;                    // K_d^terr
+  double pitch_i = 0;                    // K_i^terr: wheel rad/s per rad s of integrated pitch error
   double yaw_rate_gain = 0;              // K_gamma^terr: wheel rad/s per rad/s of yaw-rate error
-  double velocity_i_rad_per_m = 0;       // integral of velocity error into the pitch reference
 };
 
 struct TransitionControl {
