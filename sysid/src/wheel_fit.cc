@@ -22,16 +22,20 @@ constexpr const char* kHeightKey = "geometry.rotor_height_m";
 constexpr const char* kRollingKey = "wheels.rolling_resistance";
 constexpr double kMaxRelativeSigma = 0.3;
 constexpr double kSpeedScale = 0.01;  // m/s, of wheel_model.h's tanh
-constexpr double kMinSlopeRun_m = 0.05;  // a window's slope needs this much rolling
-constexpr double kFlatRise_m = 0.002;   // below it, with less rolling, the window is flat
+constexpr double kMinSlopeRun_m = 0.05;  // a window's slope needs this much travel along the heading
+constexpr double kFlatRise_m = 0.002;   // below it, with less travel, the window is flat
+constexpr double kMaxGrade = 2.0;       // dz / dh clamped to it (63 deg)
 
 // One sample of a window: what the momentum and the right-hand side need.
 struct WheelSample {
   double pitch;       // delta, rad
   double pitch_rate;  // delta_dot, rad/s
   double speed;       // s_dot, m/s
-  double com_z;       // the COM's height, m, and R_WB's (2, 0) and (2, 2): the axle is at
-  double r20, r22;    // com_z - r20 c_x - r22 (-H)
+  // The COM's position in W (m) and R_WB's first and third columns: the axle is at
+  // com - R_WB (c_x, 0, -rotor_height_m). heading_x, heading_y: the heading in W.
+  double com_x, com_y, com_z;
+  double r00, r10, r20, r02, r12, r22;
+  double heading_x, heading_y;
 };
 
 // The robot values the fit holds.
@@ -122,6 +126,7 @@ struct WheelLog {
   std::vector<char> usable;          // wheel mode, valid, rotors off for settle_s
   double dt = 0.0;
   bool has_position = false;
+  double gyro_pitch_bias_rad_s = 0.0;  // taken out of pitch_rate and speed
 };
 
 using Span = std::pair<std::size_t, std::size_t>;  // first and last grid point
@@ -157,6 +162,25 @@ std::vector<char> UsableSamples(const AlignedLog& a, const WheelFitOptions& opti
   return usable;
 }
 
+// The gyro's pitch-rate bias: over every run of usable samples, the gyro's integral less
+// the attitude's change of pitch, divided by the runs' time (rad/s; 0 without usable
+// runs). Zero roll: the gyro's y is the pitch rate. Left in, r b would enter s_dot and b
+// the term M_b l sin(delta' + beta) s_dot delta_dot / r, which on a slope (delta' + beta
+// the lean that holds the robot there) integrates to M_b l sin(delta' + beta) b ds / r per
+// window: a force that follows the direction of rolling, as the rolling resistance does.
+double GyroPitchBias(const WheelLog& d) {
+  double integral = 0.0, time = 0.0;
+  const std::size_t n = d.samples.size();
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    if (!d.usable[k] || !d.usable[k + 1]) continue;
+    const WheelSample& s0 = d.samples[k];
+    const WheelSample& s1 = d.samples[k + 1];
+    integral += 0.5 * d.dt * (s0.pitch_rate + s1.pitch_rate) - (s1.pitch - s0.pitch);
+    time += d.dt;
+  }
+  return time > 0 ? integral / time : 0.0;
+}
+
 WheelLog ReadWheelLog(const AlignedLog& a, const WheelFitOptions& options, double wheel_radius_m, bool has_position) {
   WheelLog d;
   d.usable = UsableSamples(a, options);
@@ -170,15 +194,31 @@ WheelLog ReadWheelLog(const AlignedLog& a, const WheelFitOptions& options, doubl
     WheelSample& s = d.samples[k];
     s.pitch = dynamics::YawPitchRollFromQuaternion(q)[1];
     s.pitch_rate = a.series.gyro_rad_s.values(kk, 1);
-    s.speed = wheel_radius_m *
-              (0.5 * (a.series.servo_rate_rad_s.values(kk, 0) + a.series.servo_rate_rad_s.values(kk, 1)) + s.pitch_rate);
-    s.com_z = s.r20 = s.r22 = 0.0;
+    s.com_x = s.com_y = s.com_z = 0.0;
+    s.r00 = s.r10 = s.r20 = s.r02 = s.r12 = s.r22 = 0.0;
+    const double yaw = dynamics::YawPitchRollFromQuaternion(q)[0];
+    s.heading_x = std::cos(yaw);
+    s.heading_y = std::sin(yaw);
     if (has_position) {
       const dynamics::Mat3<double> R = dynamics::RotationFromQuaternion<double>(q);
+      s.com_x = a.series.position_m.values(kk, 0);
+      s.com_y = a.series.position_m.values(kk, 1);
       s.com_z = a.series.position_m.values(kk, 2);
+      s.r00 = R(0, 0);
+      s.r10 = R(1, 0);
       s.r20 = R(2, 0);
+      s.r02 = R(0, 2);
+      s.r12 = R(1, 2);
       s.r22 = R(2, 2);
     }
+  }
+  d.gyro_pitch_bias_rad_s = GyroPitchBias(d);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    WheelSample& s = d.samples[k];
+    s.pitch_rate -= d.gyro_pitch_bias_rad_s;
+    s.speed = wheel_radius_m *
+              (0.5 * (a.series.servo_rate_rad_s.values(kk, 0) + a.series.servo_rate_rad_s.values(kk, 1)) + s.pitch_rate);
   }
   return d;
 }
@@ -206,23 +246,42 @@ std::vector<Span> CutWindows(const std::vector<char>& usable, std::size_t width)
   return windows;
 }
 
-// The distance rolled over [b, e] (trapezoid of s_dot), m.
-double Rolled(const WheelLog& d, std::size_t b, std::size_t e) {
-  double ds = 0.0;
-  for (std::size_t k = b; k < e; ++k) ds += 0.5 * d.dt * (d.samples[k].speed + d.samples[k + 1].speed);
-  return ds;
+// The axle midpoint in W from the logged COM position and attitude, placed with
+// rotor_height_m (the COM at (c_x, 0, -rotor_height_m) in B from it), m.
+struct AxlePlacement {
+  double com_x_m, rotor_height_m;
+  dynamics::Vec3<double> operator()(const WheelSample& w) const {
+    return {w.com_x - w.r00 * com_x_m + w.r02 * rotor_height_m, w.com_y - w.r10 * com_x_m + w.r12 * rotor_height_m,
+            w.com_z - w.r20 * com_x_m + w.r22 * rotor_height_m};
+  }
+};
+
+// The axle's horizontal travel along the heading over [b, e], m: the sum of its steps in
+// the logged position projected on the heading (positive forward): the rise and the run
+// from the one signal (s_dot would bring the servo readings' errors into the slope).
+double Travel(const WheelLog& d, const AxlePlacement& axle, std::size_t b, std::size_t e) {
+  double dh = 0.0;
+  dynamics::Vec3<double> p = axle(d.samples[b]);
+  for (std::size_t k = b; k < e; ++k) {
+    const WheelSample& s0 = d.samples[k];
+    const WheelSample& s1 = d.samples[k + 1];
+    const dynamics::Vec3<double> q = axle(s1);
+    dh += 0.5 * ((q[0] - p[0]) * (s0.heading_x + s1.heading_x) + (q[1] - p[1]) * (s0.heading_y + s1.heading_y));
+    p = q;
+  }
+  return dh;
 }
 
 // The span a window's slope is taken over: the window, widened by a window's width each
-// side (within usable samples, up to 2 s) until it has rolled kMinSlopeRun_m. *ds: the
-// distance rolled over it.
-Span SlopeSpan(const WheelLog& d, const Span& window, double* ds) {
+// side (within usable samples, up to 2 s) until the axle has travelled kMinSlopeRun_m
+// along the heading. *dh: that travel.
+Span SlopeSpan(const WheelLog& d, const AxlePlacement& axle, const Span& window, double* dh) {
   const auto [b0, e0] = window;
   const std::size_t n = d.usable.size();
   std::size_t b = b0, e = e0;
-  *ds = Rolled(d, b, e);
+  *dh = Travel(d, axle, b, e);
   const std::size_t max_widen = static_cast<std::size_t>(std::lround(2.0 / d.dt));
-  while (std::abs(*ds) < kMinSlopeRun_m && e - b < max_widen) {
+  while (std::abs(*dh) < kMinSlopeRun_m && e - b < max_widen) {
     const std::size_t step = e0 - b0;
     bool grew = false;
     if (b >= step && d.usable[b - step]) {
@@ -243,7 +302,7 @@ Span SlopeSpan(const WheelLog& d, const Span& window, double* ds) {
       }
     }
     if (!grew) break;
-    *ds = Rolled(d, b, e);
+    *dh = Travel(d, axle, b, e);
   }
   return {b, e};
 }
@@ -252,23 +311,29 @@ Span SlopeSpan(const WheelLog& d, const Span& window, double* ds) {
 struct PlacedWindows {
   std::vector<Span> windows;
   std::vector<double> slopes;  // beta of each window, rad
-  std::size_t unknown_slope = 0;  // left out: rising without rolling far
+  std::size_t unknown_slope = 0;  // left out: rising without travelling far
   double max_slope = 0.0;
 };
 
-// Each window's slope from the axle's rise over the distance rolled, sin(beta) = dz / ds
-// (beta constant within it); a window that rises without rolling far is left out.
+// Each window's slope from the axle's rise over its travel along the heading,
+// tan(beta) = dz / dh (beta constant within it); a window that rises without travelling
+// far is left out.
 PlacedWindows PlaceWindows(const WheelLog& d, const std::vector<Span>& all_windows, double com_x_m,
                            double rotor_height_m) {
-  auto axle_z = [&](const WheelSample& w) { return w.com_z - w.r20 * com_x_m + w.r22 * rotor_height_m; };
+  const AxlePlacement axle{com_x_m, rotor_height_m};
   PlacedWindows out;
+  if (!d.has_position) {  // flat ground assumed
+    out.windows = all_windows;
+    out.slopes.assign(all_windows.size(), 0.0);
+    return out;
+  }
   for (const Span& window : all_windows) {
-    double ds = 0.0;
-    const auto [b, e] = SlopeSpan(d, window, &ds);
-    const double dz = axle_z(d.samples[e]) - axle_z(d.samples[b]);
+    double dh = 0.0;
+    const auto [b, e] = SlopeSpan(d, axle, window, &dh);
+    const double dz = axle(d.samples[e])[2] - axle(d.samples[b])[2];
     double beta = 0.0;
-    if (std::abs(ds) >= kMinSlopeRun_m) {
-      beta = std::asin(std::clamp(dz / ds, -0.9, 0.9));
+    if (std::abs(dh) >= kMinSlopeRun_m) {
+      beta = std::atan(std::clamp(dz / dh, -kMaxGrade, kMaxGrade));
     } else if (std::abs(dz) > kFlatRise_m) {
       ++out.unknown_slope;
       continue;

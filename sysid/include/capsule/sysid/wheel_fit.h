@@ -19,18 +19,21 @@
 // unknown H (l and delta_0 from c_x and h = -H; I_b from J_yy and l).
 //
 // Measured: delta from the attitude (pitch of R_WB), delta_dot = gyro y (the pitch rate
-// in B for zero roll), s_dot = r (mean servo speed relative to the body + delta_dot)
-// (rolling without slip). Given: body.mass_kg, wheels.mass_kg, wheels.inertia_kg_m2,
+// in B for zero roll) less its bias, s_dot = r (mean servo speed relative to the body +
+// delta_dot) (rolling without slip). The bias is the gyro's integral less the attitude's
+// change of pitch over the usable samples, per second: on a slope it would otherwise
+// bring a force that follows the direction of rolling (the rolling resistance's). Given: body.mass_kg, wheels.mass_kg, wheels.inertia_kg_m2,
 // body.inertia_kg_m2[1], geometry.com_offset_x_m, geometry.wheel_radius_m.
 //
 // Windows are selected automatically: runs of mode `wheel` without gaps, with every motor
 // command 0 for at least settle_s (the rotor thrust has died out), cut into disjoint
 // windows of window_s (one grid sample between neighbours, so no two share an endpoint's
-// noise). Each window's slope, taken as constant in it, is the axle's rise over the
-// distance rolled, sin(beta) = dz_axle / ds (the axle from the logged COM position and
-// attitude, placed with H: the prior's, then again with the estimate), over the window
-// widened until it has rolled 5 cm (at most 2 s); a window that rises over 2 mm without
-// rolling that far is left out. Without a position signal the ground is taken as flat.
+// noise). Each window's slope, taken as constant in it, is the axle's rise over its
+// horizontal travel along the heading, tan(beta) = dz_axle / dh (the axle from the
+// logged COM position and attitude, placed with H: the prior's, then again with the
+// estimate), over the window widened until it has travelled 5 cm (at most 2 s); a window
+// that rises over 2 mm without travelling that far is left out. Without a position
+// signal the ground is taken as flat.
 #pragma once
 
 #include <cstddef>
