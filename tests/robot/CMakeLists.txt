@@ -12,6 +12,7 @@ if(TARGET robot_file_fuzz_corpus_test)
 endif()
 if(CAPSULE_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   add_executable(robot_file_fuzzer fuzz/robot_file_fuzzer.cc ${PROJECT_SOURCE_DIR}/robot/src/robot_file.cc
+    ${PROJECT_SOURCE_DIR}/formats/src/file_text.cc
     ${PROJECT_BINARY_DIR}/robot/default_robot.cc)
   target_include_directories(robot_file_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/robot/include
     ${PROJECT_SOURCE_DIR}/formats/include)
