@@ -339,7 +339,7 @@ Comparison RollClosedLoop(const char* name, double slope_rad, double pitch0,
 // Speed ramped from 0 to v over ramp_s, then held.
 double Ramp(double t, double v, double ramp_s) { return v * std::min(1.0, t / ramp_s); }
 
-// Measured: axle 4.2e-5 m, pitch 0.0046 deg over 1.76 m (the contact's rolling radius,
+// Measured: axle 4.1e-5 m, pitch 0.0040 deg over 1.76 m (the contact's rolling radius,
 // r - 3.6e-6 m: 4.5e-5 m over the distance).
 TEST(WheelReferee, ClosedLoopOnFlatGroundAgreesWithMuJoCo) {
   const Comparison c =
@@ -365,7 +365,7 @@ TEST(WheelReferee, ClosedLoopTurnAtOneRadianPerSecondAgreesWithMuJoCo) {
   const Comparison c = RollClosedLoop(
       "closed loop, turn 1 rad/s", 0, 0,
       [](double t) { return Drive(Ramp(t, 0.5, 1.0), t < 1.0 ? 0.0 : std::min(1.0, t - 1.0), 0); }, 4.0);
-  // Measured: axle 1.4e-3 m, pitch 0.044 deg, heading 0.051 deg over 1.24 m: the
+  // Measured: axle 1.4e-3 m, pitch 0.044 deg, heading 0.048 deg over 1.24 m: the
   // neglected yaw-pitch coupling (OpenLoopTurnDiffersFromMuJoCoByTheNeglectedYawPitchCoupling).
   EXPECT_GT(c.travel_m, 1.0);
   EXPECT_LT(c.max_distance_m, 5e-3);
@@ -482,8 +482,8 @@ RampMeasurement HardRamp(const char* name, const robot::Robot& robot, const std:
 // velocity feedback's fast part beyond the reference's limit (wheel_controller.h), so the
 // servos' saturation throws it into no limit cycle and the normal force stays positive:
 // capsule reports no event, MuJoCo's wheels stay on the ground, and the two agree.
-// Measured, 500 Hz: capsule's N 6.6 .. 11.5 N per wheel, MuJoCo's wheels never off, its
-// friction up to 0.37 of N; the runs 4.5 mm and 5.8 deg apart (the servos' saturation:
+// Measured, 500 Hz: capsule's N 6.6 .. 11.6 N per wheel, MuJoCo's wheels never off, its
+// friction up to 0.37 of N; the runs 4.5 mm and 6.8 deg apart (the servos' saturation:
 // capsule's follows the torque-speed curve, MuJoCo's has the flat force range +-tau_s).
 TEST(WheelReferee, HardSlopeRampKeepsContactAndAgreesWithMuJoCo) {
   const RampMeasurement m = HardRamp("hard ramp, 500 Hz", RefereeRobot(), "hard_ramp_500hz.csv");
@@ -504,7 +504,7 @@ TEST(WheelReferee, HardSlopeRampKeepsContactAndAgreesWithMuJoCo) {
 // The wheel model's motion then needs more than the ground gives: capsule's simulator
 // reports it (kWheelSlipped, or kWheelLifted, which ends the run) within 20 ms of MuJoCo's
 // wheels leaving the ground. Measured: capsule's kWheelSlipped at 0.501 s (mu 1.72 needed,
-// 1.0 there), MuJoCo's wheels off at 0.502 s for 28 ms, its friction at mu.
+// 1.0 there), MuJoCo's wheels off at 0.502 s for 30 ms, its friction at mu.
 TEST(WheelReferee, ASpeedStepNeedsMoreThanTheGroundGivesAndCapsuleReportsItWhenMuJoCosWheelsLeave) {
   const RampMeasurement m = MeasureContact("speed step to 1 m/s, flat, 500 Hz", RefereeRobot(), 0, 0,
                                            [](double t) { return Drive(t < 0.5 ? 0.0 : 1.0, 0, 0); }, "speed_step.csv");
