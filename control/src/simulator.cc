@@ -514,13 +514,16 @@ SimEvent Simulator::CheckGroundForces(const ActuatorCommand& cmd, double t_end_s
   // With the rotors lifting (a take-off spinning up, or the air or landing controller flying
   // the robot while it stands on the ground, thrust near its weight), a wheel that lifts is
   // the lift-off beginning (one wheel first under differential thrust): the lift-off by the
-  // rotors.
+  // rotors. So is a wheel that the rotors' thrust alone unloads (its normal force positive
+  // without its half of the thrust's normal part), e.g. just after a touchdown in wheel mode
+  // while the rotors spin down.
   const Mode mode = onboard_.mode();
   const bool rotors_fly = mode == Mode::kTakeoff || mode == Mode::kAir || mode == Mode::kLanding;
-  const bool rotors_lift = rotors_fly && dynamics::ThrustOnSurface(x_ground_, env)[1] > 0;
+  const double thrust_normal_n = dynamics::ThrustOnSurface(x_ground_, env)[1];
+  const bool rotors_lift = rotors_fly && thrust_normal_n > 0;
   for (int i = 0; i < 2; ++i) {
     if (n[i] > 0) continue;
-    if (rotors_lift) {
+    if (rotors_lift || (thrust_normal_n > 0 && n[i] + 0.5 * thrust_normal_n > 0)) {
       ToAir();
       return SimEvent::kLiftOff;
     }
