@@ -126,6 +126,11 @@ nlohmann::json OutcomeJson(const mission::MissionOutcome& o) {
                        {"position_rmse_m", {{"air", o.run->air_position_rmse_m}, {"wheel", o.run->wheel_position_rmse_m}}},
                        {"position_error_max_m", o.tracking_max_m},
                        {"segments", segs}};
+    if (o.arrival) {
+      j["simulation"]["end_m"] = {o.arrival->p_end.x(), o.arrival->p_end.y(), o.arrival->p_end.z()};
+      j["simulation"]["distance_to_end_m"] = o.arrival->distance_m;
+      j["simulation"]["arrival_tolerance_m"] = o.arrival->tolerance_m;
+    }
     if (const auto e = o.PowerEfficiency()) j["comprehensive_efficiency"] = *e;
   }
   nlohmann::json stages = nlohmann::json::object();

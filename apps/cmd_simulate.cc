@@ -9,6 +9,7 @@
 
 #include "capsule/control/scenarios.h"
 #include "capsule/control/trajectory_follower.h"
+#include "capsule/formats/arrival.h"
 #include "capsule/formats/trajectory.h"
 #include "capsule/maps/map_models.h"
 #include "capsule/mission/sim_adapters.h"
@@ -74,7 +75,7 @@ nlohmann::json TrackingFigure(const control::TrajectoryRun& run, double value) {
 }
 
 nlohmann::json TrajectorySummaryJson(const std::string& path, const formats::Trajectory& tf,
-                                     const control::TrajectoryRun& run) {
+                                     const control::TrajectoryRun& run, const formats::Arrival& arrival) {
   const auto& seg = run.segments;
   nlohmann::json segments = nlohmann::json::array();
   for (size_t i = 0; i < seg.size(); ++i) {
@@ -95,12 +96,17 @@ nlohmann::json TrajectorySummaryJson(const std::string& path, const formats::Tra
        {{"air", TrackingFigure(run, run.air_position_rmse_m)}, {"wheel", TrackingFigure(run, run.wheel_position_rmse_m)}}},
       {"energy_j", run.energy_j},
       {"predicted_energy_j", tf.predicted_energy_j},
-      {"segments", segments}};
+      {"segments", segments},
+      {"reached_end", arrival.reached},
+      {"end_m", {arrival.p_end.x(), arrival.p_end.y(), arrival.p_end.z()}},
+      {"distance_to_end_m", arrival.distance_m},
+      {"arrival_tolerance_m", arrival.tolerance_m}};
   if (!run.tracking_undefined_reason.empty()) summary["tracking_undefined"] = run.tracking_undefined_reason;
   return summary;
 }
 
-void PrintTrajectorySummary(const std::string& path, const formats::Trajectory& tf, const control::TrajectoryRun& run) {
+void PrintTrajectorySummary(const std::string& path, const formats::Trajectory& tf, const control::TrajectoryRun& run,
+                            const formats::Arrival& arrival) {
   const bool defined = run.tracking_undefined_reason.empty();
   std::cout << std::fixed << "trajectory " << path << ": " << std::setprecision(1) << run.duration_s << " s simulated"
             << (run.completed ? "" : " (did not complete)") << (run.crashed ? ", CRASHED: " : "") << run.crash_reason
@@ -130,6 +136,7 @@ void PrintTrajectorySummary(const std::string& path, const formats::Trajectory& 
   }
   std::cout << "; energy " << std::setprecision(1) << run.energy_j << " J measured, " << tf.predicted_energy_j
             << " J predicted\n";
+  std::cout << "  end: " << arrival.Text() << "\n";
 }
 
 // capsule simulate --trajectory: flies trajectory.json with the onboard controllers.
@@ -150,16 +157,19 @@ void RunTrajectory(const SimulateOptions& opts) {
   const control::TrajectoryRun run =
       control::FlyTrajectory(robot, terrain, sps, static_cast<int>(tf.segments.size()), opts.seed, outputs.Sink());
   outputs.Finish("capsule simulate --trajectory " + opts.trajectory_path + " (" + robot.name + ")");
+  const formats::Arrival arrival =
+      formats::ArrivalOf(run.final_p_WA, sps.back().p_WA, formats::ArrivalToleranceM(map.models.ground.resolution_m()));
   if (opts.json) {
-    PrintJson(TrajectorySummaryJson(opts.trajectory_path, tf, run));
+    PrintJson(TrajectorySummaryJson(opts.trajectory_path, tf, run, arrival));
   } else {
-    PrintTrajectorySummary(opts.trajectory_path, tf, run);
+    PrintTrajectorySummary(opts.trajectory_path, tf, run, arrival);
     PrintOutputs(opts);
   }
   if (run.crashed || !run.completed) {
     throw CommandError(kExitFailed,
                        std::string("trajectory ") + (run.crashed ? "crashed: " + run.crash_reason : "did not complete"));
   }
+  if (!arrival.reached) throw CommandError(kExitFailed, "trajectory stopped short: the robot " + arrival.Text());
 }
 
 nlohmann::json EventsJson(const std::vector<std::pair<double, std::string>>& events) {

@@ -3,6 +3,7 @@
 # leaf: it knows no algorithm and no other capsule module.
 capsule_add_module(formats
   SOURCES
+    src/arrival.cc
     src/file_text.cc
     src/mode.cc
     src/output_file.cc

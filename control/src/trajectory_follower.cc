@@ -220,6 +220,7 @@ TrajectoryRun FlyTrajectory(const SimulatorParams& sim_params, const FollowerPar
   run.crashed = sim.crashed();
   run.crash_reason = sim.crash_reason();
   run.duration_s = sim.time_s();
+  run.final_p_WA = sim.CentrePosition_W();
   return run;
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "capsule/formats/arrival.h"
 #include "capsule/formats/setpoint_clock.h"
 #include "ground_session.h"
 
@@ -31,6 +32,7 @@ std::optional<std::pair<WatchStatus, std::string>> MissionEnd(GroundSession& s) 
 const char* ToString(WatchStatus status) {
   switch (status) {
     case WatchStatus::kFlown: return "flown";
+    case WatchStatus::kStoppedShort: return "stopped short";
     case WatchStatus::kFailed: return "failed";
     case WatchStatus::kLinkLost: return "link lost";
     case WatchStatus::kTimedOut: return "timed out";
@@ -105,6 +107,14 @@ WatchResult WatchMission(Link& link, const SetpointSequence& seq, const StreamOp
   w.mode_wait_s = clock.waited_s();
   w.telemetry = s.TakeTelemetry();
   w.tracking = TrackingOf(seq, w.telemetry);
+  if (w.status == WatchStatus::kFlown && !w.telemetry.empty()) {
+    const formats::Arrival arrival =
+        formats::ArrivalOf(w.telemetry.back().p_WA, seq.items.back().p_WA, formats::ArrivalToleranceM(0));
+    if (!arrival.reached) {
+      w.status = WatchStatus::kStoppedShort;
+      w.message += (w.message.empty() ? "" : "; ") + ("the vehicle " + arrival.Text());
+    }
+  }
   return w;
 }
 

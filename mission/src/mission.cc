@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "capsule/control/simulator.h"
+#include "capsule/formats/arrival.h"
 #include "capsule/formats/output_file.h"
 #include "capsule/maps/map_file.h"
 #include "capsule/planner/charge.h"
@@ -225,6 +226,10 @@ bool SimulateStage(Pipeline& p, const maps::GroundModel& ground, SimFigureRecord
     return p.Fail(MissionStatus::kWriteFailed, e.what());
   }
   p.out.stages.push_back({"simulate", Since(t0)});
+  // Against the plan's goal, not the last setpoint: a trajectory that ends short of the
+  // plan is a mission that stopped short too.
+  p.out.arrival = formats::ArrivalOf(p.out.run->final_p_WA, p.out.plan->plan.goal_W,
+                                     formats::ArrivalToleranceM(ground.resolution_m()));
   p.Say("simulate: " + Fixed(p.out.run->duration_s, 1) + " s flown, " + Fixed(p.out.run->energy_j, 1) + " J" +
         (p.out.run->crashed ? ", CRASHED" : "") + (p.out.run->completed ? "" : ", did not complete"));
   return true;
@@ -242,6 +247,9 @@ void ReportStage(Pipeline& p, const SimFigureRecorder& figures, const TrackingRe
   if (out.run->crashed || !out.run->completed) {
     out.status = MissionStatus::kSimulationFailed;
     out.message = out.run->crashed ? "the simulated robot crashed" : "the simulated flight did not reach the end";
+  } else if (!out.arrival->reached) {
+    out.status = MissionStatus::kStoppedShort;
+    out.message = "the simulated robot " + out.arrival->Text();
   }
   if (!p.config.write_report) return;
   try {

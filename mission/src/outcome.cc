@@ -112,6 +112,7 @@ void TrackingText(const MissionOutcome& o, std::ostream& os) {
      << std::setprecision(3) << o.run->wheel_position_rmse_m << " m" << (o.run->crashed ? "; CRASHED" : "")
      << (o.run->completed ? "" : "; did not complete") << " (largest " << std::setprecision(3) << o.tracking_max_m
      << " m)\n";
+  if (o.arrival) os << "  end: " << o.arrival->Text() << "\n";
 }
 
 // The files written, one a line.
@@ -141,6 +142,7 @@ const char* ToString(MissionStatus status) {
     case MissionStatus::kPlanInfeasible: return "plan_infeasible";
     case MissionStatus::kRefineFailed: return "refine_failed";
     case MissionStatus::kSimulationFailed: return "simulation_failed";
+    case MissionStatus::kStoppedShort: return "stopped_short";
     case MissionStatus::kReportFailed: return "report_failed";
     case MissionStatus::kWriteFailed: return "write_failed";
   }

@@ -21,3 +21,9 @@ endif()
 # Roll round a wall or fly over it, where the two cost about the same: plan, refine and
 # simulate both; the planner's choice must be the one cheaper in simulation.
 capsule_add_gtest(mission_decision_test SOURCES decision_test.cc DEPS capsule::mission LABELS mission)
+# A flight blocked by a wall ends its clock short of the end: the closed loop, and
+# capsule simulate --trajectory's exit code and message.
+capsule_add_gtest(mission_arrival_test SOURCES arrival_test.cc DEPS capsule::mission nlohmann_json::nlohmann_json LABELS mission)
+if(TARGET mission_arrival_test)
+  add_dependencies(mission_arrival_test capsule)
+endif()

@@ -107,6 +107,7 @@ struct TrajectoryRun {
   std::string tracking_undefined_reason;
   double energy_j = 0;
   std::vector<SegmentTracking> segments;
+  Eigen::Vector3d final_p_WA = Eigen::Vector3d::Zero();  // the true centre when the run ended, W, m
 };
 
 // Flies `setpoints` in the closed-loop simulator from the first setpoint's pose, until

@@ -4,7 +4,10 @@
 // vehicle's HEARTBEAT mode as the vehicle holds its own); ends when the vehicle says
 // "mission flown" (STATUSTEXT), says the mission failed (a STATUSTEXT of severity error
 // starting "mission"), the link is lost, `interrupt` is set (a hold is requested first)
-// or the sequence's duration plus mode_switch_timeout_s has passed.
+// or the sequence's duration plus mode_switch_timeout_s has passed. A vehicle that says
+// "mission flown" while its last LOCAL_POSITION_NED is farther from the last setpoint's
+// position than formats::kArrivalMinM (formats/arrival.h; the watch knows no map) has
+// not flown the mission: kStoppedShort, the message says where it stopped.
 #pragma once
 
 #include <atomic>
@@ -17,7 +20,7 @@
 
 namespace capsule::firmware_bridge {
 
-enum class WatchStatus { kFlown, kFailed, kLinkLost, kTimedOut, kInterrupted };
+enum class WatchStatus { kFlown, kStoppedShort, kFailed, kLinkLost, kTimedOut, kInterrupted };
 const char* ToString(WatchStatus status);
 
 struct WatchResult {

@@ -27,6 +27,7 @@
 
 #include "capsule/control/onboard.h"
 #include "capsule/control/trajectory_follower.h"
+#include "capsule/formats/arrival.h"
 #include "capsule/formats/plan.h"
 #include "capsule/formats/trajectory.h"
 #include "capsule/ocp/refine.h"
@@ -48,13 +49,15 @@ struct MissionConfig {
 };
 
 enum class MissionStatus {
-  kCompleted,         // planned, refined, flown to the end without a crash
+  kCompleted,         // planned, refined, flown to the end without a crash, ending at the goal
   kBadInput,          // map, endpoints, planner name, output folder
   kNoPath,            // the planner found no path
   kBattery,           // the plan needs more than the battery's usable energy
   kPlanInfeasible,    // the optimizer says the plan cannot be flown (robot limits)
   kRefineFailed,      // a segment's solve failed
   kSimulationFailed,  // crashed or did not reach the end
+  kStoppedShort,      // flown to the end of the clock, but the robot stopped away from the
+                      // plan's goal (formats/arrival.h: farther than the tolerance)
   kReportFailed,      // gnuplot/cairo could not draw
   kWriteFailed,       // an output file could not be written (the old one is unchanged)
 };
@@ -81,6 +84,7 @@ struct MissionOutcome {
   std::optional<ocp::RefineResult> refine;
   std::optional<formats::Trajectory> trajectory;  // what trajectory.json holds (the simulation flew it)
   std::optional<control::TrajectoryRun> run;
+  std::optional<formats::Arrival> arrival;        // the run's last position against the plan's goal
   std::array<control::ModeTotals, formats::kOnboardModeCount> sim_modes{};  // simulated, per onboard mode
   std::vector<double> plan_segment_energy_j;  // per plan segment (cost model)
   MissionFiles files;
