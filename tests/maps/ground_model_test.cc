@@ -220,6 +220,48 @@ TEST(GroundModel, WallGapAndCanyon) {
   EXPECT_NEAR(OnlySurface(canyon, 5.05, 2.0).height_m, 6.0, 1e-6);  // plateau
 }
 
+// A wall 0.3 m high and 0.4 m thick (x 2.8..3.2) across a flat 6 x 2 m map, at 0.1 and
+// 0.2 m voxels. As an occupancy map holds it (every voxel the wall reaches is occupied:
+// ceil(0.3 / r) voxels, a top at 0.3 m at 0.1 m and at 0.4 m at 0.2 m) it is a step at
+// both resolutions: nothing rolls from x 1.5 to x 4.5. Cut to the voxels whose centres
+// lie below 0.3 m it is one voxel, 0.2 m, at 0.2 m, and a one-voxel rise is below the
+// step threshold T = max_step_m + r = 0.23 m there (docs/maps.md, "Resolution"): the
+// ground rolls over it. That is the map's quantisation, not the rule's: at 0.2 m a
+// 0.2 m rise cannot be told from a voxelised gentle slope.
+VoxelGrid LowWallMap(double r, int wall_voxels) {
+  auto cells = [r](double m) { return static_cast<int>(std::lround(m / r)); };
+  const int nx = cells(6.0), ny = cells(2.0), floor_voxels = 2, nz = floor_voxels + cells(2.0);
+  VoxelGrid g(r, {0, 0, -floor_voxels}, {nx, ny, nz});
+  g.FillBox({0, 0, 0}, {nx, ny, floor_voxels}, Voxel::kOccupied);
+  g.FillBox({0, 0, floor_voxels}, {nx, ny, nz}, Voxel::kFree);
+  g.FillBox({cells(2.8), 0, floor_voxels}, {cells(3.2), ny, floor_voxels + wall_voxels}, Voxel::kOccupied);
+  return g;
+}
+
+bool RollsAcross(const GroundModel& g) {
+  const auto west = g.SurfaceUnder({1.5, 1.0, 0.1}, 0.3);
+  const auto east = g.SurfaceUnder({4.5, 1.0, 0.1}, 0.3);
+  EXPECT_TRUE(west && east);
+  return west && east && Reachable(g, *west).count(east->value) > 0;
+}
+
+TEST(GroundModel, LowWallIsAStepAtCoarseResolutionAsAnOccupancyMapHoldsIt) {
+  for (const double r : {0.1, 0.2}) {
+    const int occupied = static_cast<int>(std::ceil(0.3 / r - 1e-9));  // 3, 2
+    const GroundModel g(LowWallMap(r, occupied), DefaultRules());
+    EXPECT_FALSE(RollsAcross(g)) << "r " << r;
+    const Surface& top = OnlySurface(g, 3.0 + 0.5 * r, 1.0 + 0.5 * r);
+    EXPECT_NEAR(top.height_m, occupied * r, 1e-6) << "r " << r;
+    const Surface& before = OnlySurface(g, 2.8 - 0.5 * r, 1.0 + 0.5 * r);
+    EXPECT_NE(before.cell_class, CellClass::kTraversable) << "r " << r;
+    std::printf("r %.1f: wall top %.2f m, the cell before it %s, step %.3f m (T %.2f m)\n", r, top.height_m,
+                ToString(before.cell_class), before.footprint_step_m, g.step_threshold_m());
+  }
+  // The wall cut to the voxels whose centres lie below 0.3 m: one voxel at 0.2 m.
+  const GroundModel cut(LowWallMap(0.2, 1), DefaultRules());
+  EXPECT_TRUE(RollsAcross(cut)) << "a 0.2 m rise is below T = 0.23 m at 0.2 m";
+}
+
 TEST(GroundModel, UnknownPolicyFree) {
   GroundRules rules = DefaultRules();
   rules.unknown_roll = RollUnknown::kFree;

@@ -67,6 +67,9 @@ constexpr unsigned kSeed = 1;                 // sensor noise of the simulation
 constexpr double kArrivalM = 0.3;             // last position to the goal, in the plane
 
 int Cells(double m) { return static_cast<int>(std::lround(m / kResolutionM)); }
+// Voxels a solid of height m reaches, as an occupancy map holds it (0.3 m: 3 voxels at
+// 0.1 m, 2 at 0.2 m; lround would give 1 there, 0.3 / 0.2 being 1.4999999999999998).
+int CellsReached(double m) { return static_cast<int>(std::ceil(m / kResolutionM - 1e-9)); }
 
 // The detour wall of wall_length_m; with detour_open false the wall spans the whole
 // width of the map (same size), so only flying over it remains.
@@ -78,7 +81,7 @@ maps::VoxelGrid DetourWallMap(double wall_length_m, bool detour_open) {
   g.FillBox({0, 0, 0}, {nx, ny, ground_top}, maps::Voxel::kOccupied);
   g.FillBox({0, 0, ground_top}, {nx, ny, nz}, maps::Voxel::kFree);
   const int wall_end = detour_open ? Cells(wall_length_m) : ny;
-  g.FillBox({Cells(kWallX0M), 0, ground_top}, {Cells(kWallX1M), wall_end, ground_top + Cells(kWallHeightM)},
+  g.FillBox({Cells(kWallX0M), 0, ground_top}, {Cells(kWallX1M), wall_end, ground_top + CellsReached(kWallHeightM)},
             maps::Voxel::kOccupied);
   return g;
 }
