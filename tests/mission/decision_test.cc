@@ -242,3 +242,63 @@ TEST(Decision, DISABLED_SweepOfTheWallLength) {
 }
 
 }  // namespace capsule
+
+namespace capsule {
+namespace {
+
+// Planar distance from (x, y) to the wall's box x kWallX0M..kWallX1M, y 0..L; negative
+// inside (the depth to its nearest face).
+double WallClearanceM(double x, double y, double wall_length_m) {
+  const double dx = std::max({kWallX0M - x, 0.0, x - kWallX1M});
+  const double dy = std::max({-y, 0.0, y - wall_length_m});
+  if (dx > 0 || dy > 0) return std::hypot(dx, dy);
+  return -std::min({x - kWallX0M, kWallX1M - x, y, wall_length_m - y});
+}
+
+}  // namespace
+
+// The roll round the wall at L = 90 m (179 m on wheels) refined at the default 4 knots a
+// second under wheel-knot caps of 100 to 800: the knots' spacing against the clearance
+// the refined setpoints keep from the wall, and the closed-loop flight (docs/ocp.md,
+// "Long wheel runs beside obstacles").
+TEST(Decision, DISABLED_WheelKnotSpacingAgainstTheWallsClearance) {
+  const robot::Robot& robot = test_support::DefaultRobot();
+  constexpr double kL = 90;
+  const planner::MissionPlanner open(DetourWallMap(kL, true), robot, "detour wall");
+  const formats::Plan roll = PlanOn(open, false);
+  ASSERT_EQ(roll.status, formats::PlanStatus::kSolved);
+  double plan_clearance = 1e9;
+  for (const auto& s : roll.segments) {
+    for (const auto& w : s.waypoints) plan_clearance = std::min(plan_clearance, WallClearanceM(w.x(), w.y(), kL));
+  }
+  std::printf("plan: %.1f m, least clearance of its waypoints from the wall %.3f m\n", roll.total.length_m,
+              plan_clearance);
+  for (int cap : {100, 200, 400, 800}) {
+    ocp::OcpSettings settings = ocp::SettingsFromRobot(robot);
+    settings.max_wheel_knots = cap;
+    settings.max_knots = 100000;
+    const ocp::RefineResult refined = ocp::RefinePlan(robot, roll, {&open.field(), &open.ground()}, settings);
+    ASSERT_FALSE(refined.failure) << refined.failure->message;
+    const formats::Trajectory trajectory = ocp::ToFormatsTrajectory(robot, refined.trajectory, kRateHz);
+    const auto& knots = trajectory.segments.at(0).wheel_knots;
+    double knot_clearance = 1e9, max_gap = 0;
+    for (size_t k = 0; k < knots.size(); ++k) {
+      knot_clearance = std::min(knot_clearance, WallClearanceM(knots[k].p_WA_xy.x(), knots[k].p_WA_xy.y(), kL));
+      if (k > 0) max_gap = std::max(max_gap, (knots[k].p_WA_xy - knots[k - 1].p_WA_xy).norm());
+    }
+    double setpoint_clearance = 1e9;
+    for (const auto& sp : trajectory.setpoints) {
+      setpoint_clearance = std::min(setpoint_clearance, WallClearanceM(sp.p_WA.x(), sp.p_WA.y(), kL));
+    }
+    const mission::MapTerrain terrain(open.ground());
+    const control::TrajectoryRun run =
+        control::FlyTrajectory(robot, terrain, trajectory.setpoints, static_cast<int>(trajectory.segments.size()), kSeed);
+    std::printf("cap %4d: %4zu knots, largest knot gap %.2f m; least wall clearance: knots %.3f m, setpoints %.3f m;"
+                " flight: completed %d crashed %d, ends %.2f m from the goal, %.1f J\n",
+                cap, knots.size(), max_gap, knot_clearance, setpoint_clearance, run.completed, run.crashed,
+                std::hypot(run.final_p_WA.x() - kGoal[0], run.final_p_WA.y() - kGoal[1]), run.energy_j);
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace capsule
