@@ -230,7 +230,9 @@ Margins CheckEveryLimit(const OcpParams& p, const OcpSettings& s, const testing:
       CheckWheelKnots(p, s, seg, si + 1 < t.segments.size() && t.segments[si + 1].mode == formats::Mode::kTakeoff);
       const SlopeCheck c = CheckSlopes(p, sc, seg);
       EXPECT_LE(c.worst_slope_error_rad, kSlopeToleranceRad) << "segment " << si;
-      if (c.incline_speed_ratio > 0) EXPECT_GE(c.incline_speed_ratio, kInclineSpeedRatio) << "segment " << si;
+      if (c.incline_speed_ratio > 0) {
+        EXPECT_GE(c.incline_speed_ratio, kInclineSpeedRatio) << "segment " << si;
+      }
     }
   }
   CheckStream(p, s, sc, t, &m);

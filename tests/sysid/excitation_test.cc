@@ -48,7 +48,9 @@ void ExpectWithinLimits(const robot::Robot& robot, const ExcitationDesign& d, co
   ASSERT_FALSE(d.limits.empty());
   for (const ExcitationLimit& l : ExcitationLimitsOf(robot, d.trajectory, box)) {
     EXPECT_LE(l.value, l.limit) << l.name << " at t = " << l.t_s;
-    if (l.limit > 0) EXPECT_LE(l.value, 0.85 * l.limit + 1e-9) << l.name;
+    if (l.limit > 0) {
+      EXPECT_LE(l.value, 0.85 * l.limit + 1e-9) << l.name;
+    }
   }
 }
 
@@ -82,7 +84,9 @@ TEST(Excitation, BicopterFlightReadsBackAndKeepsTheLimits) {
   ExpectOrthogonalChannels(d);
   // The sweeps use the excitation they were given: the tilt reaches a third of its limit.
   for (const ExcitationLimit& l : d.limits) {
-    if (l.name == "tilt_rad") EXPECT_GT(l.value, robot.control.aerial.max_tilt_deg * M_PI / 180 / 3);
+    if (l.name == "tilt_rad") {
+      EXPECT_GT(l.value, robot.control.aerial.max_tilt_deg * M_PI / 180 / 3);
+    }
   }
 }
 
