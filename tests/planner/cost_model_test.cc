@@ -17,6 +17,13 @@ namespace {
 
 using formats::Mode;
 
+void AddSegment(formats::Plan* plan, Mode mode, std::vector<Eigen::Vector3d> waypoints) {
+  formats::PlanSegment s;
+  s.mode = mode;
+  s.waypoints = std::move(waypoints);
+  plan->segments.push_back(s);
+}
+
 constexpr double kMg = 1.8 * 9.80665;
 
 TEST(CostModel, RollingLevelAndClimb) {
@@ -99,12 +106,7 @@ TEST(CostModel, FlyingTakeoffLanding) {
 TEST(CostModel, PlanGivesTheRestToRestPartToTheAirSegment) {
   const CostModel m(robot::LoadRobot(""));
   formats::Plan plan;
-  auto add = [&](Mode mode, std::vector<Eigen::Vector3d> w) {
-    formats::PlanSegment s;
-    s.mode = mode;
-    s.waypoints = std::move(w);
-    plan.segments.push_back(s);
-  };
+  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> w) { AddSegment(&plan, mode, std::move(w)); };
   add(Mode::kWheel, {{1 - 2 * M_PI * 0.14, 0, 0.14}, {1, 0, 0.14}});  // one wheel turn: no take-off stop shift
   add(Mode::kTakeoff, {{1, 0, 0.14}, {1, 0, 0.64}});
   add(Mode::kAir, {{1, 0, 0.64}, {3, 0, 0.64}});
@@ -161,12 +163,7 @@ TEST(CostModel, TakeoffStopAWholeNumberOfWheelTurns) {
 TEST(CostModel, PlanPricesTheTakeoffStop) {
   const CostModel m(robot::LoadRobot(""));
   formats::Plan plan;
-  auto add = [&](Mode mode, std::vector<Eigen::Vector3d> w) {
-    formats::PlanSegment s;
-    s.mode = mode;
-    s.waypoints = std::move(w);
-    plan.segments.push_back(s);
-  };
+  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> w) { AddSegment(&plan, mode, std::move(w)); };
   add(Mode::kWheel, {{2, 0, 0.14}, {5.4, 0, 0.14}});
   add(Mode::kTakeoff, {{5.4, 0, 0.14}, {5.4, 0, 0.64}});
   add(Mode::kAir, {{5.4, 0, 0.64}, {7.4, 0, 0.64}});
