@@ -24,6 +24,7 @@ struct PlanOptions {
   std::uint32_t seed = 1;
   std::uint64_t iterations = 0;
   int air_stride = 0;
+  std::string narrow_passages = planner::ToString(planner::LatticeOptions{}.narrow_passages);
   std::string out;
   std::string png;
   bool json = false;
@@ -64,6 +65,9 @@ PlanFlags AddPlanOptions(CLI::App* cmd, PlanOptions* opts) {
                                      "OMPL planners: stop after this many planner iterations (deterministic with --seed)");
   flags.air_stride =
       cmd->add_option("--air-stride", opts->air_stride, "Lattice air spacing in voxels (default: about 0.2 m)");
+  cmd->add_option("--narrow-passages", opts->narrow_passages,
+                  "Lattice air voxels where only the robot fits (a door, a window), each edge swept: off, on, or "
+                  "fallback (default: only when the wide air nodes hold no path)");
   cmd->add_option("--out", opts->out, "Write the plan as JSON (plan.json schema: docs/planner.md)");
   cmd->add_option("--png", opts->png, "Draw the plan over the map, with a side view, as a PNG");
   cmd->add_flag("--json", opts->json, "Print the summary as one JSON object");
@@ -83,6 +87,11 @@ planner::MissionRequest RequestOf(const PlanOptions& opts, const PlanFlags& flag
     req.quiet.push_back({Eigen::Vector3d(v[0], v[1], v[2]), v[3]});
   }
   req.planner = opts.planner;
+  try {
+    req.lattice.narrow_passages = planner::ParseNarrowPassages(opts.narrow_passages);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(kExitBadInput, std::string("--narrow-passages: ") + e.what());
+  }
   if (flags.time_limit->count() > 0) {
     if (!(opts.time_limit_s > 0)) throw CommandError(kExitBadInput, "--time-limit must be > 0");
     req.time_limit_s = opts.time_limit_s;

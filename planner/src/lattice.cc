@@ -19,6 +19,22 @@ constexpr NodeId kAirBit = NodeId{1} << 63;
 const double kSqrt3 = std::sqrt(3.0);
 }  // namespace
 
+const char* ToString(NarrowPassages narrow) {
+  switch (narrow) {
+    case NarrowPassages::kOff: return "off";
+    case NarrowPassages::kFallback: return "fallback";
+    case NarrowPassages::kOn: return "on";
+  }
+  return "?";
+}
+
+NarrowPassages ParseNarrowPassages(const std::string& text) {
+  for (const NarrowPassages n : {NarrowPassages::kOff, NarrowPassages::kFallback, NarrowPassages::kOn}) {
+    if (text == ToString(n)) return n;
+  }
+  throw std::invalid_argument("narrow passages '" + text + "' unknown (known: off, fallback, on)");
+}
+
 int DefaultAirStride(double resolution_m) { return std::max(1, static_cast<int>(std::lround(0.2 / resolution_m))); }
 
 Lattice::Lattice(const maps::GroundModel& ground, const maps::DistanceField& field, const CostModel& model,
@@ -34,7 +50,7 @@ Lattice::Lattice(const maps::GroundModel& ground, const maps::DistanceField& fie
   if (!(options_.max_rise_m > 0)) throw std::invalid_argument("lattice max_rise_m must be > 0");
   robot_radius_m_ = RobotRadius(ground.rules());
   air_clearance_m_ = robot_radius_m_ + options_.air_stride * resolution_m_ * kSqrt3 / 2 + resolution_m_ * kSqrt3 / 2;
-  narrow_clearance_m_ = options_.narrow_passages ? robot_radius_m_ + resolution_m_ * kSqrt3 / 2 : air_clearance_m_;
+  narrow_clearance_m_ = narrow() ? robot_radius_m_ + resolution_m_ * kSqrt3 / 2 : air_clearance_m_;
   if (options_.air_origin_W) {
     const int st = options_.air_stride;
     for (int a = 0; a < 3; ++a) {
@@ -66,7 +82,16 @@ std::array<int, 3> Lattice::AirIndex(NodeId n) const {
 
 bool Lattice::AirValid(NodeId n) const { return AirClear(n, air_clearance_m_); }
 
-bool Lattice::AirFits(NodeId n) const { return AirClear(n, narrow_clearance_m_); }
+bool Lattice::AirNarrow(NodeId n) const {
+  if (!narrow() || !IsAir(n)) return false;
+  const auto& s = field_.size();
+  if ((n & ~kAirBit) >= static_cast<NodeId>(s[0]) * s[1] * s[2]) return false;
+  const auto [i, j, k] = AirIndex(n);
+  const double d = field_.AtVoxel(i, j, k);
+  return d >= narrow_clearance_m_ && d < air_clearance_m_;
+}
+
+bool Lattice::AirFits(NodeId n) const { return AirValid(n) || AirNarrow(n); }
 
 bool Lattice::AirClear(NodeId n, double threshold_m) const {
   if (!IsAir(n)) return false;
@@ -220,23 +245,22 @@ void Lattice::AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const {
   const auto& s = field_.size();
   const int st = options_.air_stride;
   const bool wide = AirValid(n);
-  for (int dj = -st; dj <= st; dj += st) {
-    for (int di = -st; di <= st; di += st) {
-      for (int dk = -st; dk <= st; dk += st) {
-        if (di == 0 && dj == 0 && dk == 0) continue;
-        const int a = i + di, b = j + dj, c = k + dk;
-        if (a < 0 || b < 0 || c < 0 || a >= s[0] || b >= s[1] || c >= s[2]) continue;
-        const NodeId to = AirNode(a, b, c);
-        // Between two wide nodes the node clearance covers the edge; otherwise the
-        // robot's sphere is swept along it.
-        if (wide && AirValid(to)) {
-          AddEdge(n, to, Mode::kAir, out);
-        } else if (AirFits(to) && SweptFree(n, to)) {
-          AddEdge(n, to, Mode::kAir, out);
+  if (wide) {
+    // Between two wide nodes the node clearance covers the edge.
+    for (int dj = -st; dj <= st; dj += st) {
+      for (int di = -st; di <= st; di += st) {
+        for (int dk = -st; dk <= st; dk += st) {
+          if (di == 0 && dj == 0 && dk == 0) continue;
+          const int a = i + di, b = j + dj, c = k + dk;
+          if (a < 0 || b < 0 || c < 0 || a >= s[0] || b >= s[1] || c >= s[2]) continue;
+          const NodeId to = AirNode(a, b, c);
+          if (AirValid(to)) AddEdge(n, to, Mode::kAir, out);
         }
       }
     }
   }
+  if (narrow()) NarrowSuccessors(n, wide, out);
+  if (!wide) return;  // take-off nodes are wide nodes
   // Landing: the traversable surfaces of this column whose take-off node is n.
   if (i < ground_.nx() && j < ground_.ny()) {
     const int count = ground_.SurfaceCount(i, j);
@@ -246,6 +270,30 @@ void Lattice::AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const {
       if (!WheelValid(WheelNode(w))) continue;
       const auto up = TakeoffNode(w);
       if (up && *up == n) AddEdge(n, WheelNode(w), Mode::kLanding, out);
+    }
+  }
+}
+
+void Lattice::NarrowSuccessors(NodeId n, bool wide, std::vector<LatticeEdge>* out) const {
+  const auto [i, j, k] = AirIndex(n);
+  const auto& s = field_.size();
+  const int st = options_.air_stride;
+  // A narrow node v has D(v) < air_clearance_m_, and D is 1-Lipschitz, so a wide node
+  // farther than st r sqrt(3) into the wide space has none within st voxels.
+  if (wide && field_.AtVoxel(i, j, k) >= air_clearance_m_ + st * resolution_m_ * kSqrt3) return;
+  for (int dj = -st; dj <= st; ++dj) {
+    for (int di = -st; di <= st; ++di) {
+      for (int dk = -st; dk <= st; ++dk) {
+        if (di == 0 && dj == 0 && dk == 0) continue;
+        const int a = i + di, b = j + dj, c = k + dk;
+        if (a < 0 || b < 0 || c < 0 || a >= s[0] || b >= s[1] || c >= s[2]) continue;
+        const NodeId to = AirNode(a, b, c);
+        const bool unit = std::abs(di) <= 1 && std::abs(dj) <= 1 && std::abs(dk) <= 1;
+        // Wide to narrow within st voxels; narrow to wide within st voxels, or to its
+        // narrow 26-neighbours.
+        const bool candidate = wide ? AirNarrow(to) : (AirValid(to) || (unit && AirNarrow(to)));
+        if (candidate && SweptFree(n, to)) AddEdge(n, to, Mode::kAir, out);
+      }
     }
   }
 }

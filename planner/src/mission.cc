@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -342,6 +343,38 @@ void LabelPlan(const MissionRequest& request, const std::string& map_name, const
   plan->goal_W = goal.p_W;
 }
 
+// The search from start to goal on `lattice`. With narrow passages kFallback and no path
+// on its wide nodes (the search exhausted, not stopped), again under the same options
+// (one deadline) on the same lattice with narrow nodes, which `narrow` then holds; the
+// result counts the expansions and time of both searches. Returns the lattice searched last.
+const Lattice& SearchWithNarrowFallback(const Lattice& lattice, const maps::GroundModel& ground,
+                                        const maps::DistanceField& field, const CostModel& model,
+                                        const std::vector<QuietZone>& quiet, NodeId start, NodeId goal,
+                                        const SearchOptions& options, std::optional<Lattice>* narrow,
+                                        SearchResult* result) {
+  *result = ShortestPath(lattice, start, goal, true, options);
+  if (lattice.options().narrow_passages != NarrowPassages::kFallback || result->status != SearchStatus::kNoPath) {
+    return lattice;
+  }
+  LatticeOptions with_narrow = lattice.options();
+  with_narrow.narrow_passages = NarrowPassages::kOn;
+  narrow->emplace(ground, field, model, quiet, with_narrow);
+  SearchResult second = ShortestPath(**narrow, start, goal, true, options);
+  second.expanded += result->expanded;
+  second.time_s += result->time_s;
+  second.memory_bytes = std::max(second.memory_bytes, result->memory_bytes);
+  *result = std::move(second);
+  return **narrow;
+}
+
+// The note for a mission that needed the narrow nodes.
+std::string NarrowNote(const Lattice& wide, const Lattice& narrow) {
+  std::ostringstream os;
+  os << "no path with air nodes of clearance >= " << wide.air_clearance_m() << " m; planned again with narrow "
+     << "passages (air voxels of clearance >= " << narrow.narrow_clearance_m() << " m, each edge swept)";
+  return os.str();
+}
+
 }  // namespace
 
 MissionResult MissionPlanner::Run(const MissionRequest& request,
@@ -366,11 +399,14 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
   so.progress = progress;
   MissionResult result;
   result.notes = notes;
-  result.search = ShortestPath(lattice, start.node, goal.node, true, so);
-  result.plan = PlanFromPath(lattice, model_, result.search);
+  std::optional<Lattice> narrow;
+  const Lattice& searched = SearchWithNarrowFallback(lattice, ground_, field_, model_, request.quiet, start.node,
+                                                     goal.node, so, &narrow, &result.search);
+  if (narrow && result.search.status == SearchStatus::kSolved) result.notes.push_back(NarrowNote(lattice, *narrow));
+  result.plan = PlanFromPath(searched, model_, result.search);
   if (request.shorten && result.plan.status == PlanStatus::kSolved) ShortenPlan(world, &result.plan);
   LabelPlan(request, map_name_, start, goal, &result.plan);
-  if (result.search.status != SearchStatus::kSolved) result.tried = LatticeTried(result.search, lattice, request);
+  if (result.search.status != SearchStatus::kSolved) result.tried = LatticeTried(result.search, searched, request);
   result.plan.planning_time_s = SecondsSince(t0);
   if (request.compare_pure_flight) ComparePureFlightOnLattice(request, start, goal, limit, world, &result);
   return result;
@@ -385,10 +421,14 @@ void MissionPlanner::ComparePureFlightOnLattice(const MissionRequest& request, c
   flight.roll_near_radius_m = 1.5 * flight.air_stride * ground_.resolution_m();
   const Lattice air_only(ground_, field_, model_, request.quiet, flight);
   const auto tf = std::chrono::steady_clock::now();
-  const SearchResult r = ShortestPath(air_only, start.node, goal.node, true, options);
+  std::optional<Lattice> narrow;
+  SearchResult r;
+  const Lattice& searched =
+      SearchWithNarrowFallback(air_only, ground_, field_, model_, request.quiet, start.node, goal.node, options,
+                               &narrow, &r);
   result->plan.pure_flight_time_s = SecondsSince(tf);
   if (r.status != SearchStatus::kSolved) return;
-  Plan p = PlanFromPath(air_only, model_, r);
+  Plan p = PlanFromPath(searched, model_, r);
   if (request.shorten) ShortenPlan(world, &p);
   ComparePureFlight(std::move(p), result);
 }

@@ -209,16 +209,16 @@ TEST(TimeLimit, ShortStraightRollOnEveryPlanner) {
   ExpectTimeLimitsHold(mp, s, "original");
 }
 
-// geb079's corridor, (-4, 0) -> (26, 0), as a pure flight. Its door at x 11.3 .. 11.65 m
+// geb079's corridor, (-4, 0) -> (26, 0), as a pure flight with the default lattice
+// (air stride 3 at 0.08 m, narrow passages as a fallback). Its door at x 11.3 .. 11.65 m
 // is 0.80 m wide at its narrowest (x 11.40 m, y -0.48 .. 0.32 m) under a 2.24 m lintel,
 // and the robot at any yaw with its margin is a ball of R = 0.29 m (0.58 m across), so
 // it fits with 0.11 m to spare on each side; but the field's free radius there is 0.40
 // .. 0.43 m at voxel centres, less than the lattice's wide-node clearance R + (s + 1) r
-// sqrt(3) / 2 (0.57 m at air stride 3, 0.43 m at stride 1), so only narrow nodes (R + r
-// sqrt(3) / 2 = 0.36 m, each edge swept) pass it, and only two voxel centres across the
-// door reach 0.36 m: a stride-1 air lattice has a node on them. Without narrow passages
-// the same lattice has no pure flight.
-TEST(Geb079, CorridorPureFlightThroughTheDoor) {
+// sqrt(3) / 2 (0.57 m at air stride 3), so the wide nodes alone hold no pure flight
+// (narrow passages off). Narrow nodes (R + r sqrt(3) / 2 = 0.36 m, at every voxel
+// centre, each edge swept) pass it: the fallback search finds the flight.
+TEST(Geb079, CorridorPureFlightThroughTheDoorWithTheDefaults) {
   CAPSULE_SHARED_FILE_OR_SKIP(path, "maps/geb079.bt");
   const robot::Robot& robot = DefaultRobot();
   const MissionPlanner mp(maps::LoadMapModels(path, maps::FromRobot(robot)).models, robot, "geb079");
@@ -226,22 +226,27 @@ TEST(Geb079, CorridorPureFlightThroughTheDoor) {
   r.start = {-4, 0};
   r.goal = {26, 0};
   r.planner = "lattice";
-  r.lattice.air_stride = 1;
-  r.lattice.narrow_passages = true;
-  const MissionResult with_narrow = mp.Run(r);
-  ASSERT_EQ(with_narrow.plan.status, formats::PlanStatus::kSolved) << with_narrow.tried;
-  ASSERT_TRUE(with_narrow.pure_flight_total.has_value());
-  std::printf("geb079 corridor: plan %.1f J (%s), pure flight %.1f J, %.2f s\n", with_narrow.plan.total.energy_j,
-              formats::ToString(with_narrow.plan.status), with_narrow.pure_flight_total->energy_j,
-              with_narrow.pure_flight_total->duration_s);
+  r.lattice.air_stride = DefaultAirStride(mp.ground().resolution_m());
+  ASSERT_EQ(r.lattice.air_stride, 3);
+  ASSERT_EQ(r.lattice.narrow_passages, NarrowPassages::kFallback);
+  const MissionResult defaults = mp.Run(r);
+  ASSERT_EQ(defaults.plan.status, formats::PlanStatus::kSolved) << defaults.tried;
+  ASSERT_TRUE(defaults.pure_flight_total.has_value());
+  std::printf("geb079 corridor: plan %.1f J (%s), pure flight %.1f J, %.2f s (searched in %.2f s)\n",
+              defaults.plan.total.energy_j, formats::ToString(defaults.plan.status),
+              defaults.pure_flight_total->energy_j, defaults.pure_flight_total->duration_s,
+              defaults.plan.pure_flight_time_s);
   // Some 30 m of flight at hover power at the least (plus take-off and landing).
-  EXPECT_GT(with_narrow.pure_flight_total->energy_j, with_narrow.plan.total.energy_j);
+  EXPECT_GT(defaults.pure_flight_total->energy_j, 30 / 2.0 * 480);
+  EXPECT_GT(defaults.pure_flight_total->energy_j, defaults.plan.total.energy_j);
 
-  r.lattice.narrow_passages = false;
+  r.lattice.narrow_passages = NarrowPassages::kOff;
   const MissionResult wide_only = mp.Run(r);
   std::printf("geb079 corridor, wide nodes only: pure flight %s\n",
               wide_only.pure_flight_total ? "found" : "not possible");
   EXPECT_FALSE(wide_only.pure_flight_total.has_value());
+  // The rolling plan needs no narrow node, so it is the same either way.
+  EXPECT_EQ(wide_only.plan.total.energy_j, defaults.plan.total.energy_j);
 }
 
 std::string Name(const ::testing::TestParamInfo<RealScenario>& info) { return info.param.name; }

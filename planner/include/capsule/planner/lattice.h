@@ -11,18 +11,22 @@
 //          R = capsule radius + half axis (the robot at any yaw, margin included). A
 //          point of an edge lies within s r sqrt(3) / 2 of an end, and a blocked cube
 //          within r sqrt(3) / 2 of its centre, so a straight edge between two air nodes
-//          keeps the robot clear (D is 1-Lipschitz): a *wide* node. With
-//          LatticeOptions::narrow_passages, a *narrow* node, where only the robot itself
-//          fits (R + r sqrt(3) / 2 <= D(c) < the above), is an air node too, reached only
-//          by air-air edges along which the ball of radius R is swept with the field's
-//          conservative bound (maps/collision.h). Take-off, landing and 3D start and goal
-//          nodes are wide nodes.
+//          keeps the robot clear (D is 1-Lipschitz): a *wide* node. With narrow
+//          passages on (LatticeOptions::narrow_passages), every voxel centre, on the
+//          sub-lattice or not, where only the robot itself fits
+//            R + r sqrt(3) / 2 <= D(c) < R + s r sqrt(3) / 2 + r sqrt(3) / 2
+//          is a *narrow* node too: a local lattice of spacing r in the free space too
+//          tight for the wide nodes (a door, a window), whose edges are swept with the
+//          field's conservative bound for the ball of radius R (maps/collision.h).
+//          Take-off, landing and 3D start and goal nodes are wide nodes.
 // Edges (implicit: generated when a node is expanded, never stored)
 //   wheel-wheel  the 8 neighbours the ground model joins, and the 8 knight moves
 //                (+-1, +-2), (+-2, +-1) when both cells the straight line crosses join
 //                both ends (16-connected); cost: rolling piece between the centres;
-//   air-air      the 26 neighbours on the sub-lattice, both ends air nodes (swept when
-//                either end is narrow); flying piece;
+//   air-air      the 26 neighbours on the sub-lattice, both ends wide nodes; with
+//                narrow passages also (swept) a wide node to a narrow node within s
+//                voxels on each axis (and back), and a narrow node to its 26 narrow
+//                neighbours at spacing r; flying piece;
 //   take-off     from a wheel node in a sub-lattice column to the lowest air node above
 //                it, at most max_rise_m higher, when every voxel between is free with
 //                D >= min(R, height above the surface) - r; cost: take-off (fixed part
@@ -54,6 +58,11 @@
 
 namespace capsule::planner {
 
+enum class NarrowPassages { kOff, kFallback, kOn };
+const char* ToString(NarrowPassages narrow);
+// "off", "fallback" or "on"; std::invalid_argument naming the known values otherwise.
+NarrowPassages ParseNarrowPassages(const std::string& text);
+
 struct LatticeOptions {
   int air_stride = 2;        // air sub-lattice spacing in voxels
   double max_rise_m = 1.5;   // highest take-off/landing rise from the ground pose [m]
@@ -68,12 +77,14 @@ struct LatticeOptions {
   // place whose grids begin at different heights plan on the same air layers only when
   // both are given the same point.
   std::optional<Eigen::Vector3d> air_origin_W;
-  // Air nodes where only the robot fits (a door, a window), each edge to or from one
-  // swept; false: wide nodes only. Off by default: on, the lattice also flies close
-  // past everything (the incline_cliff plan 2199.7 -> 2165.2 J down the cliff face) and
-  // the swept checks about double the search time. A door narrower than the wide
-  // clearance needs it, and an air stride that puts a node on the door's centre line.
-  bool narrow_passages = false;
+  // Narrow nodes (a local air lattice of spacing r where only the robot fits, each edge
+  // swept): kOff never; kOn always; kFallback (the default) only in a second search when
+  // the wide nodes alone hold no path between start and goal (MissionPlanner). Always on,
+  // the lattice also flies close past everything (the incline_cliff plan 2202.5 ->
+  // 2139.3 J down the cliff face) at 10 to 40 times the search time; as a fallback every
+  // plan that exists without them is unchanged, and a door narrower than the wide
+  // clearance is passed (docs/planner.md, "The lattice reference").
+  NarrowPassages narrow_passages = NarrowPassages::kFallback;
 };
 
 // The air spacing `capsule plan` and `capsule mission` use on a map of voxel size
@@ -101,6 +112,8 @@ class Lattice {
   double air_clearance_m() const { return air_clearance_m_; }
   // The least field distance of a narrow node (air_clearance_m() without narrow passages).
   double narrow_clearance_m() const { return narrow_clearance_m_; }
+  // Whether this lattice holds narrow nodes (narrow_passages kOn).
+  bool narrow() const { return options_.narrow_passages == NarrowPassages::kOn; }
   double robot_radius_m() const { return robot_radius_m_; }
   // min(wheel, air) objective per metre: the A* heuristic's factor.
   double heuristic_per_metre() const;
@@ -109,8 +122,9 @@ class Lattice {
   NodeId WheelNode(maps::SurfaceId id) const { return id.value; }
   // The air node of grid voxel (i, j, k) (need not be valid).
   NodeId AirNode(int i, int j, int k) const;
-  // A wide air node; a narrow or wide one.
+  // A wide air node; a narrow one; a narrow or wide one.
   bool AirValid(NodeId n) const;
+  bool AirNarrow(NodeId n) const;
   bool AirFits(NodeId n) const;
   bool WheelValid(NodeId n) const;
   // Robot centre at the node in W [m].
@@ -135,6 +149,8 @@ class Lattice {
   std::optional<NodeId> TakeoffNode(maps::SurfaceId w) const;
   void WheelSuccessors(maps::SurfaceId w, std::vector<LatticeEdge>* out) const;
   void AirSuccessors(NodeId n, std::vector<LatticeEdge>* out) const;
+  // The swept edges between wide and narrow nodes leaving n (narrow passages on).
+  void NarrowSuccessors(NodeId n, bool wide, std::vector<LatticeEdge>* out) const;
   bool RollAllowed(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
   void AddEdge(NodeId from, NodeId to, formats::Mode mode, std::vector<LatticeEdge>* out) const;
 
