@@ -16,6 +16,14 @@
 #include <vector>
 
 namespace capsule::maps {
+
+std::uint8_t DrawnMark(std::uint8_t marks) {
+  for (const ColumnMark m : {kMarkInferredFloor, kMarkBlindBand, kMarkClosedHole}) {
+    if (marks & m) return m;
+  }
+  return 0;
+}
+
 namespace {
 
 struct Rgb {
@@ -31,16 +39,18 @@ const std::array<Rgb, kCellClassCount> kClassColour{{
     {0.45, 0.62, 0.72},  // unknown
 }};
 const Rgb kNoGround{0.22, 0.22, 0.22};
-// Conditioning's marks (conditioning.h), by priority: closed hole, blind band, inferred floor.
+// Conditioning's marks (conditioning.h), drawn by DrawnMark's priority.
 const Rgb kInferredFloor{0.10, 0.70, 0.75};
 const Rgb kBlindBand{0.78, 0.86, 0.20};
 const Rgb kClosedHole{0.95, 0.45, 0.75};
 
-// The colour of a conditioned column's traversable cell, if conditioning marked it.
-std::optional<Rgb> MarkColour(std::uint8_t mark) {
-  if (mark & kMarkClosedHole) return kClosedHole;
-  if (mark & kMarkBlindBand) return kBlindBand;
-  if (mark & kMarkInferredFloor) return kInferredFloor;
+// The colour of a conditioned column's cell, if conditioning marked it.
+std::optional<Rgb> MarkColour(std::uint8_t marks) {
+  switch (DrawnMark(marks)) {
+    case kMarkInferredFloor: return kInferredFloor;
+    case kMarkBlindBand: return kBlindBand;
+    case kMarkClosedHole: return kClosedHole;
+  }
   return std::nullopt;
 }
 const Rgb kUnobserved{0.90, 0.90, 0.90};

@@ -3,6 +3,7 @@ capsule_add_gtest(maps_file_test SOURCES map_file_test.cc DEPS capsule::maps oct
 capsule_add_gtest(maps_ground_test SOURCES ground_model_test.cc DEPS capsule::maps capsule::robot LABELS maps)
 capsule_add_gtest(maps_distance_test SOURCES distance_field_test.cc DEPS capsule::maps LABELS maps)
 capsule_add_gtest(maps_scenario_test SOURCES scenario_test.cc DEPS capsule::maps LABELS maps)
+capsule_add_gtest(maps_conditioned_cells_test SOURCES conditioned_cells_test.cc DEPS capsule::maps capsule::robot LABELS maps)
 
 # The command line on the shipped maps (apps/cmd_map.cc).
 if(CAPSULE_BUILD_TESTS AND TARGET capsule)

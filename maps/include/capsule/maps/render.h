@@ -6,10 +6,11 @@
 // surface are dark grey ("no surface") when something in them was observed (a wall up
 // to the ceiling, a drop into the void) and light grey when nothing was. With a legend,
 // a scale bar, axes labelled in metres (x right, y up, map frame W) and a title.
-// With the conditioning's column marks (conditioning.h), columns whose drawn surface
-// conditioning made are drawn in their own colours instead: an inferred floor teal, a
-// filled blind band yellow-green, a closed hole (in the air above) pink; darker when
-// the cell is not traversable.
+// With the conditioning's column marks (conditioning.h), columns that conditioning
+// changed are drawn in their own colours instead, the drawn surface's own change first
+// (DrawnMark): an inferred floor teal (the surface itself), a filled blind band
+// yellow-green (right above it), else a closed hole (somewhere in the air above) pink;
+// darker when the cell is not traversable.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +29,13 @@ struct RenderOptions {
   // ConditionedGrid::column_marks of the map the ground model was built from (or none).
   const std::vector<std::uint8_t>* column_marks = nullptr;
 };
+
+// The one mark of a column's ColumnMark bits that the picture draws (0: none): an
+// inferred floor before a blind band before a closed hole. A column's marks do not say
+// at what height conditioning changed it; a floor and a band lie at the bottom of the
+// free space, a closed hole anywhere above (a scanner's blind core at 0.5 m, a gap
+// between ray fans at 2 m), so a hole over an inferred floor must not hide the floor.
+std::uint8_t DrawnMark(std::uint8_t marks);
 
 // Writes the picture to `png_path` atomically; throws formats::OutputError when it cannot.
 void RenderGroundPng(const GroundModel& ground, const std::string& png_path, const RenderOptions& options);
