@@ -113,9 +113,11 @@ MissionRequest Request(const RealScenario& s, double resolution_m, const std::st
 }
 
 // Every planner on `mp` under kLimitS: the reported times stay within the margin.
-void ExpectTimeLimitsHold(const MissionPlanner& mp, const RealScenario& s, const std::string& which) {
+// Returns the longest time a planner took.
+double ExpectTimeLimitsHold(const MissionPlanner& mp, const RealScenario& s, const std::string& which) {
   std::vector<std::string> planners = SamplingPlannerNames();
   planners.push_back("lattice");
+  double longest = 0;
   for (const std::string& name : planners) {
     MissionRequest r = Request(s, mp.ground().resolution_m(), name);
     r.time_limit_s = kLimitS;
@@ -124,7 +126,9 @@ void ExpectTimeLimitsHold(const MissionPlanner& mp, const RealScenario& s, const
     std::printf("%s %s %s: %.3f s planning + %.3f s pure flight, %s\n", s.name.c_str(), which.c_str(), name.c_str(),
                 m.plan.planning_time_s, m.plan.pure_flight_time_s, formats::ToString(m.plan.status));
     EXPECT_LE(used, kLimitS + kMarginS) << s.name << " " << which << " " << name;
+    longest = std::max(longest, used);
   }
+  return longest;
 }
 
 class RealMap : public ::testing::TestWithParam<RealScenario> {
@@ -189,8 +193,12 @@ TEST_P(RealMap, CellsPlanAndTimeLimits) {
               on_original.plan.total.energy_j, on_real.plan.total.energy_j, ratio);
   EXPECT_NEAR(ratio, 1.0, 0.03);
 
-  ExpectTimeLimitsHold(*original_, s, "original");
-  ExpectTimeLimitsHold(*real_, s, "scanned");
+  const double longest =
+      std::max(ExpectTimeLimitsHold(*original_, s, "original"), ExpectTimeLimitsHold(*real_, s, "scanned"));
+  // The row of docs/maps.md's table of these figures (grep '^|' of this test's output).
+  std::printf("| %s | %zu of %zu (%.1f %%) | %zu of %zu (%.2f %%) | %zu | %.1f | %.1f | %+.2f %% | %.2f |\n",
+              s.name.c_str(), c.kept, c.traversable, 100 * kept, c.became, c.other, 100 * became, c.invented,
+              on_original.plan.total.energy_j, on_real.plan.total.energy_j, 100 * (ratio - 1), longest);
 }
 
 // A short straight roll on flat ground: its first plan costs its own lower bound, so the
