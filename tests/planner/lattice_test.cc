@@ -13,6 +13,7 @@
 
 #include "capsule/maps/distance_field.h"
 #include "capsule/maps/ground_model.h"
+#include "capsule/maps/map_models.h"
 #include "capsule/planner/lattice.h"
 #include "capsule/planner/mission.h"
 #include "capsule/robot/robot_file.h"
@@ -207,6 +208,70 @@ TEST(Lattice, NoPathIsAStatus) {
   const SearchResult r = ShortestPath(f.lattice, f.Wheel(0.05, 0.05), f.Wheel(0.85, 0.05));
   EXPECT_EQ(r.status, SearchStatus::kNoPath);
   EXPECT_GT(r.expanded, 5u);
+}
+
+// A room 6 x 3 x 3 m at 0.1 m split by a wall at x 3.0 .. 3.1 m from floor to ceiling,
+// with a square window of `window_voxels` at y 1.5 m, z 1.45 m (its centre).
+maps::VoxelGrid WallWithWindow(int window_voxels) {
+  maps::VoxelGrid g(0.1, {0, 0, -1}, {60, 30, 31});
+  g.FillBox({0, 0, 0}, {60, 30, 1}, maps::Voxel::kOccupied);
+  g.FillBox({0, 0, 1}, {60, 30, 31}, maps::Voxel::kFree);
+  g.FillBox({30, 0, 1}, {31, 30, 31}, maps::Voxel::kOccupied);
+  const int j0 = 15 - window_voxels / 2, k0 = 15 - window_voxels / 2;
+  g.FillBox({30, j0, k0}, {31, j0 + window_voxels, k0 + window_voxels}, maps::Voxel::kFree);
+  return g;
+}
+
+MissionResult ThroughTheWall(const MissionPlanner& mp, NarrowPassages narrow) {
+  MissionRequest r;
+  r.start = {1, 1.5};
+  r.goal = {5, 1.5};
+  r.lattice.air_stride = DefaultAirStride(0.1);
+  r.lattice.narrow_passages = narrow;
+  r.compare_pure_flight = false;
+  return mp.Run(r);
+}
+
+// A 0.9 m window: the robot's ball (0.58 m across) fits, but the field's distance at
+// the window's centre, 0.5 m, is below the wide nodes' clearance (0.55 m at stride 2):
+// only narrow nodes pass it, and the default searches them when the wide nodes fail.
+TEST(Lattice, NarrowPassagesAreTheFallbackThroughAWindow) {
+  const robot::Robot robot = SmallRobot();
+  const MissionPlanner mp(maps::BuildMapModels(WallWithWindow(9), maps::FromRobot(robot)), robot, "window");
+  const MissionResult off = ThroughTheWall(mp, NarrowPassages::kOff);
+  EXPECT_EQ(off.plan.status, PlanStatus::kNoPath);
+  EXPECT_EQ(off.search.status, SearchStatus::kNoPath);
+  const MissionResult fallback = ThroughTheWall(mp, NarrowPassages::kFallback);
+  ASSERT_EQ(fallback.plan.status, PlanStatus::kSolved) << fallback.tried;
+  EXPECT_GT(fallback.plan.EnergyOf(Mode::kAir), 0);
+  ASSERT_EQ(fallback.notes.size(), 1u);
+  EXPECT_NE(fallback.notes[0].find("narrow passages"), std::string::npos) << fallback.notes[0];
+  const MissionResult on = ThroughTheWall(mp, NarrowPassages::kOn);
+  ASSERT_EQ(on.plan.status, PlanStatus::kSolved);
+  EXPECT_DOUBLE_EQ(fallback.search.cost, on.search.cost);
+  std::printf("0.9 m window: no path without narrow nodes; %.1f J with them (search %.1f J)\n",
+              fallback.plan.total.energy_j, fallback.search.cost);
+}
+
+// A 1.9 m window: the wide nodes pass it, so the fallback never runs and the plan is
+// the one without narrow nodes; with them always on it costs no more.
+TEST(Lattice, NarrowPassagesFallbackLeavesAWidePathAlone) {
+  const robot::Robot robot = SmallRobot();
+  const MissionPlanner mp(maps::BuildMapModels(WallWithWindow(19), maps::FromRobot(robot)), robot, "window");
+  const MissionResult off = ThroughTheWall(mp, NarrowPassages::kOff);
+  const MissionResult fallback = ThroughTheWall(mp, NarrowPassages::kFallback);
+  const MissionResult on = ThroughTheWall(mp, NarrowPassages::kOn);
+  ASSERT_EQ(off.plan.status, PlanStatus::kSolved) << off.tried;
+  ASSERT_EQ(fallback.plan.status, PlanStatus::kSolved);
+  ASSERT_EQ(on.plan.status, PlanStatus::kSolved);
+  EXPECT_EQ(fallback.search.cost, off.search.cost);
+  EXPECT_EQ(fallback.search.expanded, off.search.expanded);
+  EXPECT_EQ(fallback.plan.total.energy_j, off.plan.total.energy_j);
+  EXPECT_TRUE(fallback.notes.empty());
+  EXPECT_LE(on.search.cost, off.search.cost + 1e-9);
+  std::printf("1.9 m window: %.1f J without narrow nodes and as a fallback, %.1f J with them always (search %.1f, "
+              "%.1f J)\n",
+              off.plan.total.energy_j, on.plan.total.energy_j, off.search.cost, on.search.cost);
 }
 
 }  // namespace
