@@ -1,33 +1,19 @@
 #include "capsule/formats/mode.h"
 
-#include <array>
+#include "capsule/formats/enum_names.h"
 
 namespace capsule::formats {
 namespace {
 
-constexpr std::array<Mode, 6> kAllModes = {Mode::kWheel, Mode::kTransition, Mode::kTakeoff,
-                                           Mode::kAir,   Mode::kLanding,    Mode::kHold};
+constexpr EnumNames<Mode, 6> kModeNames{{{Mode::kWheel, "wheel"}, {Mode::kTransition, "transition"},
+                                         {Mode::kTakeoff, "takeoff"}, {Mode::kAir, "air"},
+                                         {Mode::kLanding, "landing"}, {Mode::kHold, "hold"}}};
 
 }  // namespace
 
-const char* ToString(Mode mode) {
-  switch (mode) {
-    case Mode::kWheel: return "wheel";
-    case Mode::kTransition: return "transition";
-    case Mode::kTakeoff: return "takeoff";
-    case Mode::kAir: return "air";
-    case Mode::kLanding: return "landing";
-    case Mode::kHold: return "hold";
-  }
-  return "unknown";
-}
+const char* ToString(Mode mode) { return NameOf(kModeNames, mode, "unknown"); }
 
-std::optional<Mode> ModeFromString(std::string_view name) {
-  for (const Mode mode : kAllModes) {
-    if (name == ToString(mode)) return mode;
-  }
-  return std::nullopt;
-}
+std::optional<Mode> ModeFromString(std::string_view name) { return ValueOf(kModeNames, name); }
 
 bool SegmentModeMayFollow(Mode previous, Mode next) {
   switch (previous) {

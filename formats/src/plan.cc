@@ -5,11 +5,14 @@
 #include <cmath>
 #include <sstream>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/formats/output_file.h"
 #include "capsule/formats/file_text.h"
 
 namespace capsule::formats {
 namespace {
+
+constexpr EnumNames<PlanStatus, 2> kPlanStatusNames{{{PlanStatus::kSolved, "solved"}, {PlanStatus::kNoPath, "no_path"}}};
 
 nlohmann::json Point(const Eigen::Vector3d& p) { return nlohmann::json::array({p.x(), p.y(), p.z()}); }
 
@@ -131,7 +134,7 @@ void CheckPlanSequence(const Plan& plan, const std::string& origin) {
   }
 }
 
-const char* ToString(PlanStatus status) { return status == PlanStatus::kSolved ? "solved" : "no_path"; }
+const char* ToString(PlanStatus status) { return NameOf(kPlanStatusNames, status, "no_path"); }
 
 double Plan::EnergyOf(Mode mode) const {
   double e = 0;
@@ -186,13 +189,10 @@ Plan PlanFromJsonText(const std::string& text, const std::string& origin) {
   if (!j.is_object()) Fail(origin, "the top level is not an object");
   Plan plan;
   const auto& status = Key(j, "status", "", origin);
-  if (status == "solved") {
-    plan.status = PlanStatus::kSolved;
-  } else if (status == "no_path") {
-    plan.status = PlanStatus::kNoPath;
-  } else {
-    Fail(origin, "'status' is " + status.dump() + ", not \"solved\" or \"no_path\"");
-  }
+  const std::optional<PlanStatus> known =
+      status.is_string() ? ValueOf(kPlanStatusNames, status.get<std::string>()) : std::nullopt;
+  if (!known) Fail(origin, "'status' is " + status.dump() + ", not " + NameList(kPlanStatusNames, "\"", " or "));
+  plan.status = *known;
   if (j.contains("planner")) {
     if (!j["planner"].is_string()) Fail(origin, "'planner' is not a string");
     plan.planner = j["planner"].get<std::string>();

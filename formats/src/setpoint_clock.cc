@@ -3,8 +3,13 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "capsule/formats/enum_names.h"
+
 namespace capsule::formats {
 namespace {
+
+constexpr EnumNames<ClockGate, 3> kClockGateNames{
+    {{ClockGate::kNone, "none"}, {ClockGate::kLiftOff, "lift off"}, {ClockGate::kTouchDown, "touch down"}}};
 
 ClockGate GateAt(const std::vector<Setpoint>& sp, size_t i) {
   if (i > 0 && sp[i - 1].mode == Mode::kTransition && sp[i].mode == Mode::kTakeoff) return ClockGate::kLiftOff;
@@ -23,14 +28,7 @@ bool Reached(ClockGate gate, Mode reported) {
 
 }  // namespace
 
-const char* ToString(ClockGate gate) {
-  switch (gate) {
-    case ClockGate::kNone: return "none";
-    case ClockGate::kLiftOff: return "lift off";
-    case ClockGate::kTouchDown: return "touch down";
-  }
-  return "unknown";
-}
+const char* ToString(ClockGate gate) { return NameOf(kClockGateNames, gate, "unknown"); }
 
 SetpointClock::SetpointClock(const std::vector<Setpoint>& setpoints, double start_s) : t_s_(start_s) {
   if (setpoints.empty()) throw std::invalid_argument("setpoint clock: no setpoints");
