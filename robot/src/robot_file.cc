@@ -9,6 +9,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/formats/file_text.h"
 
 namespace capsule::robot {
@@ -193,6 +194,13 @@ double ReadDouble(const YAML::Node& n, const std::string& origin, const std::str
   }
 }
 
+constexpr formats::EnumNames<MotorCommandUnit, 2> kMotorCommandUnitNames{
+    {{MotorCommandUnit::kNormalised, "normalised"}, {MotorCommandUnit::kPwmUs, "pwm_us"}}};
+constexpr formats::EnumNames<UnknownSpace, 3> kUnknownSpaceNames{
+    {{UnknownSpace::kObstacle, "obstacle"}, {UnknownSpace::kHeadRoom, "head_room"}, {UnknownSpace::kFree, "free"}}};
+constexpr formats::EnumNames<AirframeModel, 2> kAirframeModelNames{
+    {{AirframeModel::kBicopter, "bicopter"}, {AirframeModel::kMultirotor, "multirotor"}}};
+
 // Reads one YAML value into a field of the right type.
 struct Reader {
   const std::string& origin;
@@ -233,39 +241,25 @@ struct Reader {
       Reader{origin, item, node[i], range}(out[i]);
     }
   }
-  void operator()(MotorCommandUnit& out) {
-    if (node.IsScalar() && node.Scalar() == "normalised") {
-      out = MotorCommandUnit::kNormalised;
-    } else if (node.IsScalar() && node.Scalar() == "pwm_us") {
-      out = MotorCommandUnit::kPwmUs;
-    } else {
-      Fail(origin, key, "expected 'normalised' or 'pwm_us'");
-    }
-  }
+  void operator()(MotorCommandUnit& out) { out = Named(kMotorCommandUnitNames); }
   void operator()(std::string& out) {
     if (!node.IsScalar()) Fail(origin, key, "expected a text value");
     out = node.Scalar();
   }
   void operator()(UnknownSpace& out) {
-    if (!node.IsScalar()) Fail(origin, key, "expected 'obstacle', 'head_room' or 'free'");
-    if (node.Scalar() == "obstacle") {
-      out = UnknownSpace::kObstacle;
-    } else if (node.Scalar() == "head_room") {
-      out = UnknownSpace::kHeadRoom;
-    } else if (node.Scalar() == "free") {
-      out = UnknownSpace::kFree;
-    } else {
-      Fail(origin, key, "expected 'obstacle', 'head_room' or 'free', got '" + node.Scalar() + "'");
-    }
+    const std::string expected = "expected " + formats::NameList(kUnknownSpaceNames, "'", " or ");
+    if (!node.IsScalar()) Fail(origin, key, expected);
+    const std::optional<UnknownSpace> named = formats::ValueOf(kUnknownSpaceNames, node.Scalar());
+    if (!named) Fail(origin, key, expected + ", got '" + node.Scalar() + "'");
+    out = *named;
   }
-  void operator()(AirframeModel& out) {
-    if (node.IsScalar() && node.Scalar() == "bicopter") {
-      out = AirframeModel::kBicopter;
-    } else if (node.IsScalar() && node.Scalar() == "multirotor") {
-      out = AirframeModel::kMultirotor;
-    } else {
-      Fail(origin, key, "expected 'bicopter' or 'multirotor'");
-    }
+  void operator()(AirframeModel& out) { out = Named(kAirframeModelNames); }
+  // The value a scalar from `names` stands for; any other node is refused, listing them.
+  template <typename Enum, std::size_t N>
+  Enum Named(const formats::EnumNames<Enum, N>& names) const {
+    const std::optional<Enum> named = node.IsScalar() ? formats::ValueOf(names, node.Scalar()) : std::nullopt;
+    if (!named) Fail(origin, key, "expected " + formats::NameList(names, "'", " or "));
+    return *named;
   }
   // A list of {position_m, axis, spin[, tilt_axis, servo]} mappings.
   void operator()(std::vector<AirframeRotor>& out) {
@@ -395,12 +389,8 @@ struct Writer {
     e << v;
     return e.c_str();
   }
-  std::string operator()(UnknownSpace v) const {
-    return v == UnknownSpace::kObstacle ? "obstacle" : v == UnknownSpace::kHeadRoom ? "head_room" : "free";
-  }
-  std::string operator()(AirframeModel v) const {
-    return v == AirframeModel::kBicopter ? "bicopter" : "multirotor";
-  }
+  std::string operator()(UnknownSpace v) const { return formats::NameOf(kUnknownSpaceNames, v, "free"); }
+  std::string operator()(AirframeModel v) const { return formats::NameOf(kAirframeModelNames, v, "multirotor"); }
   // A block list below the key (airframe is a top-level section, so items sit at 4).
   std::string operator()(const std::vector<AirframeRotor>& rotors) const {
     if (rotors.empty()) return "[]";
@@ -778,9 +768,7 @@ void Validate(const Robot& r, const std::string& origin) {
   ValidateMotorOutputs(r, origin);
 }
 
-const char* ToString(MotorCommandUnit unit) {
-  return unit == MotorCommandUnit::kNormalised ? "normalised" : "pwm_us";
-}
+const char* ToString(MotorCommandUnit unit) { return formats::NameOf(kMotorCommandUnitNames, unit, "pwm_us"); }
 
 std::vector<std::string> RobotKeys() {
   std::vector<std::string> keys;
