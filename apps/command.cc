@@ -66,11 +66,8 @@ nlohmann::json ConditioningJson(const maps::ConditioningReport& c) {
                         {"plane_rms_m", g.plane_rms_m}};
     regions.push_back(r);
   }
-  const char* floor = c.rules.floor == maps::FloorMode::kAuto   ? "auto"
-                      : c.rules.floor == maps::FloorMode::kNone ? "none"
-                                                                : "height";
   nlohmann::json j = {
-      {"floor", floor},
+      {"floor", maps::ToString(c.rules.floor)},
       {"blind_band_m", c.rules.blind_band_m},
       {"max_hole_m", c.rules.max_hole_m},
       {"unknown_space_roll", maps::ToString(c.unknown_roll)},

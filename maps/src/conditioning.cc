@@ -9,15 +9,6 @@
 namespace capsule::maps {
 namespace {
 
-const char* FloorModeName(FloorMode m) {
-  switch (m) {
-    case FloorMode::kAuto: return "auto";
-    case FloorMode::kNone: return "none";
-    case FloorMode::kHeight: return "height";
-  }
-  return "?";
-}
-
 std::string RegionLine(const FloorRegion& g) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(2);
@@ -46,7 +37,7 @@ bool ConditioningReport::changed() const {
 std::string ConditioningReport::Report() const {
   std::ostringstream s;
   s << std::fixed << std::setprecision(2);
-  s << "conditioning: floor " << FloorModeName(rules.floor);
+  s << "conditioning: floor " << ToString(rules.floor);
   if (rules.floor == FloorMode::kHeight) s << " " << rules.floor_height_m << " m";
   s << ", blind band " << rules.blind_band_m << " m, holes up to " << rules.max_hole_m
     << " m; unknown space: rolling " << ToString(unknown_roll) << ", flying " << ToString(unknown_fly) << " ("
@@ -113,7 +104,7 @@ std::string ConditioningReport::Brief() const {
   s << "conditioning ran: ";
   if (transformed) s << "transform; ";
   if (point_map) s << "point map (inflate " << rules.inflate_m << " m); ";
-  s << "floor " << FloorModeName(rules.floor) << ": " << free_columns << " columns with observed free space, "
+  s << "floor " << ToString(rules.floor) << ": " << free_columns << " columns with observed free space, "
     << observed_floor_columns << " on an observed floor, " << unsupported_columns << " unsupported, " << floor_columns
     << " got an inferred floor in " << regions.size() << " region(s); blind band " << rules.blind_band_m << " m: "
     << blind_band_columns << " columns; holes up to " << rules.max_hole_m << " m: " << holes_closed << " closed, "

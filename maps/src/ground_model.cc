@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/maps/map_file.h"
 
 namespace capsule::maps {
@@ -83,16 +84,11 @@ int Rank(CellClass c) {
 
 }  // namespace
 
-const char* ToString(CellClass c) {
-  switch (c) {
-    case CellClass::kTraversable: return "traversable";
-    case CellClass::kTooSteep: return "too_steep";
-    case CellClass::kStep: return "step";
-    case CellClass::kNoClearance: return "no_clearance";
-    case CellClass::kUnknown: return "unknown";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<CellClass, 5> kCellClassNames{{
+    {CellClass::kTraversable, "traversable"}, {CellClass::kTooSteep, "too_steep"}, {CellClass::kStep, "step"},
+    {CellClass::kNoClearance, "no_clearance"}, {CellClass::kUnknown, "unknown"}}};
+
+const char* ToString(CellClass c) { return formats::NameOf(kCellClassNames, c, "?"); }
 
 std::string GroundSummary::Report() const {
   std::ostringstream s;

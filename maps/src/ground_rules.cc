@@ -3,18 +3,24 @@
 #include <algorithm>
 #include <string>
 
+#include "capsule/formats/enum_names.h"
+
 namespace capsule::maps {
 
-const char* ToString(RollUnknown policy) {
-  switch (policy) {
-    case RollUnknown::kObstacle: return "obstacle";
-    case RollUnknown::kHeadRoom: return "head_room";
-    case RollUnknown::kFree: return "free";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<RollUnknown, 3> kRollUnknownNames{{
+    {RollUnknown::kObstacle, "obstacle"}, {RollUnknown::kHeadRoom, "head_room"}, {RollUnknown::kFree, "free"}}};
 
-const char* ToString(UnknownPolicy policy) { return policy == UnknownPolicy::kObstacle ? "obstacle" : "free"; }
+const char* ToString(RollUnknown policy) { return formats::NameOf(kRollUnknownNames, policy, "?"); }
+
+constexpr formats::EnumNames<FloorMode, 3> kFloorModeNames{
+    {{FloorMode::kAuto, "auto"}, {FloorMode::kNone, "none"}, {FloorMode::kHeight, "height"}}};
+
+const char* ToString(FloorMode mode) { return formats::NameOf(kFloorModeNames, mode, "?"); }
+
+constexpr formats::EnumNames<UnknownPolicy, 2> kUnknownPolicyNames{
+    {{UnknownPolicy::kObstacle, "obstacle"}, {UnknownPolicy::kFree, "free"}}};
+
+const char* ToString(UnknownPolicy policy) { return formats::NameOf(kUnknownPolicyNames, policy, "free"); }
 
 bool ConditioningRules::HasTransform() const {
   return scale != 1 || rpy_deg != std::array<double, 3>{} || translation_m != std::array<double, 3>{};

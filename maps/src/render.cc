@@ -1,5 +1,6 @@
 #include "capsule/maps/render.h"
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/maps/conditioning.h"
 #include "capsule/maps/png_output.h"
 
@@ -55,16 +56,11 @@ std::optional<Rgb> MarkColour(std::uint8_t marks) {
 }
 const Rgb kUnobserved{0.90, 0.90, 0.90};
 
-const char* Label(CellClass c) {
-  switch (c) {
-    case CellClass::kTraversable: return "traversable";
-    case CellClass::kTooSteep: return "too steep";
-    case CellClass::kStep: return "step / drop";
-    case CellClass::kNoClearance: return "no clearance / wall";
-    case CellClass::kUnknown: return "unknown nearby";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<CellClass, 5> kCellClassLabels{{
+    {CellClass::kTraversable, "traversable"}, {CellClass::kTooSteep, "too steep"}, {CellClass::kStep, "step / drop"},
+    {CellClass::kNoClearance, "no clearance / wall"}, {CellClass::kUnknown, "unknown nearby"}}};
+
+const char* Label(CellClass c) { return formats::NameOf(kCellClassLabels, c, "?"); }
 
 // The smallest 1, 2 or 5 times a power of ten that is at least `at_least`.
 double NiceAtLeast(double at_least) {

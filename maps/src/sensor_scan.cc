@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/maps/map_file.h"
 
 namespace capsule::maps {
@@ -313,20 +314,14 @@ void Check(const ScanOptions& o) {
 
 }  // namespace
 
-const char* ToString(SensorKind kind) {
-  switch (kind) {
-    case SensorKind::kLidar2d: return "lidar2d";
-    case SensorKind::kDepth: return "depth";
-    case SensorKind::kPoints: return "points";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<SensorKind, 3> kSensorKindNames{{
+    {SensorKind::kLidar2d, "lidar2d"}, {SensorKind::kDepth, "depth"}, {SensorKind::kPoints, "points"}}};
+
+const char* ToString(SensorKind kind) { return formats::NameOf(kSensorKindNames, kind, "?"); }
 
 SensorKind SensorKindFromName(const std::string& name) {
-  for (SensorKind k : {SensorKind::kLidar2d, SensorKind::kDepth, SensorKind::kPoints}) {
-    if (name == ToString(k)) return k;
-  }
-  throw std::invalid_argument("unknown sensor '" + name + "' (known: lidar2d, depth, points)");
+  if (const std::optional<SensorKind> kind = formats::ValueOf(kSensorKindNames, name)) return *kind;
+  throw std::invalid_argument("unknown sensor '" + name + "' (known: " + formats::NameList(kSensorKindNames, "", ", ") + ")");
 }
 
 std::string ScanResult::Summary() const {

@@ -29,6 +29,7 @@ enum class FloorMode {
   kNone,    // never add a floor
   kHeight,  // a floor at floor_height_m under free space that has no support
 };
+const char* ToString(FloorMode mode);  // "auto", "none", "height"
 
 // Filled from the robot file's maps.* (FromRobot), like GroundRules.
 struct ConditioningRules {
