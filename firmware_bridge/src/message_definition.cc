@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "capsule/firmware_bridge/crc.h"
+#include "capsule/formats/enum_names.h"
 
 namespace capsule::firmware_bridge {
 namespace {
@@ -37,20 +38,14 @@ size_t FieldTypeSize(FieldType type) {
   throw std::logic_error("FieldTypeSize: unknown field type");
 }
 
+constexpr formats::EnumNames<FieldType, 11> kFieldTypeNames{{
+    {FieldType::kUint8, "uint8_t"}, {FieldType::kInt8, "int8_t"}, {FieldType::kUint16, "uint16_t"},
+    {FieldType::kInt16, "int16_t"}, {FieldType::kUint32, "uint32_t"}, {FieldType::kInt32, "int32_t"},
+    {FieldType::kUint64, "uint64_t"}, {FieldType::kInt64, "int64_t"}, {FieldType::kFloat, "float"},
+    {FieldType::kDouble, "double"}, {FieldType::kChar, "char"}}};
+
 const char* FieldTypeName(FieldType type) {
-  switch (type) {
-    case FieldType::kUint8: return "uint8_t";
-    case FieldType::kInt8: return "int8_t";
-    case FieldType::kUint16: return "uint16_t";
-    case FieldType::kInt16: return "int16_t";
-    case FieldType::kUint32: return "uint32_t";
-    case FieldType::kInt32: return "int32_t";
-    case FieldType::kUint64: return "uint64_t";
-    case FieldType::kInt64: return "int64_t";
-    case FieldType::kFloat: return "float";
-    case FieldType::kDouble: return "double";
-    case FieldType::kChar: return "char";
-  }
+  if (const char* name = formats::NameOf(kFieldTypeNames, type, nullptr)) return name;
   throw std::logic_error("FieldTypeName: unknown field type");
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "capsule/firmware_bridge/setpoint_messages.h"
+#include "capsule/formats/enum_names.h"
 
 namespace capsule::firmware_bridge {
 
@@ -14,18 +15,13 @@ MissionOptions MissionOptionsFrom(const robot::Robot& robot) {
   return o;
 }
 
-const char* ToString(MissionStatus status) {
-  switch (status) {
-    case MissionStatus::kVerified: return "verified";
-    case MissionStatus::kUploaded: return "uploaded";
-    case MissionStatus::kDownloaded: return "downloaded";
-    case MissionStatus::kStarted: return "started";
-    case MissionStatus::kRejected: return "rejected by the vehicle";
-    case MissionStatus::kTimedOut: return "timed out";
-    case MissionStatus::kMismatch: return "read back differs";
-  }
-  return "unknown";
-}
+constexpr formats::EnumNames<MissionStatus, 7> kMissionStatusNames{{
+    {MissionStatus::kVerified, "verified"}, {MissionStatus::kUploaded, "uploaded"},
+    {MissionStatus::kDownloaded, "downloaded"}, {MissionStatus::kStarted, "started"},
+    {MissionStatus::kRejected, "rejected by the vehicle"}, {MissionStatus::kTimedOut, "timed out"},
+    {MissionStatus::kMismatch, "read back differs"}}};
+
+const char* ToString(MissionStatus status) { return formats::NameOf(kMissionStatusNames, status, "unknown"); }
 
 std::string MissionResult::Summary() const {
   std::ostringstream s;

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "capsule/formats/arrival.h"
+#include "capsule/formats/enum_names.h"
 #include "capsule/formats/setpoint_clock.h"
 #include "ground_session.h"
 
@@ -29,17 +30,12 @@ std::optional<std::pair<WatchStatus, std::string>> MissionEnd(GroundSession& s) 
 
 }  // namespace
 
-const char* ToString(WatchStatus status) {
-  switch (status) {
-    case WatchStatus::kFlown: return "flown";
-    case WatchStatus::kStoppedShort: return "stopped short";
-    case WatchStatus::kFailed: return "failed";
-    case WatchStatus::kLinkLost: return "link lost";
-    case WatchStatus::kTimedOut: return "timed out";
-    case WatchStatus::kInterrupted: return "interrupted (hold requested)";
-  }
-  return "unknown";
-}
+constexpr formats::EnumNames<WatchStatus, 6> kWatchStatusNames{{
+    {WatchStatus::kFlown, "flown"}, {WatchStatus::kStoppedShort, "stopped short"}, {WatchStatus::kFailed, "failed"},
+    {WatchStatus::kLinkLost, "link lost"}, {WatchStatus::kTimedOut, "timed out"},
+    {WatchStatus::kInterrupted, "interrupted (hold requested)"}}};
+
+const char* ToString(WatchStatus status) { return formats::NameOf(kWatchStatusNames, status, "unknown"); }
 
 std::string WatchResult::Summary() const {
   std::ostringstream s;

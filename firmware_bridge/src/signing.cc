@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "capsule/formats/enum_names.h"
+
 namespace capsule::firmware_bridge {
 namespace {
 
@@ -89,15 +91,11 @@ uint64_t Signer::NextTimestamp() {
   return last_timestamp_;
 }
 
-const char* ToString(SignatureCheck check) {
-  switch (check) {
-    case SignatureCheck::kAccepted: return "accepted";
-    case SignatureCheck::kUnsigned: return "unsigned";
-    case SignatureCheck::kBadSignature: return "bad signature";
-    case SignatureCheck::kReplayed: return "replayed or stale timestamp";
-  }
-  return "unknown";
-}
+constexpr formats::EnumNames<SignatureCheck, 4> kSignatureCheckNames{{
+    {SignatureCheck::kAccepted, "accepted"}, {SignatureCheck::kUnsigned, "unsigned"},
+    {SignatureCheck::kBadSignature, "bad signature"}, {SignatureCheck::kReplayed, "replayed or stale timestamp"}}};
+
+const char* ToString(SignatureCheck check) { return formats::NameOf(kSignatureCheckNames, check, "unknown"); }
 
 SignatureCheck SignatureVerifier::Check(const uint8_t* frame, size_t length) {
   if (length < 10 + 2 + 13 || frame[0] != 0xFD || (frame[2] & 0x01) == 0) {

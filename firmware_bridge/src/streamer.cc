@@ -6,6 +6,7 @@
 #include <optional>
 #include <sstream>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/formats/setpoint_clock.h"
 #include "ground_session.h"
 
@@ -231,17 +232,13 @@ StreamOptions StreamOptionsFrom(const robot::Robot& robot) {
   return o;
 }
 
-const char* ToString(StreamStatus status) {
-  switch (status) {
-    case StreamStatus::kCompleted: return "completed";
-    case StreamStatus::kLimitsViolated: return "refused: setpoints break the limits";
-    case StreamStatus::kNoHeartbeat: return "no heartbeat from the vehicle";
-    case StreamStatus::kModeRefused: return "mode change refused or unanswered";
-    case StreamStatus::kLinkLost: return "link lost";
-    case StreamStatus::kInterrupted: return "interrupted (hold requested)";
-  }
-  return "unknown";
-}
+constexpr formats::EnumNames<StreamStatus, 6> kStreamStatusNames{{
+    {StreamStatus::kCompleted, "completed"}, {StreamStatus::kLimitsViolated, "refused: setpoints break the limits"},
+    {StreamStatus::kNoHeartbeat, "no heartbeat from the vehicle"},
+    {StreamStatus::kModeRefused, "mode change refused or unanswered"}, {StreamStatus::kLinkLost, "link lost"},
+    {StreamStatus::kInterrupted, "interrupted (hold requested)"}}};
+
+const char* ToString(StreamStatus status) { return formats::NameOf(kStreamStatusNames, status, "unknown"); }
 
 std::string StreamResult::Summary() const {
   std::ostringstream s;
