@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "capsule/formats/enum_names.h"
 #include "world_rules.h"
 
 namespace capsule::planner {
@@ -306,14 +307,10 @@ void Lattice::Successors(NodeId n, std::vector<LatticeEdge>* out) const {
   }
 }
 
-const char* ToString(SearchStatus status) {
-  switch (status) {
-    case SearchStatus::kSolved: return "solved";
-    case SearchStatus::kNoPath: return "no_path";
-    case SearchStatus::kStopped: return "stopped";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<SearchStatus, 3> kSearchStatusNames{{
+    {SearchStatus::kSolved, "solved"}, {SearchStatus::kNoPath, "no_path"}, {SearchStatus::kStopped, "stopped"}}};
+
+const char* ToString(SearchStatus status) { return formats::NameOf(kSearchStatusNames, status, "?"); }
 
 std::string SearchResult::Summary() const {
   std::ostringstream os;

@@ -31,6 +31,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/planner/wheel_refine.h"
 #include "polyline.h"
 
@@ -382,14 +383,11 @@ bool IsSamplingPlanner(const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-const char* ToString(SamplingStatus status) {
-  switch (status) {
-    case SamplingStatus::kSolved: return "solved";
-    case SamplingStatus::kNoSolution: return "no_solution";
-    case SamplingStatus::kInvalidPath: return "invalid_path";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<SamplingStatus, 3> kSamplingStatusNames{{
+    {SamplingStatus::kSolved, "solved"}, {SamplingStatus::kNoSolution, "no_solution"},
+    {SamplingStatus::kInvalidPath, "invalid_path"}}};
+
+const char* ToString(SamplingStatus status) { return formats::NameOf(kSamplingStatusNames, status, "?"); }
 
 std::string SamplingResult::Summary() const {
   std::ostringstream os;
