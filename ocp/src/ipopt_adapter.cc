@@ -8,6 +8,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/ocp/solver.h"
 
 namespace capsule::ocp {
@@ -132,21 +133,18 @@ const char* IpoptName(Ipopt::ApplicationReturnStatus s) {
 
 }  // namespace
 
-const char* ToString(HessianMode m) {
-  return m == HessianMode::kExact ? "exact" : "limited-memory";
-}
+// The names are Ipopt's values of hessian_approximation.
+constexpr formats::EnumNames<HessianMode, 2> kHessianModeNames{
+    {{HessianMode::kExact, "exact"}, {HessianMode::kLimitedMemory, "limited-memory"}}};
 
-const char* ToString(SolveStatus s) {
-  switch (s) {
-    case SolveStatus::kSolved: return "solved";
-    case SolveStatus::kSolvedAcceptable: return "solved_acceptable";
-    case SolveStatus::kInfeasible: return "infeasible";
-    case SolveStatus::kIterationLimit: return "iteration_limit";
-    case SolveStatus::kRestorationFailed: return "restoration_failed";
-    case SolveStatus::kFailed: return "failed";
-  }
-  return "failed";
-}
+const char* ToString(HessianMode m) { return formats::NameOf(kHessianModeNames, m, "limited-memory"); }
+
+constexpr formats::EnumNames<SolveStatus, 6> kSolveStatusNames{{
+    {SolveStatus::kSolved, "solved"}, {SolveStatus::kSolvedAcceptable, "solved_acceptable"},
+    {SolveStatus::kInfeasible, "infeasible"}, {SolveStatus::kIterationLimit, "iteration_limit"},
+    {SolveStatus::kRestorationFailed, "restoration_failed"}, {SolveStatus::kFailed, "failed"}}};
+
+const char* ToString(SolveStatus s) { return formats::NameOf(kSolveStatusNames, s, "failed"); }
 
 std::string SolveResult::Summary() const {
   std::ostringstream s;
@@ -206,7 +204,7 @@ SolveResult Solve(const Problem& problem, const SolverOptions& options) {
   opt->SetNumericValue("max_cpu_time", options.max_cpu_time_s);
   opt->SetIntegerValue("print_level", options.print_level);
   const bool exact = options.hessian == HessianMode::kExact;
-  opt->SetStringValue("hessian_approximation", exact ? "exact" : "limited-memory");
+  opt->SetStringValue("hessian_approximation", ToString(options.hessian));
   if (!exact) opt->SetIntegerValue("limited_memory_max_history", options.lbfgs_memory);
   opt->SetStringValue("mu_strategy", options.adaptive_mu ? "adaptive" : "monotone");
   opt->SetNumericValue("mu_init", options.mu_init);
