@@ -4,6 +4,7 @@
 #include <sstream>
 #include <utility>
 
+#include "capsule/formats/enum_names.h"
 #include "text.h"
 
 namespace capsule::mission {
@@ -133,21 +134,14 @@ void FilesText(const MissionFiles& files, std::ostream& os) {
 
 }  // namespace
 
-const char* ToString(MissionStatus status) {
-  switch (status) {
-    case MissionStatus::kCompleted: return "completed";
-    case MissionStatus::kBadInput: return "bad_input";
-    case MissionStatus::kNoPath: return "no_path";
-    case MissionStatus::kBattery: return "battery";
-    case MissionStatus::kPlanInfeasible: return "plan_infeasible";
-    case MissionStatus::kRefineFailed: return "refine_failed";
-    case MissionStatus::kSimulationFailed: return "simulation_failed";
-    case MissionStatus::kStoppedShort: return "stopped_short";
-    case MissionStatus::kReportFailed: return "report_failed";
-    case MissionStatus::kWriteFailed: return "write_failed";
-  }
-  return "unknown";
-}
+constexpr formats::EnumNames<MissionStatus, 10> kMissionStatusNames{{
+    {MissionStatus::kCompleted, "completed"}, {MissionStatus::kBadInput, "bad_input"},
+    {MissionStatus::kNoPath, "no_path"}, {MissionStatus::kBattery, "battery"},
+    {MissionStatus::kPlanInfeasible, "plan_infeasible"}, {MissionStatus::kRefineFailed, "refine_failed"},
+    {MissionStatus::kSimulationFailed, "simulation_failed"}, {MissionStatus::kStoppedShort, "stopped_short"},
+    {MissionStatus::kReportFailed, "report_failed"}, {MissionStatus::kWriteFailed, "write_failed"}}};
+
+const char* ToString(MissionStatus status) { return formats::NameOf(kMissionStatusNames, status, "unknown"); }
 
 double MissionOutcome::PlanEnergyJ() const {
   return plan && plan->plan.status == formats::PlanStatus::kSolved ? plan->plan.total.energy_j : 0.0;

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "capsule/formats/enum_names.h"
 #include "capsule/robot/robot.h"
 
 namespace capsule::sysid {
@@ -142,15 +143,11 @@ void ForEachRun(const std::vector<FlightPhase>& phase, FlightPhase p, F f) {
 
 }  // namespace
 
-std::string_view FlightPhaseName(FlightPhase phase) {
-  switch (phase) {
-    case FlightPhase::kAir: return "air";
-    case FlightPhase::kGround: return "ground";
-    case FlightPhase::kContact: return "contact";
-    case FlightPhase::kExcluded: return "excluded";
-  }
-  return "excluded";
-}
+constexpr formats::EnumNames<FlightPhase, 4> kFlightPhaseNames{{
+    {FlightPhase::kAir, "air"}, {FlightPhase::kGround, "ground"}, {FlightPhase::kContact, "contact"},
+    {FlightPhase::kExcluded, "excluded"}}};
+
+std::string_view FlightPhaseName(FlightPhase phase) { return formats::NameOf(kFlightPhaseNames, phase, "excluded"); }
 
 std::string FlightPhases::Summary() const {
   std::ostringstream os;
