@@ -136,6 +136,12 @@ void CheckPlanSequence(const Plan& plan, const std::string& origin) {
 
 const char* ToString(PlanStatus status) { return NameOf(kPlanStatusNames, status, "no_path"); }
 
+double PolylineLength(const std::vector<Eigen::Vector3d>& points) {
+  double length = 0;
+  for (std::size_t k = 1; k < points.size(); ++k) length += (points[k] - points[k - 1]).norm();
+  return length;
+}
+
 double Plan::EnergyOf(Mode mode) const {
   double e = 0;
   for (const auto& s : segments) {

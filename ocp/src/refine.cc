@@ -131,8 +131,7 @@ SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegmen
   // The warm start rolls the whole polyline at the plan's mean speed. Before a take-off
   // the plan's figures are the roll up to the take-off stop (planner/plan.h), shorter
   // than the polyline: its duration over its length is the speed, not its duration.
-  double length = 0;
-  for (size_t k = 1; k < in.waypoints.size(); ++k) length += (in.waypoints[k] - in.waypoints[k - 1]).norm();
+  const double length = formats::PolylineLength(in.waypoints);
   const double plan_length = in.length_m > 0 ? in.length_m : length;
   const double plan_speed_mps = in.duration_s > 0 && plan_length > 0 ? plan_length / in.duration_s : r.p.wheel_speed_mps;
   spec.nominal_duration_s = std::max({1.0, length / plan_speed_mps, length / r.p.wheel_speed_mps});

@@ -8,9 +8,7 @@ namespace {
 
 // The point at `fraction` of the length along `w`.
 Eigen::Vector3d PointAlong(const std::vector<Eigen::Vector3d>& w, double fraction) {
-  double length = 0;
-  for (std::size_t k = 1; k < w.size(); ++k) length += (w[k] - w[k - 1]).norm();
-  double left = fraction * length;
+  double left = fraction * formats::PolylineLength(w);
   for (std::size_t k = 1; k < w.size(); ++k) {
     const double piece = (w[k] - w[k - 1]).norm();
     if (left <= piece && piece > 0) return w[k - 1] + (left / piece) * (w[k] - w[k - 1]);

@@ -59,6 +59,10 @@ struct PlanSegment {
   std::optional<double> state_of_charge_end;  // battery charge / capacity at the end
 };
 
+// The length of the polyline through `points` [m]: its straight pieces summed in order
+// (0 for fewer than two points).
+double PolylineLength(const std::vector<Eigen::Vector3d>& points);
+
 // plan.json's `battery`: the plan against the robot file's battery (planner/charge.h).
 struct PlanBattery {
   double capacity_energy_j = 0;    // full to empty at open circuit [J]
