@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "support/test_text.h"
+
 namespace capsule::formats {
 namespace {
 
@@ -21,12 +23,7 @@ std::string Dir(const std::string& name) {
   return dir;
 }
 
-std::string Read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test_support::ReadText;
 
 std::size_t Entries(const std::string& dir) {
   std::size_t n = 0;
@@ -40,11 +37,11 @@ TEST(OutputFile, TargetChangesOnlyOnCommit) {
   {
     OutputFile out(path);
     out.Write(std::string(200000, 'x'));  // more than one buffer
-    EXPECT_EQ(Read(path), "old");
+    EXPECT_EQ(ReadText(path), "old");
     EXPECT_EQ(Entries(dir), 2u);  // the target and the temporary file beside it
     out.Commit();
   }
-  EXPECT_EQ(Read(path), std::string(200000, 'x'));
+  EXPECT_EQ(ReadText(path), std::string(200000, 'x'));
   EXPECT_EQ(Entries(dir), 1u);
 }
 
@@ -55,7 +52,7 @@ TEST(OutputFile, DroppedFileLeavesTheOldOneAndNoTemporary) {
     OutputFile out(path);
     out.Write("new");
   }
-  EXPECT_EQ(Read(path), "old");
+  EXPECT_EQ(ReadText(path), "old");
   EXPECT_EQ(Entries(dir), 1u);
 }
 

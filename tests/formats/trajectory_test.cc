@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <string>
 
+#include "support/test_text.h"
+
 namespace capsule::formats {
 namespace {
 
@@ -119,9 +121,7 @@ std::string ReadError(const std::string& text) {
 TEST(TrajectoryFile, ErrorsNameTheFileAndTheKey) {
   const std::string good = TrajectoryToJsonText(Example());
   auto replace = [&](const std::string& from, const std::string& to) {
-    std::string s = good;
-    s.replace(s.find(from), from.size(), to);
-    return s;
+    return test_support::ReplacedOnce(good, from, to);
   };
   EXPECT_NE(ReadError("{").find("t.json: not valid JSON"), std::string::npos);
   EXPECT_NE(ReadError(replace("\"capsule-trajectory\"", "\"other\"")).find("t.json: format"), std::string::npos);

@@ -15,6 +15,7 @@
 #include "capsule/maps/map_file.h"
 #include "support/error_text.h"
 #include "support/shared_data.h"
+#include "support/test_text.h"
 
 namespace capsule::maps {
 namespace {
@@ -142,9 +143,7 @@ TEST(MapFile, CorruptBytesGiveAMapOrAnError) {
 TEST(MapFile, HeaderProblemsAreNamed) {
   const std::string bytes = MapToBtBytes(SmallGrid());
   auto replace = [&](const std::string& from, const std::string& to) {
-    std::string s = bytes;
-    s.replace(s.find(from), from.size(), to);
-    return s;
+    return test_support::ReplacedOnce(bytes, from, to);
   };
   EXPECT_NE(ErrorOf(replace("id OcTree", "id ColorOcTree")).find("tree type 'ColorOcTree' cannot be used"),
             std::string::npos);

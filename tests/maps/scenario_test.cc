@@ -8,27 +8,23 @@
 
 #include "capsule/maps/map_file.h"
 #include "capsule/maps/scenarios.h"
+#include "support/test_text.h"
 
 namespace capsule::maps {
 namespace {
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test_support::ReadText;
 
 TEST(Scenarios, ShippedMapsAreRegenerable) {
   const std::string dir = std::string(CAPSULE_SOURCE_DIR) + "/maps/scenarios/";
   for (const std::string name : {"incline_cliff", "rough", "wall", "building", "canyon"}) {
-    const std::string shipped = ReadFile(dir + name + ".bt");
+    const std::string shipped = ReadText(dir + name + ".bt");
     ASSERT_FALSE(shipped.empty()) << dir + name + ".bt";
     EXPECT_TRUE(shipped == MapToBtBytes(MakeScenario(name, {}))) << name << ": run maps/scenarios/generate.sh";
   }
   ScenarioOptions hills;
   hills.size_m = 50;
-  EXPECT_TRUE(ReadFile(dir + "hills_50.bt") == MapToBtBytes(MakeScenario("hills", hills)));
+  EXPECT_TRUE(ReadText(dir + "hills_50.bt") == MapToBtBytes(MakeScenario("hills", hills)));
 }
 
 TEST(Scenarios, BoundsResolutionAndExplicitFreeSpace) {

@@ -30,6 +30,7 @@
 #include "capsule/maps/voxel_grid.h"
 #include "capsule/mission/sim_adapters.h"
 #include "support/default_robot.h"
+#include "support/test_text.h"
 
 namespace capsule {
 namespace {
@@ -110,12 +111,7 @@ Case Write(const std::string& name, bool wall) {
   return c;
 }
 
-std::string ReadText(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test_support::ReadText;
 
 // Runs capsule simulate --trajectory on the case; returns the exit code.
 int Simulate(const Case& c, bool json) {

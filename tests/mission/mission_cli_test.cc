@@ -48,6 +48,7 @@
 #include "capsule/planner/cost_model.h"
 #include "capsule/planner/plan.h"
 #include "capsule/robot/robot_file.h"
+#include "support/test_text.h"
 
 namespace {
 
@@ -63,12 +64,7 @@ struct Scenario {
   std::string settings = "";       // extra --set k=v
 };
 
-std::string ReadText(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using capsule::test_support::ReadText;
 
 // t_s, power_w and the COM's x, y of every row of the flight-log CSV.
 struct LogSummary {

@@ -24,18 +24,14 @@
 #include "capsule/mission/mission.h"
 #include "capsule/mission/report.h"
 #include "capsule/robot/robot_file.h"
+#include "support/test_text.h"
 
 namespace capsule::mission {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadText(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test_support::ReadText;
 
 std::string Decode64(const std::string& text) {
   std::string out(3 * text.size() / 4 + 3, '\0');

@@ -7,6 +7,7 @@
 
 #include "capsule/planner/plan.h"
 #include "capsule/robot/robot_file.h"
+#include "support/test_text.h"
 
 namespace capsule::planner {
 namespace {
@@ -98,9 +99,7 @@ TEST(PlanFile, ErrorsNameTheKey) {
   ExpectError("[1]", "not an object");
   ExpectError("{\"status\": \"maybe\"}", "'status'");
   auto replace = [&](const std::string& from, const std::string& to) {
-    std::string s = good;
-    s.replace(s.find(from), from.size(), to);
-    return s;
+    return test_support::ReplacedOnce(good, from, to);
   };
   ExpectError(replace("\"wheel\"", "\"swim\""), "segment 0 'mode'");
   ExpectError(replace("\"energy_j\"", "\"energy\""), "no key 'energy_j'");
