@@ -20,20 +20,15 @@ constexpr NodeId kAirBit = NodeId{1} << 63;
 const double kSqrt3 = std::sqrt(3.0);
 }  // namespace
 
-const char* ToString(NarrowPassages narrow) {
-  switch (narrow) {
-    case NarrowPassages::kOff: return "off";
-    case NarrowPassages::kFallback: return "fallback";
-    case NarrowPassages::kOn: return "on";
-  }
-  return "?";
-}
+constexpr formats::EnumNames<NarrowPassages, 3> kNarrowPassagesNames{{
+    {NarrowPassages::kOff, "off"}, {NarrowPassages::kFallback, "fallback"}, {NarrowPassages::kOn, "on"}}};
+
+const char* ToString(NarrowPassages narrow) { return formats::NameOf(kNarrowPassagesNames, narrow, "?"); }
 
 NarrowPassages ParseNarrowPassages(const std::string& text) {
-  for (const NarrowPassages n : {NarrowPassages::kOff, NarrowPassages::kFallback, NarrowPassages::kOn}) {
-    if (text == ToString(n)) return n;
-  }
-  throw std::invalid_argument("narrow passages '" + text + "' unknown (known: off, fallback, on)");
+  if (const std::optional<NarrowPassages> n = formats::ValueOf(kNarrowPassagesNames, text)) return *n;
+  throw std::invalid_argument("narrow passages '" + text + "' unknown (known: " +
+                              formats::NameList(kNarrowPassagesNames, "", ", ") + ")");
 }
 
 int DefaultAirStride(double resolution_m) { return std::max(1, static_cast<int>(std::lround(0.2 / resolution_m))); }
