@@ -33,6 +33,7 @@ endif()
 capsule_add_module(sysid
   SOURCES
     src/aerial_fit.cc
+    src/aerial_residual.cc
     src/flight_phases.cc
     src/multirotor.cc
     src/wheel_fit.cc

@@ -17,17 +17,14 @@
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/flight_phases.h"
 #include "capsule/sysid/multirotor.h"
+#include "aerial_cost.h"
 
 namespace capsule::sysid {
 namespace {
 
 using dynamics::Vec3;
 
-// The estimated parameters, in the order of the residual's parameter blocks.
-enum Param {
-  kMaxThrust, kQuadratic, kDragTorque, kJx, kJy, kJz, kHeight, kComX, kDrag, kRotorDrag, kRotorDragMoment, kMass,
-  kParamCount
-};
+constexpr int kParamCount = kAerialUnknownCount;
 constexpr const char* kKeys[kParamCount] = {
     "rotors.max_thrust_n",     "rotors.thrust_curve_quadratic", "rotors.drag_torque_coeff_m",
     "body.inertia_kg_m2[0]",   "body.inertia_kg_m2[1]",         "body.inertia_kg_m2[2]",
@@ -44,119 +41,20 @@ constexpr double kLagWarmUp_s = 1.0;
 // At most this many samples of measured and predicted signals are kept for plots.
 constexpr std::size_t kMaxPredictionSamples = 20000;
 
-// One in-air sample, everything the residual needs, in B (FLU) and SI units.
-struct Sample {
-  double f[3];       // measured specific force
-  double wdot[3];    // differentiated gyro
-  double w[3];       // gyro
-  double v_B[3];     // R_WB^T v_WB_W (zero without a velocity signal)
-  double payload_kg; // the known payload changes up to this sample, summed
-  // The wrench is linear in the lagged thrust terms: with F_i = F_max ((1 - k) l1_i + k l2_i)
-  // (l1_i, l2_i the lags of s_V u_i and s_V u_i^2), F_B = F_max ((1 - k) a1 + k a2), and
-  // tau_B = F_max ((1 - k) m1 + k m2) + d x F_B - c_q F_max ((1 - k) s1 + k s2), where
-  // a = sum_i l_i t_i, m = sum_i l_i p_i x t_i, s = sum_i s_i l_i t_i, d = (-c_x, 0, H).
-  double a1[3], a2[3], m1[3], m2[3], s1[3], s2[3];
-  // Rotor drag (multirotor.h) is linear in c_rd and c_rm: with n_i the rotor speed fraction
-  // and v_i the in-plane velocity, F_rd = -c_rd e, tau_rd = -c_rd (g + d x e) - c_rm h with
-  // e = sum_i n_i v_i, g = sum_i n_i p_i x v_i, h = sum_i n_i t_i x v_B.
-  double rd_e[3], rd_g[3], rd_h[3];
-};
+using Sample = AerialSample;
 
-struct Fixed {
+// The residual's priors, scales and normalisations (AerialResidualModel), and what the
+// fit judges the estimates by.
+struct Fixed : AerialResidualModel {
   double mass_kg;
-  std::array<double, kParamCount> prior;
-  std::array<double, kParamCount> scale;
   // The least magnitude each parameter is judged against (References): from the robot's
   // mass and the airframe's geometry, never from the prior.
   std::array<double, kParamCount> floor;
-  double sigma_f;  // residual normalisation (RMS at the prior)
-  double sigma_w;
   // The angular acceleration left out of the solve (the gyro's delay not found): only the
   // three specific-force residuals of a sample count.
   bool torque_unused = false;
-};
-
-// The residual of one sample; the rotor-drag coefficients are unknowns of the solve only
-// in AerialResidualWithRotorDrag (crd, crm nullptr: the prior's values), so that a fit
-// without them differentiates no more parameters than it solves for.
-struct AerialResidual {
-  AerialResidual(const Sample* s, const Fixed* fixed) : s_(s), fixed_(fixed) {}
-
-  template <class T>
-  T Value(int j, const T* z) const {
-    return z == nullptr ? T(fixed_->prior[j]) : T(fixed_->prior[j]) + T(fixed_->scale[j]) * z[0];
-  }
-
-  template <class T>
-  bool operator()(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
-                  const T* cx, const T* cd, const T* mass, const T* bias, T* r) const {
-    return Residual(fmax, kq, cq, jx, jy, jz, h, cx, cd, static_cast<const T*>(nullptr), static_cast<const T*>(nullptr),
-                    mass, bias, r);
-  }
-
-  template <class T>
-  bool Residual(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
-                const T* cx, const T* cd, const T* crd, const T* crm, const T* mass, const T* bias, T* r) const {
-    const T f_max = Value(kMaxThrust, fmax);
-    const T k = Value(kQuadratic, kq);
-    const T w1 = f_max * (T(1) - k), w2 = f_max * k;
-    const Vec3<T> d(-Value(kComX, cx), T(0), Value(kHeight, h));
-    Vec3<T> force_B, rotor_torque, drag_torque;
-    for (int a = 0; a < 3; ++a) {
-      force_B[a] = w1 * s_->a1[a] + w2 * s_->a2[a];
-      rotor_torque[a] = w1 * s_->m1[a] + w2 * s_->m2[a];
-      drag_torque[a] = w1 * s_->s1[a] + w2 * s_->s2[a];
-    }
-    Vec3<T> torque_B = rotor_torque + d.cross(force_B) - Value(kDragTorque, cq) * drag_torque;
-    const T drag = Value(kDrag, cd);
-    const T rotor_drag = Value(kRotorDrag, crd), rotor_moment = Value(kRotorDragMoment, crm);
-    const Vec3<T> e(T(s_->rd_e[0]), T(s_->rd_e[1]), T(s_->rd_e[2]));
-    for (int a = 0; a < 3; ++a) {
-      force_B[a] -= drag * T(s_->v_B[a]) + rotor_drag * e[a];
-    }
-    const Vec3<T> lever = d.cross(e);
-    for (int a = 0; a < 3; ++a) {
-      torque_B[a] -= rotor_drag * (T(s_->rd_g[a]) + lever[a]) + rotor_moment * T(s_->rd_h[a]);
-    }
-    const T m = Value(kMass, mass) + T(s_->payload_kg);
-    for (int a = 0; a < 3; ++a) {
-      r[a] = (T(s_->f[a]) - bias[a] - force_B[a] / m) / T(fixed_->sigma_f);
-    }
-    const Vec3<T> J(Value(kJx, jx), Value(kJy, jy), Value(kJz, jz));
-    const Vec3<T> w(T(s_->w[0]), T(s_->w[1]), T(s_->w[2]));
-    const Vec3<T> gyro_torque = w.cross(Vec3<T>(J.cwiseProduct(w)));
-    for (int a = 0; a < 3; ++a) {
-      r[3 + a] = (T(s_->wdot[a]) - (torque_B[a] - gyro_torque[a]) / J[a]) / T(fixed_->sigma_w);
-    }
-    return true;
-  }
-
-  static ceres::CostFunction* Create(const Sample* s, const Fixed* fixed) {
-    return new ceres::AutoDiffCostFunction<AerialResidual, 6, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 3>(
-        new AerialResidual(s, fixed));
-  }
-
- private:
-  const Sample* s_;
-  const Fixed* fixed_;
-};
-
-struct AerialResidualWithRotorDrag {
-  AerialResidualWithRotorDrag(const Sample* s, const Fixed* fixed) : residual_(s, fixed) {}
-
-  template <class T>
-  bool operator()(const T* fmax, const T* kq, const T* cq, const T* jx, const T* jy, const T* jz, const T* h,
-                  const T* cx, const T* cd, const T* crd, const T* crm, const T* mass, const T* bias, T* r) const {
-    return residual_.Residual(fmax, kq, cq, jx, jy, jz, h, cx, cd, crd, crm, mass, bias, r);
-  }
-
-  static ceres::CostFunction* Create(const Sample* s, const Fixed* fixed) {
-    return new ceres::AutoDiffCostFunction<AerialResidualWithRotorDrag, 6, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 3>(
-        new AerialResidualWithRotorDrag(s, fixed));
-  }
-
- private:
-  AerialResidual residual_;
+  // The written-out Jacobian (aerial_residual.h); false: automatic differentiation.
+  bool analytic_derivatives = true;
 };
 
 // The log aligned once on the fit's grid (only the signals the model reads).
@@ -177,6 +75,7 @@ struct Grid {
   double rotor_speed_quadratic = 0.0;
   std::size_t rotors = 0;
   FlightPhases phases;             // the in-air detection on the grid
+  std::vector<std::size_t> air_prefix;  // air_prefix[k]: in-air grid points before k
   std::vector<std::string> notes;  // for the summary
 };
 
@@ -307,6 +206,10 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
     }
   }
   g.phases = DetectFlightPhases(g.a, PriorCollectiveThrust(g, robot), robot.body.mass_kg, o.phases);
+  g.air_prefix.assign(g.phases.phase.size() + 1, 0);
+  for (std::size_t k = 0; k < g.phases.phase.size(); ++k) {
+    g.air_prefix[k + 1] = g.air_prefix[k] + (g.phases.phase[k] == FlightPhase::kAir ? 1 : 0);
+  }
   return g;
 }
 
@@ -330,24 +233,18 @@ std::vector<std::size_t> InAirSamples(const Grid& g, const AerialFitOptions& o, 
   const AlignedLog& a = g.a;
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(a.t_s.size());
   const int N = o.derivative_half_width;
-  std::vector<char> in_air(static_cast<std::size_t>(n));
-  for (std::ptrdiff_t k = 0; k < n; ++k) {
-    in_air[static_cast<std::size_t>(k)] = g.phases.phase[static_cast<std::size_t>(k)] == FlightPhase::kAir;
-  }
   // The thrust lag starts from the first command's steady thrust; its error has died out
   // after kLagWarmUp_s (5 tau_m at the search's largest tau_m, 0.2 s).
   const std::ptrdiff_t warm_up = static_cast<std::ptrdiff_t>(std::ceil(kLagWarmUp_s * o.rate_hz));
   // Sample k needs the command k, the accelerometer's k + d_a and the gyro's derivative
-  // window [k + d_g - N, k + d_g + N] in the air: all of [k + lo, k + hi], counted with a
-  // prefix sum of in_air.
+  // window [k + d_g - N, k + d_g + N] in the air: all of [k + lo, k + hi], counted with the
+  // grid's prefix sum of in-air points.
   const std::ptrdiff_t lo = std::min({0, delay.gyro - N, delay.accel});
   const std::ptrdiff_t hi = std::max({0, delay.gyro + N, delay.accel});
-  std::vector<std::size_t> prefix(static_cast<std::size_t>(n) + 1, 0);
-  for (std::ptrdiff_t j = 0; j < n; ++j) {
-    prefix[static_cast<std::size_t>(j) + 1] = prefix[static_cast<std::size_t>(j)] + (in_air[static_cast<std::size_t>(j)] ? 1 : 0);
-  }
+  const std::vector<std::size_t>& prefix = g.air_prefix;
   const std::size_t width = static_cast<std::size_t>(hi - lo + 1);
   std::vector<std::size_t> keep;
+  keep.reserve(static_cast<std::size_t>(n) / stride + 1);
   *seen = 0;
   for (std::ptrdiff_t k = std::max(-lo, warm_up); k + hi < n; ++k) {
     if (prefix[static_cast<std::size_t>(k + hi + 1)] - prefix[static_cast<std::size_t>(k + lo)] != width) continue;
@@ -533,11 +430,9 @@ Residuals Evaluate(const Prepared& p, const Fixed& fixed_in, const std::array<do
   fixed.sigma_w = 1.0;
   Residuals out;
   out.r.resize(p.samples.size());
-  const double zero = 0.0;
+  const double zero[kParamCount] = {};
   for (std::size_t k = 0; k < p.samples.size(); ++k) {
-    AerialResidual res(&p.samples[k], &fixed);
-    res.Residual(&zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, &zero, bias.data(),
-                 out.r[k].data());
+    EvaluateAerialResidual(p.samples[k], fixed, zero, bias.data(), out.r[k].data(), nullptr);
   }
   return out;
 }
@@ -599,13 +494,14 @@ class Problem {
     loss_ = std::make_unique<ceres::HuberLoss>(3.0);
     rotor_drag_ = free_[kRotorDrag] || free_[kRotorDragMoment];
     for (const Sample& sample : p.samples) {
+      ceres::CostFunction* cost = NewAerialCost(&sample, &fixed_, rotor_drag_, fixed_.analytic_derivatives);
       if (rotor_drag_) {
-        problem_->AddResidualBlock(AerialResidualWithRotorDrag::Create(&sample, &fixed_), loss_.get(), &z_[kMaxThrust],
+        problem_->AddResidualBlock(cost, loss_.get(), &z_[kMaxThrust],
                                    &z_[kQuadratic], &z_[kDragTorque], &z_[kJx], &z_[kJy], &z_[kJz], &z_[kHeight],
                                    &z_[kComX], &z_[kDrag], &z_[kRotorDrag], &z_[kRotorDragMoment], &z_[kMass],
                                    bias_.data());
       } else {
-        problem_->AddResidualBlock(AerialResidual::Create(&sample, &fixed_), loss_.get(), &z_[kMaxThrust],
+        problem_->AddResidualBlock(cost, loss_.get(), &z_[kMaxThrust],
                                    &z_[kQuadratic], &z_[kDragTorque], &z_[kJx], &z_[kJy], &z_[kJz], &z_[kHeight],
                                    &z_[kComX], &z_[kDrag], &z_[kMass], bias_.data());
       }
@@ -1474,7 +1370,9 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   // One normalisation for every candidate: the residual RMS at a first estimate.
   ApplyLag(p, prior.rotors.time_constant_s);
   std::array<double, kParamCount> first{};
-  const Fixed fixed = WeightsAtFirstEstimate(p, MakeFixed(p, prior), free, search_stride, options, &first);
+  Fixed prior_fixed = MakeFixed(p, prior);
+  prior_fixed.analytic_derivatives = options.analytic_derivatives;
+  const Fixed fixed = WeightsAtFirstEstimate(p, prior_fixed, free, search_stride, options, &first);
   LagSearch search(grid, options, fixed, free, search_stride);
   search.warm() = first;
   Delays delay;

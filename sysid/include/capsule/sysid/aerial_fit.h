@@ -1,8 +1,8 @@
 // Identification of the aerial parameters from a flight log, by equation error on the
 // rigid-body model of capsule::dynamics (aerial_model.h) with the rotor layout of the robot
 // file's `airframe` (multirotor.h: the bi-copter, or a generic multirotor of listed fixed or
-// tilting rotors), solved with Ceres (automatic differentiation, Huber loss) and with
-// 1-sigma bounds from ceres::Covariance.
+// tilting rotors), solved with Ceres (the Jacobian written out, Huber loss) and with
+// 1-sigma bounds from ceres::Covariance. The residual and its Jacobian: aerial_residual.h.
 //
 // The log is aligned on one time base (log_series.h) and only free-flight samples are used
 // (flight_phases.h: detected from the thrust, the accelerometer, the height and the land
@@ -93,6 +93,9 @@ struct AerialFitOptions {
   // rotors.rotor_drag_n_s_m and rotors.rotor_drag_moment_n_s (needs the velocity). Off:
   // the robot file's values (0 by default: not modelled) are used and not reported.
   bool fit_rotor_drag = false;
+  // The residual's Jacobian written out (aerial_residual.h); false: Ceres' automatic
+  // differentiation of the same residual (the reference, several times slower).
+  bool analytic_derivatives = true;
   double max_sensor_delay_s = 0.02;  // sensor delays searched in whole grid samples; 0: none
   int max_iterations = 50;
   std::size_t max_search_samples = 4000;   // per solve of the delay / motor-lag search

@@ -1,0 +1,68 @@
+// The aerial fit's residual of one in-air sample (aerial_fit.h: r_f, r_w) and its
+// Jacobian over the fit's normalised unknowns, written out by hand. The fit solves with
+// this Jacobian; EvaluateAerialResidualAutoDiff is the same residual differentiated by
+// Ceres' automatic differentiation, the reference it is checked against
+// (tests/sysid/aerial_residual_test.cc, also against central finite differences).
+//
+// Unknowns: z_j, the parameter p_j = prior_j + scale_j z_j (the order of AerialUnknown),
+// and the accelerometer bias b_f (m/s^2, 3). With F = F_max, w1 = F (1 - k), w2 = F k,
+// d = (-c_x, 0, H), m = mass + payload, all in B (FLU), SI units:
+//   F_0   = w1 a1 + w2 a2,  F_B = F_0 - c_d v_B - c_rd e
+//   tau_B = w1 m1 + w2 m2 + d x (F_0 - c_rd e) - c_q (w1 s1 + w2 s2) - c_rd g - c_rm h
+//   r_f   = (f - b_f - F_B / m) / sigma_f                                      (3)
+//   r_w,a = (w_dot,a - (tau_B,a - (w x J w)_a) / J_a) / sigma_w,  J = diag(J_x, J_y, J_z)  (3)
+// so that dr_f/dp = -(dF_B/dp) / (m sigma_f), dr_f/dm = F_B / (m^2 sigma_f),
+// dr_w,a/dp = -(dtau_B,a/dp) / (J_a sigma_w) for the wrench parameters, and
+// dr_w,a/dJ_b = ((d(w x J w)_a/dJ_b) / J_a + delta_ab (tau_B,a - (w x J w)_a) / J_a^2) / sigma_w.
+#pragma once
+
+#include <array>
+
+namespace capsule::sysid {
+
+// The estimated parameters, in the order of the residual's unknowns.
+enum AerialUnknown {
+  kMaxThrust, kQuadratic, kDragTorque, kJx, kJy, kJz, kHeight, kComX, kDrag, kRotorDrag, kRotorDragMoment, kMass,
+  kAerialUnknownCount
+};
+
+// One in-air sample, everything the residual needs, in B (FLU) and SI units.
+struct AerialSample {
+  double f[3];       // measured specific force
+  double wdot[3];    // differentiated gyro
+  double w[3];       // gyro
+  double v_B[3];     // R_WB^T v_WB_W (zero without a velocity signal)
+  double payload_kg; // the known payload changes up to this sample, summed
+  // The wrench is linear in the lagged thrust terms: with F_i = F_max ((1 - k) l1_i + k l2_i)
+  // (l1_i, l2_i the lags of s_V u_i and s_V u_i^2), F_B = F_max ((1 - k) a1 + k a2), and
+  // tau_B = F_max ((1 - k) m1 + k m2) + d x F_B - c_q F_max ((1 - k) s1 + k s2), where
+  // a = sum_i l_i t_i, m = sum_i l_i p_i x t_i, s = sum_i s_i l_i t_i, d = (-c_x, 0, H).
+  double a1[3], a2[3], m1[3], m2[3], s1[3], s2[3];
+  // Rotor drag (multirotor.h) is linear in c_rd and c_rm: with n_i the rotor speed fraction
+  // and v_i the in-plane velocity, F_rd = -c_rd e, tau_rd = -c_rd (g + d x e) - c_rm h with
+  // e = sum_i n_i v_i, g = sum_i n_i p_i x v_i, h = sum_i n_i t_i x v_B.
+  double rd_e[3], rd_g[3], rd_h[3];
+};
+
+// The parameters' priors and scales (p = prior + scale z) and the residual groups'
+// normalisations.
+struct AerialResidualModel {
+  std::array<double, kAerialUnknownCount> prior{};
+  std::array<double, kAerialUnknownCount> scale{};
+  double sigma_f = 1.0;  // m/s^2
+  double sigma_w = 1.0;  // rad/s^2
+};
+
+// Columns of the Jacobian: the kAerialUnknownCount z_j, then the 3 bias components.
+constexpr int kAerialJacobianColumns = kAerialUnknownCount + 3;
+
+// The 6 residuals r (r_f then r_w) at unknowns z (kAerialUnknownCount) and bias (3); with
+// jacobian non-null also dr/d(z, b_f), row-major 6 x kAerialJacobianColumns.
+void EvaluateAerialResidual(const AerialSample& s, const AerialResidualModel& model, const double* z,
+                            const double* bias, double* r, double* jacobian);
+
+// The same by automatic differentiation (the reference of the written-out Jacobian).
+void EvaluateAerialResidualAutoDiff(const AerialSample& s, const AerialResidualModel& model, const double* z,
+                                    const double* bias, double* r, double* jacobian);
+
+}  // namespace capsule::sysid
