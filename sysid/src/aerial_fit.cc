@@ -518,7 +518,9 @@ class Problem {
 
   Solve Run(int max_iterations) {
     ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
+    // Normal equations: a tall, well-scaled Jacobian (6 n x at most 15, the unknowns
+    // normalised); forming J^T J costs half the QR.
+    so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     so.max_num_iterations = max_iterations;
     so.num_threads = 1;
     so.function_tolerance = 1e-9;
