@@ -76,6 +76,14 @@ struct Grid {
   std::size_t rotors = 0;
   FlightPhases phases;             // the in-air detection on the grid
   std::vector<std::size_t> air_prefix;  // air_prefix[k]: in-air grid points before k
+  // Per grid point and rotor: t_i, p_i x t_i, s_i t_i (9 values) at that point's servo
+  // angle; and v_B = R_WB^T v_WB_W (3, with a velocity signal).
+  std::vector<double> rotor_basis;
+  std::vector<double> v_B;
+  // The torque side's averaging weights c_-N..c_N (aerial_residual.h, AveragingWeights),
+  // and the weights of the sample alone (1 at j = 0) that the delay search uses.
+  std::vector<double> torque_weights;
+  std::vector<double> point_weights;
   std::vector<std::string> notes;  // for the summary
 };
 
@@ -89,8 +97,11 @@ struct Prepared {
   // The battery voltage is a sensor reading sampled with the IMU: the command of grid
   // point k is scaled by the voltage of k + voltage_shift (the gyro's delay).
   int voltage_shift = 0;
-  // Per sample and rotor: t_i, p_i x t_i, s_i t_i (9 values).
-  std::vector<double> basis;
+  // The accelerometer's delay: the velocity of the rotor drag is read at k + accel_shift.
+  int accel_shift = 0;
+  // The torque side averaged over the derivative's window (Grid::torque_weights), or
+  // taken at the sample alone (the delay search's sets).
+  const std::vector<double>* torque_weights = nullptr;
 };
 
 std::string Num(double v) {
@@ -139,6 +150,20 @@ std::vector<double> PriorCollectiveThrust(const Grid& g, const robot::Robot& rob
     thrust[j] = robot.rotors.max_thrust_n * sum;
   }
   return thrust;
+}
+
+// Per rotor at grid point kg (read at the gyro's index by ApplyLag: the servo angle is a
+// sensor reading sampled with the IMU): t_i, p_i x t_i and s_i t_i, appended to *basis.
+void AppendBasis(const Grid& g, Eigen::Index kg, std::vector<double>* basis) {
+  for (std::size_t i = 0; i < g.rotors; ++i) {
+    const RotorLayout& r = g.airframe.rotors[i];
+    const double theta = (r.servo && g.has_servo) ? g.a.series.servo_rad.values(kg, *r.servo) : 0.0;
+    const Eigen::Vector3d t = ThrustDirection(r, theta);
+    const Eigen::Vector3d m = r.position_m.cross(t);
+    for (int c = 0; c < 3; ++c) basis->push_back(t[c]);
+    for (int c = 0; c < 3; ++c) basis->push_back(m[c]);
+    for (int c = 0; c < 3; ++c) basis->push_back(r.spin * t[c]);
+  }
 }
 
 Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFitOptions& o) {
@@ -210,6 +235,21 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
   for (std::size_t k = 0; k < g.phases.phase.size(); ++k) {
     g.air_prefix[k + 1] = g.air_prefix[k] + (g.phases.phase[k] == FlightPhase::kAir ? 1 : 0);
   }
+  g.rotor_basis.reserve(n * g.rotors * 9);
+  for (std::size_t k = 0; k < n; ++k) AppendBasis(g, static_cast<Eigen::Index>(k), &g.rotor_basis);
+  if (g.has_velocity) {
+    g.v_B.resize(3 * n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Index kk = static_cast<Eigen::Index>(k);
+      const dynamics::Vec4<double> q = g.a.series.attitude_wxyz.values.row(kk).transpose();
+      const Vec3<double> v_W = g.a.series.velocity_mps.values.row(kk).transpose();
+      const Vec3<double> v_B = dynamics::RotationFromQuaternion(q).transpose() * v_W;
+      for (int c = 0; c < 3; ++c) g.v_B[3 * k + static_cast<std::size_t>(c)] = v_B[c];
+    }
+  }
+  g.torque_weights = AveragingWeights(o.derivative_half_width);
+  g.point_weights.assign(g.torque_weights.size(), 0.0);
+  g.point_weights[g.point_weights.size() / 2] = 1.0;
   return g;
 }
 
@@ -236,11 +276,11 @@ std::vector<std::size_t> InAirSamples(const Grid& g, const AerialFitOptions& o, 
   // The thrust lag starts from the first command's steady thrust; its error has died out
   // after kLagWarmUp_s (5 tau_m at the search's largest tau_m, 0.2 s).
   const std::ptrdiff_t warm_up = static_cast<std::ptrdiff_t>(std::ceil(kLagWarmUp_s * o.rate_hz));
-  // Sample k needs the command k, the accelerometer's k + d_a and the gyro's derivative
-  // window [k + d_g - N, k + d_g + N] in the air: all of [k + lo, k + hi], counted with the
-  // grid's prefix sum of in-air points.
-  const std::ptrdiff_t lo = std::min({0, delay.gyro - N, delay.accel});
-  const std::ptrdiff_t hi = std::max({0, delay.gyro + N, delay.accel});
+  // Sample k needs the commands k - N .. k + N (the torque side's average), the
+  // accelerometer's k + d_a +- N and the gyro's derivative window [k + d_g - N, k + d_g + N]
+  // in the air: all of [k + lo, k + hi], counted with the grid's prefix sum of in-air points.
+  const std::ptrdiff_t lo = std::min({0, delay.gyro, delay.accel}) - N;
+  const std::ptrdiff_t hi = std::max({0, delay.gyro, delay.accel}) + N;
   const std::vector<std::size_t>& prefix = g.air_prefix;
   const std::size_t width = static_cast<std::size_t>(hi - lo + 1);
   std::vector<std::size_t> keep;
@@ -257,7 +297,8 @@ std::vector<std::size_t> InAirSamples(const Grid& g, const AerialFitOptions& o, 
 
 // The measurements of sample k with the sensors delayed; the wrench terms are left to
 // ApplyLag. wdot_denominator: dt sum_j j^2 of the gyro derivative.
-Sample ReadSample(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t k, double wdot_denominator) {
+Sample ReadSample(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t k, double wdot_denominator,
+                  const std::vector<double>& weights) {
   const AlignedLog& a = g.a;
   const int N = o.derivative_half_width;
   Sample s{};
@@ -276,28 +317,19 @@ Sample ReadSample(const Grid& g, const AerialFitOptions& o, Delays delay, std::s
     for (int j = -N; j <= N; ++j) acc += j * a.series.gyro_rad_s.values(kg + j, c);
     s.wdot[c] = acc / wdot_denominator;
   }
+  // The gyroscopic term's products, averaged over the derivative's window.
+  for (int j = -N; j <= N; ++j) {
+    const double c = weights[static_cast<std::size_t>(j + N)];
+    const auto w = a.series.gyro_rad_s.values.row(kg + j);
+    s.ww[0] += c * w[1] * w[2];
+    s.ww[1] += c * w[2] * w[0];
+    s.ww[2] += c * w[0] * w[1];
+  }
   if (g.has_velocity) {
-    // The navigation estimate, like the servo angle below, is taken as sampled with the IMU.
-    const dynamics::Vec4<double> q = a.series.attitude_wxyz.values.row(ka).transpose();
-    const Vec3<double> v_W = a.series.velocity_mps.values.row(ka).transpose();
-    const Vec3<double> v_B = dynamics::RotationFromQuaternion(q).transpose() * v_W;
-    for (int c = 0; c < 3; ++c) s.v_B[c] = v_B[c];
+    // The navigation estimate, like the servo angle, is taken as sampled with the IMU.
+    for (int c = 0; c < 3; ++c) s.v_B[c] = g.v_B[3 * static_cast<std::size_t>(ka) + static_cast<std::size_t>(c)];
   }
   return s;
-}
-
-// Per rotor at grid point kg (the gyro's index: the servo angle is a sensor reading
-// sampled with the IMU): t_i, p_i x t_i and s_i t_i, appended to *basis.
-void AppendBasis(const Grid& g, Eigen::Index kg, std::vector<double>* basis) {
-  for (std::size_t i = 0; i < g.rotors; ++i) {
-    const RotorLayout& r = g.airframe.rotors[i];
-    const double theta = (r.servo && g.has_servo) ? g.a.series.servo_rad.values(kg, *r.servo) : 0.0;
-    const Eigen::Vector3d t = ThrustDirection(r, theta);
-    const Eigen::Vector3d m = r.position_m.cross(t);
-    for (int c = 0; c < 3; ++c) basis->push_back(t[c]);
-    for (int c = 0; c < 3; ++c) basis->push_back(m[c]);
-    for (int c = 0; c < 3; ++c) basis->push_back(r.spin * t[c]);
-  }
 }
 
 // The in-air samples with the sensors delayed: the gyro's sample k + d_g and the
@@ -306,10 +338,14 @@ void AppendBasis(const Grid& g, Eigen::Index kg, std::vector<double>* basis) {
 // With stride > 1, the samples k kept are those with (k + anchor) % stride == 0: a search
 // that compares delays anchors on a sensor's delay, so that every candidate sees the same
 // samples of that sensor (its noise), not a shifted subset.
-Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t stride = 1, int anchor = 0) {
+// averaged: the torque side over the derivative's window; false: at the sample alone.
+Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::size_t stride = 1, int anchor = 0,
+                 bool averaged = true) {
   Prepared out;
   out.grid = &g;
   out.voltage_shift = delay.gyro;
+  out.accel_shift = delay.accel;
+  out.torque_weights = averaged ? &g.torque_weights : &g.point_weights;
   out.dt_s = 1.0 / o.rate_hz;
   double sum_j2 = 0.0;
   for (int j = -o.derivative_half_width; j <= o.derivative_half_width; ++j) sum_j2 += j * j;
@@ -317,10 +353,8 @@ Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::si
   const std::vector<std::size_t> keep = InAirSamples(g, o, delay, stride, anchor, &seen);
   out.samples.reserve(keep.size());
   out.index.reserve(keep.size());
-  out.basis.reserve(keep.size() * g.rotors * 9);
   for (std::size_t k : keep) {
-    out.samples.push_back(ReadSample(g, o, delay, k, sum_j2 * out.dt_s));
-    AppendBasis(g, static_cast<Eigen::Index>(k) + delay.gyro, &out.basis);
+    out.samples.push_back(ReadSample(g, o, delay, k, sum_j2 * out.dt_s, *out.torque_weights));
     out.index.push_back(k);
   }
   out.air_time_s = static_cast<double>(seen) * out.dt_s;
@@ -335,30 +369,85 @@ Prepared Subsample(const Prepared& p, std::size_t stride) {
   q.air_time_s = p.air_time_s;
   q.grid = p.grid;
   q.voltage_shift = p.voltage_shift;
-  const std::size_t nr = p.grid->rotors * 9;
+  q.accel_shift = p.accel_shift;
+  q.torque_weights = p.torque_weights;
+  q.samples.reserve(p.samples.size() / stride + 1);
+  q.index.reserve(p.samples.size() / stride + 1);
   for (std::size_t k = 0; k < p.samples.size(); k += stride) {
     q.samples.push_back(p.samples[k]);
     q.index.push_back(p.index[k]);
-    q.basis.insert(q.basis.end(), p.basis.begin() + static_cast<std::ptrdiff_t>(k * nr),
-                   p.basis.begin() + static_cast<std::ptrdiff_t>((k + 1) * nr));
   }
   return q;
 }
 
+// Sample s's wrench terms from the lags of the grid points s.k - N .. s.k + N (ring: the
+// last 2N + 1 lag vectors, grid point q at q % (2N + 1)): the force side's a1, a2, rd_e at
+// k, the torque side's averaged with the grid's torque weights.
+void FillWrenchTerms(const Prepared& p, std::size_t k, const std::vector<double>& ring, Sample* s) {
+  const Grid& g = *p.grid;
+  const std::size_t nt = 2 * g.rotors;
+  const std::vector<double>& weights = *p.torque_weights;
+  const std::size_t width = weights.size();
+  const std::ptrdiff_t N = static_cast<std::ptrdiff_t>(width / 2);
+  const double k_speed = g.rotor_speed_quadratic;
+  double* zeroed[] = {s->a1, s->a2, s->m1, s->m2, s->s1, s->s2, s->t_a1, s->t_a2, s->rd_e, s->rd_g, s->rd_h, s->t_rd_e};
+  for (double* v : zeroed) v[0] = v[1] = v[2] = 0.0;
+  for (std::ptrdiff_t j = -N; j <= N; ++j) {
+    const std::size_t q = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(k) + j);
+    const double c = weights[static_cast<std::size_t>(j + N)];
+    const double* lag = &ring[(q % width) * nt];
+    const double* b = &g.rotor_basis[static_cast<std::size_t>(static_cast<std::ptrdiff_t>(q) + p.voltage_shift) * g.rotors * 9];
+    Eigen::Vector3d v_B = Eigen::Vector3d::Zero();
+    if (g.has_velocity) {
+      const double* v = &g.v_B[3 * static_cast<std::size_t>(static_cast<std::ptrdiff_t>(q) + p.accel_shift)];
+      v_B = Eigen::Vector3d(v[0], v[1], v[2]);
+    }
+    for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
+      const double l1 = lag[2 * i], l2 = lag[2 * i + 1];
+      for (int a = 0; a < 3; ++a) {
+        if (j == 0) {
+          s->a1[a] += l1 * b[a];
+          s->a2[a] += l2 * b[a];
+        }
+        s->t_a1[a] += c * l1 * b[a];
+        s->t_a2[a] += c * l2 * b[a];
+        s->m1[a] += c * l1 * b[3 + a];
+        s->m2[a] += c * l2 * b[3 + a];
+        s->s1[a] += c * l1 * b[6 + a];
+        s->s2[a] += c * l2 * b[6 + a];
+      }
+      if (!g.has_velocity) continue;
+      // Rotor drag: n_i v_i, n_i p_i x v_i, n_i t_i x v_B.
+      const double n_i = std::sqrt(std::max(0.0, (1.0 - k_speed) * l1 + k_speed * l2));
+      const Eigen::Vector3d t(b[0], b[1], b[2]);
+      const Eigen::Vector3d v_disc = n_i * (v_B - t * t.dot(v_B));
+      const Eigen::Vector3d g_i = g.airframe.rotors[i].position_m.cross(v_disc);
+      const Eigen::Vector3d h_i = n_i * t.cross(v_B);
+      for (int a = 0; a < 3; ++a) {
+        if (j == 0) s->rd_e[a] += v_disc[a];
+        s->t_rd_e[a] += c * v_disc[a];
+        s->rd_g[a] += c * g_i[a];
+        s->rd_h[a] += c * h_i[a];
+      }
+    }
+  }
+}
+
 // The lagged thrust terms for time constant tau (exact discretisation of the first-order
-// lag with the command held over each step), summed into each sample's wrench basis.
+// lag with the command held over each step), summed into each sample's wrench terms.
 void ApplyLag(Prepared& p, double tau_s) {
   const Grid& g = *p.grid;
   const std::size_t nt = 2 * g.rotors;
   const std::size_t n = g.thrust_terms.size() / std::max<std::size_t>(nt, 1);
+  const std::size_t width = g.torque_weights.size();
+  const std::size_t N = width / 2;
   const double alpha = 1.0 - std::exp(-p.dt_s / tau_s);
-  const double k_speed = g.rotor_speed_quadratic;
   auto scale = [&](std::size_t k) {
     const std::ptrdiff_t j = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(k) + p.voltage_shift, 0,
                                                         static_cast<std::ptrdiff_t>(n) - 1);
     return g.voltage_scale[static_cast<std::size_t>(j)];
   };
-  std::vector<double> lag(nt);
+  std::vector<double> lag(nt), ring(width * nt);
   for (std::size_t c = 0; c < nt; ++c) lag[c] = scale(0) * g.thrust_terms[c];
   std::size_t next = 0;
   for (std::size_t k = 0; k < n && next < p.index.size(); ++k) {
@@ -367,36 +456,10 @@ void ApplyLag(Prepared& p, double tau_s) {
       const double sv = scale(k - 1);
       for (std::size_t c = 0; c < nt; ++c) lag[c] += alpha * (sv * prev[c] - lag[c]);
     }
-    while (next < p.index.size() && p.index[next] == k) {
-      Sample& s = p.samples[next];
-      const double* b = &p.basis[next * g.rotors * 9];
-      for (int c = 0; c < 3; ++c) {
-        s.a1[c] = s.a2[c] = s.m1[c] = s.m2[c] = s.s1[c] = s.s2[c] = 0.0;
-        s.rd_e[c] = s.rd_g[c] = s.rd_h[c] = 0.0;
-      }
-      const Eigen::Vector3d v_B(s.v_B[0], s.v_B[1], s.v_B[2]);
-      for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
-        const double l1 = lag[2 * i], l2 = lag[2 * i + 1];
-        for (int c = 0; c < 3; ++c) {
-          s.a1[c] += l1 * b[c];
-          s.a2[c] += l2 * b[c];
-          s.m1[c] += l1 * b[3 + c];
-          s.m2[c] += l2 * b[3 + c];
-          s.s1[c] += l1 * b[6 + c];
-          s.s2[c] += l2 * b[6 + c];
-        }
-        // Rotor drag: n_i v_i, n_i p_i x v_i, n_i t_i x v_B.
-        const double n_i = std::sqrt(std::max(0.0, (1.0 - k_speed) * l1 + k_speed * l2));
-        const Eigen::Vector3d t(b[0], b[1], b[2]);
-        const Eigen::Vector3d v_disc = n_i * (v_B - t * t.dot(v_B));
-        const Eigen::Vector3d g_i = g.airframe.rotors[i].position_m.cross(v_disc);
-        const Eigen::Vector3d h_i = n_i * t.cross(v_B);
-        for (int c = 0; c < 3; ++c) {
-          s.rd_e[c] += v_disc[c];
-          s.rd_g[c] += g_i[c];
-          s.rd_h[c] += h_i[c];
-        }
-      }
+    std::copy(lag.begin(), lag.end(), ring.begin() + static_cast<std::ptrdiff_t>((k % width) * nt));
+    // The samples whose window ends here (InAirSamples keeps k - N >= 0 and k + N < n).
+    while (next < p.index.size() && p.index[next] + N == k) {
+      FillWrenchTerms(p, p.index[next], ring, &p.samples[next]);
       ++next;
     }
   }
@@ -844,9 +907,12 @@ class LagSearch {
   static int Index(Group g) { return g == Group::kForce ? kForceIndex : g == Group::kTorque ? kTorqueIndex : kBothIndex; }
 
   // The samples of a search solve, anchored on the accelerometer's delay (the gyro's in
-  // the gyro walk).
+  // the gyro walk), with the torque side at the sample alone: averaged, the delay/tau_m
+  // ridge is flatter still, and on the project simulator's own log the search ends one
+  // sample early with tau_m 7 % long.
   Prepared SearchSet(Delays d, Group group) const {
-    return Prepare(grid_, options_, d, search_stride_, group == Group::kTorque ? d.gyro : d.accel);
+    return Prepare(grid_, options_, d, search_stride_, group == Group::kTorque ? d.gyro : d.accel,
+                   /*averaged=*/false);
   }
 
   // The profiles' samples: up to about 4 max_search_samples of p.

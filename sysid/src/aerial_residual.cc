@@ -2,7 +2,10 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/LU>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <vector>
 
 #include "aerial_cost.h"
@@ -29,31 +32,29 @@ void Residual(const AerialSample& s, const AerialResidualModel& model, const T* 
   const T k = value(kQuadratic);
   const T w1 = f_max * (T(1) - k), w2 = f_max * k;
   const T d[3] = {-value(kComX), T(0), value(kHeight)};
-  T force_B[3], rotor_torque[3], drag_torque[3];
+  T force_B[3], lever_force[3], rotor_torque[3], drag_torque[3];
   for (int a = 0; a < 3; ++a) {
     force_B[a] = w1 * s.a1[a] + w2 * s.a2[a];
+    lever_force[a] = w1 * s.t_a1[a] + w2 * s.t_a2[a];
     rotor_torque[a] = w1 * s.m1[a] + w2 * s.m2[a];
     drag_torque[a] = w1 * s.s1[a] + w2 * s.s2[a];
   }
   T d_x_force[3];
-  Cross(d, force_B, d_x_force);
+  Cross(d, lever_force, d_x_force);
   const T c_q = value(kDragTorque);
   T torque_B[3];
   for (int a = 0; a < 3; ++a) torque_B[a] = rotor_torque[a] + d_x_force[a] - c_q * drag_torque[a];
   const T drag = value(kDrag);
   const T rotor_drag = value(kRotorDrag), rotor_moment = value(kRotorDragMoment);
-  const T e[3] = {T(s.rd_e[0]), T(s.rd_e[1]), T(s.rd_e[2])};
-  for (int a = 0; a < 3; ++a) force_B[a] -= drag * T(s.v_B[a]) + rotor_drag * e[a];
+  for (int a = 0; a < 3; ++a) force_B[a] -= drag * T(s.v_B[a]) + rotor_drag * T(s.rd_e[a]);
+  const T e[3] = {T(s.t_rd_e[0]), T(s.t_rd_e[1]), T(s.t_rd_e[2])};
   T lever[3];
   Cross(d, e, lever);
   for (int a = 0; a < 3; ++a) torque_B[a] -= rotor_drag * (T(s.rd_g[a]) + lever[a]) + rotor_moment * T(s.rd_h[a]);
   const T m = value(kMass) + T(s.payload_kg);
   for (int a = 0; a < 3; ++a) r[a] = (T(s.f[a]) - bias[a] - force_B[a] / m) / T(model.sigma_f);
   const T J[3] = {value(kJx), value(kJy), value(kJz)};
-  const T w[3] = {T(s.w[0]), T(s.w[1]), T(s.w[2])};
-  const T Jw[3] = {J[0] * w[0], J[1] * w[1], J[2] * w[2]};
-  T gyro_torque[3];
-  Cross(w, Jw, gyro_torque);
+  const T gyro_torque[3] = {(J[2] - J[1]) * T(s.ww[0]), (J[0] - J[2]) * T(s.ww[1]), (J[1] - J[0]) * T(s.ww[2])};
   for (int a = 0; a < 3; ++a) r[3 + a] = (T(s.wdot[a]) - (torque_B[a] - gyro_torque[a]) / J[a]) / T(model.sigma_w);
 }
 
@@ -64,11 +65,15 @@ void ParameterJacobian(const AerialSample& s, const std::array<double, kAerialUn
   const double F = p[kMaxThrust], k = p[kQuadratic];
   const double w1 = F * (1 - k), w2 = F * k;
   double f0[3], df0_dF[3], df0_dk[3], dtau_dF[3], dtau_dk[3], drag_torque[3], ddt_dF[3], ddt_dk[3];
+  double t_f0[3], dt_f0_dF[3], dt_f0_dk[3];  // the torque side's F_0
   double rotor_torque[3];
   for (int a = 0; a < 3; ++a) {
     f0[a] = w1 * s.a1[a] + w2 * s.a2[a];
     df0_dF[a] = (1 - k) * s.a1[a] + k * s.a2[a];
     df0_dk[a] = F * (s.a2[a] - s.a1[a]);
+    t_f0[a] = w1 * s.t_a1[a] + w2 * s.t_a2[a];
+    dt_f0_dF[a] = (1 - k) * s.t_a1[a] + k * s.t_a2[a];
+    dt_f0_dk[a] = F * (s.t_a2[a] - s.t_a1[a]);
     rotor_torque[a] = w1 * s.m1[a] + w2 * s.m2[a];
     dtau_dF[a] = (1 - k) * s.m1[a] + k * s.m2[a];
     dtau_dk[a] = F * (s.m2[a] - s.m1[a]);
@@ -78,19 +83,19 @@ void ParameterJacobian(const AerialSample& s, const std::array<double, kAerialUn
   }
   const double d[3] = {-p[kComX], 0.0, p[kHeight]};
   const double c_q = p[kDragTorque], c_rd = p[kRotorDrag], c_rm = p[kRotorDragMoment];
-  // The force the lever d acts on: F_0 - c_rd e.
+  // The force the lever d acts on (the torque side's F_0 - c_rd e), and F_B.
   double lever_force[3], force[3];
   for (int a = 0; a < 3; ++a) {
-    lever_force[a] = f0[a] - c_rd * s.rd_e[a];
-    force[a] = lever_force[a] - p[kDrag] * s.v_B[a];
+    lever_force[a] = t_f0[a] - c_rd * s.t_rd_e[a];
+    force[a] = f0[a] - c_rd * s.rd_e[a] - p[kDrag] * s.v_B[a];
   }
   double d_x_dF[3], d_x_dk[3], d_x_e[3];
-  Cross(d, df0_dF, d_x_dF);
-  Cross(d, df0_dk, d_x_dk);
-  Cross(d, s.rd_e, d_x_e);
+  Cross(d, dt_f0_dF, d_x_dF);
+  Cross(d, dt_f0_dk, d_x_dk);
+  Cross(d, s.t_rd_e, d_x_e);
   double torque[3];
   double d_x_force[3];
-  Cross(d, f0, d_x_force);
+  Cross(d, t_f0, d_x_force);
   for (int a = 0; a < 3; ++a) {
     torque[a] = rotor_torque[a] + d_x_force[a] - c_q * drag_torque[a] - c_rd * (s.rd_g[a] + d_x_e[a]) -
                 c_rm * s.rd_h[a];
@@ -112,14 +117,10 @@ void ParameterJacobian(const AerialSample& s, const std::array<double, kAerialUn
   const double dtau_dH[3] = {-lever_force[1], lever_force[0], 0.0};
   const double dtau_dcx[3] = {0.0, lever_force[2], -lever_force[1]};
   const double J[3] = {p[kJx], p[kJy], p[kJz]};
-  const double* w = s.w;
-  const double Jw[3] = {J[0] * w[0], J[1] * w[1], J[2] * w[2]};
-  double gyro_torque[3];
-  Cross(w, Jw, gyro_torque);
+  const double* ww = s.ww;
+  const double gyro_torque[3] = {(J[2] - J[1]) * ww[0], (J[0] - J[2]) * ww[1], (J[1] - J[0]) * ww[2]};
   // d(w x J w)/dJ_b, column b.
-  const double dG[3][3] = {{0.0, -w[2] * w[1], w[1] * w[2]},
-                           {w[2] * w[0], 0.0, -w[0] * w[2]},
-                           {-w[1] * w[0], w[0] * w[1], 0.0}};
+  const double dG[3][3] = {{0.0, -ww[0], ww[0]}, {ww[1], 0.0, -ww[1]}, {-ww[2], ww[2], 0.0}};
   for (int a = 0; a < 3; ++a) {
     double* row = jac + (3 + a) * kCols;
     const double c = -1.0 / (J[a] * model.sigma_w);
@@ -219,6 +220,31 @@ class AerialCost final : public ceres::CostFunction {
 };
 
 }  // namespace
+
+std::vector<double> AveragingWeights(int half_width) {
+  const int n = half_width;
+  // Unknowns c_0..c_N (c_-j = c_j): sum_j c_j = 1 and, for m = 1..N,
+  // sum_j>0 c_j j^2m = sum_j>0 j^(2m+2) / (2 (2m + 1) sum_j>0 j^2).
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n + 1);
+  A(0, 0) = 1.0;
+  for (int j = 1; j <= n; ++j) A(0, j) = 2.0;
+  b[0] = 1.0;
+  double sum_j2 = 0.0;
+  for (int j = 1; j <= n; ++j) sum_j2 += j * j;
+  for (int m = 1; m <= n; ++m) {
+    double rhs = 0.0;
+    for (int j = 1; j <= n; ++j) {
+      A(m, j) = std::pow(j, 2 * m);
+      rhs += std::pow(j, 2 * m + 2);
+    }
+    b[m] = rhs / (2.0 * (2 * m + 1) * sum_j2);
+  }
+  const Eigen::VectorXd c = A.fullPivLu().solve(b);
+  std::vector<double> w(static_cast<std::size_t>(2 * n + 1));
+  for (int j = -n; j <= n; ++j) w[static_cast<std::size_t>(j + n)] = c[std::abs(j)];
+  return w;
+}
 
 void EvaluateAerialResidual(const AerialSample& s, const AerialResidualModel& model, const double* z,
                             const double* bias, double* r, double* jacobian) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/aerial_fit.h"
@@ -23,7 +24,8 @@ constexpr int kCols = kAerialJacobianColumns;
 // payload, all three body rates).
 void RandomCase(std::mt19937& rng, AerialSample* s, AerialResidualModel* model, double* z, double* bias) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  double* fields[] = {s->f, s->wdot, s->w, s->v_B, s->a1, s->a2, s->m1, s->m2, s->s1, s->s2, s->rd_e, s->rd_g, s->rd_h};
+  double* fields[] = {s->f,  s->wdot, s->w,    s->v_B, s->a1,   s->a2,   s->m1,     s->m2,
+                      s->s1, s->s2,   s->t_a1, s->t_a2, s->rd_e, s->rd_g, s->rd_h, s->t_rd_e, s->ww};
   for (double* v : fields) {
     for (int c = 0; c < 3; ++c) v[c] = 2.0 * u(rng);
   }
@@ -84,6 +86,30 @@ TEST(AerialResidual, JacobianMatchesAutomaticDifferentiation) {
         EXPECT_NEAR(jac[row * kCols + c], ad, 1e-12 * std::max(1.0, std::abs(ad)))
             << "trial " << trial << " row " << row << " column " << c;
       }
+    }
+  }
+}
+
+// The torque side's weights: for w(t) a polynomial of degree up to 2N + 2, the gyro's
+// derivative sum_j j w(t + j dt) / (dt sum_j j^2) is exactly sum_j c_j w_dot(t + j dt).
+TEST(AerialResidual, AveragingWeightsAverageLikeTheDerivative) {
+  const std::vector<double> simpson = AveragingWeights(1);
+  ASSERT_EQ(simpson.size(), 3u);
+  EXPECT_NEAR(simpson[0], 1.0 / 6, 1e-14);
+  EXPECT_NEAR(simpson[1], 2.0 / 3, 1e-14);
+  for (int n = 1; n <= 4; ++n) {
+    const std::vector<double> c = AveragingWeights(n);
+    ASSERT_EQ(c.size(), static_cast<std::size_t>(2 * n + 1));
+    const double t = 0.37, dt = 0.01;
+    double sum_j2 = 0.0;
+    for (int j = -n; j <= n; ++j) sum_j2 += j * j;
+    for (int degree = 1; degree <= 2 * n + 2; ++degree) {
+      double derivative = 0.0, average = 0.0;
+      for (int j = -n; j <= n; ++j) {
+        derivative += j * std::pow(t + j * dt, degree) / (dt * sum_j2);
+        average += c[static_cast<std::size_t>(j + n)] * degree * std::pow(t + j * dt, degree - 1);
+      }
+      EXPECT_NEAR(average, derivative, 1e-9 * std::abs(derivative)) << "N " << n << " degree " << degree;
     }
   }
 }

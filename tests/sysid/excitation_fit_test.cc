@@ -2,8 +2,7 @@
 // simulator and onboard controllers) and by a quadrotor (the tests' multirotor plant),
 // each with rotor drag (c_rd 0.2 N s/m, c_rm 0.01 N m s/m) and the ICM20608-like IMU, the
 // aerial fit with the rotor-drag terms gives the inertia within 5 %, both rotor-drag
-// coefficients within 10 %, F_max within 2 % and (but the bi-copter's J_x, below) every
-// truth inside 3 sigma.
+// coefficients within 10 %, F_max within 2 % and every truth inside 3 sigma.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -71,14 +70,12 @@ TEST(ExcitationFit, BicopterFlownThroughTheExcitationSweepsGivesInertiaAndRotorD
   testing::ExpectWithin(fit, truth, "rotors.rotor_drag_n_s_m", 0.1);
   testing::ExpectWithin(fit, truth, "rotors.rotor_drag_moment_n_s", 0.1);
   testing::ExpectWithin(fit, truth, "rotors.max_thrust_n", 0.02);
-  // Every truth inside 3 sigma but J_x's: on this flight it comes out 0.08 % high,
-  // 3.4 sigma (docs/sysid.md, "Not done"); held here to 4 sigma so that a larger
-  // departure fails.
+  // Every truth inside 3 sigma.
   for (const FitParameter& p : fit.parameters) {
     if (!p.identifiable) continue;
     const double error = std::abs(p.estimate - robot::GetParameter(truth, p.key));
     std::printf("%s: %.2f sigma from the truth\n", p.key.c_str(), error / p.sigma);
-    EXPECT_LE(error, (p.key == "body.inertia_kg_m2[0]" ? 4 : 3) * p.sigma + 1e-9) << p.key;
+    EXPECT_LE(error, 3 * p.sigma + 1e-9) << p.key;
   }
   std::remove(path.c_str());
 }

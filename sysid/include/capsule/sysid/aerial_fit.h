@@ -19,12 +19,16 @@
 //                sum_i -c_rd n_i v_i and sum_i (r_i x (-c_rd n_i v_i) - c_rm n_i t_i x v_B),
 //                n_i = sqrt(F_i / F_max) with k at its latest estimate
 //   r_f,k      = f_meas,k+d_a - b_f - (F_B + F_rd - c_d v_B) / m             (m/s^2, 3)
-//   r_w,k      = w_dot_meas,k+d_g - J^-1 (tau_B + tau_rd - w x J w)        (rad/s^2, 3)
+//   r_w,k      = w_dot_meas,k+d_g - avg_k[J^-1 (tau_B + tau_rd - w x J w)]  (rad/s^2, 3)
 // where f_meas is the accelerometer's specific force, b_f its bias (estimated, a nuisance
 // parameter), w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
 // (local quadratic fit over 2N+1 samples: w_dot_k = sum_j j w_k+j / (dt sum_j j^2),
-// j = -N..N), which adds no lag, and d_g, d_a the gyro's and accelerometer's delays behind
-// the commands in grid samples (searched, -1 to max_sensor_delay_s). The other readings
+// j = -N..N), which adds no lag, avg_k the model's angular acceleration averaged over the
+// samples k - N .. k + N the way that derivative averages the true one
+// (aerial_residual.h, AveragingWeights: without it the fast part of the torque, which the
+// derivative attenuates and the model would not, biases the inertia high), and d_g, d_a
+// the gyro's and accelerometer's delays behind the commands in grid samples (searched,
+// -1 to max_sensor_delay_s). The other readings
 // are taken as sampled with the IMU: the servo angle and the battery voltage at k + d_g,
 // the attitude and velocity of the drag term at k + d_a. Each residual group
 // is divided by its RMS at the prior (so both weigh alike) and passed through a Huber loss

@@ -8,15 +8,21 @@
 // and the accelerometer bias b_f (m/s^2, 3). With F = F_max, w1 = F (1 - k), w2 = F k,
 // d = (-c_x, 0, H), m = mass + payload, all in B (FLU), SI units:
 //   F_0   = w1 a1 + w2 a2,  F_B = F_0 - c_d v_B - c_rd e
-//   tau_B = w1 m1 + w2 m2 + d x (F_0 - c_rd e) - c_q (w1 s1 + w2 s2) - c_rd g - c_rm h
+//   tau_B = w1 m1 + w2 m2 + d x (w1 t_a1 + w2 t_a2 - c_rd t_e) - c_q (w1 s1 + w2 s2) - c_rd g - c_rm h
 //   r_f   = (f - b_f - F_B / m) / sigma_f                                      (3)
 //   r_w,a = (w_dot,a - (tau_B,a - (w x J w)_a) / J_a) / sigma_w,  J = diag(J_x, J_y, J_z)  (3)
+// The torque side's terms are averages over the samples k - N .. k + N with the weights of
+// AveragingWeights: the gyro's derivative w_dot is a weighted mean of the true angular
+// acceleration over +-N samples, and the model's is averaged the same way, so that the
+// fast part of the torque, which the derivative attenuates, is attenuated in the model as
+// well (without it the inertia comes out high by that part's share).
 // so that dr_f/dp = -(dF_B/dp) / (m sigma_f), dr_f/dm = F_B / (m^2 sigma_f),
 // dr_w,a/dp = -(dtau_B,a/dp) / (J_a sigma_w) for the wrench parameters, and
 // dr_w,a/dJ_b = ((d(w x J w)_a/dJ_b) / J_a + delta_ab (tau_B,a - (w x J w)_a) / J_a^2) / sigma_w.
 #pragma once
 
 #include <array>
+#include <vector>
 
 namespace capsule::sysid {
 
@@ -37,11 +43,19 @@ struct AerialSample {
   // (l1_i, l2_i the lags of s_V u_i and s_V u_i^2), F_B = F_max ((1 - k) a1 + k a2), and
   // tau_B = F_max ((1 - k) m1 + k m2) + d x F_B - c_q F_max ((1 - k) s1 + k s2), where
   // a = sum_i l_i t_i, m = sum_i l_i p_i x t_i, s = sum_i s_i l_i t_i, d = (-c_x, 0, H).
+  // a1, a2 and rd_e as sampled (the force side); m1, m2, s1, s2, rd_g, rd_h, ww and the
+  // lever's t_a1, t_a2, t_rd_e averaged over the gyro derivative's window (the torque
+  // side: AveragingWeights).
   double a1[3], a2[3], m1[3], m2[3], s1[3], s2[3];
+  double t_a1[3], t_a2[3];
   // Rotor drag (multirotor.h) is linear in c_rd and c_rm: with n_i the rotor speed fraction
   // and v_i the in-plane velocity, F_rd = -c_rd e, tau_rd = -c_rd (g + d x e) - c_rm h with
   // e = sum_i n_i v_i, g = sum_i n_i p_i x v_i, h = sum_i n_i t_i x v_B.
   double rd_e[3], rd_g[3], rd_h[3];
+  double t_rd_e[3];
+  // The gyro's products (w_y w_z, w_z w_x, w_x w_y): w x J w = ((J_z - J_y) ww_0,
+  // (J_x - J_z) ww_1, (J_y - J_x) ww_2).
+  double ww[3];
 };
 
 // The parameters' priors and scales (p = prior + scale z) and the residual groups'
@@ -52,6 +66,13 @@ struct AerialResidualModel {
   double sigma_f = 1.0;  // m/s^2
   double sigma_w = 1.0;  // rad/s^2
 };
+
+// The weights c_-N..c_N (2N + 1, symmetric, summing to 1) of the torque side's average:
+// the centred Savitzky-Golay derivative sum_j j w_k+j / (dt sum_j j^2) equals the integral
+// of the true w_dot against a kernel over +-N dt; these sample weights give, for every
+// polynomial of degree up to 2N + 1, that same kernel average (their response matches the
+// derivative's gain (sum_j j sin(j x)) / (x sum_j j^2) to order x^2N).
+std::vector<double> AveragingWeights(int half_width);
 
 // Columns of the Jacobian: the kAerialUnknownCount z_j, then the 3 bias components.
 constexpr int kAerialJacobianColumns = kAerialUnknownCount + 3;
