@@ -166,6 +166,28 @@ void AppendBasis(const Grid& g, Eigen::Index kg, std::vector<double>* basis) {
   }
 }
 
+// The per-grid-point terms ApplyLag reads (the rotors' basis at each point's servo angle,
+// v_B) and the torque side's weights.
+void FillGridTerms(const AerialFitOptions& o, Grid* grid) {
+  Grid& g = *grid;
+  const std::size_t n = g.a.t_s.size();
+  g.rotor_basis.reserve(n * g.rotors * 9);
+  for (std::size_t k = 0; k < n; ++k) AppendBasis(g, static_cast<Eigen::Index>(k), &g.rotor_basis);
+  if (g.has_velocity) {
+    g.v_B.resize(3 * n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Index kk = static_cast<Eigen::Index>(k);
+      const dynamics::Vec4<double> q = g.a.series.attitude_wxyz.values.row(kk).transpose();
+      const Vec3<double> v_W = g.a.series.velocity_mps.values.row(kk).transpose();
+      const Vec3<double> v_B = dynamics::RotationFromQuaternion(q).transpose() * v_W;
+      for (int c = 0; c < 3; ++c) g.v_B[3 * k + static_cast<std::size_t>(c)] = v_B[c];
+    }
+  }
+  g.torque_weights = AveragingWeights(o.derivative_half_width);
+  g.point_weights.assign(g.torque_weights.size(), 0.0);
+  g.point_weights[g.point_weights.size() / 2] = 1.0;
+}
+
 Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFitOptions& o) {
   if (!(o.rate_hz >= 50.0 && o.rate_hz <= 5000.0)) throw std::invalid_argument("fit rate must be 50 to 5000 Hz");
   if (o.derivative_half_width < 1 || o.derivative_half_width > 50) {
@@ -235,21 +257,7 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
   for (std::size_t k = 0; k < g.phases.phase.size(); ++k) {
     g.air_prefix[k + 1] = g.air_prefix[k] + (g.phases.phase[k] == FlightPhase::kAir ? 1 : 0);
   }
-  g.rotor_basis.reserve(n * g.rotors * 9);
-  for (std::size_t k = 0; k < n; ++k) AppendBasis(g, static_cast<Eigen::Index>(k), &g.rotor_basis);
-  if (g.has_velocity) {
-    g.v_B.resize(3 * n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const Eigen::Index kk = static_cast<Eigen::Index>(k);
-      const dynamics::Vec4<double> q = g.a.series.attitude_wxyz.values.row(kk).transpose();
-      const Vec3<double> v_W = g.a.series.velocity_mps.values.row(kk).transpose();
-      const Vec3<double> v_B = dynamics::RotationFromQuaternion(q).transpose() * v_W;
-      for (int c = 0; c < 3; ++c) g.v_B[3 * k + static_cast<std::size_t>(c)] = v_B[c];
-    }
-  }
-  g.torque_weights = AveragingWeights(o.derivative_half_width);
-  g.point_weights.assign(g.torque_weights.size(), 0.0);
-  g.point_weights[g.point_weights.size() / 2] = 1.0;
+  FillGridTerms(o, &g);
   return g;
 }
 
@@ -1257,6 +1265,7 @@ void ReportPredictions(Prepared& p, Grid& grid, const Fixed& fixed, const std::v
 // its own error); the estimate's normalised unknowns go to *first (a warm start).
 Fixed WeightsAtFirstEstimate(const Prepared& p, Fixed fixed, const std::vector<bool>& free, std::size_t stride,
                              const AerialFitOptions& options, std::array<double, kParamCount>* first) {
+  fixed.analytic_derivatives = options.analytic_derivatives;
   const Prepared q = Subsample(p, stride);
   Problem prob(q, fixed, free);
   const Solve s = prob.Run(options.max_iterations);
@@ -1438,9 +1447,7 @@ AerialFitResult FitAerial(const LogSeries& log, const robot::Robot& prior, const
   // One normalisation for every candidate: the residual RMS at a first estimate.
   ApplyLag(p, prior.rotors.time_constant_s);
   std::array<double, kParamCount> first{};
-  Fixed prior_fixed = MakeFixed(p, prior);
-  prior_fixed.analytic_derivatives = options.analytic_derivatives;
-  const Fixed fixed = WeightsAtFirstEstimate(p, prior_fixed, free, search_stride, options, &first);
+  const Fixed fixed = WeightsAtFirstEstimate(p, MakeFixed(p, prior), free, search_stride, options, &first);
   LagSearch search(grid, options, fixed, free, search_stride);
   search.warm() = first;
   Delays delay;
