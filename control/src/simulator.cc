@@ -553,6 +553,26 @@ SimEvent Simulator::CheckGroundForces(const ActuatorCommand& cmd, double t_end_s
   return SimEvent::kWheelSlipped;
 }
 
+namespace {
+// The log row's sensor and command columns: the readings as sampled with the IMU
+// (gyro, accelerometer, voltage, servo angle and speed: what the controllers used), the
+// navigation estimate the controllers used, and their command.
+void RecordReadings(const OnboardInputs& measured, const Vec3<double>& accel_B, const NavigationEstimate& nav_used,
+                    const ActuatorCommand& cmd, LogRow* row) {
+  row->gyro_B = measured.nav.w_B;
+  row->accel_B = accel_B;
+  row->battery_v = measured.nav.battery_v;
+  row->q_WB = nav_used.q_WB;
+  row->p_W = nav_used.p_W;
+  row->v_W = nav_used.v_W;
+  row->motor_cmd = cmd.motor_cmd;
+  row->servo_cmd_rad = cmd.servo_mode == ServoMode::kPosition ? cmd.servo_cmd : Vec2<double>::Zero();
+  row->wheel_cmd_rad_s = cmd.servo_mode == ServoMode::kSpeed ? cmd.servo_cmd : Vec2<double>::Zero();
+  row->servo_rad = measured.wheel.servo_angle_rad;
+  row->servo_rate_rad_s = measured.wheel.servo_rate_rad_s;
+}
+}  // namespace
+
 SimEvent Simulator::Step(const Reference& ref) {
   if (contact_failed_) {  // the run ended where the ground could not hold the wheels
     t_s_ += dt_s_;
@@ -623,20 +643,8 @@ SimEvent Simulator::Step(const Reference& ref) {
   // The log row: what the robot's own logger would record.
   row_.t_s = t_s_;
   row_.mode = mode;
-  row_.gyro_B = measured.inputs.nav.w_B;  // the gyro's reading
-  row_.accel_B = measured.accel_B;
-  row_.battery_v = measured.inputs.nav.battery_v;  // the voltage reading, sampled with the IMU
-  // The navigation estimate the controllers used.
-  row_.q_WB = inputs.nav.q_WB;
-  row_.p_W = inputs.nav.p_W;
-  row_.v_W = inputs.nav.v_W;
-  row_.motor_cmd = cmd.motor_cmd;
+  RecordReadings(measured.inputs, measured.accel_B, inputs.nav, cmd, &row_);
   row_.thrust_n = airborne_ ? Vec2<double>(x_air_.segment<2>(AI::kThrust)) : thrust_ground_;
-  row_.servo_cmd_rad = cmd.servo_mode == ServoMode::kPosition ? cmd.servo_cmd : Vec2<double>::Zero();
-  row_.wheel_cmd_rad_s = cmd.servo_mode == ServoMode::kSpeed ? cmd.servo_cmd : Vec2<double>::Zero();
-  // The servos' angle and speed readings, sampled with the IMU (what the controller used).
-  row_.servo_rad = measured.inputs.wheel.servo_angle_rad;
-  row_.servo_rate_rad_s = measured.inputs.wheel.servo_rate_rad_s;
   row_.power_w = power;
   return event;
 }
