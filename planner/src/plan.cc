@@ -49,11 +49,9 @@ std::optional<TakeoffStop> StopBefore(const CostModel& model, const std::vector<
   if (t == 0 || t >= segments.size() || segments[t].mode != Mode::kTakeoff || segments[t - 1].mode != Mode::kWheel) {
     return std::nullopt;
   }
-  // A roll shorter than a turn is priced as searched: its stop would be its start, a
-  // wheel segment of no duration, which cannot be refined into setpoints.
-  TakeoffStop stop = TakeoffStopOf(segments[t - 1].waypoints, model.wheel_radius_m());
-  if (stop.turns == 0) return std::nullopt;
-  return stop;
+  // A roll shorter than a turn stops where it began (no whole turn fits): the optimizer
+  // takes off there, so the take-off rises at the roll's start and the flight is longer.
+  return TakeoffStopOf(segments[t - 1].waypoints, model.wheel_radius_m());
 }
 
 // Segment i's waypoints as flown (plan.h, the take-off stop).

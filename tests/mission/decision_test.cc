@@ -17,10 +17,12 @@
 // L moves the roll's cost across the fly-over's. The values below were chosen from the
 // sweep (DISABLED_SweepOfTheWallLength; run it with --gtest_also_run_disabled_tests),
 // measured with the default robot and simulation seed 1:
-//   fly over:   plan 2048.9 J, optimizer 2422.0 J, simulated 2407.3 J (any L);
-//   roll round: plan 1865.3 + 20.80 (L - 90) J, simulated 1732.0 + 18.96 (L - 90) J
+//   fly over:   plan 2188.4 J (the search's price 2031.7 J: it leaves the take-off stop
+//               out), optimizer 2422.0 J, simulated 2407.2 J (any L);
+//   roll round: plan 1865.3 + 20.80 (L - 90) J, simulated 1731.9 + 18.96 (L - 90) J
 //               (L = 90, 100, 110, 115, ..., 140 m all on these lines within 0.3 J);
-//   so the simulated energies cross at L = 125.6 m and the plan's prices at L = 98.8 m.
+//   so the simulated energies cross at L = 125.6 m, the plan's prices at L = 105.5 m and
+//   the search's, which decide, at L = 98.0 m.
 // Within 10 % of each other in simulation (|E_roll - E_fly| <= 10 % of the smaller):
 // L from 114.1 to 138.3 m. Chosen: L = 130 (flying spends 3.3 % less than rolling in
 // simulation) and L = 120 (flying spends 4.6 % more).
@@ -173,6 +175,22 @@ void Print(const char* label, const Flown& f) {
   std::fflush(stdout);
 }
 
+// The fly-over's plan against what is flown (docs/planner.md, "The decision test"): each
+// take-off and landing within 10 % of the optimizer's (measured -7.3 and -3.4 %), the air
+// segment within 15 % (-13.8 %: the attitude's ramp, which the cost model leaves out),
+// the whole plan within 10 % of the simulated energy (-9.1 %).
+void CheckFlyOverPrices(const Flown& f) {
+  ASSERT_EQ(f.plan.segments.size(), f.predicted_segment_j.size());
+  for (size_t i = 0; i < f.plan.segments.size(); ++i) {
+    const formats::Mode mode = f.plan.segments[i].mode;
+    if (mode == formats::Mode::kWheel) continue;
+    const double band = mode == formats::Mode::kAir ? 0.15 : 0.10;
+    EXPECT_NEAR(f.plan.segments[i].energy_j, f.predicted_segment_j[i], band * f.predicted_segment_j[i])
+        << formats::ToString(mode) << " segment " << i;
+  }
+  EXPECT_NEAR(f.plan.total.energy_j, f.simulated_j, 0.10 * f.simulated_j) << "the fly-over's plan against its simulation";
+}
+
 // Plans with default settings on the detour wall of wall_length_m, then plans the other
 // alternative (roll round: no take-off edges; fly over: the closed map), refines and
 // simulates both. The map must be a near tie in simulation (within 10 %), and the
@@ -198,6 +216,7 @@ void CheckDecision(double wall_length_m) {
   Print(flies ? "fly over" : "roll round", chosen);
   Print(flies ? "roll round" : "fly over", alternative);
   ASSERT_TRUE(chosen.reached && alternative.reached);
+  CheckFlyOverPrices(flies ? chosen : alternative);
   const double e_chosen = chosen.simulated_j, e_other = alternative.simulated_j;
   std::printf("simulated: chosen %.1f J, other %.1f J (chosen %+.1f %%); planned: chosen %.1f J, other %.1f J\n",
               e_chosen, e_other, 100 * (e_chosen / e_other - 1), choice.total.energy_j, other.total.energy_j);
@@ -207,19 +226,21 @@ void CheckDecision(double wall_length_m) {
 
 }  // namespace
 
-// Flying spends 3.3 % less than rolling in simulation (2407.3 against 2490.4 J); the
-// planner flies (planned 2048.9 against 2697.3 J).
+// Flying spends 3.3 % less than rolling in simulation (2407.2 against 2490.4 J); the
+// planner flies (planned 2188.4 against 2697.3 J).
 TEST(Decision, FliesOverWhereFlyingIsCheaperInSimulation) { CheckDecision(130); }
 
-// Flying spends 4.6 % more than rolling in simulation (2407.3 against 2300.9 J), but the
-// planner flies: it prices the fly-over 2048.9 J (14.9 % below its simulated 2407.3 J)
-// and the roll 2489.3 J (8.2 % above its simulated 2300.9 J), so its prices cross at
-// L = 98.8 m, not at the simulated 125.6 m. Per segment (plan / optimizer / simulated
-// J): take-off 894.4 / 965.2 / 953.3, air 655.1 / 930.5 / 959.3 (the hop's 1.64 m
-// planned in 1.17 s, 2 m/s cruise plus the rest-to-rest part; refined in 1.73 s),
-// landing 482.8 / 500.0 / 462.7; the roll 10.40 J/m planned at 0.5 m/s against
-// 9.61 J/m simulated (the optimizer rolls the 239.4 m in 404.4 s, 0.59 m/s, not in the
-// planned 478.7 s). Disabled until the cost model prices these (docs/planner.md).
+// Flying spends 4.6 % more than rolling in simulation (2407.2 against 2300.8 J), but the
+// planner flies: its search prices the fly-over 2031.7 J (the plan 2188.4 J, 9.1 % below
+// its simulated 2407.2 J) and the roll 2489.3 J (8.2 % above its simulated 2300.8 J), so
+// its prices cross at L = 98.0 m, not at the simulated 125.6 m. Per segment (plan /
+// optimizer / simulated J): take-off 894.4 / 965.2 / 953.3, air 801.8 / 930.5 / 959.3
+// (the 2.26 m flown from the roll's start priced at 1.48 s, 2 m/s cruise plus the
+// rest-to-rest part; refined in 1.725 s: the attitude's ramp), landing 482.8 / 500.0 /
+// 462.8; the roll 10.40 J/m planned at 0.5 m/s against 9.61 J/m simulated (the optimizer
+// rolls the 239.4 m in 404.4 s, 0.59 m/s, not in the planned 478.7 s); the take-off stop
+// (+156.7 J) is in the plan's price, not in the search's. Disabled until the search
+// prices these (docs/planner.md, "The decision test").
 TEST(Decision, DISABLED_RollsRoundWhereRollingIsCheaperInSimulation) { CheckDecision(120); }
 
 TEST(Decision, DISABLED_SweepOfTheWallLength) {

@@ -186,6 +186,31 @@ TEST(CostModel, PlanPricesTheTakeoffStop) {
   EXPECT_LT(PricingError(m, plan), 1e-12);
 }
 
+// A roll shorter than a turn (less the 5 cm window) stops where it began: the wheel
+// segment costs nothing, the take-off rises at the roll's start and the air segment flies
+// the roll's length more (the optimizer takes off there: the decision test's fly-over,
+// 0.70 m of roll before the take-off).
+TEST(CostModel, PlanPricesARollShorterThanATurnAsNoRoll) {
+  const CostModel m(robot::LoadRobot(""));
+  formats::Plan plan;
+  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> w) { AddSegment(&plan, mode, std::move(w)); };
+  add(Mode::kWheel, {{1.55, 1, 0.14}, {2.25, 1, 0.14}});
+  add(Mode::kTakeoff, {{2.25, 1, 0.14}, {2.25, 1, 0.55}});
+  add(Mode::kAir, {{2.25, 1, 0.55}, {3.65, 1, 0.55}});
+  add(Mode::kLanding, {{3.65, 1, 0.55}, {3.65, 1, 0.14}});
+  PriceSegments(m, &plan);
+  EXPECT_EQ(plan.segments[0].energy_j, 0.0);
+  EXPECT_EQ(plan.segments[0].duration_s, 0.0);
+  EXPECT_EQ(plan.segments[0].length_m, 0.0);
+  EXPECT_NEAR(plan.segments[1].energy_j,
+              m.Segment(Mode::kTakeoff, plan.segments[1].waypoints).energy_j - m.flight().rest_to_rest_j / 2, 1e-9);
+  const SegmentCost air = m.Segment(Mode::kAir, {{1.55, 1, 0.55}, {3.65, 1, 0.55}});
+  EXPECT_NEAR(plan.segments[2].length_m, 2.1, 1e-12);
+  EXPECT_NEAR(plan.segments[2].energy_j, air.energy_j + m.flight().rest_to_rest_j, 1e-9);
+  EXPECT_NEAR(TakeoffStopObjective(m, plan.segments), 0.7 * (m.flight().cruise_j_per_m - 5.2 / 0.5), 1e-9);
+  EXPECT_LT(PricingError(m, plan), 1e-12);
+}
+
 // The flight prices follow the robot file: body.mass_kg 1.8 -> 2.3 kg (+28 %) raises an
 // air segment's cost by the model's own power ratio, which momentum theory puts near
 // (2.3 / 1.8)^1.5 (the idle draw and the drag keep it a little below); a better
