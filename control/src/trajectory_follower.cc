@@ -160,9 +160,12 @@ TrajectoryRun FlyTrajectory(const SimulatorParams& sim_params, const FollowerPar
   TrajectoryFollower follower(follower_params, setpoints);
   const formats::Setpoint& first = setpoints.front();
   InitialState init;
-  init.mode = first.mode == Mode::kWheel ? Mode::kWheel : Mode::kAir;
+  // A trajectory that begins with a take-off's hold (transition) begins on the wheels,
+  // where the onboard's transition runs.
+  const bool on_ground = first.mode == Mode::kWheel || first.mode == Mode::kTransition;
+  init.mode = on_ground ? Mode::kWheel : Mode::kAir;
   init.yaw_rad = first.yaw_rad;
-  if (init.mode == Mode::kWheel) {
+  if (on_ground) {
     init.p_WA = first.p_WA;
   } else {
     // In the air the simulator starts hovering, level at the first yaw, from its COM:

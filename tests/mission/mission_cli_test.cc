@@ -7,7 +7,7 @@
 //   incline_cliff 1,2 -> 15,2   2203 / 2273 / 2216     take-off 870/940, air 705/661,
 //                               landing 453/496; flight 2028 / 2097
 //   wall 5,2 -> 25,2            381.3 / 340.5 / 371.9  (rolls through the gap)
-//   wall over, factor 0.04      6648 (at factor 1) / 6789 / 7720  take-off 894/965,
+//   wall over, factor 0.04      6648 (at factor 1) / 6789 / 6750  take-off 894/965,
 //                               air 5271/5315, landing 483/508
 //   rough 0.5,2.2 -> 3.5,2.2    40.5 / 47.9 / 55.6     (crosses field A on wheels)
 //   building 2,8 -> 10,8        4105 / 4172 / 4126     flight 4038 / 4088
@@ -24,9 +24,7 @@
 //   (measured -9.2 % to +6.6 %) but canyon's air segment, within 15 % (+13.6 %: the
 //   optimizer's flight clears the obstacle 0.25 m lower than the plan's path);
 // - plan vs simulation, whole mission, missions with a flight: within 5 % (-0.6 %,
-//   -0.5 %, +1.5 %); the wall over-flight within 15 % (-13.9 %: it starts with the
-//   take-off, which the simulator starts from a hover, so the 2 s transition hold is
-//   flown at hover power, +970 J);
+//   -0.5 %, +1.5 %, the wall over-flight -1.5 %);
 // - the optimizer's take-off stop within 0.1 m of the plan's (planner/plan.h; measured
 //   0.008 m on incline_cliff), on canyon 0.25 m (0.23 m, below);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
@@ -345,15 +343,10 @@ TEST(MissionCli, Canyon) {
 
 // Over the wall with flight priced at 4 % (planning.air_power_factor 0.04): the plan
 // takes off at the start, flies over and lands at the goal. The comparisons use its
-// waypoints priced by the physics (factor 1); the whole mission within 15 % of the
-// simulation (header: a trajectory that begins with a take-off is simulated from a
-// hover, so the 2 s transition hold is flown at hover power).
+// waypoints priced by the physics (factor 1).
 TEST(MissionCli, WallOverFlight) {
-  Bands bands;
-  bands.plan_vs_sim = 0.15;
   RunAndCheck({"wall_over", "wall", "5,2", "25,2", {"takeoff", "air", "landing"}, true, true,
-               "--set planning.air_power_factor=0.04"},
-              bands);
+               "--set planning.air_power_factor=0.04"});
 }
 
 // 58 m across the 50 m hills on wheels (flying would cost 47 x more).

@@ -110,8 +110,9 @@ struct TrajectoryRun {
   Eigen::Vector3d final_p_WA = Eigen::Vector3d::Zero();  // the true centre when the run ended, W, m
 };
 
-// Flies `setpoints` in the closed-loop simulator from the first setpoint's pose, until
-// the clock has reached the end plus 1 s, or 2 x the duration + 60 s.
+// Flies `setpoints` in the closed-loop simulator from the first setpoint's pose (on the
+// wheels when it is a wheel or transition setpoint: a take-off's hold runs on the ground;
+// else hovering), until the clock has reached the end plus 1 s, or 2 x the duration + 60 s.
 TrajectoryRun FlyTrajectory(const SimulatorParams& sim, const FollowerParams& follower, const Terrain& terrain,
                             const std::vector<formats::Setpoint>& setpoints, int segment_count, unsigned seed,
                             const std::function<void(const LogRow&)>& log = nullptr);
