@@ -92,11 +92,13 @@ void WritePictures(const robot::Robot& robot, const maps::GroundModel& ground, c
 
 // Before any work: a setpoint period longer than a segment would leave it without a
 // setpoint (the plan's durations; the trajectory's own are checked before it is
-// written).
+// written). A segment the plan prices at no duration (a roll shorter than a wheel turn
+// before a take-off: the wheels stop where they began, planner/plan.h) is refined into a
+// motion of its own duration, which that later check covers.
 void CheckRateKeepsSegments(const formats::Plan& plan, double rate_hz, const std::string& origin) {
   for (std::size_t i = 0; i < plan.segments.size(); ++i) {
     const formats::PlanSegment& s = plan.segments[i];
-    if (s.duration_s * rate_hz < 1) {
+    if (s.duration_s > 0 && s.duration_s * rate_hz < 1) {
       std::ostringstream m;
       m << "--rate " << rate_hz << " Hz keeps no setpoint in segment " << i << " (" << formats::ToString(s.mode)
         << ", " << s.duration_s << " s in " << origin << "): give at least " << 1 / s.duration_s << " Hz";
