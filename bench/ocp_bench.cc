@@ -96,7 +96,7 @@ struct Problems {
     capsule::ocp::WheelSpec spec;
     spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(50, 0)};
     spec.nominal_duration_s = 100;
-    spec.knots = knots > 0 ? knots : capsule::ocp::WheelKnotCount(s, spec.nominal_duration_s);
+    spec.knots = knots > 0 ? knots : capsule::ocp::WheelKnotCount(s, spec.nominal_duration_s, 50);
     return spec;
   }
 };

@@ -135,7 +135,7 @@ SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegmen
   const double plan_length = in.length_m > 0 ? in.length_m : length;
   const double plan_speed_mps = in.duration_s > 0 && plan_length > 0 ? plan_length / in.duration_s : r.p.wheel_speed_mps;
   spec.nominal_duration_s = std::max({1.0, length / plan_speed_mps, length / r.p.wheel_speed_mps});
-  spec.knots = WheelKnotCount(r.s, spec.nominal_duration_s);
+  spec.knots = WheelKnotCount(r.s, spec.nominal_duration_s, length);
   spec.end_rotors_vertical = i + 1 < r.plan.segments.size() && r.plan.segments[i + 1].mode == Mode::kTakeoff;
   if (r.inputs.ground) spec.slope = GroundSlope(*r.inputs.ground, in.waypoints, r.p.wheel.wheel_radius_m);
   WheelSolution ws = SolveWheel(r.p, spec, r.s);

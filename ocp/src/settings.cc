@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace capsule::ocp {
 
@@ -24,8 +25,11 @@ int FlightKnotCount(const OcpSettings& s, double nominal_duration_s) {
   return KnotCount(s, nominal_duration_s, s.knots_per_second);
 }
 
-int WheelKnotCount(const OcpSettings& s, double nominal_duration_s) {
-  return std::min(KnotCount(s, nominal_duration_s, s.wheel_knots_per_second), s.max_wheel_knots);
+int WheelKnotCount(const OcpSettings& s, double nominal_duration_s, double length_m) {
+  if (!(s.max_wheel_knot_spacing_m > 0)) throw std::invalid_argument("OcpSettings::max_wheel_knot_spacing_m must be > 0");
+  const int by_time = std::min(KnotCount(s, nominal_duration_s, s.wheel_knots_per_second), s.max_wheel_knots);
+  const int by_spacing = static_cast<int>(std::ceil(length_m / s.max_wheel_knot_spacing_m - 1e-9)) + 1;
+  return std::max(by_time, by_spacing);
 }
 
 }  // namespace capsule::ocp

@@ -27,15 +27,12 @@
 // L from 114.1 to 138.3 m. Chosen: L = 130 (flying spends 3.3 % less than rolling in
 // simulation) and L = 120 (flying spends 4.6 % more).
 //
-// Refinement: the wheel run is refined at one knot per second (0.5 m apart at the
-// planned 0.5 m/s) with no cap on the knot count. The default cap of 100 wheel knots
-// (capsule mission's) spreads a 230 m roll's knots 2.3 m apart, too far to turn round
-// the wall's end: `capsule mission` on this map at L = 90 (the planner rolls 179 m)
-// ends with "the simulated robot crashed"; at L = 112 with 200 knots (1.1 m apart) the
-// refined path cuts the wall's end and the robot stays blocked at (2.8, 111.0). At the
-// default 4 knots a second without the cap (1787 knots) the roll at L = 112 simulates
-// 2135.8 J against 2149.1 J at one knot a second (0.6 %) and solves in 13 s instead of
-// 1.5 s.
+// Refinement: capsule mission's settings (ocp::SettingsFromRobot): 4 knots a second, at
+// most 100 wheel knots but at least one every 0.6 m of the path
+// (OcpSettings::max_wheel_knot_spacing_m), so the 180-280 m rolls here get 300-470
+// knots. With the count capped alone, a 179 m roll's knots are 1.62 m apart, its
+// setpoints cut through the wall's end and the simulated robot crashes
+// (WheelKnotSpacingKeepsALongRollOutOfTheWall, docs/ocp.md).
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -119,9 +116,7 @@ Flown RefineAndSimulate(const planner::MissionPlanner& mp, const formats::Plan& 
   const robot::Robot& robot = test_support::DefaultRobot();
   Flown f;
   f.plan = plan;
-  ocp::OcpSettings settings = ocp::SettingsFromRobot(robot);
-  settings.wheel_knots_per_second = 1;  // see the head comment
-  settings.max_wheel_knots = settings.max_knots = 100000;
+  const ocp::OcpSettings settings = ocp::SettingsFromRobot(robot);  // capsule mission's (see the head comment)
   const ocp::RefineResult refined = ocp::RefinePlan(robot, plan, {&mp.field(), &mp.ground()}, settings);
   f.refined = !refined.failure;
   if (!f.refined) {
@@ -276,50 +271,90 @@ double WallClearanceM(double x, double y, double wall_length_m) {
   return -std::min({x - kWallX0M, kWallX1M - x, y, wall_length_m - y});
 }
 
+// The roll round the wall at L = 90 m (179 m on wheels), refined with capsule mission's
+// settings, and flown in the closed loop: the knots' spacing, the clearance the knots
+// and the setpoints keep from the wall, the closed-loop flight (docs/ocp.md, "Long wheel
+// runs beside obstacles").
+struct KnotSpacingRun {
+  size_t knots = 0;
+  double max_gap_m = 0, knot_clearance_m = 1e9, setpoint_clearance_m = 1e9, solve_time_s = 0;
+  control::TrajectoryRun run;
+  double miss_m = 0;
+};
+
+KnotSpacingRun RefineTheLongRoll(const planner::MissionPlanner& open, const formats::Plan& roll,
+                                 const ocp::OcpSettings& settings, double wall_length_m) {
+  const robot::Robot& robot = test_support::DefaultRobot();
+  KnotSpacingRun out;
+  const ocp::RefineResult refined = ocp::RefinePlan(robot, roll, {&open.field(), &open.ground()}, settings);
+  if (refined.failure) {
+    ADD_FAILURE() << refined.failure->message;
+    return out;
+  }
+  out.solve_time_s = refined.trajectory.segments.at(0).solve_time_s;
+  const formats::Trajectory trajectory = ocp::ToFormatsTrajectory(robot, refined.trajectory, kRateHz);
+  const auto& knots = trajectory.segments.at(0).wheel_knots;
+  out.knots = knots.size();
+  for (size_t k = 0; k < knots.size(); ++k) {
+    out.knot_clearance_m =
+        std::min(out.knot_clearance_m, WallClearanceM(knots[k].p_WA_xy.x(), knots[k].p_WA_xy.y(), wall_length_m));
+    if (k > 0) out.max_gap_m = std::max(out.max_gap_m, (knots[k].p_WA_xy - knots[k - 1].p_WA_xy).norm());
+  }
+  for (const auto& sp : trajectory.setpoints) {
+    out.setpoint_clearance_m = std::min(out.setpoint_clearance_m, WallClearanceM(sp.p_WA.x(), sp.p_WA.y(), wall_length_m));
+  }
+  const mission::MapTerrain terrain(open.ground());
+  out.run = control::FlyTrajectory(robot, terrain, trajectory.setpoints, static_cast<int>(trajectory.segments.size()), kSeed);
+  out.miss_m = std::hypot(out.run.final_p_WA.x() - kGoal[0], out.run.final_p_WA.y() - kGoal[1]);
+  std::printf("spacing bound %.2f m: %4zu knots (solved in %.2f s), largest knot gap %.2f m; least wall clearance: knots"
+              " %.3f m, setpoints %.3f m; flight: completed %d crashed %d, ends %.2f m from the goal, %.1f J\n",
+              settings.max_wheel_knot_spacing_m, out.knots, out.solve_time_s, out.max_gap_m, out.knot_clearance_m,
+              out.setpoint_clearance_m, out.run.completed, out.run.crashed, out.miss_m, out.run.energy_j);
+  std::fflush(stdout);
+  return out;
+}
+
 }  // namespace
 
-// The roll round the wall at L = 90 m (179 m on wheels) refined at the default 4 knots a
-// second under wheel-knot caps of 100 to 800: the knots' spacing against the clearance
-// the refined setpoints keep from the wall, and the closed-loop flight (docs/ocp.md,
-// "Long wheel runs beside obstacles").
-TEST(Decision, DISABLED_WheelKnotSpacingAgainstTheWallsClearance) {
+// With the spacing bound the 179 m roll's knots follow its length and its setpoints turn
+// round the wall's end; with the count capped alone (the bound lifted) the same roll's
+// setpoints cut through the wall's end and the simulated robot crashes.
+TEST(Decision, WheelKnotSpacingKeepsALongRollOutOfTheWall) {
   const robot::Robot& robot = test_support::DefaultRobot();
   constexpr double kL = 90;
   const planner::MissionPlanner open(DetourWallMap(kL, true), robot, "detour wall");
   const formats::Plan roll = PlanOn(open, false);
   ASSERT_EQ(roll.status, formats::PlanStatus::kSolved);
+  ASSERT_FALSE(Flies(roll));
   double plan_clearance = 1e9;
   for (const auto& s : roll.segments) {
     for (const auto& w : s.waypoints) plan_clearance = std::min(plan_clearance, WallClearanceM(w.x(), w.y(), kL));
   }
   std::printf("plan: %.1f m, least clearance of its waypoints from the wall %.3f m\n", roll.total.length_m,
               plan_clearance);
-  for (int cap : {100, 200, 400, 800}) {
-    ocp::OcpSettings settings = ocp::SettingsFromRobot(robot);
-    settings.max_wheel_knots = cap;
-    settings.max_knots = 100000;
-    const ocp::RefineResult refined = ocp::RefinePlan(robot, roll, {&open.field(), &open.ground()}, settings);
-    ASSERT_FALSE(refined.failure) << refined.failure->message;
-    const formats::Trajectory trajectory = ocp::ToFormatsTrajectory(robot, refined.trajectory, kRateHz);
-    const auto& knots = trajectory.segments.at(0).wheel_knots;
-    double knot_clearance = 1e9, max_gap = 0;
-    for (size_t k = 0; k < knots.size(); ++k) {
-      knot_clearance = std::min(knot_clearance, WallClearanceM(knots[k].p_WA_xy.x(), knots[k].p_WA_xy.y(), kL));
-      if (k > 0) max_gap = std::max(max_gap, (knots[k].p_WA_xy - knots[k - 1].p_WA_xy).norm());
-    }
-    double setpoint_clearance = 1e9;
-    for (const auto& sp : trajectory.setpoints) {
-      setpoint_clearance = std::min(setpoint_clearance, WallClearanceM(sp.p_WA.x(), sp.p_WA.y(), kL));
-    }
-    const mission::MapTerrain terrain(open.ground());
-    const control::TrajectoryRun run =
-        control::FlyTrajectory(robot, terrain, trajectory.setpoints, static_cast<int>(trajectory.segments.size()), kSeed);
-    std::printf("cap %4d: %4zu knots, largest knot gap %.2f m; least wall clearance: knots %.3f m, setpoints %.3f m;"
-                " flight: completed %d crashed %d, ends %.2f m from the goal, %.1f J\n",
-                cap, knots.size(), max_gap, knot_clearance, setpoint_clearance, run.completed, run.crashed,
-                std::hypot(run.final_p_WA.x() - kGoal[0], run.final_p_WA.y() - kGoal[1]), run.energy_j);
-    std::fflush(stdout);
-  }
+  const ocp::OcpSettings settings = ocp::SettingsFromRobot(robot);
+  const KnotSpacingRun bounded = RefineTheLongRoll(open, roll, settings, kL);
+  ocp::OcpSettings capped = settings;
+  capped.max_wheel_knot_spacing_m = 1e9;
+  const KnotSpacingRun count_only = RefineTheLongRoll(open, roll, capped, kL);
+
+  // The knots follow the length: at least length / spacing intervals (the knots are even
+  // in time, so where the robot rolls at its cruise speed they are a little farther apart
+  // than the mean; measured 0.61 m at 0.6).
+  EXPECT_GE(bounded.knots, static_cast<size_t>(roll.total.length_m / settings.max_wheel_knot_spacing_m));
+  EXPECT_LE(bounded.max_gap_m, 1.1 * settings.max_wheel_knot_spacing_m);
+  // Every setpoint keeps the wheel's centre plane out of the wall (half the track,
+  // 0.15 m, from the axle's midpoint; measured 0.170 m); the knots keep the plan's
+  // clearance less the corridor's half width or nearly (0.351 - 0.10 m; measured 0.188 m).
+  EXPECT_GT(bounded.setpoint_clearance_m, 0.5 * robot.geometry.track_m);
+  EXPECT_GT(bounded.knot_clearance_m, 0.5 * robot.geometry.track_m);
+  EXPECT_TRUE(bounded.run.completed);
+  EXPECT_FALSE(bounded.run.crashed) << bounded.run.crash_reason;
+  EXPECT_LT(bounded.miss_m, kArrivalM);
+  // Without the bound: 100 knots 1.62 m apart, setpoints -0.199 m inside the wall.
+  EXPECT_EQ(count_only.knots, static_cast<size_t>(settings.max_wheel_knots));
+  EXPECT_LT(count_only.setpoint_clearance_m, 0.0);
+  EXPECT_TRUE(count_only.run.crashed);
 }
 
 }  // namespace capsule

@@ -21,6 +21,10 @@ struct OcpSettings {
   // ocp_wheel_knots_test, docs/ocp.md) and solve in half the time. Segments shorter
   // than 25 s are not affected.
   int max_wheel_knots = 100;
+  // ... and its knots at most this far apart along the plan's path, whatever the caps: the
+  // setpoints are the straight chords between knots, and a chord longer than a turn's
+  // diameter cuts the turn (docs/ocp.md, "Long wheel runs beside obstacles").
+  double max_wheel_knot_spacing_m = 0.6;
   // Flight (SettingsFromRobot: the robot file's planning.max_air_speed_mps,
   // max_climb_mps and takeoff_climb_mps, the limits the planner prices with).
   double max_air_speed_mps = 2.0;        // |v_WB_W|
@@ -51,9 +55,10 @@ struct OcpSettings {
 OcpSettings SettingsFromRobot(const robot::Robot& robot);
 
 // Knots of a flight or wheel segment whose warm start lasts nominal_duration_s: the
-// knots per second above, clamped to [min_knots, max_knots] (wheels: at most
-// max_wheel_knots).
+// knots per second above, clamped to [min_knots, max_knots]. Wheels: at most
+// max_wheel_knots, but at least enough that knots evenly spread over the path's
+// length_m are at most max_wheel_knot_spacing_m apart.
 int FlightKnotCount(const OcpSettings& s, double nominal_duration_s);
-int WheelKnotCount(const OcpSettings& s, double nominal_duration_s);
+int WheelKnotCount(const OcpSettings& s, double nominal_duration_s, double length_m);
 
 }  // namespace capsule::ocp
