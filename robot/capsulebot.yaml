@@ -153,8 +153,14 @@ control:
     jerk_noise_m2_s5: 10.0                # tuned
 
 planning:
-  wheel_power_w: 5.2            # paper IV-A, Table "Power/Efficiency"
-  wheel_speed_mps: 0.5          # paper IV-A
+  # Rolling: energy per metre P(v) / v = P_idle / v + C_rr M g / eta_gear + (copper) / v
+  # falls with the speed (idle is 4.89 of the 5.2 W), so the energy-optimal rolling speed
+  # is the fastest the balance loop allows: the wheel NLP's speed limit (ocp), a margin
+  # under servos.speed_limit_rad_s x r = 0.98 m/s. The power is the wheel model's on level
+  # ground at that speed (docs/planner.md, "Rolling"); the paper's 5.2 W at 0.5 m/s (IV-A)
+  # calibrates power.avionics_w.
+  wheel_power_w: 5.25           # derived: 4.89 W idle + 0.353 W rolling resistance + 0.005 W copper
+  wheel_speed_mps: 0.6          # the rolling speed limit (ocp::SettingsFromRobot)
   wheel_climb_efficiency: 0.5   # estimate
   # Flight is priced from the rotor and power models at this file's mass, drag and figure
   # of merit (dynamics/flight_power.h; `capsule robot show` prints the derived figures).

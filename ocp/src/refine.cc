@@ -128,13 +128,15 @@ SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegmen
   WheelSpec spec;
   for (const auto& p : in.waypoints) spec.waypoints.emplace_back(p[0], p[1]);
   spec.start_yaw_rad = join->yaw_rad;
-  // The warm start rolls the whole polyline at the plan's mean speed. Before a take-off
+  // The warm start rolls the whole polyline at the plan's mean speed, at most the warm
+  // start's (settings.h). Before a take-off
   // the plan's figures are the roll up to the take-off stop (planner/plan.h), shorter
   // than the polyline: its duration over its length is the speed, not its duration.
   const double length = formats::PolylineLength(in.waypoints);
   const double plan_length = in.length_m > 0 ? in.length_m : length;
   const double plan_speed_mps = in.duration_s > 0 && plan_length > 0 ? plan_length / in.duration_s : r.p.wheel_speed_mps;
-  spec.nominal_duration_s = std::max({1.0, length / plan_speed_mps, length / r.p.wheel_speed_mps});
+  spec.nominal_duration_s =
+      std::max({1.0, length / plan_speed_mps, length / r.p.wheel_speed_mps, length / r.s.wheel_warm_start_speed_mps});
   spec.knots = WheelKnotCount(r.s, spec.nominal_duration_s, length);
   spec.end_rotors_vertical = i + 1 < r.plan.segments.size() && r.plan.segments[i + 1].mode == Mode::kTakeoff;
   if (r.inputs.ground) spec.slope = GroundSlope(*r.inputs.ground, in.waypoints, r.p.wheel.wheel_radius_m);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace capsule::ocp {
 
@@ -12,6 +13,15 @@ OcpSettings SettingsFromRobot(const robot::Robot& r) {
   s.max_air_speed_mps = r.planning.max_air_speed_mps;
   s.max_climb_mps = r.planning.max_climb_mps;
   s.max_takeoff_climb_mps = r.planning.takeoff_climb_mps;
+  // The speed the planner prices rolling at is the energy-optimal one, the limit
+  // (docs/ocp.md, "Wheel speed"); the servos cannot turn the wheels faster than their
+  // no-load speed.
+  const double wheel_top_mps = r.servos.speed_limit_rad_s * r.geometry.wheel_radius_m;
+  if (!(r.planning.wheel_speed_mps > 0 && r.planning.wheel_speed_mps < wheel_top_mps)) {
+    throw std::invalid_argument("planning.wheel_speed_mps must be in (0, servos.speed_limit_rad_s x geometry.wheel_radius_m = " +
+                                std::to_string(wheel_top_mps) + " m/s)");
+  }
+  s.max_wheel_speed_mps = r.planning.wheel_speed_mps;
   return s;
 }
 

@@ -24,8 +24,8 @@
 //   so the simulated energies cross at L = 125.6 m, the plan's prices at L = 105.5 m and
 //   the search's, which decide, at L = 98.0 m.
 // Within 10 % of each other in simulation (|E_roll - E_fly| <= 10 % of the smaller):
-// L from 114.1 to 138.3 m. Chosen: L = 130 (flying spends 3.3 % less than rolling in
-// simulation) and L = 120 (flying spends 4.6 % more).
+// L from 114.0 to 138.2 m. Chosen: L = 130 (flying spends 3.4 % less than rolling in
+// simulation) and L = 120 (flying spends 4.5 % more).
 //
 // Refinement: capsule mission's settings (ocp::SettingsFromRobot): 4 knots a second, at
 // most 100 wheel knots but at least one every 0.6 m of the path

@@ -1,5 +1,5 @@
 // The cost model against cost_model.h's formulas with the robot file's defaults (m = 1.8
-// kg, wheel 5.2 W at 0.5 m/s, climb efficiency 0.5; flight from dynamics::FlightPower,
+// kg, wheel 5.25 W at 0.6 m/s, climb efficiency 0.5; flight from dynamics::FlightPower,
 // take-off hold 2 s + 1 s), and the flight prices following the robot file.
 #include <gtest/gtest.h>
 
@@ -25,20 +25,21 @@ void AddSegment(formats::Plan* plan, Mode mode, std::vector<Eigen::Vector3d> way
 }
 
 constexpr double kMg = 1.8 * 9.80665;
+constexpr double kWheelJPerM = 5.25 / 0.6;  // planning.wheel_power_w / wheel_speed_mps
 
 TEST(CostModel, RollingLevelAndClimb) {
   const CostModel m(robot::LoadRobot(""));
   const SegmentCost level = m.Segment(Mode::kWheel, {{0, 0, 0}, {1, 0, 0}});
-  EXPECT_NEAR(level.energy_j, 10.4, 1e-12);  // 1 m x 5.2 W / 0.5 m/s
-  EXPECT_NEAR(level.duration_s, 2.0, 1e-12);
+  EXPECT_NEAR(level.energy_j, kWheelJPerM, 1e-12);  // 1 m x 5.25 W / 0.6 m/s
+  EXPECT_NEAR(level.duration_s, 1 / 0.6, 1e-12);
   EXPECT_NEAR(level.length_m, 1.0, 1e-12);
   const SegmentCost climb = m.Segment(Mode::kWheel, {{0, 0, 0}, {3, 0, 4}});
   EXPECT_NEAR(climb.length_m, 5.0, 1e-12);
-  EXPECT_NEAR(climb.energy_j, 5 * 10.4 + kMg * 4 / 0.5, 1e-9);
+  EXPECT_NEAR(climb.energy_j, 5 * kWheelJPerM + kMg * 4 / 0.5, 1e-9);
   // Down again: the descent gives nothing back, the climb counts piece by piece.
   const SegmentCost up_down = m.Segment(Mode::kWheel, {{0, 0, 0}, {3, 0, 4}, {6, 0, 0}});
-  EXPECT_NEAR(up_down.energy_j, 10 * 10.4 + kMg * 4 / 0.5, 1e-9);
-  EXPECT_NEAR(up_down.duration_s, 20.0, 1e-12);
+  EXPECT_NEAR(up_down.energy_j, 10 * kWheelJPerM + kMg * 4 / 0.5, 1e-9);
+  EXPECT_NEAR(up_down.duration_s, 10 / 0.6, 1e-12);
 }
 
 TEST(CostModel, FlightFiguresFromTheRotorModel) {
@@ -173,7 +174,7 @@ TEST(CostModel, PlanPricesTheTakeoffStop) {
   const double back = -stop.shift_W.x();  // 0.761 m
   EXPECT_NEAR(back, 3.4 - 3 * 2 * M_PI * 0.14, 1e-12);
   EXPECT_NEAR(plan.segments[0].length_m, 3.4 - back, 1e-12);
-  EXPECT_NEAR(plan.segments[0].energy_j, (3.4 - back) * 5.2 / 0.5, 1e-9);
+  EXPECT_NEAR(plan.segments[0].energy_j, (3.4 - back) * kWheelJPerM, 1e-9);
   EXPECT_NEAR(plan.segments[1].energy_j,
               m.Segment(Mode::kTakeoff, plan.segments[1].waypoints).energy_j - m.flight().rest_to_rest_j / 2, 1e-9);
   const SegmentCost air = m.Segment(Mode::kAir, {{5.4 - back, 0, 0.64}, {7.4, 0, 0.64}});
@@ -182,7 +183,7 @@ TEST(CostModel, PlanPricesTheTakeoffStop) {
   double search_j = 0;
   for (const auto& s : plan.segments) search_j += m.Objective(m.Segment(s.mode, s.waypoints));
   EXPECT_NEAR(plan.objective - search_j, TakeoffStopObjective(m, plan.segments), 1e-9);
-  EXPECT_NEAR(TakeoffStopObjective(m, plan.segments), back * (m.flight().cruise_j_per_m - 5.2 / 0.5), 1e-9);
+  EXPECT_NEAR(TakeoffStopObjective(m, plan.segments), back * (m.flight().cruise_j_per_m - kWheelJPerM), 1e-9);
   EXPECT_LT(PricingError(m, plan), 1e-12);
 }
 

@@ -59,7 +59,7 @@ TEST(FittedRobot, FlightPricesMoveByTheModelsRatio) {
     std::printf("segment %zu %-8s heavy %7.1f J, same waypoints with the base robot %7.1f J: x %.3f\n", i,
                 formats::ToString(s.mode), s.energy_j, base_j, ratio);
     if (s.mode == Mode::kWheel) {
-      // Rolling: the paper's 5.2 W a 0.5 m/s, and the climb m g c / eta (mass ratio 1.28).
+      // Rolling: planning.wheel_power_w at wheel_speed_mps, and the climb m g c / eta (mass ratio 1.28).
       EXPECT_GE(ratio, 1.0 - 1e-9);
       EXPECT_LE(ratio, 2.3 / 1.8 + 1e-9);
     } else {

@@ -100,7 +100,7 @@ TEST(HybridWorld, RollingOnFlatGroundIsTheCostModelOfTheStraightLine) {
   EXPECT_EQ(pieces[0].mode, Mode::kWheel);
   const double j = f.model.Objective(f.model.Piece(Mode::kWheel, a.p_W, b.p_W));
   EXPECT_NEAR(f.world.MotionCost(a, b), j, 1e-9);
-  EXPECT_NEAR(j, (b.p_W - a.p_W).norm() * 5.2 / 0.5, 1e-9);  // 10.4 J/m
+  EXPECT_NEAR(j, (b.p_W - a.p_W).norm() * 5.25 / 0.6, 1e-9);  // 8.75 J/m
   // Into the wall's columns: not a traversable walk.
   EXPECT_FALSE(f.world.Motion(f.Wheel(2.5, 1.0), {Eigen::Vector3d(3.5, 1.0, 0.14), Mode::kWheel}));
   EXPECT_FALSE(f.world.Motion(f.Wheel(2.5, 1.0), f.Wheel(3.5, 1.0)));
@@ -229,7 +229,7 @@ TEST(HybridWorld, RampMotionsFollowTheSurfaceAndPathPiecesPriceExactly) {
   for (std::size_t k = 1; k < w.size(); ++k) EXPECT_GE(w[k].z(), w[k - 1].z() - 1e-12);
   const SegmentCost c = model.Segment(Mode::kWheel, w);
   const double m_g = model.mass_kg() * robot::kGravity;
-  EXPECT_NEAR(c.energy_j - c.length_m * 10.4, m_g * 0.3 / 0.5, 1e-6);  // float heights
+  EXPECT_NEAR(c.energy_j - c.length_m * 5.25 / 0.6, m_g * 0.3 / 0.5, 1e-6);  // float heights
   // The voxel staircase costs length: three 0.1 m steps, each a 45 degree piece.
   EXPECT_LT(c.length_m, (b.p_W - a.p_W).norm() + 3 * (std::sqrt(0.02) - 0.1) + 1e-9);
   // A path of three motions: pieces merge, collinear points go, the price is the sum (and
@@ -283,7 +283,7 @@ TEST(HybridWorld, ARollAcrossAVoxelisedSlopePaysOnlyItsNetRise) {
     for (std::size_t k = 1; k < w.size(); ++k) climb += std::max(w[k].z() - w[k - 1].z(), 0.0);
     EXPECT_NEAR(climb, std::max(q.p_W.z() - p.p_W.z(), 0.0), 1e-6);
     const SegmentCost c = model.Segment(Mode::kWheel, w);
-    EXPECT_NEAR(c.energy_j - c.length_m * 10.4, m_g * climb / 0.5, 1e-6);
+    EXPECT_NEAR(c.energy_j - c.length_m * 5.25 / 0.6, m_g * climb / 0.5, 1e-6);
   }
 }
 

@@ -46,7 +46,7 @@ TEST(PlanFile, RoundTripAndPricing) {
   const CostModel m(robot::LoadRobot(""));
   const Plan p = Example(m);
   EXPECT_NEAR(p.total.length_m, kTurnM + 0.86 + 2 + 0.86 + 1, 1e-12);
-  EXPECT_NEAR(p.EnergyOf(Mode::kWheel), (kTurnM + 1) * 10.4, 1e-12);
+  EXPECT_NEAR(p.EnergyOf(Mode::kWheel), (kTurnM + 1) * 5.25 / 0.6, 1e-12);
   // 2 m at the cruise speed (2 m/s) with the flight's rest-to-rest part (plan.h).
   EXPECT_NEAR(p.EnergyOf(Mode::kAir), 1.0 * m.flight().cruise_power_w + m.flight().rest_to_rest_j, 1e-9);
   const std::string path = std::string(CAPSULE_BINARY_DIR) + "/planner_round_trip.json";

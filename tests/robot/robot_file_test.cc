@@ -27,7 +27,7 @@ TEST(RobotFile, DefaultParsesWithThePapersNumbers) {
   EXPECT_EQ(r.name, "capsulebot");
   EXPECT_DOUBLE_EQ(r.body.mass_kg, 1.8);
   EXPECT_DOUBLE_EQ(r.geometry.rotor_spacing_m, 0.30);
-  EXPECT_DOUBLE_EQ(r.planning.wheel_power_w, 5.2);
+  EXPECT_DOUBLE_EQ(r.planning.wheel_power_w, 5.25);
   EXPECT_DOUBLE_EQ(r.planning.air_power_factor, 1.0);
   EXPECT_EQ(r.maps.unknown_space_roll, UnknownSpace::kHeadRoom);
   EXPECT_EQ(r.maps.unknown_space_fly, UnknownSpace::kObstacle);

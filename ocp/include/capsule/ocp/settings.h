@@ -31,8 +31,15 @@ struct OcpSettings {
   double max_climb_mps = 1.5;            // |v_z| in the air (the onboard position loop's climb rate)
   double max_takeoff_climb_mps = 0.5;    // v_z during the take-off climb (lift-off transient of the onboard)
   // Wheels.
-  double max_wheel_speed_mps = 0.6;      // |s_dot|: margin under servos.speed_limit_rad_s x r (0.98 m/s) for balancing
+  // |s_dot| (SettingsFromRobot: planning.wheel_speed_mps, the speed the planner prices
+  // rolling at): a margin under servos.speed_limit_rad_s x r (0.98 m/s) for balancing.
+  double max_wheel_speed_mps = 0.6;
   double max_yaw_rate_rad_s = 1.5;
+  // The warm start's mean speed at most this: its smooth rest-to-rest profile peaks at
+  // 1.875 times the mean, so at the 0.6 m/s limit's pace it starts 1.9 times over the
+  // limit; at 0.5 m/s the default mission's climb solves in 14 iterations, at 0.6 m/s in
+  // 128 (docs/ocp.md, "Wheel speed"). Its duration also sets the knot count.
+  double wheel_warm_start_speed_mps = 0.5;
   // Contact (docs/ocp.md, "Wheel contact"): at every knot each wheel's normal force is at
   // least this share of its static load on level ground, M g / 2 (CapsuleBot: 0.25 x
   // 8.83 N = 2.21 N), and its friction need within wheels.friction_coefficient times it.
@@ -51,7 +58,8 @@ struct OcpSettings {
   SolverOptions solver;
 };
 
-// The defaults above with the robot file's planning.time_weight_j_per_s and flight limits.
+// The defaults above with the robot file's planning.time_weight_j_per_s, flight limits and
+// rolling speed; throws std::invalid_argument for a rolling speed the servos cannot reach.
 OcpSettings SettingsFromRobot(const robot::Robot& robot);
 
 // Knots of a flight or wheel segment whose warm start lasts nominal_duration_s: the
