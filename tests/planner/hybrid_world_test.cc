@@ -376,8 +376,8 @@ TEST(HybridWorld, RefineWheelRunsBendsAStraightRollOverHillsAndNeverCostsMore) {
   EXPECT_EQ(bent.front().p_W, straight.front().p_W);
   EXPECT_EQ(bent.back().p_W, straight.back().p_W);
   EXPECT_GT(bent.size(), 2u);
-  // Measured: the straight roll 628.35 J, bent 617.7 J (-1.7 %; the lattice optimum is
-  // 618.1 J).
+  // Measured: the straight roll 533.7 J, bent 523.1 J (-2.0 %; the lattice's plan, shortened,
+  // 521.7 J).
   EXPECT_LT(after, 0.99 * before) << before << " -> " << after;
   std::printf("straight roll %.1f J, bent %.1f J (%zu states, %llu evaluations)\n", before, after, bent.size(),
               static_cast<unsigned long long>(used));
