@@ -343,10 +343,11 @@ TEST(MissionCli, Canyon) {
 }
 
 // Over the wall with flight priced at 4 % (planning.air_power_factor 0.04): the plan
-// takes off at the start, flies over and lands at the goal. The comparisons use its
+// rolls 0.2 m to its take-off stop (less than a turn: priced as no roll, the take-off at
+// the start), flies over, lands and rolls 0.2 m to the goal. The comparisons use its
 // waypoints priced by the physics (factor 1).
 TEST(MissionCli, WallOverFlight) {
-  RunAndCheck({"wall_over", "wall", "5,2", "25,2", {"takeoff", "air", "landing"}, true, true,
+  RunAndCheck({"wall_over", "wall", "5,2", "25,2", {"wheel", "takeoff", "air", "landing", "wheel"}, true, true,
                "--set planning.air_power_factor=0.04"});
 }
 

@@ -208,7 +208,7 @@ TEST(CostModel, PlanPricesARollShorterThanATurnAsNoRoll) {
   const SegmentCost air = m.Segment(Mode::kAir, {{1.55, 1, 0.55}, {3.65, 1, 0.55}});
   EXPECT_NEAR(plan.segments[2].length_m, 2.1, 1e-12);
   EXPECT_NEAR(plan.segments[2].energy_j, air.energy_j + m.flight().rest_to_rest_j, 1e-9);
-  EXPECT_NEAR(TakeoffStopObjective(m, plan.segments), 0.7 * (m.flight().cruise_j_per_m - 5.2 / 0.5), 1e-9);
+  EXPECT_NEAR(TakeoffStopObjective(m, plan.segments), 0.7 * (m.flight().cruise_j_per_m - kWheelJPerM), 1e-9);
   EXPECT_LT(PricingError(m, plan), 1e-12);
 }
 
