@@ -7,8 +7,8 @@
 //   incline_cliff 1,2 -> 15,2   2180 / 2273 / 2216     take-off 870/940, air 705/661,
 //                               landing 453/496; flight 2028 / 2097
 //   wall 5,2 -> 25,2            320.8 / 340.5 / 371.7  (rolls through the gap)
-//   wall over, factor 0.04      6558 (at factor 1) / 6756 / 6704  take-off 894/965,
-//                               air 5178/5269, landing 483/508
+//   wall over, factor 0.04      6603 (at factor 1) / 6756 / 6704  take-off 894/965,
+//                               air 5224/5269, landing 483/508
 //   rough 0.5,2.2 -> 3.5,2.2    34.1 / 47.9 / 55.4     (crosses field A on wheels)
 //   building 2,8 -> 10,8        4094 / 4172 / 4126     flight 4038 / 4088
 //   canyon 1,8 -> 39,8          2973 / 3022 / 2969     flight 2632 / 2617
@@ -25,7 +25,7 @@
 //   (measured -9.2 % to +6.6 %) but canyon's air segment, within 15 % (+12.1 %: the
 //   optimizer's flight clears the obstacle 0.25 m lower than the plan's path);
 // - plan vs simulation, whole mission, missions with a flight: within 5 % (-1.6 %,
-//   -0.8 %, +0.1 %, the wall over-flight -2.2 %);
+//   -0.8 %, +0.1 %, the wall over-flight -1.5 %);
 // - the optimizer's take-off stop within 0.1 m of the plan's (planner/plan.h; measured
 //   0.008 m on incline_cliff), on canyon 0.3 m (0.262 m, below);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
