@@ -71,6 +71,29 @@ void ComparePureFlight(Plan p, MissionResult* result) {
   result->plan = std::move(p);
 }
 
+bool Flies(const Plan& plan) {
+  return std::any_of(plan.segments.begin(), plan.segments.end(),
+                     [](const formats::PlanSegment& s) { return s.mode != formats::Mode::kWheel; });
+}
+
+// Keeps the pure roll `roll` when it costs less than the flying plan. The search decides
+// on its edges' prices, the plan is priced as the robot will move it (the take-off stop,
+// a roll shorter than a turn before a take-off, the shortening: PriceSegments), so a roll
+// the search found dearer can be the cheaper plan; the two are compared at the plan's
+// prices, and the cheaper kept (with the flying run's planner, map, ends and time).
+void KeepCheaperRoll(Plan roll, MissionResult* result) {
+  if (roll.objective >= result->plan.objective) return;
+  std::ostringstream os;
+  os << "rolling all the way costs less at the plan's prices (" << roll.total.energy_j << " J against "
+     << result->plan.total.energy_j << " J for the path that flies, which the search preferred)";
+  result->notes.push_back(os.str());
+  roll.planner = result->plan.planner;
+  roll.map = result->plan.map;
+  roll.start_W = result->plan.start_W;
+  roll.goal_W = result->plan.goal_W;
+  result->plan = std::move(roll);
+}
+
 }  // namespace
 
 MissionPlanner::MissionPlanner(const maps::VoxelGrid& grid, const robot::Robot& robot, std::string map_name)
@@ -407,6 +430,7 @@ MissionResult MissionPlanner::Run(const MissionRequest& request,
   if (request.shorten && result.plan.status == PlanStatus::kSolved) ShortenPlan(world, &result.plan);
   LabelPlan(request, map_name_, start, goal, &result.plan);
   if (result.search.status != SearchStatus::kSolved) result.tried = LatticeTried(result.search, searched, request);
+  CompareRollingOnLattice(request, start, goal, limit, world, &result);
   result.plan.planning_time_s = SecondsSince(t0);
   if (request.compare_pure_flight) ComparePureFlightOnLattice(request, start, goal, limit, world, &result);
   return result;
@@ -431,6 +455,21 @@ void MissionPlanner::ComparePureFlightOnLattice(const MissionRequest& request, c
   Plan p = PlanFromPath(searched, model_, r);
   if (request.shorten) ShortenPlan(world, &p);
   ComparePureFlight(std::move(p), result);
+}
+
+void MissionPlanner::CompareRollingOnLattice(const MissionRequest& request, const Endpoint& start,
+                                             const Endpoint& goal, const SearchOptions& options,
+                                             const HybridWorld& world, MissionResult* result) const {
+  if (result->plan.status != PlanStatus::kSolved || !Flies(result->plan) || !request.lattice.fly) return;
+  if (start.mode != formats::Mode::kWheel || goal.mode != formats::Mode::kWheel) return;
+  LatticeOptions rolling = request.lattice;
+  rolling.fly = false;
+  const Lattice wheels_only(ground_, field_, model_, request.quiet, rolling);
+  const SearchResult r = ShortestPath(wheels_only, start.node, goal.node, true, options);
+  if (r.status != SearchStatus::kSolved) return;
+  Plan p = PlanFromPath(wheels_only, model_, r);
+  if (request.shorten) ShortenPlan(world, &p);
+  KeepCheaperRoll(std::move(p), result);
 }
 
 namespace {

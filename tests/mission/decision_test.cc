@@ -17,12 +17,13 @@
 // L moves the roll's cost across the fly-over's. The values below were chosen from the
 // sweep (DISABLED_SweepOfTheWallLength; run it with --gtest_also_run_disabled_tests),
 // measured with the default robot and simulation seed 1:
-//   fly over:   plan 2188.4 J (the search's price 2031.7 J: it leaves the take-off stop
-//               out), optimizer 2422.0 J, simulated 2407.2 J (any L);
-//   roll round: plan 1865.3 + 20.80 (L - 90) J, simulated 1731.9 + 18.96 (L - 90) J
+//   fly over:   plan 2186.9 J (the search's edges 2029.0 J: the take-off stop and the
+//               roll shorter than a turn before it are priced in the plan), optimizer
+//               2422.0 J, simulated 2407.2 J (any L);
+//   roll round: plan 1569.4 + 17.50 (L - 90) J, simulated 1734.3 + 18.96 (L - 90) J
 //               (L = 90, 100, 110, 115, ..., 140 m all on these lines within 0.3 J);
-//   so the simulated energies cross at L = 125.6 m, the plan's prices at L = 105.5 m and
-//   the search's, which decide, at L = 98.0 m.
+//   so the simulated energies cross at L = 125.5 m, the plan's prices at L = 125.3 m
+//   (which decide: the planner rolls up to L = 125 m) and the search's at L = 116.3 m.
 // Within 10 % of each other in simulation (|E_roll - E_fly| <= 10 % of the smaller):
 // L from 114.0 to 138.2 m. Chosen: L = 130 (flying spends 3.4 % less than rolling in
 // simulation) and L = 120 (flying spends 4.5 % more).
@@ -221,22 +222,16 @@ void CheckDecision(double wall_length_m) {
 
 }  // namespace
 
-// Flying spends 3.3 % less than rolling in simulation (2407.2 against 2490.4 J); the
-// planner flies (planned 2188.4 against 2697.3 J).
+// Flying spends 3.4 % less than rolling in simulation (2407.2 against 2492.7 J); the
+// planner flies (planned 2186.9 against 2269.4 J).
 TEST(Decision, FliesOverWhereFlyingIsCheaperInSimulation) { CheckDecision(130); }
 
-// Flying spends 4.6 % more than rolling in simulation (2407.2 against 2300.8 J), but the
-// planner flies: its search prices the fly-over 2031.7 J (the plan 2188.4 J, 9.1 % below
-// its simulated 2407.2 J) and the roll 2489.3 J (8.2 % above its simulated 2300.8 J), so
-// its prices cross at L = 98.0 m, not at the simulated 125.6 m. Per segment (plan /
-// optimizer / simulated J): take-off 894.4 / 965.2 / 953.3, air 801.8 / 930.5 / 959.3
-// (the 2.26 m flown from the roll's start priced at 1.48 s, 2 m/s cruise plus the
-// rest-to-rest part; refined in 1.725 s: the attitude's ramp), landing 482.8 / 500.0 /
-// 462.8; the roll 10.40 J/m planned at 0.5 m/s against 9.61 J/m simulated (the optimizer
-// rolls the 239.4 m in 404.4 s, 0.59 m/s, not in the planned 478.7 s); the take-off stop
-// (+156.7 J) is in the plan's price, not in the search's. Disabled until the search
-// prices these (docs/planner.md, "The decision test").
-TEST(Decision, DISABLED_RollsRoundWhereRollingIsCheaperInSimulation) { CheckDecision(120); }
+// Rolling spends 4.3 % less than flying in simulation (2303.2 against 2407.2 J). The
+// search prefers the fly-over (its edges price it 2029.0 J: the take-off stop and the
+// roll shorter than a turn before it are priced only in the plan), the plan's prices
+// prefer the roll (2094.4 against 2186.9 J), and the planner keeps the plan that costs
+// less at the plan's prices (MissionPlanner::CompareRollingOnLattice): it rolls round.
+TEST(Decision, RollsRoundWhereRollingIsCheaperInSimulation) { CheckDecision(120); }
 
 TEST(Decision, DISABLED_SweepOfTheWallLength) {
   const robot::Robot& robot = test_support::DefaultRobot();

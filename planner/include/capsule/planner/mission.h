@@ -119,6 +119,10 @@ class MissionPlanner {
   void ComparePureFlightOnLattice(const MissionRequest& request, const Endpoint& start, const Endpoint& goal,
                                   const SearchOptions& options, const HybridWorld& world,
                                   MissionResult* result) const;
+  // The lattice's best pure roll from start to goal under `options`, which becomes the
+  // plan when the plan flies and the roll costs less at the plan's prices (KeepCheaperRoll).
+  void CompareRollingOnLattice(const MissionRequest& request, const Endpoint& start, const Endpoint& goal,
+                               const SearchOptions& options, const HybridWorld& world, MissionResult* result) const;
   // What column (x, y) holds, for a message about an endpoint without a surface.
   std::string ColumnStory(double x_m, double y_m) const;
   // Why the 3D point p_W has a negative distance: inside an obstacle or unobserved space.
