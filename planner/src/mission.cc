@@ -55,20 +55,26 @@ CostModel CostModelOf(const robot::Robot& robot) {
   }
 }
 
+// Makes `other` (a comparison's cheaper plan) the plan, keeping the mission run's
+// planner, map, ends and times.
+void TakePlan(Plan other, Plan* plan) {
+  other.planner = plan->planner;
+  other.map = plan->map;
+  other.start_W = plan->start_W;
+  other.goal_W = plan->goal_W;
+  other.planning_time_s = plan->planning_time_s;
+  other.pure_flight_time_s = plan->pure_flight_time_s;
+  *plan = std::move(other);
+}
+
 // Records the (shortened) pure flight `p` as the comparison. Shortcutting can make it
 // cheaper than the shortened hybrid plan; it is a valid hybrid plan too, so the cheaper
-// of the two becomes the plan (keeping the hybrid run's planner, map, ends and time).
+// of the two becomes the plan.
 void ComparePureFlight(Plan p, MissionResult* result) {
   result->pure_flight_objective = p.objective;
   result->pure_flight_total = p.total;
   if (result->plan.status != PlanStatus::kSolved || p.objective >= result->plan.objective) return;
-  p.planner = result->plan.planner;
-  p.map = result->plan.map;
-  p.start_W = result->plan.start_W;
-  p.goal_W = result->plan.goal_W;
-  p.planning_time_s = result->plan.planning_time_s;
-  p.pure_flight_time_s = result->plan.pure_flight_time_s;
-  result->plan = std::move(p);
+  TakePlan(std::move(p), &result->plan);
 }
 
 bool Flies(const Plan& plan) {
@@ -80,18 +86,14 @@ bool Flies(const Plan& plan) {
 // on its edges' prices, the plan is priced as the robot will move it (the take-off stop,
 // a roll shorter than a turn before a take-off, the shortening: PriceSegments), so a roll
 // the search found dearer can be the cheaper plan; the two are compared at the plan's
-// prices, and the cheaper kept (with the flying run's planner, map, ends and time).
+// prices, and the cheaper kept.
 void KeepCheaperRoll(Plan roll, MissionResult* result) {
   if (roll.objective >= result->plan.objective) return;
   std::ostringstream os;
   os << "rolling all the way costs less at the plan's prices (" << roll.total.energy_j << " J against "
      << result->plan.total.energy_j << " J for the path that flies, which the search preferred)";
   result->notes.push_back(os.str());
-  roll.planner = result->plan.planner;
-  roll.map = result->plan.map;
-  roll.start_W = result->plan.start_W;
-  roll.goal_W = result->plan.goal_W;
-  result->plan = std::move(roll);
+  TakePlan(std::move(roll), &result->plan);
 }
 
 }  // namespace
