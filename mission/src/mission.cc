@@ -74,14 +74,19 @@ bool CheckConfig(Pipeline& p) {
   return true;
 }
 
-// The same search on wheels alone, for the summary's comparison.
+// The same search on wheels alone, for the summary's comparison: the planner's own when
+// it searched it (a lattice plan that flies), else searched here.
 void ComparePureRolling(Pipeline& p, const planner::MissionPlanner& mp, const planner::MissionRequest& req) {
-  planner::MissionRequest rolling = req;
-  rolling.lattice.fly = false;
-  rolling.compare_pure_flight = false;
-  const planner::MissionResult r = mp.Run(rolling);
   p.out.pure_rolling_checked = true;
-  if (r.plan.status == formats::PlanStatus::kSolved) p.out.pure_rolling = r.plan.total;
+  if (p.out.plan->pure_roll_searched) {
+    p.out.pure_rolling = p.out.plan->pure_roll_total;
+  } else {
+    planner::MissionRequest rolling = req;
+    rolling.lattice.fly = false;
+    rolling.compare_pure_flight = false;
+    const planner::MissionResult r = mp.Run(rolling);
+    if (r.plan.status == formats::PlanStatus::kSolved) p.out.pure_rolling = r.plan.total;
+  }
   p.Say(std::string("plan: pure rolling ") +
         (p.out.pure_rolling ? Fixed(p.out.pure_rolling->energy_j, 1) + " J" : std::string("not possible")) +
         ", pure flight " +

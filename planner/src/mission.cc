@@ -468,9 +468,12 @@ void MissionPlanner::CompareRollingOnLattice(const MissionRequest& request, cons
   rolling.fly = false;
   const Lattice wheels_only(ground_, field_, model_, request.quiet, rolling);
   const SearchResult r = ShortestPath(wheels_only, start.node, goal.node, true, options);
+  if (r.status == SearchStatus::kStopped) return;
+  result->pure_roll_searched = true;
   if (r.status != SearchStatus::kSolved) return;
   Plan p = PlanFromPath(wheels_only, model_, r);
   if (request.shorten) ShortenPlan(world, &p);
+  result->pure_roll_total = p.total;
   KeepCheaperRoll(std::move(p), result);
 }
 

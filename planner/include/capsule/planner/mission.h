@@ -75,6 +75,11 @@ struct MissionResult {
   std::string tried;               // what was tried (for a no_path outcome)
   std::optional<double> pure_flight_objective;  // J of the best pure flight, when one exists
   std::optional<formats::PlanTotal> pure_flight_total;
+  // The best pure roll (the lattice without take-off edges, shortened), when the lattice
+  // planner searched it to the end for a plan that flies (CompareRollingOnLattice):
+  // pure_roll_searched, and its total when one exists.
+  bool pure_roll_searched = false;
+  std::optional<formats::PlanTotal> pure_roll_total;
   // Things a user should know about the inputs (an endpoint snapped by more than a voxel).
   std::vector<std::string> notes;
   std::string Summary() const;     // a few lines for people
