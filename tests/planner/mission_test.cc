@@ -92,5 +92,37 @@ TEST(Mission, ShorteningNeverCostsMoreAndStaysClear) {
   std::printf("wall flight: %.2f J raw, %.2f J shortened\n", a.plan.objective, b.plan.objective);
 }
 
+// A lattice plan that flies is compared with the best pure roll (CompareRollingOnLattice);
+// the result records that roll, which is what the same search on wheels alone gives (the
+// mission's pure-rolling comparison reuses it): on the wall with cheap flight the roll
+// through the gap, on incline_cliff none (the cliff is not rolled down).
+TEST(Mission, RecordsThePureRollItComparedWith) {
+  struct Case {
+    std::string map;
+    std::vector<double> start, goal;
+    bool roll_exists;
+  };
+  for (const Case& c : {Case{"wall", {5, 2}, {25, 2}, true}, Case{"incline_cliff", {1, 2}, {15, 2}, false}}) {
+    const maps::LoadedMap map = Shipped(c.map);
+    const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_factor=0.04"}), c.map);
+    MissionRequest request = Request(c.start, c.goal, map.info.resolution_m);
+    request.compare_pure_flight = false;
+    const MissionResult planned = mp.Run(request);
+    ASSERT_EQ(planned.plan.status, PlanStatus::kSolved) << c.map;
+    MissionRequest rolling = request;
+    rolling.lattice.fly = false;
+    const MissionResult rolled = mp.Run(rolling);
+    EXPECT_TRUE(planned.pure_roll_searched) << c.map;
+    ASSERT_EQ(planned.pure_roll_total.has_value(), c.roll_exists) << c.map;
+    ASSERT_EQ(rolled.plan.status == PlanStatus::kSolved, c.roll_exists) << c.map;
+    if (!c.roll_exists) continue;
+    EXPECT_EQ(planned.pure_roll_total->energy_j, rolled.plan.total.energy_j) << c.map;
+    EXPECT_EQ(planned.pure_roll_total->duration_s, rolled.plan.total.duration_s) << c.map;
+    EXPECT_EQ(planned.pure_roll_total->length_m, rolled.plan.total.length_m) << c.map;
+    std::printf("%s: pure roll %.1f J recorded, %.1f J searched again\n", c.map.c_str(),
+                planned.pure_roll_total->energy_j, rolled.plan.total.energy_j);
+  }
+}
+
 }  // namespace
 }  // namespace capsule::planner
