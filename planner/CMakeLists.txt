@@ -9,6 +9,7 @@ capsule_add_module(planner
     src/charge.cc
     src/lattice.cc
     src/hybrid_world.cc
+    src/air_pull_down.cc
     src/wheel_refine.cc
     src/sampling_planner.cc
     src/mission.cc

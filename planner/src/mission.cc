@@ -9,6 +9,7 @@
 
 #include "capsule/maps/collision.h"
 #include "capsule/maps/ground_rules.h"
+#include "air_pull_down.h"
 #include "polyline.h"
 
 namespace capsule::planner {
@@ -556,6 +557,8 @@ void ShortenAir(const HybridWorld& world, std::vector<Eigen::Vector3d>* waypoint
   const bool fine_cheaper =
       model.Objective(model.Segment(Mode::kAir, fine)) < model.Objective(model.Segment(Mode::kAir, coarse));
   *waypoints = fine_cheaper ? std::move(fine) : std::move(coarse);
+  PullDownAir(world, waypoints);
+  if (waypoints->size() >= 3) *waypoints = AirShortcuts(world, *waypoints);
 }
 
 }  // namespace

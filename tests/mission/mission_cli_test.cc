@@ -4,14 +4,14 @@
 //
 // Tolerances, and the measured runs they hold (default robot, seed 1; plan / optimizer /
 // simulated J; docs/mission.md has the tables):
-//   incline_cliff 1,2 -> 15,2   2180 / 2273 / 2216     take-off 870/940, air 705/661,
-//                               landing 453/496; flight 2028 / 2097
+//   incline_cliff 1,2 -> 15,2   2137 / 2273 / 2216     take-off 870/940, air 661/661,
+//                               landing 453/496; flight 1984 / 2097
 //   wall 5,2 -> 25,2            320.8 / 340.5 / 371.7  (rolls through the gap)
 //   wall over, factor 0.04      6603 (at factor 1) / 6756 / 6704  take-off 894/965,
 //                               air 5224/5269, landing 483/508
 //   rough 0.5,2.2 -> 3.5,2.2    34.1 / 47.9 / 55.4     (crosses field A on wheels)
-//   building 2,8 -> 10,8        4094 / 4172 / 4126     flight 4038 / 4088
-//   canyon 1,8 -> 39,8          2973 / 3022 / 2969     flight 2632 / 2617
+//   building 2,8 -> 10,8        4031 / 4172 / 4126     flight 3975 / 4088
+//   canyon 1,8 -> 39,8          2875 / 3022 / 2969     flight 2535 / 2617
 //   hills_50 5,5 -> 45,45       522 / 581 / 614        (rolls 58 m)
 // - simulation vs optimizer, whole mission: |E_sim - E_pred| <= 15 % E_pred + 3 W x T
 //   (the balance loop's servo work on wheels, which the optimizer's open-loop wheel
@@ -20,12 +20,11 @@
 // - plan vs optimizer, each wheel segment: within 25 % + 16 J (the 16 J a start and a
 //   stop, about 3 s at the 5.25 W rolling power, which the plan does not price; measured
 //   13.5 J on building's 2.2 m roll, 10.9 J on the wall over-flight's last 0.2 m);
-// - plan vs optimizer, the flight segments together: within 10 % (-3 % to +1 %), and
+// - plan vs optimizer, the flight segments together: within 10 % (-5 % to -2 %), and
 //   each take-off, air and landing segment within 10 % on every flying mission
-//   (measured -9.2 % to +6.6 %) but canyon's air segment, within 15 % (+12.1 %: the
-//   optimizer's flight clears the obstacle 0.25 m lower than the plan's path);
-// - plan vs simulation, whole mission, missions with a flight: within 5 % (-1.6 %,
-//   -0.8 %, +0.1 %, the wall over-flight -1.5 %);
+//   (measured -9.2 % to +3.4 %);
+// - plan vs simulation, whole mission, missions with a flight: within 5 % (-3.6 %,
+//   -2.3 %, -3.1 %, the wall over-flight -1.5 %);
 // - the optimizer's take-off stop within 0.1 m of the plan's (planner/plan.h; measured
 //   0.008 m on incline_cliff), on canyon 0.3 m (0.262 m, below);
 // - the log's own energy (integral of power_w over t_s) against the summary: 1 %;
@@ -234,14 +233,13 @@ std::vector<double> PhysicalPlanEnergies(const Scenario& sc, const fs::path& pla
   return e;
 }
 
-// Each flight segment of the plan against the optimizer's: within 10 % (header), the
-// canyon's air segment within its measured band.
-void CheckFlightSegments(const std::vector<double>& plan_j, const json& plan, const json& traj, double air_band) {
+// Each flight segment of the plan against the optimizer's: within 10 % (header).
+void CheckFlightSegments(const std::vector<double>& plan_j, const json& plan, const json& traj) {
   for (size_t i = 0; i < plan["segments"].size(); ++i) {
     const std::string mode = plan["segments"][i]["mode"];
     if (mode == "wheel") continue;
     const double predicted = traj["segments"][i]["predicted_energy_j"];
-    EXPECT_NEAR(plan_j[i], predicted, (mode == "air" ? air_band : 0.10) * predicted) << mode << " segment " << i;
+    EXPECT_NEAR(plan_j[i], predicted, 0.10 * predicted) << mode << " segment " << i;
   }
 }
 
@@ -261,10 +259,10 @@ void CheckTakeoffStops(const fs::path& plan_path, const json& traj, double band_
   }
 }
 
-// Bands of the flight checks (header): the air segment against the optimizer, the whole
-// plan against the simulation, the take-off stop against the optimizer's.
+// Bands of the flight checks (header): the whole plan against the simulation, the
+// take-off stop against the optimizer's.
 struct Bands {
-  double air = 0.10, plan_vs_sim = 0.05, stop_m = 0.10;
+  double plan_vs_sim = 0.05, stop_m = 0.10;
 };
 
 // The energies of the plan (priced by the physics), the optimizer and the simulation
@@ -278,7 +276,7 @@ void CheckEnergies(const Scenario& sc, const fs::path& dir, const json& plan, co
   const double sim_j = sim["energy_j"];
   if (e.flight_plan > 0) {
     EXPECT_NEAR(total_j, sim_j, bands.plan_vs_sim * sim_j) << "plan vs simulation, whole mission";
-    CheckFlightSegments(plan_j, plan, traj, bands.air);
+    CheckFlightSegments(plan_j, plan, traj);
     CheckTakeoffStops(dir / "plan.json", traj, bands.stop_m);
   }
   std::printf("%s: plan %.1f J priced by the physics, simulated %.1f J (%+.1f %%)\n", sc.name.c_str(), total_j, sim_j,
@@ -330,14 +328,12 @@ TEST(MissionCli, Building) {
   RunAndCheck({"building", "building", "2,8", "10,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false});
 }
 
-// Along the canyon floor, a hop over the obstacle near x 19, on along the floor. The air
-// segment within 15 % of the optimizer's (header: the plan's path clears the obstacle
-// 0.25 m higher); the take-off stop within 0.3 m of the plan's (measured 0.262 m: the
-// plan's roll zig-zags from cell to cell over its 19 m, and the optimizer rolls a
-// smoother, shorter line within its corridor, so its turns end further on).
+// Along the canyon floor, a hop over the obstacle near x 19, on along the floor. The
+// take-off stop within 0.3 m of the plan's (measured 0.262 m: the plan's roll zig-zags
+// from cell to cell over its 19 m, and the optimizer rolls a smoother, shorter line
+// within its corridor, so its turns end further on).
 TEST(MissionCli, Canyon) {
   Bands bands;
-  bands.air = 0.15;
   bands.stop_m = 0.3;
   RunAndCheck({"canyon", "canyon", "1,8", "39,8", {"wheel", "takeoff", "air", "landing", "wheel"}, true, false}, bands);
 }

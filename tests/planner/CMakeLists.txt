@@ -3,7 +3,8 @@ capsule_add_gtest(planner_charge_test SOURCES charge_test.cc DEPS capsule::plann
 capsule_add_gtest(planner_fitted_robot_test SOURCES fitted_robot_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_plan_file_test SOURCES plan_file_test.cc DEPS capsule::planner capsule::robot LABELS planner)
 capsule_add_gtest(planner_lattice_test SOURCES lattice_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
-capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
+capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::ocp capsule::robot
+  LABELS planner)
 capsule_add_gtest(planner_hybrid_world_test SOURCES hybrid_world_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_sampling_test SOURCES sampling_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_scenario_test SOURCES scenario_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)

@@ -10,6 +10,7 @@
 
 #include "capsule/maps/collision.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/ocp/params.h"
 #include "capsule/planner/mission.h"
 #include "capsule/robot/robot_file.h"
 
@@ -122,6 +123,52 @@ TEST(Mission, RecordsThePureRollItComparedWith) {
     std::printf("%s: pure roll %.1f J recorded, %.1f J searched again\n", c.map.c_str(),
                 planned.pure_roll_total->energy_j, rolled.plan.total.energy_j);
   }
+}
+
+// Canyon's hop over its obstacle: the shortening pulls the air segment's corners off the
+// lattice's wide clearance (air nodes >= 0.51 m from obstacles) onto the clearance a
+// flight keeps (PullDownAir), so the plan prices the climb the optimizer flies. The
+// shortened flight costs less, and every point of it (sampled every 1 cm) keeps the
+// optimizer's own distance constraint, the map's smooth distance >= ocp's clearance_m.
+TEST(Mission, AirCornersKeepTheOptimizersClearance) {
+  const maps::LoadedMap map = Shipped("canyon");
+  const robot::Robot robot = robot::LoadRobot("");
+  const MissionPlanner mp(map.grid, robot, "canyon");
+  MissionRequest raw = Request({1, 8}, {39, 8}, map.info.resolution_m);
+  raw.shorten = false;
+  raw.compare_pure_flight = false;
+  MissionRequest shortened = raw;
+  shortened.shorten = true;
+  const MissionResult a = mp.Run(raw), b = mp.Run(shortened);
+  ASSERT_EQ(a.plan.status, PlanStatus::kSolved);
+  ASSERT_EQ(b.plan.status, PlanStatus::kSolved);
+  auto air = [](const Plan& p) {
+    for (const auto& s : p.segments) {
+      if (s.mode == Mode::kAir) return s;
+    }
+    return formats::PlanSegment{};
+  };
+  const formats::PlanSegment air_a = air(a.plan), air_b = air(b.plan);
+  ASSERT_GE(air_b.waypoints.size(), 2u);
+  EXPECT_LT(air_b.energy_j, air_a.energy_j);
+  EXPECT_LT(PricingError(mp.model(), b.plan), 1e-12);
+  const double clearance_m = ocp::OcpParamsFromRobot(robot).clearance_m;
+  double closest_m = 1e9;
+  for (std::size_t k = 1; k < air_b.waypoints.size(); ++k) {
+    const Eigen::Vector3d &p = air_b.waypoints[k - 1], &q = air_b.waypoints[k];
+    const int n = std::max(1, static_cast<int>(std::ceil((q - p).norm() / 0.01)));
+    for (int i = 0; i <= n; ++i) {
+      Eigen::Vector3d gradient;
+      closest_m = std::min(closest_m, mp.field().SmoothDistance(p + (q - p) * (double(i) / n), &gradient));
+    }
+  }
+  EXPECT_GE(closest_m, clearance_m);
+  double top_a = 0, top_b = 0;
+  for (const auto& w : air_a.waypoints) top_a = std::max(top_a, w.z());
+  for (const auto& w : air_b.waypoints) top_b = std::max(top_b, w.z());
+  std::printf("canyon air: %.1f J raw (top z %.3f m), %.1f J shortened (top z %.3f m, %zu waypoints); closest smooth "
+              "distance %.3f m, the optimizer's clearance %.3f m\n",
+              air_a.energy_j, top_a, air_b.energy_j, top_b, air_b.waypoints.size(), closest_m, clearance_m);
 }
 
 }  // namespace
