@@ -10,6 +10,7 @@ capsule_add_module(ocp
     src/flight.cc
     src/wheel.cc
     src/wheel_contact.cc
+    src/ground_obstacles.cc
     src/refine.cc
     src/sampling.cc
     src/knot_profile.cc

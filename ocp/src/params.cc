@@ -24,6 +24,8 @@ OcpParams OcpParamsFromRobot(const robot::Robot& r) {
   p.friction_coefficient = r.wheels.friction_coefficient;
   p.clearance_m = footprint_radius_m + r.maps.clearance_margin_m;
   p.corridor_half_width_m = std::max(0.0, footprint_radius_m - r.geometry.wheel_radius_m);
+  p.max_step_m = r.maps.max_step_m;
+  p.body_clear_height_m = r.geometry.size_m[2] + r.maps.clearance_margin_m;
   p.wheel_speed_mps = r.planning.wheel_speed_mps;
   p.air_speed_mps = dynamics::FlightPower(r).CruiseSpeed(r.planning.max_air_speed_mps);
   p.takeoff_align_s = r.planning.takeoff_align_s;

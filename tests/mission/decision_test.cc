@@ -273,6 +273,8 @@ double WallClearanceM(double x, double y, double wall_length_m) {
 struct KnotSpacingRun {
   size_t knots = 0;
   double max_gap_m = 0, knot_clearance_m = 1e9, setpoint_clearance_m = 1e9, solve_time_s = 0;
+  size_t nearest_knot = 0;
+  double nearest_off_path_m = 0;  // the nearest knot's distance from the plan's polyline
   control::TrajectoryRun run;
   double miss_m = 0;
 };
@@ -291,9 +293,17 @@ KnotSpacingRun RefineTheLongRoll(const planner::MissionPlanner& open, const form
   const auto& knots = trajectory.segments.at(0).wheel_knots;
   out.knots = knots.size();
   for (size_t k = 0; k < knots.size(); ++k) {
-    out.knot_clearance_m =
-        std::min(out.knot_clearance_m, WallClearanceM(knots[k].p_WA_xy.x(), knots[k].p_WA_xy.y(), wall_length_m));
+    const double c = WallClearanceM(knots[k].p_WA_xy.x(), knots[k].p_WA_xy.y(), wall_length_m);
+    if (c < out.knot_clearance_m) out.knot_clearance_m = c, out.nearest_knot = k;
     if (k > 0) out.max_gap_m = std::max(out.max_gap_m, (knots[k].p_WA_xy - knots[k - 1].p_WA_xy).norm());
+  }
+  out.nearest_off_path_m = 1e9;
+  const auto& w = roll.segments.at(0).waypoints;
+  const Eigen::Vector2d q = knots[out.nearest_knot].p_WA_xy;
+  for (size_t i = 0; i + 1 < w.size(); ++i) {
+    const Eigen::Vector2d a = w[i].head<2>(), b = w[i + 1].head<2>();
+    const double t = std::clamp((q - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-12), 0.0, 1.0);
+    out.nearest_off_path_m = std::min(out.nearest_off_path_m, (a + t * (b - a) - q).norm());
   }
   for (const auto& sp : trajectory.setpoints) {
     out.setpoint_clearance_m = std::min(out.setpoint_clearance_m, WallClearanceM(sp.p_WA.x(), sp.p_WA.y(), wall_length_m));
@@ -305,6 +315,9 @@ KnotSpacingRun RefineTheLongRoll(const planner::MissionPlanner& open, const form
               " %.3f m, setpoints %.3f m; flight: completed %d crashed %d, ends %.2f m from the goal, %.1f J\n",
               settings.max_wheel_knot_spacing_m, out.knots, out.solve_time_s, out.max_gap_m, out.knot_clearance_m,
               out.setpoint_clearance_m, out.run.completed, out.run.crashed, out.miss_m, out.run.energy_j);
+  const auto& nk = knots[out.nearest_knot];
+  std::printf("  nearest knot %zu of %zu at (%.3f, %.3f), %.3f m off the plan's polyline\n", out.nearest_knot, out.knots,
+              nk.p_WA_xy.x(), nk.p_WA_xy.y(), out.nearest_off_path_m);
   std::fflush(stdout);
   return out;
 }
@@ -325,8 +338,20 @@ TEST(Decision, WheelKnotSpacingKeepsALongRollOutOfTheWall) {
   for (const auto& s : roll.segments) {
     for (const auto& w : s.waypoints) plan_clearance = std::min(plan_clearance, WallClearanceM(w.x(), w.y(), kL));
   }
-  std::printf("plan: %.1f m, least clearance of its waypoints from the wall %.3f m\n", roll.total.length_m,
-              plan_clearance);
+  // The polyline between the waypoints, every centimetre.
+  double polyline_clearance = 1e9;
+  for (const auto& s : roll.segments) {
+    for (size_t i = 0; i + 1 < s.waypoints.size(); ++i) {
+      const Eigen::Vector3d a = s.waypoints[i], b = s.waypoints[i + 1];
+      const int steps = 1 + static_cast<int>((b - a).head<2>().norm() / 0.01);
+      for (int j = 0; j <= steps; ++j) {
+        const Eigen::Vector3d q = a + (b - a) * (static_cast<double>(j) / steps);
+        polyline_clearance = std::min(polyline_clearance, WallClearanceM(q.x(), q.y(), kL));
+      }
+    }
+  }
+  std::printf("plan: %.1f m, least clearance from the wall: its waypoints %.3f m, its polyline %.3f m\n",
+              roll.total.length_m, plan_clearance, polyline_clearance);
   const ocp::OcpSettings settings = ocp::SettingsFromRobot(robot);
   const KnotSpacingRun bounded = RefineTheLongRoll(open, roll, settings, kL);
   ocp::OcpSettings capped = settings;

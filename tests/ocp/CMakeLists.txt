@@ -6,6 +6,7 @@ capsule_add_gtest(ocp_refine_test SOURCES refine_test.cc DEPS capsule::ocp nlohm
 capsule_add_gtest(ocp_follow_test SOURCES follow_test.cc DEPS capsule::ocp capsule::control capsule::mission capsule::planner LABELS ocp)
 capsule_add_gtest(ocp_planner_plans_test SOURCES planner_plans_test.cc DEPS capsule::ocp capsule::planner capsule::maps capsule::robot LABELS ocp)
 capsule_add_gtest(ocp_wheel_knots_test SOURCES wheel_knots_test.cc DEPS capsule::ocp capsule::control capsule::mission LABELS ocp)
+capsule_add_gtest(ocp_wheel_clearance_test SOURCES wheel_clearance_test.cc DEPS capsule::ocp capsule::planner capsule::maps capsule::robot LABELS ocp)
 capsule_add_gtest(ocp_wheel_speed_test SOURCES wheel_speed_test.cc DEPS capsule::ocp capsule::control capsule::mission capsule::planner LABELS ocp)
 
 # capsule refine on the command line: the pictures are written, bad input exits non-zero.

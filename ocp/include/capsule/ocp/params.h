@@ -38,6 +38,11 @@ struct OcpParams {
   // at 0.25 m the refined wall and rough paths cut the plan's corners into the wall and
   // field B).
   double corridor_half_width_m = 0;
+  // What the rolling body meets (ground_obstacles.h): the step it rolls up
+  // (maps.max_step_m) and its height with the margin above it (geometry.size_m[2] +
+  // maps.clearance_margin_m).
+  double max_step_m = 0;
+  double body_clear_height_m = 0;
   // The plan's nominal motion (planning:): the warm starts' speeds, and the take-off's
   // hold (the onboard transition at idle, then the spin-up at hover power).
   double wheel_speed_mps = 0;               // planning.wheel_speed_mps
