@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "capsule/dynamics/centre.h"
+#include "capsule/ocp/ground_obstacles.h"
 #include "capsule/ocp/wheel_contact.h"
 #include "plan_height.h"
 
@@ -140,6 +141,14 @@ SolveResult RefineWheel(const Refinement& r, size_t i, Join* join, RefinedSegmen
   spec.knots = WheelKnotCount(r.s, spec.nominal_duration_s, length);
   spec.end_rotors_vertical = i + 1 < r.plan.segments.size() && r.plan.segments[i + 1].mode == Mode::kTakeoff;
   if (r.inputs.ground) spec.slope = GroundSlope(*r.inputs.ground, in.waypoints, r.p.wheel.wheel_radius_m);
+  // The obstacles beside the path, as far as a knot reaches: the corridor, and the
+  // take-off stop's window back along the last piece.
+  std::optional<GroundObstacles> beside;
+  if (r.inputs.field) {
+    const double reach_m = r.p.corridor_half_width_m + 2 * M_PI * r.p.wheel.wheel_radius_m + 0.1;
+    beside.emplace(*r.inputs.field, in.waypoints, BodyBandOf(r.p), reach_m);
+    spec.obstacles = &*beside;
+  }
   WheelSolution ws = SolveWheel(r.p, spec, r.s);
   const SolveResult solved = std::move(ws.solved);
   if (!Succeeded(solved.status) || solved.worst) *contact = ContactCause(r, spec);

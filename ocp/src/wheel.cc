@@ -10,6 +10,7 @@
 #include "collocation.h"
 #include "ground_profile.h"
 #include "path.h"
+#include "wheel_clearance_rows.h"
 #include "wheel_contact_rows.h"
 
 namespace capsule::ocp {
@@ -403,6 +404,24 @@ TakeoffStop TakeoffStopOf(const WheelSpec& spec, const PolylinePath& path, const
   return stop;
 }
 
+// The clearance rows (wheel_clearance_rows.h): the free knots (the start is fixed; the
+// end too unless it is a take-off stop) and every chord's midpoint; at and next to the
+// ends at most the plan end's own distance less 2 cm.
+std::unique_ptr<ConstraintSet> ClearanceRows(const OcpParams& p, const WheelSpec& spec, const Obstacles& obstacles,
+                                             const Vars& v) {
+  const int N = v.intervals;
+  const int last_knot = spec.end_rotors_vertical ? N : N - 1;
+  Eigen::Vector3d grad;
+  auto at_end = [&](const Eigen::Vector2d& e) {
+    return std::min(p.clearance_m, obstacles.Distance(Eigen::Vector3d(e[0], e[1], 0), &grad) - 0.02);
+  };
+  const double start_m = at_end(spec.waypoints.front()), end_m = at_end(spec.waypoints.back());
+  std::vector<double> required;
+  for (int k = 1; k <= last_knot; ++k) required.push_back(k == N ? end_m : p.clearance_m);
+  for (int k = 0; k < N; ++k) required.push_back(k == 0 ? start_m : k == N - 1 ? end_m : p.clearance_m);
+  return std::make_unique<internal::WheelClearance>(obstacles, v, 1, last_knot, std::move(required));
+}
+
 }  // namespace
 
 WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpSettings& s)
@@ -430,6 +449,9 @@ WheelProblem::WheelProblem(const OcpParams& p, const WheelSpec& spec, const OcpS
     const double min_normal_n = MinWheelNormalForce(p, s);
     problem_.AddConstraints(std::make_unique<internal::KnotConstraints<internal::WheelContact, NX, NU>>(
         "wheel contact", internal::WheelContact{p.wheel, ground_, min_normal_n, p.friction_coefficient}, v, 0, N));
+  }
+  if (s.wheel_clearance_rows && spec.obstacles && !spec.obstacles->empty()) {
+    problem_.AddConstraints(ClearanceRows(p, spec, *spec.obstacles, v));
   }
   if (spec.end_rotors_vertical) {
     problem_.AddConstraints(std::make_unique<internal::KnotConstraints<TakeoffStop, NX, NU>>(

@@ -16,12 +16,16 @@
 //               off, hop over the wall, land, which does not depend on L.
 // L moves the roll's cost across the fly-over's. The values below were chosen from the
 // sweep (DISABLED_SweepOfTheWallLength; run it with --gtest_also_run_disabled_tests),
-// measured with the default robot and simulation seed 1:
+// measured with the default robot and simulation seed 1, the wheel segments refined with
+// the corridor alone (OcpSettings::wheel_clearance_rows false):
 //   fly over:   plan 2151.2 J (the search's edges 2029.0 J: the take-off stop and the
 //               roll shorter than a turn before it are priced in the plan), optimizer
 //               2422.0 J, simulated 2407.2 J (any L);
 //   roll round: plan 1569.4 + 17.50 (L - 90) J, simulated 1734.3 + 18.96 (L - 90) J
 //               (L = 90, 100, 110, 115, ..., 140 m all on these lines within 0.3 J);
+//   with the clearance rows (the default, as below): fly over optimizer 2424.1 J,
+//   simulated 2409.3 J; roll round simulated 1733.4 / 2306.4 / 2491.9 J at L = 90 /
+//   120 / 130 m;
 //   so the simulated energies cross at L = 125.5 m, the plan's prices at L = 123.2 m
 //   (which decide: the planner rolls up to L = 120 m) and the search's at L = 116.3 m.
 // Within 10 % of each other in simulation (|E_roll - E_fly| <= 10 % of the smaller):
@@ -222,11 +226,11 @@ void CheckDecision(double wall_length_m) {
 
 }  // namespace
 
-// Flying spends 3.4 % less than rolling in simulation (2407.2 against 2492.7 J); the
+// Flying spends 3.3 % less than rolling in simulation (2409.3 against 2491.9 J); the
 // planner flies (planned 2151.2 against 2269.4 J).
 TEST(Decision, FliesOverWhereFlyingIsCheaperInSimulation) { CheckDecision(130); }
 
-// Rolling spends 4.3 % less than flying in simulation (2303.2 against 2407.2 J). The
+// Rolling spends 4.3 % less than flying in simulation (2306.4 against 2409.3 J). The
 // search prefers the fly-over (its edges price it 2029.0 J: the take-off stop and the
 // roll shorter than a turn before it are priced only in the plan), the plan's prices
 // prefer the roll (2094.4 against 2151.2 J), and the planner keeps the plan that costs
@@ -274,6 +278,7 @@ struct KnotSpacingRun {
   size_t knots = 0;
   double max_gap_m = 0, knot_clearance_m = 1e9, setpoint_clearance_m = 1e9, solve_time_s = 0;
   size_t nearest_knot = 0;
+  int iterations = 0;
   double nearest_off_path_m = 0;  // the nearest knot's distance from the plan's polyline
   control::TrajectoryRun run;
   double miss_m = 0;
@@ -289,6 +294,7 @@ KnotSpacingRun RefineTheLongRoll(const planner::MissionPlanner& open, const form
     return out;
   }
   out.solve_time_s = refined.trajectory.segments.at(0).solve_time_s;
+  out.iterations = refined.trajectory.segments.at(0).iterations;
   const formats::Trajectory trajectory = ocp::ToFormatsTrajectory(robot, refined.trajectory, kRateHz);
   const auto& knots = trajectory.segments.at(0).wheel_knots;
   out.knots = knots.size();
@@ -305,19 +311,23 @@ KnotSpacingRun RefineTheLongRoll(const planner::MissionPlanner& open, const form
     const double t = std::clamp((q - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-12), 0.0, 1.0);
     out.nearest_off_path_m = std::min(out.nearest_off_path_m, (a + t * (b - a) - q).norm());
   }
+  Eigen::Vector2d nearest_setpoint = Eigen::Vector2d::Zero();
+  double nearest_t_s = 0;
   for (const auto& sp : trajectory.setpoints) {
-    out.setpoint_clearance_m = std::min(out.setpoint_clearance_m, WallClearanceM(sp.p_WA.x(), sp.p_WA.y(), wall_length_m));
+    const double c = WallClearanceM(sp.p_WA.x(), sp.p_WA.y(), wall_length_m);
+    if (c < out.setpoint_clearance_m) out.setpoint_clearance_m = c, nearest_setpoint = sp.p_WA.head<2>(), nearest_t_s = sp.t_s;
   }
   const mission::MapTerrain terrain(open.ground());
   out.run = control::FlyTrajectory(robot, terrain, trajectory.setpoints, static_cast<int>(trajectory.segments.size()), kSeed);
   out.miss_m = std::hypot(out.run.final_p_WA.x() - kGoal[0], out.run.final_p_WA.y() - kGoal[1]);
-  std::printf("spacing bound %.2f m: %4zu knots (solved in %.2f s), largest knot gap %.2f m; least wall clearance: knots"
+  std::printf("spacing bound %.2f m: %4zu knots (solved in %d iterations, %.2f s), largest knot gap %.2f m; least wall clearance: knots"
               " %.3f m, setpoints %.3f m; flight: completed %d crashed %d, ends %.2f m from the goal, %.1f J\n",
-              settings.max_wheel_knot_spacing_m, out.knots, out.solve_time_s, out.max_gap_m, out.knot_clearance_m,
+              settings.max_wheel_knot_spacing_m, out.knots, out.iterations, out.solve_time_s, out.max_gap_m, out.knot_clearance_m,
               out.setpoint_clearance_m, out.run.completed, out.run.crashed, out.miss_m, out.run.energy_j);
   const auto& nk = knots[out.nearest_knot];
-  std::printf("  nearest knot %zu of %zu at (%.3f, %.3f), %.3f m off the plan's polyline\n", out.nearest_knot, out.knots,
-              nk.p_WA_xy.x(), nk.p_WA_xy.y(), out.nearest_off_path_m);
+  std::printf("  nearest knot %zu of %zu at (%.3f, %.3f), %.3f m off the plan's polyline; nearest setpoint at (%.3f, %.3f),"
+              " t = %.2f s\n", out.nearest_knot, out.knots, nk.p_WA_xy.x(), nk.p_WA_xy.y(), out.nearest_off_path_m,
+              nearest_setpoint.x(), nearest_setpoint.y(), nearest_t_s);
   std::fflush(stdout);
   return out;
 }
@@ -356,6 +366,7 @@ TEST(Decision, WheelKnotSpacingKeepsALongRollOutOfTheWall) {
   const KnotSpacingRun bounded = RefineTheLongRoll(open, roll, settings, kL);
   ocp::OcpSettings capped = settings;
   capped.max_wheel_knot_spacing_m = 1e9;
+  capped.wheel_clearance_rows = false;  // the corridor alone (with the rows: infeasible, docs/ocp.md)
   const KnotSpacingRun count_only = RefineTheLongRoll(open, roll, capped, kL);
 
   // The knots follow the length: at least length / spacing intervals (the knots are even
@@ -363,15 +374,17 @@ TEST(Decision, WheelKnotSpacingKeepsALongRollOutOfTheWall) {
   // than the mean; measured 0.61 m at 0.6).
   EXPECT_GE(bounded.knots, static_cast<size_t>(roll.total.length_m / settings.max_wheel_knot_spacing_m));
   EXPECT_LE(bounded.max_gap_m, 1.1 * settings.max_wheel_knot_spacing_m);
-  // Every setpoint keeps the wheel's centre plane out of the wall (half the track,
-  // 0.15 m, from the axle's midpoint; measured 0.170 m); the knots keep the plan's
-  // clearance less the corridor's half width or nearly (0.351 - 0.10 m; measured 0.188 m).
-  EXPECT_GT(bounded.setpoint_clearance_m, 0.5 * robot.geometry.track_m);
-  EXPECT_GT(bounded.knot_clearance_m, 0.5 * robot.geometry.track_m);
+  // The clearance rows: every knot keeps the footprint radius plus the margin from the
+  // wall (0.24 + 0.05 m; measured 0.297 m), every setpoint within 2 mm of it (0.288 m at
+  // the wall's corner: the sagitta between the rows' points on a chord).
+  const double required_m = ocp::OcpParamsFromRobot(robot).clearance_m;
+  EXPECT_GE(bounded.knot_clearance_m, required_m);
+  EXPECT_GE(bounded.setpoint_clearance_m, required_m - 0.002);
   EXPECT_TRUE(bounded.run.completed);
   EXPECT_FALSE(bounded.run.crashed) << bounded.run.crash_reason;
   EXPECT_LT(bounded.miss_m, kArrivalM);
-  // Without the bound: 100 knots 1.62 m apart, setpoints -0.199 m inside the wall.
+  // Without the bound and the rows (the corridor alone): 100 knots 1.62 m apart,
+  // setpoints -0.199 m inside the wall. (With the rows the 100 knots are infeasible.)
   EXPECT_EQ(count_only.knots, static_cast<size_t>(settings.max_wheel_knots));
   EXPECT_LT(count_only.setpoint_clearance_m, 0.0);
   EXPECT_TRUE(count_only.run.crashed);

@@ -217,6 +217,10 @@ TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
   // A ground whose gradient (0.05 x, 0.03) varies along the path: the slope under each
   // knot moves with the knot's position and heading.
   spec.slope = [](double x, double, double yaw) { return std::atan(0.05 * x * std::cos(yaw) + 0.03 * std::sin(yaw)); };
+  // An obstacle beside the path's bend, in the ground plane (a disc: the sphere's
+  // section at z = 0): the clearance rows at the knots and the chords' midpoints.
+  const testing::SphereObstacle post(Eigen::Vector3d(1.1, 0.7, 0), 0.2);
+  spec.obstacles = &post;
   const WheelProblem wp(testing::DefaultParams(), spec, s);
   Eigen::VectorXd z(wp.problem().num_variables());
   wp.problem().InitialGuess(z.data());
@@ -227,9 +231,13 @@ TEST(OcpJacobians, WheelProblemEveryConstraintAndCost) {
   for (int k = 0; k < 6; ++k) z[k * 9 + dynamics::WheelIndex::kSpeed] = 0.3 + 0.1 * d(rng);
   // The contact rows are among the sets checked (their slope and curvature vary along
   // this ground).
-  bool contact = false;
-  for (const auto& set : wp.problem().constraint_sets()) contact |= set->name() == "wheel contact";
+  bool contact = false, clearance = false;
+  for (const auto& set : wp.problem().constraint_sets()) {
+    contact |= set->name() == "wheel contact";
+    clearance |= set->name() == "obstacle clearance";
+  }
   EXPECT_TRUE(contact);
+  EXPECT_TRUE(clearance);
   CheckProblem(wp.problem(), z, "wheel");
   CheckHessians(wp.problem(), z, "wheel");
 }

@@ -3,7 +3,9 @@
 // on a generated wall, and the shipped missions' wheel segments refined from the
 // planner's lattice plans: the least distance of their knots and of their setpoints
 // (200 Hz, the chords between the knots) to the nearest obstacle, against the robot's
-// footprint radius plus maps.clearance_margin_m.
+// footprint radius plus maps.clearance_margin_m, which the wheel problem's clearance
+// rows keep (measured: the canyon's knots 0.291 / 0.293 m, setpoints 0.290 m; the
+// others 0.62 m or more), printed against the same refined with the corridor alone.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -167,18 +169,34 @@ TEST(WheelClearance, ShippedMissionsWheelSegments) {
     req.lattice.air_stride = planner::DefaultAirStride(sc.map.info.resolution_m);
     const formats::Plan plan = mp.Run(req).plan;
     ASSERT_EQ(plan.status, formats::PlanStatus::kSolved) << m.name;
+    // With the clearance rows (the default) and with the corridor alone.
+    OcpSettings corridor_alone = s;
+    corridor_alone.wheel_clearance_rows = false;
     const RefineResult refined = RefinePlan(p, plan, {&sc.field, &sc.ground}, s);
+    const RefineResult without = RefinePlan(p, plan, {&sc.field, &sc.ground}, corridor_alone);
     ASSERT_FALSE(refined.failure) << m.name << ": " << refined.failure->message;
+    ASSERT_FALSE(without.failure) << m.name << ": " << without.failure->message;
     const std::vector<formats::Setpoint> setpoints = SampleSetpoints(p, refined.trajectory, kResampleHz);
-    for (const RefinedSegment& seg : refined.trajectory.segments) {
+    const std::vector<formats::Setpoint> setpoints_without = SampleSetpoints(p, without.trajectory, kResampleHz);
+    for (size_t i = 0; i < refined.trajectory.segments.size(); ++i) {
+      const RefinedSegment& seg = refined.trajectory.segments[i];
       if (!seg.wheel) continue;
+      const RefinedSegment& seg_without = without.trajectory.segments.at(i);
       const SegmentClearance c = MeasureSegment(p, sc.field, seg, setpoints);
-      std::printf("%-13s segment %d wheel: %3zu knots, %6.2f J; least ground clearance: plan waypoints %.3f m, knots "
-                  "%.3f m (knot %d, %.3f m off the plan's path, nearest vertex turns %.0f deg), setpoints %.3f m; "
-                  "required %.3f m\n",
-                  m.name.c_str(), seg.index, seg.wheel->x.size(), seg.predicted_energy_j, c.plan_m, c.knots_m, c.knot,
-                  c.knot_off_path_m, c.knot_vertex_turn_deg, c.setpoints_m, p.clearance_m);
+      const SegmentClearance w = MeasureSegment(p, sc.field, seg_without, setpoints_without);
+      std::printf("%-13s segment %d wheel: %3zu knots; least ground clearance: plan waypoints %.3f m, knots %.3f m "
+                  "(knot %d, %.3f m off the plan's path, nearest vertex turns %.0f deg), setpoints %.3f m; required "
+                  "%.3f m; %.2f J, %.2f s, %d iterations (corridor alone: knots %.3f m, setpoints %.3f m, %.2f J, %.2f s, "
+                  "%d iterations)\n",
+                  m.name.c_str(), seg.index, seg.wheel->x.size(), c.plan_m, c.knots_m, c.knot, c.knot_off_path_m,
+                  c.knot_vertex_turn_deg, c.setpoints_m, p.clearance_m, seg.predicted_energy_j, seg.duration_s,
+                  seg.iterations, w.knots_m, w.setpoints_m, seg_without.predicted_energy_j, seg_without.duration_s,
+                  seg_without.iterations);
       std::fflush(stdout);
+      // The clearance rows: every knot keeps c (the solver's tolerance), every setpoint
+      // within 2 mm (the sagitta between the rows' points on a chord round a corner).
+      EXPECT_GE(c.knots_m, p.clearance_m - 1e-5) << m.name << " segment " << seg.index;
+      EXPECT_GE(c.setpoints_m, p.clearance_m - 0.002) << m.name << " segment " << seg.index;
     }
   }
 }

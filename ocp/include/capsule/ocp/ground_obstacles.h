@@ -60,6 +60,8 @@ class GroundObstacles : public Obstacles {
                   const BodyBand& band, double reach_m);
 
   double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const override;
+  // Central differences of the gradient in x and y only (z is ignored).
+  Eigen::Matrix3d DistanceHessian(const Eigen::Vector3d& p_W) const override;
   // Whether column (x, y) blocks the body (tests and measurements).
   bool Blocked(double x_m, double y_m) const;
   double cell_m() const { return cell_m_; }

@@ -47,6 +47,9 @@ struct OcpSettings {
   // motion move the normal force, and a plan that uses it all up leaves them none.
   double wheel_normal_force_margin = 0.25;
   bool wheel_contact_limits = true;  // false: without the contact rows (what the motion alone would need)
+  // Wheel segments keep the footprint radius plus maps.clearance_margin_m from the
+  // obstacles beside them (wheel.h, "clearance"); false: the corridor alone.
+  bool wheel_clearance_rows = true;
   // Objective: energy + time_weight_j_per_s T + input-rate regularisation.
   double time_weight_j_per_s = 0;        // SettingsFromRobot: planning.time_weight_j_per_s; 0 = energy alone
   double motor_rate_weight_j = 50;       // J per (unit of u per knot)^2

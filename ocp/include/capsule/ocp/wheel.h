@@ -26,6 +26,12 @@
 //             need |(F_t,i, L_i)| <= mu N_i (dynamics::GroundForces at the knot's state,
 //             input and ground; src/wheel_contact_rows.h); N_min = wheel_normal_force_margin
 //             x M g / 2 (settings.h), mu = wheels.friction_coefficient
+//   clearance d(p_k) >= c at the free knots and d((p_k + p_{k+1}) / 2) >= c at the
+//             chords' midpoints, d the ground-plane distance to the obstacles beside
+//             the path (spec.obstacles), c = the footprint radius +
+//             maps.clearance_margin_m (params.h clearance_m, the flight's); at and next
+//             to the ends at most the plan end's own distance less 2 cm
+//             (src/wheel_clearance_rows.h)
 //   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
 //
 // The slope under each knot is a smooth function of the knot's own axle position p_k,
@@ -43,6 +49,7 @@
 
 #include "capsule/dynamics/power.h"
 #include "capsule/dynamics/wheel_model.h"
+#include "capsule/ocp/obstacles.h"
 #include "capsule/ocp/params.h"
 #include "capsule/ocp/problem.h"
 #include "capsule/ocp/settings.h"
@@ -77,6 +84,9 @@ struct WheelSpec {
   SlopeFunction slope;                      // flat ground when empty
   // The next segment is a take-off: end with both rotors vertical (see above).
   bool end_rotors_vertical = false;
+  // What the segment keeps clear of, in the ground plane (ground_obstacles.h; the
+  // query's z is 0): none when null or empty.
+  const Obstacles* obstacles = nullptr;
 };
 
 // How far past the plan's take-off point a take-off stop may be moved (m).
