@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -330,6 +331,17 @@ void VehicleEndpoint::CheckSetpointTimeout(double now_s, const VehicleState& st)
   const bool air = st.mode == Mode::kAir;
   commanded_ = air ? Mode::kLanding : Mode::kHold;
   backend_.SetMode(commanded_);
+  // A stream whose last setpoint stood on the ground at rest has ended as commanded: the
+  // hold keeps the vehicle where it was told to stop. Stopped in the air or while
+  // moving (the link lost, the ground interrupted) is a failsafe. A ground setpoint's
+  // speed is its forward speed (the body-frame message; its local one carries no
+  // velocity, so v_W may still hold the air's).
+  const bool ground_setpoint = setpoint_.mode == Mode::kWheel || setpoint_.mode == Mode::kTransition;
+  const bool ended_at_rest = !air && ground_setpoint && std::abs(setpoint_.forward_speed_mps) <= kAtRestMps;
+  if (ended_at_rest) {
+    Status(mav::kSeverityInfo, "setpoints ended at rest: holding");
+    return;
+  }
   ++stats_.failsafes;
   Status(mav::kSeverityWarning, air ? "setpoints stopped: landing" : "setpoints stopped: holding");
 }

@@ -4,6 +4,8 @@
 // machine schedules threads); a serial pseudo-terminal and signing on real transports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <thread>
 
@@ -281,6 +283,56 @@ TEST(EndToEndTest, VehicleLandsWhenSetpointsStopInTheAir) {
   EXPECT_TRUE(descended);
   EXPECT_EQ(vehicle.state().mode, formats::Mode::kLanding);
   EXPECT_EQ(vehicle.endpoint().stats().failsafes, 1u);
+}
+
+// The hand-written sequence's roll alone (1 s at 0.4 m/s), and with `stop_s` at rest
+// where it ends.
+SetpointSequence RollSequence(double rate_hz, double stop_s) {
+  SetpointSequence s = HandWrittenSequence(rate_hz);
+  s.items.erase(std::remove_if(s.items.begin(), s.items.end(),
+                               [](const Setpoint& p) { return p.mode != formats::Mode::kWheel; }),
+                s.items.end());
+  const Setpoint last = s.items.back();
+  for (double t = 1 / rate_hz; t <= stop_s + 1e-9; t += 1 / rate_hz) {
+    Setpoint p = last;
+    p.t_s = last.t_s + t;
+    p.v_W.setZero();
+    p.forward_speed_mps = 0;
+    p.yaw_rate_rad_s = 0;
+    s.items.push_back(p);
+  }
+  return s;
+}
+
+// Streams `seq` and serves the vehicle 1 s past its setpoint timeout (0.2 s).
+VehicleStats StreamAndWait(const SetpointSequence& seq, formats::Mode* mode) {
+  VehicleOptions vo = FastVehicle();
+  vo.setpoint_timeout_s = 0.2;
+  LinkedVehicle vehicle(vo);
+  Link link(vehicle.ground(), 255, 190);
+  std::atomic<bool> interrupt{false};
+  const StreamResult r = StreamSetpoints(link, seq, DefaultLimits(), FastOptions(), interrupt, {});
+  EXPECT_EQ(r.status, StreamStatus::kCompleted) << r.Summary();
+  WaitFor(link, 1.0, [](const Frame&) { return false; });
+  *mode = vehicle.state().mode;
+  return vehicle.endpoint().stats();
+}
+
+// A stream that ends on the wheels at rest has ended as commanded: the vehicle holds
+// there and counts no failsafe.
+TEST(EndToEndTest, VehicleHoldsWithoutAFailsafeWhenTheStreamEndsAtRestOnTheWheels) {
+  formats::Mode mode = formats::Mode::kWheel;
+  const VehicleStats st = StreamAndWait(RollSequence(50, 0.3), &mode);
+  EXPECT_EQ(mode, formats::Mode::kHold);
+  EXPECT_EQ(st.failsafes, 0u);
+}
+
+// Setpoints that stop while the vehicle rolls (a lost link): it holds, a failsafe.
+TEST(EndToEndTest, VehicleHoldsAsAFailsafeWhenSetpointsStopWhileRolling) {
+  formats::Mode mode = formats::Mode::kWheel;
+  const VehicleStats st = StreamAndWait(RollSequence(50, 0), &mode);
+  EXPECT_EQ(mode, formats::Mode::kHold);
+  EXPECT_EQ(st.failsafes, 1u);
 }
 
 std::vector<MissionItemInt> Items(size_t n) {

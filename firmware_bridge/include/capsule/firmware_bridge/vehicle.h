@@ -17,7 +17,9 @@
 // with a STATUSTEXT saying why; a backend that flies it by itself does, else
 // sequence_player.h plays it; a mode command or a streamed setpoint ends it); and when
 // streamed setpoints stop for setpoint_timeout_s it holds (on wheels) or lands (in the
-// air).
+// air). That is a failsafe (VehicleStats::failsafes) unless the last setpoint stood on
+// the ground at rest (at most kAtRestMps): then the stream has ended where it told the
+// vehicle to stop, and the hold is what it commanded.
 // With a signing key it signs what it sends and drops every frame that is unsigned,
 // signed with another key or replayed (signing.h).
 #pragma once
@@ -64,13 +66,18 @@ struct VehicleOptions {
 
 VehicleOptions VehicleOptionsFrom(const robot::Robot& robot);
 
+// A ground setpoint this slow (forward speed, m/s) stands at rest: a
+// refined trajectory's last setpoint lies within one setpoint period (20 ms at 50 Hz) of
+// its stop, where the speed is a few mm/s.
+constexpr double kAtRestMps = 0.05;
+
 struct VehicleStats {
   uint64_t setpoints = 0;        // setpoint messages accepted
   uint64_t setpoints_refused = 0;  // setpoint messages with a value that is not finite
   uint64_t commands = 0;         // COMMAND_LONG answered
   uint64_t missions_received = 0;
   uint64_t missions_flown = 0;   // uploaded sequences flown to their end
-  uint64_t failsafes = 0;        // holds or landings after setpoints stopped
+  uint64_t failsafes = 0;        // holds or landings after setpoints stopped in the air or while moving
   ParserStats link;              // what the parser saw (rejected frames included)
 };
 
