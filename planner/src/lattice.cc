@@ -47,13 +47,16 @@ Lattice::Lattice(const maps::GroundModel& ground, const maps::DistanceField& fie
   robot_radius_m_ = RobotRadius(ground.rules());
   air_clearance_m_ = robot_radius_m_ + options_.air_stride * resolution_m_ * kSqrt3 / 2 + resolution_m_ * kSqrt3 / 2;
   narrow_clearance_m_ = narrow() ? robot_radius_m_ + resolution_m_ * kSqrt3 / 2 : air_clearance_m_;
-  if (options_.air_origin_W) {
-    const int st = options_.air_stride;
-    for (int a = 0; a < 3; ++a) {
-      const int k = static_cast<int>(std::floor((*options_.air_origin_W)[a] / resolution_m_)) - field.min_index()[a];
-      air_phase_[a] = ((k % st) + st) % st;
-    }
+  const Eigen::Vector3d origin_W = options_.air_origin_W.value_or(air_layer_origin_W());
+  const int st = options_.air_stride;
+  for (int a = 0; a < 3; ++a) {
+    const int k = static_cast<int>(std::floor(origin_W[a] / resolution_m_)) - field.min_index()[a];
+    air_phase_[a] = ((k % st) + st) % st;
   }
+}
+
+Eigen::Vector3d Lattice::air_layer_origin_W() const {
+  return Eigen::Vector3d(0, 0, air_clearance_m_);
 }
 
 bool Lattice::OnAirLattice(int axis, int index) const {

@@ -4,11 +4,10 @@
 //   - at least 90 % of the original's traversable cells are traversable (a cell: a
 //     surface of a column, matched by height within two voxels), at most 1 % of its
 //     other cells become traversable;
-//   - the lattice plan between the scenario tests' start and goal costs within 3 % of
-//     the plan on the original, both on the same air layers in W (LatticeOptions::
-//     air_origin_W: without it the layers start at each grid's own first voxel, and the
-//     scanned grids begin lower, so take-off and landing move by a voxel and the
-//     energy by +4.9 % on incline_cliff and +5.5 % on canyon);
+//   - the lattice plan between the scenario tests' start and goal, with `capsule plan`'s
+//     defaults, costs within 3 % of the plan on the original (the air layers lie at
+//     fixed places of W, so the scanned grids, which begin lower, plan on the same
+//     layers; AirLayers below: a grid that begins a voxel lower, same obstacles);
 //   - a wall stays a wall and the cliff stays a drop: traversable surfaces of the real
 //     map where the original has no surface near them (a floor inside a wall, at the
 //     foot of the cliff) stay within the same 1 %;
@@ -19,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -103,12 +103,13 @@ Cells CompareCells(const maps::GroundModel& original, const maps::GroundModel& r
   return c;
 }
 
+// `capsule plan`'s request between the scenario's start and goal.
 MissionRequest Request(const RealScenario& s, double resolution_m, const std::string& planner) {
   MissionRequest r;
   r.start = s.start;
   r.goal = s.goal;
   r.planner = planner;
-  r.lattice.air_stride = std::max(1, static_cast<int>(std::lround(0.2 / resolution_m)));
+  r.lattice.air_stride = DefaultAirStride(resolution_m);
   return r;
 }
 
@@ -174,18 +175,11 @@ TEST_P(RealMap, CellsPlanAndTimeLimits) {
   EXPECT_LE(became, 0.01);
   EXPECT_LE(c.invented, 0.01 * c.other);
 
-  // Both lattices' air layers through the original grid's first voxel: the scanned
-  // grid begins at another height (its lowest observed voxel, less the layers the floor
-  // needs), and air layers every 0.2 m from there would move take-off and landing by
-  // up to a layer.
-  const maps::VoxelGrid& g = original_->models().grid;
-  const double r = g.resolution_m();
-  const Eigen::Vector3d origin(g.min_m()[0] + r / 2, g.min_m()[1] + r / 2, g.min_m()[2] + r / 2);
-  MissionRequest to_original = Request(s, r, "lattice"), to_real = Request(s, real_->ground().resolution_m(), "lattice");
-  to_original.lattice.air_origin_W = origin;
-  to_real.lattice.air_origin_W = origin;
-  const MissionResult on_original = original_->Run(to_original);
-  const MissionResult on_real = real_->Run(to_real);
+  // The lattice's defaults, as `capsule plan` uses them: the scanned grid begins at
+  // another height (its lowest observed voxel, less the layers the floor needs), but the
+  // air layers lie at the same heights of W on both.
+  const MissionResult on_original = original_->Run(Request(s, original_->ground().resolution_m(), "lattice"));
+  const MissionResult on_real = real_->Run(Request(s, real_->ground().resolution_m(), "lattice"));
   ASSERT_EQ(on_original.plan.status, formats::PlanStatus::kSolved);
   ASSERT_EQ(on_real.plan.status, formats::PlanStatus::kSolved) << on_real.tried;
   const double ratio = on_real.plan.total.energy_j / on_original.plan.total.energy_j;
@@ -255,6 +249,92 @@ TEST(Geb079, CorridorPureFlightThroughTheDoorWithTheDefaults) {
   EXPECT_FALSE(wide_only.pure_flight_total.has_value());
   // The rolling plan needs no narrow node, so it is the same either way.
   EXPECT_EQ(wide_only.plan.total.energy_j, defaults.plan.total.energy_j);
+}
+
+// incline_cliff and the same map on a grid that begins one voxel (0.05 m, a quarter of
+// the 0.2 m air spacing) lower, the added layer solid like the floor above it: the
+// air nodes lie at the same points of W (the same valid nodes, voxel for voxel), and
+// the lattice plan (1, 2) -> (15, 2) costs the same to 1e-6 (the same obstacles, the
+// same layers). With each grid's layers through its own first voxel instead
+// (air_origin_W there) no valid air node of one is a node of the other.
+TEST(AirLayers, FixedInWOnAGridThatBeginsLower) {
+  const robot::Robot& robot = DefaultRobot();
+  const maps::GroundRules rules = maps::FromRobot(robot);
+  const maps::VoxelGrid a = maps::LoadMap(test_support::ScenarioPath("incline_cliff")).grid;
+  const std::array<int, 3> mi = a.min_index(), n = a.size();
+  maps::VoxelGrid b(a.resolution_m(), {mi[0], mi[1], mi[2] - 1}, {n[0], n[1], n[2] + 1});
+  for (int j = 0; j < n[1]; ++j) {
+    for (int i = 0; i < n[0]; ++i) {
+      b.Set(i, j, 0, a.at(i, j, 0));
+      for (int k = 0; k < n[2]; ++k) b.Set(i, j, k + 1, a.at(i, j, k));
+    }
+  }
+  ASSERT_EQ(a.at(0, 0, 0), maps::Voxel::kOccupied);
+  const MissionPlanner on_a(maps::BuildMapModels(a, rules), robot, "incline_cliff");
+  const MissionPlanner on_b(maps::BuildMapModels(std::move(b), rules), robot, "incline_cliff 0.05 m lower");
+  ASSERT_EQ(on_b.field().min_index()[2], on_a.field().min_index()[2] - 1);
+
+  // Over the voxels (i, j, k) of a (k + 1 of b): the valid air nodes of a, those valid on
+  // both, and those valid on one only.
+  struct Counts {
+    std::size_t valid = 0, shared = 0, mismatched = 0;
+  };
+  auto compare = [&](const LatticeOptions& oa, const LatticeOptions& ob) {
+    const Lattice la(on_a.ground(), on_a.field(), on_a.model(), {}, oa);
+    const Lattice lb(on_b.ground(), on_b.field(), on_b.model(), {}, ob);
+    Counts c;
+    for (int j = 0; j < n[1]; ++j) {
+      for (int i = 0; i < n[0]; ++i) {
+        for (int k = 0; k < n[2]; ++k) {
+          const bool va = la.AirValid(la.AirNode(i, j, k)), vb = lb.AirValid(lb.AirNode(i, j, k + 1));
+          c.valid += va;
+          c.shared += va && vb;
+          c.mismatched += va != vb;
+        }
+      }
+    }
+    return c;
+  };
+  LatticeOptions defaults;
+  defaults.air_stride = DefaultAirStride(a.resolution_m());
+  ASSERT_EQ(defaults.air_stride, 4);
+  const Counts fixed = compare(defaults, defaults);
+  std::printf("air layers fixed in W: %zu valid air nodes, %zu of them valid on the grid 0.05 m lower, %zu differ\n",
+              fixed.valid, fixed.shared, fixed.mismatched);
+  EXPECT_GT(fixed.valid, 1000u);
+  EXPECT_EQ(fixed.shared, fixed.valid);
+  EXPECT_EQ(fixed.mismatched, 0u);
+
+  // The layers over the start's floor (z = 0): 0.525 m is a valid node, the lowest voxel
+  // centre clear of the floor (0.507 m), and the layer below it, 0.325 m, is not.
+  const Lattice la(on_a.ground(), on_a.field(), on_a.model(), {}, defaults);
+  EXPECT_TRUE(la.NearestAirNode({1.025, 2.025, 0.525}, 0.01).has_value());
+  EXPECT_FALSE(la.NearestAirNode({1.025, 2.025, 0.325}, 0.01).has_value());
+
+  LatticeOptions own_a = defaults, own_b = defaults;
+  auto first_centre = [](const maps::DistanceField& f) {
+    const double r = f.resolution_m();
+    return Eigen::Vector3d((f.min_index()[0] + 0.5) * r, (f.min_index()[1] + 0.5) * r, (f.min_index()[2] + 0.5) * r);
+  };
+  own_a.air_origin_W = first_centre(on_a.field());
+  own_b.air_origin_W = first_centre(on_b.field());
+  const Counts own = compare(own_a, own_b);
+  std::printf("air layers through each grid's first voxel: %zu valid air nodes, %zu of them valid on the other\n",
+              own.valid, own.shared);
+  EXPECT_GT(own.valid, 1000u);
+  EXPECT_EQ(own.shared, 0u);
+
+  MissionRequest r;
+  r.start = {1, 2};
+  r.goal = {15, 2};
+  r.planner = "lattice";
+  r.lattice = defaults;
+  const MissionResult plan_a = on_a.Run(r), plan_b = on_b.Run(r);
+  ASSERT_EQ(plan_a.plan.status, formats::PlanStatus::kSolved);
+  ASSERT_EQ(plan_b.plan.status, formats::PlanStatus::kSolved);
+  std::printf("incline_cliff lattice plan %.3f J, on the grid 0.05 m lower %.3f J\n", plan_a.plan.total.energy_j,
+              plan_b.plan.total.energy_j);
+  EXPECT_NEAR(plan_b.plan.total.energy_j, plan_a.plan.total.energy_j, 1e-6 * plan_a.plan.total.energy_j);
 }
 
 std::string Name(const ::testing::TestParamInfo<RealScenario>& info) { return info.param.name; }

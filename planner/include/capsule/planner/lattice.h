@@ -4,9 +4,10 @@
 // Nodes
 //   wheel  a traversable surface of the ground model (one per column and level); the
 //          robot's centre is wheel_radius_m above the column centre's surface height.
-//   air    a voxel centre on the sub-lattice of spacing s = air_stride r (grid indices
-//          multiples of air_stride, or through LatticeOptions::air_origin_W) whose
-//          exact field distance is
+//   air    a voxel centre on the sub-lattice of spacing s = air_stride r, fixed in W:
+//          through the voxel that holds W's point (0, 0, c), c the wide clearance
+//          below (or through LatticeOptions::air_origin_W), whose exact field
+//          distance is
 //            D(c) >= R + s r sqrt(3) / 2 + r sqrt(3) / 2,
 //          R = capsule radius + half axis (the robot at any yaw, margin included). A
 //          point of an edge lies within s r sqrt(3) / 2 of an end, and a blocked cube
@@ -72,10 +73,11 @@ struct LatticeOptions {
   std::vector<Eigen::Vector3d> roll_near;
   double roll_near_radius_m = 0;
   bool fly = true;           // false: no take-off edges (pure rolling)
-  // A point of W whose voxel lies on the air sub-lattice. Unset: grid index 0 on each
-  // axis, so the air layers' heights depend on where the grid begins; two maps of one
-  // place whose grids begin at different heights plan on the same air layers only when
-  // both are given the same point.
+  // A point of W whose voxel lies on the air sub-lattice. Unset: (0, 0, c) with c the
+  // wide nodes' clearance (Lattice::air_layer_origin_W), so the air layers lie at the
+  // same places of W whatever box a map's grid covers (two maps of one place plan on the
+  // same layers), and over a floor at z = 0 the lowest layer is the lowest voxel centre
+  // clear of it (incline_cliff: 0.525 m, 0.385 m above the ground pose).
   std::optional<Eigen::Vector3d> air_origin_W;
   // Narrow nodes (a local air lattice of spacing r where only the robot fits, each edge
   // swept): kOff never; kOn always; kFallback (the default) only in a second search when
@@ -115,6 +117,11 @@ class Lattice {
   // Whether this lattice holds narrow nodes (narrow_passages kOn).
   bool narrow() const { return options_.narrow_passages == NarrowPassages::kOn; }
   double robot_radius_m() const { return robot_radius_m_; }
+  // The point of W whose voxel lies on the air sub-lattice when
+  // LatticeOptions::air_origin_W is unset: (0, 0, air_clearance_m()). Over a floor at
+  // z = 0 (its top voxel centre r / 2 below) that voxel's centre is the lowest clear of
+  // the floor (the one above it when the clearance is a multiple of r).
+  Eigen::Vector3d air_layer_origin_W() const;
   // min(wheel, air) objective per metre: the A* heuristic's factor.
   double heuristic_per_metre() const;
 
