@@ -16,20 +16,16 @@
 //               off, hop over the wall, land, which does not depend on L.
 // L moves the roll's cost across the fly-over's. The values below were chosen from the
 // sweep (DISABLED_SweepOfTheWallLength; run it with --gtest_also_run_disabled_tests),
-// measured with the default robot and simulation seed 1, the wheel segments refined with
-// the corridor alone (OcpSettings::wheel_clearance_rows false):
+// measured with the default robot and simulation seed 1:
 //   fly over:   plan 2151.2 J (the search's edges 2029.0 J: the take-off stop and the
 //               roll shorter than a turn before it are priced in the plan), optimizer
-//               2422.0 J, simulated 2407.2 J (any L);
+//               2424.1 J, simulated 2409.3 J (any L);
 //   roll round: plan 1569.4 + 17.50 (L - 90) J, simulated 1734.3 + 18.96 (L - 90) J
-//               (L = 90, 100, 110, 115, ..., 140 m all on these lines within 0.3 J);
-//   with the clearance rows (the default, as below): fly over optimizer 2424.1 J,
-//   simulated 2409.3 J; roll round simulated 1733.4 / 2306.4 / 2491.9 J at L = 90 /
-//   120 / 130 m;
-//   so the simulated energies cross at L = 125.5 m, the plan's prices at L = 123.2 m
+//               (L = 90, 100, 110, 115, ..., 140 m all on these lines within 3.4 J);
+//   so the simulated energies cross at L = 125.6 m, the plan's prices at L = 123.2 m
 //   (which decide: the planner rolls up to L = 120 m) and the search's at L = 116.3 m.
 // Within 10 % of each other in simulation (|E_roll - E_fly| <= 10 % of the smaller):
-// L from 114.0 to 138.2 m. Chosen: L = 130 (flying spends 3.4 % less than rolling in
+// L from 114.1 to 138.3 m. Chosen: L = 130 (flying spends 3.3 % less than rolling in
 // simulation) and L = 120 (flying spends 4.5 % more).
 //
 // Refinement: capsule mission's settings (ocp::SettingsFromRobot): 4 knots a second, at
@@ -178,7 +174,7 @@ void Print(const char* label, const Flown& f) {
 // The fly-over's plan against what is flown (docs/planner.md, "The decision test"): each
 // take-off and landing within 10 % of the optimizer's (measured -7.3 and -3.4 %), the air
 // segment within 20 % (-17.7 %: the attitude's ramp, which the cost model leaves out),
-// the whole plan within 11 % of the simulated energy (-10.6 %).
+// the whole plan within 11 % of the simulated energy (-10.7 %).
 void CheckFlyOverPrices(const Flown& f) {
   ASSERT_EQ(f.plan.segments.size(), f.predicted_segment_j.size());
   for (size_t i = 0; i < f.plan.segments.size(); ++i) {
