@@ -26,14 +26,9 @@ if(CAPSULE_BUILD_TESTS)
   target_link_libraries(firmware_bridge_interop_tool PRIVATE capsule::firmware_bridge nlohmann_json::nlohmann_json)
   target_compile_options(firmware_bridge_interop_tool PRIVATE -Wall -Wextra)
 endif()
-if(CAPSULE_BUILD_TESTS)
-  add_test(NAME firmware_bridge_node_interop
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_interop.sh
-      $<TARGET_FILE:firmware_bridge_interop_tool> $<TARGET_FILE:capsule>
-      ${CMAKE_CURRENT_SOURCE_DIR}/node ${CMAKE_CURRENT_BINARY_DIR}/interop)
-  set_tests_properties(firmware_bridge_node_interop PROPERTIES
-    SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS firmware_bridge)
-endif()
+capsule_add_script_test(firmware_bridge_node_interop SCRIPT run_interop.sh LABELS firmware_bridge
+  TIMEOUT 300 SKIP_RETURN_CODE 77 ARGS $<TARGET_FILE:firmware_bridge_interop_tool> $<TARGET_FILE:capsule>
+  ${CMAKE_CURRENT_SOURCE_DIR}/node ${CMAKE_CURRENT_BINARY_DIR}/interop)
 
 # libFuzzer target of the parser: configure with CXX=clang++ -DCAPSULE_BUILD_FUZZERS=ON.
 # The codec sources are compiled into it so that they are instrumented too.
@@ -51,10 +46,6 @@ if(CAPSULE_BUILD_FUZZERS)
     target_link_libraries(firmware_bridge_fuzz_parser PRIVATE OpenSSL::Crypto)
   endif()
 endif()
-if(CAPSULE_BUILD_TESTS)
-  add_test(NAME firmware_bridge_cli
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_e2e.sh $<TARGET_FILE:capsule>
-      ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli
-      ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt)
-  set_tests_properties(firmware_bridge_cli PROPERTIES TIMEOUT 300 LABELS firmware_bridge)
-endif()
+capsule_add_script_test(firmware_bridge_cli SCRIPT run_cli_e2e.sh LABELS firmware_bridge TIMEOUT 300
+  ARGS $<TARGET_FILE:capsule> ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli
+  ${PROJECT_SOURCE_DIR}/maps/scenarios/incline_cliff.bt)

@@ -12,12 +12,8 @@ if(TARGET mission_cli_test)
 endif()
 capsule_add_gtest(mission_simulated_vehicle_test SOURCES simulated_vehicle_test.cc DEPS capsule::mission LABELS mission)
 # capsule vehicle --map + capsule mission --upload on loopback (the default mission, ~45 s).
-if(CAPSULE_BUILD_TESTS)
-  add_test(NAME mission_vehicle_upload
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vehicle_mission.sh $<TARGET_FILE:capsule>
-      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/vehicle_upload)
-  set_tests_properties(mission_vehicle_upload PROPERTIES TIMEOUT 300 LABELS mission)
-endif()
+capsule_add_script_test(mission_vehicle_upload SCRIPT run_vehicle_mission.sh LABELS mission TIMEOUT 300
+  ARGS $<TARGET_FILE:capsule> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/vehicle_upload)
 # Roll round a wall or fly over it, where the two cost about the same: plan, refine and
 # simulate both; the planner's choice must be the one cheaper in simulation.
 capsule_add_gtest(mission_decision_test SOURCES decision_test.cc DEPS capsule::mission LABELS mission)

@@ -2,12 +2,10 @@ capsule_add_gtest(planner_cost_test SOURCES cost_model_test.cc DEPS capsule::pla
 capsule_add_gtest(planner_charge_test SOURCES charge_test.cc DEPS capsule::planner capsule::dynamics capsule::robot LABELS planner)
 capsule_add_gtest(planner_fitted_robot_test SOURCES fitted_robot_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 capsule_add_gtest(planner_plan_file_test SOURCES plan_file_test.cc DEPS capsule::planner capsule::robot LABELS planner)
-capsule_add_gtest(planner_lattice_test SOURCES lattice_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
+capsule_add_gtests(PREFIX planner_ DEPS capsule::planner capsule::maps capsule::robot LABELS planner
+  TESTS lattice hybrid_world sampling scenario)
 capsule_add_gtest(planner_mission_test SOURCES mission_test.cc DEPS capsule::planner capsule::maps capsule::ocp capsule::robot
   LABELS planner)
-capsule_add_gtest(planner_hybrid_world_test SOURCES hybrid_world_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
-capsule_add_gtest(planner_sampling_test SOURCES sampling_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
-capsule_add_gtest(planner_scenario_test SOURCES scenario_test.cc DEPS capsule::planner capsule::maps capsule::robot LABELS planner)
 
 # The command line on the shipped maps (apps/cmd_plan.cc): exit codes 0, 2 and 3.
 if(CAPSULE_BUILD_TESTS AND TARGET capsule)
