@@ -13,17 +13,18 @@
 #include "capsule/control/wheel_controller.h"
 #include "capsule/robot/robot_file.h"
 #include "support/default_robot.h"
+#include "support/units.h"
 
 namespace capsule::control {
 namespace {
 
-const robot::Robot& Robot() { return test_support::DefaultRobot(); }
+using test_support::DefaultRobot;
+using test_support::kDeg;
 
 constexpr double kR = 0.14;  // the robot file's wheel radius (checked below)
-constexpr double kDeg = M_PI / 180;
 
 TEST(WheelContact, OnARampTheAxleIsROverCosBetaAboveTheSurface) {
-  ASSERT_DOUBLE_EQ(Robot().geometry.wheel_radius_m, kR);
+  ASSERT_DOUBLE_EQ(DefaultRobot().geometry.wheel_radius_m, kR);
   const double beta = 10 * kDeg;
   const ProfileTerrain ramp({{0.0, 0.0}, {10.0, 10.0 * std::tan(beta)}});
   for (double x : {3.0, 5.0, 9.95}) {  // 9.95: within reach of the top vertex (sampled, not closed form)
@@ -82,7 +83,7 @@ Drive RollAt(const Terrain& terrain, double x0, double z0, double speed, double 
              double pitch_kick_rad = 0) {
   InitialState init;
   init.p_WA = Vec3<double>(x0, 0, z0);
-  Simulator sim(Robot(), terrain, init);
+  Simulator sim(DefaultRobot(), terrain, init);
   if (pitch_kick_rad != 0) sim.AddPitch(pitch_kick_rad);
   Drive d;
   while (sim.time_s() < duration && !sim.crashed()) {
@@ -178,7 +179,7 @@ TEST(SimulatorGroundForces, StandingOnASlopeWithTooLittleFrictionSlips) {
   const double beta = 10 * kDeg;
   const ProfileTerrain slope({{-10.0, -10.0 * std::tan(beta)}, {10.0, 10.0 * std::tan(beta)}});
   for (double mu : {0.15, 0.25}) {
-    robot::Robot r = Robot();
+    robot::Robot r = DefaultRobot();
     r.wheels.friction_coefficient = mu;
     const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(r);
     InitialState init;
@@ -220,7 +221,7 @@ TEST(SimulatorGroundForces, StandingOnASlopeWithTooLittleFrictionSlips) {
 // reports kWheelLifted, a crash, at the first step, and holds the plant from then on.
 TEST(SimulatorGroundForces, AMotionThatNeedsAGroundThatPullsIsACrashAndTheRunStops) {
   const ProfileTerrain flat = FlatTerrain();
-  Simulator sim(Robot(), flat, InitialState{});
+  Simulator sim(DefaultRobot(), flat, InitialState{});
   Reference ref;
   ref.locomotion = Locomotion::kWheel;
   ASSERT_EQ(sim.Step(ref), SimEvent::kNone);
@@ -249,7 +250,7 @@ TEST(SimulatorGroundForces, AMotionThatNeedsAGroundThatPullsIsACrashAndTheRunSto
 // keeps the wheels on the ground (no event, N above 5 N per wheel) and out of a limit
 // cycle (after 0.6 s the wheel command moves less than 1 rad/s a step).
 TEST(SimulatorGroundForces, TheHardSlopeRampKeepsContactWithoutALimitCycle) {
-  robot::Robot r = Robot();
+  robot::Robot r = DefaultRobot();
   r.sim.estimator_in_loop = 0;
   const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(r);
   const double beta = 10 * kDeg;

@@ -12,6 +12,7 @@
 #include "capsule/dynamics/integrator.h"
 #include "capsule/robot/robot_file.h"
 #include "support/default_robot.h"
+#include "support/units.h"
 
 namespace capsule::control {
 
@@ -20,9 +21,8 @@ using formats::Mode;
 namespace {
 
 using AI = dynamics::AerialIndex;
-constexpr double kDeg = M_PI / 180;
-
-const robot::Robot& Robot() { return test_support::DefaultRobot(); }
+using test_support::DefaultRobot;
+using test_support::kDeg;
 
 Vec3<double> FromArrayForTest(const std::array<double, 3>& a) { return Vec3<double>(a[0], a[1], a[2]); }
 
@@ -34,7 +34,7 @@ Reference WheelRef(double v, double yaw_rate = 0) {
 }
 
 TEST(AerialControl, HoverHoldsPositionWithin2cm) {
-  const ScenarioResult r = RunScenario("hover", Robot());
+  const ScenarioResult r = RunScenario("hover", DefaultRobot());
   ASSERT_FALSE(r.metrics.empty());
   EXPECT_EQ(r.metrics[1].first, "max_position_error_m");
   std::cout << "hover: max position error over 10 s " << r.metrics[1].second << " m\n";
@@ -47,7 +47,7 @@ TEST(AerialControl, HoverHoldsPositionAfterAnOffset) {
   InitialState init;
   init.mode = Mode::kAir;
   init.p_WB = Vec3<double>(0.3, -0.2, 1.2);
-  Simulator sim(Robot(), ground, init);
+  Simulator sim(DefaultRobot(), ground, init);
   Reference ref;
   ref.locomotion = Locomotion::kAir;
   ref.air.p_W = Vec3<double>(0, 0, 1.0);
@@ -95,7 +95,7 @@ Loop Estimated(Imu imu, unsigned seed = 1) {
 }
 
 robot::Robot WithImu(Imu imu) {
-  robot::Robot r = Robot();
+  robot::Robot r = DefaultRobot();
   if (imu == Imu::kIcm20608) {
     r.sim.gyro_noise_rad_s = 0.002;
     r.sim.accel_noise_mps2 = 0.014;
@@ -172,7 +172,7 @@ void FlyAttitude(const Loop& loop, const Vec3<double>& p0, const Vec4<double>& q
 }
 
 double HoverThrust() {
-  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
+  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(DefaultRobot());
   return p.mass_kg * p.gravity_mps2;
 }
 
@@ -192,8 +192,8 @@ struct StepResponse {
 };
 
 StepResponse AttitudeStep(int axis, double step, const Loop& loop, double duration_s = 3.0) {
-  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(Robot());
-  const double dt = 1.0 / Robot().sim.control_rate_hz;
+  const dynamics::AerialParams<double> p = dynamics::AerialParamsFromRobot(DefaultRobot());
+  const double dt = 1.0 / DefaultRobot().sim.control_rate_hz;
   Vec3<double> ypr_d(0, 0, 0);
   ypr_d[2 - axis] = step;  // axis 0 roll, 1 pitch, 2 yaw
   const Vec4<double> q_d = dynamics::QuaternionFromYawPitchRoll(ypr_d[0], ypr_d[1], ypr_d[2]);
@@ -234,8 +234,8 @@ TEST(AerialControl, ThirtyDegreeAttitudeStepsSettleWithin1sUnder20PercentOversho
     // The servos' driving load in the air stays a small share of their stall torque, so on
     // their torque-speed curve they turn at nearly the no-load speed (the rate limit), and
     // their braking (the position loop's deceleration) is well inside the stall torque.
-    EXPECT_LT(r.max_driving_torque_n_m, 0.03 * Robot().servos.torque_limit_n_m) << names[axis];
-    EXPECT_LT(r.max_braking_torque_n_m, 0.2 * Robot().servos.torque_limit_n_m) << names[axis];
+    EXPECT_LT(r.max_driving_torque_n_m, 0.03 * DefaultRobot().servos.torque_limit_n_m) << names[axis];
+    EXPECT_LT(r.max_braking_torque_n_m, 0.2 * DefaultRobot().servos.torque_limit_n_m) << names[axis];
     for (unsigned seed : {1u, 2u, 3u}) {
       const StepResponse noisy = AttitudeStep(axis, 30 * kDeg, Estimated(Imu::kIcm20608, seed));
       std::cout << "  with the ICM20608's noise, bias and delay, seed " << seed << ": " << noisy.settle_time_s
@@ -263,7 +263,7 @@ TEST(AerialControl, ServoReactionMakesTheBodyRateLoopRingTheMomentumLoopSettles)
   EXPECT_LT(momentum.late_amplitude_rad, 0.05 * kDeg);
 }
 TEST(AerialControl, AttitudeLawPointsBackTowardsTheReference) {
-  AerialController controller(AerialControllerParamsFromRobot(Robot()), 0.0025);
+  AerialController controller(AerialControllerParamsFromRobot(DefaultRobot()), 0.0025);
   const Vec4<double> q_d(1, 0, 0, 0);
   // 170 degrees of roll: the command turns back the short way (negative roll rate).
   const Vec4<double> q = dynamics::QuaternionFromYawPitchRoll(0, 0, 170 * kDeg);
@@ -274,7 +274,7 @@ TEST(AerialControl, AttitudeLawPointsBackTowardsTheReference) {
   EXPECT_LT((controller.AttitudeLaw(q_d, -q) - w).norm(), 1e-9);
   // Linear in the angle: phi / sin(phi / 2) eps = phi n.
   const Vec4<double> small = dynamics::QuaternionFromYawPitchRoll(0, 0, 10 * kDeg);
-  EXPECT_NEAR(controller.AttitudeLaw(q_d, small)[0], -Robot().control.aerial.attitude_p_1_s[0] * 10 * kDeg, 1e-9);
+  EXPECT_NEAR(controller.AttitudeLaw(q_d, small)[0], -DefaultRobot().control.aerial.attitude_p_1_s[0] * 10 * kDeg, 1e-9);
 }
 
 // The attitude law as the paper prints it (NOTES.md item 5): the gain times the vector
@@ -287,7 +287,7 @@ Vec3<double> PrintedAttitudeLaw(const Vec4<double>& q_d, const Vec4<double>& q) 
   const double s = q_e.tail<3>().norm();
   const double phi = 2 * std::atan2(s, q_e[0]);
   const double scale = s > 1e-9 ? phi / std::sin(phi / 2) : 2.0;
-  return -FromArrayForTest(Robot().control.aerial.attitude_p_1_s).cwiseProduct(sign * scale * Vec3<double>(q.tail<3>()));
+  return -FromArrayForTest(DefaultRobot().control.aerial.attitude_p_1_s).cwiseProduct(sign * scale * Vec3<double>(q.tail<3>()));
 }
 
 // The angle of the rotation between two attitudes (rad).
@@ -342,7 +342,7 @@ TEST(AerialControl, ConvergesFromALargeAttitudeError) {
   EXPECT_GT(printed_ideal, 10 * kDeg);
   // With q_d the identity the two laws agree, which is why such a test cannot tell them apart.
   const Vec4<double> identity(1, 0, 0, 0), q = dynamics::QuaternionFromYawPitchRoll(0.5, 0.3, 1.0);
-  AerialController controller(AerialControllerParamsFromRobot(Robot()), 0.0025);
+  AerialController controller(AerialControllerParamsFromRobot(DefaultRobot()), 0.0025);
   EXPECT_LT((PrintedAttitudeLaw(identity, q) - controller.AttitudeLaw(identity, q)).norm(), 1e-12);
 }
 
@@ -353,7 +353,7 @@ struct WheelRun {
 };
 
 TEST(WheelControl, Tracks0p5MetresPerSecondOnFlatGroundAndOnA10DegreeIncline) {
-  const ScenarioResult r = RunScenario("climb", Robot());
+  const ScenarioResult r = RunScenario("climb", DefaultRobot());
   EXPECT_TRUE(r.completed);
   double flat = -1, incline = -1;
   for (const auto& [k, v] : r.metrics) {
@@ -374,7 +374,7 @@ TEST(WheelControl, Tracks0p5MetresPerSecondOnFlatGroundAndOnA10DegreeIncline) {
 TEST(WheelControl, RecoversBalanceFromA10DegreePitchDisturbance) {
   for (double speed : {0.0, 0.5}) {
     const ProfileTerrain ground = FlatTerrain();
-    Simulator sim(Robot(), ground, InitialState{});
+    Simulator sim(DefaultRobot(), ground, InitialState{});
     for (int k = 0; k < 2400; ++k) sim.Step(WheelRef(speed * std::min(1.0, sim.time_s())));
     const double settled_pitch = sim.Pitch();
     sim.KickPitch(0.035);
@@ -401,7 +401,7 @@ TEST(WheelControl, TransitionBringsBothRotorsVerticalWithin3s) {
     InitialState init;
     init.mode = Mode::kTransition;
     init.servo_rad = Vec2<double>(c[0], c[1]);
-    Simulator sim(Robot(), ground, init);
+    Simulator sim(DefaultRobot(), ground, init);
     Reference ref;
     ref.locomotion = Locomotion::kAir;
     ref.air.p_W = Vec3<double>(0, 0, 2);

@@ -15,6 +15,7 @@
 #include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot_file.h"
 #include "support/default_robot.h"
+#include "support/units.h"
 
 namespace capsule::control {
 
@@ -23,14 +24,13 @@ using formats::Mode;
 namespace {
 
 using WI = dynamics::WheelIndex;
-constexpr double kDeg = M_PI / 180;
-
-const robot::Robot& Robot() { return test_support::DefaultRobot(); }
+using test_support::DefaultRobot;
+using test_support::kDeg;
 
 // At BalancePitch the wheel model rides steadily: with the servo torque that moves the
 // axle at a, the model's own accelerations are a along the surface and 0 in pitch.
 TEST(WheelFeedForward, BalancePitchIsWhereTheWheelModelRidesSteadily) {
-  const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(Robot());
+  const dynamics::WheelParams<double> p = dynamics::WheelParamsFromRobot(DefaultRobot());
   const double r = p.wheel_radius_m, m_eff = p.total_mass_kg + 2 * p.wheel_inertia_kg_m2 / (r * r);
   for (double slope_deg : {-10.0, 0.0, 5.0, 10.5}) {
     for (double accel : {-0.5, 0.0, 0.8}) {
@@ -76,7 +76,7 @@ std::vector<formats::Setpoint> RampRun(const Terrain& terrain) {
     if (k > 0) x += 0.5 * (speed + out.back().forward_speed_mps) * 0.02;
     formats::Setpoint sp;
     sp.t_s = t;
-    sp.p_WA = Vec3<double>(x, 0, terrain.Height(x, 0) + Robot().geometry.wheel_radius_m);
+    sp.p_WA = Vec3<double>(x, 0, terrain.Height(x, 0) + DefaultRobot().geometry.wheel_radius_m);
     sp.v_W = Vec3<double>(speed, 0, 0);
     sp.forward_speed_mps = speed;
     out.push_back(sp);
@@ -87,7 +87,7 @@ std::vector<formats::Setpoint> RampRun(const Terrain& terrain) {
 TEST(TrajectoryFollower, TracksARestToRestRunUpATenDegreeRamp) {
   const ProfileTerrain ramp = Ramp();
   const std::vector<formats::Setpoint> sps = RampRun(ramp);
-  const TrajectoryRun run = FlyTrajectory(Robot(), ramp, sps, 1, 1);
+  const TrajectoryRun run = FlyTrajectory(DefaultRobot(), ramp, sps, 1, 1);
   std::printf("10-degree ramp, rest to rest: wheel RMSE %.4f m\n", run.wheel_position_rmse_m);
   EXPECT_TRUE(run.completed);
   EXPECT_FALSE(run.crashed);
@@ -98,7 +98,7 @@ TEST(TrajectoryFollower, TracksARestToRestRunUpATenDegreeRamp) {
 
 TEST(OnboardController, HoldsTheTakeOffAlignedOnTheGroundUntilReleased) {
   const ProfileTerrain ground = FlatTerrain();
-  Simulator sim(Robot(), ground, InitialState{});
+  Simulator sim(DefaultRobot(), ground, InitialState{});
   Reference ref;
   ref.locomotion = Locomotion::kAir;
   ref.air.p_W = Vec3<double>(0, 0, 1.0);
@@ -125,7 +125,7 @@ TEST(OnboardController, HoldsTheTakeOffAlignedOnTheGroundUntilReleased) {
 // (a COM placed at the centre starts |(c_x, 0, -H)| = 6 cm above it).
 TEST(FlyTrajectory, AnAirFirstTrajectoryStartsWithItsCentreAtTheFirstSetpoint) {
   const ProfileTerrain ground = FlatTerrain();
-  const dynamics::AerialParams<double> aerial = dynamics::AerialParamsFromRobot(Robot());
+  const dynamics::AerialParams<double> aerial = dynamics::AerialParamsFromRobot(DefaultRobot());
   std::vector<formats::Setpoint> hold;
   for (int k = 0; k <= 150; ++k) {
     formats::Setpoint sp;
@@ -138,7 +138,7 @@ TEST(FlyTrajectory, AnAirFirstTrajectoryStartsWithItsCentreAtTheFirstSetpoint) {
     hold.push_back(sp);
   }
   double first_error_m = -1, worst_error_m = 0;
-  const TrajectoryRun run = FlyTrajectory(Robot(), ground, hold, 1, 1, [&](const LogRow& row) {
+  const TrajectoryRun run = FlyTrajectory(DefaultRobot(), ground, hold, 1, 1, [&](const LogRow& row) {
     const Vec3<double> centre =
         dynamics::CentreFromCom(aerial, row.p_W, dynamics::RotationFromQuaternion(row.q_WB.normalized()));
     const double e = (centre - hold.front().p_WA).norm();
@@ -158,7 +158,7 @@ TEST(FlyTrajectory, AnAirFirstTrajectoryStartsWithItsCentreAtTheFirstSetpoint) {
 // it; set here in the value itself) diverges: its position RMSEs are undefined, and
 // the reason says the run diverged, where and why.
 TEST(FlyTrajectory, ADivergedRunHasNoTrackingFigures) {
-  robot::Robot coarse = Robot();
+  robot::Robot coarse = DefaultRobot();
   coarse.sim.control_rate_hz = 10;
   const dynamics::AerialParams<double> aerial = dynamics::AerialParamsFromRobot(coarse);
   std::vector<formats::Setpoint> hold;

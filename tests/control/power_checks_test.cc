@@ -19,13 +19,13 @@
 #include "capsule/control/simulator.h"
 #include "capsule/control/terrain.h"
 #include "support/default_robot.h"
+#include "support/units.h"
 
 namespace capsule::control {
 namespace {
 
-constexpr double kDeg = M_PI / 180;
-
-const robot::Robot& Robot() { return test_support::DefaultRobot(); }
+using test_support::DefaultRobot;
+using test_support::kDeg;
 
 struct SteadyRoll {
   double power_w = 0;  // mean electrical power
@@ -85,7 +85,7 @@ SlopeCheck SlopeRise(const robot::Robot& simulated, const robot::Robot& physics)
 }
 
 TEST(PowerChecks, ASlopeRaisesTheWheelPowerByMgvSinBetaOverTheGearEfficiency) {
-  const robot::Robot& robot = Robot();
+  const robot::Robot& robot = DefaultRobot();
   const SlopeCheck c = SlopeRise(robot, robot);
   const double M = robot.body.mass_kg, g = robot::kGravity, v = 0.3, beta = 10 * kDeg;
   const double lift = M * g * v * std::sin(beta) / robot.power.servo_gear_efficiency;
@@ -103,7 +103,7 @@ TEST(PowerChecks, ASlopeRaisesTheWheelPowerByMgvSinBetaOverTheGearEfficiency) {
 }
 
 TEST(PowerChecks, DoublingTheRollingResistanceChangesTheWheelPowerByThePhysicsShare) {
-  const robot::Robot& robot = Robot();
+  const robot::Robot& robot = DefaultRobot();
   robot::Robot doubled = robot;
   doubled.wheels.rolling_resistance *= 2;
   const double v = 0.5;
@@ -126,7 +126,7 @@ double HoverRotorPower(const robot::Robot& robot) {
 }
 
 TEST(PowerChecks, HoverPowerScalesWithTheMassToThePower1p5) {
-  const robot::Robot& robot = Robot();
+  const robot::Robot& robot = DefaultRobot();
   robot::Robot heavier = robot;
   heavier.body.mass_kg *= 1.3;
   const double ratio = HoverRotorPower(heavier) / HoverRotorPower(robot);

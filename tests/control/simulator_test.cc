@@ -20,7 +20,7 @@ using formats::Mode;
 
 namespace {
 
-const robot::Robot& Robot() { return test_support::DefaultRobot(); }
+using test_support::DefaultRobot;
 
 double MeanPower(const ScenarioResult& r, Mode mode) {
   const ModeTotals& t = r.totals[static_cast<int>(mode)];
@@ -28,22 +28,22 @@ double MeanPower(const ScenarioResult& r, Mode mode) {
 }
 
 TEST(Simulator, ReproducesThePapersPowerTableWithin3Percent) {
-  const double p_wheel = MeanPower(RunScenario("circle", Robot()), Mode::kWheel);
-  const double p_air = MeanPower(RunScenario("fly", Robot()), Mode::kAir);
+  const double p_wheel = MeanPower(RunScenario("circle", DefaultRobot()), Mode::kWheel);
+  const double p_air = MeanPower(RunScenario("fly", DefaultRobot()), Mode::kAir);
   EXPECT_NEAR(p_wheel, 5.2, 0.03 * 5.2);
   EXPECT_NEAR(p_air, 480.6, 0.03 * 480.6);
   EXPECT_NEAR(1 - p_wheel / p_air, 0.989, 0.03 * 0.989);
 }
 
 TEST(Simulator, CircleFollowsTheCircle) {
-  const ScenarioResult r = RunScenario("circle", Robot());
+  const ScenarioResult r = RunScenario("circle", DefaultRobot());
   ASSERT_EQ(r.metrics.size(), 2u);
   EXPECT_LT(r.metrics[0].second, 0.02);   // speed RMSE, m/s
   EXPECT_LT(r.metrics[1].second, 0.02);   // yaw-rate RMSE, rad/s
 }
 
 TEST(Simulator, CliffMissionRunsThroughEveryMode) {
-  const ScenarioResult r = RunScenario("cliff", Robot());
+  const ScenarioResult r = RunScenario("cliff", DefaultRobot());
   EXPECT_TRUE(r.completed);
   EXPECT_FALSE(r.crashed);
   for (int m = 0; m < formats::kOnboardModeCount; ++m) {
@@ -67,7 +67,7 @@ TEST(Simulator, CliffMissionRunsThroughEveryMode) {
 }
 
 robot::Robot NoisyRobot(double sensor_delay_s) {
-  robot::Robot noisy = Robot();
+  robot::Robot noisy = DefaultRobot();
   noisy.sim.gyro_noise_rad_s = 0.002;   // ICM20608 at 400 Hz
   noisy.sim.accel_noise_mps2 = 0.014;
   noisy.sim.gyro_bias_rad_s = 0.002;
@@ -105,11 +105,11 @@ TEST(Simulator, CliffMissionWithFiveMillisecondsOfDelayNeedsAGroundThatPulls) {
 // model it, still take the cliff mission through and track the air path as closely, and the
 // drag shows in the flight.
 TEST(Simulator, CliffMissionFliesWithRotorDrag) {
-  robot::Robot dragged = Robot();
+  robot::Robot dragged = DefaultRobot();
   dragged.rotors.rotor_drag_n_s_m = 0.2;
   dragged.rotors.rotor_drag_moment_n_s = 0.01;
   const ScenarioResult with = RunScenario("cliff", dragged);
-  const ScenarioResult without = RunScenario("cliff", Robot());
+  const ScenarioResult without = RunScenario("cliff", DefaultRobot());
   EXPECT_TRUE(with.completed);
   EXPECT_FALSE(with.crashed) << with.crash_reason;
   auto metric = [](const ScenarioResult& r, const std::string& key) {
@@ -128,8 +128,8 @@ TEST(Simulator, CliffMissionFliesWithRotorDrag) {
 
 TEST(Simulator, EnergyIsThePowerIntegral) {
   double integral = 0;
-  const ScenarioResult r = RunScenario("hover", Robot(), 1, [&](const LogRow& row) {
-    integral += row.power_w / Robot().sim.control_rate_hz;
+  const ScenarioResult r = RunScenario("hover", DefaultRobot(), 1, [&](const LogRow& row) {
+    integral += row.power_w / DefaultRobot().sim.control_rate_hz;
   });
   double total = 0;
   for (const auto& t : r.totals) total += t.energy_j;
@@ -140,7 +140,7 @@ TEST(Simulator, EnergyIsThePowerIntegral) {
 // value itself) diverges: the run is a crash with its reason, and its energy and time
 // stay those of the physical part of the run.
 TEST(Simulator, DivergenceIsACrashWithItsReason) {
-  robot::Robot coarse = Robot();
+  robot::Robot coarse = DefaultRobot();
   coarse.sim.control_rate_hz = 10;
   const ScenarioResult r = RunScenario("fly", coarse);
   EXPECT_TRUE(r.crashed);
@@ -155,13 +155,13 @@ TEST(Simulator, DivergenceIsACrashWithItsReason) {
 // The diverged run's tracking figures are undefined, and say why; a run at the robot
 // file's rate has defined ones.
 TEST(Simulator, ADivergedRunHasNoTrackingFigures) {
-  robot::Robot coarse = Robot();
+  robot::Robot coarse = DefaultRobot();
   coarse.sim.control_rate_hz = 10;
   const ScenarioResult r = RunScenario("fly", coarse);
   ASSERT_TRUE(r.crashed);
   EXPECT_EQ(r.metrics_undefined_reason.rfind("the run diverged", 0), 0u) << r.metrics_undefined_reason;
   EXPECT_NE(r.metrics_undefined_reason.find(r.crash_reason), std::string::npos) << r.metrics_undefined_reason;
-  const ScenarioResult fine = RunScenario("fly", Robot());
+  const ScenarioResult fine = RunScenario("fly", DefaultRobot());
   EXPECT_EQ(fine.metrics_undefined_reason, "");
   for (const auto& [key, value] : fine.metrics) EXPECT_TRUE(std::isfinite(value)) << key;
 }
@@ -170,7 +170,7 @@ TEST(Simulator, LogFollowsTheCsvSchema) {
   const std::string path = ::testing::TempDir() + "/capsule_sim_log.csv";
   {
     CsvLogWriter writer(path);
-    RunScenario("hover", Robot(), 1, [&](const LogRow& row) { writer.Write(row); });
+    RunScenario("hover", DefaultRobot(), 1, [&](const LogRow& row) { writer.Write(row); });
     writer.Commit();
   }
   std::ifstream in(path);
@@ -200,7 +200,7 @@ TEST(Simulator, LogFollowsTheCsvSchema) {
 }
 
 TEST(Simulator, SensorNoiseIsSeededAndShowsInTheLog) {
-  robot::Robot noisy = Robot();
+  robot::Robot noisy = DefaultRobot();
   noisy.sim.gyro_noise_rad_s = 0.002;
   noisy.sim.accel_noise_mps2 = 0.014;
   // The truth to the controllers: with the estimator in the loop the motion capture's
@@ -220,7 +220,7 @@ TEST(Simulator, AttitudeModeWithoutItsAttitudeIsAnError) {
   InitialState init;
   init.mode = Mode::kAir;
   init.p_WB = Vec3<double>(0, 0, 2);
-  Simulator sim(Robot(), ground, init);
+  Simulator sim(DefaultRobot(), ground, init);
   Reference ref;
   ref.locomotion = Locomotion::kAir;
   ref.air.attitude_mode = true;
@@ -233,15 +233,15 @@ TEST(Simulator, AnInitialAttitudeThatIsNoRotationIsAnError) {
   init.mode = Mode::kAir;
   init.p_WB = Vec3<double>(0, 0, 2);
   init.q_WB = Vec4<double>::Zero();
-  EXPECT_THROW(Simulator rejected(Robot(), ground, init), std::invalid_argument);
+  EXPECT_THROW(Simulator rejected(DefaultRobot(), ground, init), std::invalid_argument);
   // A quaternion of any other size is normalised: the run starts at its rotation.
   init.q_WB = 3 * dynamics::QuaternionFromYawPitchRoll(0.4, 0.2, -0.3);
-  const Simulator sim(Robot(), ground, init);
+  const Simulator sim(DefaultRobot(), ground, init);
   EXPECT_LT((sim.Attitude_WB() - *init.q_WB / 3).norm(), 1e-12);
 }
 
 TEST(Simulator, UnknownScenarioIsAnError) {
-  EXPECT_THROW(RunScenario("loop-the-loop", Robot()), std::invalid_argument);
+  EXPECT_THROW(RunScenario("loop-the-loop", DefaultRobot()), std::invalid_argument);
 }
 
 }  // namespace
