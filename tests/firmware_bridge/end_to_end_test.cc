@@ -140,6 +140,17 @@ VehicleOptions FastVehicle() {
   return v;
 }
 
+// The signing tests' shared key, and FastVehicle() signing with it.
+const SigningKey& VehicleKey() {
+  static const SigningKey key = KeyFromPassphrase("capsule vehicle key");
+  return key;
+}
+VehicleOptions SignedFastVehicle() {
+  VehicleOptions v = FastVehicle();
+  v.signing_key = VehicleKey();
+  return v;
+}
+
 SetpointLimits DefaultLimits() { return LimitsFrom(DefaultRobot(), BridgeConfigFrom(DefaultRobot())); }
 
 MissionOptions FastMission() {
@@ -464,10 +475,8 @@ TEST(FaultTest, StreamingAt10PercentLossKeepsGoingAndReportsTheLoss) {
 }
 
 TEST(SigningTest, SignedVehicleRefusesForgedAndReplayedCommands) {
-  const SigningKey key = KeyFromPassphrase("capsule vehicle key");
-  VehicleOptions vo = FastVehicle();
-  vo.signing_key = key;
-  VehicleThread vehicle(vo);
+  const SigningKey& key = VehicleKey();
+  VehicleThread vehicle(SignedFastVehicle());
   auto udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
 
   auto set_mode = [](formats::Mode m) { return SetModeCommand(m, 1, 1); };
@@ -533,10 +542,8 @@ TEST(SigningTest, SignedVehicleRefusesForgedAndReplayedCommands) {
 // answers only the peer whose frames verify, so the hostile address receives nothing,
 // and the per-source rate limit drops the flood unparsed, so the signed stream completes.
 TEST(SigningTest, HostileSenderBesideASignedStreamGetsNothingAndCannotStarveIt) {
-  const SigningKey key = KeyFromPassphrase("capsule vehicle key");
-  VehicleOptions vo = FastVehicle();
-  vo.signing_key = key;
-  VehicleThread vehicle(vo);
+  const SigningKey& key = VehicleKey();
+  VehicleThread vehicle(SignedFastVehicle());
   auto ground_udp = UdpTransport::Connect("127.0.0.1", vehicle.port());
   Link ground(*ground_udp, 255, 190);
   ground.UseSigningKey(key, 1);
