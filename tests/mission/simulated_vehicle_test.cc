@@ -167,6 +167,13 @@ std::unique_ptr<Mission> RunOn(const std::vector<double>& start, const std::vect
   return m;
 }
 
+// A simulated vehicle on the mission's ground (completed), standing at its sequence's
+// first setpoint.
+SimulatedVehicle VehicleAtStart(const Mission& m) {
+  const formats::Setpoint& first = m.sequence.items.front();
+  return SimulatedVehicle(m.robot, *m.terrain, first.p_WA, first.yaw_rad);
+}
+
 // The mission from `start` to `goal` streamed on the simulator's clock, with its
 // tracking printed beside the simulation's; the distance from the last setpoint at the end.
 struct StreamedMission {
@@ -179,8 +186,7 @@ StreamedMission StreamMission(const std::vector<double>& start, const std::vecto
   StreamedMission r{RunOn(start, goal, tag), {}, 0};
   const Mission& m = *r.mission;
   if (m.outcome.status != MissionStatus::kCompleted) return r;
-  const formats::Setpoint& first = m.sequence.items.front();
-  SimulatedVehicle v(m.robot, *m.terrain, first.p_WA, first.yaw_rad);
+  SimulatedVehicle v = VehicleAtStart(m);
   const Flight& f = r.flight = Stream(v, m.sequence, 2 * m.robot.rotors.max_thrust_n);
   const fb::Vec3& last = m.sequence.items.back().p_WA;
   r.end_error_m = std::hypot(f.end.p_WA[0] - last[0], f.end.p_WA[1] - last[1]);
@@ -226,8 +232,7 @@ TEST(SimulatedVehicle, UploadedDefaultMissionFliesLikeTheSimulation) {
   const auto mp = RunOn(DefaultStart(), DefaultGoal(), "upload");
   const Mission& m = *mp;
   ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
-  const formats::Setpoint& first = m.sequence.items.front();
-  SimulatedVehicle v(m.robot, *m.terrain, first.p_WA, first.yaw_rad);
+  SimulatedVehicle v = VehicleAtStart(m);
   // The sequence as the vehicle decodes it from its mission items.
   const fb::MissionDecode decoded = fb::DecodeMission(fb::MissionItemsFor(m.sequence, 1, 1));
   ASSERT_EQ(decoded.status, fb::MissionDecodeStatus::kOk) << decoded.message;
@@ -235,7 +240,7 @@ TEST(SimulatedVehicle, UploadedDefaultMissionFliesLikeTheSimulation) {
   v.SetLog([&](const control::LogRow& row) { flown.push_back(row.p_W); });
   ASSERT_TRUE(v.FlySequence(decoded.sequence));
   double t = 0;
-  const double limit = 2 * (m.sequence.items.back().t_s - first.t_s) + 60;
+  const double limit = 2 * (m.sequence.items.back().t_s - m.sequence.items.front().t_s) + 60;
   bool flew = false;
   while (v.SequenceProgress().status == fb::SequenceStatus::kFlying && t < limit) {
     v.Step(kStepS);
@@ -275,8 +280,7 @@ TEST(SimulatedVehicle, UploadedAndWatchedDefaultMissionTracksOnTheGround) {
   const auto mp = RunOn(DefaultStart(), DefaultGoal(), "upload_watch");
   const Mission& m = *mp;
   ASSERT_EQ(m.outcome.status, MissionStatus::kCompleted) << m.outcome.message;
-  const formats::Setpoint& first = m.sequence.items.front();
-  SimulatedVehicle v(m.robot, *m.terrain, first.p_WA, first.yaw_rad);
+  SimulatedVehicle v = VehicleAtStart(m);
   fb::testing::SimulatedLink link;
   fb::VehicleEndpoint endpoint(link.vehicle(), v, fb::VehicleOptionsFrom(m.robot));
   link.ServeVehicle([&endpoint] { endpoint.Service(); });
