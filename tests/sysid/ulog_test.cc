@@ -305,10 +305,7 @@ TEST(Ulog, DetectsCircularNesting) {
 
 TEST(Ulog, UndoesWrapAroundsOfNarrowTimestamps) {
   UlogWriter w;
-  w.Format("t16:uint16_t timestamp;float v;");
-  w.Format("t8:uint8_t timestamp;float v;");
-  w.Subscribe(0, 0, "t16");
-  w.Subscribe(0, 1, "t8");
+  w.FormatAndSubscribe({"t16:uint16_t timestamp;float v;", "t8:uint8_t timestamp;float v;"});
   for (std::uint16_t t : {65000, 65500, 200, 900}) w.Data(0, Packer().Add(t).Add(1.0f).bytes());
   for (std::uint8_t t : {250, 5}) w.Data(1, Packer().Add(t).Add(1.0f).bytes());
   const Ulog log = Parse(w.bytes());
@@ -319,8 +316,7 @@ TEST(Ulog, UndoesWrapAroundsOfNarrowTimestamps) {
 
 TEST(Ulog, CountsTimestampsThatGoBackwards) {
   UlogWriter w;
-  w.Format("t:uint64_t timestamp;float v;");
-  w.Subscribe(0, 0, "t");
+  w.FormatAndSubscribe({"t:uint64_t timestamp;float v;"});
   for (std::uint64_t t : {10, 30, 20}) w.Data(0, Packer().Add(t).Add(1.0f).bytes());
   const Ulog log = Parse(w.bytes());
   EXPECT_EQ(log.Topic("t").non_monotonic_count(), 1u);
@@ -379,10 +375,7 @@ TEST(Ulog, EveryTruncationAndByteFlipGivesAValueOrAUlogError) {
 
 TEST(Ulog, ATopicLoggedOnceDoesNotStretchTheDuration) {
   UlogWriter w;
-  w.Format("t:uint64_t timestamp;float v;");
-  w.Format("mission:uint64_t timestamp;");
-  w.Subscribe(0, 0, "t");
-  w.Subscribe(0, 1, "mission");
+  w.FormatAndSubscribe({"t:uint64_t timestamp;float v;", "mission:uint64_t timestamp;"});
   for (std::uint64_t t : {1100000, 1200000}) w.Data(0, Packer().Add(t).Add(1.0f).bytes());
   w.Data(1, Packer().Add(std::uint64_t{900000000}).bytes());
   w.Dropout(10);

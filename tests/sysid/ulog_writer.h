@@ -63,6 +63,14 @@ class UlogWriter {
     Append(p, name);
     Message('A', p);
   }
+  // Format(f) for each of `formats`, then Subscribe(0, i, topic) to the i-th one's topic
+  // (its text before ':'), in that order.
+  void FormatAndSubscribe(const std::vector<std::string>& formats) {
+    for (const std::string& f : formats) Format(f);
+    for (std::size_t i = 0; i < formats.size(); ++i) {
+      Subscribe(0, static_cast<std::uint16_t>(i), formats[i].substr(0, formats[i].find(':')));
+    }
+  }
   void Unsubscribe(std::uint16_t msg_id) {
     std::vector<std::uint8_t> p;
     PutTo(p, msg_id);
