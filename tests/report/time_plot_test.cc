@@ -11,6 +11,8 @@
 #include <iterator>
 #include <string>
 
+#include "support/error_text.h"
+
 namespace capsule::report {
 namespace {
 
@@ -25,6 +27,12 @@ TimeFigure SineFigure() {
   f.panels.push_back({"value (1)", {s}, false});
   f.panels.push_back({"power (W)", {Series{"flat", {0, 1}, {5, 5}}, Series{"empty", {}, {}}}, true});
   return f;
+}
+
+// The PlotError that drawing SineFigure() gives ("" when none).
+std::string SineFigureError() {
+  return test_support::ErrorText<PlotError>(
+      [] { WriteTimeFigurePng(SineFigure(), ::testing::TempDir() + "/never.png"); });
 }
 
 TEST(TimePlot, WritesAPng) {
@@ -47,14 +55,9 @@ TEST(TimePlot, MismatchedSeriesIsAnError) {
 
 TEST(TimePlot, MissingGnuplotIsAClearError) {
   setenv("CAPSULE_GNUPLOT", "/nonexistent/gnuplot", 1);
-  try {
-    WriteTimeFigurePng(SineFigure(), ::testing::TempDir() + "/never.png");
-    FAIL() << "no error";
-  } catch (const PlotError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("'/nonexistent/gnuplot' was not found"), std::string::npos) << what;
-    EXPECT_NE(what.find("install Debian's gnuplot-nox"), std::string::npos) << what;
-  }
+  const std::string what = SineFigureError();
+  EXPECT_NE(what.find("'/nonexistent/gnuplot' was not found"), std::string::npos) << what;
+  EXPECT_NE(what.find("install Debian's gnuplot-nox"), std::string::npos) << what;
   unsetenv("CAPSULE_GNUPLOT");
 }
 
@@ -68,16 +71,11 @@ TEST(TimePlot, FailingGnuplotSaysWhatWentWrong) {
   }
   ASSERT_EQ(chmod(fake.c_str(), 0755), 0);
   setenv("CAPSULE_GNUPLOT", fake.c_str(), 1);
-  try {
-    WriteTimeFigurePng(SineFigure(), ::testing::TempDir() + "/never.png");
-    FAIL() << "no error";
-  } catch (const PlotError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("failed drawing"), std::string::npos) << what;
-    EXPECT_NE(what.find("exit status 3"), std::string::npos) << what;
-    EXPECT_NE(what.find("unknown terminal type"), std::string::npos) << what;
-    EXPECT_EQ(what.find("install"), std::string::npos) << what;
-  }
+  const std::string what = SineFigureError();
+  EXPECT_NE(what.find("failed drawing"), std::string::npos) << what;
+  EXPECT_NE(what.find("exit status 3"), std::string::npos) << what;
+  EXPECT_NE(what.find("unknown terminal type"), std::string::npos) << what;
+  EXPECT_EQ(what.find("install"), std::string::npos) << what;
   unsetenv("CAPSULE_GNUPLOT");
   std::remove(fake.c_str());
 }

@@ -13,6 +13,7 @@
 #include "capsule/formats/trajectory.h"
 #include "capsule/robot/robot_file.h"
 #include "capsule/sysid/excitation.h"
+#include "support/error_text.h"
 
 namespace capsule::sysid {
 namespace {
@@ -132,25 +133,21 @@ TEST(Excitation, TheSimulatorFliesItWithinTheStatedTrackingError) {
 
 TEST(Excitation, BadRequestsSayWhatIsNeeded) {
   const robot::Robot robot = robot::LoadRobot("");
+  // The ExcitationError of designing with `options` ("" when none).
+  auto error_of = [&robot](const ExcitationOptions& options) {
+    return test_support::ErrorText<ExcitationError>([&] { DesignExcitation(robot, options); });
+  };
   ExcitationOptions o = Options();
   o.box = ParseExcitationBox("0:0.6,0:4,0:3");
-  try {
-    DesignExcitation(robot, o);
-    FAIL() << "a 0.6 m box was accepted";
-  } catch (const ExcitationError& e) {
-    EXPECT_NE(std::string(e.what()).find("--box too small: x span 0.60 m"), std::string::npos) << e.what();
-  }
+  const std::string small_box = error_of(o);
+  EXPECT_NE(small_box.find("--box too small: x span 0.60 m"), std::string::npos) << small_box;
   o = Options();
   o.box = ParseExcitationBox("0:4,0:4,0:0.8");
   EXPECT_THROW(DesignExcitation(robot, o), ExcitationError);
   o = Options();
   o.sweep_duration_s = 5;
-  try {
-    DesignExcitation(robot, o);
-    FAIL() << "a 5 s sweep was accepted";
-  } catch (const ExcitationError& e) {
-    EXPECT_NE(std::string(e.what()).find("too short: the sweeps need at least"), std::string::npos) << e.what();
-  }
+  const std::string short_sweep = error_of(o);
+  EXPECT_NE(short_sweep.find("too short: the sweeps need at least"), std::string::npos) << short_sweep;
   o = Options();
   o.unknown = {"body.mass"};
   EXPECT_THROW(DesignExcitation(robot, o), ExcitationError);
