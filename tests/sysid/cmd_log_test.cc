@@ -33,6 +33,14 @@ RunResult Capsule(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
+// The entry of `info`'s "topics" named `name` (null when there is none).
+nlohmann::json TopicNamed(const nlohmann::json& info, const std::string& name) {
+  for (const auto& t : info["topics"]) {
+    if (t["name"] == name) return t;
+  }
+  return nullptr;
+}
+
 const std::string kCorpus = std::string(CAPSULE_SOURCE_DIR) + "/tests/sysid/fuzz_corpus/";
 
 TEST(CapsuleLog, InfoJsonOnAULog) {
@@ -69,15 +77,10 @@ TEST(CapsuleLog, InfoOnAFlightCsv) {
   EXPECT_NEAR(j["duration_s"].get<double>(), 2.0, 1e-12);
   EXPECT_NEAR(j["mode_durations_s"]["wheel"].get<double>(), 1.0, 1e-9);
   EXPECT_NEAR(j["mode_durations_s"]["air"].get<double>(), 1.0, 1e-9);
-  bool battery = false;
-  for (const auto& t : j["topics"]) {
-    if (t["name"] == "battery_v") {
-      battery = true;
-      EXPECT_EQ(t["count"], 801);
-      EXPECT_NEAR(t["rate_hz"].get<double>(), 400.0, 1e-6);
-    }
-  }
-  EXPECT_TRUE(battery);
+  const nlohmann::json battery = TopicNamed(j, "battery_v");
+  ASSERT_TRUE(battery.is_object());
+  EXPECT_EQ(battery["count"], 801);
+  EXPECT_NEAR(battery["rate_hz"].get<double>(), 400.0, 1e-6);
   std::remove(path.c_str());
 }
 
@@ -99,15 +102,10 @@ TEST(CapsuleLog, InfoReadsAnotherToolsCsvThroughAColumnMapping) {
   EXPECT_EQ(j["rows"], 401);
   EXPECT_NEAR(j["duration_s"].get<double>(), 2.0, 1e-9);
   EXPECT_TRUE(j["warnings"].empty());
-  bool motors = false;
-  for (const auto& t : j["topics"]) {
-    if (t["name"] == "motor_cmd") {
-      motors = true;
-      EXPECT_EQ(t["components"], 4);
-      EXPECT_NEAR(t["rate_hz"].get<double>(), 200.0, 1e-6);
-    }
-  }
-  EXPECT_TRUE(motors);
+  const nlohmann::json motors = TopicNamed(j, "motor_cmd");
+  ASSERT_TRUE(motors.is_object());
+  EXPECT_EQ(motors["components"], 4);
+  EXPECT_NEAR(motors["rate_hz"].get<double>(), 200.0, 1e-6);
   const std::string bad_map = std::string(CAPSULE_BINARY_DIR) + "/cmd_log_test_bad_map.yaml";
   {
     std::ofstream out(bad_map);
