@@ -39,8 +39,8 @@ std::string InputErrorOf(Read read) {
 
 // One reader's cap: a file of cap + 1 bytes is refused naming the file, its size and the
 // cap; one of exactly the cap is parsed (and refused as `not_json`); a text of cap + 1
-// bytes is refused the same way.
-template <class ReadFile, class ReadText>
+// bytes is refused the same way, with the reader's own FileError.
+template <class FileError, class ReadFile, class ReadText>
 void ExpectCap(const std::string& name, std::size_t cap, const std::string& kind, const std::string& not_json,
                ReadFile read_file, ReadText read_text) {
   const std::string too_large = std::to_string(cap + 1) + " bytes, larger than " + kind + " can be (" +
@@ -60,22 +60,19 @@ void ExpectCap(const std::string& name, std::size_t cap, const std::string& kind
   const std::string text_msg = InputErrorOf([&] { read_text(text, "text.json"); });
   EXPECT_NE(text_msg.find("text.json"), std::string::npos) << text_msg;
   EXPECT_NE(text_msg.find(too_large), std::string::npos) << text_msg;
+  EXPECT_THROW(read_text(text, "text.json"), FileError);
 }
 
 TEST(FileSize, PlanFilesOverTheCapAreRefusedBeforeParsing) {
   EXPECT_EQ(kMaxPlanFileBytes, 16u << 20);
-  ExpectCap("file_size_plan", kMaxPlanFileBytes, "a plan.json", "not JSON",
-            [](const std::string& path) { ReadPlanFile(path); },
-            [](const std::string& text, const std::string& origin) { PlanFromJsonText(text, origin); });
-  EXPECT_THROW(PlanFromJsonText(std::string(kMaxPlanFileBytes + 1, ' '), "p.json"), PlanFileError);
+  ExpectCap<PlanFileError>("file_size_plan", kMaxPlanFileBytes, "a plan.json", "not JSON", ReadPlanFile,
+                           PlanFromJsonText);
 }
 
 TEST(FileSize, TrajectoryFilesOverTheCapAreRefusedBeforeParsing) {
   EXPECT_EQ(kMaxTrajectoryFileBytes, 64u << 20);
-  ExpectCap("file_size_trajectory", kMaxTrajectoryFileBytes, "a trajectory.json", "not valid JSON",
-            [](const std::string& path) { ReadTrajectoryFile(path); },
-            [](const std::string& text, const std::string& origin) { TrajectoryFromJsonText(text, origin); });
-  EXPECT_THROW(TrajectoryFromJsonText(std::string(kMaxTrajectoryFileBytes + 1, ' '), "t.json"), TrajectoryFileError);
+  ExpectCap<TrajectoryFileError>("file_size_trajectory", kMaxTrajectoryFileBytes, "a trajectory.json",
+                                 "not valid JSON", ReadTrajectoryFile, TrajectoryFromJsonText);
 }
 
 }  // namespace
