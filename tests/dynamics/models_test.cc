@@ -10,12 +10,14 @@
 #include "capsule/dynamics/wheel_model.h"
 #include "capsule/robot/robot_file.h"
 #include "support/default_robot.h"
+#include "support/wheel_state.h"
 
 namespace capsule::dynamics {
 namespace {
 
 using AI = AerialIndex;
 using WI = WheelIndex;
+using test_support::WheelAt;
 
 const robot::Robot& Robot() { return test_support::DefaultRobot(); }
 
@@ -205,15 +207,6 @@ TEST(AerialModel, GyroscopicTermsKeepTheAngularMomentumInTheWorld) {
   const double wrong = WorldMomentumDrift(p, no_spin, 0.001);
   std::cout << "integrated without the spin terms: " << wrong << " N m s\n";
   EXPECT_GT(wrong, 1e-3);
-}
-
-WheelState<double> WheelAt(double pitch, double speed, double yaw_rate, double pitch_rate) {
-  WheelState<double> x = WheelState<double>::Zero();
-  x[WI::kPitch] = pitch;
-  x[WI::kSpeed] = speed;
-  x[WI::kYawRate] = yaw_rate;
-  x[WI::kPitchRate] = pitch_rate;
-  return x;
 }
 
 // With the servos free (zero gain) and no friction the pendulum and the wheels exchange

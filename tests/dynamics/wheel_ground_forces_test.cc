@@ -12,25 +12,17 @@
 #include "capsule/dynamics/wheel_ground_forces.h"
 #include "capsule/dynamics/wheel_model.h"
 #include "support/default_robot.h"
+#include "support/units.h"
+#include "support/wheel_state.h"
 
 namespace capsule::dynamics {
 namespace {
 
 using I = WheelIndex;
-
-constexpr double kDeg = M_PI / 180;
+using test_support::kDeg;
+using test_support::WheelAt;
 
 const WheelParams<double> Params() { return WheelParamsFromRobot(test_support::DefaultRobot()); }
-
-// A state at the origin, heading along x_W, with these pitch, pitch rate, speed and yaw rate.
-WheelState<double> StateWith(double pitch_rad, double pitch_rate_rad_s, double speed_mps, double yaw_rate_rad_s) {
-  WheelState<double> x = WheelState<double>::Zero();
-  x[I::kPitch] = pitch_rad;
-  x[I::kPitchRate] = pitch_rate_rad_s;
-  x[I::kSpeed] = speed_mps;
-  x[I::kYawRate] = yaw_rate_rad_s;
-  return x;
-}
 
 // The whole robot's COM in W on a plane rising along x_W at beta through the origin,
 // heading yaw: the axle at r from the plane, the body's COM at l (sin delta', cos delta')
@@ -56,7 +48,7 @@ std::vector<WheelState<double>> Integrate(const WheelParams<double>& p, WheelSta
 
 TEST(WheelGroundForces, AtRestOnFlatGroundEachWheelCarriesHalfTheWeight) {
   const WheelParams<double> p = Params();
-  const WheelState<double> x = StateWith(WheelBalancePitch(p), 0, 0, 0);
+  const WheelState<double> x = WheelAt(WheelBalancePitch(p), 0, 0, 0);
   const WheelGroundForces<double> f = GroundForces(p, x, WheelInput<double>(0, 0), WheelEnvironment<double>{});
   for (int i = 0; i < 2; ++i) {
     EXPECT_NEAR(f.normal_n[i], p.total_mass_kg * p.gravity_mps2 / 2, 1e-12);
@@ -73,7 +65,7 @@ TEST(WheelGroundForces, NewtonsLawHoldsAlongATrajectoryOnASlope) {
   WheelEnvironment<double> env;
   env.slope_rad = 10 * kDeg;
   env.thrust_n = Vec2<double>(3.0, 2.0);
-  const WheelState<double> x0 = StateWith(0.3, 0.8, 0.4, 0);
+  const WheelState<double> x0 = WheelAt(0.3, 0.4, 0, 0.8);
   const WheelInput<double> u(2.5, 2.5);
   const double h = 5e-5;
   const auto xs = Integrate(p, x0, u, env, h, 4000);
@@ -113,7 +105,7 @@ TEST(WheelGroundForces, NewtonsLawHoldsAlongATrajectoryOnASlope) {
 TEST(WheelGroundForces, EulersEquationAboutTheVerticalAndTheTurnsLateralForceHold) {
   const WheelParams<double> p = Params();
   const double j_zz = test_support::DefaultRobot().body.inertia_kg_m2[2];
-  const WheelState<double> x0 = StateWith(0.05, 0, 0.5, 0.3);
+  const WheelState<double> x0 = WheelAt(0.05, 0.5, 0.3, 0);
   const WheelInput<double> u(2.0, 4.5);
   // The servo's speed loop turns the yaw rate with a 7 ms time constant: a short step.
   const double h = 1e-5;
@@ -141,7 +133,7 @@ TEST(WheelGroundForces, EulersEquationAboutTheVerticalAndTheTurnsLateralForceHol
 // d/2 (N_1 - N_2) = -h L - 2 I_w (v / r) psi_dot with L = M v psi_dot, h the COM's height.
 TEST(WheelGroundForces, ASteadyLeftTurnLoadsTheOuterWheel) {
   const WheelParams<double> p = Params();
-  const WheelState<double> x = StateWith(WheelBalancePitch(p), 0, 0.5, 1.0);
+  const WheelState<double> x = WheelAt(WheelBalancePitch(p), 0.5, 1.0, 0);
   const WheelState<double> x_dot = WheelState<double>::Zero();  // steady
   const WheelGroundForces<double> f = GroundForces(p, x, x_dot, Vec2<double>(0, 0), WheelEnvironment<double>{});
   const double lateral = p.total_mass_kg * 0.5 * 1.0;
@@ -168,7 +160,7 @@ TEST(WheelGroundForces, HardBrakingOnTheSlopeNeedsAGroundThatPulls) {
   const WheelParams<double> p = Params();
   WheelEnvironment<double> env;
   env.slope_rad = 10 * kDeg;
-  const WheelState<double> x = StateWith(35 * kDeg, 0, 0.5, 0);
+  const WheelState<double> x = WheelAt(35 * kDeg, 0.5, 0, 0);
   const WheelInput<double> u(-p.servo_speed_limit_rad_s, -p.servo_speed_limit_rad_s);
   ASSERT_NEAR(ServoTorque(p, x, u)[0], -p.servo_torque_limit_n_m, 1e-12);
   const WheelGroundForces<double> f = GroundForces(p, x, u, env);
