@@ -120,6 +120,14 @@ Reference WheelRef(double speed, double yaw_rate) {
   return r;
 }
 
+// At rest in the air with the centre of mass at p_WB.
+InitialState InAirAt(const Vec3<double>& p_WB) {
+  InitialState init;
+  init.mode = Mode::kAir;
+  init.p_WB = p_WB;
+  return init;
+}
+
 // Flies the aerial reference ref_at(t) for duration_s; the COM's position error from it
 // makes the metrics.
 template <class ReferenceAt>
@@ -139,9 +147,7 @@ ScenarioResult FlyAerialReference(Run* run, double duration_s, ReferenceAt ref_a
 
 ScenarioResult Hover(const SimulatorParams& params, unsigned seed, const LogSink& log) {
   const ProfileTerrain ground = FlatTerrain();
-  InitialState init;
-  init.mode = Mode::kAir;
-  init.p_WB = Vec3<double>(0, 0, 1.0);
+  const InitialState init = InAirAt(Vec3<double>(0, 0, 1.0));
   Run run(params, ground, init, seed, "hover", log);
   AerialReference hold;
   hold.p_W = init.p_WB;
@@ -170,9 +176,7 @@ ScenarioResult Circle(const SimulatorParams& params, unsigned seed, const LogSin
 
 ScenarioResult Fly(const SimulatorParams& params, unsigned seed, const LogSink& log) {
   const ProfileTerrain ground = FlatTerrain();
-  InitialState init;
-  init.mode = Mode::kAir;
-  init.p_WB = Vec3<double>(0, 0, 1.5);
+  const InitialState init = InAirAt(Vec3<double>(0, 0, 1.5));
   Run run(params, ground, init, seed, "fly", log);
   const Vec3<double> end(15, 0, 1.5);
   const double speed = 0.5, accel = 0.5;
