@@ -144,9 +144,7 @@ TEST(AerialResidual, FitIsTheSameWithAutomaticDifferentiation) {
 }
 
 TEST(AerialResidual, RotorDragFitIsTheSameWithAutomaticDifferentiation) {
-  robot::Robot truth = testing::Truth();
-  truth.rotors.rotor_drag_n_s_m = 0.2;
-  truth.rotors.rotor_drag_moment_n_s = 0.01;
+  const robot::Robot truth = testing::WithRotorDrag(testing::Truth());
   testing::SimOptions o;
   o.duration_s = 20.0;
   o.navigation_with_imu = true;

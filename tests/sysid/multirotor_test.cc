@@ -157,9 +157,7 @@ TEST(Multirotor, FitsASimulatedQuadrotorLog) {
 // comparison (the moment goes into the inertia).
 TEST(Multirotor, FitsRotorDragOfASimulatedQuadrotor) {
   const robot::Robot prior = testing::QuadPrior();
-  robot::Robot truth = testing::QuadTruth();
-  truth.rotors.rotor_drag_n_s_m = 0.2;
-  truth.rotors.rotor_drag_moment_n_s = 0.01;
+  const robot::Robot truth = testing::WithRotorDrag(testing::QuadTruth());
   testing::SimOptions o;
   o.duration_s = 30.0;
   // The velocity sampled with the IMU, as the fit reads it: logged 2.5 ms early, the

@@ -210,6 +210,14 @@ inline robot::Robot Truth() {
   return r;
 }
 
+// `r` with the rotor drag the rotor-drag fits recover: c_rd 0.2 N s/m and c_rm
+// 0.01 N m s/m per rotor at full speed.
+inline robot::Robot WithRotorDrag(robot::Robot r) {
+  r.rotors.rotor_drag_n_s_m = 0.2;
+  r.rotors.rotor_drag_moment_n_s = 0.01;
+  return r;
+}
+
 // The multirotor of SimulateMultirotor: the rigid body of aerial_model.h with the wrench
 // of multirotor.h, each rotor's thrust a first-order lag of F_ss(u_i) (rotor.h), linear
 // drag and the rotor drag of multirotor.h (RotorDragWrench_B; zero unless the robot's
