@@ -16,11 +16,7 @@ using dynamics::AerialIndex;
 // The cruise past a sphere, solved and checked for every limit at every knot; its energy (J).
 double CruisePastSphere(const OcpParams& p) {
   const OcpSettings s = testing::SettingsFromEnvironment();
-  FlightSpec spec;
-  spec.waypoints = {Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(5, 0, 1.5)};
-  spec.start = dynamics::HoverState(p.aerial, spec.waypoints.front(), 0);
-  spec.nominal_duration_s = 5;
-  spec.knots = 51;
+  const FlightSpec spec = testing::HoverFlight(p, {Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(5, 0, 1.5)}, 0, 5, 51);
   const testing::SphereObstacle sphere(Eigen::Vector3d(2.5, 0.45, 1.5), 0.3);
   const FlightProblem fp(p, spec, s, sphere);
   const SolveResult r = Solve(fp.problem(), s.solver);

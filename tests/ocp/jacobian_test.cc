@@ -179,11 +179,7 @@ void CheckHessians(const Problem& p, const Eigen::VectorXd& z0, const std::strin
 void CheckFlightProblem(const OcpParams& p, const std::string& label) {
   OcpSettings s = SettingsFromRobot(testing::DefaultRobot());
   s.time_weight_j_per_s = 3;  // include the time cost
-  FlightSpec spec;
-  spec.waypoints = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1.5, 0.3, 1.4)};
-  spec.start = dynamics::HoverState(p.aerial, spec.waypoints.front(), 0.3);
-  spec.nominal_duration_s = 2.0;
-  spec.knots = 6;
+  const FlightSpec spec = testing::HoverFlight(p, {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(1.5, 0.3, 1.4)}, 0.3, 2.0, 6);
   const testing::SphereObstacle sphere(Eigen::Vector3d(0.8, 1.0, 1.2), 0.4);
   const FlightProblem fp(p, spec, s, sphere);
   Eigen::VectorXd z(fp.problem().num_variables());

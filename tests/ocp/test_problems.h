@@ -5,11 +5,14 @@
 
 #include <cstdlib>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "capsule/maps/distance_field.h"
 #include "capsule/maps/ground_model.h"
 #include "capsule/maps/ground_rules.h"
 #include "capsule/maps/map_file.h"
+#include "capsule/ocp/flight.h"
 #include "capsule/ocp/obstacles.h"
 #include "capsule/ocp/params.h"
 #include "capsule/ocp/settings.h"
@@ -36,6 +39,18 @@ inline OcpSettings SettingsFromEnvironment() {
   if (const char* e = std::getenv("OCP_PRINT")) s.solver.print_level = std::atoi(e);
   if (const char* e = std::getenv("OCP_ITER")) s.solver.max_iterations = std::atoi(e);
   return s;
+}
+
+// A flight along `waypoints` from hover at the first (heading yaw_rad), its warm start
+// nominal_duration_s long over `knots` knots.
+inline FlightSpec HoverFlight(const OcpParams& p, std::vector<Eigen::Vector3d> waypoints, double yaw_rad,
+                              double nominal_duration_s, int knots) {
+  FlightSpec spec;
+  spec.waypoints = std::move(waypoints);
+  spec.start = dynamics::HoverState(p.aerial, spec.waypoints.front(), yaw_rad);
+  spec.nominal_duration_s = nominal_duration_s;
+  spec.knots = knots;
+  return spec;
 }
 
 // A shipped scenario map, maps/scenarios/<name>.bt, with its distance field and ground
