@@ -146,6 +146,17 @@ void AddLocalPosition(const Ulog& log, LogSeries& out) {
   out.notes.push_back("position_m, velocity_mps: vehicle_local_position (valid samples), NED -> north-west-up");
 }
 
+// out.motor_cmd from the fields array[0..n-1] of topic t (samples with every one finite),
+// in `unit`, with its note naming them ("normalised", "PWM, us").
+void SetMotorCommands(const Ulog& log, const UlogTopic& t, const std::string& array, std::size_t n,
+                      robot::MotorCommandUnit unit, const std::string& unit_text, LogSeries& out) {
+  const auto f = Fields(t, array, n);
+  out.motor_cmd = Build(SampleTimes(log, t, nullptr), n, [&](std::size_t i) { return AllFinite(t, i, f); },
+                        [&](std::size_t i, std::size_t k) { return t.Value(i, *f[k]); });
+  out.motor_unit = unit;
+  out.notes.push_back("motor_cmd: " + t.name() + "." + array + "[0.." + std::to_string(n - 1) + "] (" + unit_text + ")");
+}
+
 // actuator_motors.control[0..n-1], the leading controls that are not NaN in some sample
 // (normalised commands); false when the log has none.
 bool AddActuatorMotors(const Ulog& log, LogSeries& out) {
@@ -161,11 +172,7 @@ bool AddActuatorMotors(const Ulog& log, LogSeries& out) {
     n = k + 1;
   }
   if (n == 0) return false;
-  const auto c = Fields(*t, "control", n);
-  out.motor_cmd = Build(SampleTimes(log, *t, nullptr), n, [&](std::size_t i) { return AllFinite(*t, i, c); },
-                        [&](std::size_t i, std::size_t k) { return t->Value(i, *c[k]); });
-  out.motor_unit = robot::MotorCommandUnit::kNormalised;
-  out.notes.push_back("motor_cmd: actuator_motors.control[0.." + std::to_string(n - 1) + "] (normalised)");
+  SetMotorCommands(log, *t, "control", n, robot::MotorCommandUnit::kNormalised, "normalised", out);
   return true;
 }
 
@@ -183,11 +190,7 @@ bool AddActuatorOutputs(const Ulog& log, LogSeries& out) {
     out.notes.push_back("motor_cmd: actuator_outputs has noutputs = 0");
     return false;
   }
-  const auto o = Fields(*t, "output", n);
-  out.motor_cmd = Build(SampleTimes(log, *t, nullptr), n, [&](std::size_t i) { return AllFinite(*t, i, o); },
-                        [&](std::size_t i, std::size_t k) { return t->Value(i, *o[k]); });
-  out.motor_unit = robot::MotorCommandUnit::kPwmUs;
-  out.notes.push_back("motor_cmd: actuator_outputs.output[0.." + std::to_string(n - 1) + "] (PWM, us)");
+  SetMotorCommands(log, *t, "output", n, robot::MotorCommandUnit::kPwmUs, "PWM, us", out);
   return true;
 }
 
