@@ -1,6 +1,7 @@
 #include "ground_session.h"
 
 #include <algorithm>
+#include <iomanip>
 
 #include "capsule/firmware_bridge/setpoint_messages.h"
 
@@ -154,6 +155,14 @@ void GroundSession::Record(size_t in_force, double clock_s) {
   recording_ = true;
   in_force_ = in_force;
   clock_s_ = clock_s;
+}
+
+std::ostringstream SummaryStart(const char* status, const std::string& message) {
+  std::ostringstream s;
+  s << status;
+  if (!message.empty()) s << " (" << message << ")";
+  s << std::fixed << std::setprecision(3);
+  return s;
 }
 
 }  // namespace capsule::firmware_bridge

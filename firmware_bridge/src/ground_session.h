@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -94,5 +95,9 @@ class GroundSession {
   std::vector<TelemetrySample> telemetry_;
   std::vector<std::pair<uint8_t, std::string>> status_texts_;
 };
+
+// The start of a stream's or a watch's one-line summary: "status (message)", the message
+// left out when empty, the stream set to 3 decimals for the figures that follow.
+std::ostringstream SummaryStart(const char* status, const std::string& message);
 
 }  // namespace capsule::firmware_bridge

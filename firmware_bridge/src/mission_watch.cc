@@ -38,10 +38,7 @@ constexpr formats::EnumNames<WatchStatus, 6> kWatchStatusNames{{
 const char* ToString(WatchStatus status) { return formats::NameOf(kWatchStatusNames, status, "unknown"); }
 
 std::string WatchResult::Summary() const {
-  std::ostringstream s;
-  s << ToString(status);
-  if (!message.empty()) s << " (" << message << ")";
-  s << std::fixed << std::setprecision(3);
+  std::ostringstream s = SummaryStart(ToString(status), message);
   s << ": " << duration_s << " s, waited " << mode_wait_s << " s for lift-off/touch-down, "
     << telemetry.size() << " telemetry samples, " << TrackingSummary(tracking);
   return s.str();

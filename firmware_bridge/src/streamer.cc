@@ -241,10 +241,7 @@ constexpr formats::EnumNames<StreamStatus, 6> kStreamStatusNames{{
 const char* ToString(StreamStatus status) { return formats::NameOf(kStreamStatusNames, status, "unknown"); }
 
 std::string StreamResult::Summary() const {
-  std::ostringstream s;
-  s << ToString(status);
-  if (!message.empty()) s << " (" << message << ")";
-  s << std::fixed << std::setprecision(3);  // milliseconds and seconds
+  std::ostringstream s = SummaryStart(ToString(status), message);  // 3 decimals: milliseconds and seconds
   s << ": sent " << sent << ", acknowledged " << acknowledged << " (" << std::setprecision(1)
     << (sent ? 100.0 * static_cast<double>(sent - std::min(sent, acknowledged)) / static_cast<double>(sent) : 0.0)
     << std::setprecision(3) << " % unacknowledged), late " << late << ", jitter p50 " << jitter_p50_s * 1e3
