@@ -144,6 +144,28 @@ void AppendBlock(const std::array<int, K>& cols, std::vector<HessianEntry>* e) {
   }
 }
 
+// Appends the block of knot k over the entries vars of z_k (AppendBlock of their columns).
+template <int NX, int NU, size_t K>
+void AppendKnotBlock(const KnotVariables<NX, NU>& v, const Layout& l, int k, const std::array<int, K>& vars,
+                     std::vector<HessianEntry>* e) {
+  std::array<int, K> cols;
+  for (size_t s = 0; s < K; ++s) cols[s] = v.ZCol(l, k, vars[s]);
+  AppendBlock(cols, e);
+}
+
+// The structure of a term of every knot's z_k and the duration T: at each knot the block
+// over `vars` and T's row against all of z_k.
+template <int NX, int NU, size_t K>
+std::vector<HessianEntry> KnotAndDurationStructure(const KnotVariables<NX, NU>& v, const Layout& l,
+                                                   const std::array<int, K>& vars) {
+  std::vector<HessianEntry> e;
+  for (int k = 0; k <= v.intervals; ++k) {
+    AppendKnotBlock(v, l, k, vars, &e);
+    for (int c = 0; c < NX + NU; ++c) e.push_back(Lower(v.TCol(l), v.ZCol(l, k, c)));
+  }
+  return e;
+}
+
 // sum_i w_i d2 y_i / dz_s dz_t of outputs y (R of them) into the block's lower triangle.
 template <int K>
 void AddBlock(const Jet2<K>* y, const double* w, int rows, double scale, double* values) {
@@ -284,15 +306,7 @@ class TrapezoidDefects : public ConstraintSet {
     return {"defect " + names_.at(row % NX), row / NX};
   }
   std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
-    std::vector<HessianEntry> e;
-    const auto vars = model_.HessianVariables();
-    for (int k = 0; k <= v_.intervals; ++k) {
-      std::array<int, Model::kHessianVars> cols;
-      for (int s = 0; s < Model::kHessianVars; ++s) cols[s] = v_.ZCol(l, k, vars[s]);
-      AppendBlock(cols, &e);
-      for (int c = 0; c < NZ; ++c) e.push_back(Lower(v_.TCol(l), v_.ZCol(l, k, c)));
-    }
-    return e;
+    return KnotAndDurationStructure(v_, l, model_.HessianVariables());
   }
   void Hessian(const VariableView& z, const double* lambda, double* values) const override {
     constexpr int K = Model::kHessianVars;
@@ -404,11 +418,7 @@ class KnotConstraints : public ConstraintSet {
     std::vector<HessianEntry> e;
     if constexpr (Fn::kHessianVars > 0) {
       const auto vars = fn_.HessianVariables();
-      for (int k = first_; k <= last_; ++k) {
-        std::array<int, Fn::kHessianVars> cols;
-        for (int s = 0; s < Fn::kHessianVars; ++s) cols[s] = v_.ZCol(l, k, vars[s]);
-        AppendBlock(cols, &e);
-      }
+      for (int k = first_; k <= last_; ++k) AppendKnotBlock(v_, l, k, vars, &e);
     }
     return e;
   }
@@ -493,15 +503,7 @@ class IntegratedPower : public CostTerm {
     grad[v_.TCol(l)] += sum / v_.intervals;
   }
   std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
-    std::vector<HessianEntry> e;
-    const auto vars = fn_.HessianVariables();
-    for (int k = 0; k <= v_.intervals; ++k) {
-      std::array<int, Fn::kHessianVars> cols;
-      for (int s = 0; s < Fn::kHessianVars; ++s) cols[s] = v_.ZCol(l, k, vars[s]);
-      AppendBlock(cols, &e);
-      for (int c = 0; c < NZ; ++c) e.push_back(Lower(v_.TCol(l), v_.ZCol(l, k, c)));
-    }
-    return e;
+    return KnotAndDurationStructure(v_, l, fn_.HessianVariables());
   }
   void Hessian(const VariableView& z, double factor, double* values) const override {
     constexpr int K = Fn::kHessianVars;
