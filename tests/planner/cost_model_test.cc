@@ -17,11 +17,24 @@ namespace {
 
 using formats::Mode;
 
-void AddSegment(formats::Plan* plan, Mode mode, std::vector<Eigen::Vector3d> waypoints) {
-  formats::PlanSegment s;
-  s.mode = mode;
-  s.waypoints = std::move(waypoints);
-  plan->segments.push_back(s);
+// A plan along y, priced by PriceSegments: a roll from x_start to x_takeoff (the axle at
+// 0.14 m), a take-off there to air_z, a flight to x_landing and a landing.
+formats::Plan RollFlyLand(const CostModel& m, double y, double x_start, double x_takeoff, double x_landing,
+                          double air_z) {
+  formats::Plan plan;
+  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> waypoints) {
+    formats::PlanSegment s;
+    s.mode = mode;
+    s.waypoints = std::move(waypoints);
+    plan.segments.push_back(s);
+  };
+  const double ground_z = 0.14;
+  add(Mode::kWheel, {{x_start, y, ground_z}, {x_takeoff, y, ground_z}});
+  add(Mode::kTakeoff, {{x_takeoff, y, ground_z}, {x_takeoff, y, air_z}});
+  add(Mode::kAir, {{x_takeoff, y, air_z}, {x_landing, y, air_z}});
+  add(Mode::kLanding, {{x_landing, y, air_z}, {x_landing, y, ground_z}});
+  PriceSegments(m, &plan);
+  return plan;
 }
 
 constexpr double kMg = 1.8 * 9.80665;
@@ -106,13 +119,8 @@ TEST(CostModel, FlyingTakeoffLanding) {
 // segment between them; the totals stay the search's.
 TEST(CostModel, PlanGivesTheRestToRestPartToTheAirSegment) {
   const CostModel m(robot::LoadRobot(""));
-  formats::Plan plan;
-  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> w) { AddSegment(&plan, mode, std::move(w)); };
-  add(Mode::kWheel, {{1 - 2 * M_PI * 0.14, 0, 0.14}, {1, 0, 0.14}});  // one wheel turn: no take-off stop shift
-  add(Mode::kTakeoff, {{1, 0, 0.14}, {1, 0, 0.64}});
-  add(Mode::kAir, {{1, 0, 0.64}, {3, 0, 0.64}});
-  add(Mode::kLanding, {{3, 0, 0.64}, {3, 0, 0.14}});
-  PriceSegments(m, &plan);
+  // One wheel turn: no take-off stop shift.
+  const formats::Plan plan = RollFlyLand(m, 0, 1 - 2 * M_PI * 0.14, 1, 3, 0.64);
   const double half_j = m.flight().rest_to_rest_j / 2;
   double search_j = 0;
   for (const auto& s : plan.segments) search_j += m.Segment(s.mode, s.waypoints).energy_j;
@@ -163,13 +171,7 @@ TEST(CostModel, TakeoffStopAWholeNumberOfWheelTurns) {
 // to the search's price of the same waypoints.
 TEST(CostModel, PlanPricesTheTakeoffStop) {
   const CostModel m(robot::LoadRobot(""));
-  formats::Plan plan;
-  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> w) { AddSegment(&plan, mode, std::move(w)); };
-  add(Mode::kWheel, {{2, 0, 0.14}, {5.4, 0, 0.14}});
-  add(Mode::kTakeoff, {{5.4, 0, 0.14}, {5.4, 0, 0.64}});
-  add(Mode::kAir, {{5.4, 0, 0.64}, {7.4, 0, 0.64}});
-  add(Mode::kLanding, {{7.4, 0, 0.64}, {7.4, 0, 0.14}});
-  PriceSegments(m, &plan);
+  const formats::Plan plan = RollFlyLand(m, 0, 2, 5.4, 7.4, 0.64);
   const TakeoffStop stop = TakeoffStopOf(plan.segments[0].waypoints, m.wheel_radius_m());
   const double back = -stop.shift_W.x();  // 0.761 m
   EXPECT_NEAR(back, 3.4 - 3 * 2 * M_PI * 0.14, 1e-12);
@@ -193,13 +195,7 @@ TEST(CostModel, PlanPricesTheTakeoffStop) {
 // 0.70 m of roll before the take-off).
 TEST(CostModel, PlanPricesARollShorterThanATurnAsNoRoll) {
   const CostModel m(robot::LoadRobot(""));
-  formats::Plan plan;
-  auto add = [&plan](Mode mode, std::vector<Eigen::Vector3d> w) { AddSegment(&plan, mode, std::move(w)); };
-  add(Mode::kWheel, {{1.55, 1, 0.14}, {2.25, 1, 0.14}});
-  add(Mode::kTakeoff, {{2.25, 1, 0.14}, {2.25, 1, 0.55}});
-  add(Mode::kAir, {{2.25, 1, 0.55}, {3.65, 1, 0.55}});
-  add(Mode::kLanding, {{3.65, 1, 0.55}, {3.65, 1, 0.14}});
-  PriceSegments(m, &plan);
+  const formats::Plan plan = RollFlyLand(m, 1, 1.55, 2.25, 3.65, 0.55);
   EXPECT_EQ(plan.segments[0].energy_j, 0.0);
   EXPECT_EQ(plan.segments[0].duration_s, 0.0);
   EXPECT_EQ(plan.segments[0].length_m, 0.0);
