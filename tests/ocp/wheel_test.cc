@@ -15,16 +15,25 @@ namespace {
 
 using dynamics::WheelIndex;
 
+// A roll along `waypoints` over the ground `slope`, its warm start nominal_duration_s
+// long over `knots` knots.
+WheelSpec Roll(std::vector<Eigen::Vector2d> waypoints, double nominal_duration_s, int knots, SlopeFunction slope) {
+  WheelSpec spec;
+  spec.waypoints = std::move(waypoints);
+  spec.nominal_duration_s = nominal_duration_s;
+  spec.knots = knots;
+  spec.slope = std::move(slope);
+  return spec;
+}
+
 TEST(OcpWheel, InclineClimbKeepsEveryLimit) {
   const OcpParams& p = testing::DefaultParams();
   const OcpSettings s = testing::SettingsFromEnvironment();
   const dynamics::WheelParams<double>& params = p.wheel;
-  WheelSpec spec;
-  spec.waypoints = {Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 2), Eigen::Vector2d(6, 2.5)};
-  spec.nominal_duration_s = 11;
-  spec.knots = 45;
   const double incline = 10 * M_PI / 180;
-  spec.slope = [incline](double x, double, double yaw) { return x > 3 ? std::atan(std::tan(incline) * std::cos(yaw)) : 0.0; };
+  const WheelSpec spec =
+      Roll({Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 2), Eigen::Vector2d(6, 2.5)}, 11, 45,
+           [incline](double x, double, double yaw) { return x > 3 ? std::atan(std::tan(incline) * std::cos(yaw)) : 0.0; });
   const WheelProblem wp(p, spec, s);
   const SolveResult r = Solve(wp.problem(), s.solver);
   ASSERT_TRUE(Succeeded(r.status)) << r.Summary();
@@ -58,12 +67,10 @@ TEST(OcpWheel, InclineClimbKeepsEveryLimit) {
 // normal force above the margin and its friction within mu N.
 TEST(OcpWheel, AHardStartOnASlopeKeepsTheWheelsOnTheGround) {
   const OcpParams& p = testing::DefaultParams();
-  WheelSpec spec;
-  spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1, 0)};
-  spec.nominal_duration_s = 0.2;
-  spec.knots = 11;
   const double incline = 10 * M_PI / 180;
-  spec.slope = [incline](double, double, double yaw) { return std::atan(std::tan(incline) * std::cos(yaw)); };
+  const WheelSpec spec =
+      Roll({Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1, 0)}, 0.2, 11,
+           [incline](double, double, double yaw) { return std::atan(std::tan(incline) * std::cos(yaw)); });
   OcpSettings s = testing::SettingsFromEnvironment();
   s.wheel_contact_limits = false;
   const WheelSolution without = SolveWheel(p, spec, s);
@@ -92,11 +99,8 @@ TEST(OcpWheel, AHardStartOnASlopeKeepsTheWheelsOnTheGround) {
 // the path's ends the curvature is the ground's own.
 TEST(OcpWheel, ContactForcesFollowTheGroundsBend) {
   const OcpParams& p = testing::DefaultParams();
-  WheelSpec spec;
-  spec.waypoints = {Eigen::Vector2d(0, 0), Eigen::Vector2d(4, 0)};
-  spec.nominal_duration_s = 8;
-  spec.knots = 17;
-  spec.slope = [](double x, double, double yaw) { return std::atan(0.2 * x * std::cos(yaw)); };
+  const WheelSpec spec = Roll({Eigen::Vector2d(0, 0), Eigen::Vector2d(4, 0)}, 8, 17,
+                              [](double x, double, double yaw) { return std::atan(0.2 * x * std::cos(yaw)); });
   const WheelProblem wp(p, spec, SettingsFromRobot(testing::DefaultRobot()));
   Eigen::VectorXd z(wp.problem().num_variables());
   wp.problem().InitialGuess(z.data());
