@@ -372,13 +372,9 @@ Prepared Prepare(const Grid& g, const AerialFitOptions& o, Delays delay, std::si
 // Every stride-th sample of p (the lag still runs over the whole grid).
 Prepared Subsample(const Prepared& p, std::size_t stride) {
   if (stride <= 1) return p;
-  Prepared q;
-  q.dt_s = p.dt_s;
-  q.air_time_s = p.air_time_s;
-  q.grid = p.grid;
-  q.voltage_shift = p.voltage_shift;
-  q.accel_shift = p.accel_shift;
-  q.torque_weights = p.torque_weights;
+  Prepared q = p;  // everything but the samples, which are taken below
+  q.samples.clear();
+  q.index.clear();
   q.samples.reserve(p.samples.size() / stride + 1);
   q.index.reserve(p.samples.size() / stride + 1);
   for (std::size_t k = 0; k < p.samples.size(); k += stride) {
