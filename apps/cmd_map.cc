@@ -144,7 +144,6 @@ void AddScanCommand(CLI::App* map_cmd) {
       "scan", "Make a real-style map: carry a simulated lidar, depth camera or point sampler through a map "
               "(docs/maps.md, \"Real-style maps\")");
   auto cli = std::make_shared<ScanCli>();
-  const maps::ScanOptions d;
   cmd->add_option("SOURCE", cli->source, "The map to scan (.bt or .ot)")->required();
   cmd->add_option("--out", cli->out, "Map file to write (.bt)")->required();
   cmd->add_option("--sensor", cli->sensors,
@@ -153,22 +152,19 @@ void AddScanCommand(CLI::App* map_cmd) {
   cmd->add_option("--path", cli->paths,
                   "A run of waypoints \"X,Y X,Y ...\" (on the ground; X,Y,Z: the sensor's position) [m]; "
                   "repeat for several runs");
-  cmd->add_option("--mount-height", cli->scan.mount_height_m, "Lidar and camera height above the ground [m]")
-      ->default_val(d.mount_height_m);
-  cmd->add_option("--spacing", cli->scan.pose_spacing_m, "A scan every this far along the path [m]")
-      ->default_val(d.pose_spacing_m);
-  cmd->add_option("--lidar-range", cli->scan.lidar_max_range_m, "Lidar maximum range [m]")
-      ->default_val(d.lidar_max_range_m);
-  cmd->add_option("--depth-range", cli->scan.depth_max_range_m, "Depth camera maximum range [m]")
-      ->default_val(d.depth_max_range_m);
-  cmd->add_option("--decimation", cli->scan.depth_decimation, "Depth camera: one ray every N pixels each way")
-      ->default_val(d.depth_decimation);
-  cmd->add_option("--point-spacing", cli->scan.point_spacing_m, "points: mean spacing of the surface points [m]")
-      ->default_val(d.point_spacing_m);
-  cmd->add_option("--noise", cli->scan.range_noise_m,
-                  "Range noise sigma [m] (depth camera: times (depth / 1 m)^2; points: on each axis)")
-      ->default_val(d.range_noise_m);
-  cmd->add_option("--seed", cli->scan.seed, "Random seed (noise, point sampling)")->default_val(d.seed);
+  // A scan setting: its default is the one cli->scan starts with (ScanOptions').
+  auto setting = [cmd](const std::string& name, auto& value, const std::string& help) {
+    cmd->add_option(name, value, help)->capture_default_str();
+  };
+  setting("--mount-height", cli->scan.mount_height_m, "Lidar and camera height above the ground [m]");
+  setting("--spacing", cli->scan.pose_spacing_m, "A scan every this far along the path [m]");
+  setting("--lidar-range", cli->scan.lidar_max_range_m, "Lidar maximum range [m]");
+  setting("--depth-range", cli->scan.depth_max_range_m, "Depth camera maximum range [m]");
+  setting("--decimation", cli->scan.depth_decimation, "Depth camera: one ray every N pixels each way");
+  setting("--point-spacing", cli->scan.point_spacing_m, "points: mean spacing of the surface points [m]");
+  setting("--noise", cli->scan.range_noise_m,
+          "Range noise sigma [m] (depth camera: times (depth / 1 m)^2; points: on each axis)");
+  setting("--seed", cli->scan.seed, "Random seed (noise, point sampling)");
   cmd->add_flag("--json", cli->json, "Print the summary as one JSON object");
   cli->robot.AddTo(cmd);
   cmd->callback([cli] {
