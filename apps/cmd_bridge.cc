@@ -149,8 +149,8 @@ void RunStream(const StreamCli& cli) {
   cli.link_timeout.ApplyTo(o.config.link_timeout_s);
   cli.max_jump.ApplyTo(o.config.max_setpoint_jump_m);
   cli.max_air_speed.ApplyTo(o.config.max_air_speed_mps);
-  cli.heartbeat_wait.ApplyTo(o.heartbeat_wait_s);
-  cli.command_timeout.ApplyTo(o.command_timeout_s);
+  cli.heartbeat_wait.ApplyTo(o.config.heartbeat_wait_s);
+  cli.command_timeout.ApplyTo(o.config.command_timeout_s);
   const fb::SetpointLimits limits = fb::LimitsFrom(r, o.config);
   const fb::LimitReport report = fb::CheckLimits(seq, limits);
   if (report.status != fb::LimitStatus::kWithinLimits) {

@@ -106,7 +106,7 @@ void GroundSession::SendModeCommand() {
 }
 
 bool GroundSession::RetryModeIfDue() {
-  if (!command_pending_ || now() - command_sent_s_ < o_.command_timeout_s) return true;
+  if (!command_pending_ || now() - command_sent_s_ < o_.config.command_timeout_s) return true;
   if (++command_attempts_ > o_.command_retries) return false;
   SendModeCommand();
   return true;
@@ -114,7 +114,7 @@ bool GroundSession::RetryModeIfDue() {
 
 bool GroundSession::RequestHold() {
   RequestMode(Mode::kHold);
-  const double end = now() + o_.command_timeout_s * (o_.command_retries + 1);
+  const double end = now() + o_.config.command_timeout_s * (o_.command_retries + 1);
   while (!command_answered_ && now() < end) {
     RetryModeIfDue();
     Receive(0.01);

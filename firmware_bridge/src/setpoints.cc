@@ -26,15 +26,8 @@ SetpointSequence SequenceFrom(const formats::Trajectory& trajectory) {
 BridgeConfig::BridgeConfig() = default;
 
 BridgeConfig BridgeConfigFrom(const robot::Robot& robot) {
-  const robot::Bridge& b = robot.bridge;
   BridgeConfig c;
-  c.max_air_speed_mps = b.max_air_speed_mps;
-  c.max_setpoint_jump_m = b.max_setpoint_jump_m;
-  c.link_timeout_s = b.link_timeout_s;
-  c.setpoint_timeout_s = b.setpoint_timeout_s;
-  c.prestream_s = b.prestream_s;
-  c.heartbeat_rate_hz = b.heartbeat_rate_hz;
-  c.telemetry_rate_hz = b.telemetry_rate_hz;
+  static_cast<robot::Bridge&>(c) = robot.bridge;
   return c;
 }
 

@@ -37,12 +37,12 @@ struct Stop {
 std::string NoAnswerToMode(Mode mode) { return std::string("no answer to mode ") + VehicleModeName(mode); }
 
 std::optional<Stop> WaitForHeartbeat(GroundSession& s, const StreamOptions& o, const std::atomic<bool>& interrupt) {
-  const double deadline = s.now() + o.heartbeat_wait_s;
+  const double deadline = s.now() + o.config.heartbeat_wait_s;
   while (!s.have_heartbeat()) {
     if (interrupt.load()) return Stop{StreamStatus::kInterrupted, "before the vehicle answered"};
     if (s.now() > deadline) {
       std::ostringstream m;
-      m << "none within " << o.heartbeat_wait_s << " s";
+      m << "none within " << o.config.heartbeat_wait_s << " s";
       return Stop{StreamStatus::kNoHeartbeat, m.str()};
     }
     s.SendHeartbeatIfDue();
@@ -227,8 +227,6 @@ void JitterFigures(const std::vector<double>& lateness, StreamResult* r) {
 StreamOptions StreamOptionsFrom(const robot::Robot& robot) {
   StreamOptions o(BridgeConfigFrom(robot));
   o.max_total_thrust_n = 2 * robot.rotors.max_thrust_n;
-  o.heartbeat_wait_s = robot.bridge.heartbeat_wait_s;
-  o.command_timeout_s = robot.bridge.command_timeout_s;
   return o;
 }
 

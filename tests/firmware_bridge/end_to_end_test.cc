@@ -125,8 +125,8 @@ const robot::Robot& DefaultRobot() {
 StreamOptions FastOptions() {
   StreamOptions o = StreamOptionsFrom(DefaultRobot());
   o.config.prestream_s = 0.2;
-  o.heartbeat_wait_s = 5;
-  o.command_timeout_s = 0.1;
+  o.config.heartbeat_wait_s = 5;
+  o.config.command_timeout_s = 0.1;
   o.command_retries = 10;
   return o;
 }

@@ -36,17 +36,10 @@ struct SetpointSequence {
 // to the next item when both are wheel items (wheel, transition), 0 otherwise.
 SetpointSequence SequenceFrom(const formats::Trajectory& trajectory);
 
-// The link's own settings, the robot file's `bridge:` section (BridgeConfigFrom, the
-// only way to make them): limits beyond the robot's, link timing.
-struct BridgeConfig {
-  double max_air_speed_mps;    // bridge.max_air_speed_mps
-  double max_setpoint_jump_m;  // bridge.max_setpoint_jump_m: between consecutive setpoints
-  double link_timeout_s;       // bridge.link_timeout_s: no heartbeat this long is link loss
-  double setpoint_timeout_s;   // bridge.setpoint_timeout_s: the vehicle holds or lands
-  double prestream_s;          // bridge.prestream_s: the first setpoint before the mode switch
-  double heartbeat_rate_hz;    // bridge.heartbeat_rate_hz
-  double telemetry_rate_hz;    // bridge.telemetry_rate_hz: ATTITUDE and LOCAL_POSITION_NED
-
+// The link's own settings, the robot file's `bridge:` section (robot::Bridge says what
+// each is; BridgeConfigFrom is the only way to make them): limits beyond the robot's,
+// link timing.
+struct BridgeConfig : robot::Bridge {
  private:
   BridgeConfig();  // user-provided, so that BridgeConfig{} is no aggregate bypassing it
   friend BridgeConfig BridgeConfigFrom(const robot::Robot& robot);

@@ -39,10 +39,8 @@ namespace capsule::firmware_bridge {
 struct StreamOptions {
   uint8_t target_system = 1;
   uint8_t target_component = 1;
-  BridgeConfig config;         // the robot file's bridge section
+  BridgeConfig config;         // the robot file's bridge section (heartbeat_wait_s, command_timeout_s, ...)
   double max_total_thrust_n;   // 2 rotors.max_thrust_n: thrust 1.0 in SET_ATTITUDE_TARGET
-  double heartbeat_wait_s;     // bridge.heartbeat_wait_s
-  double command_timeout_s;    // bridge.command_timeout_s: a mode command is sent again after this long
   int command_retries = 5;
   int timesync_exchanges = 5;
   double mode_switch_timeout_s = 30;    // the longest of those holds
@@ -53,8 +51,8 @@ struct StreamOptions {
   friend StreamOptions StreamOptionsFrom(const robot::Robot& robot);
 };
 
-// Options from the robot file: BridgeConfigFrom, bridge.heartbeat_wait_s,
-// bridge.command_timeout_s, the thrust normalisation 2 rotors.max_thrust_n.
+// Options from the robot file: BridgeConfigFrom and the thrust normalisation
+// 2 rotors.max_thrust_n.
 StreamOptions StreamOptionsFrom(const robot::Robot& robot);
 
 enum class StreamStatus { kCompleted, kLimitsViolated, kNoHeartbeat, kModeRefused, kLinkLost, kInterrupted };
