@@ -248,9 +248,9 @@ struct VehicleCli {
 void RunVehicle(const VehicleCli& cli) {
   const robot::Robot r = cli.robot.Load();
   fb::VehicleOptions o = fb::VehicleOptionsFrom(r);
-  cli.telemetry_rate.ApplyTo(o.telemetry_rate_hz);
-  cli.heartbeat_rate.ApplyTo(o.heartbeat_rate_hz);
-  cli.setpoint_timeout.ApplyTo(o.setpoint_timeout_s);
+  cli.telemetry_rate.ApplyTo(o.bridge.telemetry_rate_hz);
+  cli.heartbeat_rate.ApplyTo(o.bridge.heartbeat_rate_hz);
+  cli.setpoint_timeout.ApplyTo(o.bridge.setpoint_timeout_s);
   o.signing_key = cli.link.Key();
   if (cli.start_m.size() != 3) throw CommandError(kExitBadInput, "--start needs x,y,z in metres");
   const fb::Vec3 p0{cli.start_m[0], cli.start_m[1],

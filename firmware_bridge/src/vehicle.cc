@@ -20,7 +20,7 @@ constexpr double kMaxPollS = 0.005;   // the serving loop's longest wait for a f
 MissionServerOptions MissionServerOptionsOf(const VehicleOptions& o) {
   MissionServerOptions m;
   m.system_id = o.system_id;
-  m.timeout_s = o.mission_timeout_s;
+  m.timeout_s = o.bridge.mission_timeout_s;
   m.retries = o.mission_retries;
   m.max_items = o.max_mission_items;
   return m;
@@ -52,15 +52,9 @@ bool AcceptsSetpoints(Mode mode) {
 
 }  // namespace
 
-VehicleOptions::VehicleOptions() = default;
-
 VehicleOptions VehicleOptionsFrom(const robot::Robot& robot) {
-  VehicleOptions o;
+  VehicleOptions o(BridgeConfigFrom(robot));
   o.max_total_thrust_n = 2 * robot.rotors.max_thrust_n;
-  o.heartbeat_rate_hz = robot.bridge.heartbeat_rate_hz;
-  o.telemetry_rate_hz = robot.bridge.telemetry_rate_hz;
-  o.setpoint_timeout_s = robot.bridge.setpoint_timeout_s;
-  o.mission_timeout_s = robot.bridge.mission_timeout_s;
   o.max_start_offset_m = robot.bridge.max_setpoint_jump_m;
   return o;
 }
@@ -300,7 +294,7 @@ void VehicleEndpoint::SendHeartbeat(double now_s, const VehicleState& st) {
   // A change of mode is announced at once (the ground times mode switches by it).
   if (now_s < next_heartbeat_s_ && st.mode == announced_mode_) return;
   announced_mode_ = st.mode;
-  next_heartbeat_s_ = now_s + 1.0 / options_.heartbeat_rate_hz;
+  next_heartbeat_s_ = now_s + 1.0 / options_.bridge.heartbeat_rate_hz;
   Heartbeat hb;
   hb.type = mav::kTypeGeneric;
   hb.autopilot = mav::kAutopilotGeneric;
@@ -318,7 +312,7 @@ void VehicleEndpoint::SendHeartbeat(double now_s, const VehicleState& st) {
 
 void VehicleEndpoint::SendTelemetry(double now_s, const VehicleState& st) {
   if (now_s < next_telemetry_s_) return;
-  next_telemetry_s_ = std::max(next_telemetry_s_ + 1.0 / options_.telemetry_rate_hz, now_s - 0.1);
+  next_telemetry_s_ = std::max(next_telemetry_s_ + 1.0 / options_.bridge.telemetry_rate_hz, now_s - 0.1);
   const auto boot_ms = static_cast<uint32_t>((now_s - boot_s_) * 1000);
   link_.Send(AttitudeOf(st, boot_ms));
   link_.Send(LocalPositionOf(st, boot_ms));
@@ -326,7 +320,7 @@ void VehicleEndpoint::SendTelemetry(double now_s, const VehicleState& st) {
 
 void VehicleEndpoint::CheckSetpointTimeout(double now_s, const VehicleState& st) {
   // Setpoints stopped: hold on the ground, land in the air.
-  if (control_ != Control::kStreaming || now_s - last_setpoint_s_ <= options_.setpoint_timeout_s) return;
+  if (control_ != Control::kStreaming || now_s - last_setpoint_s_ <= options_.bridge.setpoint_timeout_s) return;
   control_ = Control::kIdle;
   const bool air = st.mode == Mode::kAir;
   commanded_ = air ? Mode::kLanding : Mode::kHold;

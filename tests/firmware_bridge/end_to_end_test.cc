@@ -133,9 +133,9 @@ StreamOptions FastOptions() {
 
 VehicleOptions FastVehicle() {
   VehicleOptions v = VehicleOptionsFrom(DefaultRobot());
-  v.heartbeat_rate_hz = 10;
-  v.telemetry_rate_hz = 50;
-  v.mission_timeout_s = 0.01;
+  v.bridge.heartbeat_rate_hz = 10;
+  v.bridge.telemetry_rate_hz = 50;
+  v.bridge.mission_timeout_s = 0.01;
   v.mission_retries = 400;
   return v;
 }
@@ -276,7 +276,7 @@ TEST(EndToEndTest, InterruptRequestsHoldFirst) {
 
 TEST(EndToEndTest, VehicleLandsWhenSetpointsStopInTheAir) {
   VehicleOptions vo = FastVehicle();
-  vo.setpoint_timeout_s = 0.2;
+  vo.bridge.setpoint_timeout_s = 0.2;
   LinkedVehicle vehicle(vo);
   Link link(vehicle.ground(), 255, 190);
   std::atomic<bool> interrupt{false};

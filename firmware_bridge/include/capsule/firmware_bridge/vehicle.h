@@ -44,11 +44,10 @@ namespace capsule::firmware_bridge {
 struct VehicleOptions {
   uint8_t system_id = 1;
   uint8_t component_id = 1;
+  // The robot file's bridge section: heartbeat_rate_hz, telemetry_rate_hz,
+  // setpoint_timeout_s, mission_timeout_s (a mission item is re-requested after it).
+  BridgeConfig bridge;
   double max_total_thrust_n;   // 2 rotors.max_thrust_n: thrust 1.0 in SET_ATTITUDE_TARGET
-  double heartbeat_rate_hz;    // bridge.heartbeat_rate_hz
-  double telemetry_rate_hz;    // bridge.telemetry_rate_hz
-  double setpoint_timeout_s;   // bridge.setpoint_timeout_s
-  double mission_timeout_s;    // bridge.mission_timeout_s: re-request a mission item after this long
   // MAV_CMD_MISSION_START is refused when the vehicle stands farther than this from the
   // sequence's first setpoint (as PX4's MIS_DIST_1WP refuses a distant first waypoint):
   // the controllers would otherwise meet one setpoint jump of that size
@@ -60,7 +59,7 @@ struct VehicleOptions {
   std::optional<SigningKey> signing_key;
 
  private:
-  VehicleOptions();  // user-provided, so that VehicleOptions{} is no aggregate bypassing it
+  explicit VehicleOptions(const BridgeConfig& b) : bridge(b) {}
   friend VehicleOptions VehicleOptionsFrom(const robot::Robot& robot);
 };
 
