@@ -202,6 +202,21 @@ Vec3<T> AngularMomentum_B(const AerialParams<T>& p, const AerialState<T>& x, con
   return h;
 }
 
+// The rotors' wrench at state x (its thrusts and tilts), the rotor drag included: F_B (N)
+// and tau_B (N m).
+template <class T>
+void StateRotorWrench_B(const AerialParams<T>& p, const AerialState<T>& x, Vec3<T>* force_B, Vec3<T>* torque_B) {
+  using I = AerialIndex;
+  RotorWrench_B(p, Vec2<T>(x.template segment<2>(I::kThrust)), Vec2<T>(x.template segment<2>(I::kTilt)), force_B,
+                torque_B);
+  if (HasRotorDrag(p)) {
+    Vec3<T> drag_force_B, drag_torque_B;
+    StateRotorDragWrench_B(p, x, &drag_force_B, &drag_torque_B);
+    *force_B += drag_force_B;
+    *torque_B += drag_torque_B;
+  }
+}
+
 // The body's angular acceleration w_dot (rad/s^2) from Euler's law of the header, given
 // the tilt rates and accelerations and the thrust rates F_dot (N/s).
 template <class T>
@@ -214,12 +229,7 @@ Vec3<T> BodyAngularAcceleration_B(const AerialParams<T>& p, const AerialState<T>
   const Vec2<T> thrust = x.template segment<2>(I::kThrust);
   const Vec2<T> tilt = x.template segment<2>(I::kTilt);
   Vec3<T> force_B, torque_B;
-  RotorWrench_B(p, thrust, tilt, &force_B, &torque_B);
-  if (HasRotorDrag(p)) {
-    Vec3<T> drag_force_B, drag_torque_B;
-    StateRotorDragWrench_B(p, x, &drag_force_B, &drag_torque_B);
-    torque_B += drag_torque_B;
-  }
+  StateRotorWrench_B(p, x, &force_B, &torque_B);
   Vec3<T> rhs = torque_B - w_B.cross(AngularMomentum_B(p, x, tilt_rate));
   rhs[1] -= p.assembly_inertia_kg_m2 * (tilt_accel[0] + tilt_accel[1]);
   for (int i = 0; i < 2; ++i) {
@@ -243,15 +253,9 @@ AerialState<T> AerialDerivativeWithTiltMotion(const AerialParams<T>& p, const Ae
   const Vec4<T> q = x.template segment<4>(I::kQuaternion);
   const Vec3<T> w_B = x.template segment<3>(I::kRate);
   const Vec2<T> thrust = x.template segment<2>(I::kThrust);
-  const Vec2<T> tilt = x.template segment<2>(I::kTilt);
 
   Vec3<T> force_B, torque_B;
-  RotorWrench_B(p, thrust, tilt, &force_B, &torque_B);
-  if (HasRotorDrag(p)) {
-    Vec3<T> drag_force_B, drag_torque_B;
-    StateRotorDragWrench_B(p, x, &drag_force_B, &drag_torque_B);
-    force_B += drag_force_B;
-  }
+  StateRotorWrench_B(p, x, &force_B, &torque_B);
   const Mat3<T> R_WB = RotationFromQuaternion(q);
   Vec2<T> thrust_rate;
   for (int i = 0; i < 2; ++i) {
