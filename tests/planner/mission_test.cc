@@ -33,6 +33,20 @@ MissionRequest Request(std::vector<double> start, std::vector<double> goal, doub
   return r;
 }
 
+// One mission planned without and then with the shortening (no pure-flight comparison).
+struct RawAndShortened {
+  MissionResult raw, shortened;
+};
+RawAndShortened PlanRawAndShortened(const MissionPlanner& mp, std::vector<double> start, std::vector<double> goal,
+                                    double resolution_m) {
+  MissionRequest raw = Request(std::move(start), std::move(goal), resolution_m);
+  raw.shorten = false;
+  raw.compare_pure_flight = false;
+  MissionRequest shortened = raw;
+  shortened.shorten = true;
+  return {mp.Run(raw), mp.Run(shortened)};
+}
+
 TEST(Mission, BadEndpointsSayWhy) {
   const maps::LoadedMap map = Shipped("incline_cliff");
   const MissionPlanner mp(map.grid, robot::LoadRobot(""), "incline_cliff");
@@ -69,12 +83,8 @@ namespace {
 TEST(Mission, ShorteningNeverCostsMoreAndStaysClear) {
   const maps::LoadedMap map = Shipped("wall");
   const MissionPlanner mp(map.grid, robot::LoadRobot("", {"planning.air_power_factor=0.04"}), "wall");
-  MissionRequest raw = Request({13, 1}, {15.5, 1}, map.info.resolution_m);
-  raw.shorten = false;
-  raw.compare_pure_flight = false;
-  MissionRequest shortened = raw;
-  shortened.shorten = true;
-  const MissionResult a = mp.Run(raw), b = mp.Run(shortened);
+  const RawAndShortened r = PlanRawAndShortened(mp, {13, 1}, {15.5, 1}, map.info.resolution_m);
+  const MissionResult &a = r.raw, &b = r.shortened;
   ASSERT_EQ(a.plan.status, PlanStatus::kSolved);
   ASSERT_EQ(b.plan.status, PlanStatus::kSolved);
   EXPECT_LE(b.plan.objective, a.plan.objective + 1e-9);
@@ -134,12 +144,8 @@ TEST(Mission, AirCornersKeepTheOptimizersClearance) {
   const maps::LoadedMap map = Shipped("canyon");
   const robot::Robot robot = robot::LoadRobot("");
   const MissionPlanner mp(map.grid, robot, "canyon");
-  MissionRequest raw = Request({1, 8}, {39, 8}, map.info.resolution_m);
-  raw.shorten = false;
-  raw.compare_pure_flight = false;
-  MissionRequest shortened = raw;
-  shortened.shorten = true;
-  const MissionResult a = mp.Run(raw), b = mp.Run(shortened);
+  const RawAndShortened r = PlanRawAndShortened(mp, {1, 8}, {39, 8}, map.info.resolution_m);
+  const MissionResult &a = r.raw, &b = r.shortened;
   ASSERT_EQ(a.plan.status, PlanStatus::kSolved);
   ASSERT_EQ(b.plan.status, PlanStatus::kSolved);
   auto air = [](const Plan& p) {
