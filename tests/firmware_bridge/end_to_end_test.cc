@@ -318,7 +318,7 @@ SetpointSequence RollSequence(double rate_hz, double stop_s) {
 // Streams `seq` and serves the vehicle 1 s past its setpoint timeout (0.2 s).
 VehicleStats StreamAndWait(const SetpointSequence& seq, formats::Mode* mode) {
   VehicleOptions vo = FastVehicle();
-  vo.setpoint_timeout_s = 0.2;
+  vo.bridge.setpoint_timeout_s = 0.2;
   LinkedVehicle vehicle(vo);
   Link link(vehicle.ground(), 255, 190);
   std::atomic<bool> interrupt{false};
