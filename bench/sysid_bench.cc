@@ -86,7 +86,7 @@ void BM_FitAerial10Min(benchmark::State& state, bool rotor_drag) {
     o.navigation_with_imu = true;
   }
   const auto log = capsule::sysid::testing::Simulate(truth, o);
-  const auto prior = capsule::robot::LoadRobot("");
+  const auto prior = capsule::sysid::testing::RigidBody(capsule::robot::LoadRobot(""));
   capsule::sysid::AerialFitOptions options;
   options.fit_rotor_drag = rotor_drag;
   for (auto _ : state) {

@@ -73,6 +73,14 @@ struct Grid {
   // terms: the latest estimate of k (the terms are small; their change with k within a
   // solve is left out).
   double rotor_speed_quadratic = 0.0;
+  // The rotors' and assemblies' own angular momentum (AerialSample::hr; the bi-copter's,
+  // from the robot file): I_p Omega_max (N m s, one propeller at full-command speed), I_a
+  // (kg m^2, one assembly about its shaft), and the tilt rates theta_i_dot per grid point
+  // (2 a point: the logged servo speeds, else the servo angles' centred difference).
+  bool rotor_momentum = false;
+  double spin_momentum_n_m_s = 0.0;
+  double assembly_inertia_kg_m2 = 0.0;
+  std::vector<double> tilt_rate;
   std::size_t rotors = 0;
   FlightPhases phases;             // the in-air detection on the grid
   std::vector<std::size_t> air_prefix;  // air_prefix[k]: in-air grid points before k
@@ -188,6 +196,37 @@ void FillGridTerms(const AerialFitOptions& o, Grid* grid) {
   g.point_weights[g.point_weights.size() / 2] = 1.0;
 }
 
+// The bi-copter's rotor momentum terms (Grid::rotor_momentum) from the robot file, with
+// the tilt rates from the log's servo speeds or, without them, from the servo angles.
+void SetRotorMomentum(const robot::Robot& robot, bool has_servo_rate, Grid* grid) {
+  Grid& g = *grid;
+  if (robot.airframe.model != robot::AirframeModel::kBicopter) return;
+  g.spin_momentum_n_m_s = robot.rotors.spin_inertia_kg_m2 * robot.rotors.max_speed_rad_s;
+  g.assembly_inertia_kg_m2 = g.has_servo ? robot.wheels.inertia_kg_m2 : 0.0;
+  g.rotor_momentum = g.spin_momentum_n_m_s > 0.0 || g.assembly_inertia_kg_m2 > 0.0;
+  const std::size_t n = g.a.t_s.size();
+  g.tilt_rate.assign(2 * n, 0.0);
+  if (!g.has_servo || n < 3) return;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Index kk = static_cast<Eigen::Index>(k);
+    for (int i = 0; i < 2; ++i) {
+      double rate = 0.0;
+      if (has_servo_rate) {
+        rate = g.a.series.servo_rate_rad_s.values(kk, i);
+      } else {
+        const Eigen::Index lo = std::max<Eigen::Index>(kk - 1, 0);
+        const Eigen::Index hi = std::min<Eigen::Index>(kk + 1, static_cast<Eigen::Index>(n) - 1);
+        rate = (g.a.series.servo_rad.values(hi, i) - g.a.series.servo_rad.values(lo, i)) /
+               (g.a.t_s[static_cast<std::size_t>(hi)] - g.a.t_s[static_cast<std::size_t>(lo)]);
+      }
+      g.tilt_rate[2 * k + static_cast<std::size_t>(i)] = rate;
+    }
+  }
+  if (!has_servo_rate && g.assembly_inertia_kg_m2 > 0.0) {
+    g.notes.push_back("no servo speeds in the log, tilt rates from the servo angles");
+  }
+}
+
 Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFitOptions& o) {
   if (!(o.rate_hz >= 50.0 && o.rate_hz <= 5000.0)) throw std::invalid_argument("fit rate must be 50 to 5000 Hz");
   if (o.derivative_half_width < 1 || o.derivative_half_width > 50) {
@@ -225,6 +264,8 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
     used.servo_rad = log.servo_rad;
     g.has_servo = true;
   }
+  const bool has_servo_rate = g.has_servo && log.servo_rate_rad_s.dims() >= 2 && !log.servo_rate_rad_s.empty();
+  if (has_servo_rate) used.servo_rate_rad_s = log.servo_rate_rad_s;
   if (!log.battery_v.empty()) {
     used.battery_v = log.battery_v;
     g.has_voltage = true;
@@ -258,6 +299,7 @@ Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFi
     g.air_prefix[k + 1] = g.air_prefix[k] + (g.phases.phase[k] == FlightPhase::kAir ? 1 : 0);
   }
   FillGridTerms(o, &g);
+  SetRotorMomentum(robot, has_servo_rate, &g);
   return g;
 }
 
@@ -384,6 +426,39 @@ Prepared Subsample(const Prepared& p, std::size_t stride) {
   return q;
 }
 
+// Grid point q's share of q = dh_r/dt + w x h_r (AerialSample::hr), read at the gyro's
+// index kg: `derivative` (the gyro filter's weight of the point) times h_r, `average`
+// (the torque side's weight) times w x h_p, and `interval` (the filter kernel's weight of
+// the step from kg - 1 to kg) times w x h_a over that step. h_p, the propellers' spin,
+// from the rotor speeds n_i = sqrt((1 - k) l1_i + k l2_i) of `lag` (the commands' point)
+// and the basis `b`; h_a = I_a (theta_1_dot + theta_2_dot) y_B, the assemblies' tilting.
+// The tilt rates step at every command (the servo's position loop), so within a step
+// they are not the logged ones at its ends; their mean over the step is the angles'
+// change over it divided by dt, and w is taken at the ends' mean.
+void AddRotorMomentum(const Grid& g, std::size_t kg, const double* lag, const double* b, double average,
+                      double derivative, double interval, double dt, double* hr) {
+  const double k_speed = g.rotor_speed_quadratic;
+  Eigen::Vector3d h_p = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
+    const double n_i = std::sqrt(std::max(0.0, (1.0 - k_speed) * lag[2 * i] + k_speed * lag[2 * i + 1]));
+    h_p += g.spin_momentum_n_m_s * n_i * Eigen::Vector3d(b[6], b[7], b[8]);  // s_i t_i
+  }
+  const Eigen::MatrixXd& gyro = g.a.series.gyro_rad_s.values;
+  const Eigen::Index k1 = static_cast<Eigen::Index>(kg);
+  const Eigen::Vector3d w = gyro.row(k1).transpose();
+  Eigen::Vector3d h_r = h_p;
+  h_r[1] += g.assembly_inertia_kg_m2 * (g.tilt_rate[2 * kg] + g.tilt_rate[2 * kg + 1]);
+  Eigen::Vector3d torque = derivative * h_r + average * w.cross(h_p);
+  if (interval > 0.0 && g.has_servo) {
+    const Eigen::Index k0 = k1 - 1;
+    const Eigen::MatrixXd& servo = g.a.series.servo_rad.values;
+    const double tilt_change = servo(k1, 0) - servo(k0, 0) + servo(k1, 1) - servo(k0, 1);
+    const Eigen::Vector3d w_step = 0.5 * (gyro.row(k0) + gyro.row(k1)).transpose();
+    torque += interval * w_step.cross(Eigen::Vector3d(0.0, g.assembly_inertia_kg_m2 * tilt_change / dt, 0.0));
+  }
+  for (int a = 0; a < 3; ++a) hr[a] += torque[a];
+}
+
 // Sample s's wrench terms from the lags of the grid points s.k - N .. s.k + N (ring: the
 // last 2N + 1 lag vectors, grid point q at q % (2N + 1)): the force side's a1, a2, rd_e at
 // k, the torque side's averaged with the grid's torque weights.
@@ -394,8 +469,13 @@ void FillWrenchTerms(const Prepared& p, std::size_t k, const std::vector<double>
   const std::size_t width = weights.size();
   const std::ptrdiff_t N = static_cast<std::ptrdiff_t>(width / 2);
   const double k_speed = g.rotor_speed_quadratic;
-  double* zeroed[] = {s->a1, s->a2, s->m1, s->m2, s->s1, s->s2, s->t_a1, s->t_a2, s->rd_e, s->rd_g, s->rd_h, s->t_rd_e};
+  double* zeroed[] = {s->a1, s->a2, s->m1, s->m2, s->s1, s->s2, s->t_a1, s->t_a2, s->rd_e, s->rd_g, s->rd_h, s->t_rd_e,
+                      s->hr};
   for (double* v : zeroed) v[0] = v[1] = v[2] = 0.0;
+  // The gyro derivative's weights j / (dt sum_j j^2), for dh_r/dt.
+  double sum_j2 = 0.0;
+  for (std::ptrdiff_t j = 1; j <= N; ++j) sum_j2 += 2.0 * static_cast<double>(j * j);
+  const double derivative_scale = 1.0 / (p.dt_s * sum_j2);
   for (std::ptrdiff_t j = -N; j <= N; ++j) {
     const std::size_t q = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(k) + j);
     const double c = weights[static_cast<std::size_t>(j + N)];
@@ -406,6 +486,14 @@ void FillWrenchTerms(const Prepared& p, std::size_t k, const std::vector<double>
       const double* v = &g.v_B[3 * static_cast<std::size_t>(static_cast<std::ptrdiff_t>(q) + p.accel_shift)];
       v_B = Eigen::Vector3d(v[0], v[1], v[2]);
     }
+    double interval = 0.0;  // the derivative kernel's weight of the interval (q - 1, q)
+    if (j > -N) {
+      const std::ptrdiff_t m = j >= 1 ? j : 1 - j;
+      for (std::ptrdiff_t i = m; i <= N; ++i) interval += static_cast<double>(i);
+      interval /= sum_j2;
+    }
+    if (g.rotor_momentum) AddRotorMomentum(g, q + static_cast<std::size_t>(p.voltage_shift), lag, b, c,
+                                           static_cast<double>(j) * derivative_scale, interval, p.dt_s, s->hr);
     for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
       const double l1 = lag[2 * i], l2 = lag[2 * i + 1];
       for (int a = 0; a < 3; ++a) {

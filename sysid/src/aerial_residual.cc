@@ -2,7 +2,6 @@
 
 #include <ceres/ceres.h>
 
-#include <Eigen/LU>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -56,7 +55,9 @@ void Residual(const AerialSample& s, const AerialResidualModel& model, const T* 
   for (int a = 0; a < 3; ++a) r[a] = (T(s.f[a]) - bias[a] - force_B[a] / m) / T(model.sigma_f);
   const T J[3] = {value(kJx), value(kJy), value(kJz)};
   const T gyro_torque[3] = {(J[2] - J[1]) * T(s.ww[0]), (J[0] - J[2]) * T(s.ww[1]), (J[1] - J[0]) * T(s.ww[2])};
-  for (int a = 0; a < 3; ++a) r[3 + a] = (T(s.wdot[a]) - (torque_B[a] - gyro_torque[a]) / J[a]) / T(model.sigma_w);
+  for (int a = 0; a < 3; ++a) {
+    r[3 + a] = (T(s.wdot[a]) - (torque_B[a] - gyro_torque[a] - T(s.hr[a])) / J[a]) / T(model.sigma_w);
+  }
 }
 
 // dr/dp of the residual above (p the parameters, not z), row-major 6 x kCols, the bias
@@ -134,7 +135,7 @@ void ParameterJacobian(const AerialSample& s, const std::array<double, kAerialUn
     row[kRotorDragMoment] = c * -s.rd_h[a];
     for (int b = 0; b < 3; ++b) {
       double v = dG[a][b] / J[a];
-      if (a == b) v += (torque[a] - gyro_torque[a]) / (J[a] * J[a]);
+      if (a == b) v += (torque[a] - gyro_torque[a] - s.hr[a]) / (J[a] * J[a]);
       row[kJx + b] = v / model.sigma_w;
     }
   }
@@ -224,26 +225,23 @@ class AerialCost final : public ceres::CostFunction {
 
 std::vector<double> AveragingWeights(int half_width) {
   const int n = half_width;
-  // Unknowns c_0..c_N (c_-j = c_j): sum_j c_j = 1 and, for m = 1..N,
-  // sum_j>0 c_j j^2m = sum_j>0 j^(2m+2) / (2 (2m + 1) sum_j>0 j^2).
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(n + 1);
-  A(0, 0) = 1.0;
-  for (int j = 1; j <= n; ++j) A(0, j) = 2.0;
-  b[0] = 1.0;
+  // The derivative is sum_m K_m (w_m - w_m-1) / dt over the steps m = -N+1..N (from
+  // sample m - 1 to m), K_m = sum_{j >= m} j / sum_j j^2 for m >= 1, K_m = K_1-m below:
+  // the kernel's weights of each step's mean of w_dot. The trapezoid of each step's mean
+  // puts half of K_m on each end.
   double sum_j2 = 0.0;
-  for (int j = 1; j <= n; ++j) sum_j2 += j * j;
-  for (int m = 1; m <= n; ++m) {
-    double rhs = 0.0;
-    for (int j = 1; j <= n; ++j) {
-      A(m, j) = std::pow(j, 2 * m);
-      rhs += std::pow(j, 2 * m + 2);
-    }
-    b[m] = rhs / (2.0 * (2 * m + 1) * sum_j2);
+  for (int j = -n; j <= n; ++j) sum_j2 += j * j;
+  auto step_weight = [&](int m) {
+    const int a = m >= 1 ? m : 1 - m;
+    double k = 0.0;
+    for (int j = a; j <= n; ++j) k += j;
+    return k / sum_j2;
+  };
+  std::vector<double> w(static_cast<std::size_t>(2 * n + 1), 0.0);
+  for (int m = -n + 1; m <= n; ++m) {
+    w[static_cast<std::size_t>(m - 1 + n)] += 0.5 * step_weight(m);
+    w[static_cast<std::size_t>(m + n)] += 0.5 * step_weight(m);
   }
-  const Eigen::VectorXd c = A.fullPivLu().solve(b);
-  std::vector<double> w(static_cast<std::size_t>(2 * n + 1));
-  for (int j = -n; j <= n; ++j) w[static_cast<std::size_t>(j + n)] = c[std::abs(j)];
   return w;
 }
 

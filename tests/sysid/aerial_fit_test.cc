@@ -17,12 +17,13 @@ namespace {
 
 using testing::SimOptions;
 using testing::Simulate;
+using testing::RigidBody;
 using testing::Truth;
 
 using testing::Param;
 
 TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
-  const robot::Robot prior = robot::LoadRobot("");
+  const robot::Robot prior = RigidBody(robot::LoadRobot(""));
   const robot::Robot truth = Truth();
   const LogSeries log = Simulate(truth, {});
   const AerialFitResult fit = FitAerial(log, prior);
@@ -52,7 +53,7 @@ TEST(AerialFit, RecoversThrustInertiaAndDragTorqueFromASimulatedLog) {
 // fit_rotor_drag the inertia comes out within 5 % and both rotor-drag coefficients within
 // 10 %, every truth inside 3 sigma. The fit without the terms is printed for comparison.
 TEST(AerialFit, FitsRotorDragOfASimulatedBicopter) {
-  const robot::Robot prior = robot::LoadRobot("");
+  const robot::Robot prior = RigidBody(robot::LoadRobot(""));
   robot::Robot truth = Truth();
   truth.rotors.rotor_drag_n_s_m = 0.2;
   truth.rotors.rotor_drag_moment_n_s = 0.01;
@@ -68,7 +69,7 @@ TEST(AerialFit, FitsRotorDragOfASimulatedBicopter) {
 // Hovering without excitation: one operating point cannot separate F_max from the curve's
 // shape k, and the parameters it does not excite are reported as such, not as numbers.
 TEST(AerialFit, ReportsUnexcitedParametersAsNotIdentifiable) {
-  const robot::Robot prior = robot::LoadRobot("");
+  const robot::Robot prior = RigidBody(robot::LoadRobot(""));
   SimOptions hover;
   hover.excitation = 0.0;
   hover.duration_s = 15.0;
@@ -89,7 +90,7 @@ TEST(AerialFit, ReportsUnexcitedParametersAsNotIdentifiable) {
 // A known payload change (0.3 kg picked up half way) makes the mass identifiable: the same
 // thrust accelerates 1.8 kg, then 2.1 kg. The prior mass is 11 % low.
 TEST(AerialFit, EstimatesTheMassFromAKnownPayloadChange) {
-  robot::Robot prior = robot::LoadRobot("");
+  robot::Robot prior = RigidBody(robot::LoadRobot(""));
   prior.body.mass_kg = 1.6;
   const robot::Robot truth = Truth();
   SimOptions o;
@@ -121,11 +122,11 @@ TEST(AerialFit, NeedsTimeInTheAirAsTheDataShowIt) {
   o.duration_s = 4.0;
   LogSeries log = Simulate(Truth(), o);
   log.mode.values.setConstant(static_cast<double>(formats::Mode::kWheel));
-  const AerialFitResult flown = FitAerial(log, robot::LoadRobot(""));
+  const AerialFitResult flown = FitAerial(log, RigidBody(robot::LoadRobot("")));
   EXPECT_NE(flown.status, FitStatus::kNotEnoughData) << flown.summary;
   EXPECT_GT(flown.phases.seconds[static_cast<int>(FlightPhase::kAir)], 3.9) << flown.phases.Summary();
   log.motor_cmd.values.setZero();
-  const AerialFitResult idle = FitAerial(log, robot::LoadRobot(""));
+  const AerialFitResult idle = FitAerial(log, RigidBody(robot::LoadRobot("")));
   EXPECT_EQ(idle.status, FitStatus::kNotEnoughData);
   EXPECT_NEAR(idle.phases.seconds[static_cast<int>(FlightPhase::kGround)], 4.0, 0.01) << idle.phases.Summary();
 }
@@ -133,7 +134,7 @@ TEST(AerialFit, NeedsTimeInTheAirAsTheDataShowIt) {
 TEST(AerialFit, SaysWhatIsMissing) {
   LogSeries log;
   log.source = "empty.csv";
-  EXPECT_THROW(FitAerial(log, robot::LoadRobot("")), std::invalid_argument);
+  EXPECT_THROW(FitAerial(log, RigidBody(robot::LoadRobot(""))), std::invalid_argument);
 }
 
 }  // namespace

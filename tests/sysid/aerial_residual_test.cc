@@ -21,11 +21,11 @@ namespace {
 constexpr int kCols = kAerialJacobianColumns;
 
 // A sample and model of plausible magnitudes, every term non-zero (the rotor drag, a
-// payload, all three body rates).
+// payload, all three body rates, the rotors' and assemblies' momentum torque).
 void RandomCase(std::mt19937& rng, AerialSample* s, AerialResidualModel* model, double* z, double* bias) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  double* fields[] = {s->f,  s->wdot, s->w,    s->v_B, s->a1,   s->a2,   s->m1,     s->m2,
-                      s->s1, s->s2,   s->t_a1, s->t_a2, s->rd_e, s->rd_g, s->rd_h, s->t_rd_e, s->ww};
+  double* fields[] = {s->f,  s->wdot, s->w,    s->v_B, s->a1,   s->a2,   s->m1,     s->m2,     s->s1,
+                      s->s2, s->t_a1, s->t_a2, s->rd_e, s->rd_g, s->rd_h, s->t_rd_e, s->ww, s->hr};
   for (double* v : fields) {
     for (int c = 0; c < 3; ++c) v[c] = 2.0 * u(rng);
   }
@@ -90,26 +90,37 @@ TEST(AerialResidual, JacobianMatchesAutomaticDifferentiation) {
   }
 }
 
-// The torque side's weights: for w(t) a polynomial of degree up to 2N + 2, the gyro's
-// derivative sum_j j w(t + j dt) / (dt sum_j j^2) is exactly sum_j c_j w_dot(t + j dt).
+// The torque side's weights: for w_dot continuous and linear within each step (a random
+// one, w integrated exactly), the gyro's derivative sum_j j w_k+j / (dt sum_j j^2) is
+// exactly sum_j c_j w_dot_k+j; and for N = 1 the trapezoid of the steps (1/4, 1/2, 1/4).
 TEST(AerialResidual, AveragingWeightsAverageLikeTheDerivative) {
-  const std::vector<double> simpson = AveragingWeights(1);
-  ASSERT_EQ(simpson.size(), 3u);
-  EXPECT_NEAR(simpson[0], 1.0 / 6, 1e-14);
-  EXPECT_NEAR(simpson[1], 2.0 / 3, 1e-14);
+  const std::vector<double> one = AveragingWeights(1);
+  ASSERT_EQ(one.size(), 3u);
+  EXPECT_NEAR(one[0], 0.25, 1e-15);
+  EXPECT_NEAR(one[1], 0.5, 1e-15);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
   for (int n = 1; n <= 4; ++n) {
     const std::vector<double> c = AveragingWeights(n);
     ASSERT_EQ(c.size(), static_cast<std::size_t>(2 * n + 1));
-    const double t = 0.37, dt = 0.01;
+    double sum_c = 0.0;
+    for (double v : c) sum_c += v;
+    EXPECT_NEAR(sum_c, 1.0, 1e-14);
+    const double dt = 0.0025;
     double sum_j2 = 0.0;
     for (int j = -n; j <= n; ++j) sum_j2 += j * j;
-    for (int degree = 1; degree <= 2 * n + 2; ++degree) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<double> wdot(static_cast<std::size_t>(2 * n + 1)), w(wdot.size());
+      for (double& v : wdot) v = u(rng);
+      w[0] = u(rng);
+      for (std::size_t m = 1; m < w.size(); ++m) w[m] = w[m - 1] + dt * 0.5 * (wdot[m - 1] + wdot[m]);
       double derivative = 0.0, average = 0.0;
       for (int j = -n; j <= n; ++j) {
-        derivative += j * std::pow(t + j * dt, degree) / (dt * sum_j2);
-        average += c[static_cast<std::size_t>(j + n)] * degree * std::pow(t + j * dt, degree - 1);
+        const std::size_t i = static_cast<std::size_t>(j + n);
+        derivative += j * w[i] / (dt * sum_j2);
+        average += c[i] * wdot[i];
       }
-      EXPECT_NEAR(average, derivative, 1e-9 * std::abs(derivative)) << "N " << n << " degree " << degree;
+      EXPECT_NEAR(average, derivative, 1e-9 * std::max(1.0, std::abs(derivative))) << "N " << n;
     }
   }
 }
@@ -117,7 +128,7 @@ TEST(AerialResidual, AveragingWeightsAverageLikeTheDerivative) {
 // The fit with the written-out Jacobian and with automatic differentiation on the same
 // log: the same delays, and every estimate and sigma to 1e-9 relative.
 void ExpectSameFitBothWays(const LogSeries& log, AerialFitOptions options) {
-  const robot::Robot prior = robot::LoadRobot("");
+  const robot::Robot prior = testing::RigidBody(robot::LoadRobot(""));
   options.analytic_derivatives = true;
   const AerialFitResult analytic = FitAerial(log, prior, options);
   options.analytic_derivatives = false;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "capsule/robot/robot_file.h"
 #include "simulated_log.h"
 #include "support/shared_data.h"
 
@@ -145,11 +147,12 @@ TEST(CapsuleLog, BadInputExitsWithTwo) {
 }
 
 // The default mission (the incline_cliff map: a 3 s hop over the cliff between two rolls)
-// logged by `capsule mission`, then fitted: its flight hardly turns, and the fit says
-// which parameters it cannot identify and why (the torque side: the normalised Fisher
-// information singular, or a 1-sigma over 30 %; on a flight whose gyro delay ends at the
-// edge of its search, that edge) instead of failing; the force side and the wheel and
-// servo parts stand, and the fitted file passes robot check.
+// logged by `capsule mission`, then fitted: its flight hardly turns (no yaw), and the fit
+// says which parameters it cannot identify and why (c_q: the normalised Fisher
+// information singular) instead of failing; the inertia is identified with the rotors'
+// and assemblies' momentum in the model (the shipped robot flies it: each within 3 sigma
+// of the robot file's), the angular acceleration's residual is under 2 rad/s^2 RMS, the
+// force side and the wheel and servo parts stand, and the fitted file passes robot check.
 TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
   const std::string dir = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_cliff_mission";
   const std::string out = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_cliff.yaml";
@@ -158,6 +161,7 @@ TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["status"], "converged");
+  const capsule::robot::Robot shipped = capsule::robot::LoadRobot("");
   int torque_side = 0;
   for (const auto& p : j["parameters"]) {
     const std::string name = p["name"];
@@ -167,15 +171,18 @@ TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
       ASSERT_TRUE(p["reason"].is_string()) << name;
       EXPECT_FALSE(p["reason"].get<std::string>().empty()) << name;
     }
-    if (name.rfind("body.inertia_kg_m2", 0) == 0 || name == "rotors.drag_torque_coeff_m") {
+    if (name.rfind("body.inertia_kg_m2", 0) == 0) {
+      ++torque_side;
+      ASSERT_TRUE(p["identifiable"].get<bool>()) << name << ": " << p["reason"];
+      const double error = std::abs(p["estimate"].get<double>() - capsule::robot::GetParameter(shipped, name));
+      EXPECT_LE(error, 3 * p["sigma"].get<double>()) << name;
+    }
+    if (name == "rotors.drag_torque_coeff_m") {
       ++torque_side;
       EXPECT_FALSE(p["identifiable"].get<bool>()) << name;
       // And which part of capsule excite's flight would identify it.
       const std::string reason = p["reason"].is_string() ? p["reason"].get<std::string>() : "";
-      const std::string part = name == "body.inertia_kg_m2[0]"   ? "the roll sweep"
-                               : name == "body.inertia_kg_m2[1]" ? "the pitch sweep"
-                                                                 : "the yaw sweep";
-      EXPECT_NE(reason.find(part + " ("), std::string::npos) << name << ": " << reason;
+      EXPECT_NE(reason.find("the yaw sweep ("), std::string::npos) << name << ": " << reason;
       EXPECT_NE(reason.find("of capsule excite's flight would identify it"), std::string::npos) << name << ": " << reason;
     }
     if (name == "rotors.max_thrust_n") {
@@ -183,6 +190,7 @@ TEST(CapsuleFit, TheCliffMissionLogSaysWhatItCannotIdentifyAndWhy) {
     }
   }
   EXPECT_EQ(torque_side, 4);
+  EXPECT_LT(j["prediction_error"]["fitted"]["angular_accel_rad_s2"].get<double>(), 2.0);
   EXPECT_EQ(Capsule("robot check --robot " + out).code, 0);
   std::remove(out.c_str());
   std::filesystem::remove_all(dir);
@@ -200,7 +208,7 @@ TEST(CapsuleFit, FitsASimulatedCsvAndWritesARobotFile) {
   const std::string prior = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_test_prior.yaml";
   {
     std::ofstream f(prior);
-    f << capsule::robot::EmitRobotYaml(capsule::robot::LoadRobot(""));
+    f << capsule::robot::EmitRobotYaml(capsule::sysid::testing::RigidBody(capsule::robot::LoadRobot("")));
   }
   const std::string png = std::string(CAPSULE_BINARY_DIR) + "/cmd_fit_test.png";
   std::remove(png.c_str());

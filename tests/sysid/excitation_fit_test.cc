@@ -1,8 +1,10 @@
-// The acceptance of capsule excite's flight: flown by a bi-copter (the project's
-// simulator and onboard controllers) and by a quadrotor (the tests' multirotor plant),
-// each with rotor drag (c_rd 0.2 N s/m, c_rm 0.01 N m s/m) and the ICM20608-like IMU, the
-// aerial fit with the rotor-drag terms gives the inertia within 5 %, both rotor-drag
-// coefficients within 10 %, F_max within 2 % and every truth inside 3 sigma.
+// The acceptance of capsule excite's flight: its sweeps flown by a rigid bi-copter (the
+// project's simulator and onboard controllers) and by a quadrotor (the tests' multirotor
+// plant), each with rotor drag (c_rd 0.2 N s/m, c_rm 0.01 N m s/m) and the ICM20608-like
+// IMU, the aerial fit with the rotor-drag terms gives the inertia within 5 %, both
+// rotor-drag coefficients within 10 %, F_max within 2 % and every truth inside 3 sigma;
+// and the whole flight flown by the shipped robot (propeller spin, the assemblies'
+// inertia) identifies the torque side inside 3 sigma.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -34,15 +36,15 @@ ExcitationOptions Options() {
 }
 
 TEST(ExcitationFit, BicopterFlownThroughTheExcitationSweepsGivesInertiaAndRotorDrag) {
-  const robot::Robot prior = robot::LoadRobot("");
+  const robot::Robot prior = testing::RigidBody(robot::LoadRobot(""));
   robot::Robot truth = testing::Truth();
   truth.rotors.rotor_drag_n_s_m = 0.2;
   truth.rotors.rotor_drag_moment_n_s = 0.01;
   testing::SetIcm20608(&truth);
-  // The rigid body the fit models (simulator_logs.h, FlyAndLog).
+  // A rigid body (no propeller spin, assemblies of negligible inertia), and the fit told so.
   truth.rotors.spin_inertia_kg_m2 = 0;
   truth.wheels.inertia_kg_m2 = 1e-7;
-  const ExcitationDesign design = DesignExcitation(prior, Options());
+  const ExcitationDesign design = DesignExcitation(robot::LoadRobot(""), Options());
   const std::string path = std::string(CAPSULE_BINARY_DIR) + "/excitation_fit_bicopter.csv";
   {
     control::CsvLogWriter writer(path);
@@ -80,6 +82,58 @@ TEST(ExcitationFit, BicopterFlownThroughTheExcitationSweepsGivesInertiaAndRotorD
   std::remove(path.c_str());
 }
 
+// capsule excite's whole flight (wheel steps, take-off, sweeps, landing) flown by the
+// project's simulator with the shipped robot (propeller spin, the assemblies' inertia, the
+// servos' reaction on the body) and the ICM20608-like IMU, logged by its CsvLogWriter and
+// fitted from a prior with the torque side off (J x0.9/1.1/0.9, c_q x0.8, H -5 cm, c_x
+// 5 mm): J, c_q, H and c_x each inside 3 sigma of the robot file's truth, J within 1 %.
+TEST(ExcitationFit, TheShippedRobotsWholeExcitationFlightIdentifiesTheTorqueSide) {
+  robot::Robot truth = robot::LoadRobot("");
+  testing::SetIcm20608(&truth);
+  robot::Robot prior = robot::LoadRobot("");
+  prior.body.inertia_kg_m2 = {truth.body.inertia_kg_m2[0] * 0.9, truth.body.inertia_kg_m2[1] * 1.1,
+                              truth.body.inertia_kg_m2[2] * 0.9};
+  prior.rotors.drag_torque_coeff_m *= 0.8;
+  prior.geometry.rotor_height_m = -0.05;
+  prior.geometry.com_offset_x_m = 0.005;
+  const ExcitationDesign design = DesignExcitation(truth, Options());
+  const std::string path = std::string(CAPSULE_BINARY_DIR) + "/excitation_fit_whole_flight.csv";
+  {
+    control::CsvLogWriter writer(path);
+    const control::ProfileTerrain flat = control::FlatTerrain(0.0);
+    const control::TrajectoryRun run = control::FlyTrajectory(truth, flat, design.trajectory.setpoints, 1, 5,
+                                                              [&](const control::LogRow& row) { writer.Write(row); });
+    for (const auto& [t, what] : run.events) std::printf("  t = %.2f s %s\n", t, what.c_str());
+    ASSERT_FALSE(run.crashed) << run.crash_reason;
+    ASSERT_TRUE(run.completed) << run.duration_s << " s";
+    writer.Commit();
+  }
+  const FlightCsv csv = ReadFlightCsv(path);
+  std::remove(path.c_str());
+  // The rigid body's model (no propeller spin, assemblies of negligible inertia), for
+  // comparison: the residual the momentum terms remove.
+  robot::Robot rigid = prior;
+  rigid.rotors.spin_inertia_kg_m2 = 0;
+  rigid.wheels.inertia_kg_m2 = 1e-7;
+  const AerialFitResult without = FitAerial(csv.series, rigid);
+  std::printf("rigid-body model: angular acceleration %.4g -> %.4g rad/s^2 RMS\n",
+              without.prior_error.angular_accel_rad_s2, without.fitted_error.angular_accel_rad_s2);
+  const AerialFitResult fit = FitAerial(csv.series, prior);
+  ASSERT_EQ(fit.status, FitStatus::kConverged) << fit.summary;
+  testing::PrintAgainstTruth(fit, truth);
+  std::printf("with the rotors' momentum: angular acceleration %.4g -> %.4g rad/s^2 RMS\n",
+              fit.prior_error.angular_accel_rad_s2, fit.fitted_error.angular_accel_rad_s2);
+  for (int a = 0; a < 3; ++a) testing::ExpectWithin(fit, truth, "body.inertia_kg_m2[" + std::to_string(a) + "]", 0.01);
+  for (const char* key : {"body.inertia_kg_m2[0]", "body.inertia_kg_m2[1]", "body.inertia_kg_m2[2]",
+                          "rotors.drag_torque_coeff_m", "geometry.rotor_height_m", "geometry.com_offset_x_m"}) {
+    const FitParameter& p = testing::Param(fit, key);
+    ASSERT_TRUE(p.identifiable) << key << ": " << p.reason;
+    const double error = std::abs(p.estimate - robot::GetParameter(truth, key));
+    std::printf("%s: %.2f sigma from the truth\n", key, error / p.sigma);
+    EXPECT_LE(error, 3 * p.sigma) << key;
+  }
+  EXPECT_LT(fit.fitted_error.angular_accel_rad_s2, 0.5 * without.fitted_error.angular_accel_rad_s2);
+}
 
 // The air setpoints of `design` interpolated at time t from the first: the COM's
 // position and velocity, the acceleration between items, the attitude, thrust and body

@@ -140,12 +140,20 @@ inline Eigen::VectorXd LoggedOutputs(const Eigen::VectorXd& u, const robot::Airf
   return out;
 }
 
-// Flies `truth` for duration_s and logs what a simulator's CSV would hold.
+// `r` as a rigid body: no propeller spin, assemblies of negligible inertia (the robot
+// file's least). What the fits of Simulate's logs take as the prior's, the plant's.
+inline robot::Robot RigidBody(robot::Robot r) {
+  r.rotors.spin_inertia_kg_m2 = 0;
+  r.wheels.inertia_kg_m2 = 1e-7;
+  return r;
+}
+
+// Flies `truth` for duration_s and logs what a simulator's CSV would hold: the rigid
+// body (RigidBody; the servo's tilt is a state without its reaction on the body, as
+// this plant applies no tilt-rate impulse), so the fits take RigidBody priors.
 inline LogSeries Simulate(const robot::Robot& truth, const SimOptions& o) {
   using I = AerialIndex;
   auto p = dynamics::AerialParamsFromRobot(truth);
-  // The rigid body: the aerial fit's model has neither the assemblies' reaction nor the
-  // propellers' spin (docs/sysid.md), so its tests fly a truth without them.
   p.assembly_inertia_kg_m2 = 0;
   p.rotor.spin_inertia_kg_m2 = 0;
   const auto mix = dynamics::MixerGeometryFromRobot(truth);

@@ -43,13 +43,9 @@ std::string SimulateToCsv(const robot::Robot& truth, const control::InitialState
   return path;
 }
 
-// In the air from 2 m, along a wandering position and yaw reference (phases from seed).
-// The flight's truth is `truth` as a rigid body in the air (no propeller spin, assemblies
-// of negligible inertia): the aerial fit's model has neither term (docs/sysid.md).
-inline std::string FlyAndLog(const robot::Robot& given, double duration_s, unsigned seed, const std::string& name) {
-  robot::Robot truth = given;
-  truth.rotors.spin_inertia_kg_m2 = 0;
-  truth.wheels.inertia_kg_m2 = 1e-7;
+// In the air from 2 m, along a wandering position and yaw reference (phases from seed),
+// with the whole physics of `truth` (propeller spin, the assemblies' inertia).
+inline std::string FlyAndLog(const robot::Robot& truth, double duration_s, unsigned seed, const std::string& name) {
   control::InitialState init;
   init.mode = formats::Mode::kAir;
   init.p_WB = Eigen::Vector3d(0, 0, 2.0);

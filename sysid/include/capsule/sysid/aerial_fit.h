@@ -19,7 +19,11 @@
 //                sum_i -c_rd n_i v_i and sum_i (r_i x (-c_rd n_i v_i) - c_rm n_i t_i x v_B),
 //                n_i = sqrt(F_i / F_max) with k at its latest estimate
 //   r_f,k      = f_meas,k+d_a - b_f - (F_B + F_rd - c_d v_B) / m             (m/s^2, 3)
-//   r_w,k      = w_dot_meas,k+d_g - avg_k[J^-1 (tau_B + tau_rd - w x J w)]  (rad/s^2, 3)
+//   r_w,k      = w_dot_meas,k+d_g - avg_k[J^-1 (tau_B + tau_rd - w x J w - q)]  (rad/s^2, 3)
+//   q          = dh_r/dt + w x h_r, the bi-copter's rotors' and assemblies' own angular
+//                momentum h_r = sum_i s_i I_p Omega_max n_i t_i + I_a (theta_1_dot +
+//                theta_2_dot) y_B (N m s, in B; aerial_model.h's h_B less J w), with I_p,
+//                Omega_max and I_a the robot file's (held; docs/sysid.md)
 // where f_meas is the accelerometer's specific force, b_f its bias (estimated, a nuisance
 // parameter), w_dot_meas the gyro differentiated by a centred Savitzky-Golay filter
 // (local quadratic fit over 2N+1 samples: w_dot_k = sum_j j w_k+j / (dt sum_j j^2),
@@ -47,7 +51,9 @@
 // without one, m only scales F_max and is given), and rotors.thrust_voltage_exponent e
 // (golden section of the re-solved cost over [0, 4]) when the in-air battery voltage spans
 // at least 3 % (the sag under load alone follows the command, which k explains as well).
-// Given: the rotor positions and axes, the battery's nominal voltage.
+// Given: the rotor positions and axes, the battery's nominal voltage, and for the
+// bi-copter rotors.spin_inertia_kg_m2 (I_p), rotors.max_speed_rad_s (Omega_max) and
+// wheels.inertia_kg_m2 (I_a, one wheel-rotor assembly about its shaft).
 //
 // Weights: each residual group is divided by its RMS at a first estimate (a solve from the
 // prior on the search's samples), not at the prior, so a poor prior does not weigh the

@@ -10,7 +10,9 @@
 //   F_0   = w1 a1 + w2 a2,  F_B = F_0 - c_d v_B - c_rd e
 //   tau_B = w1 m1 + w2 m2 + d x (w1 t_a1 + w2 t_a2 - c_rd t_e) - c_q (w1 s1 + w2 s2) - c_rd g - c_rm h
 //   r_f   = (f - b_f - F_B / m) / sigma_f                                      (3)
-//   r_w,a = (w_dot,a - (tau_B,a - (w x J w)_a) / J_a) / sigma_w,  J = diag(J_x, J_y, J_z)  (3)
+//   r_w,a = (w_dot,a - (tau_B,a - (w x J w)_a - q_a) / J_a) / sigma_w,  J = diag(J_x, J_y, J_z)  (3)
+// with q = dh_r/dt + w x h_r the torque of the rotors' and the tilting assemblies' own
+// angular momentum h_r (known from the robot file, AerialSample::hr).
 // The torque side's terms are averages over the samples k - N .. k + N with the weights of
 // AveragingWeights: the gyro's derivative w_dot is a weighted mean of the true angular
 // acceleration over +-N samples, and the model's is averaged the same way, so that the
@@ -18,7 +20,7 @@
 // well (without it the inertia comes out high by that part's share).
 // so that dr_f/dp = -(dF_B/dp) / (m sigma_f), dr_f/dm = F_B / (m^2 sigma_f),
 // dr_w,a/dp = -(dtau_B,a/dp) / (J_a sigma_w) for the wrench parameters, and
-// dr_w,a/dJ_b = ((d(w x J w)_a/dJ_b) / J_a + delta_ab (tau_B,a - (w x J w)_a) / J_a^2) / sigma_w.
+// dr_w,a/dJ_b = ((d(w x J w)_a/dJ_b) / J_a + delta_ab (tau_B,a - (w x J w)_a - q_a) / J_a^2) / sigma_w.
 #pragma once
 
 #include <array>
@@ -56,6 +58,11 @@ struct AerialSample {
   // The gyro's products (w_y w_z, w_z w_x, w_x w_y): w x J w = ((J_z - J_y) ww_0,
   // (J_x - J_z) ww_1, (J_y - J_x) ww_2).
   double ww[3];
+  // q = dh_r/dt + w x h_r (N m), h_r = sum_i s_i I_p Omega_max n_i t_i + I_a sum_i
+  // theta_i_dot y_B the propellers' spin and the tilting assemblies' angular momentum in B
+  // (docs/sysid.md): dh_r/dt by the gyro's derivative filter, w x h_r averaged as ww. Its
+  // parameters are the robot file's (held); 0 for a rigid body.
+  double hr[3];
 };
 
 // The parameters' priors and scales (p = prior + scale z) and the residual groups'
@@ -68,10 +75,12 @@ struct AerialResidualModel {
 };
 
 // The weights c_-N..c_N (2N + 1, symmetric, summing to 1) of the torque side's average:
-// the centred Savitzky-Golay derivative sum_j j w_k+j / (dt sum_j j^2) equals the integral
-// of the true w_dot against a kernel over +-N dt; these sample weights give, for every
-// polynomial of degree up to 2N + 1, that same kernel average (their response matches the
-// derivative's gain (sum_j j sin(j x)) / (x sum_j j^2) to order x^2N).
+// the centred Savitzky-Golay derivative sum_j j w_k+j / (dt sum_j j^2) is, summed by parts,
+// sum_m K_m (w_m - w_m-1) / dt, a kernel's weights K_m of the mean of w_dot over each step
+// (K_m = sum_{j >= m} j / sum_j j^2 for m >= 1, mirrored); each step's mean is taken as the
+// trapezoid of its ends. Exact when w_dot is linear within each step (N = 2: 0.1, 0.25,
+// 0.3, 0.25, 0.1): the model's torque has a kink at every sample, where the commands and
+// the servos' rates step.
 std::vector<double> AveragingWeights(int half_width);
 
 // Columns of the Jacobian: the kAerialUnknownCount z_j, then the 3 bias components.
