@@ -38,6 +38,8 @@ constexpr double kMaxRelativeSigma = 0.3;
 constexpr double kMinVoltageSpread = 0.03;
 // Samples this long after the start of the log are left out (the thrust lag's start).
 constexpr double kLagWarmUp_s = 1.0;
+// wheels.inertia_kg_m2 at or below this (the robot file's least value) is a rigid body.
+constexpr double kRigidAssemblyInertia_kg_m2 = 1e-7;
 // At most this many samples of measured and predicted signals are kept for plots.
 constexpr std::size_t kMaxPredictionSamples = 20000;
 
@@ -80,7 +82,10 @@ struct Grid {
   bool rotor_momentum = false;
   double spin_momentum_n_m_s = 0.0;
   double assembly_inertia_kg_m2 = 0.0;
-  std::vector<double> tilt_rate;
+  // Per grid point k (4 values): I_a (theta_1_dot + theta_2_dot) (N m s, about y_B) at k,
+  // and the assemblies' gyroscopic torque over the step from k - 1 to k (3, N m; zero at
+  // k = 0): w at the step's ends' mean times I_a times the step's mean tilt rate.
+  std::vector<double> assembly_terms;
   std::size_t rotors = 0;
   FlightPhases phases;             // the in-air detection on the grid
   std::vector<std::size_t> air_prefix;  // air_prefix[k]: in-air grid points before k
@@ -202,29 +207,42 @@ void SetRotorMomentum(const robot::Robot& robot, bool has_servo_rate, Grid* grid
   Grid& g = *grid;
   if (robot.airframe.model != robot::AirframeModel::kBicopter) return;
   g.spin_momentum_n_m_s = robot.rotors.spin_inertia_kg_m2 * robot.rotors.max_speed_rad_s;
-  g.assembly_inertia_kg_m2 = g.has_servo ? robot.wheels.inertia_kg_m2 : 0.0;
+  // The robot file's least wheels.inertia_kg_m2 (it cannot hold 0) marks a rigid body:
+  // those terms are left out (a torque of 1e-5 of J_y's, below the fit's resolution, that
+  // only slows the solves along directions the log leaves flat).
+  const bool rigid = robot.wheels.inertia_kg_m2 <= kRigidAssemblyInertia_kg_m2;
+  g.assembly_inertia_kg_m2 = g.has_servo && !rigid ? robot.wheels.inertia_kg_m2 : 0.0;
   g.rotor_momentum = g.spin_momentum_n_m_s > 0.0 || g.assembly_inertia_kg_m2 > 0.0;
   const std::size_t n = g.a.t_s.size();
-  g.tilt_rate.assign(2 * n, 0.0);
-  if (!g.has_servo || n < 3) return;
+  g.assembly_terms.assign(4 * n, 0.0);
+  if (!g.has_servo || n < 3 || g.assembly_inertia_kg_m2 == 0.0) return;
+  const Eigen::MatrixXd& servo = g.a.series.servo_rad.values;
+  const Eigen::MatrixXd& gyro = g.a.series.gyro_rad_s.values;
+  const double I_a = g.assembly_inertia_kg_m2;
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Index kk = static_cast<Eigen::Index>(k);
-    for (int i = 0; i < 2; ++i) {
-      double rate = 0.0;
-      if (has_servo_rate) {
-        rate = g.a.series.servo_rate_rad_s.values(kk, i);
-      } else {
-        const Eigen::Index lo = std::max<Eigen::Index>(kk - 1, 0);
-        const Eigen::Index hi = std::min<Eigen::Index>(kk + 1, static_cast<Eigen::Index>(n) - 1);
-        rate = (g.a.series.servo_rad.values(hi, i) - g.a.series.servo_rad.values(lo, i)) /
-               (g.a.t_s[static_cast<std::size_t>(hi)] - g.a.t_s[static_cast<std::size_t>(lo)]);
-      }
-      g.tilt_rate[2 * k + static_cast<std::size_t>(i)] = rate;
+    double rate = 0.0;  // theta_1_dot + theta_2_dot
+    if (has_servo_rate) {
+      rate = g.a.series.servo_rate_rad_s.values(kk, 0) + g.a.series.servo_rate_rad_s.values(kk, 1);
+    } else {
+      const Eigen::Index lo = std::max<Eigen::Index>(kk - 1, 0);
+      const Eigen::Index hi = std::min<Eigen::Index>(kk + 1, static_cast<Eigen::Index>(n) - 1);
+      rate = (servo(hi, 0) - servo(lo, 0) + servo(hi, 1) - servo(lo, 1)) /
+             (g.a.t_s[static_cast<std::size_t>(hi)] - g.a.t_s[static_cast<std::size_t>(lo)]);
     }
+    double* out = &g.assembly_terms[4 * k];
+    out[0] = I_a * rate;
+    if (k == 0) continue;
+    // The step's mean tilt rate: the servo's rate steps at every command, so within a step
+    // it is not the logged one at either end; the angles' change over it is exact.
+    const double dt = g.a.t_s[k] - g.a.t_s[k - 1];
+    const double h_y = I_a * (servo(kk, 0) - servo(kk - 1, 0) + servo(kk, 1) - servo(kk - 1, 1)) / dt;
+    const double w_x = 0.5 * (gyro(kk - 1, 0) + gyro(kk, 0)), w_z = 0.5 * (gyro(kk - 1, 2) + gyro(kk, 2));
+    out[1] = -w_z * h_y;  // w x (0, h_y, 0)
+    out[2] = 0.0;
+    out[3] = w_x * h_y;
   }
-  if (!has_servo_rate && g.assembly_inertia_kg_m2 > 0.0) {
-    g.notes.push_back("no servo speeds in the log, tilt rates from the servo angles");
-  }
+  if (!has_servo_rate) g.notes.push_back("no servo speeds in the log, tilt rates from the servo angles");
 }
 
 Grid AlignForFit(const LogSeries& log, const robot::Robot& robot, const AerialFitOptions& o) {
@@ -429,34 +447,29 @@ Prepared Subsample(const Prepared& p, std::size_t stride) {
 // Grid point q's share of q = dh_r/dt + w x h_r (AerialSample::hr), read at the gyro's
 // index kg: `derivative` (the gyro filter's weight of the point) times h_r, `average`
 // (the torque side's weight) times w x h_p, and `interval` (the filter kernel's weight of
-// the step from kg - 1 to kg) times w x h_a over that step. h_p, the propellers' spin,
-// from the rotor speeds n_i = sqrt((1 - k) l1_i + k l2_i) of `lag` (the commands' point)
-// and the basis `b`; h_a = I_a (theta_1_dot + theta_2_dot) y_B, the assemblies' tilting.
-// The tilt rates step at every command (the servo's position loop), so within a step
-// they are not the logged ones at its ends; their mean over the step is the angles'
-// change over it divided by dt, and w is taken at the ends' mean.
+// the step from kg - 1 to kg) times the assemblies' w x h_a over that step
+// (Grid::assembly_terms). h_p, the propellers' spin, from the rotor speeds
+// n_i = sqrt((1 - k) l1_i + k l2_i) of `lag` (the commands' point) and the basis `b`.
 void AddRotorMomentum(const Grid& g, std::size_t kg, const double* lag, const double* b, double average,
-                      double derivative, double interval, double dt, double* hr) {
-  const double k_speed = g.rotor_speed_quadratic;
-  Eigen::Vector3d h_p = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
-    const double n_i = std::sqrt(std::max(0.0, (1.0 - k_speed) * lag[2 * i] + k_speed * lag[2 * i + 1]));
-    h_p += g.spin_momentum_n_m_s * n_i * Eigen::Vector3d(b[6], b[7], b[8]);  // s_i t_i
+                      double derivative, double interval, double* hr) {
+  const double* assembly = &g.assembly_terms[4 * kg];
+  double h_p[3] = {0.0, 0.0, 0.0};
+  if (g.spin_momentum_n_m_s > 0.0) {
+    const double k_speed = g.rotor_speed_quadratic;
+    for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
+      const double n_i = std::sqrt(std::max(0.0, (1.0 - k_speed) * lag[2 * i] + k_speed * lag[2 * i + 1]));
+      const double m = g.spin_momentum_n_m_s * n_i;
+      for (int a = 0; a < 3; ++a) h_p[a] += m * b[6 + a];  // s_i t_i
+    }
+    const Eigen::MatrixXd& gyro = g.a.series.gyro_rad_s.values;
+    const Eigen::Index k = static_cast<Eigen::Index>(kg);
+    const double w[3] = {gyro(k, 0), gyro(k, 1), gyro(k, 2)};
+    hr[0] += derivative * h_p[0] + average * (w[1] * h_p[2] - w[2] * h_p[1]);
+    hr[1] += derivative * h_p[1] + average * (w[2] * h_p[0] - w[0] * h_p[2]);
+    hr[2] += derivative * h_p[2] + average * (w[0] * h_p[1] - w[1] * h_p[0]);
   }
-  const Eigen::MatrixXd& gyro = g.a.series.gyro_rad_s.values;
-  const Eigen::Index k1 = static_cast<Eigen::Index>(kg);
-  const Eigen::Vector3d w = gyro.row(k1).transpose();
-  Eigen::Vector3d h_r = h_p;
-  h_r[1] += g.assembly_inertia_kg_m2 * (g.tilt_rate[2 * kg] + g.tilt_rate[2 * kg + 1]);
-  Eigen::Vector3d torque = derivative * h_r + average * w.cross(h_p);
-  if (interval > 0.0 && g.has_servo) {
-    const Eigen::Index k0 = k1 - 1;
-    const Eigen::MatrixXd& servo = g.a.series.servo_rad.values;
-    const double tilt_change = servo(k1, 0) - servo(k0, 0) + servo(k1, 1) - servo(k0, 1);
-    const Eigen::Vector3d w_step = 0.5 * (gyro.row(k0) + gyro.row(k1)).transpose();
-    torque += interval * w_step.cross(Eigen::Vector3d(0.0, g.assembly_inertia_kg_m2 * tilt_change / dt, 0.0));
-  }
-  for (int a = 0; a < 3; ++a) hr[a] += torque[a];
+  hr[1] += derivative * assembly[0];
+  for (int a = 0; a < 3; ++a) hr[a] += interval * assembly[1 + a];
 }
 
 // Sample s's wrench terms from the lags of the grid points s.k - N .. s.k + N (ring: the
@@ -493,7 +506,7 @@ void FillWrenchTerms(const Prepared& p, std::size_t k, const std::vector<double>
       interval /= sum_j2;
     }
     if (g.rotor_momentum) AddRotorMomentum(g, q + static_cast<std::size_t>(p.voltage_shift), lag, b, c,
-                                           static_cast<double>(j) * derivative_scale, interval, p.dt_s, s->hr);
+                                           static_cast<double>(j) * derivative_scale, interval, s->hr);
     for (std::size_t i = 0; i < g.rotors; ++i, b += 9) {
       const double l1 = lag[2 * i], l2 = lag[2 * i + 1];
       for (int a = 0; a < 3; ++a) {
