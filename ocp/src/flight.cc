@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "chord_clearance.h"
 #include "collocation.h"
 #include "path.h"
 
@@ -508,120 +509,6 @@ struct RotorPower {
   }
 };
 
-// d(p) >= c at every knot and at kClearanceSubsamples - 1 points between neighbouring
-// knots, p = (1 - a) p_k + a p_{k+1} with a = m / kClearanceSubsamples (the setpoint
-// stream interpolates positions linearly, and the field is not convex: between knots
-// 0.1 s apart a cruise cut a corner of the wall by 3.5 cm with knots alone). The
-// required clearance between knots is the smaller of its two knots'.
-constexpr int kClearanceSubsamples = 8;
-
-class Clearance : public ConstraintSet {
- public:
-  Clearance(const Obstacles& obstacles, Vars v, std::vector<double> required)
-      : obstacles_(obstacles), v_(v), required_(std::move(required)) {}
-  std::string name() const override { return "obstacle clearance"; }
-  int size() const override { return v_.intervals + 1 + v_.intervals * (kClearanceSubsamples - 1); }
-  void Bounds(Eigen::Ref<Eigen::VectorXd> lo, Eigen::Ref<Eigen::VectorXd> hi) const override {
-    for (int r = 0; r < size(); ++r) {
-      const Sample s = At(r);
-      lo[r] = s.a == 0 ? required_[s.k] : std::min(required_[s.k], required_[s.k + 1]);
-      hi[r] = kInf;
-    }
-  }
-  void Evaluate(const VariableView& z, Eigen::Ref<Eigen::VectorXd> g) const override {
-    const auto X = z(v_.x);
-    Eigen::Vector3d grad;
-    for (int r = 0; r < size(); ++r) g[r] = obstacles_.Distance(Point(X, At(r)), &grad);
-  }
-  std::vector<JacobianEntry> Structure(const Layout& l) const override {
-    std::vector<JacobianEntry> e;
-    for (int r = 0; r < size(); ++r) {
-      const Sample s = At(r);
-      for (int i = 0; i < 3; ++i) e.push_back({r, v_.XCol(l, s.k, AerialIndex::kPosition + i)});
-      if (s.a > 0) {
-        for (int i = 0; i < 3; ++i) e.push_back({r, v_.XCol(l, s.k + 1, AerialIndex::kPosition + i)});
-      }
-    }
-    return e;
-  }
-  void Jacobian(const VariableView& z, double* values) const override {
-    const auto X = z(v_.x);
-    Eigen::Vector3d grad;
-    int n = 0;
-    for (int r = 0; r < size(); ++r) {
-      const Sample s = At(r);
-      obstacles_.Distance(Point(X, s), &grad);
-      for (int i = 0; i < 3; ++i) values[n++] = (1 - s.a) * grad[i];
-      if (s.a > 0) {
-        for (int i = 0; i < 3; ++i) values[n++] = s.a * grad[i];
-      }
-    }
-  }
-  RowInfo Describe(int row) const override {
-    const Sample s = At(row);
-    return {s.a == 0 ? "clearance" : "clearance between knots", s.k};
-  }
-  // d2/dp2 of d((1 - a) p_k + a p_{k+1}): (1-a)^2 H on knot k, a^2 H on knot k+1 and
-  // a (1-a) H between them (knot k+1's rows, knot k's columns: all below the diagonal).
-  std::vector<HessianEntry> HessianStructure(const Layout& l) const override {
-    std::vector<HessianEntry> e;
-    for (int r = 0; r < size(); ++r) {
-      const Sample s = At(r);
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b <= a; ++b) e.push_back(internal::Lower(v_.XCol(l, s.k, a), v_.XCol(l, s.k, b)));
-      }
-      if (s.a == 0) continue;
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b <= a; ++b) e.push_back(internal::Lower(v_.XCol(l, s.k + 1, a), v_.XCol(l, s.k + 1, b)));
-      }
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) e.push_back(internal::Lower(v_.XCol(l, s.k + 1, a), v_.XCol(l, s.k, b)));
-      }
-    }
-    return e;
-  }
-  void Hessian(const VariableView& z, const double* lambda, double* values) const override {
-    const auto X = z(v_.x);
-    int n = 0;
-    for (int r = 0; r < size(); ++r) {
-      const Sample s = At(r);
-      const Eigen::Matrix3d H = lambda[r] * obstacles_.DistanceHessian(Point(X, s));
-      const double w0 = 1 - s.a, w1 = s.a;
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b <= a; ++b) values[n++] += w0 * w0 * H(a, b);
-      }
-      if (s.a == 0) continue;
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b <= a; ++b) values[n++] += w1 * w1 * H(a, b);
-      }
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) values[n++] += w0 * w1 * H(a, b);
-      }
-    }
-  }
-
- private:
-  // Row r: the knots first (a = 0), then the points between knots, interval-major.
-  struct Sample {
-    int k;
-    double a;
-  };
-  Sample At(int r) const {
-    if (r <= v_.intervals) return {r, 0.0};
-    const int j = r - v_.intervals - 1;
-    return {j / (kClearanceSubsamples - 1), static_cast<double>(j % (kClearanceSubsamples - 1) + 1) / kClearanceSubsamples};
-  }
-  template <class Xs>
-  Eigen::Vector3d Point(const Xs& X, const Sample& s) const {
-    const Eigen::Vector3d p0 = X.template segment<3>(s.k * NX);
-    if (s.a == 0) return p0;
-    return (1 - s.a) * p0 + s.a * Eigen::Vector3d(X.template segment<3>((s.k + 1) * NX));
-  }
-  const Obstacles& obstacles_;
-  Vars v_;
-  std::vector<double> required_;
-};
-
 // Knot k's state bounds: the path limits, the start fixed, the end's boundary conditions.
 void FlightStateBounds(const OcpParams& p, const FlightSpec& spec, const OcpSettings& s, int k, int N,
                        Eigen::Matrix<double, NX, 1>* lo, Eigen::Matrix<double, NX, 1>* hi) {
@@ -724,7 +611,14 @@ void AddFlightConstraints(const OcpParams& p, const OcpSettings& s, const Obstac
       "attitude", AttitudeTilt{std::cos(p.max_attitude_tilt_rad - kTiltKnotMarginRad)}, v, 1, N));
   problem->AddConstraints(std::make_unique<internal::KnotConstraints<SpeedSquared, NX, NU>>(
       "speed", SpeedSquared{s.max_air_speed_mps}, v, 1, N - 1));
-  if (!obstacles.empty()) problem->AddConstraints(std::make_unique<Clearance>(obstacles, v, clearance));
+  if (!obstacles.empty()) {
+    // The chord rows' c (chord_clearance.h): each knot's, then each interval's the
+    // smaller of its two knots'.
+    std::vector<double> rows = clearance;
+    for (int k = 0; k < v.intervals; ++k) rows.push_back(std::min(clearance[k], clearance[k + 1]));
+    problem->AddConstraints(std::make_unique<internal::ChordClearance<3, NX, NU, AerialIndex::kPosition>>(
+        obstacles, v, 0, v.intervals, std::move(rows)));
+  }
 }
 
 void AddFlightCosts(const OcpParams& p, const OcpSettings& s, const Vars& v, Problem* problem) {

@@ -158,17 +158,4 @@ double GroundObstacles::Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gr
   return d;
 }
 
-Eigen::Matrix3d GroundObstacles::DistanceHessian(const Eigen::Vector3d& p_W) const {
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d gp, gm;
-  for (int j = 0; j < 2; ++j) {
-    Eigen::Vector3d step = Eigen::Vector3d::Zero();
-    step[j] = kHessianStepM;
-    Distance(p_W + step, &gp);
-    Distance(p_W - step, &gm);
-    H.col(j) = (gp - gm) / (2 * kHessianStepM);
-  }
-  return 0.5 * (H + H.transpose());
-}
-
 }  // namespace capsule::ocp

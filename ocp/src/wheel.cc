@@ -7,10 +7,10 @@
 #include <stdexcept>
 
 #include "capsule/ocp/wheel_contact.h"
+#include "chord_clearance.h"
 #include "collocation.h"
 #include "ground_profile.h"
 #include "path.h"
-#include "wheel_clearance_rows.h"
 #include "wheel_contact_rows.h"
 
 namespace capsule::ocp {
@@ -404,8 +404,8 @@ TakeoffStop TakeoffStopOf(const WheelSpec& spec, const PolylinePath& path, const
   return stop;
 }
 
-// The clearance rows (wheel_clearance_rows.h): the free knots (the start is fixed; the
-// end too unless it is a take-off stop) and every chord's midpoint; at and next to the
+// The clearance rows (chord_clearance.h): the free knots (the start is fixed; the end
+// too unless it is a take-off stop) and the points of every chord; at and next to the
 // ends at most the plan end's own distance less 2 cm.
 std::unique_ptr<ConstraintSet> ClearanceRows(const OcpParams& p, const WheelSpec& spec, const Obstacles& obstacles,
                                              const Vars& v) {
@@ -419,7 +419,8 @@ std::unique_ptr<ConstraintSet> ClearanceRows(const OcpParams& p, const WheelSpec
   std::vector<double> required;
   for (int k = 1; k <= last_knot; ++k) required.push_back(k == N ? end_m : p.clearance_m);
   for (int k = 0; k < N; ++k) required.push_back(k == 0 ? start_m : k == N - 1 ? end_m : p.clearance_m);
-  return std::make_unique<internal::WheelClearance>(obstacles, v, 1, last_knot, std::move(required));
+  return std::make_unique<internal::ChordClearance<2, NX, NU, dynamics::WheelIndex::kX>>(obstacles, v, 1, last_knot,
+                                                                                     std::move(required));
 }
 
 }  // namespace

@@ -59,9 +59,8 @@ class GroundObstacles : public Obstacles {
   GroundObstacles(const maps::DistanceField& field, const std::vector<Eigen::Vector3d>& plan_path_W,
                   const BodyBand& band, double reach_m);
 
+  // Independent of p_W's z, so Obstacles::DistanceHessian's z column and row are zero.
   double Distance(const Eigen::Vector3d& p_W, Eigen::Vector3d* gradient_W) const override;
-  // Central differences of the gradient in x and y only (z is ignored).
-  Eigen::Matrix3d DistanceHessian(const Eigen::Vector3d& p_W) const override;
   // Whether column (x, y) blocks the body (tests and measurements).
   bool Blocked(double x_m, double y_m) const;
   double cell_m() const { return cell_m_; }

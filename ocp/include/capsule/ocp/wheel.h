@@ -31,7 +31,7 @@
 //             the path (spec.obstacles), c = the footprint radius +
 //             maps.clearance_margin_m (params.h clearance_m, the flight's); at and next
 //             to the ends at most the plan end's own distance less 2 cm
-//             (src/wheel_clearance_rows.h)
+//             (src/chord_clearance.h)
 //   objective h sum_k' P_wheel(x_k, u_k) + time_weight T + w sum |u_{k+1} - u_k|^2
 //
 // The slope under each knot is a smooth function of the knot's own axle position p_k,

@@ -1,22 +1,22 @@
-// A wheel segment's clearance rows (internal to capsule::ocp): the ground-plane distance
-// (ground_obstacles.h, through the Obstacles interface the flight's rows use) at the
-// knots' solved axle positions p_k = (x_k, y_k) and at kWheelClearanceSubsamples - 1
-// points of each chord, (1 - a) p_k + a p_{k+1} with a = m / kWheelClearanceSubsamples
-// (the setpoint stream interpolates positions linearly between knots):
-//   d(p_k) >= c_k                          "clearance"          (the knots that are free)
+// Clearance rows on the positions the setpoint stream passes (internal to capsule::ocp),
+// shared by the flight (Dim 3: the COM position p_WB on the map's distance field) and the
+// wheel segments (Dim 2: the axle's (x, y) on the ground-plane distance,
+// ground_obstacles.h, through the same Obstacles interface). At knots
+// first_knot..last_knot and at kChordClearanceSubsamples - 1 points of each chord,
+// (1 - a) p_k + a p_{k+1} with a = m / kChordClearanceSubsamples:
+//   d(p_k) >= c_k                          "clearance"
 //   d((1 - a) p_k + a p_{k+1}) >= c'_k      "clearance between knots"
-// c = the footprint radius + maps.clearance_margin_m, the flight's (params.h), except at
-// and next to the segment's ends, which the plan fixes (the start; the end, or the
-// take-off stop on the plan's last piece): there c is at most the plan end's own
-// distance less 2 cm, so a plan that ends closer stays solvable (the flight's take-off
-// and landing rule).
-// The flight's 7 points a chord: round a corner a chord between two sampled points
-// leaves the arc by its sagitta, 1 cm for points 0.15 m apart round the detour wall's
-// end at c (3 points a 0.6 m chord; the chords' midpoints alone left the canyon's
-// setpoints 4 mm under c).
-// Derivatives: d's gradient in (x, y), weighted 1 - a and a on the chord's two knots;
-// the Hessian's 2 x 2 (x, y) block of Obstacles::DistanceHessian, weighted (1 - a)^2,
-// a^2 and a (1 - a) between the two knots.
+// The points between knots are there because the setpoint stream interpolates positions
+// linearly and the field is not convex: between flight knots 0.1 s apart a cruise cut a
+// corner of the wall by 3.5 cm with knots alone; round a corner a chord between two
+// sampled points leaves the arc by its sagitta, 1 cm for points 0.15 m apart round the
+// detour wall's end (3 points a 0.6 m wheel chord; the chords' midpoints alone left the
+// canyon's setpoints 4 mm under c). c is set by flight.cc (the flight's rule, params.h;
+// between knots the smaller of the two knots') and wheel.cc (the same rule, at most the
+// plan end's own distance less 2 cm at and next to the segment's ends).
+// Derivatives: d's gradient in the Dim position coordinates, weighted 1 - a and a on the
+// chord's two knots; the Hessian's Dim x Dim block of Obstacles::DistanceHessian,
+// weighted (1 - a)^2, a^2 and a (1 - a) between the two knots.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,26 +26,25 @@
 #include <utility>
 #include <vector>
 
-#include "capsule/dynamics/wheel_model.h"
 #include "capsule/ocp/obstacles.h"
 #include "collocation.h"
 
 namespace capsule::ocp::internal {
 
-constexpr int kWheelClearanceSubsamples = 8;
+constexpr int kChordClearanceSubsamples = 8;
 
-class WheelClearance : public ConstraintSet {
+// kPos: the first of the Dim position coordinates in a knot's state of NX.
+template <int Dim, int NX, int NU, int kPos>
+class ChordClearance : public ConstraintSet {
  public:
-  using I = dynamics::WheelIndex;
-  static constexpr int NX = I::kStateSize, NU = I::kInputSize;
   using Vars = KnotVariables<NX, NU>;
 
-  // Rows at knots first_knot..last_knot and at every chord's points; required_m: c per
-  // knot row (index k - first_knot), then per interval k (its points share it).
-  WheelClearance(const Obstacles& obstacles, Vars v, int first_knot, int last_knot, std::vector<double> required_m)
+  // required_m: c per knot row (index k - first_knot), then per interval k (its points
+  // share it).
+  ChordClearance(const Obstacles& obstacles, Vars v, int first_knot, int last_knot, std::vector<double> required_m)
       : obstacles_(obstacles), v_(v), first_(first_knot), last_(last_knot), required_(std::move(required_m)) {}
   std::string name() const override { return "obstacle clearance"; }
-  int size() const override { return knot_rows() + v_.intervals * (kWheelClearanceSubsamples - 1); }
+  int size() const override { return knot_rows() + v_.intervals * (kChordClearanceSubsamples - 1); }
   void Bounds(Eigen::Ref<Eigen::VectorXd> lo, Eigen::Ref<Eigen::VectorXd> hi) const override {
     for (int r = 0; r < size(); ++r) {
       const Sample s = At(r);
@@ -63,7 +62,7 @@ class WheelClearance : public ConstraintSet {
     for (int r = 0; r < size(); ++r) {
       const Sample s = At(r);
       for (int j = 0; j < (s.a == 0 ? 1 : 2); ++j) {
-        for (int i = 0; i < 2; ++i) e.push_back({r, v_.XCol(l, s.k + j, I::kX + i)});
+        for (int i = 0; i < Dim; ++i) e.push_back({r, v_.XCol(l, s.k + j, kPos + i)});
       }
     }
     return e;
@@ -75,9 +74,9 @@ class WheelClearance : public ConstraintSet {
     for (int r = 0; r < size(); ++r) {
       const Sample s = At(r);
       obstacles_.Distance(Point(X, s), &grad);
-      for (int i = 0; i < 2; ++i) values[n++] = (1 - s.a) * grad[i];
+      for (int i = 0; i < Dim; ++i) values[n++] = (1 - s.a) * grad[i];
       if (s.a == 0) continue;
-      for (int i = 0; i < 2; ++i) values[n++] = s.a * grad[i];
+      for (int i = 0; i < Dim; ++i) values[n++] = s.a * grad[i];
     }
   }
   RowInfo Describe(int r) const override {
@@ -91,13 +90,13 @@ class WheelClearance : public ConstraintSet {
     for (int r = 0; r < size(); ++r) {
       const Sample s = At(r);
       for (int j = 0; j < (s.a == 0 ? 1 : 2); ++j) {
-        for (int a = 0; a < 2; ++a) {
-          for (int b = 0; b <= a; ++b) e.push_back(Lower(v_.XCol(l, s.k + j, I::kX + a), v_.XCol(l, s.k + j, I::kX + b)));
+        for (int a = 0; a < Dim; ++a) {
+          for (int b = 0; b <= a; ++b) e.push_back(Lower(v_.XCol(l, s.k + j, kPos + a), v_.XCol(l, s.k + j, kPos + b)));
         }
       }
       if (s.a == 0) continue;
-      for (int a = 0; a < 2; ++a) {
-        for (int b = 0; b < 2; ++b) e.push_back(Lower(v_.XCol(l, s.k + 1, I::kX + a), v_.XCol(l, s.k, I::kX + b)));
+      for (int a = 0; a < Dim; ++a) {
+        for (int b = 0; b < Dim; ++b) e.push_back(Lower(v_.XCol(l, s.k + 1, kPos + a), v_.XCol(l, s.k, kPos + b)));
       }
     }
     return e;
@@ -107,16 +106,17 @@ class WheelClearance : public ConstraintSet {
     int n = 0;
     for (int r = 0; r < size(); ++r) {
       const Sample s = At(r);
-      const Eigen::Matrix2d H = lambda[r] * obstacles_.DistanceHessian(Point(X, s)).topLeftCorner<2, 2>();
+      const Eigen::Matrix<double, Dim, Dim> H =
+          lambda[r] * obstacles_.DistanceHessian(Point(X, s)).template topLeftCorner<Dim, Dim>();
       const double w[2] = {1 - s.a, s.a};
       for (int j = 0; j < (s.a == 0 ? 1 : 2); ++j) {
-        for (int a = 0; a < 2; ++a) {
+        for (int a = 0; a < Dim; ++a) {
           for (int b = 0; b <= a; ++b) values[n++] += w[j] * w[j] * H(a, b);
         }
       }
       if (s.a == 0) continue;
-      for (int a = 0; a < 2; ++a) {
-        for (int b = 0; b < 2; ++b) values[n++] += w[0] * w[1] * H(a, b);
+      for (int a = 0; a < Dim; ++a) {
+        for (int b = 0; b < Dim; ++b) values[n++] += w[0] * w[1] * H(a, b);
       }
     }
   }
@@ -131,14 +131,15 @@ class WheelClearance : public ConstraintSet {
   Sample At(int r) const {
     if (r < knot_rows()) return {first_ + r, 0.0};
     const int j = r - knot_rows();
-    return {j / (kWheelClearanceSubsamples - 1),
-            static_cast<double>(j % (kWheelClearanceSubsamples - 1) + 1) / kWheelClearanceSubsamples};
+    return {j / (kChordClearanceSubsamples - 1),
+            static_cast<double>(j % (kChordClearanceSubsamples - 1) + 1) / kChordClearanceSubsamples};
   }
   template <class Xs>
   Eigen::Vector3d Point(const Xs& X, const Sample& s) const {
+    using P = Eigen::Matrix<double, Dim, 1>;
+    const P p0 = X.template segment<Dim>(s.k * NX + kPos);
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    p.head<2>() = X.template segment<2>(s.k * NX + I::kX);
-    if (s.a > 0) p.head<2>() = (1 - s.a) * p.head<2>() + s.a * Eigen::Vector2d(X.template segment<2>((s.k + 1) * NX + I::kX));
+    p.template head<Dim>() = s.a == 0 ? p0 : P((1 - s.a) * p0 + s.a * P(X.template segment<Dim>((s.k + 1) * NX + kPos)));
     return p;
   }
   const Obstacles& obstacles_;
