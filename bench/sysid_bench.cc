@@ -175,10 +175,10 @@ int main(int argc, char** argv) {
     for (const auto& row : reporter.rows) {
       if (row.name.rfind("ParseUlog/", 0) == 0) {
         out << "sysid\tULog parsing " << row.name.substr(10) << "\t" << row.bytes_per_s / 1e6 << "\tMB/s\t-\n";
-      } else if (row.name == "FitAerial/10min_400Hz") {
-        out << "sysid\tfit of a 10-min 400 Hz log, one thread (CPU)\t" << row.cpu_s << "\ts\t< 5\n";
-      } else if (row.name == "FitAerial/10min_400Hz_rotor_drag") {
+      } else if (row.name.rfind("FitAerial/10min_400Hz_rotor_drag", 0) == 0) {  // google benchmark appends "/iterations:1"
         out << "sysid\tthe same fit with the rotor drag, one thread (CPU)\t" << row.cpu_s << "\ts\t< 5\n";
+      } else if (row.name.rfind("FitAerial/10min_400Hz/", 0) == 0) {
+        out << "sysid\tfit of a 10-min 400 Hz log, one thread (CPU)\t" << row.cpu_s << "\ts\t< 5\n";
       }
     }
   }
